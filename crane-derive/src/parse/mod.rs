@@ -1,0 +1,2 @@
+//! Front end: model file (RON) -> resolved [`ast::Model`].
+pub mod ast;

@@ -160,6 +160,40 @@ impl Default for Checks {
     }
 }
 
+/// The frame a body's position is written in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Frame {
+    /// The fixed (inertial) frame, z up.
+    Inertial,
+    /// A frame turning about the vertical z axis by coordinate `i` (e.g. the jib frame by phi).
+    RotatingZ(usize),
+}
+
+/// A point mass of a geometry-declared model.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PointMass {
+    pub name: String,
+    pub mass: Expr,
+    /// Position `(x, y, z)` in `frame`, z up.
+    pub position: [Expr; 3],
+    pub frame: Frame,
+    pub pos: Pos,
+}
+
+/// A crane declared by its geometry or energies instead of matrix entries (issue 4).
+///
+/// `T = sum 1/2 m |v|^2 + kinetic`, `V = sum m g z + Model::potential`; the generator then
+/// derives `M = d2T/dq'dq'`, the Christoffel `C` and `G = dV/dq`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Energy {
+    pub bodies: Vec<PointMass>,
+    /// Extra kinetic energy (rigid bodies' rotation), if any.
+    pub kinetic: Option<Expr>,
+    /// Gravitational acceleration along -z for the bodies (e.g. the parameter `g`).
+    pub gravity: Option<Expr>,
+    pub pos: Pos,
+}
+
 /// A whole, resolved model file.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Model {
@@ -174,6 +208,9 @@ pub struct Model {
     pub inputs: Vec<Input>,
     /// Indices into the interleaved state of the measured outputs.
     pub outputs: Vec<usize>,
+    /// Geometry/energy declaration; when set, `inertia` is empty, `coriolis` is `Derive` and
+    /// `gravity` is `FromPotential`.
+    pub energy: Option<Energy>,
     /// Inertia entries, each (row <= col) once: an entry given in both triangles with the
     /// same expression is merged, with different expressions it is a parse error.
     pub inertia: Vec<Entry>,

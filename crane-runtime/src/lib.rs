@@ -13,6 +13,7 @@ pub mod model;
 pub mod report;
 pub mod simulate;
 pub mod study;
+pub mod testing;
 
 pub use model::{
     CoordinateInfo, CraneModel, DynamicsError, InputInfo, Linearization, ModelInfo, ParamInfo,

@@ -1,0 +1,379 @@
+//! The checks of the battery. Errors are norm-wise relative:
+//! `max|a - b| / max(max|b|, floor)` over one quantity at one point, so that entries that are
+//! exactly zero in the reference do not make the ratio meaningless.
+
+use super::cases::Case;
+use super::rng::{random_state, SplitMix64};
+use crate::model::{split_state, CraneModel, DynamicsError, Parameters};
+use nalgebra::{SMatrix, SVector};
+use std::fmt;
+
+/// The worst error of one check and where it happened.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Worst {
+    /// Largest error seen.
+    pub value: f64,
+    /// Where: the case index or the state.
+    pub at: String,
+}
+
+impl Worst {
+    fn update(&mut self, value: f64, at: impl FnOnce() -> String) {
+        // NaN must count as a failure, never be skipped by a comparison.
+        if value.is_nan() || value > self.value {
+            self.value = if value.is_nan() { f64::INFINITY } else { value };
+            self.at = at();
+        }
+    }
+}
+
+impl fmt::Display for Worst {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{:.3e} (at {})", self.value, self.at)
+    }
+}
+
+/// Norm-wise relative error of `a` against the reference `b`.
+pub(crate) fn rel_err(a: &[f64], b: &[f64]) -> f64 {
+    if a.len() != b.len() {
+        return f64::INFINITY;
+    }
+    let scale = b.iter().fold(0.0f64, |s, v| s.max(v.abs())).max(1e-12);
+    let diff = a
+        .iter()
+        .zip(b)
+        .fold(0.0f64, |s, (x, y)| s.max((x - y).abs()));
+    if diff.is_nan() {
+        f64::INFINITY
+    } else {
+        diff / scale
+    }
+}
+
+fn rows<const R: usize, const C: usize>(m: &SMatrix<f64, R, C>) -> Vec<f64> {
+    (0..R).flat_map(|i| (0..C).map(move |j| m[(i, j)])).collect()
+}
+
+fn flat(rows: &[Vec<f64>]) -> Vec<f64> {
+    rows.iter().flatten().copied().collect()
+}
+
+/// Worst errors of a model against the reference cases, per quantity.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct CaseComparison {
+    pub mass_matrix: Worst,
+    pub coriolis_qd: Worst,
+    pub gravity: Worst,
+    pub f: Worst,
+    pub g: Worst,
+    pub xdot: Worst,
+    pub a: Worst,
+    pub b: Worst,
+}
+
+impl CaseComparison {
+    /// The largest of all errors.
+    pub fn max(&self) -> f64 {
+        [
+            &self.mass_matrix,
+            &self.coriolis_qd,
+            &self.gravity,
+            &self.f,
+            &self.g,
+            &self.xdot,
+            &self.a,
+            &self.b,
+        ]
+        .iter()
+        .fold(0.0, |m, w| f64::max(m, w.value))
+    }
+}
+
+fn params_of<P: Parameters>(case: &Case) -> Result<P, String> {
+    let mut p = P::default();
+    for (name, value) in &case.params {
+        p.set(name, *value).map_err(|e| e.to_string())?;
+    }
+    Ok(p)
+}
+
+/// Compares every quantity of model `Mdl` with the reference cases.
+pub fn compare_with_cases<Mdl, const NQ: usize, const NX: usize, const NU: usize>(
+    cases: &[Case],
+) -> Result<CaseComparison, String>
+where
+    Mdl: CraneModel<NQ, NX, NU>,
+{
+    let mut out = CaseComparison::default();
+    for (k, case) in cases.iter().enumerate() {
+        let at = || format!("case {k}");
+        let p: Mdl::Params = params_of(case)?;
+        if case.x.len() != NX || case.u.len() != NU {
+            return Err(format!("case {k}: wrong dimensions"));
+        }
+        let x = SVector::<f64, NX>::from_column_slice(&case.x);
+        let u = SVector::<f64, NU>::from_column_slice(&case.u);
+        let (q, qd) = split_state::<NQ, NX>(&x);
+        let err = |e: DynamicsError| format!("case {k}: {e}");
+        out.mass_matrix
+            .update(rel_err(&rows(&Mdl::mass_matrix(&p, &q)), &flat(&case.M)), at);
+        out.coriolis_qd
+            .update(rel_err(Mdl::coriolis_qd(&p, &q, &qd).as_slice(), &case.Cqd), at);
+        out.gravity
+            .update(rel_err(Mdl::gravity(&p, &q).as_slice(), &case.G), at);
+        out.f
+            .update(rel_err(Mdl::f(&p, &x).map_err(err)?.as_slice(), &case.f), at);
+        out.g
+            .update(rel_err(&rows(&Mdl::g(&p, &x).map_err(err)?), &flat(&case.g)), at);
+        out.xdot.update(
+            rel_err(Mdl::xdot(&p, &x, &u).map_err(err)?.as_slice(), &case.xdot),
+            at,
+        );
+        let lin = Mdl::linearize(&p, &x, &u).map_err(err)?;
+        out.a.update(rel_err(&rows(&lin.a), &flat(&case.A)), at);
+        out.b.update(rel_err(&rows(&lin.b), &flat(&case.B)), at);
+        out.xdot.update(rel_err(lin.xdot.as_slice(), &case.xdot), at);
+    }
+    Ok(out)
+}
+
+/// Compares two implementations of one crane (e.g. generated and hand-written) at random
+/// states and inputs; parameters are copied by name from `p1`.
+pub fn compare_models<M1, M2, const NQ: usize, const NX: usize, const NU: usize>(
+    p1: &M1::Params,
+    points: usize,
+    seed: u64,
+) -> Result<CaseComparison, String>
+where
+    M1: CraneModel<NQ, NX, NU>,
+    M2: CraneModel<NQ, NX, NU>,
+{
+    let mut p2 = M2::Params::default();
+    for (info, value) in M1::info().params.iter().zip(p1.values()) {
+        p2.set(info.name, value).map_err(|e| e.to_string())?;
+    }
+    let mut rng = SplitMix64(seed);
+    let mut out = CaseComparison::default();
+    for k in 0..points {
+        let x: SVector<f64, NX> = random_state(M1::info(), &mut rng);
+        let u = SVector::<f64, NU>::from_fn(|_, _| rng.range(-5.0, 5.0));
+        let at = || format!("point {k}, x = {:?}", x.as_slice());
+        let (q, qd) = split_state::<NQ, NX>(&x);
+        let err = |e: DynamicsError| format!("point {k}: {e}");
+        out.mass_matrix.update(
+            rel_err(&rows(&M1::mass_matrix(p1, &q)), &rows(&M2::mass_matrix(&p2, &q))),
+            at,
+        );
+        out.coriolis_qd.update(
+            rel_err(
+                M1::coriolis_qd(p1, &q, &qd).as_slice(),
+                M2::coriolis_qd(&p2, &q, &qd).as_slice(),
+            ),
+            at,
+        );
+        out.gravity.update(
+            rel_err(M1::gravity(p1, &q).as_slice(), M2::gravity(&p2, &q).as_slice()),
+            at,
+        );
+        let (f1, f2) = (M1::f(p1, &x).map_err(err)?, M2::f(&p2, &x).map_err(err)?);
+        out.f.update(rel_err(f1.as_slice(), f2.as_slice()), at);
+        let (g1, g2) = (M1::g(p1, &x).map_err(err)?, M2::g(&p2, &x).map_err(err)?);
+        out.g.update(rel_err(&rows(&g1), &rows(&g2)), at);
+        let l1 = M1::linearize(p1, &x, &u).map_err(err)?;
+        let l2 = M2::linearize(&p2, &x, &u).map_err(err)?;
+        out.xdot
+            .update(rel_err(l1.xdot.as_slice(), l2.xdot.as_slice()), at);
+        out.a.update(rel_err(&rows(&l1.a), &rows(&l2.a)), at);
+        out.b.update(rel_err(&rows(&l1.b), &rows(&l2.b)), at);
+    }
+    Ok(out)
+}
+
+/// `A` and `B` of `linearize` against central differences of `xdot` at random states.
+///
+/// Steps `h = 1e-5 max(1, |x_j|)`: truncation `O(h^2)` and round-off `O(eps/h)` both stay
+/// near `1e-9` relative for these smooth models.
+pub fn jacobian_vs_finite_differences<Mdl, const NQ: usize, const NX: usize, const NU: usize>(
+    p: &Mdl::Params,
+    points: usize,
+    seed: u64,
+) -> Result<(Worst, Worst), String>
+where
+    Mdl: CraneModel<NQ, NX, NU>,
+{
+    let mut rng = SplitMix64(seed);
+    let (mut wa, mut wb) = (Worst::default(), Worst::default());
+    for k in 0..points {
+        let x: SVector<f64, NX> = random_state(Mdl::info(), &mut rng);
+        let u = SVector::<f64, NU>::from_fn(|_, _| rng.range(-5.0, 5.0));
+        let err = |e: DynamicsError| format!("point {k}: {e}");
+        let lin = Mdl::linearize(p, &x, &u).map_err(err)?;
+        let mut fd_a = SMatrix::<f64, NX, NX>::zeros();
+        for j in 0..NX {
+            let h = 1e-5 * x[j].abs().max(1.0);
+            let (mut xp, mut xm) = (x, x);
+            xp[j] += h;
+            xm[j] -= h;
+            let col = (Mdl::xdot(p, &xp, &u).map_err(err)? - Mdl::xdot(p, &xm, &u).map_err(err)?)
+                / (2.0 * h);
+            fd_a.set_column(j, &col);
+        }
+        let mut fd_b = SMatrix::<f64, NX, NU>::zeros();
+        for j in 0..NU {
+            let h = 1e-5 * u[j].abs().max(1.0);
+            let (mut up, mut um) = (u, u);
+            up[j] += h;
+            um[j] -= h;
+            let col = (Mdl::xdot(p, &x, &up).map_err(err)? - Mdl::xdot(p, &x, &um).map_err(err)?)
+                / (2.0 * h);
+            fd_b.set_column(j, &col);
+        }
+        let at = || format!("point {k}, x = {:?}", x.as_slice());
+        wa.update(rel_err(&rows(&lin.a), &rows(&fd_a)), at);
+        wb.update(rel_err(&rows(&lin.b), &rows(&fd_b)), at);
+    }
+    Ok((wa, wb))
+}
+
+/// `M(q)` symmetric and positive definite at random states: returns the worst asymmetry
+/// (relative) and the smallest `lambda_min / lambda_max` seen.
+pub fn mass_matrix_spd<Mdl, const NQ: usize, const NX: usize, const NU: usize>(
+    p: &Mdl::Params,
+    points: usize,
+    seed: u64,
+) -> (Worst, f64)
+where
+    Mdl: CraneModel<NQ, NX, NU>,
+{
+    let mut rng = SplitMix64(seed);
+    let mut asym = Worst::default();
+    let mut min_ratio = f64::INFINITY;
+    for k in 0..points {
+        let x: SVector<f64, NX> = random_state(Mdl::info(), &mut rng);
+        let (q, _) = split_state::<NQ, NX>(&x);
+        let m = Mdl::mass_matrix(p, &q);
+        asym.update(rel_err(&rows(&m.transpose()), &rows(&m)), || format!("point {k}"));
+        // Dynamic storage: generic static-size eigen needs dimension bounds; tests may allocate.
+        let eig = nalgebra::DMatrix::from_column_slice(NQ, NQ, m.as_slice()).symmetric_eigenvalues();
+        let ratio = eig.min() / eig.max();
+        min_ratio = if ratio.is_nan() { f64::NEG_INFINITY } else { min_ratio.min(ratio) };
+    }
+    (asym, min_ratio)
+}
+
+/// The passivity identity `q' (M' - 2C) q' = 0` (what skew-symmetry of `M' - 2C` means for
+/// the Coriolis forces `C q'` a model exposes), with `M' = dM/dt` by central differences
+/// along `q'`. Returns the worst `|q' M' q' - 2 q' C q'| / (|q' M' q'| + 2 |q' C q'| + tiny)`.
+pub fn skew_symmetry<Mdl, const NQ: usize, const NX: usize, const NU: usize>(
+    p: &Mdl::Params,
+    points: usize,
+    seed: u64,
+) -> Worst
+where
+    Mdl: CraneModel<NQ, NX, NU>,
+{
+    let mut rng = SplitMix64(seed);
+    let mut worst = Worst::default();
+    for k in 0..points {
+        let x: SVector<f64, NX> = random_state(Mdl::info(), &mut rng);
+        let (q, qd) = split_state::<NQ, NX>(&x);
+        let h = 1e-5;
+        let mdot = (Mdl::mass_matrix(p, &(q + qd * h)) - Mdl::mass_matrix(p, &(q - qd * h)))
+            / (2.0 * h);
+        let a = qd.dot(&(mdot * qd));
+        let b = 2.0 * qd.dot(&Mdl::coriolis_qd(p, &q, &qd));
+        let scale = a.abs() + b.abs() + 1e-9 * Mdl::mass_matrix(p, &q).norm() * qd.norm_squared();
+        worst.update((a - b).abs() / scale, || format!("point {k}, x = {:?}", x.as_slice()));
+    }
+    worst
+}
+
+/// Relative drift of `T + V` of the unforced, frictionless motion `M q'' + C q' + G = 0`
+/// over `duration` seconds of RK4 with step `dt`, from `x0`.
+///
+/// Integrates with the model's `M`, `C q'` and `G` only (not `xdot`), so a `C` inconsistent
+/// with `M`, or a `G` that is not the gradient of `V`, shows up as drift.
+/// Errors if the model has no potential or `M` is singular on the way.
+pub fn energy_drift<Mdl, const NQ: usize, const NX: usize, const NU: usize>(
+    p: &Mdl::Params,
+    x0: &SVector<f64, NX>,
+    duration: f64,
+    dt: f64,
+) -> Result<f64, String>
+where
+    Mdl: CraneModel<NQ, NX, NU>,
+{
+    let rhs = |x: &SVector<f64, NX>| -> Result<SVector<f64, NX>, String> {
+        let (q, qd) = split_state::<NQ, NX>(x);
+        let m = Mdl::mass_matrix(p, &q);
+        let force = -Mdl::coriolis_qd(p, &q, &qd) - Mdl::gravity(p, &q);
+        let qdd = m
+            .cholesky()
+            .ok_or_else(|| "mass matrix not positive definite".to_string())?
+            .solve(&force);
+        Ok(SVector::from_fn(|i, _| if i % 2 == 0 { qd[i / 2] } else { qdd[i / 2] }))
+    };
+    let energy = |x: &SVector<f64, NX>| -> Result<f64, String> {
+        let (q, qd) = split_state::<NQ, NX>(x);
+        let v = Mdl::potential(p, &q).ok_or("the model declares no potential energy")?;
+        Ok(0.5 * qd.dot(&(Mdl::mass_matrix(p, &q) * qd)) + v)
+    };
+    let e0 = energy(x0)?;
+    let mut x = *x0;
+    let steps = (duration / dt).round() as usize;
+    let mut worst = 0.0f64;
+    for _ in 0..steps {
+        let k1 = rhs(&x)?;
+        let k2 = rhs(&(x + k1 * (dt / 2.0)))?;
+        let k3 = rhs(&(x + k2 * (dt / 2.0)))?;
+        let k4 = rhs(&(x + k3 * dt))?;
+        x += (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (dt / 6.0);
+        worst = worst.max((energy(&x)? - e0).abs());
+    }
+    // Relative to the energy scale of the motion (|V| alone can be ~0 at some states).
+    let (q0, qd0) = split_state::<NQ, NX>(x0);
+    let kinetic = 0.5 * qd0.dot(&(Mdl::mass_matrix(p, &q0) * qd0));
+    let scale = e0.abs().max(kinetic).max(1e-12);
+    Ok(worst / scale)
+}
+
+/// The results of [`battery`] for one model.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct BatteryReport {
+    /// `A` against central differences.
+    pub jacobian_a_fd: Worst,
+    /// `B` against central differences.
+    pub jacobian_b_fd: Worst,
+    /// Worst asymmetry of `M`.
+    pub mass_asymmetry: Worst,
+    /// Smallest `lambda_min / lambda_max` of `M`.
+    pub mass_min_eigen_ratio: f64,
+    /// The passivity identity of `M' - 2C`.
+    pub skew_symmetry: Worst,
+    /// Relative energy drift of the frictionless unforced motion (10 s, dt = 1e-3).
+    pub energy_drift: f64,
+}
+
+/// Runs every model-independent check on `Mdl` at `points` random states.
+///
+/// `energy_start` is the initial state of the energy test (for a crane: a swinging payload).
+pub fn battery<Mdl, const NQ: usize, const NX: usize, const NU: usize>(
+    p: &Mdl::Params,
+    points: usize,
+    energy_start: &SVector<f64, NX>,
+) -> Result<BatteryReport, String>
+where
+    Mdl: CraneModel<NQ, NX, NU>,
+{
+    let (jacobian_a_fd, jacobian_b_fd) =
+        jacobian_vs_finite_differences::<Mdl, NQ, NX, NU>(p, points, 1)?;
+    let (mass_asymmetry, mass_min_eigen_ratio) = mass_matrix_spd::<Mdl, NQ, NX, NU>(p, points, 2);
+    Ok(BatteryReport {
+        jacobian_a_fd,
+        jacobian_b_fd,
+        mass_asymmetry,
+        mass_min_eigen_ratio,
+        skew_symmetry: skew_symmetry::<Mdl, NQ, NX, NU>(p, points, 3),
+        energy_drift: energy_drift::<Mdl, NQ, NX, NU>(p, energy_start, 10.0, 1e-3)?,
+    })
+}

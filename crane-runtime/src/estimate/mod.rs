@@ -1,1 +1,10 @@
-//! (stub)
+//! State estimation: the H-infinity Kalman filter of paper Section 5.2 and the matrix
+//! exponential it discretizes with.
+
+pub mod expm;
+pub mod hinf_filter;
+pub mod params;
+
+pub use expm::{expm, ExpmError};
+pub use hinf_filter::{FilterError, FilterStats, HinfKalmanFilter, UpdateInfo};
+pub use params::HinfFilterParams;

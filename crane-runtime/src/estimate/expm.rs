@@ -1,0 +1,217 @@
+//! The matrix exponential by scaling and squaring with a diagonal Pade approximant.
+//!
+//! Higham, "The scaling and squaring method for the matrix exponential revisited", SIAM J.
+//! Matrix Anal. Appl. 26 (2005): pick the smallest degree m in {3, 5, 7, 9, 13} whose
+//! bound theta_m covers ||A||_1, else scale A by 2^-s so that ||A 2^-s||_1 <= theta_13, form
+//! r_m = (V - U)^-1 (V + U) (U odd, V even part of the numerator) and square s times. The
+//! backward error is below the unit roundoff. Used for the filter's transition matrix
+//! Phi = exp(A Ts), where ||A Ts|| is usually well below 1, so a degree 5-9 approximant with
+//! no squaring is the common case.
+
+use nalgebra::SMatrix;
+
+/// Why `expm` failed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ExpmError {
+    /// An entry of the argument is NaN or infinite.
+    NonFinite,
+    /// The Pade denominator was singular (cannot happen for finite input within theta_m).
+    SingularDenominator,
+}
+
+impl std::fmt::Display for ExpmError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ExpmError::NonFinite => write!(f, "matrix exponential of a non-finite matrix"),
+            ExpmError::SingularDenominator => write!(f, "singular Pade denominator in expm"),
+        }
+    }
+}
+
+impl std::error::Error for ExpmError {}
+
+/// Higham's theta_m for m = 3, 5, 7, 9, 13 (double precision).
+const THETA: [(usize, f64); 5] = [
+    (3, 1.495585217958292e-2),
+    (5, 2.539398330063230e-1),
+    (7, 9.504178996162932e-1),
+    (9, 2.097847961257068e0),
+    (13, 5.371920351148152e0),
+];
+
+/// Coefficients c_j of the [m/m] Pade numerator of exp, c_0 = 1 (denominator: (-1)^j c_j).
+fn pade_coefficients(m: usize, c: &mut [f64; 14]) {
+    c[0] = 1.0;
+    for j in 0..m {
+        c[j + 1] = c[j] * (m - j) as f64 / (((2 * m - j) * (j + 1)) as f64);
+    }
+}
+
+fn norm1<const N: usize>(a: &SMatrix<f64, N, N>) -> f64 {
+    (0..N)
+        .map(|j| a.column(j).iter().map(|v| v.abs()).sum::<f64>())
+        .fold(0.0, f64::max)
+}
+
+/// `exp(a)`, allocation-free.
+pub fn expm<const N: usize>(a: &SMatrix<f64, N, N>) -> Result<SMatrix<f64, N, N>, ExpmError> {
+    if !a.iter().all(|v| v.is_finite()) {
+        return Err(ExpmError::NonFinite);
+    }
+    let norm = norm1(a);
+    let (m, s) = match THETA.iter().find(|(_, th)| norm <= *th) {
+        Some((m, _)) => (*m, 0i32),
+        None => {
+            let s = (norm / THETA[4].1).log2().ceil().max(0.0) as i32;
+            (13, s)
+        }
+    };
+    let scaled = a * 2f64.powi(-s);
+    let mut c = [0.0; 14];
+    pade_coefficients(m, &mut c);
+
+    // Even powers A^0, A^2, ..., A^(m-1) (m odd); U = A * sum c_{2k+1} A^{2k}, V = sum c_{2k} A^{2k}.
+    let id = SMatrix::<f64, N, N>::identity();
+    let a2 = scaled * scaled;
+    let mut power = id;
+    let mut u_inner = SMatrix::<f64, N, N>::zeros();
+    let mut v = SMatrix::<f64, N, N>::zeros();
+    let mut k = 0;
+    while 2 * k < m {
+        v += power * c[2 * k];
+        u_inner += power * c[2 * k + 1];
+        k += 1;
+        if 2 * k < m {
+            power *= a2;
+        }
+    }
+    let u = scaled * u_inner;
+    let den = v - u;
+    let num = v + u;
+    let mut r = solve_partial_pivoting(den, num).ok_or(ExpmError::SingularDenominator)?;
+    for _ in 0..s {
+        r = r * r;
+    }
+    if r.iter().all(|x| x.is_finite()) {
+        Ok(r)
+    } else {
+        Err(ExpmError::NonFinite)
+    }
+}
+
+/// Solves `a x = b` by Gaussian elimination with partial pivoting, in place.
+///
+/// Written out because nalgebra's `LU` needs type-level dimension bounds that a
+/// `const N: usize` generic cannot name.
+fn solve_partial_pivoting<const N: usize>(
+    mut a: SMatrix<f64, N, N>,
+    mut b: SMatrix<f64, N, N>,
+) -> Option<SMatrix<f64, N, N>> {
+    for k in 0..N {
+        let (piv, max) = (k..N)
+            .map(|i| (i, a[(i, k)].abs()))
+            .fold((k, -1.0), |acc, v| if v.1 > acc.1 { v } else { acc });
+        if !(max > 0.0) {
+            return None;
+        }
+        if piv != k {
+            a.swap_rows(piv, k);
+            b.swap_rows(piv, k);
+        }
+        let d = a[(k, k)];
+        for i in k + 1..N {
+            let l = a[(i, k)] / d;
+            if l != 0.0 {
+                for j in k..N {
+                    a[(i, j)] -= l * a[(k, j)];
+                }
+                for j in 0..N {
+                    b[(i, j)] -= l * b[(k, j)];
+                }
+            }
+        }
+    }
+    for k in (0..N).rev() {
+        let d = a[(k, k)];
+        for j in 0..N {
+            let mut s = b[(k, j)];
+            for i in k + 1..N {
+                s -= a[(k, i)] * b[(i, j)];
+            }
+            b[(k, j)] = s / d;
+        }
+    }
+    Some(b)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Matrix2;
+
+    fn taylor<const N: usize>(a: &SMatrix<f64, N, N>, terms: usize) -> SMatrix<f64, N, N> {
+        let mut sum = SMatrix::<f64, N, N>::identity();
+        let mut term = SMatrix::<f64, N, N>::identity();
+        for k in 1..terms {
+            term = term * a / k as f64;
+            sum += term;
+        }
+        sum
+    }
+
+    #[test]
+    fn pade_coefficients_match_higham_table() {
+        let mut c = [0.0; 14];
+        pade_coefficients(13, &mut c);
+        let b13 = 64764752532480000.0;
+        assert!((c[1] * b13 - 32382376266240000.0).abs() < 1.0);
+        assert!((c[12] * b13 - 182.0).abs() < 1e-9);
+        assert!((c[13] * b13 - 1.0).abs() < 1e-12);
+        pade_coefficients(5, &mut c);
+        assert!((c[2] * 30240.0 - 3360.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn rotation_generator_gives_rotation() {
+        for &w in &[0.01, 0.3, 2.0, 7.0, 40.0] {
+            let a = Matrix2::new(0.0, w, -w, 0.0);
+            let e = expm(&a).unwrap();
+            let r = Matrix2::new(w.cos(), w.sin(), -w.sin(), w.cos());
+            assert!((e - r).norm() < 1e-13 * (1.0 + w), "w={w}: {}", (e - r).norm());
+        }
+    }
+
+    #[test]
+    fn matches_long_taylor_series_for_every_degree() {
+        // Norms spanning every Pade degree and the squaring branch.
+        let base = SMatrix::<f64, 4, 4>::from_fn(|i, j| ((i * 7 + j * 3) % 5) as f64 - 2.0 + 0.1 * i as f64);
+        let bn = norm1(&base);
+        for &target in &[0.01, 0.2, 0.9, 2.0, 5.0, 12.0] {
+            let a = base * (target / bn);
+            let e = expm(&a).unwrap();
+            // Taylor on a/2^4 then squaring is accurate for these norms.
+            let mut t = taylor(&(a / 16.0), 40);
+            for _ in 0..4 {
+                t = t * t;
+            }
+            let rel = (e - t).norm() / t.norm();
+            assert!(rel < 1e-13, "norm {target}: rel {rel}");
+        }
+    }
+
+    #[test]
+    fn exp_of_a_times_exp_of_minus_a_is_identity() {
+        let a = SMatrix::<f64, 8, 8>::from_fn(|i, j| ((i + 2 * j) as f64 * 0.37).sin());
+        let e = expm(&a).unwrap();
+        let f = expm(&(-a)).unwrap();
+        let id = SMatrix::<f64, 8, 8>::identity();
+        assert!((e * f - id).norm() < 1e-11);
+    }
+
+    #[test]
+    fn nan_is_a_typed_error() {
+        let mut a = Matrix2::<f64>::zeros();
+        a[(0, 1)] = f64::NAN;
+        assert_eq!(expm(&a), Err(ExpmError::NonFinite));
+    }
+}

@@ -1,0 +1,339 @@
+//! The H-infinity Kalman filter of paper Section 5.2 (Simon, Optimal State Estimation, ch. 11),
+//! as a measurement update and a time update on the nonlinear model.
+//!
+//! ```text
+//! measurement update (eq. 120):
+//!   D     = [I - theta W P^- + C' R^-1 C P^-]^-1
+//!   K     = P^- D C' R^-1
+//!   x_hat = x_hat^- + K (y - C x_hat^-)
+//! time update (eq. 121, corrected):
+//!   x_hat^-(k+1) = x_hat(k) propagated through x' = f(x) + g(x) u(k) over Ts (RK4)
+//!   P^-(k+1)     = Phi P^- D Phi' + Q_f,   Phi = exp(A Ts),  A = d(f + g u)/dx at (x_hat(k), u(k))
+//! ```
+//!
+//! The printed time update `A(k) x(k) + B(k) u(k)` is a slip: the filter propagates its
+//! estimate, not the (unknown) true state, and dropping the affine part `f(x*) - A x*` of the
+//! linearization would bias it; propagating through the nonlinear model avoids both.
+//!
+//! Phi is the exact zero-order-hold transition of the linearization, computed by
+//! [`super::expm`] (scaling and squaring, Pade).
+//!
+//! Existence: the filter is defined only while `M = P^-^-1 - theta W + C' R^-1 C` is positive
+//! definite. Every update checks it with a Cholesky factorization and halves `theta` (by
+//! `theta_backoff`) until it holds, falling back to `theta = 0` (the ordinary Kalman filter,
+//! for which `M` is always positive definite). Since `D = (M P^-)^-1`, the posterior
+//! covariance is `P^- D = M^-1`, which this code forms from the same Cholesky factor: this
+//! keeps P symmetric positive definite by construction.
+
+use super::expm::{expm, ExpmError};
+use super::params::HinfFilterParams;
+use crate::model::{CraneModel, DynamicsError};
+use crate::simulate::integrate::rk4_period;
+use nalgebra::{SMatrix, SVector};
+use std::fmt;
+use std::marker::PhantomData;
+
+/// Why a filter operation failed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum FilterError {
+    /// Measurement `index` is NaN or infinite.
+    NonFiniteMeasurement { index: usize },
+    /// The input, period or initial state given to the filter is not finite.
+    NonFiniteInput,
+    /// The model declares `declared` outputs but the filter was built for `expected`.
+    OutputCount { expected: usize, declared: usize },
+    /// The model's output list names state `index`, which does not exist.
+    OutputIndex { index: usize },
+    /// A parameter is unusable (`what` says which).
+    InvalidParams { what: &'static str },
+    /// The covariance lost positive definiteness (numerical breakdown).
+    CovarianceNotPositive,
+    /// The model could not be evaluated at the estimate.
+    Dynamics(DynamicsError),
+    /// The transition matrix could not be computed.
+    Discretization(ExpmError),
+}
+
+impl fmt::Display for FilterError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            FilterError::NonFiniteMeasurement { index } => {
+                write!(f, "measurement {index} is not finite")
+            }
+            FilterError::NonFiniteInput => write!(f, "filter input is not finite"),
+            FilterError::OutputCount { expected, declared } => write!(
+                f,
+                "filter built for {expected} outputs but the model declares {declared}"
+            ),
+            FilterError::OutputIndex { index } => {
+                write!(f, "model output names state {index}, which does not exist")
+            }
+            FilterError::InvalidParams { what } => write!(f, "invalid filter parameter: {what}"),
+            FilterError::CovarianceNotPositive => {
+                write!(f, "filter covariance is not positive definite")
+            }
+            FilterError::Dynamics(e) => write!(f, "filter model evaluation failed: {e}"),
+            FilterError::Discretization(e) => write!(f, "filter discretization failed: {e}"),
+        }
+    }
+}
+
+impl std::error::Error for FilterError {}
+
+impl From<DynamicsError> for FilterError {
+    fn from(e: DynamicsError) -> Self {
+        FilterError::Dynamics(e)
+    }
+}
+
+impl From<ExpmError> for FilterError {
+    fn from(e: ExpmError) -> Self {
+        FilterError::Discretization(e)
+    }
+}
+
+/// What one measurement update did.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct UpdateInfo<const NY: usize> {
+    /// The `theta` actually used (after any back-off).
+    pub theta: f64,
+    /// How many times `theta` was reduced in this update.
+    pub backoffs: usize,
+    /// The innovation `y - C x_hat^-`.
+    pub innovation: SVector<f64, NY>,
+}
+
+/// Counters over the life of a filter.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FilterStats {
+    /// Measurement updates performed.
+    pub updates: usize,
+    /// Time updates performed.
+    pub predictions: usize,
+    /// Updates in which `theta` had to be reduced.
+    pub backed_off_updates: usize,
+    /// The smallest `theta` used.
+    pub min_theta: f64,
+}
+
+/// H-infinity Kalman filter on model `M` measuring the states `M::info().outputs`.
+#[derive(Clone, Debug)]
+pub struct HinfKalmanFilter<M, const NQ: usize, const NX: usize, const NU: usize, const NY: usize>
+where
+    M: CraneModel<NQ, NX, NU>,
+{
+    params: HinfFilterParams<NX, NY>,
+    c: SMatrix<f64, NY, NX>,
+    ct_rinv: SMatrix<f64, NX, NY>,
+    ct_rinv_c: SMatrix<f64, NX, NX>,
+    x: SVector<f64, NX>,
+    p: SMatrix<f64, NX, NX>,
+    stats: FilterStats,
+    _model: PhantomData<M>,
+}
+
+impl<M, const NQ: usize, const NX: usize, const NU: usize, const NY: usize>
+    HinfKalmanFilter<M, NQ, NX, NU, NY>
+where
+    M: CraneModel<NQ, NX, NU>,
+{
+    /// A filter with prior `x0`, `P^-(0) = params.p0`; checks the parameters and the model's
+    /// output list.
+    pub fn new(params: HinfFilterParams<NX, NY>, x0: SVector<f64, NX>) -> Result<Self, FilterError> {
+        let outputs = M::info().outputs;
+        if outputs.len() != NY {
+            return Err(FilterError::OutputCount {
+                expected: NY,
+                declared: outputs.len(),
+            });
+        }
+        let mut c = SMatrix::<f64, NY, NX>::zeros();
+        for (row, &state) in outputs.iter().enumerate() {
+            if state >= NX {
+                return Err(FilterError::OutputIndex { index: state });
+            }
+            c[(row, state)] = 1.0;
+        }
+        Self::with_output_matrix(params, c, x0)
+    }
+
+    /// A filter with an explicit output matrix `C` (for models whose outputs are not a plain
+    /// selection of states).
+    pub fn with_output_matrix(
+        params: HinfFilterParams<NX, NY>,
+        c: SMatrix<f64, NY, NX>,
+        x0: SVector<f64, NX>,
+    ) -> Result<Self, FilterError> {
+        let finite = |m: &[f64]| m.iter().all(|v| v.is_finite());
+        if !finite(params.q_f.as_slice()) || !finite(params.w.as_slice()) || !finite(c.as_slice())
+        {
+            return Err(FilterError::InvalidParams {
+                what: "Q_f, W and C must be finite",
+            });
+        }
+        if !(params.theta.is_finite() && params.theta >= 0.0) {
+            return Err(FilterError::InvalidParams {
+                what: "theta must be finite and >= 0",
+            });
+        }
+        if !(params.theta_backoff > 0.0 && params.theta_backoff < 1.0) {
+            return Err(FilterError::InvalidParams {
+                what: "theta_backoff must lie in (0, 1)",
+            });
+        }
+        let r_chol = params.r.cholesky().ok_or(FilterError::InvalidParams {
+            what: "R must be symmetric positive definite",
+        })?;
+        if params.p0.cholesky().is_none() {
+            return Err(FilterError::InvalidParams {
+                what: "P0 must be symmetric positive definite",
+            });
+        }
+        if !finite(x0.as_slice()) {
+            return Err(FilterError::NonFiniteInput);
+        }
+        let r_inv = r_chol.inverse();
+        let ct_rinv = c.transpose() * r_inv;
+        let ct_rinv_c = ct_rinv * c;
+        Ok(HinfKalmanFilter {
+            params,
+            c,
+            ct_rinv,
+            ct_rinv_c,
+            x: x0,
+            p: params.p0,
+            stats: FilterStats {
+                min_theta: params.theta,
+                ..FilterStats::default()
+            },
+            _model: PhantomData,
+        })
+    }
+
+    /// The current estimate (posterior after [`Self::update`], prior after [`Self::predict`]).
+    pub fn estimate(&self) -> &SVector<f64, NX> {
+        &self.x
+    }
+
+    /// The current covariance (posterior `P^- D` after an update, `P^-` after a prediction).
+    pub fn covariance(&self) -> &SMatrix<f64, NX, NX> {
+        &self.p
+    }
+
+    /// The output matrix `C`.
+    pub fn output_matrix(&self) -> &SMatrix<f64, NY, NX> {
+        &self.c
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &HinfFilterParams<NX, NY> {
+        &self.params
+    }
+
+    /// Counters.
+    pub fn stats(&self) -> FilterStats {
+        self.stats
+    }
+
+    /// Restarts from prior `x0` with `P^- = P0`; keeps the parameters, clears the counters.
+    pub fn reset(&mut self, x0: SVector<f64, NX>) {
+        self.x = x0;
+        self.p = self.params.p0;
+        self.stats = FilterStats {
+            min_theta: self.params.theta,
+            ..FilterStats::default()
+        };
+    }
+
+    /// Measurement update with `y` (eq. 120), backing `theta` off until the filter exists.
+    pub fn update(&mut self, y: &SVector<f64, NY>) -> Result<UpdateInfo<NY>, FilterError> {
+        if let Some(index) = y.iter().position(|v| !v.is_finite()) {
+            return Err(FilterError::NonFiniteMeasurement { index });
+        }
+        let p_inv = self
+            .p
+            .cholesky()
+            .ok_or(FilterError::CovarianceNotPositive)?
+            .inverse();
+        let base = p_inv + self.ct_rinv_c;
+        let mut theta = self.params.theta;
+        let mut backoffs = 0;
+        let chol = loop {
+            let m = if theta > 0.0 { base - self.params.w * theta } else { base };
+            if let Some(ch) = m.cholesky() {
+                break ch;
+            }
+            if theta == 0.0 {
+                return Err(FilterError::CovarianceNotPositive);
+            }
+            backoffs += 1;
+            theta = if backoffs > self.params.max_backoffs {
+                0.0
+            } else {
+                theta * self.params.theta_backoff
+            };
+        };
+        // P^- D = M^-1 (see the module docs).
+        let mut p_post = chol.inverse();
+        symmetrize(&mut p_post);
+        let gain = p_post * self.ct_rinv;
+        let innovation = y - self.c * self.x;
+        let x_new = self.x + gain * innovation;
+        if !x_new.iter().chain(p_post.iter()).all(|v| v.is_finite()) {
+            return Err(FilterError::CovarianceNotPositive);
+        }
+        self.x = x_new;
+        self.p = p_post;
+        self.stats.updates += 1;
+        if backoffs > 0 {
+            self.stats.backed_off_updates += 1;
+        }
+        self.stats.min_theta = self.stats.min_theta.min(theta);
+        Ok(UpdateInfo {
+            theta,
+            backoffs,
+            innovation,
+        })
+    }
+
+    /// Time update over one period `ts` with the input `u` held (eq. 121, corrected).
+    pub fn predict(
+        &mut self,
+        model: &M::Params,
+        u: &SVector<f64, NU>,
+        ts: f64,
+    ) -> Result<(), FilterError> {
+        if !(ts.is_finite() && ts > 0.0) || !u.iter().all(|v| v.is_finite()) {
+            return Err(FilterError::NonFiniteInput);
+        }
+        let lin = M::linearize(model, &self.x, u)?;
+        let phi = expm(&(lin.a * ts))?;
+        let x_next = rk4_period::<M, NQ, NX, NU>(
+            model,
+            &self.x,
+            u,
+            &SVector::zeros(),
+            ts,
+            self.params.substeps,
+        )?;
+        let mut p_next = phi * self.p * phi.transpose() + self.params.q_f;
+        symmetrize(&mut p_next);
+        if !p_next.iter().all(|v| v.is_finite()) {
+            return Err(FilterError::CovarianceNotPositive);
+        }
+        self.x = x_next;
+        self.p = p_next;
+        self.stats.predictions += 1;
+        Ok(())
+    }
+}
+
+fn symmetrize<const N: usize>(p: &mut SMatrix<f64, N, N>) {
+    for i in 0..N {
+        for j in 0..i {
+            let v = 0.5 * (p[(i, j)] + p[(j, i)]);
+            p[(i, j)] = v;
+            p[(j, i)] = v;
+        }
+    }
+}

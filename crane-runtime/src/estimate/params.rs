@@ -1,0 +1,41 @@
+//! Settings of the H-infinity Kalman filter (its own, separate from the controller's Q, r).
+
+use nalgebra::SMatrix;
+
+/// Parameters of [`super::HinfKalmanFilter`] (paper Section 5.2, Simon ch. 11).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HinfFilterParams<const NX: usize, const NY: usize> {
+    /// Process noise covariance `Q_f` added in the time update.
+    pub q_f: SMatrix<f64, NX, NX>,
+    /// Measurement noise covariance `R` (positive definite).
+    pub r: SMatrix<f64, NY, NY>,
+    /// Weight `W` of the estimation error in the H-infinity cost (symmetric, usually `I`).
+    pub w: SMatrix<f64, NX, NX>,
+    /// Performance bound `theta >= 0`; `0` gives the ordinary Kalman filter.
+    pub theta: f64,
+    /// Initial covariance `P^-(0)` (positive definite).
+    pub p0: SMatrix<f64, NX, NX>,
+    /// Factor in (0, 1) by which `theta` is reduced when the existence condition fails.
+    pub theta_backoff: f64,
+    /// Reductions tried before falling back to `theta = 0` for the step.
+    pub max_backoffs: usize,
+    /// RK4 sub-steps used to propagate the estimate over one period.
+    pub substeps: usize,
+}
+
+impl<const NX: usize, const NY: usize> Default for HinfFilterParams<NX, NY> {
+    /// Unit-scale defaults: `Q_f = 1e-6 I`, `R = 1e-6 I` (1 mrad / 1 mm sensors), `W = I`,
+    /// `theta = 1e-2`, `P0 = 1e-2 I`, back-off by halves up to 30 times, 4 RK4 sub-steps.
+    fn default() -> Self {
+        HinfFilterParams {
+            q_f: SMatrix::identity() * 1e-6,
+            r: SMatrix::identity() * 1e-6,
+            w: SMatrix::identity(),
+            theta: 1e-2,
+            p0: SMatrix::identity() * 1e-2,
+            theta_backoff: 0.5,
+            max_backoffs: 30,
+            substeps: 4,
+        }
+    }
+}

@@ -1,0 +1,289 @@
+//! The nonlinear H-infinity state-feedback controller (paper Sections 4.2-4.3).
+//!
+//! At each sampling instant t_k:
+//!
+//! ```text
+//! (A, B) = Jacobians at (x*, u*) = (x_hat(t_k), u(t_{k-1}))             (eqs. 94-95)
+//! A'P + PA + Q - P ((2/r) B B' - (1/rho^2) L L') P = 0                    (eq. 99/107)
+//! K = (1/r) B'P,   u = u_eq(x_d) - K (x_hat - x_d),  clipped to the limits (eq. 98/108)
+//! ```
+//!
+//! The Riccati solve is warm-started from the previous P. When a solve fails (no stabilizing
+//! solution at this operating point, or no convergence) the controller keeps the last valid
+//! gain and counts the failure; only a failure before any valid gain is an error.
+
+use super::equilibrium::reference_input;
+use super::params::ControllerParams;
+use crate::linalg::{hinf_quadratic_term, solve_care, RiccatiError, RiccatiInfo, RiccatiWorkspace};
+use crate::model::{CraneModel, DynamicsError};
+use crate::simulate::RiccatiStats;
+use nalgebra::{SMatrix, SVector};
+use std::fmt;
+use std::marker::PhantomData;
+use std::time::Instant;
+
+/// Why a control step failed.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ControlError {
+    /// The state estimate is NaN or infinite.
+    NonFiniteState,
+    /// The setpoint or its derivative is NaN or infinite.
+    NonFiniteSetpoint,
+    /// A parameter is unusable (`what` says which).
+    InvalidParams { what: &'static str },
+    /// The model could not be evaluated at the linearization point.
+    Dynamics(DynamicsError),
+    /// The Riccati solve failed and there is no earlier gain to keep.
+    NoValidGain(RiccatiError),
+    /// The computed input is not finite.
+    NonFiniteInput,
+}
+
+impl fmt::Display for ControlError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ControlError::NonFiniteState => write!(f, "state estimate is not finite"),
+            ControlError::NonFiniteSetpoint => write!(f, "setpoint is not finite"),
+            ControlError::InvalidParams { what } => write!(f, "invalid controller parameter: {what}"),
+            ControlError::Dynamics(e) => write!(f, "linearization failed: {e}"),
+            ControlError::NoValidGain(e) => {
+                write!(f, "Riccati solve failed with no earlier gain to keep: {e:?}")
+            }
+            ControlError::NonFiniteInput => write!(f, "computed control input is not finite"),
+        }
+    }
+}
+
+impl std::error::Error for ControlError {}
+
+impl From<DynamicsError> for ControlError {
+    fn from(e: DynamicsError) -> Self {
+        ControlError::Dynamics(e)
+    }
+}
+
+/// What one control step did.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StepInfo<const NU: usize> {
+    /// The applied (clipped) input.
+    pub u: SVector<f64, NU>,
+    /// The input before clipping.
+    pub u_unclipped: SVector<f64, NU>,
+    /// The feedforward part `u_eq(x_d)` (or `u_ref(x_d, x_d')`).
+    pub u_ref: SVector<f64, NU>,
+    /// True if any input was clipped.
+    pub saturated: bool,
+    /// The solver's report, or `None` if this step's solve failed (the last gain was kept).
+    pub riccati: Option<RiccatiInfo>,
+    /// Wall-clock time of this step's Riccati solve, seconds.
+    pub solve_time: f64,
+}
+
+/// Nonlinear H-infinity controller for model `M`, with its Riccati workspace and last gain.
+#[derive(Clone, Debug)]
+pub struct NonlinearHinfController<M, const NQ: usize, const NX: usize, const NU: usize>
+where
+    M: CraneModel<NQ, NX, NU>,
+{
+    params: ControllerParams<NX, NU>,
+    limits: [Option<(f64, f64)>; NU],
+    workspace: RiccatiWorkspace<NX>,
+    p: SMatrix<f64, NX, NX>,
+    p_trial: SMatrix<f64, NX, NX>,
+    k: SMatrix<f64, NU, NX>,
+    has_gain: bool,
+    u_prev: SVector<f64, NU>,
+    solves: usize,
+    failures: usize,
+    warm_starts: usize,
+    time_sum: f64,
+    time_worst: f64,
+    iterations_sum: usize,
+    worst_residual: f64,
+    _model: PhantomData<M>,
+}
+
+impl<M, const NQ: usize, const NX: usize, const NU: usize> NonlinearHinfController<M, NQ, NX, NU>
+where
+    M: CraneModel<NQ, NX, NU>,
+{
+    /// A controller with no gain yet and `u(t_{-1}) = 0`; checks the parameters.
+    pub fn new(params: ControllerParams<NX, NU>) -> Result<Self, ControlError> {
+        let ok = |c: bool, what: &'static str| if c { Ok(()) } else { Err(ControlError::InvalidParams { what }) };
+        ok(params.r.is_finite() && params.r > 0.0, "r must be finite and > 0")?;
+        ok(params.rho.is_finite() && params.rho > 0.0, "rho must be finite and > 0")?;
+        ok(params.ts.is_finite() && params.ts > 0.0, "Ts must be finite and > 0")?;
+        ok(params.q.iter().all(|v| v.is_finite()), "Q must be finite")?;
+        ok((params.q - params.q.transpose()).amax() <= 1e-12 * params.q.amax().max(1.0), "Q must be symmetric")?;
+        ok(params.l.iter().all(|v| v.is_finite()), "L must be finite")?;
+        let mut limits = [None; NU];
+        match params.limits {
+            Some(l) => {
+                for (i, (lo, hi)) in l.iter().enumerate() {
+                    ok(!lo.is_nan() && !hi.is_nan() && lo <= hi, "limits must satisfy lo <= hi")?;
+                    limits[i] = Some((*lo, *hi));
+                }
+            }
+            None => {
+                for (i, info) in M::info().inputs.iter().take(NU).enumerate() {
+                    limits[i] = info.limits;
+                }
+            }
+        }
+        Ok(NonlinearHinfController {
+            params,
+            limits,
+            workspace: RiccatiWorkspace::new(),
+            p: SMatrix::zeros(),
+            p_trial: SMatrix::zeros(),
+            k: SMatrix::zeros(),
+            has_gain: false,
+            u_prev: SVector::zeros(),
+            solves: 0,
+            failures: 0,
+            warm_starts: 0,
+            time_sum: 0.0,
+            time_worst: 0.0,
+            iterations_sum: 0,
+            worst_residual: 0.0,
+            _model: PhantomData,
+        })
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &ControllerParams<NX, NU> {
+        &self.params
+    }
+
+    /// The input limits in force (the controller's own, else the model's).
+    pub fn limits(&self) -> &[Option<(f64, f64)>; NU] {
+        &self.limits
+    }
+
+    /// The current gain `K = (1/r) B'P` (zero before the first valid solve).
+    pub fn gain(&self) -> &SMatrix<f64, NU, NX> {
+        &self.k
+    }
+
+    /// The last valid Riccati solution.
+    pub fn riccati_solution(&self) -> &SMatrix<f64, NX, NX> {
+        &self.p
+    }
+
+    /// The last applied input `u(t_{k-1})`, the next linearization input.
+    pub fn last_input(&self) -> &SVector<f64, NU> {
+        &self.u_prev
+    }
+
+    /// Forgets gain, P and statistics; the next linearization uses `u_prev`.
+    pub fn reset(&mut self, u_prev: SVector<f64, NU>) {
+        self.workspace.reset();
+        self.p = SMatrix::zeros();
+        self.k = SMatrix::zeros();
+        self.has_gain = false;
+        self.u_prev = u_prev;
+        self.solves = 0;
+        self.failures = 0;
+        self.warm_starts = 0;
+        self.time_sum = 0.0;
+        self.time_worst = 0.0;
+        self.iterations_sum = 0;
+        self.worst_residual = 0.0;
+    }
+
+    /// Statistics of the solves so far (in the run record's format).
+    pub fn riccati_stats(&self) -> RiccatiStats {
+        let ok = self.solves - self.failures;
+        RiccatiStats {
+            solves: self.solves,
+            failures: self.failures,
+            warm_starts: self.warm_starts,
+            mean_time: if self.solves > 0 { self.time_sum / self.solves as f64 } else { 0.0 },
+            worst_time: self.time_worst,
+            mean_iterations: if ok > 0 { self.iterations_sum as f64 / ok as f64 } else { 0.0 },
+            worst_residual: self.worst_residual,
+        }
+    }
+
+    /// One sampling instant: linearize at `(x_hat, u(t_{k-1}))`, solve, and return the input.
+    ///
+    /// `xdot_d` is the setpoint's time derivative; it is used only with
+    /// `params.feedforward` (pass zeros for a constant setpoint).
+    pub fn step(
+        &mut self,
+        model: &M::Params,
+        x_hat: &SVector<f64, NX>,
+        x_d: &SVector<f64, NX>,
+        xdot_d: &SVector<f64, NX>,
+    ) -> Result<StepInfo<NU>, ControlError> {
+        if !x_hat.iter().all(|v| v.is_finite()) {
+            return Err(ControlError::NonFiniteState);
+        }
+        if !x_d.iter().chain(xdot_d.iter()).all(|v| v.is_finite()) {
+            return Err(ControlError::NonFiniteSetpoint);
+        }
+        let lin = M::linearize(model, x_hat, &self.u_prev)?;
+        let s = hinf_quadratic_term::<NX, NU>(&lin.b, self.params.r, &self.params.l, self.params.rho);
+        self.p_trial = self.p;
+        let start = Instant::now();
+        let result = solve_care::<NX>(
+            &lin.a,
+            &s,
+            &self.params.q,
+            &self.params.riccati,
+            &mut self.workspace,
+            &mut self.p_trial,
+        );
+        let solve_time = start.elapsed().as_secs_f64();
+        self.solves += 1;
+        self.time_sum += solve_time;
+        self.time_worst = self.time_worst.max(solve_time);
+        let riccati = match result {
+            Ok(info) => {
+                self.p = self.p_trial;
+                self.k = lin.b.transpose() * self.p / self.params.r;
+                self.has_gain = true;
+                if info.warm_started {
+                    self.warm_starts += 1;
+                }
+                self.iterations_sum += info.iterations;
+                self.worst_residual = self.worst_residual.max(info.residual);
+                Some(info)
+            }
+            Err(e) => {
+                self.failures += 1;
+                if !self.has_gain {
+                    return Err(ControlError::NoValidGain(e));
+                }
+                None
+            }
+        };
+        let u_ref = if self.params.feedforward {
+            reference_input::<M, NQ, NX, NU>(model, x_d, xdot_d)?
+        } else {
+            reference_input::<M, NQ, NX, NU>(model, x_d, &SVector::zeros())?
+        };
+        let u_unclipped = u_ref - self.k * (x_hat - x_d);
+        if !u_unclipped.iter().all(|v| v.is_finite()) {
+            return Err(ControlError::NonFiniteInput);
+        }
+        let mut u = u_unclipped;
+        let mut saturated = false;
+        for (i, lim) in self.limits.iter().enumerate() {
+            if let Some((lo, hi)) = lim {
+                let c = u[i].clamp(*lo, *hi);
+                saturated |= c != u[i];
+                u[i] = c;
+            }
+        }
+        self.u_prev = u;
+        Ok(StepInfo {
+            u,
+            u_unclipped,
+            u_ref,
+            saturated,
+            riccati,
+            solve_time,
+        })
+    }
+}

@@ -1,0 +1,221 @@
+//! The closed loop of paper Fig. 2: plant -> noisy measurement -> H-infinity Kalman filter ->
+//! nonlinear H-infinity controller -> zero-order hold -> plant.
+//!
+//! At each sampling instant t_k = k Ts: measure `y_k = C x(t_k) + v_k` (seeded Gaussian `v`),
+//! update the filter, compute `u_k` from `x_hat(t_k)`, record the sample, then integrate the
+//! plant over `[t_k, t_k+1)` with `u_k` (and any external disturbance) held and run the
+//! filter's time update with the same `u_k`. Every failure, including a non-finite plant state,
+//! is returned as a typed [`SimulationError`] stamped with its time.
+
+use super::noise::GaussianNoise;
+use super::plant::{Plant, PlantError};
+use super::reference::Reference;
+use super::trajectory::Trajectory;
+use crate::control::{reference_input, ControlError, ControllerParams, NonlinearHinfController};
+use crate::estimate::{FilterError, HinfFilterParams, HinfKalmanFilter};
+use crate::model::CraneModel;
+use nalgebra::SVector;
+use std::fmt;
+
+/// An external generalized force `force` acting on `[start, start + duration)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DisturbancePulse<const NQ: usize> {
+    /// Start time, seconds.
+    pub start: f64,
+    /// Duration, seconds.
+    pub duration: f64,
+    /// Generalized force per coordinate (N m for angles, N for lengths).
+    pub force: [f64; NQ],
+}
+
+/// How the filter's initial estimate is chosen.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum InitialEstimate<const NX: usize> {
+    /// The true initial state (a filter that starts converged).
+    TrueState,
+    /// The first measurement for the measured states, zero for the rest (what a real system
+    /// knows at power-up: positions from encoders, no velocities).
+    FirstMeasurement,
+    /// A given state.
+    Given([f64; NX]),
+}
+
+/// Everything that defines one closed-loop run.
+#[derive(Clone, Debug)]
+pub struct ClosedLoopSetup<M, const NQ: usize, const NX: usize, const NU: usize, const NY: usize>
+where
+    M: CraneModel<NQ, NX, NU>,
+{
+    /// The model the controller and the filter use.
+    pub model: M::Params,
+    /// The plant's parameters (may differ from `model`).
+    pub plant: M::Params,
+    /// Controller settings (its `ts` is the sampling period of the loop).
+    pub controller: ControllerParams<NX, NU>,
+    /// Filter settings.
+    pub filter: HinfFilterParams<NX, NY>,
+    /// RK4 sub-steps of the plant per sampling period.
+    pub plant_substeps: usize,
+    /// Standard deviation of the noise on each measured output.
+    pub noise_sigma: [f64; NY],
+    /// Seed of the measurement noise.
+    pub seed: u64,
+    /// Length of the run, seconds.
+    pub duration: f64,
+    /// Initial plant state.
+    pub x0: [f64; NX],
+    /// Initial filter estimate.
+    pub initial_estimate: InitialEstimate<NX>,
+    /// Setpoint schedule.
+    pub reference: Reference<NX>,
+    /// External disturbance forces on the plant.
+    pub disturbances: Vec<DisturbancePulse<NQ>>,
+}
+
+/// What failed, and when.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SimulationError {
+    /// The setup is unusable (`what` says why).
+    InvalidSetup { what: &'static str },
+    /// The plant state became NaN or infinite at time `t`.
+    NonFiniteState { t: f64 },
+    /// The controller failed at time `t`.
+    Control { t: f64, error: ControlError },
+    /// The filter failed at time `t`.
+    Filter { t: f64, error: FilterError },
+    /// The plant integration failed at time `t`.
+    Plant { t: f64, error: PlantError },
+}
+
+impl fmt::Display for SimulationError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            SimulationError::InvalidSetup { what } => write!(f, "invalid simulation setup: {what}"),
+            SimulationError::NonFiniteState { t } => {
+                write!(f, "plant state became non-finite at t = {t:.3} s")
+            }
+            SimulationError::Control { t, error } => write!(f, "at t = {t:.3} s: {error}"),
+            SimulationError::Filter { t, error } => write!(f, "at t = {t:.3} s: {error}"),
+            SimulationError::Plant { t, error } => write!(f, "at t = {t:.3} s: {error}"),
+        }
+    }
+}
+
+impl std::error::Error for SimulationError {}
+
+/// The sum of the disturbance pulses active at `t`.
+pub fn disturbance_at<const NQ: usize>(pulses: &[DisturbancePulse<NQ>], t: f64) -> SVector<f64, NQ> {
+    let mut tau = SVector::<f64, NQ>::zeros();
+    for p in pulses {
+        if t >= p.start && t < p.start + p.duration {
+            tau += SVector::from(p.force);
+        }
+    }
+    tau
+}
+
+/// Runs the closed loop and records it as a [`Trajectory`] named `model`/`test`.
+pub fn simulate_closed_loop<M, const NQ: usize, const NX: usize, const NU: usize, const NY: usize>(
+    setup: &ClosedLoopSetup<M, NQ, NX, NU, NY>,
+    test: &str,
+) -> Result<Trajectory<NX, NU>, SimulationError>
+where
+    M: CraneModel<NQ, NX, NU>,
+{
+    let ts = setup.controller.ts;
+    if !(ts.is_finite() && ts > 0.0) {
+        return Err(SimulationError::InvalidSetup { what: "Ts must be finite and > 0" });
+    }
+    if !(setup.duration.is_finite() && setup.duration >= 0.0) {
+        return Err(SimulationError::InvalidSetup { what: "duration must be finite and >= 0" });
+    }
+    if !setup.reference.is_finite() {
+        return Err(SimulationError::InvalidSetup { what: "reference must be finite" });
+    }
+    if !setup.noise_sigma.iter().all(|s| s.is_finite() && *s >= 0.0) {
+        return Err(SimulationError::InvalidSetup { what: "noise sigma must be finite and >= 0" });
+    }
+    let x0 = SVector::<f64, NX>::from(setup.x0);
+    if !x0.iter().all(|v| v.is_finite()) {
+        return Err(SimulationError::NonFiniteState { t: 0.0 });
+    }
+    let steps = (setup.duration / ts).round() as usize;
+    let sigma = SVector::<f64, NY>::from(setup.noise_sigma);
+    let mut noise = GaussianNoise::new(setup.seed);
+    let mut plant = Plant::<M, NQ, NX, NU>::new(setup.plant.clone(), x0, setup.plant_substeps);
+    let mut controller = NonlinearHinfController::<M, NQ, NX, NU>::new(setup.controller.clone())
+        .map_err(|error| SimulationError::Control { t: 0.0, error })?;
+
+    // The filter is built with a placeholder prior to get C, then given its real prior.
+    let mut filter = HinfKalmanFilter::<M, NQ, NX, NU, NY>::new(setup.filter, SVector::zeros())
+        .map_err(|error| SimulationError::Filter { t: 0.0, error })?;
+    let c = *filter.output_matrix();
+    let mut y = c * x0 + noise.normal_vector(&sigma);
+    let x_hat0 = match setup.initial_estimate {
+        InitialEstimate::TrueState => x0,
+        InitialEstimate::FirstMeasurement => c.transpose() * y,
+        InitialEstimate::Given(x) => SVector::from(x),
+    };
+    if !x_hat0.iter().all(|v| v.is_finite()) {
+        return Err(SimulationError::Filter { t: 0.0, error: FilterError::NonFiniteInput });
+    }
+    filter.reset(x_hat0);
+
+    let (xd0, xdd0) = setup.reference.at(0.0);
+    let u0 = reference_input::<M, NQ, NX, NU>(&setup.model, &xd0, &xdd0)
+        .map_err(|e| SimulationError::Control { t: 0.0, error: ControlError::Dynamics(e) })?;
+    controller.reset(u0);
+
+    let info = M::info();
+    let mut traj = Trajectory::<NX, NU> {
+        model: info.name.to_string(),
+        test: test.to_string(),
+        state_names: info.states.iter().map(|s| s.to_string()).collect(),
+        input_names: info.inputs.iter().map(|i| i.name.to_string()).collect(),
+        t: Vec::with_capacity(steps + 1),
+        x: Vec::with_capacity(steps + 1),
+        x_hat: Vec::with_capacity(steps + 1),
+        x_d: Vec::with_capacity(steps + 1),
+        u: Vec::with_capacity(steps + 1),
+        ..Trajectory::default()
+    };
+
+    for k in 0..=steps {
+        let t = k as f64 * ts;
+        let x = *plant.state();
+        if !x.iter().all(|v| v.is_finite()) {
+            return Err(SimulationError::NonFiniteState { t });
+        }
+        if k > 0 {
+            y = c * x + noise.normal_vector(&sigma);
+        }
+        filter
+            .update(&y)
+            .map_err(|error| SimulationError::Filter { t, error })?;
+        let x_hat = *filter.estimate();
+        let (x_d, xdot_d) = setup.reference.at(t);
+        let step = controller
+            .step(&setup.model, &x_hat, &x_d, &xdot_d)
+            .map_err(|error| SimulationError::Control { t, error })?;
+        traj.t.push(t);
+        traj.x.push(x.into());
+        traj.x_hat.push(x_hat.into());
+        traj.x_d.push(x_d.into());
+        traj.u.push(step.u.into());
+        if k == steps {
+            break;
+        }
+        let tau = disturbance_at(&setup.disturbances, t);
+        plant.step(&step.u, &tau, ts).map_err(|error| match error {
+            PlantError::Dynamics(crate::model::DynamicsError::NonFinite) => {
+                SimulationError::NonFiniteState { t: t + ts }
+            }
+            error => SimulationError::Plant { t, error },
+        })?;
+        filter
+            .predict(&setup.model, &step.u, ts)
+            .map_err(|error| SimulationError::Filter { t, error })?;
+    }
+    traj.riccati = controller.riccati_stats();
+    Ok(traj)
+}

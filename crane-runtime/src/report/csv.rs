@@ -19,7 +19,13 @@ pub fn csv_header<const NX: usize, const NU: usize>(traj: &Trajectory<NX, NU>) -
             || (i + 1).to_string(),
             |s| {
                 s.chars()
-                    .map(|c| if c == ',' || c == '"' || c.is_whitespace() { '_' } else { c })
+                    .map(|c| {
+                        if c == ',' || c == '"' || c.is_whitespace() {
+                            '_'
+                        } else {
+                            c
+                        }
+                    })
                     .collect()
             },
         )

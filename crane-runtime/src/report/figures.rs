@@ -114,6 +114,24 @@ fn render(title: &str, panels: &[Panel], p: &FigureParams) -> Result<String, Rep
     Ok(svg)
 }
 
+/// Tick label with as many decimals as the axis span needs, and never `-0`.
+fn tick(v: f64, span: f64) -> String {
+    if span > 0.0 && span < 1e-3 {
+        return format!("{v:.2e}");
+    }
+    let decimals = if span > 0.0 {
+        (1.0 - span.log10().floor()).clamp(0.0, 6.0) as usize
+    } else {
+        2
+    };
+    let s = format!("{v:.decimals$}");
+    if s.starts_with('-') && s[1..].chars().all(|c| c == '0' || c == '.') {
+        s[1..].to_string()
+    } else {
+        s
+    }
+}
+
 fn draw_panel(
     panel: &Panel,
     area: &DrawingArea<SVGBackend<'_>, plotters::coord::Shift>,
@@ -138,23 +156,34 @@ fn draw_panel(
     let mut chart = ChartBuilder::on(area)
         .caption(&panel.title, ("sans-serif", 13))
         .margin(6)
+        .margin_right(18)
         .x_label_area_size(32)
         .y_label_area_size(58)
         .build_cartesian_2d(t0..t1, (y0 - pad)..(y1 + pad))
         .map_err(plot_err)?;
+    let y_span = y1 - y0 + 2.0 * pad;
+    let t_span = t1 - t0;
+    let y_fmt = move |v: &f64| tick(*v, y_span);
+    let t_fmt = move |v: &f64| tick(*v, t_span);
     chart
         .configure_mesh()
         .x_desc("t [s]")
         .y_desc(panel.y_label.as_str())
         .x_labels(6)
         .y_labels(5)
-        .light_line_style(WHITE)
+        .max_light_lines(0)
+        .bold_line_style(RGBColor(225, 225, 225))
         .label_style(("sans-serif", 11))
+        .x_label_formatter(&t_fmt)
+        .y_label_formatter(&y_fmt)
         .draw()
         .map_err(plot_err)?;
     for c in &panel.curves {
         chart
-            .draw_series(LineSeries::new(c.points.iter().copied(), c.color.stroke_width(1)))
+            .draw_series(LineSeries::new(
+                c.points.iter().copied(),
+                c.color.stroke_width(1),
+            ))
             .map_err(plot_err)?;
     }
     Ok(())
@@ -182,10 +211,11 @@ fn state_panels<const NX: usize, const NU: usize>(
             Panel {
                 title: format!("x{}: {name}", i + 1),
                 y_label: name,
+                // The noisy estimate goes underneath, the real value on top of the setpoint.
                 curves: vec![
+                    curve(&|k| traj.x_hat[k][i], ESTIMATE),
                     curve(&|k| traj.x_d[k][i], SETPOINT),
                     curve(&|k| traj.x[k][i], REAL),
-                    curve(&|k| traj.x_hat[k][i], ESTIMATE),
                 ],
             }
         })
@@ -257,7 +287,10 @@ pub fn errors_svg<const NX: usize, const NU: usize>(
             }
         })
         .collect();
-    let title = format!("{} {}: tracking errors of the positions", traj.model, traj.test);
+    let title = format!(
+        "{} {}: tracking errors of the positions",
+        traj.model, traj.test
+    );
     render(&title, &panels, p)
 }
 

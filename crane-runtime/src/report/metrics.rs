@@ -24,8 +24,10 @@ use crate::simulate::{RiccatiStats, Trajectory};
 /// `peak_i = max |e_i|` over the segment (the step size for a monotone step response, the
 /// transient excursion for a state that starts at zero error such as a swing angle). The
 /// segment's settle time is `t_m - t_s` for the first sample `m` after which `|e_i| <= band_i`
-/// at every remaining sample of the segment; `None` (never) if the segment's last sample is
-/// outside the band. The run's settle time of state i is the worst (largest) over its
+/// at every remaining sample of the segment, provided it then stays there for at least
+/// `min_hold` seconds; `None` (never) otherwise, in particular when the last sample is outside
+/// the band (the hold keeps a persistent oscillation that happens to cross zero at the end of
+/// the run from counting as settled). The run's settle time of state i is the worst (largest) over its
 /// segments, `None` if any segment never settles.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SettleParams {
@@ -35,6 +37,8 @@ pub struct SettleParams {
     pub abs_tol: f64,
     /// Per-state floors overriding `abs_tol`; empty (default) or one per state.
     pub abs_tol_per_state: Vec<f64>,
+    /// The band must hold for at least this long before the segment ends, s (default 1.0).
+    pub min_hold: f64,
     /// A setpoint increment `|x_d_i(t_k) - x_d_i(t_{k-1})|` is a jump only above this (default 1e-6).
     pub jump_abs: f64,
     /// ...and only if it exceeds `jump_ratio` times both neighbouring increments, which tells
@@ -48,6 +52,7 @@ impl Default for SettleParams {
             frac: 0.05,
             abs_tol: 1e-3,
             abs_tol_per_state: Vec::new(),
+            min_hold: 1.0,
             jump_abs: 1e-6,
             jump_ratio: 10.0,
         }
@@ -123,7 +128,11 @@ pub fn setpoint_segments<const NX: usize>(x_d: &[[f64; NX]], p: &SettleParams) -
         let jump = (0..NX).any(|i| {
             let d = inc(k, i);
             let before = if k >= 2 { inc(k - 1, i) } else { 0.0 };
-            let after = if k + 1 < x_d.len() { inc(k + 1, i) } else { 0.0 };
+            let after = if k + 1 < x_d.len() {
+                inc(k + 1, i)
+            } else {
+                0.0
+            };
             d > p.jump_abs && d > p.jump_ratio * before.max(after)
         });
         if jump {
@@ -133,17 +142,31 @@ pub fn setpoint_segments<const NX: usize>(x_d: &[[f64; NX]], p: &SettleParams) -
     starts
 }
 
-/// Settle time of one error signal over `t`/`e` (one segment): `(band, time from t[0])`.
-///
-/// `e` holds `|e_i|` or signed values; the band is `max(abs_tol, frac * max|e|)`.
-pub fn settle_time(t: &[f64], e: &[f64], frac: f64, abs_tol: f64) -> (f64, Option<f64>) {
+/// Settle time of one error signal over one segment `t`/`e` (non-empty, same length):
+/// `(band, time from t[0])`, with `band = max(abs_tol, frac * max|e|)` and the hold rule of
+/// [`SettleParams`].
+pub fn settle_time(
+    t: &[f64],
+    e: &[f64],
+    frac: f64,
+    abs_tol: f64,
+    min_hold: f64,
+) -> (f64, Option<f64>) {
     let peak = e.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
     let band = abs_tol.max(frac * peak);
-    match e.iter().rposition(|v| v.abs() > band) {
-        None => (band, Some(0.0)),
-        Some(last) if last + 1 == e.len() => (band, None),
-        Some(last) => (band, Some(t[last + 1] - t[0])),
+    let first_in = match e.iter().rposition(|v| v.abs() > band) {
+        None => 0,
+        Some(last) if last + 1 >= e.len() => return (band, None),
+        Some(last) => last + 1,
+    };
+    let (Some(&t_in), Some(&t_end), Some(&t0)) = (t.get(first_in), t.last(), t.first()) else {
+        return (band, None);
+    };
+    // A segment shorter than the hold counts as settled only if it is in band throughout.
+    if first_in > 0 && t_end - t_in < min_hold {
+        return (band, None);
     }
+    (band, Some(t_in - t0))
 }
 
 fn rms(values: impl Iterator<Item = f64>, n: usize) -> f64 {
@@ -156,10 +179,16 @@ impl<const NX: usize, const NU: usize> Metrics<NX, NU> {
         validate(traj)?;
         let s = &p.settle;
         if !(s.frac >= 0.0 && s.frac.is_finite()) {
-            return Err(ReportError::BadParameter(format!("settle frac = {}", s.frac)));
+            return Err(ReportError::BadParameter(format!(
+                "settle frac = {}",
+                s.frac
+            )));
         }
         if !(s.abs_tol >= 0.0 && s.abs_tol.is_finite()) {
-            return Err(ReportError::BadParameter(format!("settle abs_tol = {}", s.abs_tol)));
+            return Err(ReportError::BadParameter(format!(
+                "settle abs_tol = {}",
+                s.abs_tol
+            )));
         }
         if !s.abs_tol_per_state.is_empty() && s.abs_tol_per_state.len() != NX {
             return Err(ReportError::BadParameter(format!(
@@ -167,8 +196,19 @@ impl<const NX: usize, const NU: usize> Metrics<NX, NU> {
                 s.abs_tol_per_state.len()
             )));
         }
-        if s.abs_tol_per_state.iter().any(|v| !(*v >= 0.0 && v.is_finite())) {
-            return Err(ReportError::BadParameter("abs_tol_per_state must be >= 0".into()));
+        if s.abs_tol_per_state
+            .iter()
+            .any(|v| !(*v >= 0.0 && v.is_finite()))
+        {
+            return Err(ReportError::BadParameter(
+                "abs_tol_per_state must be >= 0".into(),
+            ));
+        }
+        if !(s.min_hold >= 0.0 && s.min_hold.is_finite()) {
+            return Err(ReportError::BadParameter(format!(
+                "settle min_hold = {}",
+                s.min_hold
+            )));
         }
         if !(s.jump_abs >= 0.0 && s.jump_ratio >= 1.0) {
             return Err(ReportError::BadParameter(
@@ -197,7 +237,8 @@ impl<const NX: usize, const NU: usize> Metrics<NX, NU> {
                 column.clear();
                 column.extend((a..b).map(|k| err(k, i)));
                 let floor = s.abs_tol_per_state.get(i).copied().unwrap_or(s.abs_tol);
-                (band[i], settle[i]) = settle_time(&traj.t[a..b], &column, s.frac, floor);
+                (band[i], settle[i]) =
+                    settle_time(&traj.t[a..b], &column, s.frac, floor, s.min_hold);
             }
             segments.push(SettleSegment {
                 start: traj.t[a],
@@ -207,9 +248,9 @@ impl<const NX: usize, const NU: usize> Metrics<NX, NU> {
             });
         }
         let settle_time = std::array::from_fn(|i| {
-            segments
-                .iter()
-                .try_fold(0.0_f64, |worst, seg| seg.settle_time[i].map(|v| worst.max(v)))
+            segments.iter().try_fold(0.0_f64, |worst, seg| {
+                seg.settle_time[i].map(|v| worst.max(v))
+            })
         });
 
         let max_abs_input =

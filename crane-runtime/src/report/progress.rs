@@ -93,11 +93,9 @@ impl Progress {
 
     /// `[#####-----] 3/15 test4 running 1.2 s`.
     pub fn bar_line(&self, state: &str) -> String {
-        let filled = if self.total == 0 {
-            BAR
-        } else {
-            (BAR * self.done.min(self.total)) / self.total
-        };
+        let filled = (BAR * self.done.min(self.total))
+            .checked_div(self.total)
+            .unwrap_or(BAR);
         format!(
             "[{}{}] {}/{} {} {} {:.1} s",
             "#".repeat(filled),

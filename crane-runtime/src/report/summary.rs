@@ -67,7 +67,9 @@ impl RunSummary {
             .all(|v| v.is_finite());
         if !finite {
             // serde_json would silently write NaN as null, indistinguishable from "never".
-            return Err(ReportError::Json("summary holds a non-finite number".into()));
+            return Err(ReportError::Json(
+                "summary holds a non-finite number".into(),
+            ));
         }
         serde_json::to_string_pretty(self).map_err(|e| ReportError::Json(e.to_string()))
     }

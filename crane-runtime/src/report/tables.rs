@@ -145,7 +145,9 @@ impl<const NX: usize, const NU: usize> StudyReport<NX, NU> {
             }
         }
         if self.sweep.iter().any(|(d, _)| !d.is_finite()) {
-            return Err(ReportError::BadParameter("non-finite Delta a in the sweep".into()));
+            return Err(ReportError::BadParameter(
+                "non-finite Delta a in the sweep".into(),
+            ));
         }
         Ok(())
     }
@@ -155,18 +157,17 @@ impl<const NX: usize, const NU: usize> StudyReport<NX, NU> {
     }
 
     fn all_runs(&self) -> impl Iterator<Item = (String, &Metrics<NX, NU>)> {
-        self.tests.iter().map(|(l, m)| (l.clone(), m)).chain(
-            self.sweep
-                .iter()
-                .map(|(d, m)| (self.sweep_label(*d), m)),
-        )
+        self.tests
+            .iter()
+            .map(|(l, m)| (l.clone(), m))
+            .chain(self.sweep.iter().map(|(d, m)| (self.sweep_label(*d), m)))
     }
 
     fn state_header(&self, what: &str) -> Vec<String> {
         std::iter::once(String::new())
-            .chain((0..NX).map(|i| {
-                format!("{what} x{} ({})", i + 1, name(&self.state_names, i, "x"))
-            }))
+            .chain(
+                (0..NX).map(|i| format!("{what} x{} ({})", i + 1, name(&self.state_names, i, "x"))),
+            )
             .collect()
     }
 
@@ -243,7 +244,9 @@ impl<const NX: usize, const NU: usize> StudyReport<NX, NU> {
         }
         if !seg_rows.is_empty() {
             out.push(Table {
-                caption: "Convergence time (s) per setpoint segment, measured from the setpoint change".into(),
+                caption:
+                    "Convergence time (s) per setpoint segment, measured from the setpoint change"
+                        .into(),
                 header: self.state_header("T"),
                 rows: seg_rows,
             });
@@ -255,9 +258,13 @@ impl<const NX: usize, const NU: usize> StudyReport<NX, NU> {
             runs.clone(),
             |m, i| milli(m.final_error[i]),
         ));
-        let swing = runs.first().map(|(_, m)| m.swing_indices.clone()).unwrap_or_default();
+        let swing = runs
+            .first()
+            .map(|(_, m)| m.swing_indices.clone())
+            .unwrap_or_default();
         out.push(Table {
-            caption: "Peak swing max_t |x_i| of the unactuated coordinates (rad, and degrees)".into(),
+            caption: "Peak swing max_t |x_i| of the unactuated coordinates (rad, and degrees)"
+                .into(),
             header: std::iter::once(String::new())
                 .chain(swing.iter().flat_map(|&i| {
                     let n = name(&self.state_names, i, "x");
@@ -268,9 +275,11 @@ impl<const NX: usize, const NU: usize> StudyReport<NX, NU> {
                 .iter()
                 .map(|(label, m)| {
                     std::iter::once(label.clone())
-                        .chain(m.max_abs_swing.iter().flat_map(|&v| {
-                            [format!("{v:.4}"), format!("{:.2}", v.to_degrees())]
-                        }))
+                        .chain(
+                            m.max_abs_swing.iter().flat_map(|&v| {
+                                [format!("{v:.4}"), format!("{:.2}", v.to_degrees())]
+                            }),
+                        )
                         .collect()
                 })
                 .collect(),
@@ -278,9 +287,10 @@ impl<const NX: usize, const NU: usize> StudyReport<NX, NU> {
         out.push(Table {
             caption: "Peak inputs max_t |u_j| and control energy ∫ u'u dt (zero-order hold)".into(),
             header: std::iter::once(String::new())
-                .chain((0..NU).map(|j| {
-                    format!("max |u{}| ({})", j + 1, name(&self.input_names, j, "u"))
-                }))
+                .chain(
+                    (0..NU)
+                        .map(|j| format!("max |u{}| ({})", j + 1, name(&self.input_names, j, "u"))),
+                )
                 .chain(std::iter::once("energy".to_string()))
                 .collect(),
             rows: runs
@@ -296,8 +306,14 @@ impl<const NX: usize, const NU: usize> StudyReport<NX, NU> {
         out.push(Table {
             caption: "Riccati statistics (one solve per sampling instant)".into(),
             header: [
-                "", "solves", "failures", "warm starts", "mean time (µs)", "worst time (µs)",
-                "mean iterations", "worst residual",
+                "",
+                "solves",
+                "failures",
+                "warm starts",
+                "mean time (µs)",
+                "worst time (µs)",
+                "mean iterations",
+                "worst residual",
             ]
             .map(String::from)
             .to_vec(),
@@ -343,8 +359,9 @@ impl<const NX: usize, const NU: usize> StudyReport<NX, NU> {
              starting at t_s the band is b_i = max({floor}, {frac} · max_segment |e_i|) (a {pct} % band \
              around the setpoint, relative to the segment's largest error, with an absolute floor in \
              the state's unit). The segment's convergence time is t_m - t_s for the first sample t_m \
-             after which |e_i| <= b_i at every remaining sample of the segment; \"never\" if the \
-             segment's last sample is outside the band. The run's convergence time is the worst over \
+             after which |e_i| <= b_i at every remaining sample of the segment, provided that \
+             remainder lasts at least {hold} s; \"never\" otherwise (in particular if the segment's \
+             last sample is outside the band). The run's convergence time is the worst over \
              its segments (\"never\" if any segment never settles).\n\
              - **Final error**: |e_i| at the last sample.\n\
              - **Peak swing**: max_k |x_i(t_k)| over the unactuated coordinates (absolute angle, not error).\n\
@@ -355,6 +372,7 @@ impl<const NX: usize, const NU: usize> StudyReport<NX, NU> {
              warm-started solves, wall-clock mean and worst time per solve, mean iterations, worst \
              relative residual ||A'P + PA + Q - PSP|| / (||A'P|| + ||PA|| + ||Q|| + ||PSP||) of an \
              accepted solution.\n",
+            hold = s.min_hold,
             ja = s.jump_abs,
             jr = s.jump_ratio,
             frac = s.frac,

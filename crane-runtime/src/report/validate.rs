@@ -74,7 +74,10 @@ fn check_rows<const N: usize>(field: &'static str, rows: &[[f64; N]]) -> Result<
 }
 
 /// Display name of state `i`: its declared name, or `x{i+1}` when the trajectory has none.
-pub fn state_label<const NX: usize, const NU: usize>(traj: &Trajectory<NX, NU>, i: usize) -> String {
+pub fn state_label<const NX: usize, const NU: usize>(
+    traj: &Trajectory<NX, NU>,
+    i: usize,
+) -> String {
     traj.state_names
         .get(i)
         .cloned()
@@ -82,7 +85,10 @@ pub fn state_label<const NX: usize, const NU: usize>(traj: &Trajectory<NX, NU>, 
 }
 
 /// Display name of input `j`: its declared name, or `u{j+1}` when the trajectory has none.
-pub fn input_label<const NX: usize, const NU: usize>(traj: &Trajectory<NX, NU>, j: usize) -> String {
+pub fn input_label<const NX: usize, const NU: usize>(
+    traj: &Trajectory<NX, NU>,
+    j: usize,
+) -> String {
     traj.input_names
         .get(j)
         .cloned()

@@ -1,7 +1,15 @@
 //! Fixed-size dense linear algebra for the controller (stub, being written).
 
+mod hamiltonian;
 mod lu;
+mod lyapunov;
 mod schur;
+mod sda;
+mod symmetric;
 
+pub use hamiltonian::closest_to_imaginary_axis;
 pub use lu::{Lu, SingularMatrix};
+pub use lyapunov::{solve_lyapunov_schur, solve_quasi_triangular_lyapunov, SingularLyapunov};
 pub use schur::{real_schur, schur_eigenvalues, standardize_2x2, SchurFailed};
+pub use sda::{sda, SdaFailure, SdaOutcome};
+pub use symmetric::{is_positive_definite, symmetric_eigenvalues};

@@ -1,0 +1,173 @@
+//! Structure-preserving doubling algorithm (SDA) for the continuous-time algebraic Riccati
+//! equation `A' X + X A + H - X G X = 0` (Chu, Fan & Lin, Linear Algebra Appl. 396 (2005) 55-80).
+//!
+//! The Cayley transform `(Ham + g I)(Ham - g I)^-1` of the Hamiltonian
+//! `Ham = [A  -G; -H  -A']` maps its stable eigenvalues `l` into the unit disc
+//! (`mu = (l + g)/(l - g)`); in standard symplectic form `M = [E 0; -Hk I]`,
+//! `L = [I Gk; 0 E']` the doubling step squares the pencil:
+//!
+//! ```text
+//! A_g = A - g I,  W = A_g' + H A_g^-1 G
+//! E0 = I + 2g W^-T,  G0 = 2g A_g^-1 G W^-1,  H0 = 2g W^-1 H A_g^-1
+//! E+ = E (I + Gk Hk)^-1 E,  G+ = Gk + E (I + Gk Hk)^-1 Gk E',  H+ = Hk + E' Hk (I + Gk Hk)^-1 E
+//! ```
+//!
+//! `Hk -> X` quadratically, with error `~ max|mu|^(2^k)`. Only `N x N` operations: one LU per
+//! step, no `2N` matrices. `G` may be indefinite (H-infinity); the step then needs
+//! `I + Gk Hk` invertible, which is checked.
+
+use super::lu::Lu;
+use nalgebra::SMatrix;
+
+/// Why a doubling run stopped without a solution.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum SdaFailure {
+    /// `A - g I`, `W` or `I + Gk Hk` was singular for this shift.
+    Breakdown,
+    /// The iterates grew without bound (the stable subspace is not a graph: `X` infinite).
+    Diverged,
+    /// Not converged within the iteration budget (unit-modulus `mu`, i.e. imaginary-axis
+    /// Hamiltonian eigenvalues, or a too slow contraction).
+    NotConverged,
+}
+
+/// Result of a successful doubling run.
+#[derive(Clone, Copy, Debug)]
+pub struct SdaOutcome {
+    /// Doubling steps taken.
+    pub iterations: usize,
+}
+
+/// Runs SDA with shift `gamma > 0`; writes the approximate stabilizing solution into `x`.
+/// Stops when the relative change of `Hk` is below `step_tol` (the next iterate is then
+/// accurate to about `step_tol^2`, which is the one returned).
+pub fn sda<const N: usize>(
+    a: &SMatrix<f64, N, N>,
+    g: &SMatrix<f64, N, N>,
+    h: &SMatrix<f64, N, N>,
+    gamma: f64,
+    step_tol: f64,
+    max_iterations: usize,
+    x: &mut SMatrix<f64, N, N>,
+) -> Result<SdaOutcome, SdaFailure> {
+    const PIVOT: f64 = 1e-14;
+    let id = SMatrix::<f64, N, N>::identity();
+    let two_g = 2.0 * gamma;
+    let ag = a - id * gamma;
+    let lu_a = Lu::new(&ag, PIVOT).map_err(|_| SdaFailure::Breakdown)?;
+    let mut ainv_g = *g;
+    lu_a.solve_in_place(&mut ainv_g);
+    // H A_g^-1 = (A_g^-T H)' since H is symmetric.
+    let mut h_ainv = *h;
+    lu_a.solve_transpose_in_place(&mut h_ainv);
+    h_ainv.transpose_mut();
+    let w = ag.transpose() + h * ainv_g;
+    let lu_w = Lu::new(&w, PIVOT).map_err(|_| SdaFailure::Breakdown)?;
+    let mut hk = h_ainv;
+    lu_w.solve_in_place(&mut hk);
+    hk *= two_g;
+    // G0 = 2g (W^-T (A_g^-1 G)')'.
+    let mut gk = ainv_g.transpose();
+    lu_w.solve_transpose_in_place(&mut gk);
+    gk.transpose_mut();
+    gk *= two_g;
+    let mut ek = id;
+    lu_w.solve_transpose_in_place(&mut ek);
+    ek *= two_g;
+    ek += id;
+    symmetrize(&mut gk);
+    symmetrize(&mut hk);
+
+    let mut m = id;
+    let mut tmp = id;
+    let mut tmp2 = id;
+    for it in 1..=max_iterations {
+        // M = I + Gk Hk.
+        gk.mul_to(&hk, &mut m);
+        for i in 0..N {
+            m[(i, i)] += 1.0;
+        }
+        let lu = Lu::new(&m, PIVOT).map_err(|_| SdaFailure::Breakdown)?;
+        let mut e1 = ek;
+        lu.solve_in_place(&mut e1);
+        let mut g1 = gk;
+        lu.solve_in_place(&mut g1);
+        // H+ = Hk + E' (Hk E1).
+        hk.mul_to(&e1, &mut tmp);
+        ek.tr_mul_to(&tmp, &mut tmp2);
+        let h_norm = hk.norm();
+        let dh = tmp2.norm();
+        hk += tmp2;
+        symmetrize(&mut hk);
+        // G+ = Gk + (E G1) E'.
+        ek.mul_to(&g1, &mut tmp);
+        tmp.mul_to(&ek.transpose(), &mut tmp2);
+        gk += tmp2;
+        symmetrize(&mut gk);
+        // E+ = E E1.
+        ek.mul_to(&e1, &mut tmp);
+        ek = tmp;
+        let hn = hk.norm();
+        if !hn.is_finite() || !gk.norm().is_finite() {
+            return Err(SdaFailure::Diverged);
+        }
+        if hn > 1e15 * (1.0 + h_norm.min(hn)) && it > 2 {
+            return Err(SdaFailure::Diverged);
+        }
+        if dh <= step_tol * hn {
+            *x = hk;
+            return Ok(SdaOutcome { iterations: it });
+        }
+    }
+    Err(SdaFailure::NotConverged)
+}
+
+fn symmetrize<const N: usize>(m: &mut SMatrix<f64, N, N>) {
+    for j in 0..N {
+        for i in j + 1..N {
+            let v = 0.5 * (m[(i, j)] + m[(j, i)]);
+            m[(i, j)] = v;
+            m[(j, i)] = v;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Matrix1;
+
+    #[test]
+    fn scalar_lqr_matches_closed_form() {
+        // -2x - x^2 + 1 = 0  ->  x = sqrt(2) - 1.
+        let mut x = Matrix1::zeros();
+        let out = sda(
+            &Matrix1::new(-1.0),
+            &Matrix1::new(1.0),
+            &Matrix1::new(1.0),
+            1.0,
+            1e-8,
+            30,
+            &mut x,
+        )
+        .unwrap();
+        assert!((x[0] - (2f64.sqrt() - 1.0)).abs() < 1e-15);
+        assert!(out.iterations < 8);
+    }
+
+    #[test]
+    fn scalar_with_imaginary_axis_eigenvalues_does_not_converge() {
+        // a = 0, g = -1, h = 1: Ham = [0 1; -1 0] has eigenvalues +-i.
+        let mut x = Matrix1::zeros();
+        let r = sda(
+            &Matrix1::new(0.0),
+            &Matrix1::new(-1.0),
+            &Matrix1::new(1.0),
+            1.0,
+            1e-8,
+            60,
+            &mut x,
+        );
+        assert!(r.is_err());
+    }
+}

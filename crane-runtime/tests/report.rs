@@ -3,8 +3,9 @@
 
 use crane_runtime::model::{CoordinateInfo, InputInfo, ModelInfo};
 use crane_runtime::report::{
-    setpoint_segments, swing_state_indices, write_csv, write_figures, FigureParams, Metrics,
-    MetricsParams, Progress, ReportError, RunSummary, SettleParams, StudyReport,
+    setpoint_segments, swing_state_indices, write_csv, write_figures, write_run_outputs,
+    FigureParams, Metrics, MetricsParams, Progress, ReportError, RunSummary, SettleParams,
+    StudyReport,
 };
 use crane_runtime::simulate::{RiccatiStats, Trajectory};
 
@@ -840,4 +841,58 @@ fn progress_counts_items() {
         "#".repeat(16),
         "-".repeat(8)
     )));
+}
+
+#[test]
+fn study_report_from_trajectories_and_run_outputs() {
+    let (mut six, ..) = stepped_run();
+    six.test = "test6".into();
+    let mut one = busy_run();
+    one.test = "test1".into();
+    let tests = vec![one.clone(), six.clone()];
+    let sweep = [(0.0, &six), (30.0, &one)];
+    let p = swing_params();
+    let s = StudyReport::from_trajectories(&tests, "test5", "M", sweep, &p).unwrap();
+    assert_eq!(s.model, "tower");
+    assert_eq!(s.tests[0].0, "test1");
+    assert_eq!(s.tests[1].1, Metrics::compute(&six, &p).unwrap());
+    assert_eq!(s.sweep[1].0, 30.0);
+    assert_eq!(s.sweep[1].1, Metrics::compute(&one, &p).unwrap());
+    let md = s.markdown().unwrap();
+    let row = md_row(&md, "Table 2.", "30 %");
+    let got: f64 = row[1].parse().unwrap();
+    assert!((got - s.sweep[1].1.rmse[0] * 1e3).abs() <= 5e-5);
+
+    let mut renamed = six.clone();
+    renamed.state_names[0] = "theta".into();
+    let bad = StudyReport::from_trajectories(&[one.clone(), renamed], "test5", "M", [], &p);
+    assert!(matches!(bad, Err(ReportError::Inconsistent(_))));
+    let mut nan = six.clone();
+    nan.x_d[3][2] = f64::NAN;
+    let bad = StudyReport::from_trajectories(&tests, "test5", "M", [(0.0, &nan)], &p);
+    assert!(matches!(
+        bad,
+        Err(ReportError::NonFinite { field: "x_d", .. })
+    ));
+
+    let dir = tmp_dir("outputs").join("results").join("tower");
+    let paths = write_run_outputs(&one, &dir, "test1", &FigureParams::default()).unwrap();
+    let names: Vec<String> = paths
+        .iter()
+        .map(|p| p.file_name().unwrap().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(
+        names,
+        [
+            "test1.csv",
+            "test1_states_a.svg",
+            "test1_states_b.svg",
+            "test1_inputs.svg",
+            "test1_errors.svg"
+        ]
+    );
+    assert!(paths.iter().all(|p| p.exists()));
+    s.write_markdown(&dir.join("tables.md")).unwrap();
+    assert_eq!(std::fs::read_to_string(dir.join("tables.md")).unwrap(), md);
+    std::fs::remove_dir_all(dir.parent().unwrap().parent().unwrap()).ok();
 }

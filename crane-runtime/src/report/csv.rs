@@ -85,3 +85,39 @@ pub fn write_csv<const NX: usize, const NU: usize>(
     let text = csv_string(traj)?;
     std::fs::write(path, text).map_err(|e| io_error(path, e))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::push_number;
+
+    #[test]
+    fn numbers_round_trip_bit_exactly() {
+        let values = [
+            0.0,
+            -0.0,
+            1.0,
+            -2.5,
+            0.1,
+            1e-4,
+            9.99e-5,
+            1e15,
+            1e15 - 1.0,
+            123456.789,
+            1e-300,
+            5e-324,
+            -f64::MAX,
+            f64::MIN_POSITIVE,
+            std::f64::consts::PI,
+        ];
+        for v in values {
+            let mut s = String::new();
+            push_number(&mut s, v);
+            assert_eq!(
+                s.parse::<f64>().unwrap().to_bits(),
+                v.to_bits(),
+                "{v} -> {s}"
+            );
+            assert!(s.len() <= 24, "{s}");
+        }
+    }
+}

@@ -59,7 +59,9 @@ fn thin(t: &[f64], y: impl Fn(usize) -> f64, max_points: usize) -> Vec<(f64, f64
     if stride <= 1 {
         return (0..n).map(|k| (t[k], y(k))).collect();
     }
-    let mut out = Vec::with_capacity(2 * n / stride + 2);
+    // Indices are non-decreasing: first sample, each bucket's (min, max) in time order, last.
+    let mut idx = Vec::with_capacity(2 * n / stride + 4);
+    idx.push(0);
     for start in (0..n).step_by(stride) {
         let end = (start + stride).min(n);
         let (mut lo, mut hi) = (start, start);
@@ -71,16 +73,12 @@ fn thin(t: &[f64], y: impl Fn(usize) -> f64, max_points: usize) -> Vec<(f64, f64
                 hi = k;
             }
         }
-        let (a, b) = if lo <= hi { (lo, hi) } else { (hi, lo) };
-        out.push((t[a], y(a)));
-        if b != a {
-            out.push((t[b], y(b)));
-        }
+        idx.push(lo.min(hi));
+        idx.push(lo.max(hi));
     }
-    if out.last().map(|p| p.0) != Some(t[n - 1]) {
-        out.push((t[n - 1], y(n - 1)));
-    }
-    out
+    idx.push(n - 1);
+    idx.dedup();
+    idx.into_iter().map(|k| (t[k], y(k))).collect()
 }
 
 fn plot_err<E: std::error::Error + Send + Sync>(e: DrawingAreaErrorKind<E>) -> ReportError {
@@ -321,4 +319,40 @@ pub fn write_figures<const NX: usize, const NU: usize>(
         paths.push(path);
     }
     Ok(paths)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{thin, tick};
+
+    #[test]
+    fn thinning_keeps_ends_and_extremes_in_time_order() {
+        let t: Vec<f64> = (0..10_000).map(|k| k as f64).collect();
+        let y = |k: usize| {
+            if k == 4321 {
+                5.0
+            } else if k == 777 {
+                -3.0
+            } else {
+                (k as f64).sin()
+            }
+        };
+        let pts = thin(&t, y, 500);
+        assert!(pts.len() <= 502, "{}", pts.len());
+        assert_eq!(pts.first().unwrap().0, 0.0);
+        assert_eq!(pts.last().unwrap().0, 9999.0);
+        assert!(pts.contains(&(4321.0, 5.0)) && pts.contains(&(777.0, -3.0)));
+        assert!(pts.windows(2).all(|w| w[0].0 < w[1].0));
+        // Short series are kept whole.
+        assert_eq!(thin(&t[..100], y, 500).len(), 100);
+    }
+
+    #[test]
+    fn ticks_have_enough_decimals_and_no_negative_zero() {
+        assert_eq!(tick(-0.0001, 0.6), "0.00");
+        assert_eq!(tick(0.25, 0.6), "0.25");
+        assert_eq!(tick(20.0, 30.0), "20");
+        assert_eq!(tick(1.5, 5.0), "1.5");
+        assert_eq!(tick(2e-6, 1e-5), "2.00e-6");
+    }
 }

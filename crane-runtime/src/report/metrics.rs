@@ -283,3 +283,32 @@ impl<const NX: usize, const NU: usize> Metrics<NX, NU> {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::settle_time;
+
+    #[test]
+    fn settle_time_edge_cases() {
+        let t: Vec<f64> = (0..300).map(|k| k as f64 * 0.01).collect();
+        // Never leaves a band: settled at once, whatever the hold.
+        assert_eq!(
+            settle_time(&t, &[0.0; 300], 0.05, 1e-3, 1.0),
+            (1e-3, Some(0.0))
+        );
+        // Out of band at the very end: never.
+        let mut e = vec![0.0; 300];
+        e[299] = 1.0;
+        assert_eq!(settle_time(&t, &e, 0.05, 1e-3, 0.0).1, None);
+        // A single excursion at sample 100: enters the band at sample 101.
+        let mut e = vec![0.0; 300];
+        e[100] = -1.0;
+        let (band, s) = settle_time(&t, &e, 0.05, 1e-3, 1.0);
+        assert_eq!(band, 0.05);
+        assert!((s.unwrap() - 1.01).abs() < 1e-12);
+        // ...but not with a hold longer than the remaining 1.98 s.
+        assert_eq!(settle_time(&t, &e, 0.05, 1e-3, 2.5).1, None);
+        // Empty input does not panic.
+        assert_eq!(settle_time(&[], &[], 0.05, 1e-3, 1.0).1, None);
+    }
+}

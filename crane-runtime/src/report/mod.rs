@@ -8,6 +8,7 @@ pub mod csv;
 pub mod error;
 pub mod figures;
 pub mod metrics;
+pub mod outputs;
 pub mod progress;
 pub mod summary;
 pub mod tables;
@@ -20,6 +21,7 @@ pub use metrics::{
     setpoint_segments, settle_time, swing_state_indices, Metrics, MetricsParams, SettleParams,
     SettleSegment,
 };
+pub use outputs::write_run_outputs;
 pub use progress::Progress;
 pub use summary::RunSummary;
 pub use tables::{StudyReport, Table};

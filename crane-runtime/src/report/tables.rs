@@ -163,18 +163,16 @@ impl<const NX: usize, const NU: usize> StudyReport<NX, NU> {
             .chain(self.sweep.iter().map(|(d, m)| (self.sweep_label(*d), m)))
     }
 
-    fn state_header(&self, what: &str) -> Vec<String> {
+    /// `x1 (phi)`, ...: the caption says what the numbers are.
+    fn state_header(&self) -> Vec<String> {
         std::iter::once(String::new())
-            .chain(
-                (0..NX).map(|i| format!("{what} x{} ({})", i + 1, name(&self.state_names, i, "x"))),
-            )
+            .chain((0..NX).map(|i| format!("x{} ({})", i + 1, name(&self.state_names, i, "x"))))
             .collect()
     }
 
     fn per_state(
         &self,
         caption: String,
-        what: &str,
         runs: Vec<(String, &Metrics<NX, NU>)>,
         cell: impl Fn(&Metrics<NX, NU>, usize) -> String,
     ) -> Table {
@@ -188,7 +186,7 @@ impl<const NX: usize, const NU: usize> StudyReport<NX, NU> {
             .collect();
         Table {
             caption,
-            header: self.state_header(what),
+            header: self.state_header(),
             rows,
         }
     }
@@ -205,8 +203,7 @@ impl<const NX: usize, const NU: usize> StudyReport<NX, NU> {
             .collect();
         let mut out = vec![
             self.per_state(
-                "Table 1. Tracking RMSE x 10^3 (units of 10^-3 rad, m, rad/s, m/s) per state, disturbance-free".into(),
-                "RMSE",
+                "Table 1. Tracking RMSE x 10^3 (units of 10^-3 of each state's SI unit: rad, m, rad/s, m/s) per state, disturbance-free".into(),
                 tests.clone(),
                 |m, i| milli(m.rmse[i]),
             ),
@@ -215,19 +212,16 @@ impl<const NX: usize, const NU: usize> StudyReport<NX, NU> {
                     "Table 2. Tracking RMSE x 10^3 of {} when the plant's {} changes by Δa % (controller model unchanged)",
                     self.sweep_test, self.sweep_parameter
                 ),
-                "RMSE",
                 sweep,
                 |m, i| milli(m.rmse[i]),
             ),
             self.per_state(
                 "Table 3. Estimation RMSE x 10^3 (units of 10^-3) of the H-infinity Kalman filter".into(),
-                "RMSE",
                 tests.clone(),
                 |m, i| milli(m.estimation_rmse[i]),
             ),
             self.per_state(
                 "Table 4. Convergence time (s) per state (worst over setpoint segments; never = not settled)".into(),
-                "T",
                 tests.clone(),
                 |m, i| seconds(m.settle_time[i]),
             ),
@@ -247,16 +241,15 @@ impl<const NX: usize, const NU: usize> StudyReport<NX, NU> {
                 caption:
                     "Convergence time (s) per setpoint segment, measured from the setpoint change"
                         .into(),
-                header: self.state_header("T"),
+                header: self.state_header(),
                 rows: seg_rows,
             });
         }
         let runs: Vec<_> = self.all_runs().collect();
         out.push(self.per_state(
-            "Final tracking error |e_i(t_end)| x 10^3 (units of 10^-3)".into(),
-            "|e|",
+            "Final tracking error |e_i(t_end)| (SI units)".into(),
             runs.clone(),
-            |m, i| milli(m.final_error[i]),
+            |m, i| format!("{:.2e}", m.final_error[i]),
         ));
         let swing = runs
             .first()
@@ -405,5 +398,41 @@ impl<const NX: usize, const NU: usize> StudyReport<NX, NU> {
     pub fn write_markdown(&self, path: &Path) -> Result<(), ReportError> {
         let text = self.markdown()?;
         std::fs::write(path, text).map_err(|e| io_error(path, e))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Table;
+
+    fn table() -> Table {
+        Table {
+            caption: "T".into(),
+            header: vec!["".into(), "a|b".into(), "long header".into()],
+            rows: vec![
+                vec!["test1".into(), "1.0".into(), "2".into()],
+                vec!["test10".into(), "-12.25".into(), "never".into()],
+            ],
+        }
+    }
+
+    #[test]
+    fn markdown_escapes_pipes_and_aligns_numbers_right() {
+        let md = table().to_markdown();
+        let lines: Vec<&str> = md.lines().collect();
+        assert_eq!(lines[0], "**T**");
+        assert_eq!(lines[2], "|  | a\\|b | long header |");
+        assert_eq!(lines[3], "| :--- | ---: | ---: |");
+        assert_eq!(lines[5], "| test10 | -12.25 | never |");
+    }
+
+    #[test]
+    fn text_columns_line_up() {
+        let text = table().to_text();
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines[2].len(), lines[3].len());
+        assert_eq!(lines[3], "test1      1.0            2");
+        assert_eq!(lines[4], "test10  -12.25        never");
+        assert!(lines[2].chars().all(|c| c == '-'));
     }
 }

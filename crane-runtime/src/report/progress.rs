@@ -81,6 +81,23 @@ impl Progress {
         took
     }
 
+    /// Prints a message on its own line without breaking the bar (e.g. a warning).
+    pub fn note(&mut self, msg: &str) {
+        if self.quiet {
+            return;
+        }
+        if self.tty {
+            let bar = if self.done < self.total {
+                self.bar_line("running")
+            } else {
+                String::new()
+            };
+            Self::emit(&format!("\r{msg}\x1b[K\n{bar}"));
+        } else {
+            Self::emit(&format!("{msg}\n"));
+        }
+    }
+
     /// Items finished so far.
     pub fn done(&self) -> usize {
         self.done

@@ -1,5 +1,7 @@
-//! Nonlinear H-infinity control (paper Section 4).
-
+//! Nonlinear H-infinity control.
+pub mod controller;
 pub mod equilibrium;
-
+pub mod params;
+pub use controller::{ControlError, NonlinearHinfController, StepInfo};
 pub use equilibrium::{equilibrium_input, reference_input};
+pub use params::ControllerParams;

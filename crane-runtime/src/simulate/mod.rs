@@ -1,11 +1,13 @@
 //! Closed-loop simulation on the full nonlinear plant.
 
+pub mod closed_loop;
 pub mod integrate;
 pub mod noise;
 pub mod plant;
 pub mod reference;
 pub mod trajectory;
 
+pub use closed_loop::{disturbance_at, simulate_closed_loop, ClosedLoopSetup, DisturbancePulse, InitialEstimate, SimulationError};
 pub use integrate::{rk4_period, rk4_step, xdot_disturbed};
 pub use noise::{splitmix64, GaussianNoise, Xoshiro256StarStar};
 pub use plant::{Plant, PlantError};

@@ -1,0 +1,230 @@
+//! The paper's simulation study of the tower crane (Section 6, Tables 1-4), re-tuned for a
+//! lab-scale crane with realistic actuators.
+//!
+//! Scenarios (issue 3), `x = [phi, phi', eta, eta', delta1, delta1', delta2, delta2']`,
+//! `Ts = 0.01 s`, default parameters (M = 2 kg, m = 1 kg, L = 1 m, J = 5 kg m^2):
+//!
+//! | test | start | setpoint | length |
+//! |---|---|---|---|
+//! | 1 | phi 0, eta 1.0 | phi 0.5, eta 1.5 | 30 s |
+//! | 2 | phi 0, eta 1.5 | phi -0.8, eta 0.8 | 30 s |
+//! | 3 | phi 0, eta 1.0 | phi pi/2, eta 1.0 (slew only) | 30 s |
+//! | 4 | phi 0, eta 0.5 | phi 0, eta 2.0 (trolley only) | 30 s |
+//! | 5 | phi 0.3, eta 1.2, delta1 0.3, delta2 -0.2 | hold phi 0.3, eta 1.2 | 30 s |
+//! | 6 | phi 0, eta 1.0 | (0.6, 1.8) -> (-0.3, 0.6) at 10 s -> (0.2, 1.2) at 20 s | 30 s |
+//! | 7 | rest at phi 0, eta 1.2 | phi 0.5 sin(2 pi t/20), eta 1.2 + 0.4 sin(2 pi t/15) | 40 s |
+//! | 8 | phi' 0.2, eta 2.0, eta' -0.1, delta1 0.2, delta2 0.15 | phi -1.2, eta 0.5 | 30 s |
+//!
+//! The robustness sweep (paper Table 2) runs test 5 (Table 2's 0 % row is Table 1's test 5)
+//! with the plant's trolley mass `M` changed by 0, 10, ..., 60 %; controller and filter keep
+//! the nominal model.
+
+use super::runner::{
+    run_study_all, run_study_sweep, run_study_test, Study, StudyError, StudyOptions, SweepPoint,
+};
+use super::scenario::Scenario;
+use crate::control::ControllerParams;
+use crate::estimate::HinfFilterParams;
+use crate::handwritten::{TowerCrane, TowerCraneParams};
+use crate::linalg::RiccatiParams;
+use crate::simulate::{Reference, Sinusoid, Trajectory};
+use nalgebra::{SMatrix, SVector};
+use std::f64::consts::PI;
+
+/// Slew torque limit `|tau1| <= 10 N m`: a geared 100-200 W servo on a lab jib; with the
+/// jib inertia J = 5 kg m^2 plus the trolley and payload at 1-2 m this is 0.6-1.2 rad/s^2.
+pub const SLEW_TORQUE_LIMIT: f64 = 10.0;
+/// Trolley force limit `|tau2| <= 10 N`: a belt-driven lab trolley; 3.3 m/s^2 on the 3 kg
+/// of trolley and payload, about a third of g (the payload then swings by at most ~0.3 rad).
+pub const TROLLEY_FORCE_LIMIT: f64 = 10.0;
+
+/// Measurement noise: 1e-4 rad slew encoder, 1e-4 m trolley encoder, 5e-4 rad on each swing
+/// angle (a two-axis rope-angle sensor or a camera).
+pub const NOISE_SIGMA: [f64; 4] = [1e-4, 1e-4, 5e-4, 5e-4];
+
+/// The tower crane study of the paper.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct TowerStudy;
+
+/// Options of a tower-crane run.
+pub type TowerOptions = StudyOptions<TowerCraneParams, 8, 2, 4>;
+
+/// The tuned controller (see the crate's BENCHMARKS/closing note for the measured times).
+///
+/// `Q = diag(q)` weights the tracking error of each state, `r` the inputs, `rho` the
+/// attenuation (it must stay above `rho_min` of every operating point; `rho_min` is about 2
+/// for `Q = I`, `r = 0.01` at rest). The reference feedforward is on (friction and inertia of
+/// the moving setpoint of test 7; it is exactly `u_eq = 0` for the constant setpoints).
+pub fn tower_controller_params() -> ControllerParams<8, 2> {
+    ControllerParams {
+        q: SMatrix::from_diagonal(&SVector::<f64, 8>::from([
+            10.0, 1.0, 10.0, 1.0, 10.0, 1.0, 10.0, 1.0,
+        ])),
+        r: 0.05,
+        rho: 5.0,
+        l: SMatrix::identity(),
+        ts: 0.01,
+        limits: Some([
+            (-SLEW_TORQUE_LIMIT, SLEW_TORQUE_LIMIT),
+            (-TROLLEY_FORCE_LIMIT, TROLLEY_FORCE_LIMIT),
+        ]),
+        feedforward: true,
+        riccati: RiccatiParams::default(),
+    }
+}
+
+/// The tuned filter: `R = diag(sigma^2)` of [`NOISE_SIGMA`]; `Q_f` small on positions and
+/// larger on velocities (unmodelled accelerations, e.g. the +60 % trolley mass of the sweep);
+/// `P0` large on the unmeasured velocities (the filter starts from zero velocity).
+pub fn tower_filter_params() -> HinfFilterParams<8, 4> {
+    let r = SMatrix::<f64, 4, 4>::from_diagonal(&SVector::from(NOISE_SIGMA.map(|s| s * s)));
+    HinfFilterParams {
+        q_f: SMatrix::from_diagonal(&SVector::<f64, 8>::from([
+            1e-10, 1e-5, 1e-10, 1e-5, 1e-10, 1e-5, 1e-10, 1e-5,
+        ])),
+        r,
+        w: SMatrix::identity(),
+        theta: 1.0,
+        p0: SMatrix::from_diagonal(&SVector::<f64, 8>::from([
+            1e-6, 0.1, 1e-6, 0.1, 1e-6, 0.1, 1e-6, 0.1,
+        ])),
+        theta_backoff: 0.5,
+        max_backoffs: 30,
+        substeps: 2,
+    }
+}
+
+fn setpoint(phi: f64, eta: f64) -> [f64; 8] {
+    [phi, 0.0, eta, 0.0, 0.0, 0.0, 0.0, 0.0]
+}
+
+/// The eight tests of issue 3, in order.
+pub fn tower_scenarios() -> Vec<Scenario<4, 8>> {
+    vec![
+        Scenario {
+            name: "test1",
+            description: "phi 0 -> 0.5 rad, eta 1.0 -> 1.5 m",
+            duration: 30.0,
+            x0: setpoint(0.0, 1.0),
+            reference: Reference::Constant(setpoint(0.5, 1.5)),
+            disturbances: vec![],
+        },
+        Scenario {
+            name: "test2",
+            description: "phi 0 -> -0.8 rad, eta 1.5 -> 0.8 m",
+            duration: 30.0,
+            x0: setpoint(0.0, 1.5),
+            reference: Reference::Constant(setpoint(-0.8, 0.8)),
+            disturbances: vec![],
+        },
+        Scenario {
+            name: "test3",
+            description: "slew only: phi 0 -> pi/2, eta stays 1.0 m",
+            duration: 30.0,
+            x0: setpoint(0.0, 1.0),
+            reference: Reference::Constant(setpoint(PI / 2.0, 1.0)),
+            disturbances: vec![],
+        },
+        Scenario {
+            name: "test4",
+            description: "trolley only: eta 0.5 -> 2.0 m, phi stays 0",
+            duration: 30.0,
+            x0: setpoint(0.0, 0.5),
+            reference: Reference::Constant(setpoint(0.0, 2.0)),
+            disturbances: vec![],
+        },
+        Scenario {
+            name: "test5",
+            description: "swing suppression: delta1 0.3, delta2 -0.2 rad at phi 0.3, eta 1.2",
+            duration: 30.0,
+            x0: [0.3, 0.0, 1.2, 0.0, 0.3, 0.0, -0.2, 0.0],
+            reference: Reference::Constant(setpoint(0.3, 1.2)),
+            disturbances: vec![],
+        },
+        Scenario {
+            name: "test6",
+            description: "setpoint jumps every 10 s: (0.6, 1.8) -> (-0.3, 0.6) -> (0.2, 1.2)",
+            duration: 30.0,
+            x0: setpoint(0.0, 1.0),
+            reference: Reference::Steps(vec![
+                (0.0, setpoint(0.6, 1.8)),
+                (10.0, setpoint(-0.3, 0.6)),
+                (20.0, setpoint(0.2, 1.2)),
+            ]),
+            disturbances: vec![],
+        },
+        Scenario {
+            name: "test7",
+            description: "smooth tracking: phi 0.5 sin(2 pi t/20), eta 1.2 + 0.4 sin(2 pi t/15)",
+            duration: 40.0,
+            x0: setpoint(0.0, 1.2),
+            reference: Reference::Sinusoids {
+                base: setpoint(0.0, 1.2),
+                waves: vec![
+                    Sinusoid {
+                        coordinate: 0,
+                        amplitude: 0.5,
+                        period: 20.0,
+                        phase: 0.0,
+                    },
+                    Sinusoid {
+                        coordinate: 1,
+                        amplitude: 0.4,
+                        period: 15.0,
+                        phase: 0.0,
+                    },
+                ],
+            },
+            disturbances: vec![],
+        },
+        Scenario {
+            name: "test8",
+            description: "large manoeuvre from a moving, swinging start to phi -1.2, eta 0.5",
+            duration: 30.0,
+            x0: [0.0, 0.2, 2.0, -0.1, 0.2, 0.0, 0.15, 0.0],
+            reference: Reference::Constant(setpoint(-1.2, 0.5)),
+            disturbances: vec![],
+        },
+    ]
+}
+
+impl Study<4, 8, 2, 4> for TowerStudy {
+    type Model = TowerCrane;
+    fn name() -> &'static str {
+        "tower"
+    }
+    fn scenarios() -> Vec<Scenario<4, 8>> {
+        tower_scenarios()
+    }
+    fn controller_params() -> ControllerParams<8, 2> {
+        tower_controller_params()
+    }
+    fn filter_params() -> HinfFilterParams<8, 4> {
+        tower_filter_params()
+    }
+    fn noise_sigma() -> [f64; 4] {
+        NOISE_SIGMA
+    }
+    fn robustness_parameter() -> &'static str {
+        "M"
+    }
+    fn sweep_test() -> usize {
+        5
+    }
+}
+
+/// Runs tower test `n` (1 to 8).
+pub fn run_test(n: usize, options: &TowerOptions) -> Result<Trajectory<8, 2>, StudyError> {
+    run_study_test::<TowerStudy, 4, 8, 2, 4>(n, options)
+}
+
+/// Runs the eight tower tests.
+pub fn run_all(options: &TowerOptions) -> Result<Vec<Trajectory<8, 2>>, StudyError> {
+    run_study_all::<TowerStudy, 4, 8, 2, 4>(options)
+}
+
+/// Runs the robustness sweep (test 5, trolley mass +`deltas` %); the paper's is
+/// `[0, 10, 20, 30, 40, 50, 60]` ([`Study::sweep_deltas`]).
+pub fn sweep(deltas: &[f64], options: &TowerOptions) -> Result<Vec<SweepPoint<8, 2>>, StudyError> {
+    run_study_sweep::<TowerStudy, 4, 8, 2, 4>(deltas, options)
+}

@@ -1,7 +1,127 @@
 //! crane-derive: model file -> parse -> symbolic IR -> derive -> check -> emit.
+//!
+//! ```ignore
+//! use crane_derive::CraneModel;
+//!
+//! #[derive(CraneModel)]
+//! #[crane(model = "model/tower_crane.ron")]
+//! pub struct TowerCrane;
+//! ```
+//!
+//! On a unit struct `X` this generates, at build time and from the model file:
+//! - `XParams`: one `pub f64` field per parameter, `Default` from the file, implementing
+//!   `crane_runtime::Parameters`;
+//! - `Clone`, `Copy`, `Default` and `Debug` for `X` (do not derive them yourself);
+//! - inherent functions on plain arrays (`X::xdot_array`, `X::linearize_array`, ...; row-major
+//!   matrices) and `X::NQ`, `X::NX`, `X::NU`;
+//! - `impl crane_runtime::CraneModel<NQ, NX, NU> for X`, whose `info()` also holds the model
+//!   file's text and the generated Rust as text.
+//!
+//! The path is relative to `CARGO_MANIFEST_DIR` of the crate that uses the derive; if no such
+//! file exists there, the ancestors of that directory are tried in turn (so a path relative to
+//! the workspace root also works from tools that build in `target/`, such as trybuild). The
+//! file is included with `include_bytes!`, so editing it makes `cargo build` regenerate.
+//!
+//! Every problem in the model file (syntax, names, arity, and the model checks: positive
+//! definite inertia, Christoffel-consistent Coriolis terms, skew-symmetry of `M' - 2C`,
+//! gravity = gradient of the potential) is a compile error `path:line:col: message`.
+//! The generated code needs the `crane-runtime` crate as a dependency.
 #![allow(dead_code)]
+
 mod check;
 mod derive;
 mod emit;
 mod ir;
 mod parse;
+
+use proc_macro::TokenStream;
+use std::path::{Path, PathBuf};
+use syn::{parse_macro_input, DeriveInput, LitStr};
+
+/// Generates a crane model from a RON model file; see the crate documentation.
+#[proc_macro_derive(CraneModel, attributes(crane))]
+pub fn derive_crane_model(input: TokenStream) -> TokenStream {
+    let input = parse_macro_input!(input as DeriveInput);
+    match expand(&input) {
+        Ok(ts) => ts.into(),
+        Err(e) => e.to_compile_error().into(),
+    }
+}
+
+fn expand(input: &DeriveInput) -> syn::Result<proc_macro2::TokenStream> {
+    let unit = matches!(&input.data, syn::Data::Struct(s) if matches!(s.fields, syn::Fields::Unit));
+    if !unit || !input.generics.params.is_empty() {
+        return Err(syn::Error::new_spanned(
+            &input.ident,
+            "#[derive(CraneModel)] needs a unit struct without generics: `pub struct Name;`",
+        ));
+    }
+    let lit = model_path(input)?;
+    let written = lit.value();
+    let abs = resolve(&written).ok_or_else(|| {
+        syn::Error::new(
+            lit.span(),
+            format!(
+                "model file `{written}` not found relative to CARGO_MANIFEST_DIR ({}) or its ancestors",
+                manifest_dir().display()
+            ),
+        )
+    })?;
+    let source = std::fs::read_to_string(&abs).map_err(|e| {
+        syn::Error::new(lit.span(), format!("cannot read `{}`: {e}", abs.display()))
+    })?;
+    let ty = input.ident.to_string();
+    let generated = emit::generate(&ty, &written, &abs.to_string_lossy(), &source).map_err(
+        |errors| {
+            let mut all = errors
+                .iter()
+                .map(|e| syn::Error::new(lit.span(), e.to_string()));
+            let mut first = all.next().expect("at least one error");
+            first.extend(all);
+            first
+        },
+    )?;
+    let code = format!("{}\n{}", generated.code, generated.info);
+    syn::parse_str(&code).map_err(|e| {
+        syn::Error::new(lit.span(), format!("crane-derive emitted invalid Rust (a bug): {e}"))
+    })
+}
+
+/// The string literal of `#[crane(model = "...")]`.
+fn model_path(input: &DeriveInput) -> syn::Result<LitStr> {
+    let mut path = None;
+    for attr in input.attrs.iter().filter(|a| a.path().is_ident("crane")) {
+        attr.parse_nested_meta(|meta| {
+            if meta.path.is_ident("model") {
+                path = Some(meta.value()?.parse::<LitStr>()?);
+                Ok(())
+            } else {
+                Err(meta.error("expected `model = \"path/to/model.ron\"`"))
+            }
+        })?;
+    }
+    path.ok_or_else(|| {
+        syn::Error::new_spanned(
+            &input.ident,
+            "missing `#[crane(model = \"path/to/model.ron\")]`",
+        )
+    })
+}
+
+fn manifest_dir() -> PathBuf {
+    std::env::var_os("CARGO_MANIFEST_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from("."))
+}
+
+/// `written` relative to `CARGO_MANIFEST_DIR`, else to the nearest ancestor holding it.
+fn resolve(written: &str) -> Option<PathBuf> {
+    let p = Path::new(written);
+    if p.is_absolute() {
+        return p.is_file().then(|| p.to_path_buf());
+    }
+    manifest_dir()
+        .ancestors()
+        .map(|d| d.join(p))
+        .find(|c| c.is_file())
+}

@@ -1,1 +1,30 @@
-//! (stub)
+//! Rust emission: the derived dynamics as readable, flattened straight-line Rust.
+//!
+//! The code is produced as text (one statement per line, indented) so that it can be shown
+//! to users verbatim (`ModelInfo::generated`, `crane codegen`), then parsed into tokens.
+
+mod function;
+mod model;
+mod names;
+
+pub use model::{emit, Emitted};
+
+use crate::parse::ast::ModelError;
+
+/// The whole pipeline for one model file: load, derive, check, emit.
+///
+/// `written` is the path as the user wrote it (used in messages and `ModelInfo`),
+/// `abs` the resolved path (used by `include_bytes!`).
+pub fn generate(ty: &str, written: &str, abs: &str, source: &str) -> Result<Emitted, Vec<ModelError>> {
+    let model = crate::parse::load_model(written, source)?;
+    let ctx = crate::ir::Ctx::new(crate::ir::Graph::new());
+    let dy = crate::derive::derive(&ctx, &model)?;
+    let problems = crate::check::run(&model, &dy);
+    if !problems.is_empty() {
+        return Err(problems);
+    }
+    Ok(emit(&model, &dy, ty, abs, written))
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,47 @@
+use super::*;
+
+const TOWER: &str = include_str!("../../../model/tower_crane.ron");
+
+fn tower() -> Emitted {
+    generate("TowerCrane", "model/tower_crane.ron", "/abs/model/tower_crane.ron", TOWER)
+        .expect("the tower crane generates")
+}
+
+#[test]
+fn emitted_code_is_valid_rust_items() {
+    let e = tower();
+    std::fs::write(std::env::temp_dir().join("crane_tower_generated.rs"), &e.code).unwrap();
+    syn::parse_file(&e.code).expect("code parses");
+    syn::parse_file(&e.info).expect("info parses");
+    eprintln!("generated lines: {}", e.lines);
+}
+
+#[test]
+fn emitted_code_is_straight_line_and_checked() {
+    let e = tower();
+    for banned in ["for ", "while ", "loop ", "unwrap", "expect(", "panic!", "Vec::new", "vec!["] {
+        let hits: Vec<&str> = e
+            .code
+            .lines()
+            .map(str::trim_start)
+            .filter(|l| l.starts_with(banned) || (banned.len() > 5 && l.contains(banned)))
+            // Parameters::values/set return Vecs by the trait's design; not a hot path.
+            .filter(|l| !l.contains("::std::vec!["))
+            .collect();
+        assert!(hits.is_empty(), "`{banned}` in generated code: {hits:?}");
+    }
+    assert!(e.code.contains("sin_cos()"), "sin and cos of one angle are not fused");
+    assert!(e.code.contains("SingularInertia"));
+    assert!(e.code.contains("DynamicsError::NonFinite"));
+    // M is factored, never inverted: the linearization has one division per pivot at most.
+    let lin = e
+        .code
+        .split("fn core_linearize")
+        .nth(1)
+        .unwrap()
+        .split("\n    }\n")
+        .next()
+        .unwrap();
+    let divisions = lin.matches(" / ").count();
+    assert!(divisions <= 4, "{divisions} divisions in the linearization");
+}

@@ -1,0 +1,60 @@
+//! Riccati residual and the Newton / chord correction step.
+//!
+//! For `F(P) = A'P + PA + Q - PSP`, `F(P + X) = F(P) + Ac'X + X Ac - XSX` with
+//! `Ac = A - SP`, so the Newton correction solves the Lyapunov equation
+//! `Ac'X + X Ac = -F(P)` (Kleinman's iteration). The chord variant keeps the Schur form of an
+//! earlier `Ac0` (the previous solve's closed loop) and converges linearly at a rate of about
+//! `||Ac - Ac0|| / sep(Ac0', -Ac0)`, which is tiny between consecutive linearizations and
+//! saves the Schur decomposition per step.
+
+use super::lyapunov::{solve_lyapunov_schur, SingularLyapunov};
+use nalgebra::SMatrix;
+
+/// `F(P) = A'P + PA + Q - PSP` and the relative residual
+/// `||F(P)|| / (||A'P|| + ||PA|| + ||Q|| + ||PSP||)` (Frobenius).
+pub fn care_residual<const N: usize>(
+    a: &SMatrix<f64, N, N>,
+    s: &SMatrix<f64, N, N>,
+    q: &SMatrix<f64, N, N>,
+    p: &SMatrix<f64, N, N>,
+    out: &mut SMatrix<f64, N, N>,
+) -> f64 {
+    let mut ap = SMatrix::<f64, N, N>::zeros();
+    a.tr_mul_to(p, &mut ap);
+    let mut sp = SMatrix::<f64, N, N>::zeros();
+    s.mul_to(p, &mut sp);
+    let mut psp = SMatrix::<f64, N, N>::zeros();
+    p.mul_to(&sp, &mut psp);
+    for j in 0..N {
+        for i in 0..N {
+            out[(i, j)] = ap[(i, j)] + ap[(j, i)] + q[(i, j)] - psp[(i, j)];
+        }
+    }
+    let den = 2.0 * ap.norm() + q.norm() + psp.norm();
+    let num = out.norm();
+    if den > 0.0 {
+        num / den
+    } else if num == 0.0 {
+        0.0
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// One Newton (fresh `z, t`) or chord (stale `z, t`) step: `P += X` with
+/// `Ac0'X + X Ac0 = -residual`, where `Ac0 = z t z'`. Returns `||X||_F`.
+pub fn correction_step<const N: usize>(
+    z: &SMatrix<f64, N, N>,
+    t: &SMatrix<f64, N, N>,
+    residual: &SMatrix<f64, N, N>,
+    p: &mut SMatrix<f64, N, N>,
+) -> Result<f64, SingularLyapunov> {
+    let mut x = -residual;
+    solve_lyapunov_schur(z, t, &mut x)?;
+    for j in 0..N {
+        for i in 0..N {
+            p[(i, j)] += 0.5 * (x[(i, j)] + x[(j, i)]);
+        }
+    }
+    Ok(x.norm())
+}

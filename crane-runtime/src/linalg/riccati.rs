@@ -1,0 +1,496 @@
+//! The stabilizing solution of the algebraic Riccati equation of the H-infinity controller,
+//! `A'P + PA + Q - PSP = 0` with `S = (2/r) B B' - (1/rho^2) L L'` (paper eqs. 99, 107).
+//!
+//! Method (see the [module docs](super) for why):
+//! - cold: SDA doubling ([`sda`](super::sda)) with an automatic shift, then Newton steps
+//!   (Bartels-Stewart on the real Schur form of `A - SP`) until the relative residual is below
+//!   the tolerance;
+//! - warm: chord steps from the workspace's previous `P`, reusing the previous closed loop's
+//!   Schur form; falls back to cold if they do not contract fast;
+//! - acceptance: the real Schur form of the final `A - SP` gives the spectral abscissa
+//!   (must be `< 0`, which also certifies that the Hamiltonian has no imaginary-axis
+//!   eigenvalue), and a Cholesky test requires `P > 0`. That Schur form is kept for the next
+//!   warm start.
+
+use super::hamiltonian::closest_to_imaginary_axis;
+use super::newton::{care_residual, correction_step};
+use super::schur::{real_schur, schur_eigenvalues};
+use super::sda::{sda, SdaFailure};
+use super::symmetric::{is_positive_definite, symmetric_eigenvalues};
+use nalgebra::SMatrix;
+use std::fmt;
+
+/// Solver settings.
+#[derive(Clone, Copy, Debug)]
+pub struct RiccatiParams {
+    /// Budget of SDA doubling steps for a cold solve (each squares the contraction).
+    pub max_iterations: usize,
+    /// Relative residual at which the solution is accepted (rounding floor is ~1e-16 times
+    /// the conditioning, so do not ask much below 1e-14).
+    pub tolerance: f64,
+    /// Start from the workspace's previous solution (chord steps) before solving cold.
+    pub warm_start: bool,
+    /// Budget of Newton / chord correction steps (warm path and cold refinement each).
+    pub max_refinements: usize,
+    /// SDA Cayley shift `g > 0`; `None` picks it from the previous closed loop's eigenvalues
+    /// or, cold, from `|det Ham|^(1/2N)` (the geometric mean of the eigenvalue moduli).
+    pub shift: Option<f64>,
+    /// A solution is rejected unless `spectral_abscissa < -axis_tolerance * max(1, ||A - SP||)`;
+    /// the same relative margin flags Hamiltonian eigenvalues as "on the imaginary axis".
+    pub axis_tolerance: f64,
+    /// Relative Cholesky pivot below which `P` counts as not positive definite.
+    pub definiteness_tolerance: f64,
+}
+
+impl Default for RiccatiParams {
+    fn default() -> Self {
+        Self {
+            max_iterations: 60,
+            tolerance: 1e-13,
+            warm_start: true,
+            max_refinements: 8,
+            shift: None,
+            axis_tolerance: 1e-10,
+            definiteness_tolerance: 1e-15,
+        }
+    }
+}
+
+/// What the solver did.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RiccatiInfo {
+    /// SDA doubling steps plus Newton / chord correction steps of the accepted path.
+    pub iterations: usize,
+    /// Relative residual `||A'P + PA + Q - PSP|| / (||A'P|| + ||PA|| + ||Q|| + ||PSP||)`.
+    pub residual: f64,
+    /// Largest real part of the eigenvalues of `A - SP` (negative for an accepted solution).
+    pub spectral_abscissa: f64,
+    /// True if the warm path (from the workspace's previous solution) produced the result.
+    pub warm_started: bool,
+}
+
+/// Why no stabilizing positive definite solution was returned.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum NoSolutionReason {
+    /// The Hamiltonian has an eigenvalue on (or within the tolerance of) the imaginary axis.
+    ImaginaryAxisEigenvalue {
+        /// Its real part.
+        re: f64,
+        /// Its imaginary part.
+        im: f64,
+    },
+    /// The stabilizing solution exists but is not positive definite (H-infinity needs `P > 0`;
+    /// this is what happens just below `rho_min`).
+    NotPositiveDefinite {
+        /// Smallest eigenvalue of that solution.
+        min_eigenvalue: f64,
+    },
+    /// The computed solution does not make `A - SP` stable.
+    NotStabilizing {
+        /// Largest real part of the eigenvalues of `A - SP`.
+        spectral_abscissa: f64,
+    },
+    /// The stable invariant subspace is not a graph `[I; P]` (the solution is infinite).
+    Unbounded,
+}
+
+/// Typed failure of [`solve_care`] and [`rho_min`](super::rho_min).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum RiccatiError {
+    /// No stabilizing positive definite solution exists (or it is numerically out of reach).
+    NoStabilizingSolution {
+        /// What was found instead.
+        reason: NoSolutionReason,
+    },
+    /// The iterations did not reach the tolerance.
+    NotConverged {
+        /// Steps taken.
+        iterations: usize,
+        /// Best relative residual reached (infinite if none was computed).
+        residual: f64,
+    },
+    /// An input contains NaN or infinity.
+    NonFinite,
+    /// An argument is out of range (for example `r <= 0`, `rho <= 0`, an empty bracket).
+    InvalidArgument(&'static str),
+}
+
+impl fmt::Display for RiccatiError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::NoStabilizingSolution { reason } => match reason {
+                NoSolutionReason::ImaginaryAxisEigenvalue { re, im } => write!(
+                    f,
+                    "no stabilizing Riccati solution: Hamiltonian eigenvalue {re:e}{im:+e}i on the imaginary axis"
+                ),
+                NoSolutionReason::NotPositiveDefinite { min_eigenvalue } => write!(
+                    f,
+                    "no positive definite stabilizing Riccati solution (min eigenvalue {min_eigenvalue:e}); rho is below rho_min"
+                ),
+                NoSolutionReason::NotStabilizing { spectral_abscissa } => write!(
+                    f,
+                    "Riccati solution does not stabilize A - SP (spectral abscissa {spectral_abscissa:e})"
+                ),
+                NoSolutionReason::Unbounded => {
+                    write!(f, "no stabilizing Riccati solution: it is unbounded (stable subspace not a graph)")
+                }
+            },
+            Self::NotConverged { iterations, residual } => write!(
+                f,
+                "Riccati solver did not converge in {iterations} iterations (relative residual {residual:e})"
+            ),
+            Self::NonFinite => write!(f, "Riccati input contains NaN or infinity"),
+            Self::InvalidArgument(what) => write!(f, "invalid Riccati argument: {what}"),
+        }
+    }
+}
+
+impl std::error::Error for RiccatiError {}
+
+/// Mutable state of the solver: the last accepted solution and the Schur form of its closed
+/// loop (for warm starts). Plain fixed-size data, `Clone` copies it.
+#[derive(Clone, Debug)]
+pub struct RiccatiWorkspace<const N: usize> {
+    p: SMatrix<f64, N, N>,
+    z: SMatrix<f64, N, N>,
+    t: SMatrix<f64, N, N>,
+    valid: bool,
+}
+
+impl<const N: usize> RiccatiWorkspace<N> {
+    /// An empty workspace (the first solve is cold).
+    pub fn new() -> Self {
+        Self {
+            p: SMatrix::zeros(),
+            z: SMatrix::identity(),
+            t: SMatrix::zeros(),
+            valid: false,
+        }
+    }
+
+    /// Forgets the stored solution, so the next solve is cold.
+    pub fn reset(&mut self) {
+        self.valid = false;
+    }
+
+    /// The last accepted solution, if any.
+    pub fn last_solution(&self) -> Option<&SMatrix<f64, N, N>> {
+        self.valid.then_some(&self.p)
+    }
+}
+
+impl<const N: usize> Default for RiccatiWorkspace<N> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// `S = (2/r) B B' - (1/rho^2) L L'` (paper eq. 99), symmetrized.
+///
+/// Caveat: `r` and `rho` are not checked here ([`solve_care`] rejects the non-finite `S`
+/// that `r = 0` or `rho = 0` produce).
+pub fn hinf_quadratic_term<const N: usize, const NU: usize>(
+    b: &SMatrix<f64, N, NU>,
+    r: f64,
+    l: &SMatrix<f64, N, N>,
+    rho: f64,
+) -> SMatrix<f64, N, N> {
+    let mut s = b * b.transpose() * (2.0 / r) - l * l.transpose() * (1.0 / (rho * rho));
+    symmetrize(&mut s);
+    s
+}
+
+fn symmetrize<const N: usize>(m: &mut SMatrix<f64, N, N>) {
+    for j in 0..N {
+        for i in j + 1..N {
+            let v = 0.5 * (m[(i, j)] + m[(j, i)]);
+            m[(i, j)] = v;
+            m[(j, i)] = v;
+        }
+    }
+}
+
+fn all_finite<const N: usize>(m: &SMatrix<f64, N, N>) -> bool {
+    m.iter().all(|v| v.is_finite())
+}
+
+/// Solves `A'P + PA + Q - PSP = 0` for the stabilizing symmetric `P` (`S` symmetric, possibly
+/// indefinite), and requires `P > 0`.
+///
+/// `S` and `Q` are symmetrized first. On success `p` holds the solution and `ws` remembers it
+/// for the next warm start; on failure `p` is left untouched (never a wrong `P` or a NaN).
+pub fn solve_care<const N: usize>(
+    a: &SMatrix<f64, N, N>,
+    s: &SMatrix<f64, N, N>,
+    q: &SMatrix<f64, N, N>,
+    params: &RiccatiParams,
+    ws: &mut RiccatiWorkspace<N>,
+    p: &mut SMatrix<f64, N, N>,
+) -> Result<RiccatiInfo, RiccatiError> {
+    if !(all_finite(a) && all_finite(s) && all_finite(q)) {
+        return Err(RiccatiError::NonFinite);
+    }
+    let mut s = *s;
+    symmetrize(&mut s);
+    let mut q = *q;
+    symmetrize(&mut q);
+    if params.warm_start && ws.valid {
+        if let Ok(info) = solve_warm(a, &s, &q, params, ws, p) {
+            return Ok(info);
+        }
+    }
+    solve_cold(a, &s, &q, params, ws, p)
+}
+
+fn solve_warm<const N: usize>(
+    a: &SMatrix<f64, N, N>,
+    s: &SMatrix<f64, N, N>,
+    q: &SMatrix<f64, N, N>,
+    params: &RiccatiParams,
+    ws: &mut RiccatiWorkspace<N>,
+    p: &mut SMatrix<f64, N, N>,
+) -> Result<RiccatiInfo, RiccatiError> {
+    let mut x = ws.p;
+    let mut r = SMatrix::<f64, N, N>::zeros();
+    let mut prev = f64::INFINITY;
+    let mut steps = 0;
+    loop {
+        let rel = care_residual(a, s, q, &x, &mut r);
+        if !rel.is_finite() {
+            return Err(RiccatiError::NonFinite);
+        }
+        if rel <= params.tolerance {
+            return finalize(a, s, &x, rel, steps, true, params, ws, p);
+        }
+        // Contraction slower than 0.25 per step means the old Schur basis is too far off.
+        if steps >= params.max_refinements || rel > 0.25 * prev {
+            return Err(RiccatiError::NotConverged { iterations: steps, residual: rel });
+        }
+        prev = rel;
+        correction_step(&ws.z, &ws.t, &r, &mut x).map_err(|_| RiccatiError::NotConverged {
+            iterations: steps,
+            residual: rel,
+        })?;
+        steps += 1;
+    }
+}
+
+fn solve_cold<const N: usize>(
+    a: &SMatrix<f64, N, N>,
+    s: &SMatrix<f64, N, N>,
+    q: &SMatrix<f64, N, N>,
+    params: &RiccatiParams,
+    ws: &mut RiccatiWorkspace<N>,
+    p: &mut SMatrix<f64, N, N>,
+) -> Result<RiccatiInfo, RiccatiError> {
+    let mut gamma = match params.shift {
+        Some(g) if g > 0.0 && g.is_finite() => g,
+        Some(_) => return Err(RiccatiError::InvalidArgument("SDA shift must be positive and finite")),
+        None if ws.valid => shift_from_schur(&ws.t),
+        None => shift_from_determinant(a, s, q),
+    };
+    let mut x = SMatrix::<f64, N, N>::zeros();
+    let mut sda_steps = 0;
+    let mut outcome = Err(SdaFailure::Breakdown);
+    // A breakdown (singular A - gI, W or I + GH) depends on the shift: try a few others.
+    for attempt in 0..4 {
+        outcome = sda(a, s, q, gamma, 1e-8, params.max_iterations, &mut x);
+        match outcome {
+            Ok(o) => {
+                sda_steps += o.iterations;
+                break;
+            }
+            Err(SdaFailure::Breakdown) => {
+                gamma *= if attempt % 2 == 0 { 1.75 } else { 0.3 };
+            }
+            Err(_) => break,
+        }
+    }
+    if let Err(failure) = outcome {
+        return Err(diagnose(a, s, q, params, failure, params.max_iterations));
+    }
+    // Newton refinement with a fresh Schur form each step.
+    let mut r = SMatrix::<f64, N, N>::zeros();
+    let mut steps = 0;
+    loop {
+        let rel = care_residual(a, s, q, &x, &mut r);
+        if !rel.is_finite() {
+            return Err(diagnose(a, s, q, params, SdaFailure::Diverged, sda_steps));
+        }
+        if rel <= params.tolerance {
+            return finalize(a, s, &x, rel, sda_steps + steps, false, params, ws, p);
+        }
+        if steps >= params.max_refinements {
+            return Err(RiccatiError::NotConverged { iterations: sda_steps + steps, residual: rel });
+        }
+        let mut t = a - s * x;
+        let mut z = SMatrix::<f64, N, N>::identity();
+        real_schur(t.as_mut_slice(), Some(z.as_mut_slice()), N)
+            .map_err(|_| RiccatiError::NotConverged { iterations: sda_steps + steps, residual: rel })?;
+        correction_step(&z, &t, &r, &mut x)
+            .map_err(|_| RiccatiError::NotConverged { iterations: sda_steps + steps, residual: rel })?;
+        steps += 1;
+    }
+}
+
+/// Turns an SDA failure into the most specific error.
+fn diagnose<const N: usize>(
+    a: &SMatrix<f64, N, N>,
+    s: &SMatrix<f64, N, N>,
+    q: &SMatrix<f64, N, N>,
+    params: &RiccatiParams,
+    failure: SdaFailure,
+    iterations: usize,
+) -> RiccatiError {
+    let scale = 1.0f64.max(a.norm() + s.norm().max(q.norm()));
+    match closest_to_imaginary_axis(a, s, q) {
+        Some((re, im)) if re.abs() <= params.axis_tolerance.max(1e-12) * scale * 1e2 => {
+            RiccatiError::NoStabilizingSolution {
+                reason: NoSolutionReason::ImaginaryAxisEigenvalue { re, im },
+            }
+        }
+        None => RiccatiError::NonFinite,
+        Some(_) => match failure {
+            SdaFailure::Diverged => RiccatiError::NoStabilizingSolution {
+                reason: NoSolutionReason::Unbounded,
+            },
+            _ => RiccatiError::NotConverged { iterations, residual: f64::INFINITY },
+        },
+    }
+}
+
+/// Checks stability and definiteness of `x` and commits it to `p` and the workspace.
+#[allow(clippy::too_many_arguments)]
+fn finalize<const N: usize>(
+    a: &SMatrix<f64, N, N>,
+    s: &SMatrix<f64, N, N>,
+    x: &SMatrix<f64, N, N>,
+    residual: f64,
+    iterations: usize,
+    warm_started: bool,
+    params: &RiccatiParams,
+    ws: &mut RiccatiWorkspace<N>,
+    p: &mut SMatrix<f64, N, N>,
+) -> Result<RiccatiInfo, RiccatiError> {
+    let mut t = a - s * x;
+    let ac_norm = t.norm();
+    let mut z = SMatrix::<f64, N, N>::identity();
+    real_schur(t.as_mut_slice(), Some(z.as_mut_slice()), N)
+        .map_err(|_| RiccatiError::NotConverged { iterations, residual })?;
+    let mut abscissa = f64::NEG_INFINITY;
+    schur_eigenvalues(t.as_slice(), N, |re, _| abscissa = abscissa.max(re));
+    if !(abscissa < -params.axis_tolerance * ac_norm.max(1.0)) {
+        return Err(RiccatiError::NoStabilizingSolution {
+            reason: NoSolutionReason::NotStabilizing { spectral_abscissa: abscissa },
+        });
+    }
+    if !is_positive_definite(x, params.definiteness_tolerance) {
+        return Err(RiccatiError::NoStabilizingSolution {
+            reason: NoSolutionReason::NotPositiveDefinite {
+                min_eigenvalue: symmetric_eigenvalues(x)[0],
+            },
+        });
+    }
+    *p = *x;
+    ws.p = *x;
+    ws.z = z;
+    ws.t = t;
+    ws.valid = true;
+    Ok(RiccatiInfo { iterations, residual, spectral_abscissa: abscissa, warm_started })
+}
+
+/// `|mu(l, g)| = |(l + g) / (l - g)|` for `l = re + i im`.
+fn cayley_modulus(re: f64, im: f64, g: f64) -> f64 {
+    ((re + g).hypot(im) / (re - g).hypot(im)).abs()
+}
+
+/// Shift minimizing `max |mu|` over the closed-loop eigenvalues of a previous solution
+/// (golden-section search on `log g`; the eigenvalues of nearby problems are close).
+fn shift_from_schur<const N: usize>(t: &SMatrix<f64, N, N>) -> f64 {
+    let mut eig = [(0.0, 0.0); N];
+    let mut k = 0;
+    schur_eigenvalues(t.as_slice(), N, |re, im| {
+        eig[k] = (re, im);
+        k += 1;
+    });
+    let worst = |g: f64| {
+        eig.iter()
+            .map(|&(re, im)| cayley_modulus(-re.abs(), im, g))
+            .fold(0.0, f64::max)
+    };
+    let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
+    for &(re, im) in &eig {
+        let m = re.hypot(im);
+        lo = lo.min(m);
+        hi = hi.max(m);
+    }
+    if !(lo > 0.0 && hi.is_finite()) {
+        return 1.0;
+    }
+    let (mut x0, mut x1) = (lo.ln(), hi.ln());
+    let phi = 0.618_033_988_749_895;
+    for _ in 0..30 {
+        let m0 = x1 - phi * (x1 - x0);
+        let m1 = x0 + phi * (x1 - x0);
+        if worst(m0.exp()) <= worst(m1.exp()) {
+            x1 = m1;
+        } else {
+            x0 = m0;
+        }
+    }
+    (0.5 * (x0 + x1)).exp()
+}
+
+/// `|det Ham|^(1/2N)`: the geometric mean of the Hamiltonian eigenvalue moduli, by an LU of
+/// the `2N x 2N` Hamiltonian on the stack. Falls back to a norm-based guess if singular.
+fn shift_from_determinant<const N: usize>(
+    a: &SMatrix<f64, N, N>,
+    s: &SMatrix<f64, N, N>,
+    q: &SMatrix<f64, N, N>,
+) -> f64 {
+    let mut buf = [[[[0.0f64; N]; 2]; N]; 2];
+    let h = buf.as_flattened_mut().as_flattened_mut().as_flattened_mut();
+    let n = 2 * N;
+    for j in 0..N {
+        for i in 0..N {
+            h[i + j * n] = a[(i, j)];
+            h[i + (j + N) * n] = -s[(i, j)];
+            h[(i + N) + j * n] = -q[(i, j)];
+            h[(i + N) + (j + N) * n] = -a[(j, i)];
+        }
+    }
+    let fallback = 1.0f64.max((a.norm_squared() + s.norm() * q.norm()).sqrt() / (N as f64).sqrt());
+    let mut log_det = 0.0;
+    for k in 0..n {
+        let mut piv = k;
+        for i in k + 1..n {
+            if h[i + k * n].abs() > h[piv + k * n].abs() {
+                piv = i;
+            }
+        }
+        let d = h[piv + k * n];
+        if !(d.abs() > 0.0) || !d.is_finite() {
+            return fallback;
+        }
+        if piv != k {
+            for j in k..n {
+                h.swap(k + j * n, piv + j * n);
+            }
+        }
+        log_det += d.abs().ln();
+        for i in k + 1..n {
+            let f = h[i + k * n] / d;
+            if f != 0.0 {
+                for j in k + 1..n {
+                    h[i + j * n] -= f * h[k + j * n];
+                }
+            }
+        }
+    }
+    let g = (log_det / n as f64).exp();
+    if g.is_finite() && g > 0.0 {
+        g
+    } else {
+        fallback
+    }
+}

@@ -31,13 +31,7 @@ pub fn load_model(path: &str, source: &str) -> Result<Model, Vec<ModelError>> {
         ron::Options::default().with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME);
     let file: schema::Crane = match options.from_str(source) {
         Ok(f) => f,
-        Err(e) => {
-            return Err(vec![ModelError {
-                path: path.to_string(),
-                pos: locate::char_column(source, e.position.line, e.position.col),
-                message: format!("invalid model file: {}", e.code),
-            }])
-        }
+        Err(e) => return Err(vec![ron_error(path, source, &e)]),
     };
     let root = locate::scan(source);
     let mut l = Loader {
@@ -52,6 +46,52 @@ pub fn load_model(path: &str, source: &str) -> Result<Model, Vec<ModelError>> {
     } else {
         l.errors.sort_by_key(|e| e.pos);
         Err(l.errors)
+    }
+}
+
+/// A ron error, with a suggestion for a misspelt field or variant, placed on the word itself.
+fn ron_error(path: &str, source: &str, e: &ron::error::SpannedError) -> ModelError {
+    let mut pos = locate::char_column(source, e.position.line, e.position.col);
+    let message = match &e.code {
+        ron::Error::NoSuchStructField {
+            expected,
+            found,
+            outer,
+        }
+        | ron::Error::NoSuchEnumVariant {
+            expected,
+            found,
+            outer,
+        } => {
+            // ron stops just after the word.
+            pos.col = pos.col.saturating_sub(found.chars().count()).max(1);
+            let what = if matches!(e.code, ron::Error::NoSuchStructField { .. }) {
+                "field"
+            } else {
+                "variant"
+            };
+            let within = outer
+                .as_ref()
+                .map_or(String::new(), |o| format!(" in `{o}`"));
+            let hint = match resolve::closest(found, expected.iter().copied()) {
+                Some(s) => format!("did you mean `{s}`?"),
+                None => format!(
+                    "expected one of {}",
+                    expected
+                        .iter()
+                        .map(|x| format!("`{x}`"))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            };
+            format!("unknown {what} `{found}`{within}; {hint}")
+        }
+        code => format!("invalid model file: {code}"),
+    };
+    ModelError {
+        path: path.to_string(),
+        pos,
+        message,
     }
 }
 

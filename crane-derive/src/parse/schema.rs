@@ -1,6 +1,8 @@
 //! serde mirror of a model file, as written (names unresolved, expressions as strings).
 //!
-//! The layout is documented for users in `model/README.md`; keep the two in step.
+//! The layout is documented for users in `model/README.md`; keep the two in step. The
+//! serde names are what a user may write before a `(` (`Parameter(name: ...)`) and what
+//! ron's messages quote.
 
 use serde::de::{Deserializer, MapAccess, Visitor};
 use serde::Deserialize;
@@ -37,6 +39,7 @@ pub struct Crane {
 
 /// `(name: "M", default: 2.0, unit: "kg", doc: "trolley mass")`.
 #[derive(Debug, Deserialize)]
+#[serde(rename = "Parameter")]
 #[serde(deny_unknown_fields)]
 pub struct ParamDecl {
     pub name: String,
@@ -49,6 +52,7 @@ pub struct ParamDecl {
 
 /// `(name: "eta", unit: "m", doc: "...", range: (0.2, 3.0))`.
 #[derive(Debug, Deserialize)]
+#[serde(rename = "Coordinate")]
 #[serde(deny_unknown_fields)]
 pub struct CoordDecl {
     pub name: String,
@@ -62,6 +66,7 @@ pub struct CoordDecl {
 
 /// `(name: "tau1", drives: "phi", unit: "N m", doc: "...", limits: (-50.0, 50.0))`.
 #[derive(Debug, Deserialize)]
+#[serde(rename = "Input")]
 #[serde(deny_unknown_fields)]
 pub struct InputDecl {
     pub name: String,
@@ -76,6 +81,7 @@ pub struct InputDecl {
 
 /// `coriolis: Derive` or `coriolis: Explicit({"c11": "...", ...})`.
 #[derive(Debug, Deserialize)]
+#[serde(rename = "Coriolis")]
 pub enum CoriolisDecl {
     Derive,
     Explicit(Entries),
@@ -83,6 +89,7 @@ pub enum CoriolisDecl {
 
 /// `gravity: FromPotential` or `gravity: Explicit({"G3": "...", ...})`.
 #[derive(Debug, Deserialize)]
+#[serde(rename = "Gravity")]
 pub enum GravityDecl {
     FromPotential,
     Explicit(Entries),
@@ -90,6 +97,7 @@ pub enum GravityDecl {
 
 /// `energy: (bodies: [...], kinetic: "...", gravity: "g")`.
 #[derive(Debug, Deserialize)]
+#[serde(rename = "Energy")]
 #[serde(deny_unknown_fields)]
 pub struct EnergyDecl {
     #[serde(default)]
@@ -102,6 +110,7 @@ pub struct EnergyDecl {
 
 /// `(name: "payload", mass: "m", position: ("x", "y", "z"), frame: RotatingZ("phi"))`.
 #[derive(Debug, Deserialize)]
+#[serde(rename = "Body")]
 #[serde(deny_unknown_fields)]
 pub struct BodyDecl {
     pub name: String,
@@ -113,6 +122,7 @@ pub struct BodyDecl {
 
 /// `Inertial` (default) or `RotatingZ("phi")`.
 #[derive(Debug, Default, Deserialize)]
+#[serde(rename = "Frame")]
 pub enum FrameDecl {
     #[default]
     Inertial,
@@ -121,6 +131,7 @@ pub enum FrameDecl {
 
 /// `checks: (positive_definite: false, samples: 200)`; anything left out stays on.
 #[derive(Debug, Deserialize)]
+#[serde(rename = "Checks")]
 #[serde(deny_unknown_fields)]
 pub struct ChecksDecl {
     #[serde(default = "yes")]

@@ -311,8 +311,8 @@ fn tower_crane_matches_reference_data() {
                 .map(|(a, b)| (a - b).abs() / scale)
                 .fold(0.0, f64::max)
         };
-        for i in 0..4 {
-            worst = worst.max(rel(&m[i], &case.m[i]));
+        for (row, want) in m.iter().zip(&case.m) {
+            worst = worst.max(rel(row, want));
         }
         worst = worst
             .max(rel(&cqd, &case.cqd))
@@ -826,5 +826,53 @@ fn printed_expressions_round_trip() {
     assert_eq!(
         print(&parse("-(a*b)^2 - -(c - x)/(y*q)").unwrap(), &s),
         "-(a*b)^2 - -(c - x)/(y*q)"
+    );
+}
+
+#[test]
+fn ron_level_messages() {
+    let m = load(
+        &BASE
+            .replace("default: 9.81", "default: 9")
+            .replace("(-1.0, 1.0)", "(-1, 1)"),
+    )
+    .unwrap();
+    assert_eq!(
+        (m.params[2].default, m.coordinates[0].range),
+        (9.0, (-1.0, 1.0))
+    );
+    // Named struct syntax is accepted, with the names quoted in messages.
+    assert!(load(&BASE.replace("(name: \"m\",", "Parameter(name: \"m\",")).is_ok());
+    let one = |src: String| {
+        let errs = errors(&src);
+        assert_eq!(errs.len(), 1, "{errs:?}");
+        errs[0].to_string()
+    };
+    assert_eq!(
+        one(BASE.replace("potential:", "potentail:")),
+        "test.ron:12:5: unknown field `potentail` in `Crane`; did you mean `potential`?"
+    );
+    assert_eq!(
+        one(BASE.replace("potential: \"-m*g*L*cos(th)\",", "coriolis: Derived,")),
+        "test.ron:12:15: unknown variant `Derived` in `Coriolis`; did you mean `Derive`?"
+    );
+    assert_eq!(
+        one(BASE.replace("(name: \"x\")", "(name: \"x\", unti: \"m\")")),
+        "test.ron:8:78: unknown field `unti` in `Coordinate`; did you mean `unit`?"
+    );
+    assert!(one(BASE.replace("    name: \"pendulum\",\n", ""))
+        .starts_with("test.ron:13:1: invalid model file: Unexpected missing field `name`"));
+    assert!(one(String::new()).starts_with("test.ron:1:1: invalid model file: "));
+    assert_eq!(
+        one("Crane(name: \"x\", coordinates: [], inertia: {})".into()),
+        "test.ron:1:31: coordinates: declare at least one generalized coordinate"
+    );
+    // Columns count characters, not bytes, also in ron's own errors.
+    assert_eq!(
+        one(
+            "Crane(doc: \"é\", name: \"x\", coordinates: [(name: \"q\")], inertia: {}, x: 1)"
+                .into()
+        ),
+        "test.ron:1:69: unknown field `x` in `Crane`; expected one of `name`, `doc`, `parameters`, `coordinates`, `inputs`, `outputs`, `inertia`, `coriolis`, `gravity`, `potential`, `dissipation`, `energy`, `checks`"
     );
 }

@@ -876,3 +876,20 @@ fn ron_level_messages() {
         "test.ron:1:69: unknown field `x` in `Crane`; expected one of `name`, `doc`, `parameters`, `coordinates`, `inputs`, `outputs`, `inertia`, `coriolis`, `gravity`, `potential`, `dissipation`, `energy`, `checks`"
     );
 }
+
+/// The complete examples of `model/README.md` load (the `checks:` snippet is not a model).
+#[test]
+fn readme_examples_load() {
+    let readme = include_str!("../../../model/README.md");
+    let blocks: Vec<&str> = readme
+        .split("```ron\n")
+        .skip(1)
+        .filter_map(|b| b.split("```").next())
+        .filter(|b| b.starts_with("Crane("))
+        .collect();
+    assert_eq!(blocks.len(), 2);
+    for b in blocks {
+        let m = load_model("README.md", b).unwrap_or_else(|e| panic!("{e:?}\n{b}"));
+        assert!(m.energy.is_some() || !m.inertia.is_empty());
+    }
+}

@@ -8,6 +8,9 @@
 //! K = (1/r) B'P,   u = u_eq(x_d) - K (x_hat - x_d),  clipped to the limits (eq. 98/108)
 //! ```
 //!
+//! Optionally the error is bounded componentwise before the gain
+//! ([`ControllerParams::error_limits`]); off by default.
+//!
 //! The Riccati solve is warm-started from the previous P. When a solve fails (no stabilizing
 //! solution at this operating point, or no convergence) the controller keeps the last valid
 //! gain and counts the failure; only a failure before any valid gain is an error.
@@ -116,6 +119,9 @@ where
         ok(params.q.iter().all(|v| v.is_finite()), "Q must be finite")?;
         ok((params.q - params.q.transpose()).amax() <= 1e-12 * params.q.amax().max(1.0), "Q must be symmetric")?;
         ok(params.l.iter().all(|v| v.is_finite()), "L must be finite")?;
+        if let Some(el) = &params.error_limits {
+            ok(el.iter().all(|v| *v > 0.0), "error limits must be > 0")?;
+        }
         let mut limits = [None; NU];
         match params.limits {
             Some(l) => {
@@ -263,7 +269,13 @@ where
         } else {
             reference_input::<M, NQ, NX, NU>(model, x_d, &SVector::zeros())?
         };
-        let u_unclipped = u_ref - self.k * (x_hat - x_d);
+        let mut e = x_hat - x_d;
+        if let Some(limits) = &self.params.error_limits {
+            for (ei, lim) in e.iter_mut().zip(limits) {
+                *ei = ei.clamp(-lim, *lim);
+            }
+        }
+        let u_unclipped = u_ref - self.k * e;
         if !u_unclipped.iter().all(|v| v.is_finite()) {
             return Err(ControlError::NonFiniteInput);
         }

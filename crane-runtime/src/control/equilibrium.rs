@@ -7,6 +7,7 @@
 //! weight. For a moving reference it adds the friction, Coriolis and inertia feedforward of the
 //! actuated joints, so tracking does not need a steady error to push the motors.
 
+use crate::estimate::expm::solve_partial_pivoting;
 use crate::model::{CraneModel, DynamicsError};
 use nalgebra::{SMatrix, SVector};
 
@@ -68,4 +69,80 @@ where
     M: CraneModel<NQ, NX, NU>,
 {
     reference_input::<M, NQ, NX, NU>(p, x_d, &SVector::zeros())
+}
+
+/// A setpoint the crane can actually follow: `x_d` with its unactuated coordinates replaced by
+/// the quasi-static values the commanded motion requires, and the input that holds it.
+///
+/// Solves all `NQ` acceleration rows of `f(x) + g(x) u = x_d'` for the `NU` inputs and the
+/// `NQ - NU` unactuated coordinates (Newton, Jacobian from [`CraneModel::linearize`], at most
+/// 8 steps), keeping the actuated coordinates and all velocities of `x_d`. For a setpoint at
+/// rest this is the equilibrium (for the tower crane: zero swing, `x_d` unchanged); for a
+/// moving reference it is the swing that accelerates the payload with the trolley (about
+/// `-a/g`), which a reference with zero swing would ask the controller to fight.
+/// Falls back to `(x_d, reference_input)` when the model has no unactuated coordinate, or
+/// when Newton does not converge.
+pub fn consistent_setpoint<M, const NQ: usize, const NX: usize, const NU: usize>(
+    p: &M::Params,
+    x_d: &SVector<f64, NX>,
+    xdot_d: &SVector<f64, NX>,
+) -> Result<(SVector<f64, NX>, SVector<f64, NU>), DynamicsError>
+where
+    M: CraneModel<NQ, NX, NU>,
+{
+    let u0 = reference_input::<M, NQ, NX, NU>(p, x_d, xdot_d)?;
+    let inputs = M::info().inputs;
+    // Unknown j: input j for j < NU, then the unactuated coordinates in order.
+    let mut unknown_coord = [usize::MAX; NQ];
+    let mut n_unact = 0;
+    for c in 0..NQ {
+        if !inputs.iter().any(|i| i.drives == c) {
+            if NU + n_unact >= NQ {
+                return Ok((*x_d, u0));
+            }
+            unknown_coord[NU + n_unact] = c;
+            n_unact += 1;
+        }
+    }
+    if n_unact == 0 || NU + n_unact != NQ {
+        return Ok((*x_d, u0));
+    }
+    let mut x = *x_d;
+    let mut u = u0;
+    for _ in 0..8 {
+        let lin = M::linearize(p, &x, &u)?;
+        let mut jac = SMatrix::<f64, NQ, NQ>::zeros();
+        let mut res = SMatrix::<f64, NQ, 1>::zeros();
+        for row in 0..NQ {
+            let i = 2 * row + 1;
+            res[row] = lin.xdot[i] - xdot_d[i];
+            for j in 0..NQ {
+                jac[(row, j)] = if j < NU {
+                    lin.b[(i, j)]
+                } else {
+                    lin.a[(i, 2 * unknown_coord[j])]
+                };
+            }
+        }
+        let step = match solve_partial_pivoting(jac, res) {
+            Some(s) => s,
+            None => return Ok((*x_d, u0)),
+        };
+        for j in 0..NQ {
+            if j < NU {
+                u[j] -= step[j];
+            } else {
+                x[2 * unknown_coord[j]] -= step[j];
+            }
+        }
+        if !(x.iter().all(|v| v.is_finite()) && u.iter().all(|v| v.is_finite())) {
+            return Ok((*x_d, u0));
+        }
+        if step.amax() < 1e-12 {
+            return Ok((x, u));
+        }
+    }
+    let r = M::xdot(p, &x, &u)?;
+    let worst = (0..NQ).map(|c| (r[2 * c + 1] - xdot_d[2 * c + 1]).abs()).fold(0.0, f64::max);
+    Ok(if worst < 1e-8 { (x, u) } else { (*x_d, u0) })
 }

@@ -22,15 +22,25 @@ pub struct ControllerParams<const NX: usize, const NU: usize> {
     /// Input limits `(lo, hi)` per input; `None` uses the model's declared limits, if any.
     pub limits: Option<[(f64, f64); NU]>,
     /// Add the reference-following feedforward `u_ref(x_d, x_d')` instead of the equilibrium
-    /// input `u_eq(x_d)` (equal for constant setpoints; see [`super::reference_input`]).
+    /// input `u_eq(x_d)` (equal for constant setpoints; see [`super::reference_input`]). The
+    /// closed-loop simulator then also makes the setpoint consistent
+    /// ([`super::consistent_setpoint`]: quasi-static swing of a moving reference).
     pub feedforward: bool,
+    /// Optional bound `|e_i| <= e_max_i` on the tracking error fed to the gain (`None`: the
+    /// paper's law, `u = u_eq - K e` with the full error).
+    ///
+    /// Why: `A = d(f + g u*)/dx` is taken at `u* = u(t_{k-1})`, so the gain depends on the last
+    /// input. Under a large error the input saturates, and the cross-gains that depend on its
+    /// sign can flip it every period (a limit cycle at the Nyquist frequency). Bounding the
+    /// error keeps that loop gain below one; within the bounds the law is unchanged.
+    pub error_limits: Option<[f64; NX]>,
     /// Settings of the Riccati solver.
     pub riccati: RiccatiParams,
 }
 
 impl<const NX: usize, const NU: usize> Default for ControllerParams<NX, NU> {
     /// `Q = I`, `r = 0.01`, `rho = 5`, `L = I`, `Ts = 0.01 s`, the model's limits, no
-    /// feedforward beyond `u_eq` (the paper's law), the solver's defaults.
+    /// feedforward beyond `u_eq` and no error bound (the paper's law), the solver's defaults.
     fn default() -> Self {
         ControllerParams {
             q: SMatrix::identity(),
@@ -40,6 +50,7 @@ impl<const NX: usize, const NU: usize> Default for ControllerParams<NX, NU> {
             ts: 0.01,
             limits: None,
             feedforward: false,
+            error_limits: None,
             riccati: RiccatiParams::default(),
         }
     }

@@ -103,15 +103,15 @@ pub fn expm<const N: usize>(a: &SMatrix<f64, N, N>) -> Result<SMatrix<f64, N, N>
 ///
 /// Written out because nalgebra's `LU` needs type-level dimension bounds that a
 /// `const N: usize` generic cannot name.
-fn solve_partial_pivoting<const N: usize>(
+pub(crate) fn solve_partial_pivoting<const N: usize, const C: usize>(
     mut a: SMatrix<f64, N, N>,
-    mut b: SMatrix<f64, N, N>,
-) -> Option<SMatrix<f64, N, N>> {
+    mut b: SMatrix<f64, N, C>,
+) -> Option<SMatrix<f64, N, C>> {
     for k in 0..N {
         let (piv, max) = (k..N)
             .map(|i| (i, a[(i, k)].abs()))
             .fold((k, -1.0), |acc, v| if v.1 > acc.1 { v } else { acc });
-        if !(max > 0.0) {
+        if max.is_nan() || max <= 0.0 {
             return None;
         }
         if piv != k {
@@ -125,7 +125,7 @@ fn solve_partial_pivoting<const N: usize>(
                 for j in k..N {
                     a[(i, j)] -= l * a[(k, j)];
                 }
-                for j in 0..N {
+                for j in 0..C {
                     b[(i, j)] -= l * b[(k, j)];
                 }
             }
@@ -133,7 +133,7 @@ fn solve_partial_pivoting<const N: usize>(
     }
     for k in (0..N).rev() {
         let d = a[(k, k)];
-        for j in 0..N {
+        for j in 0..C {
             let mut s = b[(k, j)];
             for i in k + 1..N {
                 s -= a[(k, i)] * b[(i, j)];

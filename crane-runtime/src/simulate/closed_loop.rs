@@ -6,12 +6,17 @@
 //! plant over `[t_k, t_k+1)` with `u_k` (and any external disturbance) held and run the
 //! filter's time update with the same `u_k`. Every failure, including a non-finite plant state,
 //! is returned as a typed [`SimulationError`] stamped with its time.
+//!
+//! With `controller.feedforward` on, the setpoint is first made consistent
+//! ([`consistent_setpoint`]: the unactuated coordinates of a moving reference get the
+//! quasi-static values its accelerations require; a reference at rest is unchanged), and that
+//! is the `x_d` recorded.
 
 use super::noise::GaussianNoise;
 use super::plant::{Plant, PlantError};
 use super::reference::Reference;
 use super::trajectory::Trajectory;
-use crate::control::{reference_input, ControlError, ControllerParams, NonlinearHinfController};
+use crate::control::{consistent_setpoint, reference_input, ControlError, ControllerParams, NonlinearHinfController};
 use crate::estimate::{FilterError, HinfFilterParams, HinfKalmanFilter};
 use crate::model::CraneModel;
 use nalgebra::SVector;
@@ -114,6 +119,36 @@ pub fn disturbance_at<const NQ: usize>(pulses: &[DisturbancePulse<NQ>], t: f64) 
     tau
 }
 
+/// The consistent setpoint at `t` ([`consistent_setpoint`]), with the velocities of the
+/// coordinates it moved set by a central difference over +-1 ms when the reference moves
+/// (a reference at rest keeps zero velocities, so a setpoint jump gives no spike).
+pub fn consistent_reference<M, const NQ: usize, const NX: usize, const NU: usize>(
+    p: &M::Params,
+    reference: &Reference<NX>,
+    t: f64,
+) -> Result<SVector<f64, NX>, crate::model::DynamicsError>
+where
+    M: CraneModel<NQ, NX, NU>,
+{
+    let (x_d, xdot_d) = reference.at(t);
+    let (mut xc, _) = consistent_setpoint::<M, NQ, NX, NU>(p, &x_d, &xdot_d)?;
+    if xdot_d.iter().all(|v| *v == 0.0) {
+        return Ok(xc);
+    }
+    const H: f64 = 1e-3;
+    let (xp, xdp) = reference.at(t + H);
+    let (xm, xdm) = reference.at(t - H);
+    let (cp, _) = consistent_setpoint::<M, NQ, NX, NU>(p, &xp, &xdp)?;
+    let (cm, _) = consistent_setpoint::<M, NQ, NX, NU>(p, &xm, &xdm)?;
+    for c in 0..NQ {
+        let i = 2 * c;
+        if i + 1 < NX && (xc[i] != x_d[i] || cp[i] != xp[i] || cm[i] != xm[i]) {
+            xc[i + 1] = (cp[i] - cm[i]) / (2.0 * H);
+        }
+    }
+    Ok(xc)
+}
+
 /// Runs the closed loop and records it as a [`Trajectory`] named `model`/`test`.
 pub fn simulate_closed_loop<M, const NQ: usize, const NX: usize, const NU: usize, const NY: usize>(
     setup: &ClosedLoopSetup<M, NQ, NX, NU, NY>,
@@ -193,7 +228,11 @@ where
             .update(&y)
             .map_err(|error| SimulationError::Filter { t, error })?;
         let x_hat = *filter.estimate();
-        let (x_d, xdot_d) = setup.reference.at(t);
+        let (mut x_d, xdot_d) = setup.reference.at(t);
+        if setup.controller.feedforward {
+            x_d = consistent_reference::<M, NQ, NX, NU>(&setup.model, &setup.reference, t)
+                .map_err(|e| SimulationError::Control { t, error: ControlError::Dynamics(e) })?;
+        }
         let step = controller
             .step(&setup.model, &x_hat, &x_d, &xdot_d)
             .map_err(|error| SimulationError::Control { t, error })?;

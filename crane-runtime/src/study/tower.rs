@@ -49,19 +49,23 @@ pub struct TowerStudy;
 /// Options of a tower-crane run.
 pub type TowerOptions = StudyOptions<TowerCraneParams, 8, 2, 4>;
 
-/// The tuned controller (see the crate's BENCHMARKS/closing note for the measured times).
+/// The tuned controller.
 ///
-/// `Q = diag(q)` weights the tracking error of each state, `r` the inputs, `rho` the
-/// attenuation (it must stay above `rho_min` of every operating point; `rho_min` is about 2
-/// for `Q = I`, `r = 0.01` at rest). The reference feedforward is on (friction and inertia of
-/// the moving setpoint of test 7; it is exactly `u_eq = 0` for the constant setpoints).
+/// `Q = diag(20, 2, 20, 2, 40, 5, 40, 5)`: positions and, twice as much, the swing angles;
+/// rates weighted lightly (the swing rates more, for damping). `r = 0.02`. `rho = 15`: the
+/// smallest attenuation with a stabilizing solution (`rho_min`, by bisection) is 4.8-6.4 over
+/// the operating points of the tests (largest with the trolley close in, eta = 0.5 m), so 15
+/// leaves a factor > 2 and no solve fails in any test. Feedforward on: the moving reference of
+/// test 7 gets its friction/inertia input and its quasi-static swing; for the constant
+/// setpoints of the other tests this is exactly `u_eq = 0` and zero swing. Input limits:
+/// [`SLEW_TORQUE_LIMIT`], [`TROLLEY_FORCE_LIMIT`]; error bound [`ERROR_LIMITS`].
 pub fn tower_controller_params() -> ControllerParams<8, 2> {
     ControllerParams {
         q: SMatrix::from_diagonal(&SVector::<f64, 8>::from([
-            10.0, 1.0, 10.0, 1.0, 10.0, 1.0, 10.0, 1.0,
+            20.0, 2.0, 20.0, 2.0, 40.0, 5.0, 40.0, 5.0,
         ])),
-        r: 0.05,
-        rho: 5.0,
+        r: 0.02,
+        rho: 15.0,
         l: SMatrix::identity(),
         ts: 0.01,
         limits: Some([
@@ -69,9 +73,16 @@ pub fn tower_controller_params() -> ControllerParams<8, 2> {
             (-TROLLEY_FORCE_LIMIT, TROLLEY_FORCE_LIMIT),
         ]),
         feedforward: true,
+        error_limits: Some(ERROR_LIMITS),
         riccati: RiccatiParams::default(),
     }
 }
+
+/// Bound on the tracking error fed to the gain: 0.5 rad / 0.5 m on the positions, 1 rad/s or
+/// m/s on their rates, 1 rad and 10 rad/s on the swing (never reached). Large setpoint jumps
+/// (test 4: 1.5 m) otherwise let the `u(t_{k-1})`-dependent cross-gains flip the saturated
+/// slew torque every period; see [`ControllerParams::error_limits`].
+pub const ERROR_LIMITS: [f64; 8] = [0.5, 1.0, 0.5, 1.0, 1.0, 10.0, 1.0, 10.0];
 
 /// The tuned filter: `R = diag(sigma^2)` of [`NOISE_SIGMA`]; `Q_f` small on positions and
 /// larger on velocities (unmodelled accelerations, e.g. the +60 % trolley mass of the sweep);
@@ -80,7 +91,7 @@ pub fn tower_filter_params() -> HinfFilterParams<8, 4> {
     let r = SMatrix::<f64, 4, 4>::from_diagonal(&SVector::from(NOISE_SIGMA.map(|s| s * s)));
     HinfFilterParams {
         q_f: SMatrix::from_diagonal(&SVector::<f64, 8>::from([
-            1e-10, 1e-5, 1e-10, 1e-5, 1e-10, 1e-5, 1e-10, 1e-5,
+            1e-10, 1e-7, 1e-10, 1e-7, 1e-10, 1e-7, 1e-10, 1e-7,
         ])),
         r,
         w: SMatrix::identity(),

@@ -1,0 +1,80 @@
+//! The control step (filter update + linearize + Riccati + gain) and the filter's time update
+//! perform no heap allocation: a counting global allocator proves it.
+
+use crane_runtime::control::NonlinearHinfController;
+use crane_runtime::estimate::HinfKalmanFilter;
+use crane_runtime::handwritten::{TowerCrane, TowerCraneParams};
+use crane_runtime::simulate::Plant;
+use crane_runtime::study::{tower_controller_params, tower_filter_params};
+use nalgebra::{SVector, Vector4};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+struct Counting;
+
+thread_local! {
+    // Per thread, so the test harness's own threads cannot disturb the count.
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
+        System.alloc(layout)
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        System.dealloc(ptr, layout)
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
+        System.realloc(ptr, layout, new_size)
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn allocations() -> usize {
+    ALLOCATIONS.with(|c| c.get())
+}
+
+#[test]
+fn control_and_filter_steps_do_not_allocate() {
+    let model = TowerCraneParams::default();
+    let x0 = SVector::<f64, 8>::from([0.0, 0.1, 1.0, -0.1, 0.1, 0.0, -0.05, 0.0]);
+    let x_d = SVector::<f64, 8>::from([0.5, 0.0, 1.5, 0.0, 0.0, 0.0, 0.0, 0.0]);
+    let xdot_d = SVector::<f64, 8>::zeros();
+    let mut plant = Plant::<TowerCrane, 4, 8, 2>::new(model, x0, 5);
+    let mut filter = HinfKalmanFilter::<TowerCrane, 4, 8, 2, 4>::new(tower_filter_params(), x0).unwrap();
+    let mut controller = NonlinearHinfController::<TowerCrane, 4, 8, 2>::new(tower_controller_params()).unwrap();
+    let c = *filter.output_matrix();
+
+    // Sanity check of the counter itself.
+    let before = allocations();
+    let v = vec![1u8; 16];
+    assert!(allocations() > before, "the counting allocator does not count");
+    drop(v);
+
+    let mut cold_seen = false;
+    let mut warm_seen = false;
+    for k in 0..300 {
+        let y = c * plant.state();
+        let before = allocations();
+        filter.update(&y).unwrap();
+        let step = controller.step(&model, filter.estimate(), &x_d, &xdot_d).unwrap();
+        let after_control = allocations();
+        filter.predict(&model, &step.u, 0.01).unwrap();
+        let after_filter = allocations();
+        assert_eq!(after_control, before, "control step {k} allocated");
+        assert_eq!(after_filter, after_control, "filter time update {k} allocated");
+        match step.riccati {
+            Some(info) if info.warm_started => warm_seen = true,
+            Some(_) => cold_seen = true,
+            None => {}
+        }
+        plant.step(&step.u, &Vector4::zeros(), 0.01).unwrap();
+    }
+    // Both solver paths were exercised allocation-free.
+    assert!(cold_seen, "no cold solve happened");
+    assert!(warm_seen, "no warm-started solve happened");
+}

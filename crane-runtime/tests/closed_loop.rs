@@ -1,0 +1,190 @@
+//! The paper's eight tower-crane tests converge, the trolley-mass sweep converges to +60 %,
+//! and bad input ends a run with a typed error.
+
+use crane_runtime::control::ControlError;
+use crane_runtime::estimate::FilterError;
+use crane_runtime::handwritten::TowerCrane;
+use crane_runtime::simulate::{simulate_closed_loop, SimulationError, Trajectory};
+use crane_runtime::study::{
+    run_test, scenario_setup, sweep, tower_scenarios, StudyError, TowerOptions, TowerStudy,
+    SLEW_TORQUE_LIMIT, TROLLEY_FORCE_LIMIT,
+};
+
+/// Largest |e_i| from `t_from` on, per state.
+fn worst_error_after(tr: &Trajectory<8, 2>, t_from: f64) -> [f64; 8] {
+    let mut w = [0.0f64; 8];
+    for k in 0..tr.t.len() {
+        if tr.t[k] >= t_from {
+            for i in 0..8 {
+                w[i] = w[i].max((tr.x[k][i] - tr.x_d[k][i]).abs());
+            }
+        }
+    }
+    w
+}
+
+/// Time of the last setpoint jump (0 for a smooth or constant reference).
+fn last_jump(tr: &Trajectory<8, 2>) -> f64 {
+    let mut t = 0.0;
+    for k in 1..tr.t.len() {
+        if (0..8).any(|i| (tr.x_d[k][i] - tr.x_d[k - 1][i]).abs() > 0.05) {
+            t = tr.t[k];
+        }
+    }
+    t
+}
+
+/// Converged: within 8 s of the last setpoint change (the paper's Table 4 reports 7-12 s)
+/// every angle/position error stays below 5 mrad / 5 mm and every rate below 1e-2, and at
+/// the end of the run below 2e-3.
+fn assert_converged(tr: &Trajectory<8, 2>) {
+    let t_settle = last_jump(tr) + 8.0;
+    let worst = worst_error_after(tr, t_settle);
+    for (i, w) in worst.iter().enumerate() {
+        let tol = if i % 2 == 0 { 5e-3 } else { 1e-2 };
+        assert!(*w < tol, "{}: |e{}| reaches {w:e} after t = {t_settle}", tr.test, i + 1);
+    }
+    let last = tr.t.len() - 1;
+    for i in 0..8 {
+        let e = (tr.x[last][i] - tr.x_d[last][i]).abs();
+        assert!(e < 2e-3, "{}: final |e{}| = {e:e}", tr.test, i + 1);
+    }
+}
+
+fn assert_limits_respected(tr: &Trajectory<8, 2>) {
+    for u in &tr.u {
+        assert!(u[0].abs() <= SLEW_TORQUE_LIMIT && u[1].abs() <= TROLLEY_FORCE_LIMIT);
+    }
+}
+
+#[test]
+fn all_eight_tests_converge_without_riccati_failures() {
+    let scenarios = tower_scenarios();
+    assert_eq!(scenarios.len(), 8);
+    for n in 1..=8 {
+        let tr = run_test(n, &TowerOptions::default()).unwrap();
+        assert_eq!(tr.test, scenarios[n - 1].name);
+        let expected = (scenarios[n - 1].duration / 0.01).round() as usize + 1;
+        assert_eq!(tr.t.len(), expected);
+        assert_converged(&tr);
+        assert_limits_respected(&tr);
+        assert_eq!(tr.riccati.failures, 0, "{}", tr.test);
+        assert_eq!(tr.riccati.solves, tr.t.len());
+        // The filter reconstructs the unmeasured rates: estimation error small at the end.
+        let last = tr.t.len() - 1;
+        for i in 0..8 {
+            let est = (tr.x[last][i] - tr.x_hat[last][i]).abs();
+            assert!(est < 1e-2, "{}: final estimation error of x{} = {est:e}", tr.test, i + 1);
+        }
+    }
+}
+
+#[test]
+fn moving_reference_of_test7_is_consistent() {
+    // Velocities are the derivatives of the positions, and the swing setpoint is the
+    // quasi-static swing of the commanded motion (zero at rest, small while moving).
+    let tr = run_test(7, &TowerOptions { duration: Some(12.0), ..Default::default() }).unwrap();
+    for k in 1..tr.t.len() - 1 {
+        let dt = tr.t[k + 1] - tr.t[k - 1];
+        for i in [0, 2, 4, 6] {
+            let fd = (tr.x_d[k + 1][i] - tr.x_d[k - 1][i]) / dt;
+            assert!((fd - tr.x_d[k][i + 1]).abs() < 1e-4, "x_d{} rate at t = {}", i + 1, tr.t[k]);
+        }
+    }
+    let max_swing = tr.x_d.iter().map(|x| x[4].abs().max(x[6].abs())).fold(0.0, f64::max);
+    assert!(max_swing > 1e-3 && max_swing < 0.05, "quasi-static swing {max_swing}");
+}
+
+#[test]
+fn trolley_mass_sweep_converges_to_sixty_percent() {
+    let points = sweep(&[0.0, 30.0, 60.0], &TowerOptions::default()).unwrap();
+    assert_eq!(points.len(), 3);
+    for p in &points {
+        assert_converged(&p.trajectory);
+        assert_eq!(p.trajectory.riccati.failures, 0);
+    }
+    // The mismatch is real: the +60 % plant moves differently from the nominal one.
+    let a = &points[0].trajectory;
+    let b = &points[2].trajectory;
+    let diff = a.x.iter().zip(&b.x).map(|(x, y)| (x[2] - y[2]).abs()).fold(0.0, f64::max);
+    assert!(diff > 1e-3, "sweep endpoints identical ({diff:e})");
+}
+
+#[test]
+fn unknown_test_and_bad_delta_are_typed_errors() {
+    assert_eq!(
+        run_test(9, &TowerOptions::default()).err(),
+        Some(StudyError::UnknownTest { n: 9, available: 8 })
+    );
+    assert_eq!(
+        run_test(0, &TowerOptions::default()).err(),
+        Some(StudyError::UnknownTest { n: 0, available: 8 })
+    );
+    assert!(matches!(
+        run_test(1, &TowerOptions { delta_pct: -150.0, ..Default::default() }),
+        Err(StudyError::InvalidDelta { .. })
+    ));
+}
+
+#[test]
+fn non_finite_values_end_the_run_with_typed_errors() {
+    let opts = TowerOptions { duration: Some(1.0), ..Default::default() };
+    // NaN in the initial state.
+    let (_, mut setup) = scenario_setup::<TowerStudy, 4, 8, 2, 4>(1, &opts).unwrap();
+    setup.x0[3] = f64::NAN;
+    assert_eq!(
+        simulate_closed_loop(&setup, "nan").err(),
+        Some(SimulationError::NonFiniteState { t: 0.0 })
+    );
+    // NaN measurement noise level gives an invalid setup, not NaN measurements.
+    let (_, mut setup) = scenario_setup::<TowerStudy, 4, 8, 2, 4>(1, &opts).unwrap();
+    setup.noise_sigma[0] = f64::NAN;
+    assert!(matches!(
+        simulate_closed_loop(&setup, "nan").err(),
+        Some(SimulationError::InvalidSetup { .. })
+    ));
+    // A NaN initial estimate is a filter error.
+    let (_, mut setup) = scenario_setup::<TowerStudy, 4, 8, 2, 4>(1, &opts).unwrap();
+    setup.initial_estimate = crane_runtime::simulate::InitialEstimate::Given([f64::NAN; 8]);
+    assert!(matches!(
+        simulate_closed_loop(&setup, "nan").err(),
+        Some(SimulationError::Filter { error: FilterError::NonFiniteInput, .. })
+    ));
+    // A plant that blows up (an absurd disturbance) is reported, not propagated as NaN.
+    let (_, mut setup) = scenario_setup::<TowerStudy, 4, 8, 2, 4>(1, &opts).unwrap();
+    setup.disturbances = vec![crane_runtime::simulate::DisturbancePulse {
+        start: 0.2,
+        duration: 0.1,
+        force: [f64::INFINITY, 0.0, 0.0, 0.0],
+    }];
+    let err = simulate_closed_loop(&setup, "inf").err().expect("must fail");
+    assert!(
+        matches!(err, SimulationError::Plant { .. } | SimulationError::NonFiniteState { .. }),
+        "{err:?}"
+    );
+    // Invalid controller settings.
+    let (_, mut setup) = scenario_setup::<TowerStudy, 4, 8, 2, 4>(1, &opts).unwrap();
+    setup.controller.r = 0.0;
+    assert!(matches!(
+        simulate_closed_loop(&setup, "r0").err(),
+        Some(SimulationError::Control { error: ControlError::InvalidParams { .. }, .. })
+    ));
+}
+
+#[test]
+fn a_disturbance_pulse_is_rejected() {
+    // A 2 N m slew push for 0.5 s at 15 s on test 5 (holding position).
+    let (_, mut setup) =
+        scenario_setup::<TowerStudy, 4, 8, 2, 4>(5, &TowerOptions::default()).unwrap();
+    setup.disturbances = vec![crane_runtime::simulate::DisturbancePulse {
+        start: 15.0,
+        duration: 0.5,
+        force: [2.0, 2.0, 0.0, 0.0],
+    }];
+    let tr = simulate_closed_loop::<TowerCrane, 4, 8, 2, 4>(&setup, "pulse").unwrap();
+    let k15 = tr.t.iter().position(|t| *t >= 15.6).unwrap();
+    let moved = (tr.x[k15][0] - tr.x_d[k15][0]).abs() + (tr.x[k15][2] - tr.x_d[k15][2]).abs();
+    assert!(moved > 1e-3, "the pulse had no effect ({moved:e})");
+    let worst = worst_error_after(&tr, 24.0);
+    assert!(worst[0] < 5e-3 && worst[2] < 5e-3, "not rejected: {worst:?}");
+}

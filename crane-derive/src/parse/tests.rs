@@ -266,10 +266,9 @@ fn reference_cases() -> Vec<Case> {
         .collect()
 }
 
-/// The loaded tower crane, evaluated, reproduces M, C q', G and d of all 250 reference cases.
-#[test]
-fn tower_crane_matches_reference_data() {
-    let model = load_model("model/tower_crane.ron", TOWER).unwrap_or_else(|e| panic!("{e:?}"));
+/// Worst relative errors of the evaluated `[M, C q', G, d]` of a loaded tower crane over the
+/// 250 reference cases (each vector or matrix row scaled by its largest reference entry).
+fn reference_errors(model: &Model) -> [f64; 4] {
     let cases = reference_cases();
     assert_eq!(cases.len(), 250);
     let Coriolis::Explicit(c) = &model.coriolis else {
@@ -278,7 +277,14 @@ fn tower_crane_matches_reference_data() {
     let Gravity::Explicit(g) = &model.gravity else {
         panic!("gravity")
     };
-    let mut worst: f64 = 0.0;
+    let rel = |got: &[f64], want: &[f64]| {
+        let scale = want.iter().fold(1e-300_f64, |s, v| s.max(v.abs()));
+        got.iter()
+            .zip(want)
+            .map(|(a, b)| (a - b).abs() / scale)
+            .fold(0.0, f64::max)
+    };
+    let mut worst = [0.0_f64; 4];
     for case in &cases {
         let sym = |s: Symbol| match s {
             Symbol::Param(i) => case.params[&model.params[i].name],
@@ -304,22 +310,34 @@ fn tower_crane_matches_reference_data() {
             .iter()
             .map(|e| eval(e.as_ref().unwrap(), &sym))
             .collect();
-        let rel = |got: &[f64], want: &[f64]| {
-            let scale = want.iter().fold(1e-300_f64, |s, v| s.max(v.abs()));
-            got.iter()
-                .zip(want)
-                .map(|(a, b)| (a - b).abs() / scale)
-                .fold(0.0, f64::max)
-        };
         for (row, want) in m.iter().zip(&case.m) {
-            worst = worst.max(rel(row, want));
+            worst[0] = worst[0].max(rel(row, want));
         }
-        worst = worst
-            .max(rel(&cqd, &case.cqd))
-            .max(rel(&grav, &case.g))
-            .max(rel(&d, &case.d));
+        worst[1] = worst[1].max(rel(&cqd, &case.cqd));
+        worst[2] = worst[2].max(rel(&grav, &case.g));
+        worst[3] = worst[3].max(rel(&d, &case.d));
     }
-    assert!(worst < 1e-12, "worst relative error {worst:e}");
+    worst
+}
+
+/// The loaded tower crane, evaluated, reproduces M, C q', G and d of all 250 reference cases.
+#[test]
+fn tower_crane_matches_reference_data() {
+    let model = load_model("model/tower_crane.ron", TOWER).unwrap_or_else(|e| panic!("{e:?}"));
+    let worst = reference_errors(&model);
+    assert!(
+        worst.iter().all(|w| *w < 1e-12),
+        "worst relative errors {worst:?}"
+    );
+}
+
+/// Negative control: the paper as printed is wrong in M, C q' and G (not in d).
+#[test]
+fn paper_as_printed_disagrees_with_reference_data() {
+    let model = load_model("paper_as_printed.ron", PAPER).unwrap();
+    let [m, cqd, g, d] = reference_errors(&model);
+    assert!(m > 0.1 && cqd > 0.1 && g > 0.1, "{m:e} {cqd:e} {g:e}");
+    assert!(d < 1e-12);
 }
 
 #[test]
@@ -891,5 +909,57 @@ fn readme_examples_load() {
     for b in blocks {
         let m = load_model("README.md", b).unwrap_or_else(|e| panic!("{e:?}\n{b}"));
         assert!(m.energy.is_some() || !m.inertia.is_empty());
+    }
+}
+
+/// Every entry of the real model prints and parses back to the same tree; mutations of the
+/// printed text never make the parser panic.
+#[test]
+fn real_expressions_round_trip_and_survive_mutation() {
+    let m = load_model("tower_crane.ron", TOWER).unwrap();
+    let s = scope_of(&m);
+    let Coriolis::Explicit(c) = &m.coriolis else {
+        panic!()
+    };
+    let Gravity::Explicit(g) = &m.gravity else {
+        panic!()
+    };
+    let mut exprs: Vec<&Expr> = m
+        .inertia
+        .iter()
+        .chain(c)
+        .chain(g)
+        .map(|e| &e.expr)
+        .collect();
+    exprs.extend(m.potential.iter());
+    exprs.extend(m.dissipation.iter().flatten());
+    assert_eq!(exprs.len(), 9 + 13 + 2 + 1 + 4);
+    let mut rng = Rng(2024);
+    let junk = [
+        '(', ')', '^', '*', '-', ',', ' ', 'x', '1', '.', 'e', '\u{e9}',
+    ];
+    for e in exprs {
+        let text = print(e, &s);
+        let back = parse_expr(&text, &s, &flat).unwrap();
+        assert_eq!(strip(&back), strip(e), "{text}");
+        for _ in 0..200 {
+            let mut chars: Vec<char> = text.chars().collect();
+            let at = rng.below(chars.len());
+            match rng.below(3) {
+                0 => {
+                    chars.remove(at);
+                }
+                1 => chars.insert(at, *rng.pick(&junk)),
+                _ => chars[at] = *rng.pick(&junk),
+            }
+            let src: String = chars.into_iter().collect();
+            no_panic("parse_expr", &src, || {
+                if let Err(errs) = parse_expr(&src, &s, &flat) {
+                    assert!(!errs.is_empty());
+                    let len = src.chars().count();
+                    assert!(errs.iter().all(|e| e.at <= len), "{src}: {errs:?}");
+                }
+            });
+        }
     }
 }

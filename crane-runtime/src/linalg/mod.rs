@@ -4,6 +4,7 @@ mod hamiltonian;
 mod lu;
 mod lyapunov;
 mod newton;
+mod rho_min;
 mod riccati;
 mod schur;
 mod sda;
@@ -17,6 +18,7 @@ pub use riccati::{
     hinf_quadratic_term, solve_care, NoSolutionReason, RiccatiError, RiccatiInfo, RiccatiParams,
     RiccatiWorkspace,
 };
+pub use rho_min::{hinf_feasible, rho_min, RhoMinParams};
 pub use schur::{real_schur, schur_eigenvalues, standardize_2x2, SchurFailed};
 pub use sda::{sda, SdaFailure, SdaOutcome};
 pub use symmetric::{is_positive_definite, symmetric_eigenvalues};

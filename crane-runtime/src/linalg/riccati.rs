@@ -25,8 +25,9 @@ use std::fmt;
 pub struct RiccatiParams {
     /// Budget of SDA doubling steps for a cold solve (each squares the contraction).
     pub max_iterations: usize,
-    /// Relative residual at which the solution is accepted (rounding floor is ~1e-16 times
-    /// the conditioning, so do not ask much below 1e-14).
+    /// Largest accepted relative residual. The iterations aim at a tenth of it and stop
+    /// early when they stagnate at the rounding floor (~1e-16 times the conditioning, which
+    /// grows like `1 / (rho - rho_min)` near `rho_min`).
     pub tolerance: f64,
     /// Start from the workspace's previous solution (chord steps) before solving cold.
     pub warm_start: bool,
@@ -46,7 +47,7 @@ impl Default for RiccatiParams {
     fn default() -> Self {
         Self {
             max_iterations: 60,
-            tolerance: 1e-13,
+            tolerance: 1e-12,
             warm_start: true,
             max_refinements: 8,
             shift: None,
@@ -251,23 +252,38 @@ fn solve_warm<const N: usize>(
     p: &mut SMatrix<f64, N, N>,
 ) -> Result<RiccatiInfo, RiccatiError> {
     let mut x = ws.p;
+    let (mut z, mut t) = (ws.z, ws.t);
     let mut r = SMatrix::<f64, N, N>::zeros();
     let mut prev = f64::INFINITY;
     let mut steps = 0;
+    let mut refreshes = 0;
     loop {
         let rel = care_residual(a, s, q, &x, &mut r);
         if !rel.is_finite() {
             return Err(RiccatiError::NonFinite);
         }
-        if rel <= params.tolerance {
-            return finalize(a, s, &x, rel, steps, true, params, ws, p);
+        if rel <= 0.1 * params.tolerance {
+            return finalize(a, s, q, &x, rel, steps, true, params, ws, p);
         }
-        // Contraction slower than 0.25 per step means the old Schur basis is too far off.
-        if steps >= params.max_refinements || rel > 0.25 * prev {
-            return Err(RiccatiError::NotConverged { iterations: steps, residual: rel });
+        let slow = rel > 0.25 * prev;
+        if slow || steps >= params.max_refinements {
+            if rel <= params.tolerance {
+                // Stagnation at the rounding floor, within tolerance.
+                return finalize(a, s, q, &x, rel, steps, true, params, ws, p);
+            }
+            if !slow || refreshes >= 2 || rel > prev {
+                return Err(RiccatiError::NotConverged { iterations: steps, residual: rel });
+            }
+            // Contracting, but the stored Schur basis is too far off: refresh it (an exact
+            // Newton step) instead of starting over cold.
+            t = a - s * x;
+            z = SMatrix::identity();
+            real_schur(t.as_mut_slice(), Some(z.as_mut_slice()), N)
+                .map_err(|_| RiccatiError::NotConverged { iterations: steps, residual: rel })?;
+            refreshes += 1;
         }
         prev = rel;
-        correction_step(&ws.z, &ws.t, &r, &mut x).map_err(|_| RiccatiError::NotConverged {
+        correction_step(&z, &t, &r, &mut x).map_err(|_| RiccatiError::NotConverged {
             iterations: steps,
             residual: rel,
         })?;
@@ -312,17 +328,30 @@ fn solve_cold<const N: usize>(
     // Newton refinement with a fresh Schur form each step.
     let mut r = SMatrix::<f64, N, N>::zeros();
     let mut steps = 0;
+    let mut prev = f64::INFINITY;
     loop {
         let rel = care_residual(a, s, q, &x, &mut r);
         if !rel.is_finite() {
             return Err(diagnose(a, s, q, params, SdaFailure::Diverged, sda_steps));
         }
-        if rel <= params.tolerance {
-            return finalize(a, s, &x, rel, sda_steps + steps, false, params, ws, p);
+        let done = rel <= 0.1 * params.tolerance
+            || ((rel > 0.5 * prev || steps >= params.max_refinements) && rel <= params.tolerance);
+        if done {
+            return finalize(a, s, q, &x, rel, sda_steps + steps, false, params, ws, p);
         }
-        if steps >= params.max_refinements {
+        if rel > 0.5 * prev || steps >= params.max_refinements {
+            // Not accurate enough, but close to a solution: if that one is not positive
+            // definite (just below rho_min) say so, since no accuracy would make it acceptable.
+            if rel <= 1e-6 && !is_positive_definite(&x, params.definiteness_tolerance) {
+                return Err(RiccatiError::NoStabilizingSolution {
+                    reason: NoSolutionReason::NotPositiveDefinite {
+                        min_eigenvalue: symmetric_eigenvalues(&x)[0],
+                    },
+                });
+            }
             return Err(RiccatiError::NotConverged { iterations: sda_steps + steps, residual: rel });
         }
+        prev = rel;
         let mut t = a - s * x;
         let mut z = SMatrix::<f64, N, N>::identity();
         real_schur(t.as_mut_slice(), Some(z.as_mut_slice()), N)
@@ -364,6 +393,7 @@ fn diagnose<const N: usize>(
 fn finalize<const N: usize>(
     a: &SMatrix<f64, N, N>,
     s: &SMatrix<f64, N, N>,
+    q: &SMatrix<f64, N, N>,
     x: &SMatrix<f64, N, N>,
     residual: f64,
     iterations: usize,
@@ -380,8 +410,12 @@ fn finalize<const N: usize>(
     let mut abscissa = f64::NEG_INFINITY;
     schur_eigenvalues(t.as_slice(), N, |re, _| abscissa = abscissa.max(re));
     if !(abscissa < -params.axis_tolerance * ac_norm.max(1.0)) {
-        return Err(RiccatiError::NoStabilizingSolution {
-            reason: NoSolutionReason::NotStabilizing { spectral_abscissa: abscissa },
+        // Say "imaginary axis" when that is the cause (e.g. an undamped mode nobody controls).
+        return Err(match diagnose(a, s, q, params, SdaFailure::NotConverged, iterations) {
+            e @ RiccatiError::NoStabilizingSolution { .. } => e,
+            _ => RiccatiError::NoStabilizingSolution {
+                reason: NoSolutionReason::NotStabilizing { spectral_abscissa: abscissa },
+            },
         });
     }
     if !is_positive_definite(x, params.definiteness_tolerance) {

@@ -20,7 +20,7 @@ pub struct RhoMinParams {
     /// Stop when `hi / lo - 1` is below this.
     pub rel_tolerance: f64,
     /// Solver settings for each feasibility test (always solved cold). The default accepts
-    /// a relative residual of 1e-6: near `rho_min` the equation is ill-conditioned
+    /// a relative residual of 1e-4: near `rho_min` the equation is ill-conditioned
     /// (`||P|| ~ 1 / (rho - rho_min)`) and this is an existence test, not a design solve; the
     /// sign of the huge eigenvalue of `P` that decides it is robust to that inaccuracy.
     pub riccati: RiccatiParams,
@@ -28,7 +28,7 @@ pub struct RhoMinParams {
 
 impl Default for RhoMinParams {
     fn default() -> Self {
-        Self { lower: 1e-3, upper: 1e3, rel_tolerance: 1e-10, riccati: RiccatiParams { tolerance: 1e-6, ..RiccatiParams::default() } }
+        Self { lower: 1e-3, upper: 1e3, rel_tolerance: 1e-10, riccati: RiccatiParams { tolerance: 1e-4, ..RiccatiParams::default() } }
     }
 }
 

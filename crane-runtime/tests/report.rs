@@ -311,6 +311,7 @@ fn swing_indices_are_the_unactuated_coordinates() {
         generated: "",
     };
     assert_eq!(swing_state_indices(&info), vec![4, 6]);
+    assert_eq!(MetricsParams::for_model(&info).swing_indices, vec![4, 6]);
 }
 
 /// A run with awkward numbers for the round trip.

@@ -69,6 +69,16 @@ pub struct MetricsParams {
     pub swing_indices: Vec<usize>,
 }
 
+impl MetricsParams {
+    /// Default settle parameters, swing indices from the model's unactuated coordinates.
+    pub fn for_model(info: &ModelInfo) -> Self {
+        Self {
+            settle: SettleParams::default(),
+            swing_indices: swing_state_indices(info),
+        }
+    }
+}
+
 /// Settle times inside one setpoint segment.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SettleSegment<const NX: usize> {

@@ -3,6 +3,34 @@
 //!
 //! Every routine validates the [`Trajectory`](crate::simulate::Trajectory) first and returns
 //! a [`ReportError`] for malformed or non-finite data; nothing here panics on bad input.
+//!
+//! Typical use by the CLI (`crane` with no arguments, and `crane simulate`):
+//!
+//! ```no_run
+//! use crane_runtime::report::{
+//!     write_run_outputs, FigureParams, Metrics, MetricsParams, Progress, RunSummary, StudyReport,
+//! };
+//! use crane_runtime::simulate::Trajectory;
+//! # fn runs() -> (Vec<Trajectory<8, 2>>, Vec<(f64, Trajectory<8, 2>)>) { unimplemented!() }
+//! # fn main() -> Result<(), crane_runtime::report::ReportError> {
+//! let (tests, sweep) = runs(); // from crate::study
+//! let params = MetricsParams { swing_indices: vec![4, 6], ..MetricsParams::default() };
+//! let dir = std::path::Path::new("results/tower");
+//! let mut progress = Progress::new(tests.len());
+//! for t in &tests {
+//!     progress.start(&t.test);
+//!     write_run_outputs(t, dir, &t.test, &FigureParams::default())?; // CSV + 4 SVG
+//!     progress.finish("ok");
+//! }
+//! let sweep_runs = sweep.iter().map(|(d, t)| (*d, t));
+//! let report = StudyReport::from_trajectories(&tests, "test5", "M", sweep_runs, &params)?;
+//! report.write_markdown(&dir.join("tables.md"))?;
+//! print!("{}", report.text()?);
+//! let m = Metrics::compute(&tests[0], &params)?;
+//! RunSummary::new("tower", "1", &m).write_json(std::path::Path::new("summary.json"))?;
+//! # Ok(())
+//! # }
+//! ```
 
 pub mod csv;
 pub mod error;

@@ -138,6 +138,20 @@ impl Graph {
         if a == b {
             return self.powi(a, 2);
         }
+        // Constants move outwards: x (c y) = c (x y), so `2 x y` is one node however built.
+        if self.as_const(a).is_none() && self.as_const(b).is_none() {
+            for (x, other) in [(a, b), (b, a)] {
+                if let Node::Mul(l, r) = self.node(other) {
+                    let (k, y) = match (self.as_const(l), self.as_const(r)) {
+                        (Some(_), _) => (l, r),
+                        (_, Some(_)) => (r, l),
+                        _ => continue,
+                    };
+                    let xy = self.mul(x, y);
+                    return self.mul(k, xy);
+                }
+            }
+        }
         // Powers of one base merge: x^m x^n = x^(m+n).
         let (base_a, exp_a) = self.base_exp(a);
         let (base_b, exp_b) = self.base_exp(b);

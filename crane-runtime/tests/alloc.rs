@@ -45,14 +45,19 @@ fn control_and_filter_steps_do_not_allocate() {
     let x_d = SVector::<f64, 8>::from([0.5, 0.0, 1.5, 0.0, 0.0, 0.0, 0.0, 0.0]);
     let xdot_d = SVector::<f64, 8>::zeros();
     let mut plant = Plant::<TowerCrane, 4, 8, 2>::new(model, x0, 5);
-    let mut filter = HinfKalmanFilter::<TowerCrane, 4, 8, 2, 4>::new(tower_filter_params(), x0).unwrap();
-    let mut controller = NonlinearHinfController::<TowerCrane, 4, 8, 2>::new(tower_controller_params()).unwrap();
+    let mut filter =
+        HinfKalmanFilter::<TowerCrane, 4, 8, 2, 4>::new(tower_filter_params(), x0).unwrap();
+    let mut controller =
+        NonlinearHinfController::<TowerCrane, 4, 8, 2>::new(tower_controller_params()).unwrap();
     let c = *filter.output_matrix();
 
     // Sanity check of the counter itself.
     let before = allocations();
     let v = vec![1u8; 16];
-    assert!(allocations() > before, "the counting allocator does not count");
+    assert!(
+        allocations() > before,
+        "the counting allocator does not count"
+    );
     drop(v);
 
     let mut cold_seen = false;
@@ -61,12 +66,17 @@ fn control_and_filter_steps_do_not_allocate() {
         let y = c * plant.state();
         let before = allocations();
         filter.update(&y).unwrap();
-        let step = controller.step(&model, filter.estimate(), &x_d, &xdot_d).unwrap();
+        let step = controller
+            .step(&model, filter.estimate(), &x_d, &xdot_d)
+            .unwrap();
         let after_control = allocations();
         filter.predict(&model, &step.u, 0.01).unwrap();
         let after_filter = allocations();
         assert_eq!(after_control, before, "control step {k} allocated");
-        assert_eq!(after_filter, after_control, "filter time update {k} allocated");
+        assert_eq!(
+            after_filter, after_control,
+            "filter time update {k} allocated"
+        );
         match step.riccati {
             Some(info) if info.warm_started => warm_seen = true,
             Some(_) => cold_seen = true,

@@ -42,7 +42,12 @@ fn assert_converged(tr: &Trajectory<8, 2>) {
     let worst = worst_error_after(tr, t_settle);
     for (i, w) in worst.iter().enumerate() {
         let tol = if i % 2 == 0 { 5e-3 } else { 1e-2 };
-        assert!(*w < tol, "{}: |e{}| reaches {w:e} after t = {t_settle}", tr.test, i + 1);
+        assert!(
+            *w < tol,
+            "{}: |e{}| reaches {w:e} after t = {t_settle}",
+            tr.test,
+            i + 1
+        );
     }
     let last = tr.t.len() - 1;
     for i in 0..8 {
@@ -74,7 +79,12 @@ fn all_eight_tests_converge_without_riccati_failures() {
         let last = tr.t.len() - 1;
         for i in 0..8 {
             let est = (tr.x[last][i] - tr.x_hat[last][i]).abs();
-            assert!(est < 1e-2, "{}: final estimation error of x{} = {est:e}", tr.test, i + 1);
+            assert!(
+                est < 1e-2,
+                "{}: final estimation error of x{} = {est:e}",
+                tr.test,
+                i + 1
+            );
         }
     }
 }
@@ -83,16 +93,35 @@ fn all_eight_tests_converge_without_riccati_failures() {
 fn moving_reference_of_test7_is_consistent() {
     // Velocities are the derivatives of the positions, and the swing setpoint is the
     // quasi-static swing of the commanded motion (zero at rest, small while moving).
-    let tr = run_test(7, &TowerOptions { duration: Some(12.0), ..Default::default() }).unwrap();
+    let tr = run_test(
+        7,
+        &TowerOptions {
+            duration: Some(12.0),
+            ..Default::default()
+        },
+    )
+    .unwrap();
     for k in 1..tr.t.len() - 1 {
         let dt = tr.t[k + 1] - tr.t[k - 1];
         for i in [0, 2, 4, 6] {
             let fd = (tr.x_d[k + 1][i] - tr.x_d[k - 1][i]) / dt;
-            assert!((fd - tr.x_d[k][i + 1]).abs() < 1e-4, "x_d{} rate at t = {}", i + 1, tr.t[k]);
+            assert!(
+                (fd - tr.x_d[k][i + 1]).abs() < 1e-4,
+                "x_d{} rate at t = {}",
+                i + 1,
+                tr.t[k]
+            );
         }
     }
-    let max_swing = tr.x_d.iter().map(|x| x[4].abs().max(x[6].abs())).fold(0.0, f64::max);
-    assert!(max_swing > 1e-3 && max_swing < 0.05, "quasi-static swing {max_swing}");
+    let max_swing = tr
+        .x_d
+        .iter()
+        .map(|x| x[4].abs().max(x[6].abs()))
+        .fold(0.0, f64::max);
+    assert!(
+        max_swing > 1e-3 && max_swing < 0.05,
+        "quasi-static swing {max_swing}"
+    );
 }
 
 #[test]
@@ -106,7 +135,11 @@ fn trolley_mass_sweep_converges_to_sixty_percent() {
     // The mismatch is real: the +60 % plant moves differently from the nominal one.
     let a = &points[0].trajectory;
     let b = &points[2].trajectory;
-    let diff = a.x.iter().zip(&b.x).map(|(x, y)| (x[2] - y[2]).abs()).fold(0.0, f64::max);
+    let diff =
+        a.x.iter()
+            .zip(&b.x)
+            .map(|(x, y)| (x[2] - y[2]).abs())
+            .fold(0.0, f64::max);
     assert!(diff > 1e-3, "sweep endpoints identical ({diff:e})");
 }
 
@@ -121,14 +154,23 @@ fn unknown_test_and_bad_delta_are_typed_errors() {
         Some(StudyError::UnknownTest { n: 0, available: 8 })
     );
     assert!(matches!(
-        run_test(1, &TowerOptions { delta_pct: -150.0, ..Default::default() }),
+        run_test(
+            1,
+            &TowerOptions {
+                delta_pct: -150.0,
+                ..Default::default()
+            }
+        ),
         Err(StudyError::InvalidDelta { .. })
     ));
 }
 
 #[test]
 fn non_finite_values_end_the_run_with_typed_errors() {
-    let opts = TowerOptions { duration: Some(1.0), ..Default::default() };
+    let opts = TowerOptions {
+        duration: Some(1.0),
+        ..Default::default()
+    };
     // NaN in the initial state.
     let (_, mut setup) = scenario_setup::<TowerStudy, 4, 8, 2, 4>(1, &opts).unwrap();
     setup.x0[3] = f64::NAN;
@@ -148,7 +190,10 @@ fn non_finite_values_end_the_run_with_typed_errors() {
     setup.initial_estimate = crane_runtime::simulate::InitialEstimate::Given([f64::NAN; 8]);
     assert!(matches!(
         simulate_closed_loop(&setup, "nan").err(),
-        Some(SimulationError::Filter { error: FilterError::NonFiniteInput, .. })
+        Some(SimulationError::Filter {
+            error: FilterError::NonFiniteInput,
+            ..
+        })
     ));
     // A plant that blows up (an absurd disturbance) is reported, not propagated as NaN.
     let (_, mut setup) = scenario_setup::<TowerStudy, 4, 8, 2, 4>(1, &opts).unwrap();
@@ -157,9 +202,14 @@ fn non_finite_values_end_the_run_with_typed_errors() {
         duration: 0.1,
         force: [f64::INFINITY, 0.0, 0.0, 0.0],
     }];
-    let err = simulate_closed_loop(&setup, "inf").err().expect("must fail");
+    let err = simulate_closed_loop(&setup, "inf")
+        .err()
+        .expect("must fail");
     assert!(
-        matches!(err, SimulationError::Plant { .. } | SimulationError::NonFiniteState { .. }),
+        matches!(
+            err,
+            SimulationError::Plant { .. } | SimulationError::NonFiniteState { .. }
+        ),
         "{err:?}"
     );
     // Invalid controller settings.
@@ -167,7 +217,10 @@ fn non_finite_values_end_the_run_with_typed_errors() {
     setup.controller.r = 0.0;
     assert!(matches!(
         simulate_closed_loop(&setup, "r0").err(),
-        Some(SimulationError::Control { error: ControlError::InvalidParams { .. }, .. })
+        Some(SimulationError::Control {
+            error: ControlError::InvalidParams { .. },
+            ..
+        })
     ));
 }
 
@@ -186,5 +239,8 @@ fn a_disturbance_pulse_is_rejected() {
     let moved = (tr.x[k15][0] - tr.x_d[k15][0]).abs() + (tr.x[k15][2] - tr.x_d[k15][2]).abs();
     assert!(moved > 1e-3, "the pulse had no effect ({moved:e})");
     let worst = worst_error_after(&tr, 24.0);
-    assert!(worst[0] < 5e-3 && worst[2] < 5e-3, "not rejected: {worst:?}");
+    assert!(
+        worst[0] < 5e-3 && worst[2] < 5e-3,
+        "not rejected: {worst:?}"
+    );
 }

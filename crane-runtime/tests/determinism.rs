@@ -4,7 +4,11 @@ use crane_runtime::study::{run_test, TowerOptions};
 
 #[test]
 fn same_seed_gives_an_identical_trajectory() {
-    let opts = TowerOptions { seed: 7, duration: Some(5.0), ..Default::default() };
+    let opts = TowerOptions {
+        seed: 7,
+        duration: Some(5.0),
+        ..Default::default()
+    };
     let a = run_test(8, &opts).unwrap();
     let b = run_test(8, &opts).unwrap();
     // Bit-for-bit equality of every recorded sample (timings aside).
@@ -17,11 +21,28 @@ fn same_seed_gives_an_identical_trajectory() {
     assert_eq!(a.riccati.failures, b.riccati.failures);
     assert_eq!(a.riccati.mean_iterations, b.riccati.mean_iterations);
 
-    let c = run_test(8, &TowerOptions { seed: 8, ..opts.clone() }).unwrap();
+    let c = run_test(
+        8,
+        &TowerOptions {
+            seed: 8,
+            ..opts.clone()
+        },
+    )
+    .unwrap();
     assert_ne!(a.x_hat, c.x_hat, "a different seed gave the same noise");
     // Without noise the seed is irrelevant.
-    let quiet = TowerOptions { noise: false, ..opts.clone() };
-    let d = run_test(8, &TowerOptions { seed: 1, ..quiet.clone() }).unwrap();
+    let quiet = TowerOptions {
+        noise: false,
+        ..opts.clone()
+    };
+    let d = run_test(
+        8,
+        &TowerOptions {
+            seed: 1,
+            ..quiet.clone()
+        },
+    )
+    .unwrap();
     let e = run_test(8, &TowerOptions { seed: 2, ..quiet }).unwrap();
     assert_eq!(d.x, e.x);
 }

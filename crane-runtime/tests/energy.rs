@@ -38,7 +38,9 @@ fn frictionless_unforced_plant_conserves_energy() {
     let mut plant = Plant::<TowerCrane, 4, 8, 2>::new(p, x0, 10);
     let mut worst: f64 = 0.0;
     for _ in 0..1000 {
-        plant.step(&Vector2::zeros(), &Vector4::zeros(), 0.01).unwrap();
+        plant
+            .step(&Vector2::zeros(), &Vector4::zeros(), 0.01)
+            .unwrap();
         let (t, v) = energies(&p, plant.state());
         worst = worst.max(((t + v) - e0).abs() / scale);
     }
@@ -56,7 +58,9 @@ fn friction_dissipates_energy_monotonically() {
     let (t, v) = energies(&p, plant.state());
     let mut e_prev = t + v;
     for _ in 0..500 {
-        plant.step(&Vector2::zeros(), &Vector4::zeros(), 0.01).unwrap();
+        plant
+            .step(&Vector2::zeros(), &Vector4::zeros(), 0.01)
+            .unwrap();
         let (t, v) = energies(&p, plant.state());
         assert!(t + v <= e_prev + 1e-10, "energy rose with friction on");
         e_prev = t + v;
@@ -79,5 +83,8 @@ fn rk4_is_fourth_order() {
     let e1 = (run(4) - reference).norm();
     let e2 = (run(8) - reference).norm();
     let ratio = e1 / e2;
-    assert!(ratio > 12.0 && ratio < 20.0, "error ratio {ratio} (e1 {e1:e}, e2 {e2:e})");
+    assert!(
+        ratio > 12.0 && ratio < 20.0,
+        "error ratio {ratio} (e1 {e1:e}, e2 {e2:e})"
+    );
 }

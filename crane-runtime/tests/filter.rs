@@ -108,7 +108,10 @@ fn positive_theta_gives_a_larger_covariance_than_kalman() {
         hf.update(&Vector1::new(y)).unwrap();
         let diff = hf.covariance() - kf.covariance();
         let min_eig = diff.symmetric_eigenvalues().min();
-        assert!(min_eig > -1e-14, "H-infinity covariance below Kalman: {min_eig:e}");
+        assert!(
+            min_eig > -1e-14,
+            "H-infinity covariance below Kalman: {min_eig:e}"
+        );
         kf.predict(&model, &Vector1::new(u), ts).unwrap();
         hf.predict(&model, &Vector1::new(u), ts).unwrap();
     }
@@ -170,6 +173,9 @@ fn bad_parameters_and_output_counts_are_typed_errors() {
     let p2 = HinfFilterParams::<2, 2>::default();
     assert_eq!(
         HinfKalmanFilter::<Oscillator, 1, 2, 1, 2>::new(p2, SVector::zeros()).err(),
-        Some(FilterError::OutputCount { expected: 2, declared: 1 })
+        Some(FilterError::OutputCount {
+            expected: 2,
+            declared: 1
+        })
     );
 }

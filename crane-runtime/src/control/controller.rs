@@ -47,10 +47,15 @@ impl fmt::Display for ControlError {
         match self {
             ControlError::NonFiniteState => write!(f, "state estimate is not finite"),
             ControlError::NonFiniteSetpoint => write!(f, "setpoint is not finite"),
-            ControlError::InvalidParams { what } => write!(f, "invalid controller parameter: {what}"),
+            ControlError::InvalidParams { what } => {
+                write!(f, "invalid controller parameter: {what}")
+            }
             ControlError::Dynamics(e) => write!(f, "linearization failed: {e}"),
             ControlError::NoValidGain(e) => {
-                write!(f, "Riccati solve failed with no earlier gain to keep: {e:?}")
+                write!(
+                    f,
+                    "Riccati solve failed with no earlier gain to keep: {e:?}"
+                )
             }
             ControlError::NonFiniteInput => write!(f, "computed control input is not finite"),
         }
@@ -112,12 +117,30 @@ where
 {
     /// A controller with no gain yet and `u(t_{-1}) = 0`; checks the parameters.
     pub fn new(params: ControllerParams<NX, NU>) -> Result<Self, ControlError> {
-        let ok = |c: bool, what: &'static str| if c { Ok(()) } else { Err(ControlError::InvalidParams { what }) };
-        ok(params.r.is_finite() && params.r > 0.0, "r must be finite and > 0")?;
-        ok(params.rho.is_finite() && params.rho > 0.0, "rho must be finite and > 0")?;
-        ok(params.ts.is_finite() && params.ts > 0.0, "Ts must be finite and > 0")?;
+        let ok = |c: bool, what: &'static str| {
+            if c {
+                Ok(())
+            } else {
+                Err(ControlError::InvalidParams { what })
+            }
+        };
+        ok(
+            params.r.is_finite() && params.r > 0.0,
+            "r must be finite and > 0",
+        )?;
+        ok(
+            params.rho.is_finite() && params.rho > 0.0,
+            "rho must be finite and > 0",
+        )?;
+        ok(
+            params.ts.is_finite() && params.ts > 0.0,
+            "Ts must be finite and > 0",
+        )?;
         ok(params.q.iter().all(|v| v.is_finite()), "Q must be finite")?;
-        ok((params.q - params.q.transpose()).amax() <= 1e-12 * params.q.amax().max(1.0), "Q must be symmetric")?;
+        ok(
+            (params.q - params.q.transpose()).amax() <= 1e-12 * params.q.amax().max(1.0),
+            "Q must be symmetric",
+        )?;
         ok(params.l.iter().all(|v| v.is_finite()), "L must be finite")?;
         if let Some(el) = &params.error_limits {
             ok(el.iter().all(|v| *v > 0.0), "error limits must be > 0")?;
@@ -126,7 +149,10 @@ where
         match params.limits {
             Some(l) => {
                 for (i, (lo, hi)) in l.iter().enumerate() {
-                    ok(!lo.is_nan() && !hi.is_nan() && lo <= hi, "limits must satisfy lo <= hi")?;
+                    ok(
+                        !lo.is_nan() && !hi.is_nan() && lo <= hi,
+                        "limits must satisfy lo <= hi",
+                    )?;
                     limits[i] = Some((*lo, *hi));
                 }
             }
@@ -204,9 +230,17 @@ where
             solves: self.solves,
             failures: self.failures,
             warm_starts: self.warm_starts,
-            mean_time: if self.solves > 0 { self.time_sum / self.solves as f64 } else { 0.0 },
+            mean_time: if self.solves > 0 {
+                self.time_sum / self.solves as f64
+            } else {
+                0.0
+            },
             worst_time: self.time_worst,
-            mean_iterations: if ok > 0 { self.iterations_sum as f64 / ok as f64 } else { 0.0 },
+            mean_iterations: if ok > 0 {
+                self.iterations_sum as f64 / ok as f64
+            } else {
+                0.0
+            },
             worst_residual: self.worst_residual,
         }
     }
@@ -229,7 +263,8 @@ where
             return Err(ControlError::NonFiniteSetpoint);
         }
         let lin = M::linearize(model, x_hat, &self.u_prev)?;
-        let s = hinf_quadratic_term::<NX, NU>(&lin.b, self.params.r, &self.params.l, self.params.rho);
+        let s =
+            hinf_quadratic_term::<NX, NU>(&lin.b, self.params.r, &self.params.l, self.params.rho);
         self.p_trial = self.p;
         let start = Instant::now();
         let result = solve_care::<NX>(

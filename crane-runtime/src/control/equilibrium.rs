@@ -143,6 +143,8 @@ where
         }
     }
     let r = M::xdot(p, &x, &u)?;
-    let worst = (0..NQ).map(|c| (r[2 * c + 1] - xdot_d[2 * c + 1]).abs()).fold(0.0, f64::max);
+    let worst = (0..NQ)
+        .map(|c| (r[2 * c + 1] - xdot_d[2 * c + 1]).abs())
+        .fold(0.0, f64::max);
     Ok(if worst < 1e-8 { (x, u) } else { (*x_d, u0) })
 }

@@ -32,11 +32,11 @@ impl std::error::Error for ExpmError {}
 
 /// Higham's theta_m for m = 3, 5, 7, 9, 13 (double precision).
 const THETA: [(usize, f64); 5] = [
-    (3, 1.495585217958292e-2),
-    (5, 2.539398330063230e-1),
-    (7, 9.504178996162932e-1),
-    (9, 2.097847961257068e0),
-    (13, 5.371920351148152e0),
+    (3, 1.495_585_217_958_292e-2),
+    (5, 2.539_398_330_063_23e-1),
+    (7, 9.504_178_996_162_932e-1),
+    (9, 2.097_847_961_257_068e0),
+    (13, 5.371_920_351_148_152e0),
 ];
 
 /// Coefficients c_j of the [m/m] Pade numerator of exp, c_0 = 1 (denominator: (-1)^j c_j).
@@ -177,14 +177,20 @@ mod tests {
             let a = Matrix2::new(0.0, w, -w, 0.0);
             let e = expm(&a).unwrap();
             let r = Matrix2::new(w.cos(), w.sin(), -w.sin(), w.cos());
-            assert!((e - r).norm() < 1e-13 * (1.0 + w), "w={w}: {}", (e - r).norm());
+            assert!(
+                (e - r).norm() < 1e-13 * (1.0 + w),
+                "w={w}: {}",
+                (e - r).norm()
+            );
         }
     }
 
     #[test]
     fn matches_long_taylor_series_for_every_degree() {
         // Norms spanning every Pade degree and the squaring branch.
-        let base = SMatrix::<f64, 4, 4>::from_fn(|i, j| ((i * 7 + j * 3) % 5) as f64 - 2.0 + 0.1 * i as f64);
+        let base = SMatrix::<f64, 4, 4>::from_fn(|i, j| {
+            ((i * 7 + j * 3) % 5) as f64 - 2.0 + 0.1 * i as f64
+        });
         let bn = norm1(&base);
         for &target in &[0.01, 0.2, 0.9, 2.0, 5.0, 12.0] {
             let a = base * (target / bn);

@@ -16,7 +16,7 @@
 //! linearization would bias it; propagating through the nonlinear model avoids both.
 //!
 //! Phi is the exact zero-order-hold transition of the linearization, computed by
-//! [`super::expm`] (scaling and squaring, Pade).
+//! [`super::expm()`] (scaling and squaring, Pade).
 //!
 //! Existence: the filter is defined only while `M = P^-^-1 - theta W + C' R^-1 C` is positive
 //! definite. Every update checks it with a Cholesky factorization and halves `theta` (by
@@ -139,7 +139,10 @@ where
 {
     /// A filter with prior `x0`, `P^-(0) = params.p0`; checks the parameters and the model's
     /// output list.
-    pub fn new(params: HinfFilterParams<NX, NY>, x0: SVector<f64, NX>) -> Result<Self, FilterError> {
+    pub fn new(
+        params: HinfFilterParams<NX, NY>,
+        x0: SVector<f64, NX>,
+    ) -> Result<Self, FilterError> {
         let outputs = M::info().outputs;
         if outputs.len() != NY {
             return Err(FilterError::OutputCount {
@@ -165,8 +168,7 @@ where
         x0: SVector<f64, NX>,
     ) -> Result<Self, FilterError> {
         let finite = |m: &[f64]| m.iter().all(|v| v.is_finite());
-        if !finite(params.q_f.as_slice()) || !finite(params.w.as_slice()) || !finite(c.as_slice())
-        {
+        if !finite(params.q_f.as_slice()) || !finite(params.w.as_slice()) || !finite(c.as_slice()) {
             return Err(FilterError::InvalidParams {
                 what: "Q_f, W and C must be finite",
             });
@@ -259,7 +261,11 @@ where
         let mut theta = self.params.theta;
         let mut backoffs = 0;
         let chol = loop {
-            let m = if theta > 0.0 { base - self.params.w * theta } else { base };
+            let m = if theta > 0.0 {
+                base - self.params.w * theta
+            } else {
+                base
+            };
             if let Some(ch) = m.cholesky() {
                 break ch;
             }
@@ -303,7 +309,7 @@ where
         u: &SVector<f64, NU>,
         ts: f64,
     ) -> Result<(), FilterError> {
-        if !(ts.is_finite() && ts > 0.0) || !u.iter().all(|v| v.is_finite()) {
+        if !(ts.is_finite() && ts > 0.0 && u.iter().all(|v| v.is_finite())) {
             return Err(FilterError::NonFiniteInput);
         }
         let lin = M::linearize(model, &self.x, u)?;

@@ -16,7 +16,9 @@ use super::noise::GaussianNoise;
 use super::plant::{Plant, PlantError};
 use super::reference::Reference;
 use super::trajectory::Trajectory;
-use crate::control::{consistent_setpoint, reference_input, ControlError, ControllerParams, NonlinearHinfController};
+use crate::control::{
+    consistent_setpoint, reference_input, ControlError, ControllerParams, NonlinearHinfController,
+};
 use crate::estimate::{FilterError, HinfFilterParams, HinfKalmanFilter};
 use crate::model::CraneModel;
 use nalgebra::SVector;
@@ -109,7 +111,10 @@ impl fmt::Display for SimulationError {
 impl std::error::Error for SimulationError {}
 
 /// The sum of the disturbance pulses active at `t`.
-pub fn disturbance_at<const NQ: usize>(pulses: &[DisturbancePulse<NQ>], t: f64) -> SVector<f64, NQ> {
+pub fn disturbance_at<const NQ: usize>(
+    pulses: &[DisturbancePulse<NQ>],
+    t: f64,
+) -> SVector<f64, NQ> {
     let mut tau = SVector::<f64, NQ>::zeros();
     for p in pulses {
         if t >= p.start && t < p.start + p.duration {
@@ -159,16 +164,24 @@ where
 {
     let ts = setup.controller.ts;
     if !(ts.is_finite() && ts > 0.0) {
-        return Err(SimulationError::InvalidSetup { what: "Ts must be finite and > 0" });
+        return Err(SimulationError::InvalidSetup {
+            what: "Ts must be finite and > 0",
+        });
     }
     if !(setup.duration.is_finite() && setup.duration >= 0.0) {
-        return Err(SimulationError::InvalidSetup { what: "duration must be finite and >= 0" });
+        return Err(SimulationError::InvalidSetup {
+            what: "duration must be finite and >= 0",
+        });
     }
     if !setup.reference.is_finite() {
-        return Err(SimulationError::InvalidSetup { what: "reference must be finite" });
+        return Err(SimulationError::InvalidSetup {
+            what: "reference must be finite",
+        });
     }
     if !setup.noise_sigma.iter().all(|s| s.is_finite() && *s >= 0.0) {
-        return Err(SimulationError::InvalidSetup { what: "noise sigma must be finite and >= 0" });
+        return Err(SimulationError::InvalidSetup {
+            what: "noise sigma must be finite and >= 0",
+        });
     }
     let x0 = SVector::<f64, NX>::from(setup.x0);
     if !x0.iter().all(|v| v.is_finite()) {
@@ -192,13 +205,20 @@ where
         InitialEstimate::Given(x) => SVector::from(x),
     };
     if !x_hat0.iter().all(|v| v.is_finite()) {
-        return Err(SimulationError::Filter { t: 0.0, error: FilterError::NonFiniteInput });
+        return Err(SimulationError::Filter {
+            t: 0.0,
+            error: FilterError::NonFiniteInput,
+        });
     }
     filter.reset(x_hat0);
 
     let (xd0, xdd0) = setup.reference.at(0.0);
-    let u0 = reference_input::<M, NQ, NX, NU>(&setup.model, &xd0, &xdd0)
-        .map_err(|e| SimulationError::Control { t: 0.0, error: ControlError::Dynamics(e) })?;
+    let u0 = reference_input::<M, NQ, NX, NU>(&setup.model, &xd0, &xdd0).map_err(|e| {
+        SimulationError::Control {
+            t: 0.0,
+            error: ControlError::Dynamics(e),
+        }
+    })?;
     controller.reset(u0);
 
     let info = M::info();
@@ -231,7 +251,10 @@ where
         let (mut x_d, xdot_d) = setup.reference.at(t);
         if setup.controller.feedforward {
             x_d = consistent_reference::<M, NQ, NX, NU>(&setup.model, &setup.reference, t)
-                .map_err(|e| SimulationError::Control { t, error: ControlError::Dynamics(e) })?;
+                .map_err(|e| SimulationError::Control {
+                    t,
+                    error: ControlError::Dynamics(e),
+                })?;
         }
         let step = controller
             .step(&setup.model, &x_hat, &x_d, &xdot_d)

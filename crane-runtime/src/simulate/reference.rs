@@ -101,8 +101,18 @@ mod tests {
         let r = Reference::<4>::Sinusoids {
             base: [0.0, 0.0, 1.2, 0.0],
             waves: vec![
-                Sinusoid { coordinate: 0, amplitude: 0.5, period: 20.0, phase: 0.0 },
-                Sinusoid { coordinate: 1, amplitude: 0.4, period: 15.0, phase: 0.0 },
+                Sinusoid {
+                    coordinate: 0,
+                    amplitude: 0.5,
+                    period: 20.0,
+                    phase: 0.0,
+                },
+                Sinusoid {
+                    coordinate: 1,
+                    amplitude: 0.4,
+                    period: 15.0,
+                    phase: 0.0,
+                },
             ],
         };
         let h = 1e-5;

@@ -89,7 +89,10 @@ pub enum StudyError {
     /// The change is not finite or makes the parameter non-positive.
     InvalidDelta { delta_pct: f64 },
     /// The closed loop failed.
-    Simulation { test: String, error: SimulationError },
+    Simulation {
+        test: String,
+        error: SimulationError,
+    },
 }
 
 impl fmt::Display for StudyError {
@@ -152,13 +155,22 @@ where
                 delta_pct: options.delta_pct,
             });
         }
-        plant.set(name, changed).map_err(StudyError::UnknownParameter)?;
+        plant
+            .set(name, changed)
+            .map_err(StudyError::UnknownParameter)?;
     }
-    let sigma = if options.noise { S::noise_sigma() } else { [0.0; NY] };
+    let sigma = if options.noise {
+        S::noise_sigma()
+    } else {
+        [0.0; NY]
+    };
     let setup = ClosedLoopSetup {
         model,
         plant,
-        controller: options.controller.clone().unwrap_or_else(S::controller_params),
+        controller: options
+            .controller
+            .clone()
+            .unwrap_or_else(S::controller_params),
         filter: options.filter.unwrap_or_else(S::filter_params),
         plant_substeps: S::plant_substeps(),
         noise_sigma: sigma,

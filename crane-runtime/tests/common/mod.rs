@@ -69,8 +69,18 @@ static OSC_INFO: ModelInfo = ModelInfo {
         limits: None,
     }],
     params: &[
-        ParamInfo { name: "w", default: 2.0, unit: "rad/s", doc: "natural frequency" },
-        ParamInfo { name: "c", default: 0.0, unit: "1/s", doc: "damping" },
+        ParamInfo {
+            name: "w",
+            default: 2.0,
+            unit: "rad/s",
+            doc: "natural frequency",
+        },
+        ParamInfo {
+            name: "c",
+            default: 0.0,
+            unit: "1/s",
+            doc: "damping",
+        },
     ],
     outputs: &[0],
     source_path: "",

@@ -18,11 +18,17 @@ fn mat(v: &Value) -> M8 {
 }
 
 fn bench(c: &mut Criterion) {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/data/are_reference.json");
-    let d: Value = serde_json::from_str(&std::fs::read_to_string(path).expect("reference")).expect("json");
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../tests/data/are_reference.json"
+    );
+    let d: Value =
+        serde_json::from_str(&std::fs::read_to_string(path).expect("reference")).expect("json");
     let a = mat(&d["A"]);
     // Deterministic +-1e-3 relative perturbation pattern.
-    let a2 = M8::from_fn(|i, j| a[(i, j)] * (1.0 + 1e-3 * if (3 * i + 5 * j) % 4 < 2 { 1.0 } else { -1.0 }));
+    let a2 = M8::from_fn(|i, j| {
+        a[(i, j)] * (1.0 + 1e-3 * if (3 * i + 5 * j) % 4 < 2 { 1.0 } else { -1.0 })
+    });
     let params = RiccatiParams::default();
     for (label, key) in [("main", "Q=I, rho=5"), ("hard", "Q=I, rho=1.01*rho*")] {
         let case = &d["cases"][key];
@@ -42,7 +48,8 @@ fn bench(c: &mut Criterion) {
             bn.iter(|| {
                 flip = !flip;
                 let am = if flip { &a2 } else { &a };
-                let info = solve_care(black_box(am), &s, &q, &params, &mut ws, &mut p).expect("warm solve");
+                let info = solve_care(black_box(am), &s, &q, &params, &mut ws, &mut p)
+                    .expect("warm solve");
                 debug_assert!(info.warm_started);
                 info
             })

@@ -11,7 +11,10 @@ use serde_json::Value;
 type M8 = SMatrix<f64, 8, 8>;
 
 fn reference() -> Value {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/data/are_reference.json");
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../tests/data/are_reference.json"
+    );
     serde_json::from_str(&std::fs::read_to_string(path).expect("reference file")).expect("json")
 }
 
@@ -37,7 +40,11 @@ fn rel_residual<const N: usize>(
 }
 
 fn sorted_eigs(m: &M8) -> Vec<(f64, f64)> {
-    let mut e: Vec<(f64, f64)> = m.complex_eigenvalues().iter().map(|z| (z.re, z.im)).collect();
+    let mut e: Vec<(f64, f64)> = m
+        .complex_eigenvalues()
+        .iter()
+        .map(|z| (z.re, z.im))
+        .collect();
     e.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.total_cmp(&y.1)));
     e
 }
@@ -62,26 +69,48 @@ fn reference_cases_match_to_1e9_with_tiny_residual() {
         assert!(!info.warm_started);
         let err = (p - p_ref).norm() / p_ref.norm();
         let worst_entry = (p - p_ref).amax() / p_ref.amax();
-        assert!(err <= 1e-9 && worst_entry <= 1e-9, "{name}: relative error {err:e}");
+        assert!(
+            err <= 1e-9 && worst_entry <= 1e-9,
+            "{name}: relative error {err:e}"
+        );
         let res = rel_residual(&a, &s, &q, &p);
-        assert!(res <= 1e-12 && info.residual <= 1e-12, "{name}: residual {res:e}");
-        assert!((res - info.residual).abs() <= 1e-14, "{name}: reported residual");
+        assert!(
+            res <= 1e-12 && info.residual <= 1e-12,
+            "{name}: residual {res:e}"
+        );
+        assert!(
+            (res - info.residual).abs() <= 1e-14,
+            "{name}: reported residual"
+        );
         assert_eq!(p, p.transpose(), "{name}: P symmetric");
         // Minimum eigenvalue of P.
         let min_eig = p.symmetric_eigenvalues().min();
         let min_ref = num(&case["P_min_eig"]);
-        assert!((min_eig - min_ref).abs() <= 1e-9 * min_ref, "{name}: min eig {min_eig} vs {min_ref}");
+        assert!(
+            (min_eig - min_ref).abs() <= 1e-9 * min_ref,
+            "{name}: min eig {min_eig} vs {min_ref}"
+        );
         // Closed-loop eigenvalues and spectral abscissa.
         let eig = sorted_eigs(&(a - s * p));
         let re_ref = case["closed_loop_eigs_re"].as_array().expect("re");
         let im_ref = case["closed_loop_eigs_im"].as_array().expect("im");
-        let mut eig_ref: Vec<(f64, f64)> = re_ref.iter().zip(im_ref).map(|(r, i)| (num(r), num(i))).collect();
+        let mut eig_ref: Vec<(f64, f64)> = re_ref
+            .iter()
+            .zip(im_ref)
+            .map(|(r, i)| (num(r), num(i)))
+            .collect();
         eig_ref.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.total_cmp(&y.1)));
         for (e, r) in eig.iter().zip(&eig_ref) {
-            assert!((e.0 - r.0).abs() <= 1e-8 && (e.1 - r.1).abs() <= 1e-8, "{name}: {e:?} vs {r:?}");
+            assert!(
+                (e.0 - r.0).abs() <= 1e-8 && (e.1 - r.1).abs() <= 1e-8,
+                "{name}: {e:?} vs {r:?}"
+            );
         }
         let abscissa_ref = num(&case["closed_loop_max_re"]);
-        assert!((info.spectral_abscissa - abscissa_ref).abs() <= 1e-9, "{name}: abscissa");
+        assert!(
+            (info.spectral_abscissa - abscissa_ref).abs() <= 1e-9,
+            "{name}: abscissa"
+        );
     }
 }
 
@@ -95,20 +124,37 @@ fn warm_start_gives_the_cold_solution() {
         let mut p = M8::zeros();
         solve_care(&a, &s, &q, &RiccatiParams::default(), &mut ws, &mut p).expect("first");
         // A nearby linearization, 1e-3 relative.
-        let a2 = M8::from_fn(|i, j| a[(i, j)] * (1.0 + 1e-3 * (((i * 7 + j * 3) % 5) as f64 - 2.0) / 2.0));
+        let a2 = M8::from_fn(|i, j| {
+            a[(i, j)] * (1.0 + 1e-3 * (((i * 7 + j * 3) % 5) as f64 - 2.0) / 2.0)
+        });
         let mut p_warm = M8::zeros();
-        let warm = solve_care(&a2, &s, &q, &RiccatiParams::default(), &mut ws, &mut p_warm).expect("warm");
+        let warm =
+            solve_care(&a2, &s, &q, &RiccatiParams::default(), &mut ws, &mut p_warm).expect("warm");
         assert!(warm.warm_started, "{name}: warm path not taken: {warm:?}");
         let mut p_cold = M8::zeros();
-        let cold = solve_care(&a2, &s, &q, &RiccatiParams::default(), &mut RiccatiWorkspace::new(), &mut p_cold)
-            .expect("cold");
+        let cold = solve_care(
+            &a2,
+            &s,
+            &q,
+            &RiccatiParams::default(),
+            &mut RiccatiWorkspace::new(),
+            &mut p_cold,
+        )
+        .expect("cold");
         assert!(!cold.warm_started);
-        assert!((p_warm - p_cold).norm() <= 1e-11 * p_cold.norm(), "{name}: warm != cold");
-        assert!((p_warm - p).norm() > 1e-6 * p.norm(), "{name}: the perturbation must matter");
+        assert!(
+            (p_warm - p_cold).norm() <= 1e-11 * p_cold.norm(),
+            "{name}: warm != cold"
+        );
+        assert!(
+            (p_warm - p).norm() > 1e-6 * p.norm(),
+            "{name}: the perturbation must matter"
+        );
         assert!(warm.residual <= 1e-12 && rel_residual(&a2, &s, &q, &p_warm) <= 1e-12);
         // After a reset the solve is cold again.
         ws.reset();
-        let again = solve_care(&a2, &s, &q, &RiccatiParams::default(), &mut ws, &mut p_warm).expect("reset");
+        let again = solve_care(&a2, &s, &q, &RiccatiParams::default(), &mut ws, &mut p_warm)
+            .expect("reset");
         assert!(!again.warm_started);
     }
 }
@@ -131,7 +177,10 @@ fn below_rho_min_is_a_typed_error_and_p_is_untouched() {
         for factor in [0.999, 0.9, 0.5, 0.1] {
             let s = hinf_quadratic_term(&b, r, &l, factor * rho_min_ref);
             for warm in [true, false] {
-                let params = RiccatiParams { warm_start: warm, ..Default::default() };
+                let params = RiccatiParams {
+                    warm_start: warm,
+                    ..Default::default()
+                };
                 let mut p = M8::from_element(42.0);
                 let mut w = ws.clone();
                 let res = solve_care(&a, &s, &q, &params, &mut w, &mut p);
@@ -141,7 +190,9 @@ fn below_rho_min_is_a_typed_error_and_p_is_untouched() {
                             assert!(min_eigenvalue < 0.0);
                         }
                     }
-                    other => panic!("rho = {factor} rho_min: expected NoStabilizingSolution, got {other:?}"),
+                    other => panic!(
+                        "rho = {factor} rho_min: expected NoStabilizingSolution, got {other:?}"
+                    ),
                 }
                 assert_eq!(p, M8::from_element(42.0), "P must be untouched on failure");
                 // The workspace still holds the last good solution.
@@ -161,15 +212,25 @@ fn rho_min_bisection_reproduces_the_reference() {
     for (name, case) in d["cases"].as_object().expect("cases") {
         let q: M8 = mat(&case["Q"]);
         let reference = num(&case["rho_min_bisection"]);
-        let params = RhoMinParams { lower: 1.0, upper: 10.0, ..Default::default() };
+        let params = RhoMinParams {
+            lower: 1.0,
+            upper: 10.0,
+            ..Default::default()
+        };
         let found = rho_min(&a, &b, &q, num(&case["r"]), &l, &params).expect("rho_min");
         // Near rho_min, ||P|| ~ 1/(rho - rho_min) limits the resolution of the test to ~1e-6.
-        assert!((found / reference - 1.0).abs() <= 1e-6, "{name}: {found} vs {reference}");
+        assert!(
+            (found / reference - 1.0).abs() <= 1e-6,
+            "{name}: {found} vs {reference}"
+        );
         seen += 1;
     }
     assert_eq!(seen, 3);
     // The main-case value is also stored at the top level.
-    assert_eq!(num(&d["rho_min"]), num(&d["cases"]["Q=I, rho=5"]["rho_min_bisection"]));
+    assert_eq!(
+        num(&d["rho_min"]),
+        num(&d["cases"]["Q=I, rho=5"]["rho_min_bisection"])
+    );
 }
 
 #[test]
@@ -179,16 +240,36 @@ fn rho_min_rejects_bad_arguments() {
     let b: SMatrix<f64, 8, 2> = mat(&d["B"]);
     let l = M8::identity();
     let q = M8::identity();
-    let bad = RhoMinParams { lower: 3.0, upper: 2.0, ..Default::default() };
-    assert!(matches!(rho_min(&a, &b, &q, 0.01, &l, &bad), Err(RiccatiError::InvalidArgument(_))));
+    let bad = RhoMinParams {
+        lower: 3.0,
+        upper: 2.0,
+        ..Default::default()
+    };
+    assert!(matches!(
+        rho_min(&a, &b, &q, 0.01, &l, &bad),
+        Err(RiccatiError::InvalidArgument(_))
+    ));
     let ok = RhoMinParams::default();
-    assert!(matches!(rho_min(&a, &b, &q, -1.0, &l, &ok), Err(RiccatiError::InvalidArgument(_))));
+    assert!(matches!(
+        rho_min(&a, &b, &q, -1.0, &l, &ok),
+        Err(RiccatiError::InvalidArgument(_))
+    ));
     // Upper end below rho_min: a typed no-solution error, not a number.
-    let low = RhoMinParams { lower: 0.5, upper: 1.5, ..Default::default() };
-    assert!(matches!(rho_min(&a, &b, &q, 0.01, &l, &low), Err(RiccatiError::NoStabilizingSolution { .. })));
+    let low = RhoMinParams {
+        lower: 0.5,
+        upper: 1.5,
+        ..Default::default()
+    };
+    assert!(matches!(
+        rho_min(&a, &b, &q, 0.01, &l, &low),
+        Err(RiccatiError::NoStabilizingSolution { .. })
+    ));
     let mut a_nan = a;
     a_nan[(3, 4)] = f64::NAN;
-    assert_eq!(rho_min(&a_nan, &b, &q, 0.01, &l, &ok), Err(RiccatiError::NonFinite));
+    assert_eq!(
+        rho_min(&a_nan, &b, &q, 0.01, &l, &ok),
+        Err(RiccatiError::NonFinite)
+    );
 }
 
 #[test]
@@ -206,7 +287,14 @@ fn non_finite_input_is_rejected() {
                 _ => q1[(7, 0)] = bad,
             }
             let mut p = M8::from_element(7.0);
-            let res = solve_care(&a1, &s1, &q1, &RiccatiParams::default(), &mut RiccatiWorkspace::new(), &mut p);
+            let res = solve_care(
+                &a1,
+                &s1,
+                &q1,
+                &RiccatiParams::default(),
+                &mut RiccatiWorkspace::new(),
+                &mut p,
+            );
             assert_eq!(res, Err(RiccatiError::NonFinite));
             assert_eq!(p, M8::from_element(7.0));
         }
@@ -219,9 +307,18 @@ fn imaginary_axis_hamiltonian_is_diagnosed() {
     let a = SMatrix::<f64, 2, 2>::new(0.0, 1.0, -1.0, 0.0);
     let z = SMatrix::<f64, 2, 2>::zeros();
     let mut p = z;
-    let res = solve_care(&a, &z, &z, &RiccatiParams::default(), &mut RiccatiWorkspace::new(), &mut p);
+    let res = solve_care(
+        &a,
+        &z,
+        &z,
+        &RiccatiParams::default(),
+        &mut RiccatiWorkspace::new(),
+        &mut p,
+    );
     match res {
-        Err(RiccatiError::NoStabilizingSolution { reason: NoSolutionReason::ImaginaryAxisEigenvalue { re, im } }) => {
+        Err(RiccatiError::NoStabilizingSolution {
+            reason: NoSolutionReason::ImaginaryAxisEigenvalue { re, im },
+        }) => {
             assert!(re.abs() < 1e-10 && (im.abs() - 1.0).abs() < 1e-10);
         }
         other => panic!("expected an imaginary-axis error, got {other:?}"),
@@ -231,8 +328,18 @@ fn imaginary_axis_hamiltonian_is_diagnosed() {
     let a = SMatrix::<f64, 2, 2>::new(0.0, 1.0, -1.0, -0.01);
     let s = -SMatrix::<f64, 2, 2>::identity() * 4.0;
     let q = SMatrix::<f64, 2, 2>::identity();
-    let res = solve_care(&a, &s, &q, &RiccatiParams::default(), &mut RiccatiWorkspace::new(), &mut p);
-    assert!(matches!(res, Err(RiccatiError::NoStabilizingSolution { .. })), "{res:?}");
+    let res = solve_care(
+        &a,
+        &s,
+        &q,
+        &RiccatiParams::default(),
+        &mut RiccatiWorkspace::new(),
+        &mut p,
+    );
+    assert!(
+        matches!(res, Err(RiccatiError::NoStabilizingSolution { .. })),
+        "{res:?}"
+    );
 }
 
 /// Seeded xorshift-style generator, uniform in [-0.5, 0.5).
@@ -299,17 +406,30 @@ fn random_lqr_problems_match_the_sign_function_and_are_stabilizing() {
         let s = b * b.transpose() * r_inv;
         let mut p = M8::zeros();
         // Alternate cold and warm (from an unrelated previous system: exercises the fallback).
-        let params = RiccatiParams { warm_start: trial % 2 == 1, ..Default::default() };
-        let info = solve_care(&a, &s, &q, &params, &mut ws, &mut p).unwrap_or_else(|e| panic!("trial {trial}: {e}"));
+        let params = RiccatiParams {
+            warm_start: trial % 2 == 1,
+            ..Default::default()
+        };
+        let info = solve_care(&a, &s, &q, &params, &mut ws, &mut p)
+            .unwrap_or_else(|e| panic!("trial {trial}: {e}"));
         let res = rel_residual(&a, &s, &q, &p);
         assert!(res <= 1e-12, "trial {trial}: residual {res:e}");
         assert_eq!(p, p.transpose());
         let abscissa = sorted_eigs(&(a - s * p)).last().expect("eig").0;
-        assert!(abscissa < 0.0 && (abscissa - info.spectral_abscissa).abs() <= 1e-9 * (1.0 + abscissa.abs()));
-        assert!(p.symmetric_eigenvalues().min() > 0.0, "trial {trial}: P not > 0");
+        assert!(
+            abscissa < 0.0
+                && (abscissa - info.spectral_abscissa).abs() <= 1e-9 * (1.0 + abscissa.abs())
+        );
+        assert!(
+            p.symmetric_eigenvalues().min() > 0.0,
+            "trial {trial}: P not > 0"
+        );
         let p_ref = sign_function_care(&a, &s, &q).expect("sign function");
         let err = (p - p_ref).norm() / p_ref.norm();
-        assert!(err <= 1e-8, "trial {trial}: differs from the sign function by {err:e}");
+        assert!(
+            err <= 1e-8,
+            "trial {trial}: differs from the sign function by {err:e}"
+        );
     }
 }
 
@@ -327,20 +447,33 @@ fn random_hinf_problems_match_the_sign_function() {
         let rho = 2.0 + 20.0 * (rng.next() + 0.5);
         let s = b * b.transpose() - M8::identity() / (rho * rho);
         let mut p = M8::zeros();
-        match solve_care(&a, &s, &q, &RiccatiParams::default(), &mut RiccatiWorkspace::new(), &mut p) {
+        match solve_care(
+            &a,
+            &s,
+            &q,
+            &RiccatiParams::default(),
+            &mut RiccatiWorkspace::new(),
+            &mut p,
+        ) {
             Ok(info) => {
                 solved += 1;
                 assert!(info.residual <= 1e-12 && rel_residual(&a, &s, &q, &p) <= 1e-12);
                 let p_ref = sign_function_care(&a, &s, &q).expect("sign function");
                 let err = (p - p_ref).norm() / p_ref.norm();
-                assert!(err <= 1e-8, "trial {trial}: differs from the sign function by {err:e}");
+                assert!(
+                    err <= 1e-8,
+                    "trial {trial}: differs from the sign function by {err:e}"
+                );
             }
             Err(RiccatiError::NoStabilizingSolution { .. }) => {
                 if let Some(p_ref) = sign_function_care(&a, &s, &q) {
                     let stable = sorted_eigs(&(a - s * p_ref)).last().expect("eig").0 < -1e-8;
                     let pd = p_ref.symmetric_eigenvalues().min() > 0.0;
                     let res = rel_residual(&a, &s, &q, &p_ref);
-                    assert!(!(stable && pd && res < 1e-10), "trial {trial}: a valid solution was rejected");
+                    assert!(
+                        !(stable && pd && res < 1e-10),
+                        "trial {trial}: a valid solution was rejected"
+                    );
                 }
             }
             Err(e) => panic!("trial {trial}: unexpected {e}"),

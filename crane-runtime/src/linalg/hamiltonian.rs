@@ -31,7 +31,7 @@ pub fn closest_to_imaginary_axis<const N: usize>(
     real_schur(h, None, n).ok()?;
     let mut best: Option<(f64, f64)> = None;
     schur_eigenvalues(h, n, |re, im| {
-        if best.map_or(true, |(r, _)| re.abs() < r.abs()) {
+        if !matches!(best, Some((r, _)) if r.abs() <= re.abs()) {
             best = Some((re, im));
         }
     });

@@ -62,25 +62,32 @@ impl<const N: usize> Lu<N> {
 
     /// Overwrites `b` with `M^-1 b`.
     pub fn solve_in_place<const C: usize>(&self, b: &mut SMatrix<f64, N, C>) {
+        if N == 0 {
+            return;
+        }
         for k in 0..N {
             if self.perm[k] != k {
                 b.swap_rows(k, self.perm[k]);
             }
         }
-        for c in 0..C {
+        // Column slices keep the inner loops free of bounds checks (they vectorize).
+        let lu = self.lu.as_slice();
+        for col in b.as_mut_slice().chunks_exact_mut(N) {
             for k in 0..N {
-                let bk = b[(k, c)];
+                let bk = col[k];
                 if bk != 0.0 {
-                    for i in k + 1..N {
-                        b[(i, c)] -= self.lu[(i, k)] * bk;
+                    let lk = &lu[k * N + k + 1..(k + 1) * N];
+                    for (ci, li) in col[k + 1..].iter_mut().zip(lk) {
+                        *ci -= li * bk;
                     }
                 }
             }
             for k in (0..N).rev() {
-                let bk = b[(k, c)] / self.lu[(k, k)];
-                b[(k, c)] = bk;
-                for i in 0..k {
-                    b[(i, c)] -= self.lu[(i, k)] * bk;
+                let bk = col[k] / lu[k * N + k];
+                col[k] = bk;
+                let uk = &lu[k * N..k * N + k];
+                for (ci, ui) in col[..k].iter_mut().zip(uk) {
+                    *ci -= ui * bk;
                 }
             }
         }
@@ -88,22 +95,22 @@ impl<const N: usize> Lu<N> {
 
     /// Overwrites `b` with `M^-T b`.
     pub fn solve_transpose_in_place<const C: usize>(&self, b: &mut SMatrix<f64, N, C>) {
-        for c in 0..C {
-            // U' y = b (U' lower triangular).
+        if N == 0 {
+            return;
+        }
+        let lu = self.lu.as_slice();
+        for col in b.as_mut_slice().chunks_exact_mut(N) {
+            // U' y = b (U' lower triangular): dot products with the columns of U.
             for k in 0..N {
-                let mut s = b[(k, c)];
-                for i in 0..k {
-                    s -= self.lu[(i, k)] * b[(i, c)];
-                }
-                b[(k, c)] = s / self.lu[(k, k)];
+                let uk = &lu[k * N..k * N + k];
+                let dot: f64 = uk.iter().zip(&col[..k]).map(|(u, y)| u * y).sum();
+                col[k] = (col[k] - dot) / lu[k * N + k];
             }
             // L' z = y (L' unit upper triangular).
             for k in (0..N).rev() {
-                let mut s = b[(k, c)];
-                for i in k + 1..N {
-                    s -= self.lu[(i, k)] * b[(i, c)];
-                }
-                b[(k, c)] = s;
+                let lk = &lu[k * N + k + 1..(k + 1) * N];
+                let dot: f64 = lk.iter().zip(&col[k + 1..]).map(|(l, z)| l * z).sum();
+                col[k] -= dot;
             }
         }
         for k in (0..N).rev() {

@@ -11,7 +11,12 @@ use nalgebra::SMatrix;
 pub struct SingularLyapunov;
 
 /// Gaussian elimination with partial pivoting on an `m x m` system, `m <= 4`.
-fn solve_small(mut a: [[f64; 4]; 4], mut b: [f64; 4], m: usize, tiny: f64) -> Result<[f64; 4], SingularLyapunov> {
+fn solve_small(
+    mut a: [[f64; 4]; 4],
+    mut b: [f64; 4],
+    m: usize,
+    tiny: f64,
+) -> Result<[f64; 4], SingularLyapunov> {
     for k in 0..m {
         let mut p = k;
         for i in k + 1..m {
@@ -48,7 +53,11 @@ fn blocks<const N: usize>(t: &SMatrix<f64, N, N>) -> ([(usize, usize); N], usize
     let mut count = 0;
     let mut i = 0;
     while i < N {
-        let size = if i + 1 < N && t[(i + 1, i)] != 0.0 { 2 } else { 1 };
+        let size = if i + 1 < N && t[(i + 1, i)] != 0.0 {
+            2
+        } else {
+            1
+        };
         out[count] = (i, size);
         count += 1;
         i += size;
@@ -58,6 +67,7 @@ fn blocks<const N: usize>(t: &SMatrix<f64, N, N>) -> ([(usize, usize); N], usize
 
 /// Solves `T' Y + Y T = C` for symmetric `Y`, `T` upper quasi-triangular, `C` symmetric
 /// (only its lower triangle is read). Overwrites `c` with `Y`.
+#[inline(always)]
 pub fn solve_quasi_triangular_lyapunov<const N: usize>(
     t: &SMatrix<f64, N, N>,
     c: &mut SMatrix<f64, N, N>,
@@ -145,7 +155,9 @@ mod tests {
     use crate::linalg::real_schur;
 
     fn lcg(s: &mut u64) -> f64 {
-        *s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        *s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         (*s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
     }
 
@@ -163,7 +175,11 @@ mod tests {
             let mut x = c;
             solve_lyapunov_schur(&z, &t, &mut x).unwrap();
             let res = a.transpose() * x + x * a - c;
-            assert!(res.norm() <= 1e-12 * (c.norm() + a.norm() * x.norm()), "{}", res.norm());
+            assert!(
+                res.norm() <= 1e-12 * (c.norm() + a.norm() * x.norm()),
+                "{}",
+                res.norm()
+            );
             assert!((x - x.transpose()).norm() <= 1e-13 * x.norm());
         }
     }
@@ -173,6 +189,9 @@ mod tests {
         // Eigenvalues 1 and -1 sum to zero.
         let t = SMatrix::<f64, 2, 2>::new(1.0, 0.5, 0.0, -1.0);
         let mut c = SMatrix::<f64, 2, 2>::identity();
-        assert_eq!(solve_quasi_triangular_lyapunov(&t, &mut c), Err(SingularLyapunov));
+        assert_eq!(
+            solve_quasi_triangular_lyapunov(&t, &mut c),
+            Err(SingularLyapunov)
+        );
     }
 }

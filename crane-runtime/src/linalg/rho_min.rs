@@ -7,7 +7,9 @@
 //! `rho_min` the solution typically passes through infinity (then turns indefinite) before the
 //! Hamiltonian reaches the imaginary axis; both count as infeasible, as in the reference data.
 
-use super::riccati::{hinf_quadratic_term, solve_care, RiccatiError, RiccatiParams, RiccatiWorkspace};
+use super::riccati::{
+    hinf_quadratic_term, solve_care, RiccatiError, RiccatiParams, RiccatiWorkspace,
+};
 use nalgebra::SMatrix;
 
 /// Settings of [`rho_min`].
@@ -28,7 +30,15 @@ pub struct RhoMinParams {
 
 impl Default for RhoMinParams {
     fn default() -> Self {
-        Self { lower: 1e-3, upper: 1e3, rel_tolerance: 1e-10, riccati: RiccatiParams { tolerance: 1e-4, ..RiccatiParams::default() } }
+        Self {
+            lower: 1e-3,
+            upper: 1e3,
+            rel_tolerance: 1e-10,
+            riccati: RiccatiParams {
+                tolerance: 1e-4,
+                ..RiccatiParams::default()
+            },
+        }
     }
 }
 
@@ -46,7 +56,10 @@ pub fn hinf_feasible<const N: usize, const NU: usize>(
     let s = hinf_quadratic_term(b, r, l, rho);
     let mut ws = RiccatiWorkspace::<N>::new();
     let mut p = SMatrix::<f64, N, N>::zeros();
-    let cold = RiccatiParams { warm_start: false, ..*params };
+    let cold = RiccatiParams {
+        warm_start: false,
+        ..*params
+    };
     match solve_care(a, &s, q, &cold, &mut ws, &mut p) {
         Ok(_) => Ok(true),
         Err(RiccatiError::NonFinite) => Err(RiccatiError::NonFinite),
@@ -70,21 +83,30 @@ pub fn rho_min<const N: usize, const NU: usize>(
     params: &RhoMinParams,
 ) -> Result<f64, RiccatiError> {
     if !(r > 0.0 && r.is_finite()) {
-        return Err(RiccatiError::InvalidArgument("r must be positive and finite"));
+        return Err(RiccatiError::InvalidArgument(
+            "r must be positive and finite",
+        ));
     }
     let (mut lo, mut hi) = (params.lower, params.upper);
-    if !(lo > 0.0 && hi > lo && hi.is_finite()) || !(params.rel_tolerance > 0.0) {
-        return Err(RiccatiError::InvalidArgument("need 0 < lower < upper < inf and rel_tolerance > 0"));
+    if !(lo > 0.0 && hi > lo && hi.is_finite() && params.rel_tolerance > 0.0) {
+        return Err(RiccatiError::InvalidArgument(
+            "need 0 < lower < upper < inf and rel_tolerance > 0",
+        ));
     }
     if !hinf_feasible(a, b, q, r, l, hi, &params.riccati)? {
         // Report why the upper end fails (typed), so the caller can widen the bracket.
         let s = hinf_quadratic_term(b, r, l, hi);
         let mut ws = RiccatiWorkspace::<N>::new();
         let mut p = SMatrix::<f64, N, N>::zeros();
-        let cold = RiccatiParams { warm_start: false, ..params.riccati };
+        let cold = RiccatiParams {
+            warm_start: false,
+            ..params.riccati
+        };
         return Err(solve_care(a, &s, q, &cold, &mut ws, &mut p)
             .err()
-            .unwrap_or(RiccatiError::InvalidArgument("upper end of the rho bracket is infeasible")));
+            .unwrap_or(RiccatiError::InvalidArgument(
+                "upper end of the rho bracket is infeasible",
+            )));
     }
     if hinf_feasible(a, b, q, r, l, lo, &params.riccati)? {
         return Ok(lo);

@@ -272,14 +272,21 @@ fn solve_warm<const N: usize>(
                 return finalize(a, s, q, &x, rel, steps, true, params, ws, p);
             }
             if !slow || refreshes >= 2 || rel > prev {
-                return Err(RiccatiError::NotConverged { iterations: steps, residual: rel });
+                return Err(RiccatiError::NotConverged {
+                    iterations: steps,
+                    residual: rel,
+                });
             }
             // Contracting, but the stored Schur basis is too far off: refresh it (an exact
             // Newton step) instead of starting over cold.
             t = a - s * x;
             z = SMatrix::identity();
-            real_schur(t.as_mut_slice(), Some(z.as_mut_slice()), N)
-                .map_err(|_| RiccatiError::NotConverged { iterations: steps, residual: rel })?;
+            real_schur(t.as_mut_slice(), Some(z.as_mut_slice()), N).map_err(|_| {
+                RiccatiError::NotConverged {
+                    iterations: steps,
+                    residual: rel,
+                }
+            })?;
             refreshes += 1;
         }
         prev = rel;
@@ -301,7 +308,11 @@ fn solve_cold<const N: usize>(
 ) -> Result<RiccatiInfo, RiccatiError> {
     let mut gamma = match params.shift {
         Some(g) if g > 0.0 && g.is_finite() => g,
-        Some(_) => return Err(RiccatiError::InvalidArgument("SDA shift must be positive and finite")),
+        Some(_) => {
+            return Err(RiccatiError::InvalidArgument(
+                "SDA shift must be positive and finite",
+            ))
+        }
         None if ws.valid => shift_from_schur(&ws.t),
         None => shift_from_determinant(a, s, q),
     };
@@ -349,15 +360,24 @@ fn solve_cold<const N: usize>(
                     },
                 });
             }
-            return Err(RiccatiError::NotConverged { iterations: sda_steps + steps, residual: rel });
+            return Err(RiccatiError::NotConverged {
+                iterations: sda_steps + steps,
+                residual: rel,
+            });
         }
         prev = rel;
         let mut t = a - s * x;
         let mut z = SMatrix::<f64, N, N>::identity();
-        real_schur(t.as_mut_slice(), Some(z.as_mut_slice()), N)
-            .map_err(|_| RiccatiError::NotConverged { iterations: sda_steps + steps, residual: rel })?;
-        correction_step(&z, &t, &r, &mut x)
-            .map_err(|_| RiccatiError::NotConverged { iterations: sda_steps + steps, residual: rel })?;
+        real_schur(t.as_mut_slice(), Some(z.as_mut_slice()), N).map_err(|_| {
+            RiccatiError::NotConverged {
+                iterations: sda_steps + steps,
+                residual: rel,
+            }
+        })?;
+        correction_step(&z, &t, &r, &mut x).map_err(|_| RiccatiError::NotConverged {
+            iterations: sda_steps + steps,
+            residual: rel,
+        })?;
         steps += 1;
     }
 }
@@ -383,7 +403,10 @@ fn diagnose<const N: usize>(
             SdaFailure::Diverged => RiccatiError::NoStabilizingSolution {
                 reason: NoSolutionReason::Unbounded,
             },
-            _ => RiccatiError::NotConverged { iterations, residual: f64::INFINITY },
+            _ => RiccatiError::NotConverged {
+                iterations,
+                residual: f64::INFINITY,
+            },
         },
     }
 }
@@ -405,18 +428,26 @@ fn finalize<const N: usize>(
     let mut t = a - s * x;
     let ac_norm = t.norm();
     let mut z = SMatrix::<f64, N, N>::identity();
-    real_schur(t.as_mut_slice(), Some(z.as_mut_slice()), N)
-        .map_err(|_| RiccatiError::NotConverged { iterations, residual })?;
+    real_schur(t.as_mut_slice(), Some(z.as_mut_slice()), N).map_err(|_| {
+        RiccatiError::NotConverged {
+            iterations,
+            residual,
+        }
+    })?;
     let mut abscissa = f64::NEG_INFINITY;
     schur_eigenvalues(t.as_slice(), N, |re, _| abscissa = abscissa.max(re));
     if !(abscissa < -params.axis_tolerance * ac_norm.max(1.0)) {
         // Say "imaginary axis" when that is the cause (e.g. an undamped mode nobody controls).
-        return Err(match diagnose(a, s, q, params, SdaFailure::NotConverged, iterations) {
-            e @ RiccatiError::NoStabilizingSolution { .. } => e,
-            _ => RiccatiError::NoStabilizingSolution {
-                reason: NoSolutionReason::NotStabilizing { spectral_abscissa: abscissa },
+        return Err(
+            match diagnose(a, s, q, params, SdaFailure::NotConverged, iterations) {
+                e @ RiccatiError::NoStabilizingSolution { .. } => e,
+                _ => RiccatiError::NoStabilizingSolution {
+                    reason: NoSolutionReason::NotStabilizing {
+                        spectral_abscissa: abscissa,
+                    },
+                },
             },
-        });
+        );
     }
     if !is_positive_definite(x, params.definiteness_tolerance) {
         return Err(RiccatiError::NoStabilizingSolution {
@@ -430,7 +461,12 @@ fn finalize<const N: usize>(
     ws.z = z;
     ws.t = t;
     ws.valid = true;
-    Ok(RiccatiInfo { iterations, residual, spectral_abscissa: abscissa, warm_started })
+    Ok(RiccatiInfo {
+        iterations,
+        residual,
+        spectral_abscissa: abscissa,
+        warm_started,
+    })
 }
 
 /// `|mu(l, g)| = |(l + g) / (l - g)|` for `l = re + i im`.

@@ -37,7 +37,17 @@ fn house3(x: [f64; 3], len: usize) -> ([f64; 3], f64) {
 
 /// Applies `I - beta v v'` from the left to rows `r0..r0+len`, columns `c0..c1` of `h`.
 #[inline(always)]
-fn reflect_rows(h: &mut [f64], n: usize, r0: usize, len: usize, v: &[f64; 3], beta: f64, c0: usize, c1: usize) {
+#[allow(clippy::too_many_arguments)]
+fn reflect_rows(
+    h: &mut [f64],
+    n: usize,
+    r0: usize,
+    len: usize,
+    v: &[f64; 3],
+    beta: f64,
+    c0: usize,
+    c1: usize,
+) {
     for j in c0..c1 {
         let mut s = 0.0;
         for t in 0..len {
@@ -52,7 +62,17 @@ fn reflect_rows(h: &mut [f64], n: usize, r0: usize, len: usize, v: &[f64; 3], be
 
 /// Applies `I - beta v v'` from the right to columns `c0..c0+len`, rows `r0..r1` of `h`.
 #[inline(always)]
-fn reflect_cols(h: &mut [f64], n: usize, c0: usize, len: usize, v: &[f64; 3], beta: f64, r0: usize, r1: usize) {
+#[allow(clippy::too_many_arguments)]
+fn reflect_cols(
+    h: &mut [f64],
+    n: usize,
+    c0: usize,
+    len: usize,
+    v: &[f64; 3],
+    beta: f64,
+    r0: usize,
+    r1: usize,
+) {
     for i in r0..r1 {
         let mut s = 0.0;
         for t in 0..len {
@@ -66,6 +86,7 @@ fn reflect_cols(h: &mut [f64], n: usize, c0: usize, len: usize, v: &[f64; 3], be
 }
 
 /// Reduces `h` (n x n, column-major) to upper Hessenberg form, accumulating into `z` if given.
+#[inline(always)]
 fn hessenberg(h: &mut [f64], mut z: Option<&mut [f64]>, n: usize) {
     // Householder vectors longer than 3 are needed here, so handle them with a strided loop.
     for k in 0..n.saturating_sub(2) {
@@ -240,6 +261,7 @@ fn rot_cols(h: &mut [f64], n: usize, j: usize, cs: f64, sn: f64, r0: usize, r1: 
 /// multiplies `z` from the right by the orthogonal transformation (start with `z = I` to get
 /// `M = Z T Z'`). Without `z` only the eigenvalues are meaningful: the part of `T` outside the
 /// active window is then not updated (cheaper, as in LAPACK's eigenvalues-only mode).
+#[inline(always)]
 pub fn real_schur(h: &mut [f64], mut z: Option<&mut [f64]>, n: usize) -> Result<(), SchurFailed> {
     debug_assert!(h.len() >= n * n);
     if h[..n * n].iter().any(|v| !v.is_finite()) {
@@ -393,7 +415,9 @@ mod tests {
     use nalgebra::SMatrix;
 
     fn lcg(s: &mut u64) -> f64 {
-        *s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        *s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         (*s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
     }
 
@@ -406,7 +430,10 @@ mod tests {
             let mut z = SMatrix::<f64, 7, 7>::identity();
             real_schur(t.as_mut_slice(), Some(z.as_mut_slice()), 7).unwrap();
             assert!((z.transpose() * z - SMatrix::<f64, 7, 7>::identity()).norm() < 1e-13);
-            assert!((z * t * z.transpose() - m).norm() < 1e-13 * m.norm(), "trial {trial}");
+            assert!(
+                (z * t * z.transpose() - m).norm() < 1e-13 * m.norm(),
+                "trial {trial}"
+            );
             for j in 0..7 {
                 for i in j + 2..7 {
                     assert_eq!(t[(i, j)], 0.0);
@@ -429,8 +456,14 @@ mod tests {
             schur_eigenvalues(t2.as_slice(), 7, |re, im| only.push((re, im)));
             let reference = m.complex_eigenvalues();
             for lam in reference.iter() {
-                let d1 = ours.iter().map(|&(r, i)| (r - lam.re).hypot(i - lam.im)).fold(f64::MAX, f64::min);
-                let d2 = only.iter().map(|&(r, i)| (r - lam.re).hypot(i - lam.im)).fold(f64::MAX, f64::min);
+                let d1 = ours
+                    .iter()
+                    .map(|&(r, i)| (r - lam.re).hypot(i - lam.im))
+                    .fold(f64::MAX, f64::min);
+                let d2 = only
+                    .iter()
+                    .map(|&(r, i)| (r - lam.re).hypot(i - lam.im))
+                    .fold(f64::MAX, f64::min);
                 assert!(d1 < 1e-9 && d2 < 1e-9, "trial {trial}: {lam} not found");
             }
         }

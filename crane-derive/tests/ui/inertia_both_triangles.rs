@@ -1,0 +1,8 @@
+// m12 and m21 given with different expressions.
+use crane_derive::CraneModel;
+
+#[derive(CraneModel)]
+#[crane(model = "crane-derive/tests/fixtures/inertia_both_triangles.ron")]
+pub struct Model;
+
+fn main() {}

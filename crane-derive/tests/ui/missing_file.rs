@@ -1,0 +1,8 @@
+// A model path that does not exist.
+use crane_derive::CraneModel;
+
+#[derive(CraneModel)]
+#[crane(model = "crane-derive/tests/fixtures/no_such_model.ron")]
+pub struct Model;
+
+fn main() {}

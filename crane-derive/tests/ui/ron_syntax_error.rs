@@ -1,0 +1,8 @@
+// A malformed RON file.
+use crane_derive::CraneModel;
+
+#[derive(CraneModel)]
+#[crane(model = "crane-derive/tests/fixtures/ron_syntax_error.ron")]
+pub struct Model;
+
+fn main() {}

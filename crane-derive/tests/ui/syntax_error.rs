@@ -1,0 +1,8 @@
+// A malformed expression.
+use crane_derive::CraneModel;
+
+#[derive(CraneModel)]
+#[crane(model = "crane-derive/tests/fixtures/syntax_error.ron")]
+pub struct Model;
+
+fn main() {}

@@ -1,0 +1,8 @@
+// An undeclared name in an expression, with a did-you-mean suggestion.
+use crane_derive::CraneModel;
+
+#[derive(CraneModel)]
+#[crane(model = "crane-derive/tests/fixtures/unknown_identifier.ron")]
+pub struct Model;
+
+fn main() {}

@@ -1,0 +1,8 @@
+// A function called with two arguments.
+use crane_derive::CraneModel;
+
+#[derive(CraneModel)]
+#[crane(model = "crane-derive/tests/fixtures/wrong_arity.ron")]
+pub struct Model;
+
+fn main() {}

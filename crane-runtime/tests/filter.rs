@@ -16,6 +16,7 @@ fn osc_params(theta: f64) -> HinfFilterParams<2, 1> {
         w: Matrix2::identity(),
         theta,
         p0: Matrix2::new(0.1, 0.01, 0.01, 0.5),
+        existence_margin: 0.1,
         theta_backoff: 0.5,
         max_backoffs: 30,
         substeps: 8,
@@ -123,6 +124,7 @@ fn theta_is_backed_off_until_the_filter_exists() {
     // P0^-1 has eigenvalues near 2 and 10: theta = 1e3 violates the existence condition.
     let mut params = osc_params(1e3);
     params.r = Matrix1::new(1.0);
+    params.existence_margin = 0.0; // the bare condition of the paper
     let mut f = OscFilter::new(params, Vector2::zeros()).unwrap();
     let p_minus = *f.covariance();
     let info = f.update(&Vector1::new(0.05)).unwrap();
@@ -138,6 +140,37 @@ fn theta_is_backed_off_until_the_filter_exists() {
     assert_eq!(f.stats().backed_off_updates, 1);
     assert!(f.estimate().iter().all(|v| v.is_finite()));
     assert!(f.covariance().cholesky().is_some());
+}
+
+#[test]
+fn existence_margin_bounds_the_covariance_by_its_inverse() {
+    // theta far too large: with margin mu the posterior stays below (1/mu) x the Kalman one.
+    let ts = 0.01;
+    let model = OscParams::default();
+    let mu = 0.5;
+    let mut hp = osc_params(1e6);
+    hp.existence_margin = mu;
+    let mut hf = OscFilter::new(hp, Vector2::zeros()).unwrap();
+    let (ys, us) = measurements(200, ts);
+    for (&y, &u) in ys.iter().zip(&us) {
+        // Same prior for both, so the bound applies to this update.
+        let prior = *hf.covariance();
+        let mut kf = OscFilter::new(
+            HinfFilterParams {
+                p0: prior,
+                ..osc_params(0.0)
+            },
+            *hf.estimate(),
+        )
+        .unwrap();
+        kf.update(&Vector1::new(y)).unwrap();
+        let info = hf.update(&Vector1::new(y)).unwrap();
+        assert!(info.theta < 1e6 && info.backoffs > 0);
+        let gap = kf.covariance() / mu - hf.covariance();
+        assert!(gap.symmetric_eigenvalues().min() > -1e-12, "bound violated");
+        hf.predict(&model, &Vector1::new(u), ts).unwrap();
+    }
+    assert!(hf.estimate().iter().all(|v| v.is_finite()));
 }
 
 #[test]

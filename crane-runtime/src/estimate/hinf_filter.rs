@@ -19,8 +19,9 @@
 //! [`super::expm()`] (scaling and squaring, Pade).
 //!
 //! Existence: the filter is defined only while `M = P^-^-1 - theta W + C' R^-1 C` is positive
-//! definite. Every update checks it with a Cholesky factorization and halves `theta` (by
-//! `theta_backoff`) until it holds, falling back to `theta = 0` (the ordinary Kalman filter,
+//! definite. Every update checks it with a Cholesky factorization, with a safety margin
+//! (`M - mu (P^-^-1 + C' R^-1 C) > 0`, see [`HinfFilterParams::existence_margin`]), and halves
+//! `theta` (by `theta_backoff`) until it holds, falling back to `theta = 0` (the ordinary Kalman filter,
 //! for which `M` is always positive definite). Since `D = (M P^-)^-1`, the posterior
 //! covariance is `P^- D = M^-1`, which this code forms from the same Cholesky factor: this
 //! keeps P symmetric positive definite by construction.
@@ -48,6 +49,9 @@ pub enum FilterError {
     InvalidParams { what: &'static str },
     /// The covariance lost positive definiteness (numerical breakdown).
     CovarianceNotPositive,
+    /// The estimate or its covariance left every sensible range (a `theta` too large for the
+    /// problem makes the covariance grow at every step even though the filter exists).
+    Diverged,
     /// The model could not be evaluated at the estimate.
     Dynamics(DynamicsError),
     /// The transition matrix could not be computed.
@@ -72,6 +76,7 @@ impl fmt::Display for FilterError {
             FilterError::CovarianceNotPositive => {
                 write!(f, "filter covariance is not positive definite")
             }
+            FilterError::Diverged => write!(f, "filter diverged (try a smaller theta)"),
             FilterError::Dynamics(e) => write!(f, "filter model evaluation failed: {e}"),
             FilterError::Discretization(e) => write!(f, "filter discretization failed: {e}"),
         }
@@ -178,6 +183,11 @@ where
                 what: "theta must be finite and >= 0",
             });
         }
+        if !(params.existence_margin >= 0.0 && params.existence_margin < 1.0) {
+            return Err(FilterError::InvalidParams {
+                what: "existence_margin must lie in [0, 1)",
+            });
+        }
         if !(params.theta_backoff > 0.0 && params.theta_backoff < 1.0) {
             return Err(FilterError::InvalidParams {
                 what: "theta_backoff must lie in (0, 1)",
@@ -266,8 +276,14 @@ where
             } else {
                 base
             };
-            if let Some(ch) = m.cholesky() {
-                break ch;
+            let exists = theta == 0.0
+                || (m - base * self.params.existence_margin)
+                    .cholesky()
+                    .is_some();
+            if exists {
+                if let Some(ch) = m.cholesky() {
+                    break ch;
+                }
             }
             if theta == 0.0 {
                 return Err(FilterError::CovarianceNotPositive);
@@ -313,6 +329,9 @@ where
             return Err(FilterError::NonFiniteInput);
         }
         let lin = M::linearize(model, &self.x, u)?;
+        if !lin.a.iter().all(|v| v.is_finite()) {
+            return Err(FilterError::Diverged);
+        }
         let phi = expm(&(lin.a * ts))?;
         let x_next = rk4_period::<M, NQ, NX, NU>(
             model,
@@ -324,8 +343,9 @@ where
         )?;
         let mut p_next = phi * self.p * phi.transpose() + self.params.q_f;
         symmetrize(&mut p_next);
-        if !p_next.iter().all(|v| v.is_finite()) {
-            return Err(FilterError::CovarianceNotPositive);
+        // 1e12 is far beyond any physical variance, and still far from overflow.
+        if !p_next.iter().all(|v| v.is_finite()) || p_next.trace() > 1e12 {
+            return Err(FilterError::Diverged);
         }
         self.x = x_next;
         self.p = p_next;

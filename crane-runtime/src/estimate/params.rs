@@ -15,6 +15,12 @@ pub struct HinfFilterParams<const NX: usize, const NY: usize> {
     pub theta: f64,
     /// Initial covariance `P^-(0)` (positive definite).
     pub p0: SMatrix<f64, NX, NX>,
+    /// Required margin `mu` in [0, 1) of the existence condition: `theta` is backed off until
+    /// `P^-^-1 - theta W + C'R^-1 C >= mu (P^-^-1 + C'R^-1 C)` (positive definite difference),
+    /// which bounds the posterior covariance by `1/mu` times the Kalman one. `mu = 0` is the
+    /// bare condition of the paper, under which a `theta` just inside the bound gives a nearly
+    /// singular matrix, a huge covariance and a diverging estimate.
+    pub existence_margin: f64,
     /// Factor in (0, 1) by which `theta` is reduced when the existence condition fails.
     pub theta_backoff: f64,
     /// Reductions tried before falling back to `theta = 0` for the step.
@@ -25,7 +31,8 @@ pub struct HinfFilterParams<const NX: usize, const NY: usize> {
 
 impl<const NX: usize, const NY: usize> Default for HinfFilterParams<NX, NY> {
     /// Unit-scale defaults: `Q_f = 1e-6 I`, `R = 1e-6 I` (1 mrad / 1 mm sensors), `W = I`,
-    /// `theta = 1e-2`, `P0 = 1e-2 I`, back-off by halves up to 30 times, 4 RK4 sub-steps.
+    /// `theta = 1e-2`, `P0 = 1e-2 I`, existence margin 0.1, back-off by halves up to 30 times,
+    /// 4 RK4 sub-steps.
     fn default() -> Self {
         HinfFilterParams {
             q_f: SMatrix::identity() * 1e-6,
@@ -33,6 +40,7 @@ impl<const NX: usize, const NY: usize> Default for HinfFilterParams<NX, NY> {
             w: SMatrix::identity(),
             theta: 1e-2,
             p0: SMatrix::identity() * 1e-2,
+            existence_margin: 0.1,
             theta_backoff: 0.5,
             max_backoffs: 30,
             substeps: 4,

@@ -84,9 +84,14 @@ pub fn tower_controller_params() -> ControllerParams<8, 2> {
 /// slew torque every period; see [`ControllerParams::error_limits`].
 pub const ERROR_LIMITS: [f64; 8] = [0.5, 1.0, 0.5, 1.0, 1.0, 10.0, 1.0, 10.0];
 
-/// The tuned filter: `R = diag(sigma^2)` of [`NOISE_SIGMA`]; `Q_f` small on positions and
-/// larger on velocities (unmodelled accelerations, e.g. the +60 % trolley mass of the sweep);
-/// `P0` large on the unmeasured velocities (the filter starts from zero velocity).
+/// The tuned filter: `R = diag(sigma^2)` of [`NOISE_SIGMA`]; `Q_f = 1e-10` on positions and
+/// `1e-7` on rates (unmodelled accelerations of ~0.03 m/s^2 per period; 1e-5 made the rate
+/// estimates so noisy that the slew torque chattered); `P0` large on the unmeasured rates
+/// (the filter starts from zero velocity). `theta = 10`, `W = I`, margin 0.1: a mild
+/// H-infinity bound (a scan gave the same settle times for theta = 1 to 1e3, with swing-rate
+/// estimation RMSE 1.6e-3 at theta = 1, 2.1e-3 at 1e2, 7e-3 at 1e3; from 1e4 on the covariance
+/// grows every step and the filter diverges, which the filter reports as
+/// [`crate::estimate::FilterError::Diverged`]).
 pub fn tower_filter_params() -> HinfFilterParams<8, 4> {
     let r = SMatrix::<f64, 4, 4>::from_diagonal(&SVector::from(NOISE_SIGMA.map(|s| s * s)));
     HinfFilterParams {
@@ -95,10 +100,11 @@ pub fn tower_filter_params() -> HinfFilterParams<8, 4> {
         ])),
         r,
         w: SMatrix::identity(),
-        theta: 1.0,
+        theta: 10.0,
         p0: SMatrix::from_diagonal(&SVector::<f64, 8>::from([
             1e-6, 0.1, 1e-6, 0.1, 1e-6, 0.1, 1e-6, 0.1,
         ])),
+        existence_margin: 0.1,
         theta_backoff: 0.5,
         max_backoffs: 30,
         substeps: 2,

@@ -331,7 +331,7 @@ pub fn real_schur(h: &mut [f64], mut z: Option<&mut [f64]>, n: usize) -> Result<
             return Err(SchurFailed);
         }
         // Shifts: eigenvalues of the trailing 2x2 block, or exceptional ones.
-        let (s, t) = if iter % 10 == 0 {
+        let (s, t) = if iter == 10 || iter == 20 {
             let e = h[at(n, p, p - 1)].abs() + h[at(n, p - 1, p - 2)].abs();
             let h11 = 0.75 * e + h[at(n, p, p)];
             (2.0 * h11, h11 * h11 + 0.4375 * e * e)

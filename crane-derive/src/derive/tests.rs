@@ -248,3 +248,64 @@ fn jacobian_matches_central_differences_of_xdot() {
         }
     }
 }
+
+/// The tower crane by its geometry (issue 4): jib frame turning by phi, trolley at
+/// (eta, 0, 0), payload at (eta + L sin d1 cos d2, L sin d2, -L cos d1 cos d2).
+fn tower_geometry() -> String {
+    let head = TOWER.split("    // Upper triangle").next().unwrap();
+    format!(
+        r#"{head}
+    energy: (
+        bodies: [
+            (name: "trolley", mass: "M", position: ("eta", "0", "0"), frame: RotatingZ("phi")),
+            (name: "payload", mass: "m",
+             position: ("eta + L*sin(delta1)*cos(delta2)", "L*sin(delta2)", "-L*cos(delta1)*cos(delta2)"),
+             frame: RotatingZ("phi")),
+        ],
+        kinetic: "J*dphi^2/2",
+        gravity: "g",
+    ),
+    dissipation: {{ "phi": "w1*dphi", "eta": "w2*deta", "delta1": "w3*ddelta1", "delta2": "w4*ddelta2" }},
+)"#
+    )
+}
+
+fn pick<'g>(d: &Dynamics<'g>) -> Vec<Vec<Sym<'g>>> {
+    vec![
+        d.mass.concat(),
+        d.cqd.clone(),
+        d.gravity.clone(),
+        d.f.clone(),
+        d.g.concat(),
+        d.xdot.clone(),
+        d.a.concat(),
+    ]
+}
+
+#[test]
+fn geometry_form_gives_the_same_dynamics_as_the_entries() {
+    let geo_src = tower_geometry();
+    let geo = load_model("tower_geometry.ron", &geo_src).expect("geometry model loads");
+    assert!(geo.energy.is_some());
+    let ent = load_model("model/tower_crane.ron", TOWER).unwrap();
+    let (c1, c2) = (Ctx::new(Graph::new()), Ctx::new(Graph::new()));
+    let (dg, de) = (derive(&c1, &geo).unwrap(), derive(&c2, &ent).unwrap());
+    assert!(crate::check::run(&geo, &dg).is_empty());
+    let mut rng = Lcg(17);
+    for _ in 0..100 {
+        let p = Point {
+            params: ent.params.iter().map(|p| p.default * rng.range(0.5, 1.5)).collect(),
+            q: ent.coordinates.iter().map(|c| rng.range(c.range.0, c.range.1)).collect(),
+            qd: (0..4).map(|_| rng.range(-2.0, 2.0)).collect(),
+            u: vec![rng.range(-5.0, 5.0), rng.range(-5.0, 5.0)],
+        };
+        for (k, (a, b)) in pick(&dg).iter().zip(pick(&de)).enumerate() {
+            let va = values(&c1, a, &p);
+            let vb = values(&c2, &b, &p);
+            let scale = vb.iter().fold(1e-300f64, |s, v| s.max(v.abs()));
+            for (x, y) in va.iter().zip(&vb) {
+                assert!((x - y).abs() <= 1e-12 * scale, "quantity {k}: {x} vs {y}");
+            }
+        }
+    }
+}

@@ -149,6 +149,10 @@ impl Loader<'_> {
                     &[Field("inputs"), Item(i), Field("limits")],
                 );
             }
+            self.scope.forbid(
+                &d.name,
+                "it is an input; inputs act only through the coordinate they drive",
+            );
             out.push(Input {
                 name: d.name.clone(),
                 drives: drives.unwrap_or(0),

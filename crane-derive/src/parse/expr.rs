@@ -309,18 +309,22 @@ impl Parser<'_> {
         if let Some(sym) = self.scope.lookup(name) {
             return Expr::Sym(sym, p);
         }
-        let message = match self.scope.suggest(name) {
-            Some(s) => format!("unknown identifier `{name}`; did you mean `{s}`?"),
-            None => {
-                let known: Vec<&str> = self.scope.names().collect();
-                format!(
-                    "unknown identifier `{name}` (declared: {})",
-                    if known.is_empty() {
-                        "none".to_string()
-                    } else {
-                        known.join(", ")
-                    }
-                )
+        let message = if let Some(why) = self.scope.unusable(name) {
+            format!("`{name}` cannot be used here: {why}")
+        } else {
+            match self.scope.suggest(name) {
+                Some(s) => format!("unknown identifier `{name}`; did you mean `{s}`?"),
+                None => {
+                    let known: Vec<&str> = self.scope.names().collect();
+                    format!(
+                        "unknown identifier `{name}` (declared: {})",
+                        if known.is_empty() {
+                            "none".to_string()
+                        } else {
+                            known.join(", ")
+                        }
+                    )
+                }
             }
         };
         self.errors.push(ExprError { at, message });

@@ -106,7 +106,11 @@ pub fn tokenize(src: &str) -> Result<Vec<Token>, LexError> {
         } else {
             return Err(LexError {
                 at,
-                message: format!("unexpected character `{}`", c.escape_default()),
+                message: if c.is_control() {
+                    format!("unexpected character `{}`", c.escape_default())
+                } else {
+                    format!("unexpected character `{c}`")
+                },
             });
         }
     }
@@ -216,7 +220,9 @@ mod tests {
         let at: Vec<usize> = t.iter().map(|t| t.at).collect();
         assert_eq!(at, [2, 6, 7, 8, 9]);
         assert_eq!(tokenize("x # y").unwrap_err().at, 2);
-        assert_eq!(tokenize("é+x").unwrap_err().at, 0);
+        let e = tokenize("é+x").unwrap_err();
+        assert_eq!((e.at, e.message.as_str()), (0, "unexpected character `é`"));
+        assert!(tokenize("x\u{7}").unwrap_err().message.contains("\\u{7}"));
         assert!(tokenize("x**2").unwrap_err().message.contains('^'));
     }
 }

@@ -6,6 +6,8 @@ use super::ast::{Func, Symbol};
 #[derive(Clone, Debug, Default)]
 pub struct Scope {
     names: Vec<(String, Symbol)>,
+    /// Declared names that expressions may not use, with the reason (inputs).
+    unusable: Vec<(String, String)>,
 }
 
 impl Scope {
@@ -23,6 +25,19 @@ impl Scope {
                 Ok(())
             }
         }
+    }
+
+    /// Records a name that exists in the model but may not appear in expressions.
+    pub fn forbid(&mut self, name: &str, why: &str) {
+        self.unusable.push((name.to_string(), why.to_string()));
+    }
+
+    /// Why `name` may not appear in an expression, if it is such a name.
+    pub fn unusable(&self, name: &str) -> Option<&str> {
+        self.unusable
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, w)| w.as_str())
     }
 
     /// The symbol of a declared name.

@@ -330,3 +330,13 @@ fn readme_examples_load() {
         assert!(m.energy.is_some() || !m.inertia.is_empty());
     }
 }
+
+#[test]
+fn inputs_cannot_appear_in_expressions() {
+    let errs = errors(&with("\"0.1*dx\"", "\"0.1*dx - F\""));
+    assert_eq!(errs.len(), 1);
+    assert_eq!(
+        errs[0].to_string(),
+        "test.ron:13:34: dissipation x: `F` cannot be used here: it is an input; inputs act only through the coordinate they drive"
+    );
+}

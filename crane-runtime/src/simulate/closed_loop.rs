@@ -235,6 +235,7 @@ where
         ..Trajectory::default()
     };
 
+    let mut consistent_cache: Option<(SVector<f64, NX>, SVector<f64, NX>)> = None;
     for k in 0..=steps {
         let t = k as f64 * ts;
         let x = *plant.state();
@@ -250,11 +251,22 @@ where
         let x_hat = *filter.estimate();
         let (mut x_d, xdot_d) = setup.reference.at(t);
         if setup.controller.feedforward {
-            x_d = consistent_reference::<M, NQ, NX, NU>(&setup.model, &setup.reference, t)
-                .map_err(|e| SimulationError::Control {
-                    t,
-                    error: ControlError::Dynamics(e),
-                })?;
+            // A setpoint at rest that did not change keeps its consistent form: saves the
+            // Newton solve at almost every step of the step-setpoint tests.
+            let at_rest = xdot_d.iter().all(|v| *v == 0.0);
+            x_d = match consistent_cache {
+                Some((raw, consistent)) if at_rest && raw == x_d => consistent,
+                _ => {
+                    let c =
+                        consistent_reference::<M, NQ, NX, NU>(&setup.model, &setup.reference, t)
+                            .map_err(|e| SimulationError::Control {
+                                t,
+                                error: ControlError::Dynamics(e),
+                            })?;
+                    consistent_cache = if at_rest { Some((x_d, c)) } else { None };
+                    c
+                }
+            };
         }
         let step = controller
             .step(&setup.model, &x_hat, &x_d, &xdot_d)

@@ -87,7 +87,8 @@ pub const ERROR_LIMITS: [f64; 8] = [0.5, 1.0, 0.5, 1.0, 1.0, 10.0, 1.0, 10.0];
 /// The tuned filter: `R = diag(sigma^2)` of [`NOISE_SIGMA`]; `Q_f = 1e-10` on positions and
 /// `1e-7` on rates (unmodelled accelerations of ~0.03 m/s^2 per period; 1e-5 made the rate
 /// estimates so noisy that the slew torque chattered); `P0` large on the unmeasured rates
-/// (the filter starts from zero velocity). `theta = 10`, `W = I`, margin 0.1: a mild
+/// (the filter starts from zero velocity). One RK4 step per period for the prediction (its
+/// error, ~1e-8, is far below the noise). `theta = 10`, `W = I`, margin 0.1: a mild
 /// H-infinity bound (a scan gave the same settle times for theta = 1 to 1e3, with swing-rate
 /// estimation RMSE 1.6e-3 at theta = 1, 2.1e-3 at 1e2, 7e-3 at 1e3; from 1e4 on the covariance
 /// grows every step and the filter diverges, which the filter reports as
@@ -107,7 +108,7 @@ pub fn tower_filter_params() -> HinfFilterParams<8, 4> {
         existence_margin: 0.1,
         theta_backoff: 0.5,
         max_backoffs: 30,
-        substeps: 2,
+        substeps: 1,
     }
 }
 

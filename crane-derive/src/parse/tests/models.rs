@@ -340,3 +340,39 @@ fn inputs_cannot_appear_in_expressions() {
         "test.ron:13:34: dissipation x: `F` cannot be used here: it is an input; inputs act only through the coordinate they drive"
     );
 }
+
+/// Errors inside `Explicit({...})` blocks and the energy block point into the right string.
+#[test]
+fn errors_in_nested_blocks_are_located() {
+    let cases = [
+        (
+            "\"m*L*cos(delta2)*dphi\"",
+            "\"m*L*cos(delta2)*dphii\"",
+            "dphii",
+            "coriolis c42: unknown identifier `dphii`; did you mean `dphi`?",
+        ),
+        (
+            "\"m*g*L*cos(delta1)*sin(delta2)\"",
+            "\"m*g*L*cos(delta1)*sin(delta2\"",
+            "\",\n    }),\n\n    potential",
+            "gravity G4: expected `)` to close the `(`",
+        ),
+        (
+            "\"w3*ddelta1\"",
+            "\"w3*ddelta1*sinh(eta)\"",
+            "sinh",
+            "dissipation delta1: unknown function `sinh`; did you mean `sin`?",
+        ),
+    ];
+    for (from, to, marker, msg) in cases {
+        assert!(TOWER.contains(from), "{from}");
+        let src = TOWER.replacen(from, to, 1);
+        let k = src.find(marker).unwrap();
+        let line = src[..k].matches('\n').count() + 1;
+        let col = src[..k].chars().rev().take_while(|c| *c != '\n').count() + 1;
+        let errs = load_model("t.ron", &src).unwrap_err();
+        assert_eq!(errs.len(), 1, "{errs:?}");
+        assert_eq!(errs[0].pos, Pos { line, col }, "{}", errs[0]);
+        assert!(errs[0].message.starts_with(msg), "{}", errs[0]);
+    }
+}

@@ -9,3 +9,19 @@ use crane_derive::CraneModel;
 #[derive(CraneModel)]
 #[crane(model = "model/tower_crane.ron")]
 pub struct TowerCrane;
+
+/// The tower crane declared by its geometry (bodies and energies), from
+/// `model/tower_crane_geometry.ron`; the same dynamics as [`TowerCrane`].
+#[derive(CraneModel)]
+#[crane(model = "model/tower_crane_geometry.ron")]
+pub struct TowerCraneGeometry;
+
+/// The overhead (gantry) crane, from `model/overhead_crane.ron`.
+#[derive(CraneModel)]
+#[crane(model = "model/overhead_crane.ron")]
+pub struct OverheadCrane;
+
+/// The boom (slewing and luffing) crane, from `model/boom_crane.ron`.
+#[derive(CraneModel)]
+#[crane(model = "model/boom_crane.ron")]
+pub struct BoomCrane;

@@ -45,3 +45,25 @@ fn emitted_code_is_straight_line_and_checked() {
     let divisions = lin.matches(" / ").count();
     assert!(divisions <= 4, "{divisions} divisions in the linearization");
 }
+
+#[test]
+fn every_model_file_generates_valid_rust() {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../model");
+    let mut n = 0;
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().and_then(|e| e.to_str()) != Some("ron") {
+            continue;
+        }
+        let src = std::fs::read_to_string(&path).unwrap();
+        let name = path.display().to_string();
+        let e = match generate("Model", &name, &name, &src) {
+            Ok(e) => e,
+            Err(errs) => panic!("{}", errs.iter().map(|e| e.to_string()).collect::<Vec<_>>().join("\n")),
+        };
+        syn::parse_file(&e.code).unwrap_or_else(|err| panic!("{name}: {err}"));
+        eprintln!("{name}: {} lines", e.lines);
+        n += 1;
+    }
+    assert!(n >= 1);
+}

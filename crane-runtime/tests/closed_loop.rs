@@ -15,8 +15,8 @@ fn worst_error_after(tr: &Trajectory<8, 2>, t_from: f64) -> [f64; 8] {
     let mut w = [0.0f64; 8];
     for k in 0..tr.t.len() {
         if tr.t[k] >= t_from {
-            for i in 0..8 {
-                w[i] = w[i].max((tr.x[k][i] - tr.x_d[k][i]).abs());
+            for (i, wi) in w.iter_mut().enumerate() {
+                *wi = wi.max((tr.x[k][i] - tr.x_d[k][i]).abs());
             }
         }
     }
@@ -202,9 +202,7 @@ fn non_finite_values_end_the_run_with_typed_errors() {
         duration: 0.1,
         force: [f64::INFINITY, 0.0, 0.0, 0.0],
     }];
-    let err = simulate_closed_loop(&setup, "inf")
-        .err()
-        .expect("must fail");
+    let err = simulate_closed_loop(&setup, "inf").expect_err("must fail");
     assert!(
         matches!(
             err,

@@ -45,6 +45,7 @@ fn frictionless_unforced_plant_conserves_energy() {
         worst = worst.max(((t + v) - e0).abs() / scale);
     }
     assert!((plant.time() - 10.0).abs() < 1e-9);
+    eprintln!("relative energy drift over 10 s at h = 1 ms: {worst:e}");
     assert!(worst <= 1e-8, "relative energy drift {worst:e}");
     // The motion was not trivial: kinetic energy was exchanged with potential energy.
     let (t_end, _) = energies(&p, plant.state());

@@ -376,3 +376,23 @@ fn errors_in_nested_blocks_are_located() {
         assert!(errs[0].message.starts_with(msg), "{}", errs[0]);
     }
 }
+
+/// Every model file shipped in `model/` loads.
+#[test]
+fn every_shipped_model_loads() {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../model");
+    let mut n = 0;
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "ron") {
+            let src = std::fs::read_to_string(&path).unwrap();
+            let shown = path.display().to_string();
+            if let Err(errs) = load_model(&shown, &src) {
+                let msgs: Vec<String> = errs.iter().map(|e| e.to_string()).collect();
+                panic!("{}", msgs.join("\n"));
+            }
+            n += 1;
+        }
+    }
+    assert!(n >= 1);
+}

@@ -1,6 +1,6 @@
 //! The derivative rules of every elementary function of the model language, written once.
 //!
-//! This file is compiled twice: into `crane-runtime` (for the runtime [`Dual`](super::Dual)
+//! This file is compiled twice: into `crane-runtime` (for the runtime `Dual`
 //! number) and, through `#[path]`, into `crane-derive` (for the symbolic forward-mode
 //! differentiator that runs at generation time). Both instantiate the same generic rules with
 //! their own scalar type, so a rule can never disagree between the two paths.

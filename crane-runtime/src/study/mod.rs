@@ -12,5 +12,6 @@ pub use runner::{
 pub use scenario::Scenario;
 pub use tower::{
     run_all, run_test, sweep, tower_controller_params, tower_filter_params, tower_scenarios,
-    TowerOptions, TowerStudy, NOISE_SIGMA, SLEW_TORQUE_LIMIT, TROLLEY_FORCE_LIMIT,
+    TowerOptions, TowerStudy, ERROR_LIMITS, NOISE_SIGMA, SLEW_TORQUE_LIMIT, SWEEP_DELTAS,
+    TROLLEY_FORCE_LIMIT,
 };

@@ -15,6 +15,20 @@
 //! | 7 | rest at phi 0, eta 1.2 | phi 0.5 sin(2 pi t/20), eta 1.2 + 0.4 sin(2 pi t/15) | 40 s |
 //! | 8 | phi' 0.2, eta 2.0, eta' -0.1, delta1 0.2, delta2 0.15 | phi -1.2, eta 0.5 | 30 s |
 //!
+//! Measured with the tuned settings (seed 1; convergence time = `report::metrics` definition,
+//! 5 % band with a 1e-3 floor, worst state; the paper's Table 4 reports 7-12 s):
+//!
+//! | test | 1 | 2 | 3 | 4 | 5 | 6 (per jump) | 7 | 8 |
+//! |---|---|---|---|---|---|---|---|---|
+//! | worst settle, s | 5.4 | 5.0 | 6.5 | 5.2 | 4.5 | 5.8 | 5.5 | 6.1 |
+//!
+//! Sweep (test 5, trolley mass +0..60 %): 4.5 s up to +30 %, 5.5 / 5.7 / 5.8 s at +40 / 50 /
+//! 60 %. No Riccati failure in any run.
+//!
+//! Test 7's recorded `x_d` carries the quasi-static swing of the commanded motion (below
+//! 0.01 rad; see [`crate::control::consistent_setpoint`]): with zero swing setpoints the
+//! payload physically cannot accelerate with the trolley, and the error could not vanish.
+//!
 //! The robustness sweep (paper Table 2) runs test 5 (Table 2's 0 % row is Table 1's test 5)
 //! with the plant's trolley mass `M` changed by 0, 10, ..., 60 %; controller and filter keep
 //! the nominal model.
@@ -231,6 +245,9 @@ impl Study<4, 8, 2, 4> for TowerStudy {
     }
 }
 
+/// The paper's sweep of the trolley mass, percent (Table 2).
+pub const SWEEP_DELTAS: [f64; 7] = [0.0, 10.0, 20.0, 30.0, 40.0, 50.0, 60.0];
+
 /// Runs tower test `n` (1 to 8).
 pub fn run_test(n: usize, options: &TowerOptions) -> Result<Trajectory<8, 2>, StudyError> {
     run_study_test::<TowerStudy, 4, 8, 2, 4>(n, options)
@@ -242,7 +259,7 @@ pub fn run_all(options: &TowerOptions) -> Result<Vec<Trajectory<8, 2>>, StudyErr
 }
 
 /// Runs the robustness sweep (test 5, trolley mass +`deltas` %); the paper's is
-/// `[0, 10, 20, 30, 40, 50, 60]` ([`Study::sweep_deltas`]).
+/// [`SWEEP_DELTAS`].
 pub fn sweep(deltas: &[f64], options: &TowerOptions) -> Result<Vec<SweepPoint<8, 2>>, StudyError> {
     run_study_sweep::<TowerStudy, 4, 8, 2, 4>(deltas, options)
 }

@@ -10,16 +10,15 @@ use nalgebra::SMatrix;
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SingularLyapunov;
 
-/// Gaussian elimination with partial pivoting on an `m x m` system, `m <= 4`.
-fn solve_small(
-    mut a: [[f64; 4]; 4],
-    mut b: [f64; 4],
-    m: usize,
-    tiny: f64,
-) -> Result<[f64; 4], SingularLyapunov> {
-    for k in 0..m {
+/// Gaussian elimination with partial pivoting on a 4 x 4 system (fully unrolled).
+#[inline(always)]
+fn solve4(mut a: [[f64; 4]; 4], mut b: [f64; 4], tiny: f64) -> Result<[f64; 4], SingularLyapunov> {
+    const M: usize = 4;
+    // Reciprocal pivots: one division per column instead of one per row.
+    let mut inv = [0.0; M];
+    for k in 0..M {
         let mut p = k;
-        for i in k + 1..m {
+        for i in k + 1..M {
             if a[i][k].abs() > a[p][k].abs() {
                 p = i;
             }
@@ -29,22 +28,109 @@ fn solve_small(
         }
         a.swap(k, p);
         b.swap(k, p);
-        for i in k + 1..m {
-            let f = a[i][k] / a[k][k];
-            for j in k + 1..m {
+        inv[k] = 1.0 / a[k][k];
+        for i in k + 1..M {
+            let f = a[i][k] * inv[k];
+            for j in k + 1..M {
                 a[i][j] -= f * a[k][j];
             }
             b[i] -= f * b[k];
         }
     }
-    for k in (0..m).rev() {
+    for k in (0..M).rev() {
         let mut s = b[k];
-        for j in k + 1..m {
+        for j in k + 1..M {
             s -= a[k][j] * b[j];
         }
-        b[k] = s / a[k][k];
+        b[k] = s * inv[k];
     }
     Ok(b)
+}
+
+/// Solves `T_kk' X + X T_ll = R` for one block pair (sizes 1 or 2); `X` column-major.
+#[inline(always)]
+fn solve_block<const N: usize>(
+    t: &SMatrix<f64, N, N>,
+    rk: usize,
+    sk: usize,
+    cl: usize,
+    sl: usize,
+    rhs: [f64; 4],
+    tiny: f64,
+) -> Result<[f64; 4], SingularLyapunov> {
+    match (sk, sl) {
+        (1, 1) => {
+            let d = t[(rk, rk)] + t[(cl, cl)];
+            if !(d.abs() > tiny) {
+                return Err(SingularLyapunov);
+            }
+            Ok([rhs[0] / d, 0.0, 0.0, 0.0])
+        }
+        // X is 2x1: (T_kk' + t_ll I) X = R.
+        (2, 1) => {
+            let tl = t[(cl, cl)];
+            let m = [
+                [t[(rk, rk)] + tl, t[(rk + 1, rk)]],
+                [t[(rk, rk + 1)], t[(rk + 1, rk + 1)] + tl],
+            ];
+            solve2(m, [rhs[0], rhs[1]], tiny)
+        }
+        // X is 1x2: (T_ll' + t_kk I) X' = R'.
+        (1, 2) => {
+            let tk = t[(rk, rk)];
+            let m = [
+                [t[(cl, cl)] + tk, t[(cl + 1, cl)]],
+                [t[(cl, cl + 1)], t[(cl + 1, cl + 1)] + tk],
+            ];
+            solve2(m, [rhs[0], rhs[1]], tiny)
+        }
+        // Kronecker form (I kron T_kk' + T_ll' kron I) vec(X) = vec(R).
+        _ => {
+            let mut a = [[0.0; 4]; 4];
+            for cc in 0..2 {
+                for rr in 0..2 {
+                    for c2 in 0..2 {
+                        for r2 in 0..2 {
+                            let mut v = 0.0;
+                            if cc == c2 {
+                                v += t[(rk + r2, rk + rr)];
+                            }
+                            if rr == r2 {
+                                v += t[(cl + c2, cl + cc)];
+                            }
+                            a[rr + cc * 2][r2 + c2 * 2] = v;
+                        }
+                    }
+                }
+            }
+            solve4(a, rhs, tiny)
+        }
+    }
+}
+
+/// A 2 x 2 system by Cramer's rule (a shifted 2 x 2 Schur block, well scaled).
+#[inline(always)]
+fn solve2(m: [[f64; 2]; 2], b: [f64; 2], tiny: f64) -> Result<[f64; 4], SingularLyapunov> {
+    let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
+    let scale = m[0][0]
+        .abs()
+        .max(m[1][1].abs())
+        .max(m[0][1].abs())
+        .max(m[1][0].abs());
+    if !(det.abs() > tiny * scale) {
+        return Err(SingularLyapunov);
+    }
+    Ok([
+        (b[0] * m[1][1] - m[0][1] * b[1]) / det,
+        (m[0][0] * b[1] - m[1][0] * b[0]) / det,
+        0.0,
+        0.0,
+    ])
+}
+
+#[inline(always)]
+fn dot(x: &[f64], y: &[f64]) -> f64 {
+    x.iter().zip(y).map(|(a, b)| a * b).sum()
 }
 
 /// Diagonal blocks of a quasi-triangular `t`: `(start, size)` pairs, `count` of them.
@@ -67,6 +153,8 @@ fn blocks<const N: usize>(t: &SMatrix<f64, N, N>) -> ([(usize, usize); N], usize
 
 /// Solves `T' Y + Y T = C` for symmetric `Y`, `T` upper quasi-triangular, `C` symmetric
 /// (only its lower triangle is read). Overwrites `c` with `Y`.
+///
+/// Blocks are solved column by column, lower triangle only, each mirrored at once.
 #[inline(always)]
 pub fn solve_quasi_triangular_lyapunov<const N: usize>(
     t: &SMatrix<f64, N, N>,
@@ -78,43 +166,20 @@ pub fn solve_quasi_triangular_lyapunov<const N: usize>(
         let (cl, sl) = blk[lb];
         for kb in lb..count {
             let (rk, sk) = blk[kb];
-            // Right-hand side with the already known blocks moved over.
+            // Right-hand side with the already known blocks moved over. Both sums are
+            // contiguous dot products: Y is kept symmetric, so row r of Y is column r.
             let mut rhs = [0.0; 4];
             for cc in 0..sl {
                 for rr in 0..sk {
                     let (r, col) = (rk + rr, cl + cc);
-                    let mut s = c[(r, col)];
-                    for i in 0..rk {
-                        s -= t[(i, r)] * c[(i, col)];
-                    }
-                    for j in 0..cl {
-                        s -= c[(r, j)] * t[(j, col)];
-                    }
-                    rhs[rr + cc * sk] = s;
+                    let ys = c.as_slice();
+                    let ts = t.as_slice();
+                    let d1 = dot(&ts[r * N..r * N + rk], &ys[col * N..col * N + rk]);
+                    let d2 = dot(&ys[r * N..r * N + cl], &ts[col * N..col * N + cl]);
+                    rhs[rr + cc * sk] = ys[r + col * N] - d1 - d2;
                 }
             }
-            // Kronecker form (I kron T_kk' + T_ll' kron I) vec(X) = vec(R).
-            let m = sk * sl;
-            let mut a = [[0.0; 4]; 4];
-            for cc in 0..sl {
-                for rr in 0..sk {
-                    let e = rr + cc * sk;
-                    for c2 in 0..sl {
-                        for r2 in 0..sk {
-                            let u = r2 + c2 * sk;
-                            let mut v = 0.0;
-                            if cc == c2 {
-                                v += t[(rk + r2, rk + rr)];
-                            }
-                            if rr == r2 {
-                                v += t[(cl + c2, cl + cc)];
-                            }
-                            a[e][u] = v;
-                        }
-                    }
-                }
-            }
-            let x = solve_small(a, rhs, m, tiny)?;
+            let x = solve_block(t, rk, sk, cl, sl, rhs, tiny)?;
             for cc in 0..sl {
                 for rr in 0..sk {
                     let v = x[rr + cc * sk];

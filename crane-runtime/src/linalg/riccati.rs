@@ -13,6 +13,7 @@
 //!   warm start.
 
 use super::hamiltonian::closest_to_imaginary_axis;
+use super::lyapunov::solve_quasi_triangular_lyapunov;
 use super::newton::{care_residual, correction_step};
 use super::schur::{real_schur, schur_eigenvalues};
 use super::sda::{sda, SdaFailure};
@@ -251,49 +252,106 @@ fn solve_warm<const N: usize>(
     ws: &mut RiccatiWorkspace<N>,
     p: &mut SMatrix<f64, N, N>,
 ) -> Result<RiccatiInfo, RiccatiError> {
-    let mut x = ws.p;
-    let (mut z, mut t) = (ws.z, ws.t);
+    // Chord steps in the stored Schur basis: with `M~ = Z' M Z` the correction equation is
+    // `T'Y + YT = -F~(P~)` directly, so no transformation per step (Frobenius norms, hence
+    // the relative residual, are invariant).
+    let z = ws.z;
+    let (at, st, qt) = (congruence(&z, a), congruence(&z, s), congruence(&z, q));
+    let mut xt = congruence(&z, &ws.p);
     let mut r = SMatrix::<f64, N, N>::zeros();
     let mut prev = f64::INFINITY;
     let mut steps = 0;
-    let mut refreshes = 0;
-    loop {
-        let rel = care_residual(a, s, q, &x, &mut r);
+    let converged = loop {
+        let rel = care_residual(&at, &st, &qt, &xt, &mut r);
         if !rel.is_finite() {
             return Err(RiccatiError::NonFinite);
         }
         if rel <= 0.1 * params.tolerance {
-            return finalize(a, s, q, &x, rel, steps, true, params, ws, p);
+            break true;
         }
-        let slow = rel > 0.25 * prev;
-        if slow || steps >= params.max_refinements {
-            if rel <= params.tolerance {
-                // Stagnation at the rounding floor, within tolerance.
-                return finalize(a, s, q, &x, rel, steps, true, params, ws, p);
-            }
-            if !slow || refreshes >= 2 || rel > prev {
-                return Err(RiccatiError::NotConverged {
-                    iterations: steps,
-                    residual: rel,
-                });
-            }
-            // Contracting, but the stored Schur basis is too far off: refresh it (an exact
-            // Newton step) instead of starting over cold.
-            t = a - s * x;
-            z = SMatrix::identity();
-            real_schur(t.as_mut_slice(), Some(z.as_mut_slice()), N).map_err(|_| {
-                RiccatiError::NotConverged {
-                    iterations: steps,
-                    residual: rel,
-                }
-            })?;
-            refreshes += 1;
+        // Contraction slower than 0.25 per step: the stored basis is too far off.
+        if rel > 0.25 * prev || steps >= params.max_refinements {
+            break false;
         }
         prev = rel;
-        correction_step(&z, &t, &r, &mut x).map_err(|_| RiccatiError::NotConverged {
+        let mut y = -r;
+        solve_quasi_triangular_lyapunov(&ws.t, &mut y).map_err(|_| RiccatiError::NotConverged {
             iterations: steps,
             residual: rel,
         })?;
+        xt += y;
+        steps += 1;
+    };
+    let mut x = z * xt * z.transpose();
+    symmetrize(&mut x);
+    // The accepted residual is always the one of the returned P, in the original coordinates.
+    let rel = care_residual(a, s, q, &x, &mut r);
+    if converged && rel <= params.tolerance {
+        return finalize(a, s, q, &x, rel, steps, true, params, ws, p);
+    }
+    // Slow or stagnating: exact Newton steps from this (already good) guess.
+    let (rel, more) = newton_refine(a, s, q, &mut x, params, steps)?;
+    finalize(a, s, q, &x, rel, steps + more, true, params, ws, p)
+}
+
+/// `Z' M Z`.
+fn congruence<const N: usize>(
+    z: &SMatrix<f64, N, N>,
+    m: &SMatrix<f64, N, N>,
+) -> SMatrix<f64, N, N> {
+    let mut tmp = SMatrix::<f64, N, N>::zeros();
+    z.tr_mul_to(m, &mut tmp);
+    let mut out = SMatrix::<f64, N, N>::zeros();
+    tmp.mul_to(z, &mut out);
+    out
+}
+
+/// Newton (Kleinman) steps with a fresh Schur form of `A - SX` each, until the relative
+/// residual is below a tenth of the tolerance or stagnates below the tolerance. Returns the
+/// final relative residual and the number of steps.
+fn newton_refine<const N: usize>(
+    a: &SMatrix<f64, N, N>,
+    s: &SMatrix<f64, N, N>,
+    q: &SMatrix<f64, N, N>,
+    x: &mut SMatrix<f64, N, N>,
+    params: &RiccatiParams,
+    steps_before: usize,
+) -> Result<(f64, usize), RiccatiError> {
+    let mut r = SMatrix::<f64, N, N>::zeros();
+    let mut steps = 0;
+    let mut prev = f64::INFINITY;
+    loop {
+        let rel = care_residual(a, s, q, x, &mut r);
+        if !rel.is_finite() {
+            return Err(RiccatiError::NoStabilizingSolution {
+                reason: NoSolutionReason::Unbounded,
+            });
+        }
+        let stuck = rel > 0.5 * prev || steps >= params.max_refinements;
+        if rel <= 0.1 * params.tolerance || (stuck && rel <= params.tolerance) {
+            return Ok((rel, steps));
+        }
+        let not_converged = RiccatiError::NotConverged {
+            iterations: steps_before + steps,
+            residual: rel,
+        };
+        if stuck {
+            // Not accurate enough, but close to a solution: if that one is not positive
+            // definite (just below rho_min) say so, since no accuracy would make it acceptable.
+            if rel <= 1e-6 && !is_positive_definite(x, params.definiteness_tolerance) {
+                return Err(RiccatiError::NoStabilizingSolution {
+                    reason: NoSolutionReason::NotPositiveDefinite {
+                        min_eigenvalue: symmetric_eigenvalues(x)[0],
+                    },
+                });
+            }
+            return Err(not_converged);
+        }
+        prev = rel;
+        let mut t = a - s * *x;
+        let mut z = SMatrix::<f64, N, N>::identity();
+        real_schur(t.as_mut_slice(), Some(z.as_mut_slice()), N).map_err(|_| not_converged)?;
+        correction_step(&z, &t, &r, x).map_err(|_| not_converged)?;
         steps += 1;
     }
 }
@@ -336,50 +394,13 @@ fn solve_cold<const N: usize>(
     if let Err(failure) = outcome {
         return Err(diagnose(a, s, q, params, failure, params.max_iterations));
     }
-    // Newton refinement with a fresh Schur form each step.
-    let mut r = SMatrix::<f64, N, N>::zeros();
-    let mut steps = 0;
-    let mut prev = f64::INFINITY;
-    loop {
-        let rel = care_residual(a, s, q, &x, &mut r);
-        if !rel.is_finite() {
-            return Err(diagnose(a, s, q, params, SdaFailure::Diverged, sda_steps));
-        }
-        let done = rel <= 0.1 * params.tolerance
-            || ((rel > 0.5 * prev || steps >= params.max_refinements) && rel <= params.tolerance);
-        if done {
-            return finalize(a, s, q, &x, rel, sda_steps + steps, false, params, ws, p);
-        }
-        if rel > 0.5 * prev || steps >= params.max_refinements {
-            // Not accurate enough, but close to a solution: if that one is not positive
-            // definite (just below rho_min) say so, since no accuracy would make it acceptable.
-            if rel <= 1e-6 && !is_positive_definite(&x, params.definiteness_tolerance) {
-                return Err(RiccatiError::NoStabilizingSolution {
-                    reason: NoSolutionReason::NotPositiveDefinite {
-                        min_eigenvalue: symmetric_eigenvalues(&x)[0],
-                    },
-                });
-            }
-            return Err(RiccatiError::NotConverged {
-                iterations: sda_steps + steps,
-                residual: rel,
-            });
-        }
-        prev = rel;
-        let mut t = a - s * x;
-        let mut z = SMatrix::<f64, N, N>::identity();
-        real_schur(t.as_mut_slice(), Some(z.as_mut_slice()), N).map_err(|_| {
-            RiccatiError::NotConverged {
-                iterations: sda_steps + steps,
-                residual: rel,
-            }
-        })?;
-        correction_step(&z, &t, &r, &mut x).map_err(|_| RiccatiError::NotConverged {
-            iterations: sda_steps + steps,
-            residual: rel,
-        })?;
-        steps += 1;
-    }
+    let (rel, steps) = match newton_refine(a, s, q, &mut x, params, sda_steps) {
+        Err(RiccatiError::NoStabilizingSolution {
+            reason: NoSolutionReason::Unbounded,
+        }) => return Err(diagnose(a, s, q, params, SdaFailure::Diverged, sda_steps)),
+        other => other?,
+    };
+    finalize(a, s, q, &x, rel, sda_steps + steps, false, params, ws, p)
 }
 
 /// Turns an SDA failure into the most specific error.

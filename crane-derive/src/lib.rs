@@ -71,19 +71,23 @@ fn expand(input: &DeriveInput) -> syn::Result<proc_macro2::TokenStream> {
         syn::Error::new(lit.span(), format!("cannot read `{}`: {e}", abs.display()))
     })?;
     let ty = input.ident.to_string();
-    let generated = emit::generate(&ty, &written, &abs.to_string_lossy(), &source).map_err(
-        |errors| {
-            let mut all = errors
+    let generated =
+        emit::generate(&ty, &written, &abs.to_string_lossy(), &source).map_err(|errors| {
+            errors
                 .iter()
-                .map(|e| syn::Error::new(lit.span(), e.to_string()));
-            let mut first = all.next().expect("at least one error");
-            first.extend(all);
-            first
-        },
-    )?;
+                .map(|e| syn::Error::new(lit.span(), e.to_string()))
+                .reduce(|mut all, e| {
+                    all.combine(e);
+                    all
+                })
+                .unwrap_or_else(|| syn::Error::new(lit.span(), "model rejected"))
+        })?;
     let code = format!("{}\n{}", generated.code, generated.info);
     syn::parse_str(&code).map_err(|e| {
-        syn::Error::new(lit.span(), format!("crane-derive emitted invalid Rust (a bug): {e}"))
+        syn::Error::new(
+            lit.span(),
+            format!("crane-derive emitted invalid Rust (a bug): {e}"),
+        )
     })
 }
 

@@ -6,9 +6,9 @@
 
 use super::locate;
 use super::sample::{describe, differ, REL_TOL};
-use crate::ir::Point;
 use crate::derive::christoffel::mass_dot;
 use crate::derive::Dynamics;
+use crate::ir::Point;
 use crate::ir::{eval, Sym};
 use crate::parse::ast::{Model, ModelError, Pos};
 
@@ -44,9 +44,7 @@ fn skew_failures(dy: &Dynamics, c: &[Vec<Sym>], points: &[Point]) -> Vec<SkewFai
         for i in 0..n {
             for j in i..n {
                 let (mdot, sym) = (mdv[i * n + j], cv[i * n + j] + cv[j * n + i]);
-                if differ(mdot, sym, scale, REL_TOL)
-                    && !out.iter().any(|f| (f.i, f.j) == (i, j))
-                {
+                if differ(mdot, sym, scale, REL_TOL) && !out.iter().any(|f| (f.i, f.j) == (i, j)) {
                     out.push(SkewFailure {
                         i,
                         j,
@@ -101,8 +99,10 @@ pub fn check(model: &Model, dy: &Dynamics, points: &[Point]) -> Vec<ModelError> 
                     continue;
                 }
                 reported[k] = true;
-                let row: Vec<&crate::parse::ast::Entry> =
-                    locate::coriolis(model).iter().filter(|e| e.row == k).collect();
+                let row: Vec<&crate::parse::ast::Entry> = locate::coriolis(model)
+                    .iter()
+                    .filter(|e| e.row == k)
+                    .collect();
                 let labels: Vec<&str> = row.iter().map(|e| e.label.as_str()).collect();
                 let pos = row
                     .first()
@@ -126,7 +126,11 @@ pub fn check(model: &Model, dy: &Dynamics, points: &[Point]) -> Vec<ModelError> 
                          the declared inertia give {:.9e} at {}{hint}; switch off with \
                          `checks: (christoffel: false)`",
                         k + 1,
-                        if labels.is_empty() { "no entries".to_string() } else { labels.join(", ") },
+                        if labels.is_empty() {
+                            "no entries".to_string()
+                        } else {
+                            labels.join(", ")
+                        },
                         explicit[k],
                         derived[k],
                         describe(model, p, true)
@@ -139,8 +143,8 @@ pub fn check(model: &Model, dy: &Dynamics, points: &[Point]) -> Vec<ModelError> 
     if model.checks.skew_symmetry {
         for f in &skew {
             let m_entry = locate::entry(locate::inertia(model), f.i, f.j, true);
-            let m_label = m_entry
-                .map_or_else(|| locate::inertia_label(f.i, f.j), |e| e.label.clone());
+            let m_label =
+                m_entry.map_or_else(|| locate::inertia_label(f.i, f.j), |e| e.label.clone());
             let c_lab = |a: usize, b: usize| {
                 locate::entry(locate::coriolis(model), a, b, false)
                     .map_or_else(|| format!("c{}{}", a + 1, b + 1), |e| e.label.clone())
@@ -166,7 +170,11 @@ pub fn check(model: &Model, dy: &Dynamics, points: &[Point]) -> Vec<ModelError> 
                     f.mdot,
                     f.sym,
                     describe(model, &points[f.point], true),
-                    if f.i == f.j { String::new() } else { format!(", {cji}") },
+                    if f.i == f.j {
+                        String::new()
+                    } else {
+                        format!(", {cji}")
+                    },
                 ),
             ));
         }

@@ -2,9 +2,9 @@
 
 use super::locate;
 use super::sample::{describe, differ, REL_TOL};
-use crate::ir::Point;
 use crate::derive::Dynamics;
 use crate::ir::eval;
+use crate::ir::Point;
 use crate::parse::ast::{Gravity, Model, ModelError};
 
 /// Entries `G_k` that differ from `dV/dq_k`, each at its first failing sample.

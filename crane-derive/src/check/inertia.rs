@@ -6,9 +6,9 @@
 
 use super::locate;
 use super::sample::describe;
-use crate::ir::Point;
 use crate::derive::{ldl, Dynamics};
 use crate::ir::eval;
+use crate::ir::Point;
 use crate::parse::ast::{Model, ModelError};
 
 /// The first sample at which `M` is not positive definite, as an error.
@@ -19,10 +19,15 @@ pub fn check(model: &Model, dy: &Dynamics, points: &[Point]) -> Option<ModelErro
         let flat = eval(dy.ctx, &roots, p);
         let m: Vec<Vec<f64>> = flat.chunks(n).map(<[f64]>::to_vec).collect();
         let f = ldl::factor(&m);
-        let Some(bad) = f.d.iter().position(|d| !(*d > 0.0)) else {
+        let Some(bad) =
+            f.d.iter()
+                .position(|d| d.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater))
+        else {
             continue;
         };
-        let (i, j, why) = if let Some(i) = (0..n).find(|&i| !(m[i][i] > 0.0)) {
+        let (i, j, why) = if let Some(i) =
+            (0..n).find(|&i| m[i][i].partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater))
+        {
             (i, i, format!("the diagonal entry is {:.6e}", m[i][i]))
         } else if let Some((i, j)) = (0..n)
             .flat_map(|i| (i + 1..n).map(move |j| (i, j)))
@@ -55,7 +60,11 @@ pub fn check(model: &Model, dy: &Dynamics, points: &[Point]) -> Option<ModelErro
                 ),
             )
         } else {
-            (bad, bad, format!("LDL' pivot {} is {:.6e}", bad + 1, f.d[bad]))
+            (
+                bad,
+                bad,
+                format!("LDL' pivot {} is {:.6e}", bad + 1, f.d[bad]),
+            )
         };
         let e = locate::entry(locate::inertia(model), i, j, true);
         let label = e.map_or_else(|| locate::inertia_label(i, j), |e| e.label.clone());
@@ -84,8 +93,11 @@ fn culprit(m: &[Vec<f64>], bad: usize) -> Option<(usize, usize)> {
             let mut t = m.to_vec();
             t[i][j] = 0.0;
             t[j][i] = 0.0;
-            let min = ldl::factor(&t).d.iter().fold(f64::INFINITY, |a, &d| a.min(d));
-            if min > 0.0 && best.map_or(true, |(_, b)| min > b) {
+            let min = ldl::factor(&t)
+                .d
+                .iter()
+                .fold(f64::INFINITY, |a, &d| a.min(d));
+            if min > 0.0 && best.is_none_or(|(_, b)| min > b) {
                 best = Some(((i, j), min));
             }
         }

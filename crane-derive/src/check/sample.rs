@@ -40,7 +40,11 @@ pub fn points(model: &Model, n: usize) -> Vec<Point> {
                 .iter()
                 .map(|c| rng.range(c.range.0, c.range.1))
                 .collect(),
-            qd: model.coordinates.iter().map(|_| rng.range(-1.0, 1.0)).collect(),
+            qd: model
+                .coordinates
+                .iter()
+                .map(|_| rng.range(-1.0, 1.0))
+                .collect(),
             u: vec![0.0; model.inputs.len()],
         })
         .collect()
@@ -70,7 +74,12 @@ pub fn describe(model: &Model, p: &Point, with_velocities: bool) -> String {
 /// Whether `a` and `b` differ by more than `rel` times `scale` (the magnitude of the
 /// compared quantity at this point, so entries near zero are not judged on their own).
 pub fn differ(a: f64, b: f64, scale: f64, rel: f64) -> bool {
-    !((a - b).abs() <= rel * scale.max(f64::MIN_POSITIVE))
+    let tol = rel * scale.max(f64::MIN_POSITIVE);
+    // NaN on either side counts as a difference.
+    !matches!(
+        (a - b).abs().partial_cmp(&tol),
+        Some(std::cmp::Ordering::Less | std::cmp::Ordering::Equal)
+    )
 }
 
 /// The relative tolerance of every consistency check: far above rounding (1e-16 times the

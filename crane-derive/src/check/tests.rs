@@ -27,7 +27,14 @@ fn the_paper_as_printed_is_rejected_naming_the_slips() {
         eprintln!("{e}");
     }
     let all = errs.join("\n");
-    for needle in ["m33", "m34", "G3", "Coriolis row 1", "Coriolis row 3", "Coriolis row 4"] {
+    for needle in [
+        "m33",
+        "m34",
+        "G3",
+        "Coriolis row 1",
+        "Coriolis row 3",
+        "Coriolis row 4",
+    ] {
         assert!(all.contains(needle), "no message names {needle}:\n{all}");
     }
     // Row 2 of C is printed right; it differs from the Christoffel row of the printed inertia
@@ -36,8 +43,14 @@ fn the_paper_as_printed_is_rejected_naming_the_slips() {
     if let Some(r) = row2 {
         assert!(r.contains("m11"), "{r}");
     }
-    let pd = errs.iter().find(|e| e.contains("not positive definite")).expect("PD fails");
+    let pd = errs
+        .iter()
+        .find(|e| e.contains("not positive definite"))
+        .expect("PD fails");
     assert!(pd.contains("m34"), "{pd}");
-    assert!(!all.contains("gravity entry G4"), "G4 is right as printed:\n{all}");
+    assert!(
+        !all.contains("gravity entry G4"),
+        "G4 is right as printed:\n{all}"
+    );
     assert!(errs.iter().all(|e| e.starts_with(&format!("{path}:"))));
 }

@@ -33,9 +33,7 @@ pub fn mass_dot<'g>(dm: &MassDerivatives<'g>, qd: &[Sym<'g>]) -> Vec<Vec<Sym<'g>
     (0..n)
         .map(|i| {
             (0..n)
-                .map(|j| {
-                    (0..n).fold(Sym::Const(0.0), |s, k| s.add(&dm[k][i][j].mul(&qd[k])))
-                })
+                .map(|j| (0..n).fold(Sym::Const(0.0), |s, k| s.add(&dm[k][i][j].mul(&qd[k]))))
                 .collect()
         })
         .collect()

@@ -46,6 +46,8 @@ pub fn state_jacobian<'g>(
     for i in 0..n {
         a[2 * i][2 * i + 1] = Sym::Const(1.0);
     }
+    // Column k of A is filled from the solve of tangent k.
+    #[allow(clippy::needless_range_loop)]
     for k in 0..nx {
         let rhs: Vec<Sym> = (0..n)
             .map(|i| {

@@ -51,8 +51,8 @@ pub fn factor<T: RuleScalar>(m: &[Vec<T>]) -> Ldl<T> {
 pub fn solve<T: RuleScalar>(f: &Ldl<T>, b: &[T]) -> Vec<T> {
     let n = b.len();
     let mut z: Vec<T> = Vec::with_capacity(n);
-    for i in 0..n {
-        let mut s = b[i].clone();
+    for (i, bi) in b.iter().enumerate() {
+        let mut s = bi.clone();
         for (j, zj) in z.iter().enumerate() {
             s = s.sub(&f.l[i][j].mul(zj));
         }

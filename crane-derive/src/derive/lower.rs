@@ -48,7 +48,7 @@ pub fn lower<T: RuleScalar>(e: &Expr, leaf: &mut impl FnMut(Var) -> T) -> T {
             if *op == BinOp::Pow {
                 return match constant_value(b) {
                     Some(n) if n.fract() == 0.0 && n.abs() <= 64.0 => la.powi(n as i32),
-                    Some(h) if h == 0.5 => la.apply(Func::Sqrt),
+                    Some(0.5) => la.apply(Func::Sqrt),
                     _ => lower(b, leaf).mul(&la.apply(Func::Ln)).apply(Func::Exp),
                 };
             }

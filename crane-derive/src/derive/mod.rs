@@ -93,7 +93,10 @@ pub fn derive<'g>(ctx: &'g Ctx, model: &Model) -> Result<Dynamics<'g>, Vec<Model
         body_potential = Some(v);
         let m = energy::hessian_in_velocities(ctx, t, nq);
         let roots: Vec<_> = m.iter().flatten().map(|s| s.id(ctx)).collect();
-        if ctx.borrow().depends_on(&roots, |v| matches!(v, Var::Vel(_))) {
+        if ctx
+            .borrow()
+            .depends_on(&roots, |v| matches!(v, Var::Vel(_)))
+        {
             errors.push(error(
                 model,
                 energy.pos,
@@ -162,10 +165,9 @@ pub fn derive<'g>(ctx: &'g Ctx, model: &Model) -> Result<Dynamics<'g>, Vec<Model
         (0..nq).map(|i| d[0].tangent(i)).collect::<Vec<_>>()
     });
     let gravity = match (&model.gravity, &potential_gradient) {
-        (Gravity::Explicit(entries), _) => matrix(entries, 1, leaf)
-            .into_iter()
-            .map(|r| r[0])
-            .collect(),
+        (Gravity::Explicit(entries), _) => {
+            matrix(entries, 1, leaf).into_iter().map(|r| r[0]).collect()
+        }
         (Gravity::FromPotential, Some(g)) => g.clone(),
         (Gravity::FromPotential, None) => {
             errors.push(error(
@@ -197,7 +199,10 @@ pub fn derive<'g>(ctx: &'g Ctx, model: &Model) -> Result<Dynamics<'g>, Vec<Model
                 errors.push(error(
                     model,
                     entry_pos,
-                    format!("the inertia matrix is singular: LDL' pivot {} is {c}", j + 1),
+                    format!(
+                        "the inertia matrix is singular: LDL' pivot {} is {c}",
+                        j + 1
+                    ),
                 ));
             }
         }

@@ -54,6 +54,7 @@ fn ldl_solve_matches_a_dense_solve() {
             .zip(&rhs)
             .map(|(r, v)| r.iter().copied().chain([*v]).collect())
             .collect();
+        #[allow(clippy::needless_range_loop)]
         for c in 0..n {
             let p = (c..n)
                 .max_by(|&i, &j| aug[i][c].abs().total_cmp(&aug[j][c].abs()))
@@ -105,7 +106,11 @@ fn christoffel_of_the_cart_pendulum_is_the_textbook_one() {
     let c = christoffel::christoffel_matrix(&dy.dm, &dy.qd);
     let mut rng = Lcg(3);
     for _ in 0..20 {
-        let (th, xd, thd) = (rng.range(-3.0, 3.0), rng.range(-2.0, 2.0), rng.range(-2.0, 2.0));
+        let (th, xd, thd) = (
+            rng.range(-3.0, 3.0),
+            rng.range(-2.0, 2.0),
+            rng.range(-2.0, 2.0),
+        );
         let p = Point {
             params: vec![2.0, 0.5, 0.7, 9.81],
             q: vec![0.3, th],
@@ -200,7 +205,11 @@ fn solve_rule_equals_duals_through_the_whole_factorization() {
     for _ in 0..50 {
         let p = Point {
             params: model.params.iter().map(|p| p.default).collect(),
-            q: model.coordinates.iter().map(|c| rng.range(c.range.0, c.range.1)).collect(),
+            q: model
+                .coordinates
+                .iter()
+                .map(|c| rng.range(c.range.0, c.range.1))
+                .collect(),
             qd: (0..4).map(|_| rng.range(-2.0, 2.0)).collect(),
             u: vec![rng.range(-5.0, 5.0), rng.range(-5.0, 5.0)],
         };
@@ -243,7 +252,10 @@ fn jacobian_matches_central_differences_of_xdot() {
             for r in 0..8 {
                 let fd = (fp[r] - fm[r]) / (2.0 * h);
                 let v = a[r * 8 + k];
-                assert!((v - fd).abs() < 1e-6 * (1.0 + fd.abs()), "A[{r}][{k}] {v} vs {fd}");
+                assert!(
+                    (v - fd).abs() < 1e-6 * (1.0 + fd.abs()),
+                    "A[{r}][{k}] {v} vs {fd}"
+                );
             }
         }
     }
@@ -294,8 +306,16 @@ fn geometry_form_gives_the_same_dynamics_as_the_entries() {
     let mut rng = Lcg(17);
     for _ in 0..100 {
         let p = Point {
-            params: ent.params.iter().map(|p| p.default * rng.range(0.5, 1.5)).collect(),
-            q: ent.coordinates.iter().map(|c| rng.range(c.range.0, c.range.1)).collect(),
+            params: ent
+                .params
+                .iter()
+                .map(|p| p.default * rng.range(0.5, 1.5))
+                .collect(),
+            q: ent
+                .coordinates
+                .iter()
+                .map(|c| rng.range(c.range.0, c.range.1))
+                .collect(),
             qd: (0..4).map(|_| rng.range(-2.0, 2.0)).collect(),
             u: vec![rng.range(-5.0, 5.0), rng.range(-5.0, 5.0)],
         };

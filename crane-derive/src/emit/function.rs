@@ -41,7 +41,15 @@ fn literal(c: f64) -> (String, u8) {
     if c.is_nan() {
         ("f64::NAN".into(), ATOM)
     } else if c.is_infinite() {
-        (if c > 0.0 { "f64::INFINITY" } else { "f64::NEG_INFINITY" }.into(), ATOM)
+        (
+            if c > 0.0 {
+                "f64::INFINITY"
+            } else {
+                "f64::NEG_INFINITY"
+            }
+            .into(),
+            ATOM,
+        )
     } else if c < 0.0 {
         (format!("({c:?})"), ATOM)
     } else {
@@ -67,7 +75,10 @@ impl Emitter<'_> {
         match self.graph.node(id) {
             Node::Const(bits) => literal(f64::from_bits(bits)),
             Node::Var(_) => unreachable!("leaves are always named"),
-            Node::Add(a, b) => (format!("{} + {}", self.wrap(a, SUM), self.wrap(b, SUM)), SUM),
+            Node::Add(a, b) => (
+                format!("{} + {}", self.wrap(a, SUM), self.wrap(b, SUM)),
+                SUM,
+            ),
             Node::Sub(a, b) => (
                 format!("{} - {}", self.wrap(a, SUM), self.wrap(b, PRODUCT)),
                 SUM,
@@ -156,7 +167,11 @@ pub fn render(graph: &Graph, body: &Body, indent: usize) -> String {
 
     let mut out = String::new();
     if !body.finite.is_empty() {
-        let all: Vec<String> = body.finite.iter().map(|e| format!("{e}.is_finite()")).collect();
+        let all: Vec<String> = body
+            .finite
+            .iter()
+            .map(|e| format!("{e}.is_finite()"))
+            .collect();
         let _ = writeln!(out, "{pad}if !({}) {{", all.join(" & "));
         let _ = writeln!(
             out,

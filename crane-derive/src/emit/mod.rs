@@ -15,7 +15,12 @@ use crate::parse::ast::ModelError;
 ///
 /// `written` is the path as the user wrote it (used in messages and `ModelInfo`),
 /// `abs` the resolved path (used by `include_bytes!`).
-pub fn generate(ty: &str, written: &str, abs: &str, source: &str) -> Result<Emitted, Vec<ModelError>> {
+pub fn generate(
+    ty: &str,
+    written: &str,
+    abs: &str,
+    source: &str,
+) -> Result<Emitted, Vec<ModelError>> {
     let model = crate::parse::load_model(written, source)?;
     let ctx = crate::ir::Ctx::new(crate::ir::Graph::new());
     let dy = crate::derive::derive(&ctx, &model)?;

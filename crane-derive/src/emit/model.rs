@@ -129,7 +129,13 @@ impl Ctx<'_> {
 ///
 /// `source_abs` is the absolute path of the model file (for `include_str!`, which also makes
 /// cargo rebuild when the file changes); `source_path` is the path as the user wrote it.
-pub fn emit(model: &Model, dy: &Dynamics, ty: &str, source_abs: &str, source_path: &str) -> Emitted {
+pub fn emit(
+    model: &Model,
+    dy: &Dynamics,
+    ty: &str,
+    source_abs: &str,
+    source_path: &str,
+) -> Emitted {
     let c = Ctx { model, dy };
     let (nq, nu) = (dy.nq, dy.nu);
     let nx = 2 * nq;
@@ -138,7 +144,11 @@ pub fn emit(model: &Model, dy: &Dynamics, ty: &str, source_abs: &str, source_pat
     let w = &mut s;
 
     // --- parameters -------------------------------------------------------------------
-    let _ = writeln!(w, "/// Parameters of the `{}` model (defaults from `{source_path}`).", model.name);
+    let _ = writeln!(
+        w,
+        "/// Parameters of the `{}` model (defaults from `{source_path}`).",
+        model.name
+    );
     let _ = writeln!(w, "#[derive(Clone, Copy, Debug, PartialEq)]");
     let _ = writeln!(w, "#[allow(non_snake_case)]");
     let _ = writeln!(w, "pub struct {params} {{");
@@ -163,10 +173,18 @@ pub fn emit(model: &Model, dy: &Dynamics, ty: &str, source_abs: &str, source_pat
         .collect();
     let _ = writeln!(w, "        ::std::vec![{}]", fields.join(", "));
     let _ = writeln!(w, "    }}\n");
-    let _ = writeln!(w, "    fn get(&self, name: &str) -> ::core::option::Option<f64> {{");
+    let _ = writeln!(
+        w,
+        "    fn get(&self, name: &str) -> ::core::option::Option<f64> {{"
+    );
     let _ = writeln!(w, "        match name {{");
     for p in &model.params {
-        let _ = writeln!(w, "            {:?} => Some(self.{}),", p.name, names::field(&p.name));
+        let _ = writeln!(
+            w,
+            "            {:?} => Some(self.{}),",
+            p.name,
+            names::field(&p.name)
+        );
     }
     let _ = writeln!(w, "            _ => None,\n        }}\n    }}\n");
     let _ = writeln!(
@@ -175,14 +193,33 @@ pub fn emit(model: &Model, dy: &Dynamics, ty: &str, source_abs: &str, source_pat
     );
     let _ = writeln!(w, "        match name {{");
     for p in &model.params {
-        let _ = writeln!(w, "            {:?} => self.{} = value,", p.name, names::field(&p.name));
+        let _ = writeln!(
+            w,
+            "            {:?} => self.{} = value,",
+            p.name,
+            names::field(&p.name)
+        );
     }
-    let known: Vec<String> = model.params.iter().map(|p| format!("{:?}", p.name)).collect();
+    let known: Vec<String> = model
+        .params
+        .iter()
+        .map(|p| format!("{:?}", p.name))
+        .collect();
     let _ = writeln!(w, "            _ => {{");
-    let _ = writeln!(w, "                return Err(::crane_runtime::UnknownParameter {{");
+    let _ = writeln!(
+        w,
+        "                return Err(::crane_runtime::UnknownParameter {{"
+    );
     let _ = writeln!(w, "                    name: name.to_string(),");
-    let _ = writeln!(w, "                    known: ::std::vec![{}],", known.join(", "));
-    let _ = writeln!(w, "                }})\n            }}\n        }}\n        Ok(())\n    }}\n}}\n");
+    let _ = writeln!(
+        w,
+        "                    known: ::std::vec![{}],",
+        known.join(", ")
+    );
+    let _ = writeln!(
+        w,
+        "                }})\n            }}\n        }}\n        Ok(())\n    }}\n}}\n"
+    );
 
     // --- the unit struct's own traits ----------------------------------------------------
     let _ = writeln!(w, "impl ::core::clone::Clone for {ty} {{\n    fn clone(&self) -> Self {{\n        *self\n    }}\n}}\n");
@@ -192,13 +229,31 @@ pub fn emit(model: &Model, dy: &Dynamics, ty: &str, source_abs: &str, source_pat
 
     // --- straight-line cores and array functions --------------------------------------------
     let err = "::crane_runtime::DynamicsError";
-    let _ = writeln!(w, "#[allow(non_snake_case, unused_variables, clippy::all, clippy::pedantic)]");
+    let _ = writeln!(
+        w,
+        "#[allow(non_snake_case, unused_variables, clippy::all, clippy::pedantic)]"
+    );
     let _ = writeln!(w, "impl {ty} {{");
-    let _ = writeln!(w, "    /// Number of generalized coordinates.\n    pub const NQ: usize = {nq};");
-    let _ = writeln!(w, "    /// Number of states (interleaved `[q1, q1', ...]`).\n    pub const NX: usize = {nx};");
-    let _ = writeln!(w, "    /// Number of inputs.\n    pub const NU: usize = {nu};\n");
+    let _ = writeln!(
+        w,
+        "    /// Number of generalized coordinates.\n    pub const NQ: usize = {nq};"
+    );
+    let _ = writeln!(
+        w,
+        "    /// Number of states (interleaved `[q1, q1', ...]`).\n    pub const NX: usize = {nx};"
+    );
+    let _ = writeln!(
+        w,
+        "    /// Number of inputs.\n    pub const NU: usize = {nu};\n"
+    );
 
-    let core = |w: &mut String, name: &str, doc: &str, args: &str, sinks: &str, ret: &str, body: String| {
+    let core = |w: &mut String,
+                name: &str,
+                doc: &str,
+                args: &str,
+                sinks: &str,
+                ret: &str,
+                body: String| {
         let _ = writeln!(w, "    /// {doc}");
         let _ = writeln!(w, "    #[inline(always)]");
         let _ = writeln!(w, "    fn {name}(p: &{params}, {args}, {sinks}){ret} {{");
@@ -213,30 +268,148 @@ pub fn emit(model: &Model, dy: &Dynamics, ty: &str, source_abs: &str, source_pat
     let ua = format!("u: &[f64; {nu}]");
     let res = format!(" -> ::core::result::Result<(), {err}>");
 
-    core(w, "core_mass_matrix", "`M(q)`: writes the non-zero entries.", &qa, &msink("out"), "",
-        c.body(Args::Coordinates, c.matrix("out", &dy.mass), false, false, None, 8));
-    core(w, "core_coriolis_qd", "`C(q, q') q'`: writes the non-zero entries.", &format!("{qa}, {qda}"), &vsink("out"), "",
-        c.body(Args::Coordinates, c.vector("out", &dy.cqd), false, false, None, 8));
-    core(w, "core_gravity", "`G(q)`: writes the non-zero entries.", &qa, &vsink("out"), "",
-        c.body(Args::Coordinates, c.vector("out", &dy.gravity), false, false, None, 8));
-    core(w, "core_dissipation", "`d(q, q')`: writes the non-zero entries.", &format!("{qa}, {qda}"), &vsink("out"), "",
-        c.body(Args::Coordinates, c.vector("out", &dy.dissipation), false, false, None, 8));
+    core(
+        w,
+        "core_mass_matrix",
+        "`M(q)`: writes the non-zero entries.",
+        &qa,
+        &msink("out"),
+        "",
+        c.body(
+            Args::Coordinates,
+            c.matrix("out", &dy.mass),
+            false,
+            false,
+            None,
+            8,
+        ),
+    );
+    core(
+        w,
+        "core_coriolis_qd",
+        "`C(q, q') q'`: writes the non-zero entries.",
+        &format!("{qa}, {qda}"),
+        &vsink("out"),
+        "",
+        c.body(
+            Args::Coordinates,
+            c.vector("out", &dy.cqd),
+            false,
+            false,
+            None,
+            8,
+        ),
+    );
+    core(
+        w,
+        "core_gravity",
+        "`G(q)`: writes the non-zero entries.",
+        &qa,
+        &vsink("out"),
+        "",
+        c.body(
+            Args::Coordinates,
+            c.vector("out", &dy.gravity),
+            false,
+            false,
+            None,
+            8,
+        ),
+    );
+    core(
+        w,
+        "core_dissipation",
+        "`d(q, q')`: writes the non-zero entries.",
+        &format!("{qa}, {qda}"),
+        &vsink("out"),
+        "",
+        c.body(
+            Args::Coordinates,
+            c.vector("out", &dy.dissipation),
+            false,
+            false,
+            None,
+            8,
+        ),
+    );
     if let Some(v) = &dy.potential {
-        core(w, "core_potential", "`V(q)`.", &qa, &vsink("out"), "",
-            c.body(Args::Coordinates, c.vector("out", std::slice::from_ref(v)), false, false, None, 8));
+        core(
+            w,
+            "core_potential",
+            "`V(q)`.",
+            &qa,
+            &vsink("out"),
+            "",
+            c.body(
+                Args::Coordinates,
+                c.vector("out", std::slice::from_ref(v)),
+                false,
+                false,
+                None,
+                8,
+            ),
+        );
     }
-    core(w, "core_f", "`f(x)`: writes the non-zero entries; checks `x` and the LDL' pivots.", &xa, &vsink("out"), &res,
-        c.body(Args::State, c.vector("out", &dy.f), true, false, Some("Ok(())"), 8));
-    core(w, "core_g", "`g(x)`: writes the non-zero entries; checks `x` and the LDL' pivots.", &xa, &msink("out"), &res,
-        c.body(Args::State, c.matrix("out", &dy.g), true, false, Some("Ok(())"), 8));
-    core(w, "core_xdot", "`x' = f(x) + g(x) u` with one solve of `M q'' = S u - h`.", &format!("{xa}, {ua}"), &vsink("out"), &res,
-        c.body(Args::State, c.vector("out", &dy.xdot), true, true, Some("Ok(())"), 8));
+    core(
+        w,
+        "core_f",
+        "`f(x)`: writes the non-zero entries; checks `x` and the LDL' pivots.",
+        &xa,
+        &vsink("out"),
+        &res,
+        c.body(
+            Args::State,
+            c.vector("out", &dy.f),
+            true,
+            false,
+            Some("Ok(())"),
+            8,
+        ),
+    );
+    core(
+        w,
+        "core_g",
+        "`g(x)`: writes the non-zero entries; checks `x` and the LDL' pivots.",
+        &xa,
+        &msink("out"),
+        &res,
+        c.body(
+            Args::State,
+            c.matrix("out", &dy.g),
+            true,
+            false,
+            Some("Ok(())"),
+            8,
+        ),
+    );
+    core(
+        w,
+        "core_xdot",
+        "`x' = f(x) + g(x) u` with one solve of `M q'' = S u - h`.",
+        &format!("{xa}, {ua}"),
+        &vsink("out"),
+        &res,
+        c.body(
+            Args::State,
+            c.vector("out", &dy.xdot),
+            true,
+            true,
+            Some("Ok(())"),
+            8,
+        ),
+    );
     let mut lin = c.vector("out_x", &dy.xdot);
     lin.extend(c.matrix("out_a", &dy.a));
     lin.extend(c.matrix("out_b", &dy.g));
-    core(w, "core_linearize", "`x'`, `A = d(f + g u)/dx` and `B = g(x)` in one pass.", &format!("{xa}, {ua}"),
-        &format!("{}, {}, {}", vsink("out_x"), msink("out_a"), msink("out_b")), &res,
-        c.body(Args::State, lin, true, true, Some("Ok(())"), 8));
+    core(
+        w,
+        "core_linearize",
+        "`x'`, `A = d(f + g u)/dx` and `B = g(x)` in one pass.",
+        &format!("{xa}, {ua}"),
+        &format!("{}, {}, {}", vsink("out_x"), msink("out_a"), msink("out_b")),
+        &res,
+        c.body(Args::State, lin, true, true, Some("Ok(())"), 8),
+    );
 
     // Plain-array API.
     let arr = |n: usize| format!("[f64; {n}]");
@@ -252,34 +425,83 @@ pub fn emit(model: &Model, dy: &Dynamics, ty: &str, source_abs: &str, source_pat
     };
     pub_fn(w, "`M(q)`, row-major.", format!("mass_matrix_array(p: &{params}, {qa}) -> {}", mat(nq, nq)),
         &format!("let mut m = [[0.0; {nq}]; {nq}];\nSelf::core_mass_matrix(p, q, |i, j, v| m[i][j] = v);\nm"));
-    pub_fn(w, "`C(q, q') q'`.", format!("coriolis_qd_array(p: &{params}, {qa}, {qda}) -> {}", arr(nq)),
-        &format!("let mut c = [0.0; {nq}];\nSelf::core_coriolis_qd(p, q, qd, |i, v| c[i] = v);\nc"));
-    pub_fn(w, "`G(q)`.", format!("gravity_array(p: &{params}, {qa}) -> {}", arr(nq)),
-        &format!("let mut g = [0.0; {nq}];\nSelf::core_gravity(p, q, |i, v| g[i] = v);\ng"));
-    pub_fn(w, "`d(q, q')`.", format!("dissipation_array(p: &{params}, {qa}, {qda}) -> {}", arr(nq)),
-        &format!("let mut d = [0.0; {nq}];\nSelf::core_dissipation(p, q, qd, |i, v| d[i] = v);\nd"));
-    pub_fn(w, "`V(q)`, if the model declares a potential.", format!("potential_value(p: &{params}, {qa}) -> ::core::option::Option<f64>"),
+    pub_fn(
+        w,
+        "`C(q, q') q'`.",
+        format!(
+            "coriolis_qd_array(p: &{params}, {qa}, {qda}) -> {}",
+            arr(nq)
+        ),
+        &format!("let mut c = [0.0; {nq}];\nSelf::core_coriolis_qd(p, q, qd, |i, v| c[i] = v);\nc"),
+    );
+    pub_fn(
+        w,
+        "`G(q)`.",
+        format!("gravity_array(p: &{params}, {qa}) -> {}", arr(nq)),
+        &format!("let mut g = [0.0; {nq}];\nSelf::core_gravity(p, q, |i, v| g[i] = v);\ng"),
+    );
+    pub_fn(
+        w,
+        "`d(q, q')`.",
+        format!(
+            "dissipation_array(p: &{params}, {qa}, {qda}) -> {}",
+            arr(nq)
+        ),
+        &format!("let mut d = [0.0; {nq}];\nSelf::core_dissipation(p, q, qd, |i, v| d[i] = v);\nd"),
+    );
+    pub_fn(
+        w,
+        "`V(q)`, if the model declares a potential.",
+        format!("potential_value(p: &{params}, {qa}) -> ::core::option::Option<f64>"),
         &if dy.potential.is_some() {
             "let mut v = 0.0;\nSelf::core_potential(p, q, |_, x| v = x);\nSome(v)".to_string()
         } else {
             "None".to_string()
-        });
+        },
+    );
     let mut s_entries = String::new();
     for (i, row) in dy.input_map.iter().enumerate() {
         for (j, v) in row.iter().enumerate() {
             if *v != 0.0 {
-                let _ = write!(s_entries, "s[{i}][{j}] = {v:?};\n");
+                let _ = writeln!(s_entries, "s[{i}][{j}] = {v:?};");
             }
         }
     }
-    pub_fn(w, "`S`, the map from inputs to generalized forces.", format!("input_map_array() -> {}", mat(nq, nu)),
-        &format!("let mut s = [[0.0; {nu}]; {nq}];\n{s_entries}s"));
-    pub_fn(w, "`f(x)`.", format!("f_array(p: &{params}, {xa}) -> ::core::result::Result<{}, {err}>", arr(nx)),
-        &format!("let mut f = [0.0; {nx}];\nSelf::core_f(p, x, |i, v| f[i] = v)?;\nOk(f)"));
-    pub_fn(w, "`g(x)`, row-major.", format!("g_array(p: &{params}, {xa}) -> ::core::result::Result<{}, {err}>", mat(nx, nu)),
-        &format!("let mut g = [[0.0; {nu}]; {nx}];\nSelf::core_g(p, x, |i, j, v| g[i][j] = v)?;\nOk(g)"));
-    pub_fn(w, "`x' = f(x) + g(x) u`.", format!("xdot_array(p: &{params}, {xa}, {ua}) -> ::core::result::Result<{}, {err}>", arr(nx)),
-        &format!("let mut xd = [0.0; {nx}];\nSelf::core_xdot(p, x, u, |i, v| xd[i] = v)?;\nOk(xd)"));
+    pub_fn(
+        w,
+        "`S`, the map from inputs to generalized forces.",
+        format!("input_map_array() -> {}", mat(nq, nu)),
+        &format!("let mut s = [[0.0; {nu}]; {nq}];\n{s_entries}s"),
+    );
+    pub_fn(
+        w,
+        "`f(x)`.",
+        format!(
+            "f_array(p: &{params}, {xa}) -> ::core::result::Result<{}, {err}>",
+            arr(nx)
+        ),
+        &format!("let mut f = [0.0; {nx}];\nSelf::core_f(p, x, |i, v| f[i] = v)?;\nOk(f)"),
+    );
+    pub_fn(
+        w,
+        "`g(x)`, row-major.",
+        format!(
+            "g_array(p: &{params}, {xa}) -> ::core::result::Result<{}, {err}>",
+            mat(nx, nu)
+        ),
+        &format!(
+            "let mut g = [[0.0; {nu}]; {nx}];\nSelf::core_g(p, x, |i, j, v| g[i][j] = v)?;\nOk(g)"
+        ),
+    );
+    pub_fn(
+        w,
+        "`x' = f(x) + g(x) u`.",
+        format!(
+            "xdot_array(p: &{params}, {xa}, {ua}) -> ::core::result::Result<{}, {err}>",
+            arr(nx)
+        ),
+        &format!("let mut xd = [0.0; {nx}];\nSelf::core_xdot(p, x, u, |i, v| xd[i] = v)?;\nOk(xd)"),
+    );
     pub_fn(w, "`(x', A, B)` at `(x, u)`, matrices row-major (paper eqs. 18-19).",
         format!("linearize_array(p: &{params}, {xa}, {ua}) -> ::core::result::Result<({}, {}, {}), {err}>", arr(nx), mat(nx, nx), mat(nx, nu)),
         &format!("let mut xd = [0.0; {nx}];\nlet mut a = [[0.0; {nx}]; {nx}];\nlet mut b = [[0.0; {nu}]; {nx}];\nSelf::core_linearize(p, x, u, |i, v| xd[i] = v, |i, j, v| a[i][j] = v, |i, j, v| b[i][j] = v)?;\nOk((xd, a, b))"));
@@ -290,7 +512,10 @@ pub fn emit(model: &Model, dy: &Dynamics, ty: &str, source_abs: &str, source_pat
     let sv = |n: usize| format!("{na}::SVector<f64, {n}>");
     let sm = |r: usize, c: usize| format!("{na}::SMatrix<f64, {r}, {c}>");
     let info_static = info_name(ty);
-    let _ = writeln!(w, "impl ::crane_runtime::CraneModel<{nq}, {nx}, {nu}> for {ty} {{");
+    let _ = writeln!(
+        w,
+        "impl ::crane_runtime::CraneModel<{nq}, {nx}, {nu}> for {ty} {{"
+    );
     let _ = writeln!(w, "    type Params = {params};\n");
     let tr = |w: &mut String, sig: String, body: &str| {
         let _ = writeln!(w, "    #[inline]");
@@ -300,7 +525,11 @@ pub fn emit(model: &Model, dy: &Dynamics, ty: &str, source_abs: &str, source_pat
         }
         let _ = writeln!(w, "    }}\n");
     };
-    tr(w, "info() -> &'static ::crane_runtime::ModelInfo".into(), &format!("&{info_static}"));
+    tr(
+        w,
+        "info() -> &'static ::crane_runtime::ModelInfo".into(),
+        &format!("&{info_static}"),
+    );
     let q_nal = format!("q: &{}", sv(nq));
     let qd_nal = format!("qd: &{}", sv(nq));
     let x_nal = format!("x: &{}", sv(nx));
@@ -309,16 +538,40 @@ pub fn emit(model: &Model, dy: &Dynamics, ty: &str, source_abs: &str, source_pat
         &format!("let mut m = <{}>::zeros();\nSelf::core_mass_matrix(p, &q.data.0[0], |i, j, v| m[(i, j)] = v);\nm", sm(nq, nq)));
     tr(w, format!("coriolis_qd(p: &Self::Params, {q_nal}, {qd_nal}) -> {}", sv(nq)),
         &format!("let mut c = <{}>::zeros();\nSelf::core_coriolis_qd(p, &q.data.0[0], &qd.data.0[0], |i, v| c[i] = v);\nc", sv(nq)));
-    tr(w, format!("gravity(p: &Self::Params, {q_nal}) -> {}", sv(nq)),
-        &format!("let mut g = <{}>::zeros();\nSelf::core_gravity(p, &q.data.0[0], |i, v| g[i] = v);\ng", sv(nq)));
+    tr(
+        w,
+        format!("gravity(p: &Self::Params, {q_nal}) -> {}", sv(nq)),
+        &format!(
+            "let mut g = <{}>::zeros();\nSelf::core_gravity(p, &q.data.0[0], |i, v| g[i] = v);\ng",
+            sv(nq)
+        ),
+    );
     tr(w, format!("dissipation(p: &Self::Params, {q_nal}, {qd_nal}) -> {}", sv(nq)),
         &format!("let mut d = <{}>::zeros();\nSelf::core_dissipation(p, &q.data.0[0], &qd.data.0[0], |i, v| d[i] = v);\nd", sv(nq)));
-    tr(w, format!("potential(p: &Self::Params, {q_nal}) -> ::core::option::Option<f64>"),
-        "Self::potential_value(p, &q.data.0[0])");
-    tr(w, format!("input_map() -> {}", sm(nq, nu)),
-        &format!("let s = Self::input_map_array();\n<{}>::from_fn(|i, j| s[i][j])", sm(nq, nu)));
-    tr(w, format!("f(p: &Self::Params, {x_nal}) -> ::core::result::Result<{}, {err}>", sv(nx)),
-        &format!("let mut f = <{}>::zeros();\nSelf::core_f(p, &x.data.0[0], |i, v| f[i] = v)?;\nOk(f)", sv(nx)));
+    tr(
+        w,
+        format!("potential(p: &Self::Params, {q_nal}) -> ::core::option::Option<f64>"),
+        "Self::potential_value(p, &q.data.0[0])",
+    );
+    tr(
+        w,
+        format!("input_map() -> {}", sm(nq, nu)),
+        &format!(
+            "let s = Self::input_map_array();\n<{}>::from_fn(|i, j| s[i][j])",
+            sm(nq, nu)
+        ),
+    );
+    tr(
+        w,
+        format!(
+            "f(p: &Self::Params, {x_nal}) -> ::core::result::Result<{}, {err}>",
+            sv(nx)
+        ),
+        &format!(
+            "let mut f = <{}>::zeros();\nSelf::core_f(p, &x.data.0[0], |i, v| f[i] = v)?;\nOk(f)",
+            sv(nx)
+        ),
+    );
     tr(w, format!("g(p: &Self::Params, {x_nal}) -> ::core::result::Result<{}, {err}>", sm(nx, nu)),
         &format!("let mut g = <{}>::zeros();\nSelf::core_g(p, &x.data.0[0], |i, j, v| g[(i, j)] = v)?;\nOk(g)", sm(nx, nu)));
     tr(w, format!("xdot(p: &Self::Params, {x_nal}, {u_nal}) -> ::core::result::Result<{}, {err}>", sv(nx)),
@@ -344,7 +597,11 @@ fn info_text(model: &Model, ty: &str, code: &str, source_abs: &str, source_path:
     let mut w = String::new();
     let _ = writeln!(w, "#[doc(hidden)]");
     let _ = writeln!(w, "#[allow(non_upper_case_globals)]");
-    let _ = writeln!(w, "static {}: ::crane_runtime::ModelInfo = ::crane_runtime::ModelInfo {{", info_name(ty));
+    let _ = writeln!(
+        w,
+        "static {}: ::crane_runtime::ModelInfo = ::crane_runtime::ModelInfo {{",
+        info_name(ty)
+    );
     let _ = writeln!(w, "    name: {:?},", model.name);
     let _ = writeln!(w, "    doc: {:?},", model.doc);
     let _ = writeln!(w, "    coordinates: &[");

@@ -6,9 +6,9 @@ use crate::parse::ast::Model;
 const KEYWORDS: &[&str] = &[
     "as", "break", "const", "continue", "crate", "else", "enum", "extern", "false", "fn", "for",
     "if", "impl", "in", "let", "loop", "match", "mod", "move", "mut", "pub", "ref", "return",
-    "self", "Self", "static", "struct", "super", "trait", "true", "type", "unsafe", "use",
-    "where", "while", "async", "await", "dyn", "abstract", "become", "box", "do", "final",
-    "macro", "override", "priv", "typeof", "unsized", "virtual", "yield", "try", "gen", "f64",
+    "self", "Self", "static", "struct", "super", "trait", "true", "type", "unsafe", "use", "where",
+    "while", "async", "await", "dyn", "abstract", "become", "box", "do", "final", "macro",
+    "override", "priv", "typeof", "unsized", "virtual", "yield", "try", "gen", "f64",
 ];
 
 /// Names the generated functions use for their own arguments and outputs.
@@ -19,9 +19,8 @@ const RESERVED: &[&str] = &[
 /// A local variable name for a model identifier: the name itself unless it collides with a
 /// keyword, an argument of the generated functions or a temporary (`t12`).
 pub fn local(name: &str) -> String {
-    let temp = name.len() > 1
-        && name.starts_with('t')
-        && name[1..].chars().all(|c| c.is_ascii_digit());
+    let temp =
+        name.len() > 1 && name.starts_with('t') && name[1..].chars().all(|c| c.is_ascii_digit());
     if KEYWORDS.contains(&name) || RESERVED.contains(&name) || temp {
         format!("{name}_")
     } else {

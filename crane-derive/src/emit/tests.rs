@@ -3,14 +3,23 @@ use super::*;
 const TOWER: &str = include_str!("../../../model/tower_crane.ron");
 
 fn tower() -> Emitted {
-    generate("TowerCrane", "model/tower_crane.ron", "/abs/model/tower_crane.ron", TOWER)
-        .expect("the tower crane generates")
+    generate(
+        "TowerCrane",
+        "model/tower_crane.ron",
+        "/abs/model/tower_crane.ron",
+        TOWER,
+    )
+    .expect("the tower crane generates")
 }
 
 #[test]
 fn emitted_code_is_valid_rust_items() {
     let e = tower();
-    std::fs::write(std::env::temp_dir().join("crane_tower_generated.rs"), &e.code).unwrap();
+    std::fs::write(
+        std::env::temp_dir().join("crane_tower_generated.rs"),
+        &e.code,
+    )
+    .unwrap();
     syn::parse_file(&e.code).expect("code parses");
     syn::parse_file(&e.info).expect("info parses");
     eprintln!("generated lines: {}", e.lines);
@@ -19,7 +28,9 @@ fn emitted_code_is_valid_rust_items() {
 #[test]
 fn emitted_code_is_straight_line_and_checked() {
     let e = tower();
-    for banned in ["for ", "while ", "loop ", "unwrap", "expect(", "panic!", "Vec::new", "vec!["] {
+    for banned in [
+        "for ", "while ", "loop ", "unwrap", "expect(", "panic!", "Vec::new", "vec![",
+    ] {
         let hits: Vec<&str> = e
             .code
             .lines()
@@ -30,7 +41,10 @@ fn emitted_code_is_straight_line_and_checked() {
             .collect();
         assert!(hits.is_empty(), "`{banned}` in generated code: {hits:?}");
     }
-    assert!(e.code.contains("sin_cos()"), "sin and cos of one angle are not fused");
+    assert!(
+        e.code.contains("sin_cos()"),
+        "sin and cos of one angle are not fused"
+    );
     assert!(e.code.contains("SingularInertia"));
     assert!(e.code.contains("DynamicsError::NonFinite"));
     // M is factored, never inverted: the linearization has one division per pivot at most.
@@ -59,7 +73,13 @@ fn every_model_file_generates_valid_rust() {
         let name = path.display().to_string();
         let e = match generate("Model", &name, &name, &src) {
             Ok(e) => e,
-            Err(errs) => panic!("{}", errs.iter().map(|e| e.to_string()).collect::<Vec<_>>().join("\n")),
+            Err(errs) => panic!(
+                "{}",
+                errs.iter()
+                    .map(|e| e.to_string())
+                    .collect::<Vec<_>>()
+                    .join("\n")
+            ),
         };
         syn::parse_file(&e.code).unwrap_or_else(|err| panic!("{name}: {err}"));
         eprintln!("{name}: {} lines", e.lines);

@@ -52,9 +52,7 @@ impl Node {
             Node::Add(a, b) | Node::Sub(a, b) | Node::Mul(a, b) | Node::Div(a, b) => {
                 (Some(a), Some(b))
             }
-            Node::Neg(a) | Node::Powi(a, _) | Node::Func(_, a) | Node::Signum(a) => {
-                (Some(a), None)
-            }
+            Node::Neg(a) | Node::Powi(a, _) | Node::Func(_, a) | Node::Signum(a) => (Some(a), None),
         };
         a.into_iter().chain(b)
     }

@@ -78,7 +78,11 @@ impl<'g> Sym<'g> {
         Sym::Node(ctx, id)
     }
 
-    fn unary(&self, fold: impl Fn(f64) -> f64, build: impl Fn(&mut Graph, NodeId) -> NodeId) -> Self {
+    fn unary(
+        &self,
+        fold: impl Fn(f64) -> f64,
+        build: impl Fn(&mut Graph, NodeId) -> NodeId,
+    ) -> Self {
         match *self {
             Sym::Const(a) => Sym::Const(fold(a)),
             Sym::Node(ctx, a) => {

@@ -62,7 +62,9 @@ fn algebraic_identities_simplify() {
     // Constant folding, also through nodes placed in the graph.
     let k = Sym::Const(2.0).mul(&Sym::Const(3.0)).add(&x.sub(&x));
     assert_eq!(k.as_const(), Some(6.0));
-    assert!(Sym::Const(2.0).mul(&Sym::Const(3.0).mul(&x)).same(&Sym::Const(6.0).mul(&x)));
+    assert!(Sym::Const(2.0)
+        .mul(&Sym::Const(3.0).mul(&x))
+        .same(&Sym::Const(6.0).mul(&x)));
     // Numerically the simplified forms keep their value.
     let e = x.powi(2).mul(&x).div(&Sym::Const(4.0)).sub(&x.neg());
     let v = value(&c, e, &[1.7]);
@@ -79,7 +81,10 @@ fn check_derivative(build: impl for<'a, 'g> Fn(&'a SymDual<'g>) -> SymDual<'g>, 
     let h = 1e-5 * (1.0 + x0.abs());
     let fd = (f(x0 + h) - f(x0 - h)) / (2.0 * h);
     let err = (dy - fd).abs() / (1.0 + fd.abs());
-    assert!(err < 1e-8, "derivative {dy} vs central difference {fd} at {x0}");
+    assert!(
+        err < 1e-8,
+        "derivative {dy} vs central difference {fd} at {x0}"
+    );
 }
 
 #[test]
@@ -101,8 +106,21 @@ fn every_rule_matches_central_differences() {
 fn chain_product_and_quotient_rules() {
     check_derivative(|x| x.mul(x).apply(Func::Sin).apply(Func::Exp), 0.6);
     check_derivative(|x| x.apply(Func::Sin).mul(&x.apply(Func::Cos).powi(3)), 1.1);
-    check_derivative(|x| x.apply(Func::Tan).div(&SymDual::constant(1.0).add(&x.powi(2))), -0.4);
-    check_derivative(|x| SymDual::constant(1.0).div(x).sub(&x.apply(Func::Sqrt).apply(Func::Ln)), 2.3);
+    check_derivative(
+        |x| {
+            x.apply(Func::Tan)
+                .div(&SymDual::constant(1.0).add(&x.powi(2)))
+        },
+        -0.4,
+    );
+    check_derivative(
+        |x| {
+            SymDual::constant(1.0)
+                .div(x)
+                .sub(&x.apply(Func::Sqrt).apply(Func::Ln))
+        },
+        2.3,
+    );
     check_derivative(|x| x.neg().apply(Func::Abs).mul(x), -0.7);
 }
 

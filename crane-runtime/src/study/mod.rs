@@ -11,7 +11,7 @@ pub use runner::{
 };
 pub use scenario::Scenario;
 pub use tower::{
-    run_all, run_test, sweep, tower_controller_params, tower_filter_params, tower_scenarios,
-    TowerOptions, TowerStudy, ERROR_LIMITS, NOISE_SIGMA, SLEW_TORQUE_LIMIT, SWEEP_DELTAS,
-    TROLLEY_FORCE_LIMIT,
+    run_all, run_all_with, run_test, run_test_with, sweep, sweep_with, tower_controller_params,
+    tower_filter_params, tower_scenarios, TowerOptions, TowerOptionsFor, TowerStudy, ERROR_LIMITS,
+    NOISE_SIGMA, SLEW_TORQUE_LIMIT, SWEEP_DELTAS, TROLLEY_FORCE_LIMIT,
 };

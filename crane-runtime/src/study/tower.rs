@@ -41,9 +41,11 @@ use crate::control::ControllerParams;
 use crate::estimate::HinfFilterParams;
 use crate::handwritten::{TowerCrane, TowerCraneParams};
 use crate::linalg::RiccatiParams;
+use crate::model::CraneModel;
 use crate::simulate::{Reference, Sinusoid, Trajectory};
 use nalgebra::{SMatrix, SVector};
 use std::f64::consts::PI;
+use std::marker::PhantomData;
 
 /// Slew torque limit `|tau1| <= 10 N m`: a geared 100-200 W servo on a lab jib; with the
 /// jib inertia J = 5 kg m^2 plus the trolley and payload at 1-2 m this is 0.6-1.2 rad/s^2.
@@ -56,9 +58,12 @@ pub const TROLLEY_FORCE_LIMIT: f64 = 10.0;
 /// angle (a two-axis rope-angle sensor or a camera).
 pub const NOISE_SIGMA: [f64; 4] = [1e-4, 1e-4, 5e-4, 5e-4];
 
-/// The tower crane study of the paper.
+/// The tower crane study of the paper, on model `M` (default: the hand-written
+/// [`TowerCrane`]; the generated tower crane plugs in the same way). `M` must be a 4-DOF
+/// tower crane in the paper's state order, measure `[phi, eta, delta1, delta2]` and call its
+/// trolley mass `M`.
 #[derive(Clone, Copy, Debug, Default)]
-pub struct TowerStudy;
+pub struct TowerStudy<M = TowerCrane>(PhantomData<M>);
 
 /// Options of a tower-crane run.
 pub type TowerOptions = StudyOptions<TowerCraneParams, 8, 2, 4>;
@@ -220,8 +225,8 @@ pub fn tower_scenarios() -> Vec<Scenario<4, 8>> {
     ]
 }
 
-impl Study<4, 8, 2, 4> for TowerStudy {
-    type Model = TowerCrane;
+impl<M: CraneModel<4, 8, 2>> Study<4, 8, 2, 4> for TowerStudy<M> {
+    type Model = M;
     fn name() -> &'static str {
         "tower"
     }
@@ -248,18 +253,44 @@ impl Study<4, 8, 2, 4> for TowerStudy {
 /// The paper's sweep of the trolley mass, percent (Table 2).
 pub const SWEEP_DELTAS: [f64; 7] = [0.0, 10.0, 20.0, 30.0, 40.0, 50.0, 60.0];
 
-/// Runs tower test `n` (1 to 8).
+/// Options of a tower-crane run on model `M`.
+pub type TowerOptionsFor<M> = StudyOptions<<M as CraneModel<4, 8, 2>>::Params, 8, 2, 4>;
+
+/// Runs tower test `n` (1 to 8) on the hand-written model.
 pub fn run_test(n: usize, options: &TowerOptions) -> Result<Trajectory<8, 2>, StudyError> {
     run_study_test::<TowerStudy, 4, 8, 2, 4>(n, options)
 }
 
-/// Runs the eight tower tests.
+/// Runs tower test `n` (1 to 8) on model `M` (e.g. the generated tower crane).
+pub fn run_test_with<M: CraneModel<4, 8, 2>>(
+    n: usize,
+    options: &TowerOptionsFor<M>,
+) -> Result<Trajectory<8, 2>, StudyError> {
+    run_study_test::<TowerStudy<M>, 4, 8, 2, 4>(n, options)
+}
+
+/// Runs the eight tower tests on the hand-written model.
 pub fn run_all(options: &TowerOptions) -> Result<Vec<Trajectory<8, 2>>, StudyError> {
     run_study_all::<TowerStudy, 4, 8, 2, 4>(options)
+}
+
+/// Runs the eight tower tests on model `M`.
+pub fn run_all_with<M: CraneModel<4, 8, 2>>(
+    options: &TowerOptionsFor<M>,
+) -> Result<Vec<Trajectory<8, 2>>, StudyError> {
+    run_study_all::<TowerStudy<M>, 4, 8, 2, 4>(options)
 }
 
 /// Runs the robustness sweep (test 5, trolley mass +`deltas` %); the paper's is
 /// [`SWEEP_DELTAS`].
 pub fn sweep(deltas: &[f64], options: &TowerOptions) -> Result<Vec<SweepPoint<8, 2>>, StudyError> {
     run_study_sweep::<TowerStudy, 4, 8, 2, 4>(deltas, options)
+}
+
+/// The robustness sweep on model `M`.
+pub fn sweep_with<M: CraneModel<4, 8, 2>>(
+    deltas: &[f64],
+    options: &TowerOptionsFor<M>,
+) -> Result<Vec<SweepPoint<8, 2>>, StudyError> {
+    run_study_sweep::<TowerStudy<M>, 4, 8, 2, 4>(deltas, options)
 }

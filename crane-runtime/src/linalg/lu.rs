@@ -70,23 +70,28 @@ impl<const N: usize> Lu<N> {
                 b.swap_rows(k, self.perm[k]);
             }
         }
-        // Column slices keep the inner loops free of bounds checks (they vectorize).
+        // k outermost: the columns of b are independent, so interleaving them hides the
+        // latency of the substitution chains (one column at a time is latency bound).
         let lu = self.lu.as_slice();
-        for col in b.as_mut_slice().chunks_exact_mut(N) {
-            for k in 0..N {
-                let bk = col[k];
-                if bk != 0.0 {
-                    let lk = &lu[k * N + k + 1..(k + 1) * N];
-                    for (ci, li) in col[k + 1..].iter_mut().zip(lk) {
-                        *ci -= li * bk;
-                    }
+        let bs = b.as_mut_slice();
+        for k in 0..N {
+            let lk = &lu[k * N + k + 1..(k + 1) * N];
+            for col in bs.chunks_exact_mut(N) {
+                let (head, tail) = col.split_at_mut(k + 1);
+                let bk = head[k];
+                for (ci, li) in tail.iter_mut().zip(lk) {
+                    *ci -= li * bk;
                 }
             }
-            for k in (0..N).rev() {
-                let bk = col[k] / lu[k * N + k];
-                col[k] = bk;
-                let uk = &lu[k * N..k * N + k];
-                for (ci, ui) in col[..k].iter_mut().zip(uk) {
+        }
+        for k in (0..N).rev() {
+            let inv = 1.0 / lu[k * N + k];
+            let uk = &lu[k * N..k * N + k];
+            for col in bs.chunks_exact_mut(N) {
+                let (head, tail) = col.split_at_mut(k);
+                let bk = tail[0] * inv;
+                tail[0] = bk;
+                for (ci, ui) in head.iter_mut().zip(uk) {
                     *ci -= ui * bk;
                 }
             }

@@ -306,9 +306,10 @@ fn congruence<const N: usize>(
     out
 }
 
-/// Newton (Kleinman) steps with a fresh Schur form of `A - SX` each, until the relative
-/// residual is below a tenth of the tolerance or stagnates below the tolerance. Returns the
-/// final relative residual and the number of steps.
+/// Newton (Kleinman) steps from `x`: the Schur form of `A - SX` is recomputed only when the
+/// residual contracts by less than 1e-2 per step (otherwise the previous one serves as a
+/// chord), until the relative residual is below a tenth of the tolerance or stagnates below
+/// the tolerance. Returns the final relative residual and the number of steps.
 fn newton_refine<const N: usize>(
     a: &SMatrix<f64, N, N>,
     s: &SMatrix<f64, N, N>,
@@ -318,6 +319,10 @@ fn newton_refine<const N: usize>(
     steps_before: usize,
 ) -> Result<(f64, usize), RiccatiError> {
     let mut r = SMatrix::<f64, N, N>::zeros();
+    let mut z = SMatrix::<f64, N, N>::identity();
+    let mut t = SMatrix::<f64, N, N>::zeros();
+    let mut have_basis = false;
+    let mut fresh = false;
     let mut steps = 0;
     let mut prev = f64::INFINITY;
     loop {
@@ -327,7 +332,8 @@ fn newton_refine<const N: usize>(
                 reason: NoSolutionReason::Unbounded,
             });
         }
-        let stuck = rel > 0.5 * prev || steps >= params.max_refinements;
+        // Stuck: no progress even with a fresh basis (an exact Newton step), or out of budget.
+        let stuck = (fresh && rel > 0.5 * prev) || steps >= params.max_refinements;
         if rel <= 0.1 * params.tolerance || (stuck && rel <= params.tolerance) {
             return Ok((rel, steps));
         }
@@ -347,10 +353,14 @@ fn newton_refine<const N: usize>(
             }
             return Err(not_converged);
         }
+        fresh = !have_basis || rel > 1e-2 * prev;
+        if fresh {
+            t = a - s * *x;
+            z = SMatrix::identity();
+            real_schur(t.as_mut_slice(), Some(z.as_mut_slice()), N).map_err(|_| not_converged)?;
+            have_basis = true;
+        }
         prev = rel;
-        let mut t = a - s * *x;
-        let mut z = SMatrix::<f64, N, N>::identity();
-        real_schur(t.as_mut_slice(), Some(z.as_mut_slice()), N).map_err(|_| not_converged)?;
         correction_step(&z, &t, &r, x).map_err(|_| not_converged)?;
         steps += 1;
     }
@@ -398,6 +408,15 @@ fn solve_cold<const N: usize>(
         Err(RiccatiError::NoStabilizingSolution {
             reason: NoSolutionReason::Unbounded,
         }) => return Err(diagnose(a, s, q, params, SdaFailure::Diverged, sda_steps)),
+        // SDA "converged" to something Newton cannot fix: name the cause if it is the axis.
+        Err(e @ RiccatiError::NotConverged { .. }) => {
+            return Err(
+                match diagnose(a, s, q, params, SdaFailure::NotConverged, sda_steps) {
+                    d @ RiccatiError::NoStabilizingSolution { .. } => d,
+                    _ => e,
+                },
+            )
+        }
         other => other?,
     };
     finalize(a, s, q, &x, rel, sda_steps + steps, false, params, ws, p)

@@ -35,7 +35,8 @@ fn house3(x: [f64; 3], len: usize) -> ([f64; 3], f64) {
     (v, 2.0 / vtv)
 }
 
-/// Applies `I - beta v v'` from the left to rows `r0..r0+len`, columns `c0..c1` of `h`.
+/// Applies `I - beta v v'` from the left to rows `r0..r0+len`, columns `c0..c1` of `h`
+/// (`len` is 2 or 3).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn reflect_rows(
@@ -48,19 +49,24 @@ fn reflect_rows(
     c0: usize,
     c1: usize,
 ) {
+    // One bounds check per column: the len entries are contiguous in column-major storage.
     for j in c0..c1 {
-        let mut s = 0.0;
-        for t in 0..len {
-            s += v[t] * h[at(n, r0 + t, j)];
-        }
-        s *= beta;
-        for t in 0..len {
-            h[at(n, r0 + t, j)] -= s * v[t];
+        let col = &mut h[j * n + r0..j * n + r0 + len];
+        if len == 3 {
+            let s = beta * (v[0] * col[0] + v[1] * col[1] + v[2] * col[2]);
+            col[0] -= s * v[0];
+            col[1] -= s * v[1];
+            col[2] -= s * v[2];
+        } else {
+            let s = beta * (v[0] * col[0] + v[1] * col[1]);
+            col[0] -= s * v[0];
+            col[1] -= s * v[1];
         }
     }
 }
 
-/// Applies `I - beta v v'` from the right to columns `c0..c0+len`, rows `r0..r1` of `h`.
+/// Applies `I - beta v v'` from the right to columns `c0..c0+len`, rows `r0..r1` of `h`
+/// (`len` is 2 or 3).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn reflect_cols(
@@ -73,14 +79,22 @@ fn reflect_cols(
     r0: usize,
     r1: usize,
 ) {
-    for i in r0..r1 {
-        let mut s = 0.0;
-        for t in 0..len {
-            s += h[at(n, i, c0 + t)] * v[t];
+    // Split into disjoint column slices so the row loop is bounds-check free (vectorizes).
+    let block = &mut h[c0 * n..(c0 + len) * n];
+    let (x, rest) = block.split_at_mut(n);
+    if len == 3 {
+        let (y, w) = rest.split_at_mut(n);
+        for ((xi, yi), wi) in x[r0..r1].iter_mut().zip(&mut y[r0..r1]).zip(&mut w[r0..r1]) {
+            let s = beta * (*xi * v[0] + *yi * v[1] + *wi * v[2]);
+            *xi -= s * v[0];
+            *yi -= s * v[1];
+            *wi -= s * v[2];
         }
-        s *= beta;
-        for t in 0..len {
-            h[at(n, i, c0 + t)] -= s * v[t];
+    } else {
+        for (xi, yi) in x[r0..r1].iter_mut().zip(&mut rest[r0..r1]) {
+            let s = beta * (*xi * v[0] + *yi * v[1]);
+            *xi -= s * v[0];
+            *yi -= s * v[1];
         }
     }
 }

@@ -74,8 +74,42 @@ fn interleave<'g>(qd: &[Sym<'g>], qdd: &[Sym<'g>]) -> Vec<Sym<'g>> {
     qd.iter().zip(qdd).flat_map(|(v, a)| [*v, *a]).collect()
 }
 
-/// Builds the symbolic dynamics of `model` in `ctx`.
+/// Which of two equal forms of `C q'` the dynamics use.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CoriolisForm {
+    /// As the model declares it (explicit entries, or Christoffel when derived).
+    Declared,
+    /// The Christoffel `C q'` of the inertia, even when explicit entries are given (they
+    /// must have been checked equal to it).
+    Christoffel,
+}
+
+/// Builds the symbolic dynamics of `model` in `ctx`, with `C q'` as declared.
 pub fn derive<'g>(ctx: &'g Ctx, model: &Model) -> Result<Dynamics<'g>, Vec<ModelError>> {
+    derive_with(ctx, model, CoriolisForm::Declared)
+}
+
+impl Dynamics<'_> {
+    /// Number of operations of the linearization (`x'`, `A`, `B`): what the emitted
+    /// `linearize` computes.
+    pub fn linearize_cost(&self) -> usize {
+        let roots: Vec<_> = self
+            .xdot
+            .iter()
+            .chain(self.a.iter().flatten())
+            .chain(self.g.iter().flatten())
+            .map(|s| s.id(self.ctx))
+            .collect();
+        self.ctx.borrow().operations(&roots)
+    }
+}
+
+/// Builds the symbolic dynamics of `model` in `ctx`, with `C q'` in the given form.
+pub fn derive_with<'g>(
+    ctx: &'g Ctx,
+    model: &Model,
+    form: CoriolisForm,
+) -> Result<Dynamics<'g>, Vec<ModelError>> {
     let nq = model.coordinates.len();
     let nu = model.inputs.len();
     let mut errors = Vec::new();
@@ -141,6 +175,7 @@ pub fn derive<'g>(ctx: &'g Ctx, model: &Model) -> Result<Dynamics<'g>, Vec<Model
         Coriolis::Explicit(entries) => Some(matrix(entries, nq, leaf)),
     };
     let cqd = match &coriolis {
+        _ if form == CoriolisForm::Christoffel => christoffel_cqd.clone(),
         None => christoffel_cqd.clone(),
         Some(c) => c
             .iter()

@@ -142,9 +142,15 @@ fn matrix(v: &serde_json::Value) -> Vec<f64> {
 
 #[test]
 fn tower_crane_matches_the_reference_cases() {
+    for form in [CoriolisForm::Declared, CoriolisForm::Christoffel] {
+        reference_cases(form);
+    }
+}
+
+fn reference_cases(form: CoriolisForm) {
     let model = load_model("model/tower_crane.ron", TOWER).expect("tower crane loads");
     let ctx = Ctx::new(Graph::new());
-    let dy = derive(&ctx, &model).expect("derives");
+    let dy = derive_with(&ctx, &model, form).expect("derives");
     let text = std::fs::read_to_string(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/../tests/data/tower_crane_cases.json"

@@ -28,6 +28,17 @@ pub fn generate(
     if !problems.is_empty() {
         return Err(problems);
     }
+    // Explicit Coriolis entries that passed the Christoffel check give the same C q' as the
+    // Christoffel symbols of M; emit whichever form makes the cheaper linearization.
+    let verified = matches!(model.coriolis, crate::parse::ast::Coriolis::Explicit(_))
+        && model.checks.christoffel;
+    if verified {
+        let alt =
+            crate::derive::derive_with(&ctx, &model, crate::derive::CoriolisForm::Christoffel)?;
+        if alt.linearize_cost() < dy.linearize_cost() {
+            return Ok(emit(&model, &alt, ty, abs, written));
+        }
+    }
     Ok(emit(&model, &dy, ty, abs, written))
 }
 

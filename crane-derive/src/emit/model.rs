@@ -150,7 +150,7 @@ pub fn emit(
         model.name
     );
     let _ = writeln!(w, "#[derive(Clone, Copy, Debug, PartialEq)]");
-    let _ = writeln!(w, "#[allow(non_snake_case)]");
+    let _ = writeln!(w, "#[allow(non_snake_case, clippy::all)]");
     let _ = writeln!(w, "pub struct {params} {{");
     for p in &model.params {
         let _ = writeln!(w, "    /// {} [{}]", p.doc, p.unit);
@@ -164,6 +164,7 @@ pub fn emit(
         let _ = writeln!(w, "            {}: {:?},", names::field(&p.name), p.default);
     }
     let _ = writeln!(w, "        }}\n    }}\n}}\n");
+    let _ = writeln!(w, "#[allow(clippy::all)]");
     let _ = writeln!(w, "impl ::crane_runtime::Parameters for {params} {{");
     let _ = writeln!(w, "    fn values(&self) -> ::std::vec::Vec<f64> {{");
     let fields: Vec<String> = model
@@ -596,7 +597,7 @@ fn info_name(ty: &str) -> String {
 fn info_text(model: &Model, ty: &str, code: &str, source_abs: &str, source_path: &str) -> String {
     let mut w = String::new();
     let _ = writeln!(w, "#[doc(hidden)]");
-    let _ = writeln!(w, "#[allow(non_upper_case_globals)]");
+    let _ = writeln!(w, "#[allow(non_upper_case_globals, clippy::all)]");
     let _ = writeln!(
         w,
         "static {}: ::crane_runtime::ModelInfo = ::crane_runtime::ModelInfo {{",

@@ -301,6 +301,16 @@ impl Graph {
         needed
     }
 
+    /// Number of arithmetic nodes (not leaves or constants) needed for `roots`: the cost of
+    /// the straight-line code computing them.
+    pub fn operations(&self, roots: &[NodeId]) -> usize {
+        self.reachable(roots)
+            .iter()
+            .enumerate()
+            .filter(|&(id, &n)| n && !matches!(self.nodes[id], Node::Var(_) | Node::Const(_)))
+            .count()
+    }
+
     /// Whether any of `roots` depends on a leaf for which `pred` holds.
     pub fn depends_on(&self, roots: &[NodeId], pred: impl Fn(Var) -> bool) -> bool {
         self.reachable(roots)

@@ -481,3 +481,72 @@ fn random_hinf_problems_match_the_sign_function() {
     }
     assert!(solved >= 50, "only {solved} of 100 solved");
 }
+
+/// Counts heap allocations of the current thread (other tests run on other threads).
+mod counting_allocator {
+    use std::alloc::{GlobalAlloc, Layout, System};
+    use std::cell::Cell;
+
+    thread_local! {
+        static COUNT: Cell<usize> = const { Cell::new(0) };
+    }
+
+    pub struct Counting;
+
+    unsafe impl GlobalAlloc for Counting {
+        unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+            let _ = COUNT.try_with(|c| c.set(c.get() + 1));
+            System.alloc(layout)
+        }
+        unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+            System.dealloc(ptr, layout)
+        }
+        unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+            let _ = COUNT.try_with(|c| c.set(c.get() + 1));
+            System.realloc(ptr, layout, new_size)
+        }
+    }
+
+    pub fn allocations() -> usize {
+        COUNT.with(|c| c.get())
+    }
+}
+
+#[global_allocator]
+static ALLOCATOR: counting_allocator::Counting = counting_allocator::Counting;
+
+#[test]
+fn solver_paths_do_not_allocate() {
+    let d = reference();
+    let a: M8 = mat(&d["A"]);
+    let b: SMatrix<f64, 8, 2> = mat(&d["B"]);
+    let l: M8 = mat(&d["L"]);
+    let case = &d["cases"]["Q=I, rho=1.01*rho*"];
+    let (s, q): (M8, M8) = (mat(&case["S"]), mat(&case["Q"]));
+    let a2 = a * (1.0 + 1e-3);
+    let s_low = hinf_quadratic_term(&b, 0.01, &l, 1.0);
+    let mut a_nan = a;
+    a_nan[(0, 1)] = f64::NAN;
+    let params = RiccatiParams::default();
+    let rho_params = RhoMinParams {
+        lower: 1.0,
+        upper: 10.0,
+        rel_tolerance: 1e-6,
+        ..Default::default()
+    };
+    let mut ws = RiccatiWorkspace::<8>::new();
+    let mut p = M8::zeros();
+    let before = counting_allocator::allocations();
+    let cold = solve_care(&a, &s, &q, &params, &mut ws, &mut p);
+    let warm = solve_care(&a2, &s, &q, &params, &mut ws, &mut p);
+    let infeasible = solve_care(&a, &s_low, &q, &params, &mut ws, &mut p);
+    let nan = solve_care(&a_nan, &s, &q, &params, &mut ws, &mut p);
+    let rho = rho_min(&a, &b, &q, 0.01, &l, &rho_params);
+    let after = counting_allocator::allocations();
+    assert_eq!(after - before, 0, "heap allocations in the solver");
+    assert!(cold.is_ok() && warm.is_ok_and(|i| i.warm_started));
+    assert!(infeasible.is_err() && nan.is_err() && rho.is_ok());
+    // The counter does see allocations.
+    let v = std::hint::black_box(vec![1u8; 3]);
+    assert!(counting_allocator::allocations() > after && v.len() == 3);
+}

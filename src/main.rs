@@ -23,15 +23,25 @@ enum Command {
     Codegen(cli::codegen::Args),
     /// Check the generated Jacobian against finite differences and an independent implementation.
     Check(cli::check::Args),
+    /// Run one closed-loop test of a model's study.
+    Simulate(cli::simulate::Args),
+    /// Find rho_min, the smallest attenuation with a stabilizing Riccati solution.
+    Tune(cli::tune::Args),
+    /// Run a model's whole study (all tests and the robustness sweep); the default command.
+    Run(cli::study::Args),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        None | Some(Command::Models) => cli::models::run(),
+        None => cli::study::run(&cli::study::Args::default()),
+        Some(Command::Models) => cli::models::run(),
         Some(Command::Eval(args)) => cli::eval::run(&args),
         Some(Command::Codegen(args)) => cli::codegen::run(&args),
         Some(Command::Check(args)) => cli::check::run(&args),
+        Some(Command::Simulate(args)) => cli::simulate::run(&args),
+        Some(Command::Tune(args)) => cli::tune::run(&args),
+        Some(Command::Run(args)) => cli::study::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

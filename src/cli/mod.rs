@@ -4,6 +4,9 @@ pub mod check;
 pub mod codegen;
 pub mod eval;
 pub mod models;
+pub mod simulate;
+pub mod study;
+pub mod tune;
 
 use std::fmt;
 

@@ -18,7 +18,7 @@ pub fn cholesky_solve<T: Real + nalgebra::Scalar, const N: usize>(
             d = d - l[(j, k)] * l[(j, k)];
         }
         let pivot = d.re();
-        if !(pivot > 0.0) {
+        if pivot.is_nan() || pivot <= 0.0 {
             return Err(DynamicsError::SingularInertia { index: j, pivot });
         }
         let djj = d.sqrt();

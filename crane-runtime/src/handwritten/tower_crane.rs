@@ -230,7 +230,7 @@ fn check_finite(values: &[f64]) -> Result<(), DynamicsError> {
 }
 
 static COORDINATES: [CoordinateInfo; 4] = [
-    CoordinateInfo { name: "phi", velocity: "dphi", unit: "rad", doc: "slew angle of the jib", range: (-3.14, 3.14) },
+    CoordinateInfo { name: "phi", velocity: "dphi", unit: "rad", doc: "slew angle of the jib", range: (-std::f64::consts::PI, std::f64::consts::PI) },
     CoordinateInfo { name: "eta", velocity: "deta", unit: "m", doc: "trolley position along the jib", range: (0.2, 3.0) },
     CoordinateInfo { name: "delta1", velocity: "ddelta1", unit: "rad", doc: "payload swing in the jib plane", range: (-1.2, 1.2) },
     CoordinateInfo { name: "delta2", velocity: "ddelta2", unit: "rad", doc: "payload swing across the jib", range: (-1.2, 1.2) },

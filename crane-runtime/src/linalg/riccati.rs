@@ -604,3 +604,81 @@ fn shift_from_determinant<const N: usize>(
         fallback
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{Matrix2, Matrix2x1};
+
+    #[test]
+    fn quadratic_term_follows_eq_99() {
+        let b = Matrix2x1::new(1.0, 2.0);
+        let l = Matrix2::new(1.0, 0.0, 0.5, 1.0);
+        let s = hinf_quadratic_term(&b, 0.5, &l, 2.0);
+        // (2/r) B B' = 4 [1 2; 2 4];  L L' / rho^2 = [1 0.5; 0.5 1.25] / 4.
+        let expected = Matrix2::new(4.0 - 0.25, 8.0 - 0.125, 8.0 - 0.125, 16.0 - 0.3125);
+        assert!((s - expected).norm() < 1e-14);
+        assert_eq!(s, s.transpose());
+    }
+
+    #[test]
+    fn scalar_hinf_equation_matches_closed_form() {
+        // 2 a p + q - s p^2 = 0 with s > 0: p = (a + sqrt(a^2 + s q)) / s.
+        let (a, s, q) = (0.3, 0.8, 2.0);
+        let mut p = nalgebra::Matrix1::zeros();
+        let info = solve_care(
+            &nalgebra::Matrix1::new(a),
+            &nalgebra::Matrix1::new(s),
+            &nalgebra::Matrix1::new(q),
+            &RiccatiParams::default(),
+            &mut RiccatiWorkspace::new(),
+            &mut p,
+        )
+        .unwrap();
+        let exact = (a + (a * a + s * q).sqrt()) / s;
+        assert!((p[0] - exact).abs() < 1e-14 * exact);
+        assert!((info.spectral_abscissa - (a - s * exact)).abs() < 1e-14);
+        // s < 0 (disturbance dominates): the stabilizing root makes a - s p < 0 impossible
+        // with p > 0 when a > 0, so this must be a typed error.
+        let r = solve_care(
+            &nalgebra::Matrix1::new(a),
+            &nalgebra::Matrix1::new(-s),
+            &nalgebra::Matrix1::new(q),
+            &RiccatiParams::default(),
+            &mut RiccatiWorkspace::new(),
+            &mut p,
+        );
+        assert!(
+            matches!(r, Err(RiccatiError::NoStabilizingSolution { .. })),
+            "{r:?}"
+        );
+    }
+
+    #[test]
+    fn shift_heuristics_are_sensible() {
+        // Diagonal closed loop with eigenvalues -1 and -4: the minimax shift lies between.
+        let t = Matrix2::new(-1.0, 0.3, 0.0, -4.0);
+        let g = shift_from_schur(&t);
+        assert!((1.0..=4.0).contains(&g) && (g - 2.0).abs() < 0.05, "{g}");
+        // Hamiltonian of a = -2, s = 0, q = 0 has eigenvalues +-2.
+        let g = shift_from_determinant(
+            &nalgebra::Matrix1::new(-2.0),
+            &nalgebra::Matrix1::new(0.0),
+            &nalgebra::Matrix1::new(0.0),
+        );
+        assert!((g - 2.0).abs() < 1e-14);
+    }
+
+    #[test]
+    fn errors_display_their_cause() {
+        let e = RiccatiError::NoStabilizingSolution {
+            reason: NoSolutionReason::NotPositiveDefinite {
+                min_eigenvalue: -3.0,
+            },
+        };
+        assert!(e.to_string().contains("rho_min"));
+        assert!(RiccatiError::NonFinite.to_string().contains("NaN"));
+        let d = RiccatiParams::default();
+        assert!(d.warm_start && d.tolerance <= 1e-12 && d.max_iterations > 10);
+    }
+}

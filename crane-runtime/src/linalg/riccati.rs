@@ -220,7 +220,9 @@ fn all_finite<const N: usize>(m: &SMatrix<f64, N, N>) -> bool {
 /// indefinite), and requires `P > 0`.
 ///
 /// `S` and `Q` are symmetrized first. On success `p` holds the solution and `ws` remembers it
-/// for the next warm start; on failure `p` is left untouched (never a wrong `P` or a NaN).
+/// for the next warm start; on failure `p` and `ws` are left untouched (never a wrong `P` or a
+/// NaN). Cost at `N = 8` on the 2-core reference machine: ~14 us cold, ~10 us warm (see
+/// `benches/riccati.rs`).
 pub fn solve_care<const N: usize>(
     a: &SMatrix<f64, N, N>,
     s: &SMatrix<f64, N, N>,
@@ -229,6 +231,9 @@ pub fn solve_care<const N: usize>(
     ws: &mut RiccatiWorkspace<N>,
     p: &mut SMatrix<f64, N, N>,
 ) -> Result<RiccatiInfo, RiccatiError> {
+    if N == 0 {
+        return Err(RiccatiError::InvalidArgument("empty system (N = 0)"));
+    }
     if !(all_finite(a) && all_finite(s) && all_finite(q)) {
         return Err(RiccatiError::NonFinite);
     }

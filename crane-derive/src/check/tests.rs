@@ -54,3 +54,30 @@ fn the_paper_as_printed_is_rejected_naming_the_slips() {
     );
     assert!(errs.iter().all(|e| e.starts_with(&format!("{path}:"))));
 }
+
+#[test]
+fn each_check_can_be_switched_off() {
+    use crate::ir::{Ctx, Graph};
+    let (path, src) = fixture("paper_as_printed.ron");
+    let mut model = crate::parse::load_model(&path, &src).expect("well-formed");
+    let ctx = Ctx::new(Graph::new());
+    let dy = crate::derive::derive(&ctx, &model).unwrap();
+    let count = |m: &crate::parse::ast::Model, what: &str| {
+        super::run(m, &dy)
+            .iter()
+            .filter(|e| e.message.contains(what))
+            .count()
+    };
+    assert!(count(&model, "positive definite") > 0);
+    model.checks.positive_definite = false;
+    assert_eq!(count(&model, "positive definite"), 0);
+    assert!(count(&model, "Christoffel") > 0);
+    model.checks.christoffel = false;
+    assert_eq!(count(&model, "Christoffel"), 0);
+    assert!(count(&model, "skew-symmetric") > 0);
+    model.checks.skew_symmetry = false;
+    assert_eq!(count(&model, "skew-symmetric"), 0);
+    assert!(count(&model, "gradient of the potential") > 0);
+    model.checks.potential_gradient = false;
+    assert!(super::run(&model, &dy).is_empty());
+}

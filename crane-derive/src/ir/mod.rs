@@ -1,5 +1,5 @@
 //! Symbolic IR: a hash-consed expression DAG ([`Graph`]), number-like handles into it
-//! ([`Sym`]), forward-mode duals over them ([`SymDual`]) and re-evaluation ([`map`], [`eval`]).
+//! ([`Sym`]), forward-mode duals over them ([`SymDual`]) and re-evaluation ([`map`], [`eval()`]).
 
 mod dual;
 mod eval;

@@ -1,1 +1,124 @@
-fn main() {}
+//! The control loop's costs along the closed-loop trajectory of tower test 1 (generated model,
+//! the study's tuning): `cargo bench --bench control`.
+//!
+//! Ids (read by tooling): `control/riccati/cold`, `control/riccati/warm` (warm-started from
+//! the previous sampling instant's P), `control/filter_step` (measurement + time update),
+//! `control/step` (filter update + linearize + Riccati + gain) and `control/simulate_test1`
+//! (the whole 30 s closed-loop test 1: 3000 periods of plant, filter and controller).
+
+use crane::models::TowerCrane;
+use crane_runtime::control::NonlinearHinfController;
+use crane_runtime::estimate::HinfKalmanFilter;
+use crane_runtime::linalg::{hinf_quadratic_term, solve_care, RiccatiWorkspace};
+use crane_runtime::study::{run_test_with, tower_controller_params, tower_filter_params, TowerOptionsFor};
+use crane_runtime::CraneModel;
+use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use nalgebra::{SMatrix, SVector};
+
+type M8 = SMatrix<f64, 8, 8>;
+type Params = <TowerCrane as CraneModel<4, 8, 2>>::Params;
+
+/// One sampling instant of the recorded run.
+struct Instant {
+    x_hat: SVector<f64, 8>,
+    x_d: SVector<f64, 8>,
+    y: SVector<f64, 4>,
+    u: SVector<f64, 2>,
+    a: M8,
+    s: M8,
+}
+
+fn recorded_test1() -> Vec<Instant> {
+    let traj = run_test_with::<TowerCrane>(1, &TowerOptionsFor::<TowerCrane>::default()).expect("test 1 runs");
+    let c = tower_controller_params();
+    let p = Params::default();
+    let mut u_prev = SVector::<f64, 2>::zeros();
+    (0..traj.t.len())
+        .map(|k| {
+            let x_hat = SVector::from(traj.x_hat[k]);
+            let x = traj.x[k];
+            let lin = TowerCrane::linearize(&p, &x_hat, &u_prev).expect("linearizes");
+            let u = SVector::from(traj.u[k]);
+            let inst = Instant {
+                x_hat,
+                x_d: SVector::from(traj.x_d[k]),
+                y: SVector::from([x[0], x[2], x[4], x[6]]),
+                u,
+                a: lin.a,
+                s: hinf_quadratic_term(&lin.b, c.r, &c.l, c.rho),
+            };
+            u_prev = u;
+            inst
+        })
+        .collect()
+}
+
+fn bench(c: &mut Criterion) {
+    let run = recorded_test1();
+    let ctrl = tower_controller_params();
+    let p = Params::default();
+    let mut group = c.benchmark_group("control");
+
+    group.bench_function("riccati/cold", |b| {
+        let mut k = 0;
+        let mut out = M8::zeros();
+        b.iter(|| {
+            let i = &run[k % run.len()];
+            k += 37; // stride through the run: a different operating point each call
+            let mut ws = RiccatiWorkspace::<8>::new();
+            black_box(solve_care(&i.a, &i.s, &ctrl.q, &ctrl.riccati, &mut ws, &mut out))
+        })
+    });
+
+    group.bench_function("riccati/warm", |b| {
+        let mut k = 0;
+        let mut out = M8::zeros();
+        let mut ws = RiccatiWorkspace::<8>::new();
+        b.iter(|| {
+            let i = &run[k % run.len()];
+            k += 1; // consecutive instants: warm start from the previous P
+            if k % run.len() == 1 {
+                ws.reset();
+            }
+            black_box(solve_care(&i.a, &i.s, &ctrl.q, &ctrl.riccati, &mut ws, &mut out))
+        })
+    });
+
+    group.bench_function("filter_step", |b| {
+        let mut filter =
+            HinfKalmanFilter::<TowerCrane, 4, 8, 2, 4>::new(tower_filter_params(), run[0].x_hat).expect("filter");
+        let mut k = 0;
+        b.iter(|| {
+            let i = &run[k % run.len()];
+            k += 1;
+            let upd = filter.update(black_box(&i.y));
+            let pred = filter.predict(&p, &i.u, ctrl.ts);
+            black_box((upd.is_ok(), pred.is_ok()))
+        })
+    });
+
+    group.bench_function("step", |b| {
+        let mut filter =
+            HinfKalmanFilter::<TowerCrane, 4, 8, 2, 4>::new(tower_filter_params(), run[0].x_hat).expect("filter");
+        let mut controller = NonlinearHinfController::<TowerCrane, 4, 8, 2>::new(ctrl.clone()).expect("controller");
+        let zero = SVector::<f64, 8>::zeros();
+        let mut k = 0;
+        b.iter(|| {
+            let i = &run[k % run.len()];
+            k += 1;
+            let upd = filter.update(black_box(&i.y)).is_ok();
+            // The recorded estimate keeps the controller on the run's trajectory.
+            black_box((upd, controller.step(&p, &i.x_hat, &i.x_d, &zero).map(|s| s.u)))
+        })
+    });
+
+    group.sample_size(20);
+    group.bench_function("simulate_test1", |b| {
+        let opts = TowerOptionsFor::<TowerCrane>::default();
+        b.iter(|| black_box(run_test_with::<TowerCrane>(1, &opts).map(|t| t.t.len())))
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

@@ -102,6 +102,12 @@ impl Dynamics<'_> {
             .collect();
         self.ctx.borrow().operations(&roots)
     }
+
+    /// Number of operations of `x'` alone.
+    pub fn xdot_cost(&self) -> usize {
+        let roots: Vec<_> = self.xdot.iter().map(|s| s.id(self.ctx)).collect();
+        self.ctx.borrow().operations(&roots)
+    }
 }
 
 /// Builds the symbolic dynamics of `model` in `ctx`, with `C q'` in the given form.

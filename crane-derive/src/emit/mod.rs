@@ -29,17 +29,25 @@ pub fn generate(
         return Err(problems);
     }
     // Explicit Coriolis entries that passed the Christoffel check give the same C q' as the
-    // Christoffel symbols of M; emit whichever form makes the cheaper linearization.
+    // Christoffel symbols of M; each of x' and the linearization uses the cheaper form.
     let verified = matches!(model.coriolis, crate::parse::ast::Coriolis::Explicit(_))
         && model.checks.christoffel;
     if verified {
         let alt =
             crate::derive::derive_with(&ctx, &model, crate::derive::CoriolisForm::Christoffel)?;
-        if alt.linearize_cost() < dy.linearize_cost() {
-            return Ok(emit(&model, &alt, ty, abs, written));
-        }
+        let fast = if alt.xdot_cost() < dy.xdot_cost() {
+            &alt
+        } else {
+            &dy
+        };
+        let lin = if alt.linearize_cost() < dy.linearize_cost() {
+            &alt
+        } else {
+            &dy
+        };
+        return Ok(emit(&model, fast, lin, ty, abs, written));
     }
-    Ok(emit(&model, &dy, ty, abs, written))
+    Ok(emit(&model, &dy, &dy, ty, abs, written))
 }
 
 #[cfg(test)]

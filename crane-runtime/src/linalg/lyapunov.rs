@@ -64,7 +64,10 @@ fn solve_block<const N: usize>(
             if !(d.abs() > tiny) {
                 return Err(SingularLyapunov);
             }
-            Ok([rhs[0] / d, 0.0, 0.0, 0.0])
+            // Multiply by the reciprocal: it does not depend on rhs, so the division stays
+            // off the (serial) substitution chain.
+            let inv = 1.0 / d;
+            Ok([rhs[0] * inv, 0.0, 0.0, 0.0])
         }
         // X is 2x1: (T_kk' + t_ll I) X = R.
         (2, 1) => {
@@ -120,17 +123,13 @@ fn solve2(m: [[f64; 2]; 2], b: [f64; 2], tiny: f64) -> Result<[f64; 4], Singular
     if !(det.abs() > tiny * scale) {
         return Err(SingularLyapunov);
     }
+    let inv = 1.0 / det;
     Ok([
-        (b[0] * m[1][1] - m[0][1] * b[1]) / det,
-        (m[0][0] * b[1] - m[1][0] * b[0]) / det,
+        (b[0] * m[1][1] - m[0][1] * b[1]) * inv,
+        (m[0][0] * b[1] - m[1][0] * b[0]) * inv,
         0.0,
         0.0,
     ])
-}
-
-#[inline(always)]
-fn dot(x: &[f64], y: &[f64]) -> f64 {
-    x.iter().zip(y).map(|(a, b)| a * b).sum()
 }
 
 /// Diagonal blocks of a quasi-triangular `t`: `(start, size)` pairs, `count` of them.
@@ -162,29 +161,50 @@ pub fn solve_quasi_triangular_lyapunov<const N: usize>(
 ) -> Result<(), SingularLyapunov> {
     let (blk, count) = blocks(t);
     let tiny = f64::EPSILON * t.amax().max(f64::MIN_POSITIVE) * 1e-2;
+    // Rows of T as contiguous columns of T', so every update below is a contiguous axpy.
+    let tt = t.transpose();
+    let (ts, tts) = (t.as_slice(), tt.as_slice());
     for lb in 0..count {
         let (cl, sl) = blk[lb];
+        // Right-hand sides of the rows cl..N of this block column, with the contributions of
+        // the already solved block columns (j < cl, and by symmetry i < cl) moved over.
+        let mut rhs = [[0.0f64; N]; 2];
+        for (cc, rcol) in rhs.iter_mut().enumerate().take(sl) {
+            let col = cl + cc;
+            let ys = c.as_slice();
+            rcol[cl..].copy_from_slice(&ys[col * N + cl..(col + 1) * N]);
+            for j in 0..cl {
+                // - Y[r, j] T[j, col]
+                axpy(
+                    -ts[col * N + j],
+                    &ys[j * N + cl..(j + 1) * N],
+                    &mut rcol[cl..],
+                );
+                // - T[j, r] Y[j, col]
+                axpy(
+                    -ys[j + col * N],
+                    &tts[j * N + cl..(j + 1) * N],
+                    &mut rcol[cl..],
+                );
+            }
+        }
         for kb in lb..count {
             let (rk, sk) = blk[kb];
-            // Right-hand side with the already known blocks moved over. Both sums are
-            // contiguous dot products: Y is kept symmetric, so row r of Y is column r.
-            let mut rhs = [0.0; 4];
+            let mut r4 = [0.0; 4];
             for cc in 0..sl {
                 for rr in 0..sk {
-                    let (r, col) = (rk + rr, cl + cc);
-                    let ys = c.as_slice();
-                    let ts = t.as_slice();
-                    let d1 = dot(&ts[r * N..r * N + rk], &ys[col * N..col * N + rk]);
-                    let d2 = dot(&ys[r * N..r * N + cl], &ts[col * N..col * N + cl]);
-                    rhs[rr + cc * sk] = ys[r + col * N] - d1 - d2;
+                    r4[rr + cc * sk] = rhs[cc][rk + rr];
                 }
             }
-            let x = solve_block(t, rk, sk, cl, sl, rhs, tiny)?;
-            for cc in 0..sl {
+            let x = solve_block(t, rk, sk, cl, sl, r4, tiny)?;
+            for (cc, rcol) in rhs.iter_mut().enumerate().take(sl) {
                 for rr in 0..sk {
                     let v = x[rr + cc * sk];
                     c[(rk + rr, cl + cc)] = v;
                     c[(cl + cc, rk + rr)] = v;
+                    // The rows below block k see this block through T[i, r] Y[i, col].
+                    let i = rk + rr;
+                    axpy(-v, &tts[i * N + rk + sk..(i + 1) * N], &mut rcol[rk + sk..]);
                 }
             }
             if kb == lb && sk == 2 {
@@ -196,6 +216,13 @@ pub fn solve_quasi_triangular_lyapunov<const N: usize>(
         }
     }
     Ok(())
+}
+
+#[inline(always)]
+fn axpy(a: f64, x: &[f64], y: &mut [f64]) {
+    for (yi, xi) in y.iter_mut().zip(x) {
+        *yi += a * xi;
+    }
 }
 
 /// Solves `A' X + X A = C` given the real Schur form `A = Z T Z'`; overwrites `c` with `X`

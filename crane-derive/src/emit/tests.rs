@@ -87,3 +87,56 @@ fn every_model_file_generates_valid_rust() {
     }
     assert!(n >= 1);
 }
+
+#[test]
+fn rendering_keeps_precedence_and_binds_shared_nodes() {
+    use super::function::{render, Body};
+    use crate::ir::{Ctx, Graph, Sym, Var};
+    use crate::parse::ast::rules::RuleScalar;
+    use crate::parse::ast::Func;
+    let ctx = Ctx::new(Graph::new());
+    let v = |i| Sym::var(&ctx, Var::Coord(i));
+    let (a, b, c) = (v(0), v(1), v(2));
+    let outs = [
+        a.sub(&b.sub(&c)),
+        a.div(&b.mul(&c)),
+        a.add(&b).neg(),
+        a.mul(&b.neg()).powi(3),
+        c.apply(Func::Sin).mul(&c.apply(Func::Cos)),
+    ];
+    let outputs = outs
+        .iter()
+        .enumerate()
+        .map(|(i, s)| (format!("out({i}, {{}});"), s.id(&ctx)))
+        .collect();
+    let names = |v: Var| match v {
+        Var::Coord(i) => ["a", "b", "c"][i].to_string(),
+        _ => unreachable!(),
+    };
+    let text = render(
+        &ctx.borrow(),
+        &Body {
+            leaf: &|v| {
+                format!(
+                    "q[{}]",
+                    match v {
+                        Var::Coord(i) => i,
+                        _ => 0,
+                    }
+                )
+            },
+            leaf_name: &names,
+            outputs,
+            pivots: Vec::new(),
+            finite: Vec::new(),
+            tail: None,
+        },
+        0,
+    );
+    assert!(text.contains("out(0, a - (b - c));"), "{text}");
+    assert!(text.contains("out(1, a / (b * c));"), "{text}");
+    assert!(text.contains("out(2, -(a + b));"), "{text}");
+    assert!(text.contains("out(3, -(a * b).powi(3));"), "{text}");
+    assert!(text.contains(".sin_cos();"), "{text}");
+    assert!(text.contains("let a = q[0];"), "{text}");
+}

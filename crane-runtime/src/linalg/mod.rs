@@ -20,8 +20,10 @@
 //!   step is a Lyapunov solve by Bartels-Stewart ([`solve_lyapunov_schur`]) on the real Schur
 //!   form ([`real_schur`]) of `A - SP`. Between consecutive linearizations the Schur form of
 //!   the previous closed loop is reused (chord method: no decomposition per step, linear
-//!   convergence at a rate ~ the relative change of the data, 1e-3 -> 3-4 steps). If the
-//!   contraction is poor the basis is refreshed (exact Newton step); if that fails, cold.
+//!   convergence at a rate ~ the relative change of the data: 1e-3 -> 4 steps). If the
+//!   contraction is poor, Newton steps with a refreshed basis follow; if that fails, cold.
+//!   Chosen over a Schur-per-step Newton because the `N x N` Schur form (~2.8 us) costs four
+//!   chord steps.
 //! - **Acceptance**: the real Schur form of the final `A - SP` gives the spectral abscissa
 //!   (< 0 certifies that the Hamiltonian, with eigenvalues `+-eig(A - SP)`, is off the
 //!   imaginary axis) and is stored for the next warm start; a Cholesky test requires `P > 0`.

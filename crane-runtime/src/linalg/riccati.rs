@@ -2,15 +2,19 @@
 //! `A'P + PA + Q - PSP = 0` with `S = (2/r) B B' - (1/rho^2) L L'` (paper eqs. 99, 107).
 //!
 //! Method (see the [module docs](super) for why):
-//! - cold: SDA doubling ([`sda`](super::sda)) with an automatic shift, then Newton steps
-//!   (Bartels-Stewart on the real Schur form of `A - SP`) until the relative residual is below
-//!   the tolerance;
-//! - warm: chord steps from the workspace's previous `P`, reusing the previous closed loop's
-//!   Schur form; falls back to cold if they do not contract fast;
+//! - cold: SDA doubling ([`sda`](super::sda)) with an automatic shift, then, if the residual
+//!   is not yet below the tolerance, Newton steps (Bartels-Stewart on the real Schur form of
+//!   `A - SP`, recomputed only when a step contracts by less than 1e-2);
+//! - warm: chord steps from the workspace's previous `P` in the basis of the previous closed
+//!   loop's Schur form (data transformed once, no decomposition per step); if they contract by
+//!   less than 0.25 per step, Newton steps from there; if that fails, cold;
 //! - acceptance: the real Schur form of the final `A - SP` gives the spectral abscissa
 //!   (must be `< 0`, which also certifies that the Hamiltonian has no imaginary-axis
 //!   eigenvalue), and a Cholesky test requires `P > 0`. That Schur form is kept for the next
-//!   warm start.
+//!   warm start. The reported residual is recomputed for the returned `P`.
+//!
+//! Cost budget at `N = 8` (best-of-batches, this 2-core machine): real Schur ~2.8 us, SDA step
+//! ~1.7 us, quasi-triangular Lyapunov solve ~0.7 us, residual ~0.35 us.
 
 use super::hamiltonian::closest_to_imaginary_axis;
 use super::lyapunov::solve_quasi_triangular_lyapunov;

@@ -160,6 +160,45 @@ fn warm_start_gives_the_cold_solution() {
 }
 
 #[test]
+fn warm_start_tracks_a_drifting_linearization() {
+    // 60 consecutive, slowly drifting problems (as along a trajectory): every warm solve must
+    // equal the cold solve of the same problem.
+    let d = reference();
+    let a0: M8 = mat(&d["A"]);
+    let b: SMatrix<f64, 8, 2> = mat(&d["B"]);
+    let l: M8 = mat(&d["L"]);
+    let q = M8::identity();
+    let drift = M8::from_fn(|i, j| 0.02 * (((i * 5 + j * 11) % 7) as f64 - 3.0) / 3.0);
+    let mut ws = RiccatiWorkspace::<8>::new();
+    let mut warm_count = 0;
+    for k in 0..60 {
+        let tk = k as f64 / 59.0;
+        let a = a0 + drift * tk;
+        let s = hinf_quadratic_term(&b, 0.01, &l, 5.0 - 2.0 * tk);
+        let mut p_warm = M8::zeros();
+        let info = solve_care(&a, &s, &q, &RiccatiParams::default(), &mut ws, &mut p_warm)
+            .unwrap_or_else(|e| panic!("step {k}: {e}"));
+        warm_count += usize::from(info.warm_started);
+        let mut p_cold = M8::zeros();
+        solve_care(
+            &a,
+            &s,
+            &q,
+            &RiccatiParams::default(),
+            &mut RiccatiWorkspace::new(),
+            &mut p_cold,
+        )
+        .expect("cold");
+        assert!(
+            (p_warm - p_cold).norm() <= 1e-11 * p_cold.norm(),
+            "step {k}"
+        );
+        assert!(info.residual <= 1e-12);
+    }
+    assert_eq!(warm_count, 59, "every solve after the first is warm");
+}
+
+#[test]
 fn below_rho_min_is_a_typed_error_and_p_is_untouched() {
     let d = reference();
     let a: M8 = mat(&d["A"]);

@@ -19,8 +19,10 @@
 //!
 //! The path is relative to `CARGO_MANIFEST_DIR` of the crate that uses the derive; if no such
 //! file exists there, the ancestors of that directory are tried in turn (so a path relative to
-//! the workspace root also works from tools that build in `target/`, such as trybuild). The
-//! file is included with `include_bytes!`, so editing it makes `cargo build` regenerate.
+//! the workspace root also works from tools that build in `target/`). If the environment
+//! variable `CRANE_MODEL_DIR` is set when the macro runs, it is tried first (the trybuild
+//! tests set it, as trybuild compiles them in a generated crate). The file is included with
+//! `include_bytes!`, so editing it makes `cargo build` regenerate.
 //!
 //! Every problem in the model file (syntax, names, arity, and the model checks: positive
 //! definite inertia, Christoffel-consistent Coriolis terms, skew-symmetry of `M' - 2C`,
@@ -62,7 +64,8 @@ fn expand(input: &DeriveInput) -> syn::Result<proc_macro2::TokenStream> {
         syn::Error::new(
             lit.span(),
             format!(
-                "model file `{written}` not found relative to CARGO_MANIFEST_DIR ({}) or its ancestors",
+                "model file `{written}` not found relative to CARGO_MANIFEST_DIR ({}) or its \
+                 ancestors (or CRANE_MODEL_DIR, if set)",
                 manifest_dir().display()
             ),
         )
@@ -118,14 +121,17 @@ fn manifest_dir() -> PathBuf {
         .unwrap_or_else(|| PathBuf::from("."))
 }
 
-/// `written` relative to `CARGO_MANIFEST_DIR`, else to the nearest ancestor holding it.
+/// `written` relative to `CRANE_MODEL_DIR` if set, else to `CARGO_MANIFEST_DIR` or its nearest
+/// ancestor holding it.
 fn resolve(written: &str) -> Option<PathBuf> {
     let p = Path::new(written);
     if p.is_absolute() {
         return p.is_file().then(|| p.to_path_buf());
     }
-    manifest_dir()
-        .ancestors()
+    let base = std::env::var_os("CRANE_MODEL_DIR").map(PathBuf::from);
+    let manifest = manifest_dir();
+    base.iter()
         .map(|d| d.join(p))
+        .chain(manifest.ancestors().map(|d| d.join(p)))
         .find(|c| c.is_file())
 }

@@ -2,7 +2,7 @@
 use crane_derive::CraneModel;
 
 #[derive(CraneModel)]
-#[crane(model = "crane-derive/tests/fixtures/inertia_both_triangles.ron")]
+#[crane(model = "tests/fixtures/inertia_both_triangles.ron")]
 pub struct Model;
 
 fn main() {}

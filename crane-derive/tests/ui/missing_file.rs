@@ -2,7 +2,7 @@
 use crane_derive::CraneModel;
 
 #[derive(CraneModel)]
-#[crane(model = "crane-derive/tests/fixtures/no_such_model.ron")]
+#[crane(model = "tests/fixtures/no_such_model.ron")]
 pub struct Model;
 
 fn main() {}

@@ -2,7 +2,7 @@
 use crane_derive::CraneModel;
 
 #[derive(CraneModel)]
-#[crane(model = "crane-derive/tests/ui/not_positive_definite.ron")]
+#[crane(model = "tests/ui/not_positive_definite.ron")]
 pub struct Model;
 
 fn main() {}

@@ -2,7 +2,7 @@
 use crane_derive::CraneModel;
 
 #[derive(CraneModel)]
-#[crane(model = "crane-derive/tests/fixtures/paper_as_printed.ron")]
+#[crane(model = "tests/fixtures/paper_as_printed.ron")]
 pub struct Model;
 
 fn main() {}

@@ -2,7 +2,7 @@
 use crane_derive::CraneModel;
 
 #[derive(CraneModel)]
-#[crane(model = "crane-derive/tests/fixtures/ron_syntax_error.ron")]
+#[crane(model = "tests/fixtures/ron_syntax_error.ron")]
 pub struct Model;
 
 fn main() {}

@@ -2,7 +2,7 @@
 use crane_derive::CraneModel;
 
 #[derive(CraneModel)]
-#[crane(model = "crane-derive/tests/fixtures/unknown_identifier.ron")]
+#[crane(model = "tests/fixtures/unknown_identifier.ron")]
 pub struct Model;
 
 fn main() {}

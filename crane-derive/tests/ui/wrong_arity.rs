@@ -2,7 +2,7 @@
 use crane_derive::CraneModel;
 
 #[derive(CraneModel)]
-#[crane(model = "crane-derive/tests/fixtures/wrong_arity.ron")]
+#[crane(model = "tests/fixtures/wrong_arity.ron")]
 pub struct Model;
 
 fn main() {}

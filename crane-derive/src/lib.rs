@@ -12,8 +12,11 @@
 //! - `XParams`: one `pub f64` field per parameter, `Default` from the file, implementing
 //!   `crane_runtime::Parameters`;
 //! - `Clone`, `Copy`, `Default` and `Debug` for `X` (do not derive them yourself);
-//! - inherent functions on plain arrays (`X::xdot_array`, `X::linearize_array`, ...; row-major
-//!   matrices) and `X::NQ`, `X::NX`, `X::NU`;
+//! - inherent functions on plain arrays (matrices row-major, `m[i][j]`) and `X::NQ`, `X::NX`,
+//!   `X::NU`: `mass_matrix_array(p, q)`, `coriolis_qd_array(p, q, qd)`, `gravity_array(p, q)`,
+//!   `dissipation_array(p, q, qd)`, `potential_value(p, q)`, `input_map_array()`,
+//!   `f_array(p, x)`, `g_array(p, x)`, `xdot_array(p, x, u)` and
+//!   `linearize_array(p, x, u) -> Result<(xdot, A, B), DynamicsError>`;
 //! - `impl crane_runtime::CraneModel<NQ, NX, NU> for X`, whose `info()` also holds the model
 //!   file's text and the generated Rust as text.
 //!
@@ -74,17 +77,25 @@ fn expand(input: &DeriveInput) -> syn::Result<proc_macro2::TokenStream> {
         syn::Error::new(lit.span(), format!("cannot read `{}`: {e}", abs.display()))
     })?;
     let ty = input.ident.to_string();
-    let generated =
-        emit::generate(&ty, &written, &abs.to_string_lossy(), &source).map_err(|errors| {
-            errors
-                .iter()
-                .map(|e| syn::Error::new(lit.span(), e.to_string()))
-                .reduce(|mut all, e| {
-                    all.combine(e);
-                    all
-                })
-                .unwrap_or_else(|| syn::Error::new(lit.span(), "model rejected"))
+    let abs_text = abs.to_string_lossy().into_owned();
+    // A bug in the generator must not take the compiler down with an opaque panic message.
+    let outcome = std::panic::catch_unwind(|| emit::generate(&ty, &written, &abs_text, &source))
+        .map_err(|_| {
+            syn::Error::new(
+                lit.span(),
+                format!("crane-derive failed internally on `{written}` (a bug; please report it)"),
+            )
         })?;
+    let generated = outcome.map_err(|errors| {
+        errors
+            .iter()
+            .map(|e| syn::Error::new(lit.span(), e.to_string()))
+            .reduce(|mut all, e| {
+                all.combine(e);
+                all
+            })
+            .unwrap_or_else(|| syn::Error::new(lit.span(), "model rejected"))
+    })?;
     let code = format!("{}\n{}", generated.code, generated.info);
     syn::parse_str(&code).map_err(|e| {
         syn::Error::new(

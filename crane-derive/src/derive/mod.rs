@@ -23,8 +23,11 @@ use lower::lower;
 
 /// The symbolic dynamics of a model.
 pub struct Dynamics<'g> {
+    /// The graph every expression lives in.
     pub ctx: &'g Ctx,
+    /// Number of coordinates.
     pub nq: usize,
+    /// Number of inputs.
     pub nu: usize,
     /// The velocities `q'` (leaves).
     pub qd: Vec<Sym<'g>>,

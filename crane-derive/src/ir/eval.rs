@@ -42,9 +42,13 @@ pub fn map<T: RuleScalar>(ctx: &Ctx, roots: &[NodeId], mut leaf: impl FnMut(Var)
 /// Numeric values of the leaves, for the interpreter.
 #[derive(Clone, Debug, Default)]
 pub struct Point {
+    /// Parameter values, in declaration order.
     pub params: Vec<f64>,
+    /// Coordinates `q`.
     pub q: Vec<f64>,
+    /// Velocities `q'`.
     pub qd: Vec<f64>,
+    /// Inputs `u`.
     pub u: Vec<f64>,
 }
 

@@ -122,8 +122,8 @@ pub fn check(model: &Model, dy: &Dynamics, points: &[Point]) -> Vec<ModelError> 
                 errors.push(err(
                     pos,
                     format!(
-                        "Coriolis row {} ({}): C q' = {:.9e}, but the Christoffel symbols of \
-                         the declared inertia give {:.9e} at {}{hint}; switch off with \
+                        "Coriolis row {} ({}): C q' = {:.6e}, but the Christoffel symbols of \
+                         the declared inertia give {:.6e} at {}{hint}; switch off with \
                          `checks: (christoffel: false)`",
                         k + 1,
                         if labels.is_empty() {
@@ -162,8 +162,8 @@ pub fn check(model: &Model, dy: &Dynamics, points: &[Point]) -> Vec<ModelError> 
             errors.push(err(
                 pos,
                 format!(
-                    "M' - 2C is not skew-symmetric in entry ({}, {}): d/dt {m_label} = {:.9e} \
-                     but {sum} = {:.9e} at {} (check {m_label}, {cij}{}); switch off with \
+                    "M' - 2C is not skew-symmetric in entry ({}, {}): d/dt {m_label} = {:.6e} \
+                     but {sum} = {:.6e} at {} (check {m_label}, {cij}{}); switch off with \
                      `checks: (skew_symmetry: false)`",
                     f.i + 1,
                     f.j + 1,

@@ -36,8 +36,8 @@ pub fn check(model: &Model, dy: &Dynamics, points: &[Point]) -> Vec<ModelError> 
                 path: model.path.clone(),
                 pos,
                 message: format!(
-                    "gravity entry {label} = {:.9e}, but the gradient of the potential gives \
-                     dV/d{} = {:.9e} at {}; switch off with `checks: (potential_gradient: false)`",
+                    "gravity entry {label} = {:.6e}, but the gradient of the potential gives \
+                     dV/d{} = {:.6e} at {}; switch off with `checks: (potential_gradient: false)`",
                     g[k],
                     model.coordinates[k].name,
                     dv[k],

@@ -5,5 +5,6 @@
 
 pub use crane_runtime as runtime;
 
+pub mod default_study;
 pub mod models;
 pub mod registry;

@@ -10,7 +10,9 @@ use crane::models::TowerCrane;
 use crane_runtime::control::NonlinearHinfController;
 use crane_runtime::estimate::HinfKalmanFilter;
 use crane_runtime::linalg::{hinf_quadratic_term, solve_care, RiccatiWorkspace};
-use crane_runtime::study::{run_test_with, tower_controller_params, tower_filter_params, TowerOptionsFor};
+use crane_runtime::study::{
+    run_test_with, tower_controller_params, tower_filter_params, TowerOptionsFor,
+};
 use crane_runtime::CraneModel;
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use nalgebra::{SMatrix, SVector};
@@ -29,7 +31,8 @@ struct Instant {
 }
 
 fn recorded_test1() -> Vec<Instant> {
-    let traj = run_test_with::<TowerCrane>(1, &TowerOptionsFor::<TowerCrane>::default()).expect("test 1 runs");
+    let traj = run_test_with::<TowerCrane>(1, &TowerOptionsFor::<TowerCrane>::default())
+        .expect("test 1 runs");
     let c = tower_controller_params();
     let p = Params::default();
     let mut u_prev = SVector::<f64, 2>::zeros();
@@ -66,7 +69,14 @@ fn bench(c: &mut Criterion) {
             let i = &run[k % run.len()];
             k += 37; // stride through the run: a different operating point each call
             let mut ws = RiccatiWorkspace::<8>::new();
-            black_box(solve_care(&i.a, &i.s, &ctrl.q, &ctrl.riccati, &mut ws, &mut out))
+            black_box(solve_care(
+                &i.a,
+                &i.s,
+                &ctrl.q,
+                &ctrl.riccati,
+                &mut ws,
+                &mut out,
+            ))
         })
     });
 
@@ -80,13 +90,21 @@ fn bench(c: &mut Criterion) {
             if k % run.len() == 1 {
                 ws.reset();
             }
-            black_box(solve_care(&i.a, &i.s, &ctrl.q, &ctrl.riccati, &mut ws, &mut out))
+            black_box(solve_care(
+                &i.a,
+                &i.s,
+                &ctrl.q,
+                &ctrl.riccati,
+                &mut ws,
+                &mut out,
+            ))
         })
     });
 
     group.bench_function("filter_step", |b| {
         let mut filter =
-            HinfKalmanFilter::<TowerCrane, 4, 8, 2, 4>::new(tower_filter_params(), run[0].x_hat).expect("filter");
+            HinfKalmanFilter::<TowerCrane, 4, 8, 2, 4>::new(tower_filter_params(), run[0].x_hat)
+                .expect("filter");
         let mut k = 0;
         b.iter(|| {
             let i = &run[k % run.len()];
@@ -99,8 +117,10 @@ fn bench(c: &mut Criterion) {
 
     group.bench_function("step", |b| {
         let mut filter =
-            HinfKalmanFilter::<TowerCrane, 4, 8, 2, 4>::new(tower_filter_params(), run[0].x_hat).expect("filter");
-        let mut controller = NonlinearHinfController::<TowerCrane, 4, 8, 2>::new(ctrl.clone()).expect("controller");
+            HinfKalmanFilter::<TowerCrane, 4, 8, 2, 4>::new(tower_filter_params(), run[0].x_hat)
+                .expect("filter");
+        let mut controller =
+            NonlinearHinfController::<TowerCrane, 4, 8, 2>::new(ctrl.clone()).expect("controller");
         let zero = SVector::<f64, 8>::zeros();
         let mut k = 0;
         b.iter(|| {
@@ -108,7 +128,10 @@ fn bench(c: &mut Criterion) {
             k += 1;
             let upd = filter.update(black_box(&i.y)).is_ok();
             // The recorded estimate keeps the controller on the run's trajectory.
-            black_box((upd, controller.step(&p, &i.x_hat, &i.x_d, &zero).map(|s| s.u)))
+            black_box((
+                upd,
+                controller.step(&p, &i.x_hat, &i.x_d, &zero).map(|s| s.u),
+            ))
         })
     });
 

@@ -49,7 +49,11 @@ fn finite_difference_linearize(
         um[j] -= h;
         b.set_column(j, &((f(x, &up) - f(x, &um)) / (2.0 * h)));
     }
-    Linearization { xdot: f(x, u), a, b }
+    Linearization {
+        xdot: f(x, u),
+        a,
+        b,
+    }
 }
 
 fn bench(c: &mut Criterion) {
@@ -69,11 +73,29 @@ fn bench(c: &mut Criterion) {
             });
         };
     }
-    cycle!("generated/xdot", |x, u| Generated::xdot(&pg, black_box(x), black_box(u)));
-    cycle!("generated/linearize", |x, u| Generated::linearize(&pg, black_box(x), black_box(u)));
-    cycle!("handwritten/xdot", |x, u| Handwritten::xdot(&ph, black_box(x), black_box(u)));
-    cycle!("handwritten_dual/linearize", |x, u| Handwritten::linearize(&ph, black_box(x), black_box(u)));
-    cycle!("finite_difference/linearize", |x, u| finite_difference_linearize(&pg, black_box(x), black_box(u)));
+    cycle!("generated/xdot", |x, u| Generated::xdot(
+        &pg,
+        black_box(x),
+        black_box(u)
+    ));
+    cycle!("generated/linearize", |x, u| Generated::linearize(
+        &pg,
+        black_box(x),
+        black_box(u)
+    ));
+    cycle!("handwritten/xdot", |x, u| Handwritten::xdot(
+        &ph,
+        black_box(x),
+        black_box(u)
+    ));
+    cycle!("handwritten_dual/linearize", |x, u| Handwritten::linearize(
+        &ph,
+        black_box(x),
+        black_box(u)
+    ));
+    cycle!("finite_difference/linearize", |x, u| {
+        finite_difference_linearize(&pg, black_box(x), black_box(u))
+    });
     group.finish();
 }
 

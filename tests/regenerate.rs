@@ -71,9 +71,15 @@ fn editing_the_model_file_regenerates_the_code() {
 
     // One-line edits: the trolley mass default, and the m22 entry.
     let edited = original
-        .replace("(name: \"M\",  default: 2.0,", "(name: \"M\",  default: 3.5,")
+        .replace(
+            "(name: \"M\",  default: 2.0,",
+            "(name: \"M\",  default: 3.5,",
+        )
         .replace("\"m22\": \"m + M\"", "\"m22\": \"m + M + 1\"");
-    assert_ne!(edited, original, "the edits must apply to model/tower_crane.ron");
+    assert_ne!(
+        edited, original,
+        "the edits must apply to model/tower_crane.ron"
+    );
     std::fs::write(dir.join("model.ron"), &edited).unwrap();
     assert_eq!(build_and_run(&dir), "3.5 5.5");
 }

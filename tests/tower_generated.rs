@@ -11,7 +11,10 @@ use nalgebra::SVector;
 
 type Params = <TowerCrane as CraneModel<4, 8, 2>>::Params;
 
-const CASES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/tower_crane_cases.json");
+const CASES: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/tests/data/tower_crane_cases.json"
+);
 
 #[test]
 fn matches_all_250_reference_cases() {
@@ -24,7 +27,8 @@ fn matches_all_250_reference_cases() {
 #[test]
 fn jacobian_matches_central_differences_at_1000_states() {
     let (a, b) =
-        jacobian_vs_finite_differences::<TowerCrane, 4, 8, 2>(&Params::default(), 1000, 42).unwrap();
+        jacobian_vs_finite_differences::<TowerCrane, 4, 8, 2>(&Params::default(), 1000, 42)
+            .unwrap();
     // Central differences with h = 1e-5 are good to ~1e-9 here; a wrong entry is O(1).
     assert!(a.value < 1e-7, "A: {a}");
     assert!(b.value < 1e-7, "B: {b}");
@@ -32,7 +36,8 @@ fn jacobian_matches_central_differences_at_1000_states() {
 
 #[test]
 fn agrees_with_the_handwritten_dual_number_model() {
-    let cmp = compare_models::<TowerCrane, Handwritten, 4, 8, 2>(&Params::default(), 1000, 7).unwrap();
+    let cmp =
+        compare_models::<TowerCrane, Handwritten, 4, 8, 2>(&Params::default(), 1000, 7).unwrap();
     assert!(cmp.max() <= 1e-12, "{cmp:#?}");
 }
 
@@ -58,11 +63,20 @@ fn singular_inertia_and_non_finite_state_are_typed_errors() {
     for name in ["M", "m", "J"] {
         crane_runtime::Parameters::set(&mut p, name, 0.0).unwrap();
     }
-    assert!(matches!(TowerCrane::xdot(&p, &x, &u), Err(DynamicsError::SingularInertia { .. })));
-    assert!(matches!(TowerCrane::linearize(&p, &x, &u), Err(DynamicsError::SingularInertia { .. })));
+    assert!(matches!(
+        TowerCrane::xdot(&p, &x, &u),
+        Err(DynamicsError::SingularInertia { .. })
+    ));
+    assert!(matches!(
+        TowerCrane::linearize(&p, &x, &u),
+        Err(DynamicsError::SingularInertia { .. })
+    ));
     let mut bad = x;
     bad[5] = f64::NAN;
-    assert_eq!(TowerCrane::xdot(&Params::default(), &bad, &u), Err(DynamicsError::NonFinite));
+    assert_eq!(
+        TowerCrane::xdot(&Params::default(), &bad, &u),
+        Err(DynamicsError::NonFinite)
+    );
     assert_eq!(
         TowerCrane::linearize(&Params::default(), &bad, &u).map(|l| l.xdot),
         Err(DynamicsError::NonFinite)

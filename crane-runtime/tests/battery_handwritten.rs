@@ -4,7 +4,10 @@ use crane_runtime::handwritten::{TowerCrane, TowerCraneParams};
 use crane_runtime::testing::{battery, compare_with_cases, load_cases};
 use nalgebra::SVector;
 
-const CASES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/data/tower_crane_cases.json");
+const CASES: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../tests/data/tower_crane_cases.json"
+);
 
 #[test]
 fn handwritten_matches_all_reference_cases() {
@@ -19,7 +22,12 @@ fn handwritten_passes_the_battery() {
     let p = TowerCraneParams::default();
     let x0 = SVector::<f64, 8>::from([0.0, 0.3, 1.2, -0.2, 0.4, 0.0, -0.3, 0.5]);
     let mut frictionless = p;
-    (frictionless.w1, frictionless.w2, frictionless.w3, frictionless.w4) = (0.0, 0.0, 0.0, 0.0);
+    (
+        frictionless.w1,
+        frictionless.w2,
+        frictionless.w3,
+        frictionless.w4,
+    ) = (0.0, 0.0, 0.0, 0.0);
     let r = battery::<TowerCrane, 4, 8, 2>(&frictionless, 200, &x0).unwrap();
     assert!(r.jacobian_a_fd.value < 1e-7, "{r:#?}");
     assert!(r.jacobian_b_fd.value < 1e-7, "{r:#?}");

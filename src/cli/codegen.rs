@@ -14,7 +14,10 @@ pub struct Args {
 pub fn run(args: &Args) -> Result<(), CliError> {
     let info = model(&args.model)?.info();
     if info.generated.is_empty() {
-        return Err(CliError::Usage(format!("model `{}` is hand-written: nothing was generated", args.model)));
+        return Err(CliError::Usage(format!(
+            "model `{}` is hand-written: nothing was generated",
+            args.model
+        )));
     }
     println!("// Generated from {} by crane-derive.", info.source_path);
     println!("{}", info.generated);

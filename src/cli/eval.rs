@@ -47,12 +47,14 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     };
     let out = if let Some(path) = &args.cases {
         let text = std::fs::read_to_string(path).map_err(|e| usage(format!("{path}: {e}")))?;
-        let points: Vec<Point> =
-            serde_json::from_str(&text).map_err(|e| usage(format!("{path}: invalid cases: {e}")))?;
+        let points: Vec<Point> = serde_json::from_str(&text)
+            .map_err(|e| usage(format!("{path}: invalid cases: {e}")))?;
         let results = points
             .iter()
             .enumerate()
-            .map(|(k, p)| eval(&p.params, &p.x, &p.u).map_err(|e| usage(format!("{path}: case {k}: {e}"))))
+            .map(|(k, p)| {
+                eval(&p.params, &p.x, &p.u).map_err(|e| usage(format!("{path}: case {k}: {e}")))
+            })
             .collect::<Result<Vec<_>, _>>()?;
         Value::from(results)
     } else {
@@ -60,6 +62,9 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         let u: Vec<f64> = json_arg("u", args.u.as_deref().unwrap_or_default())?;
         eval(&Map::new(), &x, &u)?
     };
-    println!("{}", serde_json::to_string_pretty(&out).map_err(|e| CliError::Failed(e.to_string()))?);
+    println!(
+        "{}",
+        serde_json::to_string_pretty(&out).map_err(|e| CliError::Failed(e.to_string()))?
+    );
     Ok(())
 }

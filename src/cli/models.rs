@@ -17,14 +17,26 @@ pub fn run() -> Result<(), CliError> {
         println!("  coordinates: {}", coords.join(", "));
         for i in info.inputs {
             let coord = info.coordinates.get(i.drives).map_or("?", |c| c.name);
-            let limits = i.limits.map_or(String::new(), |(lo, hi)| format!(", limits [{lo}, {hi}]"));
-            println!("  input {} [{}] on {coord}: {}{limits}", i.name, i.unit, i.doc);
+            let limits = i
+                .limits
+                .map_or(String::new(), |(lo, hi)| format!(", limits [{lo}, {hi}]"));
+            println!(
+                "  input {} [{}] on {coord}: {}{limits}",
+                i.name, i.unit, i.doc
+            );
         }
-        let outputs: Vec<&str> = info.outputs.iter().filter_map(|&k| info.states.get(k).copied()).collect();
+        let outputs: Vec<&str> = info
+            .outputs
+            .iter()
+            .filter_map(|&k| info.states.get(k).copied())
+            .collect();
         println!("  measured: {}", outputs.join(", "));
         println!("  parameters:");
         for p in info.params {
-            println!("    {:<4} = {:<10} {:<8} {}", p.name, p.default, p.unit, p.doc);
+            println!(
+                "    {:<4} = {:<10} {:<8} {}",
+                p.name, p.default, p.unit, p.doc
+            );
         }
         println!();
     }

@@ -46,7 +46,11 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     }
     let n = args.test.unwrap_or_default();
     if n == 0 || n > tests.len() {
-        return Err(usage(format!("--test must be 1 to {} for model `{}`", tests.len(), args.model)));
+        return Err(usage(format!(
+            "--test must be 1 to {} for model `{}`",
+            tests.len(),
+            args.model
+        )));
     }
     if !args.delta_mass.is_finite() || args.delta_mass <= -100.0 {
         return Err(usage("--delta-mass must be a finite percentage above -100"));
@@ -59,7 +63,11 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         params,
         delta_pct: args.delta_mass,
         seed: args.seed,
-        out_dir: Some(args.out.clone().unwrap_or_else(|| PathBuf::from("results").join(m.key()))),
+        out_dir: Some(
+            args.out
+                .clone()
+                .unwrap_or_else(|| PathBuf::from("results").join(m.key())),
+        ),
     };
     // Parameter errors are the user's; a diverging simulation is a failure.
     let outcome = m.simulate(n, &options).map_err(|e| {
@@ -69,9 +77,15 @@ pub fn run(args: &Args) -> Result<(), CliError> {
             CliError::Failed(e)
         }
     })?;
-    let json = outcome.summary.to_json().map_err(|e| CliError::Failed(e.to_string()))?;
+    let json = outcome
+        .summary
+        .to_json()
+        .map_err(|e| CliError::Failed(e.to_string()))?;
     if let Some(path) = &args.summary_json {
-        outcome.summary.write_json(path).map_err(|e| CliError::Failed(e.to_string()))?;
+        outcome
+            .summary
+            .write_json(path)
+            .map_err(|e| CliError::Failed(e.to_string()))?;
     }
     println!("{json}");
     for f in &outcome.files {

@@ -17,7 +17,10 @@ pub struct Args {
 
 impl Default for Args {
     fn default() -> Self {
-        Args { model: "tower".into(), out: PathBuf::from("results") }
+        Args {
+            model: "tower".into(),
+            out: PathBuf::from("results"),
+        }
     }
 }
 

@@ -21,10 +21,19 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     let m = model(&args.model)?;
     let x: Option<Vec<f64>> = args.x.as_deref().map(|t| json_arg("x", t)).transpose()?;
     let u: Option<Vec<f64>> = args.u.as_deref().map(|t| json_arg("u", t)).transpose()?;
-    let t = m.tune(x.as_deref(), u.as_deref()).map_err(CliError::Usage)?;
+    let t = m
+        .tune(x.as_deref(), u.as_deref())
+        .map_err(CliError::Usage)?;
     println!("model {} at x = {:?}, u = {:?}", m.key(), t.x, t.u);
     println!("  with the study's Q, L and r = {}:", t.r);
-    println!("  rho_min = {:.6}  (no stabilizing P > 0 below it)", t.rho_min);
-    println!("  the study uses rho = {} ({:.2} rho_min)", t.rho, t.rho / t.rho_min);
+    println!(
+        "  rho_min = {:.6}  (no stabilizing P > 0 below it)",
+        t.rho_min
+    );
+    println!(
+        "  the study uses rho = {} ({:.2} rho_min)",
+        t.rho,
+        t.rho / t.rho_min
+    );
     Ok(())
 }

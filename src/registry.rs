@@ -7,7 +7,9 @@ use crane_runtime::report::{
     write_run_outputs, FigureParams, Metrics, MetricsParams, Progress, RunSummary, StudyReport,
 };
 use crane_runtime::simulate::Trajectory;
-use crane_runtime::study::{run_study_sweep, run_study_test, Study, StudyOptions, TowerStudy};
+use crane_runtime::study::{
+    run_study_sweep, run_study_test, BoomStudy, OverheadStudy, Study, StudyOptions, TowerStudy,
+};
 use crane_runtime::testing::{self, BatteryReport, CaseComparison};
 use nalgebra::{SMatrix, SVector};
 use serde_json::{json, Map, Value};
@@ -319,9 +321,12 @@ fn tower_vs_handwritten(points: usize, seed: u64) -> Result<CaseComparison, Stri
 /// Every built-in model. Add yours here (one line).
 pub fn models() -> &'static [&'static dyn AnyModel] {
     use crate::models;
-    static MODELS: [&dyn AnyModel; 2] = [
+    static MODELS: [&dyn AnyModel; 5] = [
         &Registered::<TowerStudy<models::TowerCrane>, 4, 8, 2, 4>::with_reference("tower", tower_vs_handwritten),
         &Registered::<TowerStudy, 4, 8, 2, 4>::new("tower-handwritten"),
+        &Registered::<TowerStudy<models::TowerCraneGeometry>, 4, 8, 2, 4>::new("tower-geometry"),
+        &Registered::<OverheadStudy<models::OverheadCrane>, 4, 8, 2, 4>::new("overhead"),
+        &Registered::<BoomStudy<models::BoomCrane>, 4, 8, 2, 4>::new("boom"),
     ];
     &MODELS
 }

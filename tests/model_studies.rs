@@ -1,0 +1,151 @@
+//! The simulation studies of the overhead and boom cranes (issue 4) on the generated models,
+//! run through the command line's registry: every test converges, inputs respect the
+//! actuator limits, and the boom holds a luff angle with no steady-state error because the
+//! controller adds the gravity-holding input `u_eq`.
+
+use crane::models::BoomCrane;
+use crane::registry::{find, RunOptions};
+use crane_runtime::report::RunSummary;
+use crane_runtime::simulate::Trajectory;
+use crane_runtime::study::{
+    run_boom_test, BoomOptionsFor, BOOM_SLEW_TORQUE_LIMIT, BRIDGE_FORCE_LIMIT, LUFF_TORQUE_LIMIT,
+    OVERHEAD_TROLLEY_FORCE_LIMIT,
+};
+use crane_runtime::{CraneModel, Parameters};
+
+/// Final-error tolerance per state (`[q1, q1', ...]`): 1e-3 m or rad on the coordinates and
+/// 5e-3 per s on the rates. The noise-driven residual at the end of every test (seed 1) is
+/// below 1e-4 on the coordinates and 1e-3 on the rates, so this is a factor 5-10 above what
+/// converged runs give, and far below any unsettled transient.
+const FINAL_TOL: [f64; 8] = [1e-3, 5e-3, 1e-3, 5e-3, 1e-3, 5e-3, 1e-3, 5e-3];
+
+fn run(key: &str, n: usize, delta_pct: f64) -> RunSummary {
+    let model = find(key).unwrap();
+    let options = RunOptions {
+        seed: 1,
+        out_dir: None,
+        delta_pct,
+        ..RunOptions::default()
+    };
+    model.simulate(n, &options).unwrap().summary
+}
+
+fn assert_converged(s: &RunSummary, limits: [f64; 2]) {
+    let what = format!("{} test {}: {s:#?}", s.model, s.test);
+    assert!(
+        s.settle_time.iter().all(Option::is_some),
+        "never settled: {what}"
+    );
+    for (e, tol) in s.final_error.iter().zip(FINAL_TOL) {
+        assert!(*e <= tol, "final error {e} > {tol}: {what}");
+    }
+    for (u, lim) in s.max_abs_input.iter().zip(limits) {
+        assert!(
+            *u <= lim + 1e-12,
+            "input {u} beyond the limit {lim}: {what}"
+        );
+    }
+    assert_eq!(s.riccati_failures, 0, "{what}");
+    assert!(s.riccati_solves > 0, "{what}");
+}
+
+#[test]
+fn overhead_tests_converge() {
+    let model = find("overhead").unwrap();
+    assert!(model.tests().len() >= 3);
+    for n in 1..=model.tests().len() {
+        assert_converged(
+            &run("overhead", n, 0.0),
+            [BRIDGE_FORCE_LIMIT, OVERHEAD_TROLLEY_FORCE_LIMIT],
+        );
+    }
+}
+
+#[test]
+fn boom_tests_converge() {
+    let model = find("boom").unwrap();
+    assert!(model.tests().len() >= 3);
+    for n in 1..=model.tests().len() {
+        assert_converged(
+            &run("boom", n, 0.0),
+            [BOOM_SLEW_TORQUE_LIMIT, LUFF_TORQUE_LIMIT],
+        );
+    }
+}
+
+/// Sample indices of the last 5 s of a run.
+fn last_5_s(traj: &Trajectory<8, 2>) -> Vec<usize> {
+    let end = *traj.t.last().unwrap();
+    (0..traj.t.len())
+        .filter(|&k| traj.t[k] >= end - 5.0)
+        .collect()
+}
+
+/// Mean and largest absolute luff error `beta - beta_d` over the last 5 s.
+fn luff_error_tail(traj: &Trajectory<8, 2>) -> (f64, f64) {
+    let tail = last_5_s(traj);
+    let err: Vec<f64> = tail
+        .iter()
+        .map(|&k| traj.x[k][2] - traj.x_d[k][2])
+        .collect();
+    let worst = err.iter().fold(0.0f64, |w, e| w.max(e.abs()));
+    (err.iter().sum::<f64>() / err.len() as f64, worst)
+}
+
+/// Test 3 (beta 0.5 -> 1.0 rad, held): over the last 5 s the luff error stays below 1e-3 rad
+/// and averages out (noise only, no offset), and the luff torque that holds the boom is the
+/// static gravity torque `(mb lb / 2 + m lb) g cos beta` computed here from the parameters,
+/// independently of the generated model.
+#[test]
+fn boom_holds_a_luff_angle_without_steady_state_error() {
+    let options = BoomOptionsFor::<BoomCrane>::default();
+    let traj = run_boom_test::<BoomCrane>(3, &options).unwrap();
+    let end = *traj.t.last().unwrap();
+    let tail: Vec<usize> = (0..traj.t.len())
+        .filter(|&k| traj.t[k] >= end - 5.0)
+        .collect();
+    let err: Vec<f64> = tail
+        .iter()
+        .map(|&k| traj.x[k][2] - traj.x_d[k][2])
+        .collect();
+    let worst = err.iter().fold(0.0f64, |w, e| w.max(e.abs()));
+    let mean = err.iter().sum::<f64>() / err.len() as f64;
+    assert!(worst < 1e-3, "beta error over the last 5 s up to {worst}");
+    assert!(mean.abs() < 1e-4, "beta offset {mean}");
+    assert_eq!(traj.x_d[tail[0]][2], 1.0);
+
+    let p = <BoomCrane as CraneModel<4, 8, 2>>::Params::default();
+    let v = |name: &str| p.get(name).unwrap();
+    let hold = (v("mb") * v("lb") / 2.0 + v("m") * v("lb")) * v("g") * 1.0f64.cos();
+    let tau2 = tail.iter().map(|&k| traj.u[k][1]).sum::<f64>() / tail.len() as f64;
+    assert!(
+        (tau2 - hold).abs() < 0.05,
+        "luff torque {tau2} N m, gravity {hold} N m"
+    );
+}
+
+/// The same check detects an offset when there is one: with the plant's payload 30 % heavier
+/// than the controller's model, `u_eq` is short by `0.3 m g lb cos beta` (3.2 N m) and the
+/// boom sags below its setpoint (the law has no integral action).
+#[test]
+fn a_heavier_payload_than_modelled_leaves_a_luff_offset() {
+    let options = BoomOptionsFor::<BoomCrane> {
+        delta_pct: 30.0,
+        ..Default::default()
+    };
+    let traj = run_boom_test::<BoomCrane>(3, &options).unwrap();
+    let (offset, _) = luff_error_tail(&traj);
+    assert!(offset < -1e-2, "beta offset {offset}");
+}
+
+#[test]
+fn tower_geometry_runs_the_tower_study() {
+    let geometry = find("tower-geometry").unwrap();
+    assert_eq!(geometry.tests(), find("tower").unwrap().tests());
+    let a = run("tower-geometry", 5, 0.0);
+    let b = run("tower", 5, 0.0);
+    assert_converged(&a, [10.0, 10.0]);
+    for (x, y) in a.rmse.iter().zip(&b.rmse) {
+        assert!((x - y).abs() <= 1e-9 * (1.0 + y.abs()), "{a:#?} {b:#?}");
+    }
+}

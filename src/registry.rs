@@ -171,6 +171,8 @@ impl<S, const NQ: usize, const NX: usize, const NU: usize, const NY: usize> AnyM
     for Registered<S, NQ, NX, NU, NY>
 where
     S: Study<NQ, NX, NU, NY>,
+    // The battery's dual-number path evaluates the model's generic M, C q', G and d.
+    S::Model: crane_runtime::model::GenericLagrangian<NQ, NX, NU>,
 {
     fn key(&self) -> &'static str {
         self.key

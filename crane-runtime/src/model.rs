@@ -12,6 +12,7 @@
 //! x' = f(x) + g(x) u,   A = d(f + g u)/dx at (x, u),   B = g(x)   (paper eqs. 18-19)
 //! ```
 
+use crate::dual::Real;
 use nalgebra::{SMatrix, SVector};
 use std::fmt;
 
@@ -166,11 +167,19 @@ pub trait CraneModel<const NQ: usize, const NX: usize, const NU: usize>:
     /// `M(q)`, symmetric positive definite.
     fn mass_matrix(p: &Self::Params, q: &SVector<f64, NQ>) -> SMatrix<f64, NQ, NQ>;
     /// `C(q, q') q'`.
-    fn coriolis_qd(p: &Self::Params, q: &SVector<f64, NQ>, qd: &SVector<f64, NQ>) -> SVector<f64, NQ>;
+    fn coriolis_qd(
+        p: &Self::Params,
+        q: &SVector<f64, NQ>,
+        qd: &SVector<f64, NQ>,
+    ) -> SVector<f64, NQ>;
     /// `G(q)`.
     fn gravity(p: &Self::Params, q: &SVector<f64, NQ>) -> SVector<f64, NQ>;
     /// `d(q, q')`, the dissipative generalized forces (on the left-hand side).
-    fn dissipation(p: &Self::Params, q: &SVector<f64, NQ>, qd: &SVector<f64, NQ>) -> SVector<f64, NQ>;
+    fn dissipation(
+        p: &Self::Params,
+        q: &SVector<f64, NQ>,
+        qd: &SVector<f64, NQ>,
+    ) -> SVector<f64, NQ>;
     /// The potential energy `V(q)`, if the model declares one.
     fn potential(p: &Self::Params, q: &SVector<f64, NQ>) -> Option<f64>;
     /// `S`, the constant map from inputs to generalized forces.
@@ -192,6 +201,28 @@ pub trait CraneModel<const NQ: usize, const NX: usize, const NU: usize>:
         x: &SVector<f64, NX>,
         u: &SVector<f64, NU>,
     ) -> Result<Linearization<NX, NU>, DynamicsError>;
+}
+
+/// The Lagrangian terms of a [`CraneModel`] as functions generic over the scalar: an
+/// evaluation path independent of the model's own `f`, `g` and Jacobian code.
+///
+/// Evaluated on [`Dual`](crate::dual::Dual) numbers and combined with a generic solve of
+/// `M q'' = S u - C q' - G - d`, it gives `A` and `B` by forward-mode differentiation at run
+/// time (`testing::dual_linearize`), to compare with [`CraneModel::linearize`].
+/// `#[derive(CraneModel)]` implements it by straight-line code over `T` from the same `M`,
+/// `C q'`, `G`, `d` expressions, but none of the generator's derivatives or solves.
+/// Caveat: meant for tests and tools, not for hot paths (no non-finite or pivot checks).
+pub trait GenericLagrangian<const NQ: usize, const NX: usize, const NU: usize>:
+    CraneModel<NQ, NX, NU>
+{
+    /// `M(q)`, row-major.
+    fn mass_matrix_generic<T: Real>(p: &Self::Params, q: &[T; NQ]) -> [[T; NQ]; NQ];
+    /// `C(q, q') q'`.
+    fn coriolis_qd_generic<T: Real>(p: &Self::Params, q: &[T; NQ], qd: &[T; NQ]) -> [T; NQ];
+    /// `G(q)`.
+    fn gravity_generic<T: Real>(p: &Self::Params, q: &[T; NQ]) -> [T; NQ];
+    /// `d(q, q')`.
+    fn dissipation_generic<T: Real>(p: &Self::Params, q: &[T; NQ], qd: &[T; NQ]) -> [T; NQ];
 }
 
 /// Splits an interleaved state into `(q, q')`.

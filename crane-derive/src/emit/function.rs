@@ -4,8 +4,13 @@
 //! once gets one `let`, a node used once is written inline into its user. `sin` and `cos` of
 //! the same argument become one `sin_cos`. Pivots of the LDL' factorization are checked
 //! right after they are computed.
+//!
+//! With [`Body::generic`] the same nodes are rendered over a scalar type parameter `T:
+//! crane_runtime::dual::Real` instead of `f64` (constants `T::from(c)`, functions through
+//! `Real`/`RuleScalar`, no `sin_cos` fusion), for the independent dual-number path.
 
 use crate::ir::{Graph, Node, NodeId, Var};
+use crate::parse::ast::Func;
 use std::collections::HashMap;
 use std::fmt::Write;
 
@@ -23,6 +28,8 @@ pub struct Body<'a> {
     pub finite: Vec<String>,
     /// The final statement (e.g. `Ok(())`), if any.
     pub tail: Option<String>,
+    /// Render over the generic scalar `T: Real` instead of `f64` (leaves must already be `T`).
+    pub generic: bool,
 }
 
 /// Operator precedence of a rendered expression: higher binds tighter.
@@ -35,7 +42,12 @@ struct Emitter<'a> {
     graph: &'a Graph,
     /// Local names of let-bound nodes.
     names: HashMap<NodeId, String>,
+    /// Rendering over `T: Real` (see [`Body::generic`]).
+    generic: bool,
 }
+
+/// The path of the elementary-function enum as the generated code names it.
+const FUNC_PATH: &str = "::crane_runtime::dual::rules::Func";
 
 fn literal(c: f64) -> (String, u8) {
     if c.is_nan() {
@@ -73,6 +85,13 @@ impl Emitter<'_> {
             return (n.clone(), ATOM);
         }
         match self.graph.node(id) {
+            Node::Const(bits) if self.generic => {
+                let c = f64::from_bits(bits);
+                let (text, _) = literal(c);
+                // `T::from((-2.0))` would be flagged by rustc's `unused_parens`.
+                let text = text.trim_start_matches('(').trim_end_matches(')');
+                (format!("T::from({text})"), ATOM)
+            }
             Node::Const(bits) => literal(f64::from_bits(bits)),
             Node::Var(_) => unreachable!("leaves are always named"),
             Node::Add(a, b) => (
@@ -93,7 +112,16 @@ impl Emitter<'_> {
             ),
             Node::Neg(a) => (format!("-{}", self.wrap(a, ATOM)), PREFIX),
             Node::Powi(a, n) => (format!("{}.powi({n})", self.wrap(a, ATOM)), ATOM),
+            Node::Func(f, a) if self.generic => {
+                let x = self.wrap(a, ATOM);
+                match f {
+                    Func::Sin | Func::Cos | Func::Sqrt => (format!("{x}.{}()", f.name()), ATOM),
+                    _ => (format!("{x}.apply({FUNC_PATH}::{f:?})"), ATOM),
+                }
+            }
             Node::Func(f, a) => (format!("{}.{}()", self.wrap(a, ATOM), f.name()), ATOM),
+            // `RuleScalar::signum` is already 0 at 0.
+            Node::Signum(a) if self.generic => (format!("{}.signum()", self.wrap(a, ATOM)), ATOM),
             Node::Signum(a) => {
                 let x = self.wrap(a, ATOM);
                 (
@@ -127,10 +155,11 @@ pub fn render(graph: &Graph, body: &Body, indent: usize) -> String {
     let mut cos_of: HashMap<NodeId, NodeId> = HashMap::new();
     for (id, &n) in needed.iter().enumerate() {
         match graph.node(id as NodeId) {
-            Node::Func(crate::parse::ast::Func::Sin, a) if n => {
+            // The generic scalar has no fused `sin_cos`.
+            Node::Func(Func::Sin, a) if n && !body.generic => {
                 sin_of.insert(a, id as NodeId);
             }
-            Node::Func(crate::parse::ast::Func::Cos, a) if n => {
+            Node::Func(Func::Cos, a) if n && !body.generic => {
                 cos_of.insert(a, id as NodeId);
             }
             _ => {}
@@ -182,6 +211,7 @@ pub fn render(graph: &Graph, body: &Body, indent: usize) -> String {
     let mut em = Emitter {
         graph,
         names: HashMap::new(),
+        generic: body.generic,
     };
     for id in 0..needed.len() as NodeId {
         if !needed[id as usize] || !must_bind(id) || em.names.contains_key(&id) {

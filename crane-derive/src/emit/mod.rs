@@ -29,7 +29,8 @@ pub fn generate(
         return Err(problems);
     }
     // Explicit Coriolis entries that passed the Christoffel check give the same C q' as the
-    // Christoffel symbols of M; each of x' and the linearization uses the cheaper form.
+    // Christoffel symbols of M; each of x' and the linearization uses the cheaper form. The
+    // generic-scalar functions (the independent dual-number path) always use the declared one.
     let verified = matches!(model.coriolis, crate::parse::ast::Coriolis::Explicit(_))
         && model.checks.christoffel;
     if verified {
@@ -45,9 +46,9 @@ pub fn generate(
         } else {
             &dy
         };
-        return Ok(emit(&model, fast, lin, ty, abs, written));
+        return Ok(emit(&model, fast, lin, &dy, ty, abs, written));
     }
-    Ok(emit(&model, &dy, &dy, ty, abs, written))
+    Ok(emit(&model, &dy, &dy, &dy, ty, abs, written))
 }
 
 #[cfg(test)]

@@ -1,5 +1,6 @@
-//! The items generated for one model: the parameter struct, inherent array functions and the
-//! `CraneModel` implementation.
+//! The items generated for one model: the parameter struct, inherent array functions, the
+//! `CraneModel` implementation and the `GenericLagrangian` implementation (M, C q', G, d over
+//! any `T: Real`, for an independent dual-number Jacobian in the tests).
 //!
 //! Every computation lives in one private `#[inline(always)]` core function per quantity that
 //! writes its non-zero outputs through a sink closure (`out_a(i, j, value)`); the plain-array
@@ -30,6 +31,8 @@ enum Args {
     Coordinates,
     /// The interleaved state `x` (and `u`).
     State,
+    /// `q` (and `qd`) arrays of the generic scalar `T`; parameters converted by `T::from`.
+    Generic,
 }
 
 struct Ctx<'a> {
@@ -53,9 +56,12 @@ impl Ctx<'_> {
     ) -> String {
         let model = self.model;
         let leaf = move |v: Var| match (v, args) {
+            (Var::Param(i), Args::Generic) => {
+                format!("T::from(p.{})", names::field(&model.params[i].name))
+            }
             (Var::Param(i), _) => format!("p.{}", names::field(&model.params[i].name)),
-            (Var::Coord(i), Args::Coordinates) => format!("q[{i}]"),
-            (Var::Vel(i), Args::Coordinates) => format!("qd[{i}]"),
+            (Var::Coord(i), Args::Coordinates | Args::Generic) => format!("q[{i}]"),
+            (Var::Vel(i), Args::Coordinates | Args::Generic) => format!("qd[{i}]"),
             (Var::Coord(i), Args::State) => format!("x[{}]", 2 * i),
             (Var::Vel(i), Args::State) => format!("x[{}]", 2 * i + 1),
             (Var::Input(i), _) => format!("u[{i}]"),
@@ -99,6 +105,7 @@ impl Ctx<'_> {
                 pivots,
                 finite,
                 tail: tail.map(str::to_string),
+                generic: matches!(args, Args::Generic),
             },
             indent,
         )
@@ -131,11 +138,13 @@ impl Ctx<'_> {
 /// cargo rebuild when the file changes); `source_path` is the path as the user wrote it.
 ///
 /// `lin` is the same model, possibly with another (verified-equal) form of `C q'`, used for
-/// the linearization only.
+/// the linearization only; `decl` is the model with `C q'` as declared, whose `M`, `C q'`,
+/// `G` and `d` (and nothing derived from them) the generic-scalar functions evaluate.
 pub fn emit(
     model: &Model,
     dy: &Dynamics,
     lin: &Dynamics,
+    decl: &Dynamics,
     ty: &str,
     source_abs: &str,
     source_path: &str,
@@ -165,7 +174,11 @@ pub fn emit(
     );
     let _ = writeln!(
         w,
-        "// duals at generation time (dq''/dx = M^-1 (dr/dx - dM/dx q''), r = S u - h).\n"
+        "// duals at generation time (dq''/dx = M^-1 (dr/dx - dM/dx q''), r = S u - h)."
+    );
+    let _ = writeln!(
+        w,
+        "// `GenericLagrangian` evaluates only M, C q', G and d, over any scalar (tests' dual path).\n"
     );
 
     // --- parameters -------------------------------------------------------------------
@@ -604,7 +617,9 @@ pub fn emit(
         &format!("let mut xd = <{}>::zeros();\nSelf::core_xdot(p, &x.data.0[0], &u.data.0[0], |i, v| xd[i] = v)?;\nOk(xd)", sv(nx)));
     tr(w, format!("linearize(p: &Self::Params, {x_nal}, {u_nal}) -> ::core::result::Result<::crane_runtime::Linearization<{nx}, {nu}>, {err}>"),
         &format!("let mut l = ::crane_runtime::Linearization {{\n    xdot: <{}>::zeros(),\n    a: <{}>::zeros(),\n    b: <{}>::zeros(),\n}};\nlet (xd, a, b) = (&mut l.xdot, &mut l.a, &mut l.b);\nSelf::core_linearize(\n    p,\n    &x.data.0[0],\n    &u.data.0[0],\n    |i, v| xd[i] = v,\n    |i, j, v| a[(i, j)] = v,\n    |i, j, v| b[(i, j)] = v,\n)?;\nOk(l)", sv(nx), sm(nx, nx), sm(nx, nu)));
-    let _ = writeln!(w, "}}");
+    let _ = writeln!(w, "}}\n");
+
+    emit_generic(w, &Ctx { model, dy: decl }, ty, &params);
 
     let lines = s.lines().count();
     let info = info_text(model, ty, &s, source_abs, source_path);
@@ -613,6 +628,84 @@ pub fn emit(
         info,
         lines,
     }
+}
+
+/// `impl GenericLagrangian for ty`: `M`, `C q'`, `G` and `d` as straight-line code over the
+/// scalar `T: Real`, from the same graph nodes as the `f64` cores but without any of the
+/// generator's derived quantities (no symbolic Jacobian, no LDL' solve).
+fn emit_generic(w: &mut String, c: &Ctx, ty: &str, params: &str) {
+    let (nq, nu) = (c.dy.nq, c.dy.nu);
+    let nx = 2 * nq;
+    let real = "::crane_runtime::dual::Real";
+    let _ = writeln!(
+        w,
+        "#[allow(non_snake_case, unused_variables, unused_mut, clippy::all, clippy::pedantic)]"
+    );
+    let _ = writeln!(
+        w,
+        "impl ::crane_runtime::model::GenericLagrangian<{nq}, {nx}, {nu}> for {ty} {{"
+    );
+    let qa = format!("q: &[T; {nq}]");
+    let qda = format!("qd: &[T; {nq}]");
+    let vector = |v: &[Sym]| -> Vec<(String, NodeId)> {
+        v.iter()
+            .enumerate()
+            .filter(|(_, s)| !s.is_zero())
+            .map(|(i, s)| (format!("out[{i}] = {{}};"), c.id(s)))
+            .collect()
+    };
+    let mut mass = Vec::new();
+    for (i, row) in c.dy.mass.iter().enumerate() {
+        for (j, s) in row.iter().enumerate() {
+            if !s.is_zero() {
+                mass.push((format!("out[{i}][{j}] = {{}};"), c.id(s)));
+            }
+        }
+    }
+    let functions = [
+        (
+            "mass_matrix_generic",
+            qa.clone(),
+            format!("[[T; {nq}]; {nq}]"),
+            format!("[[T::from(0.0); {nq}]; {nq}]"),
+            mass,
+        ),
+        (
+            "coriolis_qd_generic",
+            format!("{qa}, {qda}"),
+            format!("[T; {nq}]"),
+            format!("[T::from(0.0); {nq}]"),
+            vector(&c.dy.cqd),
+        ),
+        (
+            "gravity_generic",
+            qa.clone(),
+            format!("[T; {nq}]"),
+            format!("[T::from(0.0); {nq}]"),
+            vector(&c.dy.gravity),
+        ),
+        (
+            "dissipation_generic",
+            format!("{qa}, {qda}"),
+            format!("[T; {nq}]"),
+            format!("[T::from(0.0); {nq}]"),
+            vector(&c.dy.dissipation),
+        ),
+    ];
+    for (k, (name, args, ret, zero, outputs)) in functions.into_iter().enumerate() {
+        if k > 0 {
+            w.push('\n');
+        }
+        let _ = writeln!(w, "    #[inline]");
+        let _ = writeln!(
+            w,
+            "    fn {name}<T: {real}>(p: &{params}, {args}) -> {ret} {{"
+        );
+        let _ = writeln!(w, "        let mut out = {zero};");
+        w.push_str(&c.body(Args::Generic, outputs, false, false, Some("out"), 8));
+        let _ = writeln!(w, "    }}");
+    }
+    let _ = writeln!(w, "}}");
 }
 
 fn info_name(ty: &str) -> String {

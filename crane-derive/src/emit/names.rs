@@ -11,9 +11,10 @@ const KEYWORDS: &[&str] = &[
     "override", "priv", "typeof", "unsized", "virtual", "yield", "try", "gen", "f64",
 ];
 
-/// Names the generated functions use for their own arguments and outputs.
+/// Names the generated functions use for their own arguments and outputs (`T`: the scalar
+/// type parameter of the generic functions).
 const RESERVED: &[&str] = &[
-    "p", "x", "u", "q", "qd", "out", "out_x", "out_a", "out_b", "i", "j", "v",
+    "p", "x", "u", "q", "qd", "out", "out_x", "out_a", "out_b", "i", "j", "v", "T",
 ];
 
 /// A local variable name for a model identifier: the name itself unless it collides with a

@@ -130,6 +130,7 @@ fn rendering_keeps_precedence_and_binds_shared_nodes() {
             pivots: Vec::new(),
             finite: Vec::new(),
             tail: None,
+            generic: false,
         },
         0,
     );
@@ -139,4 +140,139 @@ fn rendering_keeps_precedence_and_binds_shared_nodes() {
     assert!(text.contains("out(3, -(a * b).powi(3));"), "{text}");
     assert!(text.contains(".sin_cos();"), "{text}");
     assert!(text.contains("let a = q[0];"), "{text}");
+}
+
+/// Every model file gets the generic-scalar path: `M`, `C q'`, `G`, `d` over `T: Real`, as
+/// straight-line code with no `f64` in it and none of the derived quantities (no pivots, no
+/// solve, no fused `sin_cos`), one assignment per non-zero entry of the declared dynamics.
+#[test]
+fn every_model_file_gets_the_generic_lagrangian() {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../model");
+    let mut n = 0;
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().and_then(|e| e.to_str()) != Some("ron") {
+            continue;
+        }
+        let src = std::fs::read_to_string(&path).unwrap();
+        let name = path.display().to_string();
+        let e = generate("Model", &name, &name, &src).unwrap_or_else(|_| panic!("{name}"));
+        let model = crate::parse::load_model(&name, &src).unwrap_or_else(|_| panic!("{name}"));
+        let ctx = crate::ir::Ctx::new(crate::ir::Graph::new());
+        let dy = crate::derive::derive(&ctx, &model).unwrap_or_else(|_| panic!("{name}"));
+        let (nq, nu) = (dy.nq, dy.nu);
+        let head = format!(
+            "impl ::crane_runtime::model::GenericLagrangian<{nq}, {}, {nu}> for Model {{",
+            2 * nq
+        );
+        let generic = e
+            .code
+            .split(&head)
+            .nth(1)
+            .unwrap_or_else(|| panic!("{name}: no GenericLagrangian impl"));
+        let file = syn::parse_file(&format!("{head}{generic}"))
+            .unwrap_or_else(|err| panic!("{name}: {err}"));
+        let syn::Item::Impl(imp) = &file.items[0] else {
+            panic!("{name}: not an impl")
+        };
+        let fns: Vec<String> = imp
+            .items
+            .iter()
+            .filter_map(|i| match i {
+                syn::ImplItem::Fn(f) => {
+                    assert_eq!(
+                        f.sig.generics.params.len(),
+                        1,
+                        "{name}: one scalar parameter"
+                    );
+                    Some(f.sig.ident.to_string())
+                }
+                _ => None,
+            })
+            .collect();
+        assert_eq!(
+            fns,
+            [
+                "mass_matrix_generic",
+                "coriolis_qd_generic",
+                "gravity_generic",
+                "dissipation_generic"
+            ],
+            "{name}"
+        );
+        for banned in [
+            "f64",
+            "sin_cos",
+            "SingularInertia",
+            "NonFinite",
+            "for ",
+            "while ",
+        ] {
+            assert!(
+                !generic.contains(banned),
+                "{name}: `{banned}` in the generic path"
+            );
+        }
+        let nonzero = |v: &[crate::ir::Sym]| v.iter().filter(|s| !s.is_zero()).count();
+        let mass: usize = dy.mass.iter().map(|r| nonzero(r)).sum();
+        let expected = mass + nonzero(&dy.cqd) + nonzero(&dy.gravity) + nonzero(&dy.dissipation);
+        let assignments = generic
+            .lines()
+            .filter(|l| l.trim_start().starts_with("out["))
+            .count();
+        assert_eq!(assignments, expected, "{name}");
+        eprintln!("{name}: generic path {} lines", generic.lines().count() + 1);
+        n += 1;
+    }
+    assert!(n >= 4, "tower, geometry, overhead and boom");
+}
+
+#[test]
+fn generic_rendering_uses_the_scalar_parameter() {
+    use super::function::{render, Body};
+    use crate::ir::{Ctx, Graph, Sym, Var};
+    use crate::parse::ast::rules::RuleScalar;
+    use crate::parse::ast::Func;
+    let ctx = Ctx::new(Graph::new());
+    let a = Sym::var(&ctx, Var::Coord(0));
+    let p = Sym::var(&ctx, Var::Param(0));
+    let outs = [
+        a.mul(&Sym::Const(-3.5)).add(&p),
+        a.apply(Func::Sin).mul(&a.apply(Func::Cos)),
+        a.apply(Func::Tan).sub(&a.apply(Func::Abs)),
+        p.div(&a.powi(3)),
+    ];
+    let outputs = outs
+        .iter()
+        .enumerate()
+        .map(|(i, s)| (format!("out[{i}] = {{}};"), s.id(&ctx)))
+        .collect();
+    let text = render(
+        &ctx.borrow(),
+        &Body {
+            leaf: &|v| match v {
+                Var::Coord(_) => "q[0]".to_string(),
+                _ => "T::from(p.k)".to_string(),
+            },
+            leaf_name: &|v| match v {
+                Var::Coord(_) => "a".to_string(),
+                _ => "k".to_string(),
+            },
+            outputs,
+            pivots: Vec::new(),
+            finite: Vec::new(),
+            tail: Some("out".into()),
+            generic: true,
+        },
+        0,
+    );
+    assert!(text.contains("let k = T::from(p.k);"), "{text}");
+    assert!(text.contains("T::from(-3.5)"), "{text}");
+    assert!(text.contains("out[1] = a.sin() * a.cos();"), "{text}");
+    assert!(
+        text.contains("a.apply(::crane_runtime::dual::rules::Func::Tan) - a.apply(::crane_runtime::dual::rules::Func::Abs)"),
+        "{text}"
+    );
+    assert!(text.contains("out[3] = k / a.powi(3);"), "{text}");
+    assert!(!text.contains("sin_cos") && !text.contains("f64"), "{text}");
 }

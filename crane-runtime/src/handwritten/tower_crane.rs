@@ -10,8 +10,8 @@
 use super::cholesky::cholesky_solve;
 use crate::dual::{seed, unseed, Dual, Real};
 use crate::model::{
-    join_state, split_state, CoordinateInfo, CraneModel, DynamicsError, InputInfo,
-    Linearization, ModelInfo, ParamInfo, Parameters, UnknownParameter,
+    join_state, split_state, CoordinateInfo, CraneModel, DynamicsError, GenericLagrangian,
+    InputInfo, Linearization, ModelInfo, ParamInfo, Parameters, UnknownParameter,
 };
 use nalgebra::{Matrix4, SMatrix, SVector, Vector4};
 
@@ -127,16 +127,17 @@ pub fn mass_matrix<T: Real + nalgebra::Scalar>(p: &TowerCraneParams, q: &Vector4
 }
 
 /// `dM/dq_k` for `k = 0..4` (`dM/dphi = 0`): the input of the Christoffel symbols.
-fn mass_matrix_partials<T: Real + nalgebra::Scalar>(p: &TowerCraneParams, q: &Vector4<T>) -> [Matrix4<T>; 4] {
+fn mass_matrix_partials<T: Real + nalgebra::Scalar>(
+    p: &TowerCraneParams,
+    q: &Vector4<T>,
+) -> [Matrix4<T>; 4] {
     let c = |v: f64| T::from(v);
     let z = c(0.0);
     let (eta, d1, d2) = (q[1], q[2], q[3]);
     let (s1, c1, s2, c2) = (d1.sin(), d1.cos(), d2.sin(), d2.cos());
     let (m, l) = (c(p.m), c(p.L));
     let reach = eta + l * s1 * c2;
-    let sym = |e: [[T; 4]; 4]| {
-        Matrix4::from_fn(|i, j| if i <= j { e[i][j] } else { e[j][i] })
-    };
+    let sym = |e: [[T; 4]; 4]| Matrix4::from_fn(|i, j| if i <= j { e[i][j] } else { e[j][i] });
     let d_eta = sym([
         [c(2.0) * (c(p.M) * eta + m * reach), z, z, m * l * c2],
         [z, z, z, z],
@@ -144,7 +145,12 @@ fn mass_matrix_partials<T: Real + nalgebra::Scalar>(p: &TowerCraneParams, q: &Ve
         [z, z, z, z],
     ]);
     let d_d1 = sym([
-        [c(2.0) * m * reach * l * c1 * c2, z, m * l.sq() * s1 * s2 * c2, m * l.sq() * c1],
+        [
+            c(2.0) * m * reach * l * c1 * c2,
+            z,
+            m * l.sq() * s1 * s2 * c2,
+            m * l.sq() * c1,
+        ],
         [z, z, -m * l * s1 * c2, -m * l * c1 * s2],
         [z, z, z, z],
         [z, z, z, z],
@@ -170,9 +176,8 @@ pub fn coriolis_qd<T: Real + nalgebra::Scalar>(
     qd: &Vector4<T>,
 ) -> Vector4<T> {
     let dm = mass_matrix_partials(p, q);
-    let mdot = Matrix4::from_fn(|i, j| {
-        (0..4).fold(T::from(0.0), |acc, k| acc + dm[k][(i, j)] * qd[k])
-    });
+    let mdot =
+        Matrix4::from_fn(|i, j| (0..4).fold(T::from(0.0), |acc, k| acc + dm[k][(i, j)] * qd[k]));
     let mdot_qd = matvec(&mdot, qd);
     Vector4::from_fn(|k, _| mdot_qd[k] - T::from(0.5) * dot(qd, &matvec(&dm[k], qd)))
 }
@@ -194,7 +199,10 @@ pub fn gravity<T: Real + nalgebra::Scalar>(p: &TowerCraneParams, q: &Vector4<T>)
 }
 
 /// Viscous friction `d = [w1 phi', w2 eta', w3 delta1', w4 delta2']`.
-pub fn dissipation<T: Real + nalgebra::Scalar>(p: &TowerCraneParams, qd: &Vector4<T>) -> Vector4<T> {
+pub fn dissipation<T: Real + nalgebra::Scalar>(
+    p: &TowerCraneParams,
+    qd: &Vector4<T>,
+) -> Vector4<T> {
     let w = [p.w1, p.w2, p.w3, p.w4];
     Vector4::from_fn(|i, _| T::from(w[i]) * qd[i])
 }
@@ -230,34 +238,117 @@ fn check_finite(values: &[f64]) -> Result<(), DynamicsError> {
 }
 
 static COORDINATES: [CoordinateInfo; 4] = [
-    CoordinateInfo { name: "phi", velocity: "dphi", unit: "rad", doc: "slew angle of the jib", range: (-std::f64::consts::PI, std::f64::consts::PI) },
-    CoordinateInfo { name: "eta", velocity: "deta", unit: "m", doc: "trolley position along the jib", range: (0.2, 3.0) },
-    CoordinateInfo { name: "delta1", velocity: "ddelta1", unit: "rad", doc: "payload swing in the jib plane", range: (-1.2, 1.2) },
-    CoordinateInfo { name: "delta2", velocity: "ddelta2", unit: "rad", doc: "payload swing across the jib", range: (-1.2, 1.2) },
+    CoordinateInfo {
+        name: "phi",
+        velocity: "dphi",
+        unit: "rad",
+        doc: "slew angle of the jib",
+        range: (-std::f64::consts::PI, std::f64::consts::PI),
+    },
+    CoordinateInfo {
+        name: "eta",
+        velocity: "deta",
+        unit: "m",
+        doc: "trolley position along the jib",
+        range: (0.2, 3.0),
+    },
+    CoordinateInfo {
+        name: "delta1",
+        velocity: "ddelta1",
+        unit: "rad",
+        doc: "payload swing in the jib plane",
+        range: (-1.2, 1.2),
+    },
+    CoordinateInfo {
+        name: "delta2",
+        velocity: "ddelta2",
+        unit: "rad",
+        doc: "payload swing across the jib",
+        range: (-1.2, 1.2),
+    },
 ];
 
 static INPUTS: [InputInfo; 2] = [
-    InputInfo { name: "tau1", drives: 0, unit: "N m", doc: "slew torque", limits: None },
-    InputInfo { name: "tau2", drives: 1, unit: "N", doc: "trolley force", limits: None },
+    InputInfo {
+        name: "tau1",
+        drives: 0,
+        unit: "N m",
+        doc: "slew torque",
+        limits: None,
+    },
+    InputInfo {
+        name: "tau2",
+        drives: 1,
+        unit: "N",
+        doc: "trolley force",
+        limits: None,
+    },
 ];
 
 static PARAMS: [ParamInfo; 9] = [
-    ParamInfo { name: "M", default: 2.0, unit: "kg", doc: "trolley mass" },
-    ParamInfo { name: "m", default: 1.0, unit: "kg", doc: "payload mass" },
-    ParamInfo { name: "L", default: 1.0, unit: "m", doc: "rope length" },
-    ParamInfo { name: "J", default: 5.0, unit: "kg m^2", doc: "jib inertia" },
-    ParamInfo { name: "g", default: 9.81, unit: "m/s^2", doc: "gravitational acceleration" },
-    ParamInfo { name: "w1", default: 0.5, unit: "N m s", doc: "slew friction" },
-    ParamInfo { name: "w2", default: 0.5, unit: "N s/m", doc: "trolley friction" },
-    ParamInfo { name: "w3", default: 0.1, unit: "N m s", doc: "swing damping delta1" },
-    ParamInfo { name: "w4", default: 0.1, unit: "N m s", doc: "swing damping delta2" },
+    ParamInfo {
+        name: "M",
+        default: 2.0,
+        unit: "kg",
+        doc: "trolley mass",
+    },
+    ParamInfo {
+        name: "m",
+        default: 1.0,
+        unit: "kg",
+        doc: "payload mass",
+    },
+    ParamInfo {
+        name: "L",
+        default: 1.0,
+        unit: "m",
+        doc: "rope length",
+    },
+    ParamInfo {
+        name: "J",
+        default: 5.0,
+        unit: "kg m^2",
+        doc: "jib inertia",
+    },
+    ParamInfo {
+        name: "g",
+        default: 9.81,
+        unit: "m/s^2",
+        doc: "gravitational acceleration",
+    },
+    ParamInfo {
+        name: "w1",
+        default: 0.5,
+        unit: "N m s",
+        doc: "slew friction",
+    },
+    ParamInfo {
+        name: "w2",
+        default: 0.5,
+        unit: "N s/m",
+        doc: "trolley friction",
+    },
+    ParamInfo {
+        name: "w3",
+        default: 0.1,
+        unit: "N m s",
+        doc: "swing damping delta1",
+    },
+    ParamInfo {
+        name: "w4",
+        default: 0.1,
+        unit: "N m s",
+        doc: "swing damping delta2",
+    },
 ];
 
 static INFO: ModelInfo = ModelInfo {
     name: "tower_crane_handwritten",
     doc: "4-DOF tower crane, hand-written with nalgebra (benchmark baseline)",
     coordinates: &COORDINATES,
-    states: &["phi", "dphi", "eta", "deta", "delta1", "ddelta1", "delta2", "ddelta2"],
+    states: &[
+        "phi", "dphi", "eta", "deta", "delta1", "ddelta1", "delta2", "ddelta2",
+    ],
     inputs: &INPUTS,
     params: &PARAMS,
     outputs: &[0, 2, 4, 6],
@@ -336,6 +427,25 @@ impl CraneModel<4, 8, 2> for TowerCrane {
         let out = xdot(p, &xd, &ud)?;
         let (xdot, a) = unseed(&out.into());
         Ok(Linearization { xdot, a, b })
+    }
+}
+
+/// The generic functions above on arrays (what the battery's dual path evaluates).
+impl GenericLagrangian<4, 8, 2> for TowerCrane {
+    fn mass_matrix_generic<T: Real>(p: &TowerCraneParams, q: &[T; 4]) -> [[T; 4]; 4] {
+        mass_matrix(p, &Vector4::from(*q)).transpose().into()
+    }
+
+    fn coriolis_qd_generic<T: Real>(p: &TowerCraneParams, q: &[T; 4], qd: &[T; 4]) -> [T; 4] {
+        coriolis_qd(p, &Vector4::from(*q), &Vector4::from(*qd)).into()
+    }
+
+    fn gravity_generic<T: Real>(p: &TowerCraneParams, q: &[T; 4]) -> [T; 4] {
+        gravity(p, &Vector4::from(*q)).into()
+    }
+
+    fn dissipation_generic<T: Real>(p: &TowerCraneParams, _q: &[T; 4], qd: &[T; 4]) -> [T; 4] {
+        dissipation(p, &Vector4::from(*qd)).into()
     }
 }
 

@@ -3,8 +3,9 @@
 //! exactly zero in the reference do not make the ratio meaningless.
 
 use super::cases::Case;
+use super::dual_path::jacobian_vs_dual;
 use super::rng::{random_state, SplitMix64};
-use crate::model::{split_state, CraneModel, DynamicsError, Parameters};
+use crate::model::{split_state, CraneModel, DynamicsError, GenericLagrangian, Parameters};
 use nalgebra::{SMatrix, SVector};
 use std::fmt;
 
@@ -18,7 +19,7 @@ pub struct Worst {
 }
 
 impl Worst {
-    fn update(&mut self, value: f64, at: impl FnOnce() -> String) {
+    pub(crate) fn update(&mut self, value: f64, at: impl FnOnce() -> String) {
         // NaN must count as a failure, never be skipped by a comparison.
         if value.is_nan() || value > self.value {
             self.value = if value.is_nan() { f64::INFINITY } else { value };
@@ -50,8 +51,11 @@ pub(crate) fn rel_err(a: &[f64], b: &[f64]) -> f64 {
     }
 }
 
-fn rows<const R: usize, const C: usize>(m: &SMatrix<f64, R, C>) -> Vec<f64> {
-    (0..R).flat_map(|i| (0..C).map(move |j| m[(i, j)])).collect()
+/// The entries of `m`, row by row.
+pub(crate) fn rows<const R: usize, const C: usize>(m: &SMatrix<f64, R, C>) -> Vec<f64> {
+    (0..R)
+        .flat_map(|i| (0..C).map(move |j| m[(i, j)]))
+        .collect()
 }
 
 fn flat(rows: &[Vec<f64>]) -> Vec<f64> {
@@ -115,16 +119,24 @@ where
         let u = SVector::<f64, NU>::from_column_slice(&case.u);
         let (q, qd) = split_state::<NQ, NX>(&x);
         let err = |e: DynamicsError| format!("case {k}: {e}");
-        out.mass_matrix
-            .update(rel_err(&rows(&Mdl::mass_matrix(&p, &q)), &flat(&case.M)), at);
-        out.coriolis_qd
-            .update(rel_err(Mdl::coriolis_qd(&p, &q, &qd).as_slice(), &case.Cqd), at);
+        out.mass_matrix.update(
+            rel_err(&rows(&Mdl::mass_matrix(&p, &q)), &flat(&case.M)),
+            at,
+        );
+        out.coriolis_qd.update(
+            rel_err(Mdl::coriolis_qd(&p, &q, &qd).as_slice(), &case.Cqd),
+            at,
+        );
         out.gravity
             .update(rel_err(Mdl::gravity(&p, &q).as_slice(), &case.G), at);
-        out.f
-            .update(rel_err(Mdl::f(&p, &x).map_err(err)?.as_slice(), &case.f), at);
-        out.g
-            .update(rel_err(&rows(&Mdl::g(&p, &x).map_err(err)?), &flat(&case.g)), at);
+        out.f.update(
+            rel_err(Mdl::f(&p, &x).map_err(err)?.as_slice(), &case.f),
+            at,
+        );
+        out.g.update(
+            rel_err(&rows(&Mdl::g(&p, &x).map_err(err)?), &flat(&case.g)),
+            at,
+        );
         out.xdot.update(
             rel_err(Mdl::xdot(&p, &x, &u).map_err(err)?.as_slice(), &case.xdot),
             at,
@@ -132,7 +144,8 @@ where
         let lin = Mdl::linearize(&p, &x, &u).map_err(err)?;
         out.a.update(rel_err(&rows(&lin.a), &flat(&case.A)), at);
         out.b.update(rel_err(&rows(&lin.b), &flat(&case.B)), at);
-        out.xdot.update(rel_err(lin.xdot.as_slice(), &case.xdot), at);
+        out.xdot
+            .update(rel_err(lin.xdot.as_slice(), &case.xdot), at);
     }
     Ok(out)
 }
@@ -161,7 +174,10 @@ where
         let (q, qd) = split_state::<NQ, NX>(&x);
         let err = |e: DynamicsError| format!("point {k}: {e}");
         out.mass_matrix.update(
-            rel_err(&rows(&M1::mass_matrix(p1, &q)), &rows(&M2::mass_matrix(&p2, &q))),
+            rel_err(
+                &rows(&M1::mass_matrix(p1, &q)),
+                &rows(&M2::mass_matrix(&p2, &q)),
+            ),
             at,
         );
         out.coriolis_qd.update(
@@ -172,7 +188,10 @@ where
             at,
         );
         out.gravity.update(
-            rel_err(M1::gravity(p1, &q).as_slice(), M2::gravity(&p2, &q).as_slice()),
+            rel_err(
+                M1::gravity(p1, &q).as_slice(),
+                M2::gravity(&p2, &q).as_slice(),
+            ),
             at,
         );
         let (f1, f2) = (M1::f(p1, &x).map_err(err)?, M2::f(&p2, &x).map_err(err)?);
@@ -252,11 +271,18 @@ where
         let x: SVector<f64, NX> = random_state(Mdl::info(), &mut rng);
         let (q, _) = split_state::<NQ, NX>(&x);
         let m = Mdl::mass_matrix(p, &q);
-        asym.update(rel_err(&rows(&m.transpose()), &rows(&m)), || format!("point {k}"));
+        asym.update(rel_err(&rows(&m.transpose()), &rows(&m)), || {
+            format!("point {k}")
+        });
         // Dynamic storage: generic static-size eigen needs dimension bounds; tests may allocate.
-        let eig = nalgebra::DMatrix::from_column_slice(NQ, NQ, m.as_slice()).symmetric_eigenvalues();
+        let eig =
+            nalgebra::DMatrix::from_column_slice(NQ, NQ, m.as_slice()).symmetric_eigenvalues();
         let ratio = eig.min() / eig.max();
-        min_ratio = if ratio.is_nan() { f64::NEG_INFINITY } else { min_ratio.min(ratio) };
+        min_ratio = if ratio.is_nan() {
+            f64::NEG_INFINITY
+        } else {
+            min_ratio.min(ratio)
+        };
     }
     (asym, min_ratio)
 }
@@ -278,12 +304,14 @@ where
         let x: SVector<f64, NX> = random_state(Mdl::info(), &mut rng);
         let (q, qd) = split_state::<NQ, NX>(&x);
         let h = 1e-5;
-        let mdot = (Mdl::mass_matrix(p, &(q + qd * h)) - Mdl::mass_matrix(p, &(q - qd * h)))
-            / (2.0 * h);
+        let mdot =
+            (Mdl::mass_matrix(p, &(q + qd * h)) - Mdl::mass_matrix(p, &(q - qd * h))) / (2.0 * h);
         let a = qd.dot(&(mdot * qd));
         let b = 2.0 * qd.dot(&Mdl::coriolis_qd(p, &q, &qd));
         let scale = a.abs() + b.abs() + 1e-9 * Mdl::mass_matrix(p, &q).norm() * qd.norm_squared();
-        worst.update((a - b).abs() / scale, || format!("point {k}, x = {:?}", x.as_slice()));
+        worst.update((a - b).abs() / scale, || {
+            format!("point {k}, x = {:?}", x.as_slice())
+        });
     }
     worst
 }
@@ -311,7 +339,13 @@ where
             .cholesky()
             .ok_or_else(|| "mass matrix not positive definite".to_string())?
             .solve(&force);
-        Ok(SVector::from_fn(|i, _| if i % 2 == 0 { qd[i / 2] } else { qdd[i / 2] }))
+        Ok(SVector::from_fn(|i, _| {
+            if i % 2 == 0 {
+                qd[i / 2]
+            } else {
+                qdd[i / 2]
+            }
+        }))
     };
     let energy = |x: &SVector<f64, NX>| -> Result<f64, String> {
         let (q, qd) = split_state::<NQ, NX>(x);
@@ -344,6 +378,11 @@ pub struct BatteryReport {
     pub jacobian_a_fd: Worst,
     /// `B` against central differences.
     pub jacobian_b_fd: Worst,
+    /// `A` and `B` against the dual-number Jacobian of the generic path
+    /// ([`dual_linearize`](super::dual_linearize)).
+    pub jacobian_vs_dual: Worst,
+    /// `x'` against the generic path.
+    pub xdot_vs_dual: Worst,
     /// Worst asymmetry of `M`.
     pub mass_asymmetry: Worst,
     /// Smallest `lambda_min / lambda_max` of `M`.
@@ -363,14 +402,17 @@ pub fn battery<Mdl, const NQ: usize, const NX: usize, const NU: usize>(
     energy_start: &SVector<f64, NX>,
 ) -> Result<BatteryReport, String>
 where
-    Mdl: CraneModel<NQ, NX, NU>,
+    Mdl: GenericLagrangian<NQ, NX, NU>,
 {
     let (jacobian_a_fd, jacobian_b_fd) =
         jacobian_vs_finite_differences::<Mdl, NQ, NX, NU>(p, points, 1)?;
+    let (jacobian_vs_dual, xdot_vs_dual) = jacobian_vs_dual::<Mdl, NQ, NX, NU>(p, points, 4)?;
     let (mass_asymmetry, mass_min_eigen_ratio) = mass_matrix_spd::<Mdl, NQ, NX, NU>(p, points, 2);
     Ok(BatteryReport {
         jacobian_a_fd,
         jacobian_b_fd,
+        jacobian_vs_dual,
+        xdot_vs_dual,
         mass_asymmetry,
         mass_min_eigen_ratio,
         skew_symmetry: skew_symmetry::<Mdl, NQ, NX, NU>(p, points, 3),

@@ -1,5 +1,6 @@
 //! The test battery: one set of helpers that cross-checks every evaluation path of any model
-//! (generated, hand-written, dual numbers, finite differences, reference data), so that every
+//! (generated, hand-written, dual numbers of a generic path, finite differences, reference
+//! data), so that every
 //! new model gets the whole battery by calling [`battery`].
 //!
 //! Every check returns the worst error it saw, so tests assert on it and tools (`crane check`)
@@ -7,6 +8,7 @@
 
 mod cases;
 mod checks;
+mod dual_path;
 mod rng;
 
 pub use cases::{load_cases, Case, CaseError};
@@ -14,4 +16,5 @@ pub use checks::{
     battery, compare_models, compare_with_cases, energy_drift, jacobian_vs_finite_differences,
     mass_matrix_spd, skew_symmetry, BatteryReport, CaseComparison, Worst,
 };
+pub use dual_path::{dual_linearize, jacobian_vs_dual};
 pub use rng::{random_state, SplitMix64};

@@ -21,12 +21,13 @@
 //!
 //! | test | phi | phi' | beta | beta' | delta1 | delta1' | delta2 | delta2' | worst |
 //! |---|---|---|---|---|---|---|---|---|---|
-//! | 1 | 2.3 | 3.1 | 3.0 | 2.8 | 4.7 | 4.2 | 3.5 | 2.0 | 4.7 s (delta1) |
+//! | 1 | 2.3 | 3.1 | 2.3 | 3.5 | 4.7 | 4.2 | 3.5 | 2.1 | 4.7 s (delta1) |
 //! | 2 | 1.2 | 1.4 | 4.7 | 4.3 | 3.4 | 3.8 | 1.2 | 1.4 | 4.7 s (beta) |
-//! | 3 | 3.7 | 2.4 | 2.4 | 2.9 | 4.1 | 4.2 | 2.6 | 1.9 | 4.2 s (delta1') |
+//! | 3 | 0.0 | 0.6 | 2.6 | 4.1 | 5.1 | 4.6 | 0.0 | 1.6 | 5.1 s (delta1) |
 //!
 //! In test 3 the `beta` error over the last 5 s stays below 1.1e-4 rad (noise only) and the
-//! luff torque averages the static gravity torque at `beta = 1.0`, 21.2 N m. In test 2 `beta`
+//! luff torque averages the static gravity torque at `beta = 1.0`, 21.2 N m; the move stays
+//! planar (slew torque below 0.3 N m, out-of-plane swing below 1e-3 rad). In test 2 `beta`
 //! starts on its setpoint and is only disturbed by the swing, so its 5 % band is tight. No Riccati failure in any run.
 //!
 //! The robustness sweep runs test 2 with the plant's payload mass `m` changed by 0, 10, ...,
@@ -66,10 +67,14 @@ pub const LUFF_TORQUE_LIMIT: f64 = 50.0;
 /// Measurement noise: 1e-4 rad on the slew and luff encoders, 5e-4 rad on each swing angle.
 pub const BOOM_NOISE_SIGMA: [f64; 4] = [1e-4, 1e-4, 5e-4, 5e-4];
 
-/// Bound on the tracking error fed to the gain: 0.5 rad on slew and luff, 1 rad/s on their
-/// rates, 1 rad and 10 rad/s on the swing (never reached); see
-/// [`ControllerParams::error_limits`].
-pub const BOOM_ERROR_LIMITS: [f64; 8] = [0.5, 1.0, 0.5, 1.0, 1.0, 10.0, 1.0, 10.0];
+/// Bound on the tracking error fed to the gain: 0.5 rad on the slew, 0.2 rad on the luff,
+/// 1 rad/s on their rates, 1 rad and 10 rad/s on the swing (never reached); see
+/// [`ControllerParams::error_limits`]. With 0.5 rad on the luff, the 0.5 rad step of test 3
+/// drove the `u(t_{k-1})`-dependent cross-gains into a bang-bang slew torque (+-10 N m for
+/// 0.7 s) and an out-of-plane swing of 0.07 rad in a purely planar move; with 0.2 the slew
+/// torque stays below 0.3 N m, the out-of-plane swing below 1e-3 rad, the in-plane swing
+/// drops from 0.32 to 0.22 rad, and the luff torque still saturates (settle time 4.2 -> 5.1 s).
+pub const BOOM_ERROR_LIMITS: [f64; 8] = [0.5, 1.0, 0.2, 1.0, 1.0, 10.0, 1.0, 10.0];
 
 /// The boom crane study on model `M`, a 4-DOF boom crane in the state order above that
 /// measures `[phi, beta, delta1, delta2]` and calls its payload mass `m` (the generated
@@ -91,7 +96,8 @@ pub type BoomOptionsFor<M> = StudyOptions<<M as CraneModel<4, 8, 2>>::Params, 8,
 /// times are shorter (worst 4.7 s against 6.6 s with 20).
 /// `r = 0.02`. `rho = 30`: the stiffer weights raise `rho_min` to 12.4-14.3 at the tests'
 /// setpoints and 18.2 at the swinging start of test 2 (by bisection,
-/// [`crate::linalg::rho_min`]); rho = 15 failed 10 solves in test 1, 30 fails none.
+/// [`crate::linalg::rho_min`]); rho = 15 failed 10 solves in test 1 (measured with a 0.5 rad luff error bound), 30 fails
+/// none.
 /// Feedforward on: `u_eq = (0, (mb lb/2 + m lb) g cos beta_d)`. Input limits
 /// [`BOOM_SLEW_TORQUE_LIMIT`], [`LUFF_TORQUE_LIMIT`]; error bound [`BOOM_ERROR_LIMITS`].
 pub fn boom_controller_params() -> ControllerParams<8, 2> {

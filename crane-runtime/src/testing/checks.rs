@@ -389,7 +389,8 @@ pub struct BatteryReport {
     pub mass_min_eigen_ratio: f64,
     /// The passivity identity of `M' - 2C`.
     pub skew_symmetry: Worst,
-    /// Relative energy drift of the frictionless unforced motion (10 s, dt = 1e-3).
+    /// Relative energy drift of the frictionless unforced motion (10 s, RK4 with dt = 1e-4:
+    /// the boom crane's stiffer swing needs it, RK4's own drift at 1e-3 is ~4e-5 there).
     pub energy_drift: f64,
 }
 
@@ -416,6 +417,6 @@ where
         mass_asymmetry,
         mass_min_eigen_ratio,
         skew_symmetry: skew_symmetry::<Mdl, NQ, NX, NU>(p, points, 3),
-        energy_drift: energy_drift::<Mdl, NQ, NX, NU>(p, energy_start, 10.0, 1e-3)?,
+        energy_drift: energy_drift::<Mdl, NQ, NX, NU>(p, energy_start, 10.0, 1e-4)?,
     })
 }

@@ -37,6 +37,7 @@
 mod hamiltonian;
 mod lu;
 mod lyapunov;
+mod lyapunov_operator;
 mod newton;
 mod rho_min;
 mod riccati;
@@ -47,6 +48,7 @@ mod symmetric;
 pub use hamiltonian::closest_to_imaginary_axis;
 pub use lu::{Lu, SingularMatrix};
 pub use lyapunov::{solve_lyapunov_schur, solve_quasi_triangular_lyapunov, SingularLyapunov};
+pub use lyapunov_operator::LyapunovInverse;
 pub use newton::{care_residual, correction_step};
 pub use rho_min::{hinf_feasible, rho_min, RhoMinParams};
 pub use riccati::{

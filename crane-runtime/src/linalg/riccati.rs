@@ -17,7 +17,7 @@
 //! ~1.7 us, quasi-triangular Lyapunov solve ~0.7 us, residual ~0.35 us.
 
 use super::hamiltonian::closest_to_imaginary_axis;
-use super::lyapunov::solve_quasi_triangular_lyapunov;
+use super::lyapunov_operator::LyapunovInverse;
 use super::newton::{care_residual, correction_step};
 use super::schur::{real_schur, schur_eigenvalues};
 use super::sda::{sda, SdaFailure};
@@ -69,8 +69,13 @@ pub struct RiccatiInfo {
     pub iterations: usize,
     /// Relative residual `||A'P + PA + Q - PSP|| / (||A'P|| + ||PA|| + ||Q|| + ||PSP||)`.
     pub residual: f64,
-    /// Largest real part of the eigenvalues of `A - SP` (negative for an accepted solution).
+    /// Largest real part of the eigenvalues of `A - SP` (negative for an accepted solution);
+    /// a certified upper bound on it when `abscissa_is_bound`.
     pub spectral_abscissa: f64,
+    /// True if `spectral_abscissa` is the Lyapunov bound `-c/2` of a warm solve (certificate
+    /// `P > 0`, `-(Ac'P + P Ac) > cP`, see [`solve_care`]) instead of the Schur-form value.
+    /// The bound is conservative (about a quarter of the true value on the tower crane).
+    pub abscissa_is_bound: bool,
     /// True if the warm path (from the workspace's previous solution) produced the result.
     pub warm_started: bool,
 }
@@ -158,8 +163,12 @@ impl std::error::Error for RiccatiError {}
 #[derive(Clone, Debug)]
 pub struct RiccatiWorkspace<const N: usize> {
     p: SMatrix<f64, N, N>,
-    z: SMatrix<f64, N, N>,
-    t: SMatrix<f64, N, N>,
+    /// Closed-loop eigenvalues of `p` (for the SDA shift of a later cold solve).
+    eig: [(f64, f64); N],
+    /// Inverse Lyapunov operator of a recent closed loop (the chord steps' "Jacobian").
+    op: LyapunovInverse<N>,
+    /// Last certified Lyapunov decay rate `c` of the stability certificate.
+    decay: f64,
     valid: bool,
 }
 
@@ -168,8 +177,9 @@ impl<const N: usize> RiccatiWorkspace<N> {
     pub fn new() -> Self {
         Self {
             p: SMatrix::zeros(),
-            z: SMatrix::identity(),
-            t: SMatrix::zeros(),
+            eig: [(0.0, 0.0); N],
+            op: LyapunovInverse::new(),
+            decay: 0.0,
             valid: false,
         }
     }
@@ -177,6 +187,7 @@ impl<const N: usize> RiccatiWorkspace<N> {
     /// Forgets the stored solution, so the next solve is cold.
     pub fn reset(&mut self) {
         self.valid = false;
+        self.op.invalidate();
     }
 
     /// The last accepted solution, if any.
@@ -261,59 +272,89 @@ fn solve_warm<const N: usize>(
     ws: &mut RiccatiWorkspace<N>,
     p: &mut SMatrix<f64, N, N>,
 ) -> Result<RiccatiInfo, RiccatiError> {
-    // Chord steps in the stored Schur basis: with `M~ = Z' M Z` the correction equation is
-    // `T'Y + YT = -F~(P~)` directly, so no transformation per step (Frobenius norms, hence
-    // the relative residual, are invariant).
-    let z = ws.z;
-    let (at, st, qt) = (congruence(&z, a), congruence(&z, s), congruence(&z, q));
-    let mut xt = congruence(&z, &ws.p);
+    // Chord steps `X += L^-1(-F(X))` with the stored inverse Lyapunov operator of an earlier
+    // closed loop `Ac0`: linear convergence at a rate ~ ||Ac - Ac0|| / sep(Ac0', -Ac0).
+    let mut x = ws.p;
+    // A freshly built operator means the closed loop moved: report the exact abscissa then.
+    let rebuilt_here = !ws.op.is_valid();
+    let singular = |steps, residual| RiccatiError::NotConverged {
+        iterations: steps,
+        residual,
+    };
+    if !ws.op.is_valid() {
+        // First-order prediction of the new closed loop: new data, previous P.
+        ws.op
+            .build(&(a - s * x))
+            .map_err(|_| singular(0, f64::INFINITY))?;
+    }
     let mut r = SMatrix::<f64, N, N>::zeros();
+    let mut y = SMatrix::<f64, N, N>::zeros();
     let mut prev = f64::INFINITY;
     let mut steps = 0;
-    let converged = loop {
-        let rel = care_residual(&at, &st, &qt, &xt, &mut r);
+    let mut rebuilt = false;
+    let mut worst_rate = 0.0f64;
+    let (converged, rel) = loop {
+        let rel = care_residual(a, s, q, &x, &mut r);
         if !rel.is_finite() {
             return Err(RiccatiError::NonFinite);
         }
         if rel <= 0.1 * params.tolerance {
-            break true;
+            break (true, rel);
         }
-        // Contraction slower than 0.25 per step: the stored basis is too far off.
-        if rel > 0.25 * prev || steps >= params.max_refinements {
-            break false;
+        let rate = rel / prev;
+        // Stagnation at the rounding floor, already within the tolerance.
+        if rate > 0.5 && rel <= params.tolerance {
+            break (true, rel);
+        }
+        if steps >= params.max_refinements {
+            break (false, rel);
+        }
+        if rate > 0.25 {
+            // The operator is too stale: one rebuild at the current iterate (a Newton step).
+            if rebuilt {
+                break (false, rel);
+            }
+            ws.op
+                .build(&(a - s * x))
+                .map_err(|_| singular(steps, rel))?;
+            rebuilt = true;
+        } else if steps > 0 {
+            worst_rate = worst_rate.max(rate);
         }
         prev = rel;
-        let mut y = -r;
-        solve_quasi_triangular_lyapunov(&ws.t, &mut y).map_err(|_| RiccatiError::NotConverged {
-            iterations: steps,
-            residual: rel,
-        })?;
-        xt += y;
+        r.neg_mut();
+        ws.op.apply(&r, &mut y);
+        x += y;
         steps += 1;
     };
-    let mut x = z * xt * z.transpose();
-    symmetrize(&mut x);
-    // The accepted residual is always the one of the returned P, in the original coordinates.
-    let rel = care_residual(a, s, q, &x, &mut r);
-    if converged && rel <= params.tolerance {
-        return finalize(a, s, q, &x, rel, steps, true, params, ws, p);
+    let info = if converged {
+        finalize(
+            a,
+            s,
+            q,
+            &x,
+            rel,
+            steps,
+            true,
+            !(rebuilt_here || rebuilt),
+            params,
+            ws,
+            p,
+        )?
+    } else {
+        // Slow or stagnating: exact Newton steps from this (already good) guess.
+        let (rel, more) = newton_refine(a, s, q, &mut x, params, steps)?;
+        finalize(a, s, q, &x, rel, steps + more, true, false, params, ws, p)?
+    };
+    // A slowly contracting operator costs more chord steps than a rebuild at the next solve.
+    if worst_rate > STALE_RATE {
+        ws.op.invalidate();
     }
-    // Slow or stagnating: exact Newton steps from this (already good) guess.
-    let (rel, more) = newton_refine(a, s, q, &mut x, params, steps)?;
-    finalize(a, s, q, &x, rel, steps + more, true, params, ws, p)
+    Ok(info)
 }
 
-/// `Z' M Z`.
-fn congruence<const N: usize>(
-    z: &SMatrix<f64, N, N>,
-    m: &SMatrix<f64, N, N>,
-) -> SMatrix<f64, N, N> {
-    let mut tmp = SMatrix::<f64, N, N>::zeros();
-    z.tr_mul_to(m, &mut tmp);
-    let mut out = SMatrix::<f64, N, N>::zeros();
-    tmp.mul_to(z, &mut out);
-    out
-}
+/// Chord contraction per step above which the next warm solve rebuilds the operator.
+const STALE_RATE: f64 = 0.03;
 
 /// Newton (Kleinman) steps from `x`: the Schur form of `A - SX` is recomputed only when the
 /// residual contracts by less than 1e-2 per step (otherwise the previous one serves as a
@@ -390,7 +431,7 @@ fn solve_cold<const N: usize>(
                 "SDA shift must be positive and finite",
             ))
         }
-        None if ws.valid => shift_from_schur(&ws.t),
+        None if ws.valid => shift_from_eigenvalues(&ws.eig),
         None => shift_from_determinant(a, s, q),
     };
     let mut x = SMatrix::<f64, N, N>::zeros();
@@ -428,7 +469,19 @@ fn solve_cold<const N: usize>(
         }
         other => other?,
     };
-    finalize(a, s, q, &x, rel, sda_steps + steps, false, params, ws, p)
+    finalize(
+        a,
+        s,
+        q,
+        &x,
+        rel,
+        sda_steps + steps,
+        false,
+        false,
+        params,
+        ws,
+        p,
+    )
 }
 
 /// Turns an SDA failure into the most specific error.
@@ -470,22 +523,52 @@ fn finalize<const N: usize>(
     residual: f64,
     iterations: usize,
     warm_started: bool,
+    certify: bool,
     params: &RiccatiParams,
     ws: &mut RiccatiWorkspace<N>,
     p: &mut SMatrix<f64, N, N>,
 ) -> Result<RiccatiInfo, RiccatiError> {
-    let mut t = a - s * x;
-    let ac_norm = t.norm();
-    let mut z = SMatrix::<f64, N, N>::identity();
-    real_schur(t.as_mut_slice(), Some(z.as_mut_slice()), N).map_err(|_| {
-        RiccatiError::NotConverged {
-            iterations,
-            residual,
+    let ac = a - s * x;
+    let ac_norm = ac.norm();
+    let margin = params.axis_tolerance * ac_norm.max(1.0);
+    if certify && ws.decay > 0.0 && is_positive_definite(x, params.definiteness_tolerance) {
+        // Lyapunov certificate with P itself: if P > 0 and W = -(Ac'P + P Ac) - cP > 0, every
+        // eigenvector v of Ac gives 2 Re(l) v*Pv = -v*(W + cP)v < -c v*Pv, so Re(l) < -c/2.
+        // The decay rate c adapts from solve to solve (grow 5%, else shrink 20%).
+        let mut w = SMatrix::<f64, N, N>::zeros();
+        ac.tr_mul_to(x, &mut w);
+        let w = -(w + w.transpose());
+        for c in [1.05 * ws.decay, 0.8 * ws.decay] {
+            // The relative pivot margin 1e-10 dwarfs the rounding of W (~1e-15 relative).
+            if 0.5 * c > margin && is_positive_definite(&(w - x * c), 1e-10) {
+                ws.decay = c;
+                return Ok(commit(
+                    x,
+                    residual,
+                    iterations,
+                    warm_started,
+                    -0.5 * c,
+                    true,
+                    ws,
+                    p,
+                ));
+            }
         }
+    }
+    let mut t = ac;
+    real_schur(t.as_mut_slice(), None, N).map_err(|_| RiccatiError::NotConverged {
+        iterations,
+        residual,
     })?;
     let mut abscissa = f64::NEG_INFINITY;
-    schur_eigenvalues(t.as_slice(), N, |re, _| abscissa = abscissa.max(re));
-    if !(abscissa < -params.axis_tolerance * ac_norm.max(1.0)) {
+    let mut eig = [(0.0, 0.0); N];
+    let mut k = 0;
+    schur_eigenvalues(t.as_slice(), N, |re, im| {
+        abscissa = abscissa.max(re);
+        eig[k] = (re, im);
+        k += 1;
+    });
+    if !(abscissa < -margin) {
         // Say "imaginary axis" when that is the cause (e.g. an undamped mode nobody controls).
         return Err(
             match diagnose(a, s, q, params, SdaFailure::NotConverged, iterations) {
@@ -505,17 +588,47 @@ fn finalize<const N: usize>(
             },
         });
     }
+    ws.eig = eig;
+    // The certificate's best decay rate is <= -2 abscissa; start well inside it.
+    ws.decay = -0.5 * abscissa;
+    if !warm_started {
+        // The closed loop may have moved far from the operator's: rebuild on the next warm.
+        ws.op.invalidate();
+    }
+    Ok(commit(
+        x,
+        residual,
+        iterations,
+        warm_started,
+        abscissa,
+        false,
+        ws,
+        p,
+    ))
+}
+
+/// Stores an accepted solution in `p` and the workspace.
+#[allow(clippy::too_many_arguments)]
+fn commit<const N: usize>(
+    x: &SMatrix<f64, N, N>,
+    residual: f64,
+    iterations: usize,
+    warm_started: bool,
+    spectral_abscissa: f64,
+    abscissa_is_bound: bool,
+    ws: &mut RiccatiWorkspace<N>,
+    p: &mut SMatrix<f64, N, N>,
+) -> RiccatiInfo {
     *p = *x;
     ws.p = *x;
-    ws.z = z;
-    ws.t = t;
     ws.valid = true;
-    Ok(RiccatiInfo {
+    RiccatiInfo {
         iterations,
         residual,
-        spectral_abscissa: abscissa,
+        spectral_abscissa,
+        abscissa_is_bound,
         warm_started,
-    })
+    }
 }
 
 /// `|mu(l, g)| = |(l + g) / (l - g)|` for `l = re + i im`.
@@ -525,20 +638,14 @@ fn cayley_modulus(re: f64, im: f64, g: f64) -> f64 {
 
 /// Shift minimizing `max |mu|` over the closed-loop eigenvalues of a previous solution
 /// (golden-section search on `log g`; the eigenvalues of nearby problems are close).
-fn shift_from_schur<const N: usize>(t: &SMatrix<f64, N, N>) -> f64 {
-    let mut eig = [(0.0, 0.0); N];
-    let mut k = 0;
-    schur_eigenvalues(t.as_slice(), N, |re, im| {
-        eig[k] = (re, im);
-        k += 1;
-    });
+fn shift_from_eigenvalues<const N: usize>(eig: &[(f64, f64); N]) -> f64 {
     let worst = |g: f64| {
         eig.iter()
             .map(|&(re, im)| cayley_modulus(-re.abs(), im, g))
             .fold(0.0, f64::max)
     };
     let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
-    for &(re, im) in &eig {
+    for &(re, im) in eig {
         let m = re.hypot(im);
         lo = lo.min(m);
         hi = hi.max(m);
@@ -666,8 +773,7 @@ mod tests {
     #[test]
     fn shift_heuristics_are_sensible() {
         // Diagonal closed loop with eigenvalues -1 and -4: the minimax shift lies between.
-        let t = Matrix2::new(-1.0, 0.3, 0.0, -4.0);
-        let g = shift_from_schur(&t);
+        let g = shift_from_eigenvalues(&[(-1.0, 0.0), (-4.0, 0.0)]);
         assert!((1.0..=4.0).contains(&g) && (g - 2.0).abs() < 0.05, "{g}");
         // Hamiltonian of a = -2, s = 0, q = 0 has eigenvalues +-2.
         let g = shift_from_determinant(

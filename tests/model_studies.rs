@@ -15,7 +15,7 @@ use crane_runtime::{CraneModel, Parameters};
 
 /// Final-error tolerance per state (`[q1, q1', ...]`): 1e-3 m or rad on the coordinates and
 /// 5e-3 per s on the rates. The noise-driven residual at the end of every test (seed 1) is
-/// below 1e-4 on the coordinates and 1e-3 on the rates, so this is a factor 5-10 above what
+/// below 1e-4 on the coordinates and 1.2e-3 on the rates, so this is a factor 4-10 above what
 /// converged runs give, and far below any unsettled transient.
 const FINAL_TOL: [f64; 8] = [1e-3, 5e-3, 1e-3, 5e-3, 1e-3, 5e-3, 1e-3, 5e-3];
 

@@ -10,6 +10,7 @@
 //! | 1 | phi 0, beta 0.6 | phi 0.8, beta 0.9 rad | 30 s |
 //! | 2 | phi 0.3, beta 0.7, delta1 0.3, delta2 -0.2 | hold phi 0.3, beta 0.7 | 30 s |
 //! | 3 | phi 0, beta 0.5 | beta 1.0 rad, then held (luff only) | 30 s |
+//! | 4 | phi' 0.2, beta 0.6, beta' 0.1, delta1 0.2, delta2 0.15 | phi -1.0, beta 1.1 rad | 30 s |
 //!
 //! Every setpoint holds the boom against gravity: the controller's `u_eq(x_d)`
 //! ([`crate::control::equilibrium_input`]) supplies the static luff torque
@@ -24,6 +25,7 @@
 //! | 1 | 2.3 | 3.1 | 2.3 | 3.5 | 4.7 | 4.2 | 3.5 | 2.1 | 4.7 s (delta1) |
 //! | 2 | 1.2 | 1.4 | 4.7 | 4.3 | 3.4 | 3.8 | 1.2 | 1.4 | 4.7 s (beta) |
 //! | 3 | 0.0 | 0.6 | 2.6 | 4.1 | 5.1 | 4.6 | 0.0 | 1.6 | 5.1 s (delta1) |
+//! | 4 | 3.0 | 4.5 | 2.6 | 3.2 | 4.4 | 4.7 | 3.9 | 4.0 | 4.7 s (delta1') |
 //!
 //! In test 3 the `beta` error over the last 5 s stays below 1.1e-4 rad (noise only) and the
 //! luff torque averages the static gravity torque at `beta = 1.0`, 21.2 N m; the move stays
@@ -149,7 +151,7 @@ fn setpoint(phi: f64, beta: f64) -> [f64; 8] {
     [phi, 0.0, beta, 0.0, 0.0, 0.0, 0.0, 0.0]
 }
 
-/// The boom crane's tests, in order.
+/// The boom crane's four tests, in order.
 pub fn boom_scenarios() -> Vec<Scenario<4, 8>> {
     vec![
         Scenario {
@@ -174,6 +176,15 @@ pub fn boom_scenarios() -> Vec<Scenario<4, 8>> {
             duration: 30.0,
             x0: setpoint(0.0, 0.5),
             reference: Reference::Constant(setpoint(0.0, 1.0)),
+            disturbances: vec![],
+        },
+        Scenario {
+            name: "test4",
+            description:
+                "large manoeuvre from a slewing, luffing, swinging start to phi -1.0, beta 1.1",
+            duration: 30.0,
+            x0: [0.0, 0.2, 0.6, 0.1, 0.2, 0.0, 0.15, 0.0],
+            reference: Reference::Constant(setpoint(-1.0, 1.1)),
             disturbances: vec![],
         },
     ]

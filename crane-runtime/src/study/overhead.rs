@@ -8,6 +8,7 @@
 //! | 1 | x 0, y 0 | x 1.0 m, y 0.5 m | 30 s |
 //! | 2 | x 0.5, y -0.3, theta1 0.3, theta2 -0.2 | hold x 0.5, y -0.3 | 30 s |
 //! | 3 | x -1.0, x' 0.3, y 1.0, y' -0.2, theta1 0.2, theta2 0.15 | x 1.2, y -0.8 | 30 s |
+//! | 4 | x 0, y 0 | (1.5, 1.0) -> (-1.0, -0.5) at 10 s -> (0.5, 0.0) at 20 s | 30 s |
 //!
 //! Measured with the tuned settings on the generated model (seed 1; convergence time =
 //! `report::metrics` definition, 5 % band with a 1e-3 floor; worst state in brackets):
@@ -17,9 +18,11 @@
 //! | 1 | 3.3 | 4.1 | 2.7 | 3.2 | 4.2 | 3.4 | 3.4 | 2.6 | 4.2 s (theta1) |
 //! | 2 | 2.3 | 2.5 | 3.3 | 2.6 | 2.0 | 2.2 | 2.3 | 1.8 | 3.3 s (y) |
 //! | 3 | 3.5 | 5.6 | 2.8 | 4.7 | 4.5 | 4.7 | 4.9 | 5.2 | 5.6 s (x') |
+//! | 4 (per jump) | 4.1 | 6.3 | 2.9 | 4.3 | 6.4 | 5.5 | 4.6 | 3.8 | 6.4 s (theta1) |
 //!
 //! Test 3 is actuator-bound: the bridge force sits at its limit while the bridge reverses its
-//! 0.3 m/s start and covers 2.2 m. Final errors are the same in all three tests (e.g. 3.8e-5 m
+//! 0.3 m/s start and covers 2.2 m; test 4's worst segment is the 2.5 m jump at 10 s.
+//! Final errors are the same in tests 1-3 (e.g. 3.8e-5 m
 //! on x): the dynamics do not depend on x and y, so once the transient has died out the same
 //! noise sequence drives the same closed loop. No Riccati failure in any run.
 //!
@@ -125,7 +128,7 @@ fn setpoint(x: f64, y: f64) -> [f64; 8] {
     [x, 0.0, y, 0.0, 0.0, 0.0, 0.0, 0.0]
 }
 
-/// The overhead crane's tests, in order.
+/// The overhead crane's four tests, in order.
 pub fn overhead_scenarios() -> Vec<Scenario<4, 8>> {
     vec![
         Scenario {
@@ -150,6 +153,18 @@ pub fn overhead_scenarios() -> Vec<Scenario<4, 8>> {
             duration: 30.0,
             x0: [-1.0, 0.3, 1.0, -0.2, 0.2, 0.0, 0.15, 0.0],
             reference: Reference::Constant(setpoint(1.2, -0.8)),
+            disturbances: vec![],
+        },
+        Scenario {
+            name: "test4",
+            description: "setpoint jumps every 10 s: (1.5, 1.0) -> (-1.0, -0.5) -> (0.5, 0.0) m",
+            duration: 30.0,
+            x0: setpoint(0.0, 0.0),
+            reference: Reference::Steps(vec![
+                (0.0, setpoint(1.5, 1.0)),
+                (10.0, setpoint(-1.0, -0.5)),
+                (20.0, setpoint(0.5, 0.0)),
+            ]),
             disturbances: vec![],
         },
     ]

@@ -1,6 +1,7 @@
 //! The built-in models with their simulation studies, behind one object-safe interface so the
 //! command line can pick one by name. Registering a model is one line in [`models`].
 
+use crane_runtime::control::equilibrium_input;
 use crane_runtime::linalg::{rho_min, RhoMinParams};
 use crane_runtime::model::{split_state, CraneModel, ModelInfo, Parameters};
 use crane_runtime::report::{
@@ -73,7 +74,7 @@ pub trait AnyModel: Sync {
     fn study(&self, dir: &Path, progress: &mut Progress) -> Result<String, String>;
     /// Number of runs of [`AnyModel::study`] (for the progress display).
     fn study_runs(&self) -> usize;
-    /// `rho_min` at an operating point (default: the setpoint of test 1, zero input).
+    /// `rho_min` at an operating point (default: the setpoint of test 1 and its equilibrium input).
     fn tune(&self, x: Option<&[f64]>, u: Option<&[f64]>) -> Result<Tuning, String>;
 }
 
@@ -89,12 +90,20 @@ impl<S, const NQ: usize, const NX: usize, const NU: usize, const NY: usize>
 {
     /// Registers study `S` under `key`.
     pub const fn new(key: &'static str) -> Self {
-        Registered { key, reference: None, _study: PhantomData }
+        Registered {
+            key,
+            reference: None,
+            _study: PhantomData,
+        }
     }
 
     /// Registers study `S` with an independent implementation of its model to compare against.
     pub const fn with_reference(key: &'static str, reference: ReferenceCheck) -> Self {
-        Registered { key, reference: Some(reference), _study: PhantomData }
+        Registered {
+            key,
+            reference: Some(reference),
+            _study: PhantomData,
+        }
     }
 }
 
@@ -137,8 +146,8 @@ fn vector_json<const N: usize>(v: &SVector<f64, N>) -> Value {
 fn frictionless<P: Parameters>(p: &P, info: &ModelInfo) -> P {
     let mut p = p.clone();
     for param in info.params {
-        let digits = &param.name[1..];
-        if param.name.starts_with('w') && !digits.is_empty() && digits.bytes().all(|c| c.is_ascii_digit()) {
+        let digits = param.name.strip_prefix('w').unwrap_or_default();
+        if !digits.is_empty() && digits.bytes().all(|c| c.is_ascii_digit()) {
             let _ = p.set(param.name, 0.0);
         }
     }
@@ -163,7 +172,8 @@ where
     }
 
     fn metrics(traj: &Trajectory<NX, NU>) -> Result<Metrics<NX, NU>, String> {
-        Metrics::compute(traj, &MetricsParams::for_model(S::Model::info())).map_err(|e| e.to_string())
+        Metrics::compute(traj, &MetricsParams::for_model(S::Model::info()))
+            .map_err(|e| e.to_string())
     }
 }
 
@@ -192,8 +202,10 @@ where
         let err = |e: crane_runtime::DynamicsError| e.to_string();
         let lin = S::Model::linearize(&p, &x, &u).map_err(err)?;
         let names = S::Model::info().params.iter().map(|i| i.name);
-        let params: Map<String, Value> =
-            names.zip(p.values()).map(|(n, v)| (n.to_string(), json!(v))).collect();
+        let params: Map<String, Value> = names
+            .zip(p.values())
+            .map(|(n, v)| (n.to_string(), json!(v)))
+            .collect();
         Ok(json!({
             "model": self.key,
             "params": params,
@@ -224,7 +236,10 @@ where
     }
 
     fn tests(&self) -> Vec<(&'static str, &'static str)> {
-        S::scenarios().iter().map(|s| (s.name, s.description)).collect()
+        S::scenarios()
+            .iter()
+            .map(|s| (s.name, s.description))
+            .collect()
     }
 
     fn simulate(&self, n: usize, options: &RunOptions) -> Result<RunOutcome, String> {
@@ -235,7 +250,10 @@ where
                 .map_err(|e| e.to_string())?,
             None => Vec::new(),
         };
-        Ok(RunOutcome { summary: RunSummary::new(self.key, &n.to_string(), &metrics), files })
+        Ok(RunOutcome {
+            summary: RunSummary::new(self.key, &n.to_string(), &metrics),
+            files,
+        })
     }
 
     fn study_runs(&self) -> usize {
@@ -243,7 +261,10 @@ where
     }
 
     fn study(&self, dir: &Path, progress: &mut Progress) -> Result<String, String> {
-        let options = RunOptions { seed: 1, ..RunOptions::default() };
+        let options = RunOptions {
+            seed: 1,
+            ..RunOptions::default()
+        };
         let mut tests = Vec::new();
         for (n, scenario) in S::scenarios().iter().enumerate() {
             progress.start(&format!("{} {}", self.key, scenario.name));
@@ -251,8 +272,12 @@ where
             write_run_outputs(&traj, dir, &traj.test, &FigureParams::default())
                 .map_err(|e| e.to_string())?;
             let m = Self::metrics(&traj)?;
-            let worst = m.settle_time.iter().try_fold(0.0f64, |w, t| t.map(|t| w.max(t)));
-            progress.finish(&worst.map_or("did not settle".into(), |t| format!("settled in {t:.1} s")));
+            let worst = m
+                .settle_time
+                .iter()
+                .try_fold(0.0f64, |w, t| t.map(|t| w.max(t)));
+            progress
+                .finish(&worst.map_or("did not settle".into(), |t| format!("settled in {t:.1} s")));
             tests.push(traj);
         }
         let study_opts = StudyOptions {
@@ -260,8 +285,13 @@ where
             ..StudyOptions::default()
         };
         let deltas = S::sweep_deltas();
-        progress.start(&format!("{} robustness sweep ({} runs)", self.key, deltas.len()));
-        let mut sweep = run_study_sweep::<S, NQ, NX, NU, NY>(&deltas, &study_opts).map_err(|e| e.to_string())?;
+        progress.start(&format!(
+            "{} robustness sweep ({} runs)",
+            self.key,
+            deltas.len()
+        ));
+        let mut sweep = run_study_sweep::<S, NQ, NX, NU, NY>(&deltas, &study_opts)
+            .map_err(|e| e.to_string())?;
         progress.finish("done");
         for point in &mut sweep {
             point.trajectory.model = self.key.to_string();
@@ -283,7 +313,9 @@ where
             &MetricsParams::for_model(S::Model::info()),
         )
         .map_err(|e| e.to_string())?;
-        report.write_markdown(&dir.join("tables.md")).map_err(|e| e.to_string())?;
+        report
+            .write_markdown(&dir.join("tables.md"))
+            .map_err(|e| e.to_string())?;
         report.text().map_err(|e| e.to_string())
     }
 
@@ -296,7 +328,9 @@ where
         };
         let u = match u {
             Some(u) => vector::<NU>("u", u)?,
-            None => SVector::zeros(),
+            // The input that holds x (for a gravity-loaded joint it is not zero).
+            None => equilibrium_input::<S::Model, NQ, NX, NU>(&Default::default(), &x)
+                .map_err(|e| e.to_string())?,
         };
         let c = S::controller_params();
         let lin = S::Model::linearize(&Default::default(), &x, &u).map_err(|e| e.to_string())?;
@@ -313,30 +347,41 @@ where
 }
 
 fn tower_vs_handwritten(points: usize, seed: u64) -> Result<CaseComparison, String> {
-    testing::compare_models::<crate::models::TowerCrane, crane_runtime::handwritten::TowerCrane, 4, 8, 2>(
-        &Default::default(),
-        points,
-        seed,
-    )
+    testing::compare_models::<
+        crate::models::TowerCrane,
+        crane_runtime::handwritten::TowerCrane,
+        4,
+        8,
+        2,
+    >(&Default::default(), points, seed)
 }
 
 /// Every built-in model. Add yours here (one line).
 pub fn models() -> &'static [&'static dyn AnyModel] {
     use crate::models;
-    static MODELS: [&dyn AnyModel; 5] = [
-        &Registered::<TowerStudy<models::TowerCrane>, 4, 8, 2, 4>::with_reference("tower", tower_vs_handwritten),
+    static MODELS: &[&dyn AnyModel] = &[
+        &Registered::<TowerStudy<models::TowerCrane>, 4, 8, 2, 4>::with_reference(
+            "tower",
+            tower_vs_handwritten,
+        ),
         &Registered::<TowerStudy, 4, 8, 2, 4>::new("tower-handwritten"),
         &Registered::<TowerStudy<models::TowerCraneGeometry>, 4, 8, 2, 4>::new("tower-geometry"),
         &Registered::<OverheadStudy<models::OverheadCrane>, 4, 8, 2, 4>::new("overhead"),
         &Registered::<BoomStudy<models::BoomCrane>, 4, 8, 2, 4>::new("boom"),
+        // A new model without a tuned study of its own:
+        // &Registered::<crate::default_study::DefaultStudy<models::MyCrane>, 4, 8, 2, 4>::new("my-crane"),
     ];
-    &MODELS
+    MODELS
 }
 
 /// Looks a model up by its command-line name.
 pub fn find(key: &str) -> Result<&'static dyn AnyModel, String> {
-    models().iter().copied().find(|m| m.key() == key).ok_or_else(|| {
-        let known: Vec<_> = models().iter().map(|m| m.key()).collect();
-        format!("unknown model `{key}` (built-in: {})", known.join(", "))
-    })
+    models()
+        .iter()
+        .copied()
+        .find(|m| m.key() == key)
+        .ok_or_else(|| {
+            let known: Vec<_> = models().iter().map(|m| m.key()).collect();
+            format!("unknown model `{key}` (built-in: {})", known.join(", "))
+        })
 }

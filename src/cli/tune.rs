@@ -11,7 +11,7 @@ pub struct Args {
     /// Operating state as a JSON list (default: the setpoint of test 1).
     #[arg(long)]
     x: Option<String>,
-    /// Operating input as a JSON list (default: zero).
+    /// Operating input as a JSON list (default: the equilibrium input that holds x).
     #[arg(long)]
     u: Option<String>,
 }

@@ -28,7 +28,10 @@ mod tests {
                 let d = Dual::<1>::variable(x, 0).apply(f);
                 let h = 1e-6;
                 let fd = (f.eval(x + h) - f.eval(x - h)) / (2.0 * h);
-                assert!((d.eps[0] - fd).abs() <= 1e-8 * (1.0 + fd.abs()), "{f:?} at {x}");
+                assert!(
+                    (d.eps[0] - fd).abs() <= 1e-8 * (1.0 + fd.abs()),
+                    "{f:?} at {x}"
+                );
                 assert_eq!(d.re, f.eval(x));
             }
         }

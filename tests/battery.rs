@@ -1,0 +1,75 @@
+//! The whole battery on every registered model: registering a model (one line in
+//! `src/registry.rs`) is enough for it to be covered here.
+//!
+//! Per model: generated Jacobian against central finite differences, M symmetric positive
+//! definite at random states, the identity q'(M' - 2C)q' = 0, energy conservation of the
+//! frictionless unforced motion, and, where an independent implementation exists, agreement
+//! with it (dual-number Jacobian of the hand-written model).
+
+use crane::models::{TowerCrane, TowerCraneGeometry};
+use crane_runtime::testing::compare_models;
+use crane_runtime::CraneModel;
+
+#[test]
+fn every_registered_model_passes_the_battery() {
+    let models = crane::registry::models();
+    assert!(
+        models.len() >= 4,
+        "tower, geometry, overhead and boom are registered"
+    );
+    for m in models {
+        let r = m
+            .battery(300)
+            .unwrap_or_else(|e| panic!("{}: {e}", m.key()));
+        let key = m.key();
+        assert!(
+            r.jacobian_a_fd.value < 1e-7,
+            "{key}: A vs FD {}",
+            r.jacobian_a_fd
+        );
+        assert!(
+            r.jacobian_b_fd.value < 1e-7,
+            "{key}: B vs FD {}",
+            r.jacobian_b_fd
+        );
+        assert!(
+            r.jacobian_vs_dual.value <= 1e-12 && r.xdot_vs_dual.value <= 1e-12,
+            "{key}: vs the dual generic path: A, B {}, x' {}",
+            r.jacobian_vs_dual,
+            r.xdot_vs_dual
+        );
+        assert!(
+            r.mass_asymmetry.value < 1e-14,
+            "{key}: M asymmetric {}",
+            r.mass_asymmetry
+        );
+        assert!(
+            r.mass_min_eigen_ratio > 0.0,
+            "{key}: M not positive definite"
+        );
+        assert!(
+            r.skew_symmetry.value < 1e-6,
+            "{key}: M' - 2C {}",
+            r.skew_symmetry
+        );
+        assert!(
+            r.energy_drift < 1e-8,
+            "{key}: energy drift {:e}",
+            r.energy_drift
+        );
+        if let Some(cmp) = m.compare_with_reference(300) {
+            let cmp = cmp.unwrap();
+            assert!(
+                cmp.max() <= 1e-12,
+                "{key}: vs independent implementation {cmp:#?}"
+            );
+        }
+    }
+}
+
+#[test]
+fn geometry_and_entry_declared_tower_cranes_are_identical() {
+    let p = <TowerCrane as CraneModel<4, 8, 2>>::Params::default();
+    let cmp = compare_models::<TowerCrane, TowerCraneGeometry, 4, 8, 2>(&p, 1000, 5).unwrap();
+    assert!(cmp.max() <= 1e-12, "{cmp:#?}");
+}

@@ -18,7 +18,10 @@
 //!   `f_array(p, x)`, `g_array(p, x)`, `xdot_array(p, x, u)` and
 //!   `linearize_array(p, x, u) -> Result<(xdot, A, B), DynamicsError>`;
 //! - `impl crane_runtime::CraneModel<NQ, NX, NU> for X`, whose `info()` also holds the model
-//!   file's text and the generated Rust as text.
+//!   file's text and the generated Rust as text;
+//! - `impl crane_runtime::model::GenericLagrangian<NQ, NX, NU> for X`: M, C q', G and d as
+//!   plain expressions over any `T: Real` (no symbolic Jacobian, no generated solve), the
+//!   independent path the test battery differentiates with run-time dual numbers.
 //!
 //! The path is relative to `CARGO_MANIFEST_DIR` of the crate that uses the derive; if no such
 //! file exists there, the ancestors of that directory are tried in turn (so a path relative to
@@ -31,7 +34,6 @@
 //! definite inertia, Christoffel-consistent Coriolis terms, skew-symmetry of `M' - 2C`,
 //! gravity = gradient of the potential) is a compile error `path:line:col: message`.
 //! The generated code needs the `crane-runtime` crate as a dependency.
-#![allow(dead_code)]
 
 mod check;
 mod derive;

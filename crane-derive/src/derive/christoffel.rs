@@ -40,6 +40,7 @@ pub fn mass_dot<'g>(dm: &MassDerivatives<'g>, qd: &[Sym<'g>]) -> Vec<Vec<Sym<'g>
 }
 
 /// The Christoffel Coriolis matrix `C_kj = sum_i Gamma_ijk q'_i`.
+#[cfg(test)]
 pub fn christoffel_matrix<'g>(dm: &MassDerivatives<'g>, qd: &[Sym<'g>]) -> Vec<Vec<Sym<'g>>> {
     let n = qd.len();
     let half = Sym::Const(0.5);

@@ -51,8 +51,6 @@ pub struct Dynamics<'g> {
     pub dissipation: Vec<Sym<'g>>,
     /// `S` (`nq x nu`, entries 0 or 1).
     pub input_map: Vec<Vec<f64>>,
-    /// `h = C q' + G + d`.
-    pub h: Vec<Sym<'g>>,
     /// `M = L D L'`.
     pub ldl: Ldl<Sym<'g>>,
     /// `f(x)` (interleaved).
@@ -303,7 +301,6 @@ pub fn derive_with<'g>(
         potential,
         dissipation,
         input_map,
-        h,
         ldl,
         f,
         g,

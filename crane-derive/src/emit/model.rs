@@ -20,7 +20,8 @@ pub struct Emitted {
     pub code: String,
     /// The `ModelInfo` static (which embeds `code`).
     pub info: String,
-    /// Number of lines of `code`.
+    /// Number of lines of `code` (reported by the tests).
+    #[cfg(test)]
     pub lines: usize,
 }
 
@@ -621,12 +622,12 @@ pub fn emit(
 
     emit_generic(w, &Ctx { model, dy: decl }, ty, &params);
 
-    let lines = s.lines().count();
     let info = info_text(model, ty, &s, source_abs, source_path);
     Emitted {
+        #[cfg(test)]
+        lines: s.lines().count(),
         code: s,
         info,
-        lines,
     }
 }
 

@@ -25,11 +25,13 @@ impl Graph {
         Self::default()
     }
 
+    #[cfg(test)]
     /// Number of nodes.
     pub fn len(&self) -> usize {
         self.nodes.len()
     }
 
+    #[cfg(test)]
     /// Whether the graph has no node.
     pub fn is_empty(&self) -> bool {
         self.nodes.is_empty()
@@ -48,6 +50,7 @@ impl Graph {
         }
     }
 
+    #[cfg(test)]
     fn is(&self, id: NodeId, c: f64) -> bool {
         self.as_const(id) == Some(c)
     }

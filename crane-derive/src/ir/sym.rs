@@ -28,6 +28,7 @@ impl<'g> Sym<'g> {
         Sym::Node(ctx, id)
     }
 
+    #[cfg(test)]
     /// Wraps node `id` of `ctx`.
     pub fn node(ctx: &'g Ctx, id: NodeId) -> Self {
         Sym::Node(ctx, id)
@@ -54,6 +55,7 @@ impl<'g> Sym<'g> {
         self.as_const() == Some(0.0)
     }
 
+    #[cfg(test)]
     /// Whether two values are the same node (or equal constants).
     pub fn same(&self, other: &Self) -> bool {
         match (self.as_const(), other.as_const()) {

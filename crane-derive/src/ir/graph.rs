@@ -31,12 +31,6 @@ impl Graph {
         self.nodes.len()
     }
 
-    #[cfg(test)]
-    /// Whether the graph has no node.
-    pub fn is_empty(&self) -> bool {
-        self.nodes.is_empty()
-    }
-
     /// The node with id `id`.
     pub fn node(&self, id: NodeId) -> Node {
         self.nodes[id as usize]
@@ -48,11 +42,6 @@ impl Graph {
             Node::Const(bits) => Some(f64::from_bits(bits)),
             _ => None,
         }
-    }
-
-    #[cfg(test)]
-    fn is(&self, id: NodeId, c: f64) -> bool {
-        self.as_const(id) == Some(c)
     }
 
     fn intern(&mut self, node: Node) -> NodeId {

@@ -28,12 +28,6 @@ impl<'g> Sym<'g> {
         Sym::Node(ctx, id)
     }
 
-    #[cfg(test)]
-    /// Wraps node `id` of `ctx`.
-    pub fn node(ctx: &'g Ctx, id: NodeId) -> Self {
-        Sym::Node(ctx, id)
-    }
-
     /// The node id of this value in `ctx` (placing a constant in the graph if needed).
     pub fn id(&self, ctx: &Ctx) -> NodeId {
         match *self {

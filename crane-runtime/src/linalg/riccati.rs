@@ -169,6 +169,15 @@ pub struct RiccatiWorkspace<const N: usize> {
     op: LyapunovInverse<N>,
     /// Last certified Lyapunov decay rate `c` of the stability certificate.
     decay: f64,
+    /// Worst chord contraction seen in the solve that built `op`.
+    build_rate: f64,
+    /// Warm solves since `op` was built.
+    op_age: usize,
+    /// `X0` with `Ac0'X0 + X0 Ac0 = -I` for the operator's `Ac0`, if `X0 > 0`.
+    lyap: SMatrix<f64, N, N>,
+    lyap_ok: bool,
+    /// Last certified decay rate with `X0`.
+    lyap_decay: f64,
     valid: bool,
 }
 
@@ -180,6 +189,11 @@ impl<const N: usize> RiccatiWorkspace<N> {
             eig: [(0.0, 0.0); N],
             op: LyapunovInverse::new(),
             decay: 0.0,
+            build_rate: 0.0,
+            op_age: 0,
+            lyap: SMatrix::zeros(),
+            lyap_ok: false,
+            lyap_decay: 0.0,
             valid: false,
         }
     }
@@ -276,22 +290,28 @@ fn solve_warm<const N: usize>(
     // closed loop `Ac0`: linear convergence at a rate ~ ||Ac - Ac0|| / sep(Ac0', -Ac0).
     let mut x = ws.p;
     // A freshly built operator means the closed loop moved: report the exact abscissa then.
-    let rebuilt_here = !ws.op.is_valid();
+    let built_here = !ws.op.is_valid();
     let singular = |steps, residual| RiccatiError::NotConverged {
         iterations: steps,
         residual,
     };
-    if !ws.op.is_valid() {
+    if built_here {
         // First-order prediction of the new closed loop: new data, previous P.
         ws.op
             .build(&(a - s * x))
             .map_err(|_| singular(0, f64::INFINITY))?;
+        ws.op_age = 0;
+        ws.op
+            .apply(&-SMatrix::<f64, N, N>::identity(), &mut ws.lyap);
+        ws.lyap_ok = is_positive_definite(&ws.lyap, 1e-12);
+        // The best decay rate of X0 is about 1 / lambda_max(X0) >= 1 / trace(X0).
+        ws.lyap_decay = 1.0 / ws.lyap.trace();
     }
+    ws.op_age += 1;
     let mut r = SMatrix::<f64, N, N>::zeros();
     let mut y = SMatrix::<f64, N, N>::zeros();
     let mut prev = f64::INFINITY;
     let mut steps = 0;
-    let mut rebuilt = false;
     let mut worst_rate = 0.0f64;
     let (converged, rel) = loop {
         let rel = care_residual(a, s, q, &x, &mut r);
@@ -302,23 +322,16 @@ fn solve_warm<const N: usize>(
             break (true, rel);
         }
         let rate = rel / prev;
-        // Stagnation at the rounding floor, already within the tolerance.
-        if rate > 0.5 && rel <= params.tolerance {
-            break (true, rel);
+        if rate > 0.25 {
+            // Slow contraction: fine near the rounding floor, within the tolerance; otherwise
+            // the operator is too far from this closed loop.
+            break (rel <= params.tolerance, rel);
         }
         if steps >= params.max_refinements {
             break (false, rel);
         }
-        if rate > 0.25 {
-            // The operator is too stale: one rebuild at the current iterate (a Newton step).
-            if rebuilt {
-                break (false, rel);
-            }
-            ws.op
-                .build(&(a - s * x))
-                .map_err(|_| singular(steps, rel))?;
-            rebuilt = true;
-        } else if steps > 0 {
+        if steps > 0 && rel > params.tolerance {
+            // (Rates below the tolerance reflect the rounding floor, not the operator.)
             worst_rate = worst_rate.max(rate);
         }
         prev = rel;
@@ -328,32 +341,31 @@ fn solve_warm<const N: usize>(
         steps += 1;
     };
     let info = if converged {
-        finalize(
-            a,
-            s,
-            q,
-            &x,
-            rel,
-            steps,
-            true,
-            !(rebuilt_here || rebuilt),
-            params,
-            ws,
-            p,
-        )?
+        finalize(a, s, q, &x, rel, steps, true, !built_here, params, ws, p)?
     } else {
-        // Slow or stagnating: exact Newton steps from this (already good) guess.
+        // A jump the operator cannot follow: exact Newton steps (fresh Schur forms) from this
+        // guess. The operator is rebuilt only once it has served a while: if the data keep
+        // jumping (alternating operating points), a new one would not do better.
+        if ws.op_age >= OP_MIN_AGE {
+            ws.op.invalidate();
+        }
         let (rel, more) = newton_refine(a, s, q, &mut x, params, steps)?;
-        finalize(a, s, q, &x, rel, steps + more, true, false, params, ws, p)?
+        return finalize(a, s, q, &x, rel, steps + more, true, false, params, ws, p);
     };
-    // A slowly contracting operator costs more chord steps than a rebuild at the next solve.
-    if worst_rate > STALE_RATE {
+    // A slowly contracting operator costs more chord steps than a rebuild at the next solve,
+    // unless a fresh one contracted no better (the data jump, not the drift, sets the rate).
+    if built_here {
+        ws.build_rate = worst_rate;
+    } else if worst_rate > STALE_RATE.max(3.0 * ws.build_rate) {
         ws.op.invalidate();
     }
     Ok(info)
 }
 
-/// Chord contraction per step above which the next warm solve rebuilds the operator.
+/// Warm solves an operator serves before a failed chord iteration may discard it.
+const OP_MIN_AGE: usize = 8;
+
+/// Chord contraction per step above which the next warm solve may rebuild the operator.
 const STALE_RATE: f64 = 0.03;
 
 /// Newton (Kleinman) steps from `x`: the Schur form of `A - SX` is recomputed only when the
@@ -531,28 +543,25 @@ fn finalize<const N: usize>(
     let ac = a - s * x;
     let ac_norm = ac.norm();
     let margin = params.axis_tolerance * ac_norm.max(1.0);
-    if certify && ws.decay > 0.0 && is_positive_definite(x, params.definiteness_tolerance) {
-        // Lyapunov certificate with P itself: if P > 0 and W = -(Ac'P + P Ac) - cP > 0, every
-        // eigenvector v of Ac gives 2 Re(l) v*Pv = -v*(W + cP)v < -c v*Pv, so Re(l) < -c/2.
-        // The decay rate c adapts from solve to solve (grow 5%, else shrink 20%).
-        let mut w = SMatrix::<f64, N, N>::zeros();
-        ac.tr_mul_to(x, &mut w);
-        let w = -(w + w.transpose());
-        for c in [1.05 * ws.decay, 0.8 * ws.decay] {
-            // The relative pivot margin 1e-10 dwarfs the rounding of W (~1e-15 relative).
-            if 0.5 * c > margin && is_positive_definite(&(w - x * c), 1e-10) {
-                ws.decay = c;
-                return Ok(commit(
-                    x,
-                    residual,
-                    iterations,
-                    warm_started,
-                    -0.5 * c,
-                    true,
-                    ws,
-                    p,
-                ));
-            }
+    if certify && is_positive_definite(x, params.definiteness_tolerance) {
+        // Lyapunov certificates, cheapest first: with P itself (works when Q + PSP > 0, e.g.
+        // LQR-like S), else with the operator's X0 (`Ac0'X0 + X0 Ac0 = -I`, Ac0 ~ Ac).
+        let mut c = lyapunov_decay(&ac, x, &mut ws.decay, margin);
+        if c.is_none() && ws.lyap_ok {
+            let x0 = ws.lyap;
+            c = lyapunov_decay(&ac, &x0, &mut ws.lyap_decay, margin);
+        }
+        if let Some(c) = c {
+            return Ok(commit(
+                x,
+                residual,
+                iterations,
+                warm_started,
+                -0.5 * c,
+                true,
+                ws,
+                p,
+            ));
         }
     }
     let mut t = ac;
@@ -590,7 +599,9 @@ fn finalize<const N: usize>(
     }
     ws.eig = eig;
     // The certificate's best decay rate is <= -2 abscissa; start well inside it.
-    ws.decay = -0.5 * abscissa;
+    if !warm_started || !(ws.decay > 0.0) {
+        ws.decay = -0.5 * abscissa;
+    }
     if !warm_started {
         // The closed loop may have moved far from the operator's: rebuild on the next warm.
         ws.op.invalidate();
@@ -605,6 +616,33 @@ fn finalize<const N: usize>(
         ws,
         p,
     ))
+}
+
+/// A certified decay rate `c > 2 margin` with `Re eig(ac) < -c/2`, from the Lyapunov matrix
+/// `x > 0` (positive definiteness of `x` is the caller's to check): if
+/// `W = -(Ac'X + X Ac) - cX > 0`, every eigenvector `v` of `Ac` gives
+/// `2 Re(l) v*Xv = -v*(W + cX)v < -c v*Xv`. `decay` is the previous solve's `c`; it adapts
+/// (grow 20%, else shrink) and is updated on success.
+fn lyapunov_decay<const N: usize>(
+    ac: &SMatrix<f64, N, N>,
+    x: &SMatrix<f64, N, N>,
+    decay: &mut f64,
+    margin: f64,
+) -> Option<f64> {
+    if !(*decay > 0.0) {
+        return None;
+    }
+    let mut w = SMatrix::<f64, N, N>::zeros();
+    ac.tr_mul_to(x, &mut w);
+    let w = -(w + w.transpose());
+    for c in [1.2, 0.9, 0.5, 0.1].map(|f| f * *decay) {
+        // The relative pivot margin 1e-10 dwarfs the rounding of W (~1e-15 relative).
+        if 0.5 * c > margin && is_positive_definite(&(w - x * c), 1e-10) {
+            *decay = c;
+            return Some(c);
+        }
+    }
+    None
 }
 
 /// Stores an accepted solution in `p` and the workspace.

@@ -16,19 +16,25 @@
 //!   to find. The Cayley shift is chosen as `|det Ham|^(1/2N)` (geometric mean of the
 //!   Hamiltonian eigenvalue moduli) or, after a first solve, by minimizing the contraction
 //!   `max |(l + g)/(l - g)|` over the previous closed-loop eigenvalues. 6-8 steps on the crane.
-//! - **Refinement and warm start: Newton / chord** ([`correction_step`]): Kleinman's Newton
-//!   step is a Lyapunov solve by Bartels-Stewart ([`solve_lyapunov_schur`]) on the real Schur
-//!   form ([`real_schur`]) of `A - SP`. Between consecutive linearizations the Schur form of
-//!   the previous closed loop is reused (chord method: no decomposition per step, linear
-//!   convergence at a rate ~ the relative change of the data: 1e-3 -> 4 steps). If the
-//!   contraction is poor, Newton steps with a refreshed basis follow; if that fails, cold.
-//!   Chosen over a Schur-per-step Newton because the `N x N` Schur form (~2.8 us) costs four
-//!   chord steps.
-//! - **Acceptance**: the real Schur form of the final `A - SP` gives the spectral abscissa
-//!   (< 0 certifies that the Hamiltonian, with eigenvalues `+-eig(A - SP)`, is off the
-//!   imaginary axis) and is stored for the next warm start; a Cholesky test requires `P > 0`.
-//!   Failures are diagnosed into [`NoSolutionReason`] (imaginary-axis Hamiltonian eigenvalue
-//!   via [`closest_to_imaginary_axis`], indefinite `P` below `rho_min`, unbounded `P`).
+//! - **Refinement: Newton** ([`correction_step`]): Kleinman's Newton step is a Lyapunov
+//!   solve by Bartels-Stewart ([`solve_lyapunov_schur`]) on the real Schur form
+//!   ([`real_schur`]) of `A - SP`, reused as a chord while the residual contracts fast.
+//! - **Warm start: chord steps with an explicit inverse Lyapunov operator**
+//!   ([`LyapunovInverse`]): between consecutive linearizations the closed loop barely moves,
+//!   so the inverse of `X -> Ac0'X + X Ac0` for an earlier `Ac0` (a 36 x 36 matrix on packed
+//!   symmetric matrices at `N = 8`, ~15 us to build) serves many solves; each chord step is
+//!   then a residual and one matrix-vector product (~0.5 us), linear convergence at a rate
+//!   ~ `||Ac - Ac0|| / sep` (1e-4..1e-2 on the crane: 3-6 steps). Chosen over chord steps in a
+//!   stored Schur basis (Bartels-Stewart's serial substitution plus four basis changes per
+//!   solve cost twice as much) and over a Schur form per solve (~2.8 us alone).
+//! - **Acceptance**: `P > 0` (Cholesky) and `A - SP` stable, which certifies that the
+//!   Hamiltonian, with eigenvalues `+-eig(A - SP)`, is off the imaginary axis. Stability comes
+//!   from the real Schur form (exact spectral abscissa) on cold and refreshed solves, and on
+//!   other warm solves from a cheap Lyapunov certificate that proves an upper bound on the
+//!   abscissa, reported as such ([`RiccatiInfo::abscissa_is_bound`]); the Schur form is the
+//!   fallback when no certificate is found. Failures are diagnosed into
+//!   [`NoSolutionReason`] (imaginary-axis Hamiltonian eigenvalue via
+//!   [`closest_to_imaginary_axis`], indefinite `P` below `rho_min`, unbounded `P`).
 
 // `!(x > tol)` is deliberate throughout: it also rejects NaN. Index loops are the clearest way
 // to write these small dense kernels.

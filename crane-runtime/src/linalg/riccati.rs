@@ -5,16 +5,25 @@
 //! - cold: SDA doubling ([`sda`](super::sda)) with an automatic shift, then, if the residual
 //!   is not yet below the tolerance, Newton steps (Bartels-Stewart on the real Schur form of
 //!   `A - SP`, recomputed only when a step contracts by less than 1e-2);
-//! - warm: chord steps from the workspace's previous `P` in the basis of the previous closed
-//!   loop's Schur form (data transformed once, no decomposition per step); if they contract by
-//!   less than 0.25 per step, Newton steps from there; if that fails, cold;
-//! - acceptance: the real Schur form of the final `A - SP` gives the spectral abscissa
-//!   (must be `< 0`, which also certifies that the Hamiltonian has no imaginary-axis
-//!   eigenvalue), and a Cholesky test requires `P > 0`. That Schur form is kept for the next
-//!   warm start. The reported residual is recomputed for the returned `P`.
+//! - warm: chord steps `P += L^-1(-F(P))` from the workspace's previous `P`, with the explicit
+//!   inverse Lyapunov operator `L^-1` ([`LyapunovInverse`]) of an earlier closed loop, kept
+//!   across solves (built at the first warm solve from the predicted closed loop
+//!   `A - S P_prev`; rebuilt when the contraction per step grows past 0.03 and 3x the rate
+//!   seen when it was built). If a step contracts by less than 0.25, Newton steps (fresh
+//!   Schur forms) from there; if that fails, cold;
+//! - acceptance: `P > 0` by Cholesky and `A - SP` stable (which also certifies that the
+//!   Hamiltonian has no imaginary-axis eigenvalue, its eigenvalues being `+-eig(A - SP)`).
+//!   Cold solves, warm solves that built the operator, and Newton-refined ones take the
+//!   spectral abscissa from the real Schur form. Other warm solves first try a Lyapunov
+//!   certificate, `X > 0` and `-(Ac'X + X Ac) > cX` with `X = P` or `X = X0`
+//!   (`Ac0'X0 + X0 Ac0 = -I` for the operator's `Ac0`), which proves `Re eig(Ac) < -c/2`;
+//!   they then report that bound, flagged [`RiccatiInfo::abscissa_is_bound`] (conservative:
+//!   `-c/2` is typically a few times closer to 0 than the true abscissa). The reported
+//!   residual is always the one of the returned `P`.
 //!
-//! Cost budget at `N = 8` (best-of-batches, this 2-core machine): real Schur ~2.8 us, SDA step
-//! ~1.7 us, quasi-triangular Lyapunov solve ~0.7 us, residual ~0.35 us.
+//! Cost budget at `N = 8` (this 2-core machine): real Schur ~2.8 us, SDA step ~1.7 us,
+//! quasi-triangular Lyapunov solve ~0.7 us, residual ~0.35 us, building `L^-1` (36 x 36
+//! Gauss-Jordan) ~15 us, applying it ~0.15 us, a certificate ~0.3 us.
 
 use super::hamiltonian::closest_to_imaginary_axis;
 use super::lyapunov_operator::LyapunovInverse;
@@ -249,9 +258,10 @@ fn all_finite<const N: usize>(m: &SMatrix<f64, N, N>) -> bool {
 /// indefinite), and requires `P > 0`.
 ///
 /// `S` and `Q` are symmetrized first. On success `p` holds the solution and `ws` remembers it
-/// for the next warm start; on failure `p` and `ws` are left untouched (never a wrong `P` or a
-/// NaN). Cost at `N = 8` on the 2-core reference machine: ~14 us cold, ~10 us warm (see
-/// `benches/riccati.rs`).
+/// for the next warm start; on failure `p` and the stored solution are left untouched (never
+/// a wrong `P` or a NaN; only the chord operator may have been rebuilt). Cost at `N = 8` on
+/// the 2-core reference machine: ~15 us cold, ~4-5 us warm along a trajectory (see
+/// `benches/riccati.rs` and the `control/riccati/*` benches).
 pub fn solve_care<const N: usize>(
     a: &SMatrix<f64, N, N>,
     s: &SMatrix<f64, N, N>,

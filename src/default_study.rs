@@ -140,27 +140,13 @@ where
     }
 
     fn filter_params() -> HinfFilterParams<NX, NY> {
-        let sigma = <Self as Study<NQ, NX, NU, NY>>::noise_sigma();
-        let rates = |pos: f64, rate: f64| {
-            SMatrix::from_diagonal(&SVector::<f64, NX>::from_fn(|k, _| {
-                if k % 2 == 0 {
-                    pos
-                } else {
-                    rate
-                }
-            }))
-        };
-        HinfFilterParams {
-            q_f: rates(1e-10, 1e-7),
-            r: SMatrix::from_diagonal(&SVector::from(sigma.map(|s| s * s))),
-            w: SMatrix::identity(),
-            theta: 10.0,
-            p0: rates(1e-6, 0.1),
-            existence_margin: 0.1,
-            theta_backoff: 0.5,
-            max_backoffs: 30,
-            substeps: 1,
-        }
+        let by_kind =
+            |pos: f64, rate: f64| std::array::from_fn(|k| if k % 2 == 0 { pos } else { rate });
+        HinfFilterParams::diagonal(
+            by_kind(1e-10, 1e-7),
+            <Self as Study<NQ, NX, NU, NY>>::noise_sigma(),
+            by_kind(1e-6, 0.1),
+        )
     }
 
     fn noise_sigma() -> [f64; NY] {

@@ -1,6 +1,6 @@
 //! Settings of the H-infinity Kalman filter (its own, separate from the controller's Q, r).
 
-use nalgebra::SMatrix;
+use nalgebra::{SMatrix, SVector};
 
 /// Parameters of [`super::HinfKalmanFilter`] (paper Section 5.2, Simon ch. 11).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -44,6 +44,25 @@ impl<const NX: usize, const NY: usize> Default for HinfFilterParams<NX, NY> {
             theta_backoff: 0.5,
             max_backoffs: 30,
             substeps: 4,
+        }
+    }
+}
+
+impl<const NX: usize, const NY: usize> HinfFilterParams<NX, NY> {
+    /// Diagonal `Q_f` and `P0`, `R = diag(sigma^2)` from the sensors' noise, and the settings
+    /// every tuned study uses: `theta = 10`, `W = I`, existence margin 0.1, `theta` halved up to
+    /// 30 times when the existence condition fails, one RK4 step per period.
+    pub fn diagonal(q_f: [f64; NX], sigma: [f64; NY], p0: [f64; NX]) -> Self {
+        HinfFilterParams {
+            q_f: SMatrix::from_diagonal(&SVector::from(q_f)),
+            r: SMatrix::from_diagonal(&SVector::from(sigma.map(|s| s * s))),
+            w: SMatrix::identity(),
+            theta: 10.0,
+            p0: SMatrix::from_diagonal(&SVector::from(p0)),
+            existence_margin: 0.1,
+            theta_backoff: 0.5,
+            max_backoffs: 30,
+            substeps: 1,
         }
     }
 }

@@ -129,22 +129,11 @@ pub fn boom_controller_params() -> ControllerParams<8, 2> {
 /// rad/s at +10 % payload against 6.6e-3 with `1e-5`), and the gain turned that bias into a
 /// larger offset. The nominal runs do not change (worst settle time within 0.05 s).
 pub fn boom_filter_params() -> HinfFilterParams<8, 4> {
-    let r = SMatrix::<f64, 4, 4>::from_diagonal(&SVector::from(BOOM_NOISE_SIGMA.map(|s| s * s)));
-    HinfFilterParams {
-        q_f: SMatrix::from_diagonal(&SVector::<f64, 8>::from([
-            1e-10, 1e-7, 1e-10, 1e-5, 1e-10, 1e-7, 1e-10, 1e-7,
-        ])),
-        r,
-        w: SMatrix::identity(),
-        theta: 10.0,
-        p0: SMatrix::from_diagonal(&SVector::<f64, 8>::from([
-            1e-6, 0.1, 1e-6, 0.1, 1e-6, 0.1, 1e-6, 0.1,
-        ])),
-        existence_margin: 0.1,
-        theta_backoff: 0.5,
-        max_backoffs: 30,
-        substeps: 1,
-    }
+    HinfFilterParams::diagonal(
+        [1e-10, 1e-7, 1e-10, 1e-5, 1e-10, 1e-7, 1e-10, 1e-7],
+        BOOM_NOISE_SIGMA,
+        [1e-6, 0.1, 1e-6, 0.1, 1e-6, 0.1, 1e-6, 0.1],
+    )
 }
 
 fn setpoint(phi: f64, beta: f64) -> [f64; 8] {

@@ -105,23 +105,11 @@ pub fn overhead_controller_params() -> ControllerParams<8, 2> {
 /// positions and `1e-7` on rates, `P0` large on the unmeasured rates, `theta = 10`, `W = I`
 /// (the tower crane's filter: the same sensors, and the swing pendulum is the same).
 pub fn overhead_filter_params() -> HinfFilterParams<8, 4> {
-    let r =
-        SMatrix::<f64, 4, 4>::from_diagonal(&SVector::from(OVERHEAD_NOISE_SIGMA.map(|s| s * s)));
-    HinfFilterParams {
-        q_f: SMatrix::from_diagonal(&SVector::<f64, 8>::from([
-            1e-10, 1e-7, 1e-10, 1e-7, 1e-10, 1e-7, 1e-10, 1e-7,
-        ])),
-        r,
-        w: SMatrix::identity(),
-        theta: 10.0,
-        p0: SMatrix::from_diagonal(&SVector::<f64, 8>::from([
-            1e-6, 0.1, 1e-6, 0.1, 1e-6, 0.1, 1e-6, 0.1,
-        ])),
-        existence_margin: 0.1,
-        theta_backoff: 0.5,
-        max_backoffs: 30,
-        substeps: 1,
-    }
+    HinfFilterParams::diagonal(
+        [1e-10, 1e-7, 1e-10, 1e-7, 1e-10, 1e-7, 1e-10, 1e-7],
+        OVERHEAD_NOISE_SIGMA,
+        [1e-6, 0.1, 1e-6, 0.1, 1e-6, 0.1, 1e-6, 0.1],
+    )
 }
 
 fn setpoint(x: f64, y: f64) -> [f64; 8] {

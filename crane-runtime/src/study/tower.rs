@@ -113,22 +113,11 @@ pub const ERROR_LIMITS: [f64; 8] = [0.5, 1.0, 0.5, 1.0, 1.0, 10.0, 1.0, 10.0];
 /// grows every step and the filter diverges, which the filter reports as
 /// [`crate::estimate::FilterError::Diverged`]).
 pub fn tower_filter_params() -> HinfFilterParams<8, 4> {
-    let r = SMatrix::<f64, 4, 4>::from_diagonal(&SVector::from(NOISE_SIGMA.map(|s| s * s)));
-    HinfFilterParams {
-        q_f: SMatrix::from_diagonal(&SVector::<f64, 8>::from([
-            1e-10, 1e-7, 1e-10, 1e-7, 1e-10, 1e-7, 1e-10, 1e-7,
-        ])),
-        r,
-        w: SMatrix::identity(),
-        theta: 10.0,
-        p0: SMatrix::from_diagonal(&SVector::<f64, 8>::from([
-            1e-6, 0.1, 1e-6, 0.1, 1e-6, 0.1, 1e-6, 0.1,
-        ])),
-        existence_margin: 0.1,
-        theta_backoff: 0.5,
-        max_backoffs: 30,
-        substeps: 1,
-    }
+    HinfFilterParams::diagonal(
+        [1e-10, 1e-7, 1e-10, 1e-7, 1e-10, 1e-7, 1e-10, 1e-7],
+        NOISE_SIGMA,
+        [1e-6, 0.1, 1e-6, 0.1, 1e-6, 0.1, 1e-6, 0.1],
+    )
 }
 
 fn setpoint(phi: f64, eta: f64) -> [f64; 8] {

@@ -73,3 +73,35 @@ fn geometry_and_entry_declared_tower_cranes_are_identical() {
     let cmp = compare_models::<TowerCrane, TowerCraneGeometry, 4, 8, 2>(&p, 1000, 5).unwrap();
     assert!(cmp.max() <= 1e-12, "{cmp:#?}");
 }
+
+/// Every test of every registered model's study converges in closed loop (the H-infinity
+/// controller with the H-infinity Kalman filter on the nonlinear plant, with measurement
+/// noise): every state settles, the final error is small, no Riccati solve fails.
+#[test]
+fn every_registered_models_tests_converge() {
+    let options = crane::registry::RunOptions {
+        seed: 1,
+        ..Default::default()
+    };
+    for m in crane::registry::models() {
+        for (n, (name, _)) in m.tests().iter().enumerate() {
+            let s = m
+                .simulate(n + 1, &options)
+                .unwrap_or_else(|e| panic!("{} {name}: {e}", m.key()))
+                .summary;
+            let at = format!("{} {name}", m.key());
+            assert!(
+                s.settle_time.iter().all(Option::is_some),
+                "{at}: settle {:?}",
+                s.settle_time
+            );
+            // Positions to 1 mm / 1 mrad, rates to 5e-3: the noise floor is ~1e-4.
+            for (i, e) in s.final_error.iter().enumerate() {
+                let tol = if i % 2 == 0 { 1e-3 } else { 5e-3 };
+                assert!(*e < tol, "{at}: final error of state {i} is {e:e}");
+            }
+            assert_eq!(s.riccati_failures, 0, "{at}");
+            assert!(s.riccati_solves > 0, "{at}");
+        }
+    }
+}

@@ -8,7 +8,7 @@
 //! - warm: chord steps `P += L^-1(-F(P))` from the workspace's previous `P`, with the explicit
 //!   inverse Lyapunov operator `L^-1` ([`LyapunovInverse`]) of an earlier closed loop, kept
 //!   across solves (built at the first warm solve from the predicted closed loop
-//!   `A - S P_prev`; rebuilt when the contraction per step grows past 0.03 and 3x the rate
+//!   `A - S P_prev`; rebuilt when the contraction per step grows past 5e-3 and 3x the rate
 //!   seen when it was built). If a step contracts by less than 0.25, Newton steps (fresh
 //!   Schur forms) from there; if that fails, cold;
 //! - acceptance: `P > 0` by Cholesky and `A - SP` stable (which also certifies that the
@@ -376,7 +376,7 @@ fn solve_warm<const N: usize>(
 const OP_MIN_AGE: usize = 8;
 
 /// Chord contraction per step above which the next warm solve may rebuild the operator.
-const STALE_RATE: f64 = 0.03;
+const STALE_RATE: f64 = 5e-3;
 
 /// Newton (Kleinman) steps from `x`: the Schur form of `A - SX` is recomputed only when the
 /// residual contracts by less than 1e-2 per step (otherwise the previous one serves as a

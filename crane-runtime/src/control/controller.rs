@@ -17,7 +17,7 @@
 
 use super::equilibrium::reference_input;
 use super::params::ControllerParams;
-use crate::linalg::{hinf_quadratic_term, solve_care, RiccatiError, RiccatiInfo, RiccatiWorkspace};
+use crate::linalg::{solve_care, RiccatiError, RiccatiInfo, RiccatiWorkspace};
 use crate::model::{CraneModel, DynamicsError};
 use crate::simulate::RiccatiStats;
 use nalgebra::{SMatrix, SVector};
@@ -94,6 +94,8 @@ where
     M: CraneModel<NQ, NX, NU>,
 {
     params: ControllerParams<NX, NU>,
+    /// `(1/rho^2) L L'`, the constant part of `S` (eq. 99), formed once.
+    disturbance_term: SMatrix<f64, NX, NX>,
     limits: [Option<(f64, f64)>; NU],
     workspace: RiccatiWorkspace<NX>,
     p: SMatrix<f64, NX, NX>,
@@ -162,7 +164,9 @@ where
                 }
             }
         }
+        let disturbance_term = params.l * params.l.transpose() * (1.0 / (params.rho * params.rho));
         Ok(NonlinearHinfController {
+            disturbance_term,
             params,
             limits,
             workspace: RiccatiWorkspace::new(),
@@ -263,8 +267,9 @@ where
             return Err(ControlError::NonFiniteSetpoint);
         }
         let lin = M::linearize(model, x_hat, &self.u_prev)?;
-        let s =
-            hinf_quadratic_term::<NX, NU>(&lin.b, self.params.r, &self.params.l, self.params.rho);
+        // The same expression as `hinf_quadratic_term` (bit for bit: B B' and L L' are exactly
+        // symmetric), with the constant L L' / rho^2 formed once.
+        let s = lin.b * lin.b.transpose() * (2.0 / self.params.r) - self.disturbance_term;
         self.p_trial = self.p;
         let start = Instant::now();
         let result = solve_care::<NX>(

@@ -5,6 +5,9 @@
 //! - `riccati/warm/*`: alternates between the reference `A` and `A` perturbed by 1e-3
 //!   relative (entrywise), each solve warm-started from the other's solution, as between
 //!   consecutive linearizations.
+//! - `riccati/warm/drift/*`: a slowly drifting sequence (each entry of `A` follows its own
+//!   sinusoid of relative amplitude 1e-2, 1e-4 relative change per solve), as along a
+//!   trajectory: the chord operator is reused and rebuilt as the drift accumulates.
 
 use crane_runtime::linalg::{solve_care, RiccatiParams, RiccatiWorkspace};
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
@@ -52,6 +55,25 @@ fn bench(c: &mut Criterion) {
                     .expect("warm solve");
                 debug_assert!(info.warm_started);
                 info
+            })
+        });
+        let drift: Vec<M8> = (0..400)
+            .map(|k| {
+                let t = 2.0 * std::f64::consts::PI * k as f64 / 400.0;
+                M8::from_fn(|i, j| {
+                    a[(i, j)] * (1.0 + 1e-2 * (t + 0.7 * (3 * i + 5 * j) as f64).sin())
+                })
+            })
+            .collect();
+        c.bench_function(&format!("riccati/warm/drift/{label}"), |bn| {
+            let mut p = M8::zeros();
+            let mut ws = RiccatiWorkspace::<8>::new();
+            solve_care(&drift[0], &s, &q, &params, &mut ws, &mut p).expect("first solve");
+            let mut k = 0;
+            bn.iter(|| {
+                k = (k + 1) % drift.len();
+                solve_care(black_box(&drift[k]), &s, &q, &params, &mut ws, &mut p)
+                    .expect("warm solve")
             })
         });
     }

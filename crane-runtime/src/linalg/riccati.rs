@@ -18,7 +18,7 @@
 //!   certificate, `X > 0` and `-(Ac'X + X Ac) > cX` with `X = P` or `X = X0`
 //!   (`Ac0'X0 + X0 Ac0 = -I` for the operator's `Ac0`), which proves `Re eig(Ac) < -c/2`;
 //!   they then report that bound, flagged [`RiccatiInfo::abscissa_is_bound`] (conservative:
-//!   `-c/2` is typically a few times closer to 0 than the true abscissa). The reported
+//!   `-c/2` can be 4x to 50x closer to 0 than the true abscissa). The reported
 //!   residual is always the one of the returned `P`.
 //!
 //! Cost budget at `N = 8` (this 2-core machine): real Schur ~2.8 us, SDA step ~1.7 us,
@@ -83,7 +83,9 @@ pub struct RiccatiInfo {
     pub spectral_abscissa: f64,
     /// True if `spectral_abscissa` is the Lyapunov bound `-c/2` of a warm solve (certificate
     /// `P > 0`, `-(Ac'P + P Ac) > cP`, see [`solve_care`]) instead of the Schur-form value.
-    /// The bound is conservative (about a quarter of the true value on the tower crane).
+    /// The bound is conservative: about -0.24 against a true -1.09 along tower test 1 (with
+    /// `X = P`), and as weak as -0.02 against -0.98 on the reference H-infinity case (with `X0`).
+    /// It is never used to decide anything but acceptance, which it proves.
     pub abscissa_is_bound: bool,
     /// True if the warm path (from the workspace's previous solution) produced the result.
     pub warm_started: bool,

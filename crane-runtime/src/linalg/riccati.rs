@@ -26,6 +26,7 @@
 //! Gauss-Jordan) ~15 us, applying it ~0.15 us, a certificate ~0.3 us.
 
 use super::hamiltonian::closest_to_imaginary_axis;
+use super::lyapunov::solve_quasi_triangular_lyapunov;
 use super::lyapunov_operator::LyapunovInverse;
 use super::newton::{care_residual, correction_step};
 use super::schur::{real_schur, schur_eigenvalues};
@@ -182,8 +183,9 @@ pub struct RiccatiWorkspace<const N: usize> {
     decay: f64,
     /// Worst chord contraction seen in the solve that built `op`.
     build_rate: f64,
-    /// Warm solves since `op` was built.
+    /// Warm solves since `op` was built, and how many it must serve before a miss discards it.
     op_age: usize,
+    op_patience: usize,
     /// `X0` with `Ac0'X0 + X0 Ac0 = -I` for the operator's `Ac0`, if `X0 > 0`.
     lyap: SMatrix<f64, N, N>,
     lyap_ok: bool,
@@ -202,6 +204,7 @@ impl<const N: usize> RiccatiWorkspace<N> {
             decay: 0.0,
             build_rate: 0.0,
             op_age: 0,
+            op_patience: OP_MIN_AGE,
             lyap: SMatrix::zeros(),
             lyap_ok: false,
             lyap_decay: 0.0,
@@ -358,30 +361,110 @@ fn solve_warm<const N: usize>(
         // A jump the operator cannot follow: exact Newton steps (fresh Schur forms) from this
         // guess. The operator is rebuilt only once it has served a while: if the data keep
         // jumping (alternating operating points), a new one would not do better.
-        if ws.op_age >= OP_MIN_AGE {
+        if built_here {
+            ws.build_rate = 1.0;
+            ws.op_patience = (2 * ws.op_patience).min(OP_MAX_PATIENCE);
+        } else if ws.op_age >= ws.op_patience {
             ws.op.invalidate();
         }
-        let (rel, more) = newton_refine(a, s, q, &mut x, params, steps)?;
+        if let Some((rel, more)) = schur_chord(a, s, q, &mut x, params) {
+            return finalize(a, s, q, &x, rel, steps + more, true, false, params, ws, p);
+        }
+        let (rel, more) = newton_refine(a, s, q, &mut x, params, steps, 1e-2)?;
         return finalize(a, s, q, &x, rel, steps + more, true, false, params, ws, p);
     };
     // A slowly contracting operator costs more chord steps than a rebuild at the next solve,
     // unless a fresh one contracted no better (the data jump, not the drift, sets the rate).
     if built_here {
         ws.build_rate = worst_rate;
+        // A fresh operator that contracts poorly (close to rho_min, where P reacts strongly to
+        // the data) is not worth rebuilding often: back off.
+        ws.op_patience = if worst_rate > 0.05 {
+            (2 * ws.op_patience).min(OP_MAX_PATIENCE)
+        } else {
+            OP_MIN_AGE
+        };
     } else if worst_rate > STALE_RATE.max(3.0 * ws.build_rate) {
         ws.op.invalidate();
     }
     Ok(info)
 }
 
-/// Warm solves an operator serves before a failed chord iteration may discard it.
+/// Warm solves an operator serves before a failed chord iteration may discard it (doubled,
+/// up to `OP_MAX_PATIENCE`, each time a fresh operator contracts poorly).
 const OP_MIN_AGE: usize = 8;
+const OP_MAX_PATIENCE: usize = 512;
 
 /// Chord contraction per step above which the next warm solve may rebuild the operator.
 const STALE_RATE: f64 = 5e-3;
 
+/// One Newton step and then chord steps, all in the real Schur basis `A - SX = Z T Z'` of the
+/// starting closed loop: with `M~ = Z' M Z` the correction equation is `T'Y + YT = -F~(X~)`
+/// directly (Frobenius norms, hence relative residuals, are invariant), so the data are
+/// transformed once instead of twice per step. For jumps the operator cannot follow (close to
+/// `rho_min`, where `P` reacts strongly to the data). Returns the relative residual of the
+/// updated `x` and the steps, or `None` (and `x` untouched) if the chord contracts by less
+/// than 0.25 per step or the result is not within the tolerance.
+fn schur_chord<const N: usize>(
+    a: &SMatrix<f64, N, N>,
+    s: &SMatrix<f64, N, N>,
+    q: &SMatrix<f64, N, N>,
+    x: &mut SMatrix<f64, N, N>,
+    params: &RiccatiParams,
+) -> Option<(f64, usize)> {
+    let mut t = a - s * *x;
+    let mut z = SMatrix::<f64, N, N>::identity();
+    real_schur(t.as_mut_slice(), Some(z.as_mut_slice()), N).ok()?;
+    let (at, st, qt) = (congruence(&z, a), congruence(&z, s), congruence(&z, q));
+    let mut xt = congruence(&z, x);
+    let mut r = SMatrix::<f64, N, N>::zeros();
+    let mut prev = f64::INFINITY;
+    let mut steps = 0;
+    loop {
+        let rel = care_residual(&at, &st, &qt, &xt, &mut r);
+        if !rel.is_finite() || rel > 0.25 * prev {
+            if rel <= params.tolerance {
+                break;
+            }
+            return None;
+        }
+        if rel <= 0.1 * params.tolerance {
+            break;
+        }
+        if steps >= params.max_refinements {
+            return None;
+        }
+        prev = rel;
+        let mut y = -r;
+        solve_quasi_triangular_lyapunov(&t, &mut y).ok()?;
+        xt += y;
+        steps += 1;
+    }
+    let mut out = z * xt * z.transpose();
+    symmetrize(&mut out);
+    // The accepted residual is the one of the returned X, in the original coordinates.
+    let rel = care_residual(a, s, q, &out, &mut r);
+    if !(rel <= params.tolerance) {
+        return None;
+    }
+    *x = out;
+    Some((rel, steps))
+}
+
+/// `Z' M Z`.
+fn congruence<const N: usize>(
+    z: &SMatrix<f64, N, N>,
+    m: &SMatrix<f64, N, N>,
+) -> SMatrix<f64, N, N> {
+    let mut tmp = SMatrix::<f64, N, N>::zeros();
+    z.tr_mul_to(m, &mut tmp);
+    let mut out = SMatrix::<f64, N, N>::zeros();
+    tmp.mul_to(z, &mut out);
+    out
+}
+
 /// Newton (Kleinman) steps from `x`: the Schur form of `A - SX` is recomputed only when the
-/// residual contracts by less than 1e-2 per step (otherwise the previous one serves as a
+/// residual contracts by less than `refresh` per step (otherwise the previous one serves as a
 /// chord), until the relative residual is below a tenth of the tolerance or stagnates below
 /// the tolerance. Returns the final relative residual and the number of steps.
 fn newton_refine<const N: usize>(
@@ -391,6 +474,7 @@ fn newton_refine<const N: usize>(
     x: &mut SMatrix<f64, N, N>,
     params: &RiccatiParams,
     steps_before: usize,
+    refresh: f64,
 ) -> Result<(f64, usize), RiccatiError> {
     let mut r = SMatrix::<f64, N, N>::zeros();
     let mut z = SMatrix::<f64, N, N>::identity();
@@ -427,7 +511,7 @@ fn newton_refine<const N: usize>(
             }
             return Err(not_converged);
         }
-        fresh = !have_basis || rel > 1e-2 * prev;
+        fresh = !have_basis || rel > refresh * prev;
         if fresh {
             t = a - s * *x;
             z = SMatrix::identity();
@@ -478,7 +562,7 @@ fn solve_cold<const N: usize>(
     if let Err(failure) = outcome {
         return Err(diagnose(a, s, q, params, failure, params.max_iterations));
     }
-    let (rel, steps) = match newton_refine(a, s, q, &mut x, params, sda_steps) {
+    let (rel, steps) = match newton_refine(a, s, q, &mut x, params, sda_steps, 1e-2) {
         Err(RiccatiError::NoStabilizingSolution {
             reason: NoSolutionReason::Unbounded,
         }) => return Err(diagnose(a, s, q, params, SdaFailure::Diverged, sda_steps)),

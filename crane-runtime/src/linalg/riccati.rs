@@ -9,8 +9,11 @@
 //!   inverse Lyapunov operator `L^-1` ([`LyapunovInverse`]) of an earlier closed loop, kept
 //!   across solves (built at the first warm solve from the predicted closed loop
 //!   `A - S P_prev`; rebuilt when the contraction per step grows past 5e-3 and 3x the rate
-//!   seen when it was built). If a step contracts by less than 0.25, Newton steps (fresh
-//!   Schur forms) from there; if that fails, cold;
+//!   seen when it was built). If a step contracts by less than 0.25 (a jump the operator cannot
+//!   follow, typical close to `rho_min`), chord steps in a fresh real Schur basis, then Newton
+//!   steps; after such a miss, warm solves first try chord steps in the Schur basis of the last
+//!   exact acceptance (the previous algorithm), until the problem contracts fast again; if all
+//!   fails, cold;
 //! - acceptance: `P > 0` by Cholesky and `A - SP` stable (which also certifies that the
 //!   Hamiltonian has no imaginary-axis eigenvalue, its eigenvalues being `+-eig(A - SP)`).
 //!   Cold solves, warm solves that built the operator, and Newton-refined ones take the
@@ -183,6 +186,12 @@ pub struct RiccatiWorkspace<const N: usize> {
     decay: f64,
     /// Worst chord contraction seen in the solve that built `op`.
     build_rate: f64,
+    /// Real Schur basis `Z T Z'` of the closed loop of the last exact acceptance, and whether
+    /// warm solves start with chord steps in it (after an operator miss).
+    z: SMatrix<f64, N, N>,
+    t: SMatrix<f64, N, N>,
+    basis_valid: bool,
+    basis_mode: bool,
     /// Warm solves since `op` was built, and how many it must serve before a miss discards it.
     op_age: usize,
     op_patience: usize,
@@ -203,6 +212,10 @@ impl<const N: usize> RiccatiWorkspace<N> {
             op: LyapunovInverse::new(),
             decay: 0.0,
             build_rate: 0.0,
+            z: SMatrix::identity(),
+            t: SMatrix::zeros(),
+            basis_valid: false,
+            basis_mode: false,
             op_age: 0,
             op_patience: OP_MIN_AGE,
             lyap: SMatrix::zeros(),
@@ -215,6 +228,8 @@ impl<const N: usize> RiccatiWorkspace<N> {
     /// Forgets the stored solution, so the next solve is cold.
     pub fn reset(&mut self) {
         self.valid = false;
+        self.basis_valid = false;
+        self.basis_mode = false;
         self.op.invalidate();
     }
 
@@ -304,6 +319,17 @@ fn solve_warm<const N: usize>(
     // Chord steps `X += L^-1(-F(X))` with the stored inverse Lyapunov operator of an earlier
     // closed loop `Ac0`: linear convergence at a rate ~ ||Ac - Ac0|| / sep(Ac0', -Ac0).
     let mut x = ws.p;
+    if ws.basis_mode && ws.basis_valid {
+        // The operator missed last time (close to rho_min): chord steps in the Schur basis of
+        // the previous closed loop, which the last exact acceptance computed anyway.
+        let (z, t) = (ws.z, ws.t);
+        if let Some((rel, steps, rate)) = chord_in_basis(a, s, q, &z, &t, &mut x, params) {
+            // An easy problem again: back to the operator next time.
+            ws.basis_mode = rate > STALE_RATE;
+            return finalize(a, s, q, &x, rel, steps, true, false, params, ws, p);
+        }
+        x = ws.p;
+    }
     // A freshly built operator means the closed loop moved: report the exact abscissa then.
     let built_here = !ws.op.is_valid();
     let singular = |steps, residual| RiccatiError::NotConverged {
@@ -361,6 +387,7 @@ fn solve_warm<const N: usize>(
         // A jump the operator cannot follow: exact Newton steps (fresh Schur forms) from this
         // guess. The operator is rebuilt only once it has served a while: if the data keep
         // jumping (alternating operating points), a new one would not do better.
+        ws.basis_mode = true;
         if built_here {
             ws.build_rate = 1.0;
             ws.op_patience = (2 * ws.op_patience).min(OP_MAX_PATIENCE);
@@ -415,13 +442,31 @@ fn schur_chord<const N: usize>(
     let mut t = a - s * *x;
     let mut z = SMatrix::<f64, N, N>::identity();
     real_schur(t.as_mut_slice(), Some(z.as_mut_slice()), N).ok()?;
-    let (at, st, qt) = (congruence(&z, a), congruence(&z, s), congruence(&z, q));
-    let mut xt = congruence(&z, x);
+    chord_in_basis(a, s, q, &z, &t, x, params).map(|(rel, steps, _)| (rel, steps))
+}
+
+/// Chord steps in a given real Schur basis `Ac0 = Z T Z'` (see [`schur_chord`]); also returns
+/// the worst contraction per step seen above the tolerance.
+fn chord_in_basis<const N: usize>(
+    a: &SMatrix<f64, N, N>,
+    s: &SMatrix<f64, N, N>,
+    q: &SMatrix<f64, N, N>,
+    z: &SMatrix<f64, N, N>,
+    t: &SMatrix<f64, N, N>,
+    x: &mut SMatrix<f64, N, N>,
+    params: &RiccatiParams,
+) -> Option<(f64, usize, f64)> {
+    let (at, st, qt) = (congruence(z, a), congruence(z, s), congruence(z, q));
+    let mut xt = congruence(z, x);
     let mut r = SMatrix::<f64, N, N>::zeros();
     let mut prev = f64::INFINITY;
     let mut steps = 0;
+    let mut worst_rate = 0.0f64;
     loop {
         let rel = care_residual(&at, &st, &qt, &xt, &mut r);
+        if steps > 0 && rel > params.tolerance {
+            worst_rate = worst_rate.max(rel / prev);
+        }
         if !rel.is_finite() || rel > 0.25 * prev {
             if rel <= params.tolerance {
                 break;
@@ -436,7 +481,7 @@ fn schur_chord<const N: usize>(
         }
         prev = rel;
         let mut y = -r;
-        solve_quasi_triangular_lyapunov(&t, &mut y).ok()?;
+        solve_quasi_triangular_lyapunov(t, &mut y).ok()?;
         xt += y;
         steps += 1;
     }
@@ -448,7 +493,7 @@ fn schur_chord<const N: usize>(
         return None;
     }
     *x = out;
-    Some((rel, steps))
+    Some((rel, steps, worst_rate))
 }
 
 /// `Z' M Z`.
@@ -661,9 +706,12 @@ fn finalize<const N: usize>(
         }
     }
     let mut t = ac;
-    real_schur(t.as_mut_slice(), None, N).map_err(|_| RiccatiError::NotConverged {
-        iterations,
-        residual,
+    let mut z = SMatrix::<f64, N, N>::identity();
+    real_schur(t.as_mut_slice(), Some(z.as_mut_slice()), N).map_err(|_| {
+        RiccatiError::NotConverged {
+            iterations,
+            residual,
+        }
     })?;
     let mut abscissa = f64::NEG_INFINITY;
     let mut eig = [(0.0, 0.0); N];
@@ -694,6 +742,9 @@ fn finalize<const N: usize>(
         });
     }
     ws.eig = eig;
+    ws.z = z;
+    ws.t = t;
+    ws.basis_valid = true;
     // The certificate's best decay rate is <= -2 abscissa; start well inside it.
     if !warm_started || !(ws.decay > 0.0) {
         ws.decay = -0.5 * abscissa;

@@ -246,12 +246,7 @@ mod tests {
     use super::*;
     use crate::linalg::real_schur;
 
-    fn lcg(s: &mut u64) -> f64 {
-        *s = s
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (*s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-    }
+    use crate::linalg::test_lcg as lcg;
 
     #[test]
     fn bartels_stewart_satisfies_the_equation() {

@@ -196,12 +196,7 @@ impl<const N: usize> Default for LyapunovInverse<N> {
 mod tests {
     use super::*;
 
-    fn lcg(s: &mut u64) -> f64 {
-        *s = s
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (*s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-    }
+    use crate::linalg::test_lcg as lcg;
 
     #[test]
     fn packed_index_is_the_lower_triangle_by_columns() {

@@ -64,3 +64,12 @@ pub use riccati::{
 pub use schur::{real_schur, schur_eigenvalues, standardize_2x2, SchurFailed};
 pub use sda::{sda, SdaFailure, SdaOutcome};
 pub use symmetric::{is_positive_definite, symmetric_eigenvalues};
+
+/// A linear congruential generator for the kernels' randomized tests: uniform in [-0.5, 0.5).
+#[cfg(test)]
+pub(crate) fn test_lcg(s: &mut u64) -> f64 {
+    *s = s
+        .wrapping_mul(6364136223846793005)
+        .wrapping_add(1442695040888963407);
+    (*s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+}

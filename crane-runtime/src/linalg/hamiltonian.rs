@@ -19,6 +19,25 @@ pub fn closest_to_imaginary_axis<const N: usize>(
     // 2N columns of 2N entries, column-major.
     let mut buf = [[[[0.0f64; N]; 2]; N]; 2];
     let h = buf.as_flattened_mut().as_flattened_mut().as_flattened_mut();
+    assemble_hamiltonian(a, s, q, h);
+    let n = 2 * N;
+    real_schur(h, None, n).ok()?;
+    let mut best: Option<(f64, f64)> = None;
+    schur_eigenvalues(h, n, |re, im| {
+        if !matches!(best, Some((r, _)) if r.abs() <= re.abs()) {
+            best = Some((re, im));
+        }
+    });
+    best
+}
+
+/// Writes the Hamiltonian `[A, -S; -Q, -A']` column-major into `h` (`2N x 2N` entries).
+pub(crate) fn assemble_hamiltonian<const N: usize>(
+    a: &SMatrix<f64, N, N>,
+    s: &SMatrix<f64, N, N>,
+    q: &SMatrix<f64, N, N>,
+    h: &mut [f64],
+) {
     let n = 2 * N;
     for j in 0..N {
         for i in 0..N {
@@ -28,14 +47,6 @@ pub fn closest_to_imaginary_axis<const N: usize>(
             h[(i + N) + (j + N) * n] = -a[(j, i)];
         }
     }
-    real_schur(h, None, n).ok()?;
-    let mut best: Option<(f64, f64)> = None;
-    schur_eigenvalues(h, n, |re, im| {
-        if !matches!(best, Some((r, _)) if r.abs() <= re.abs()) {
-            best = Some((re, im));
-        }
-    });
-    best
 }
 
 #[cfg(test)]

@@ -861,15 +861,8 @@ fn shift_from_determinant<const N: usize>(
 ) -> f64 {
     let mut buf = [[[[0.0f64; N]; 2]; N]; 2];
     let h = buf.as_flattened_mut().as_flattened_mut().as_flattened_mut();
+    super::hamiltonian::assemble_hamiltonian(a, s, q, h);
     let n = 2 * N;
-    for j in 0..N {
-        for i in 0..N {
-            h[i + j * n] = a[(i, j)];
-            h[i + (j + N) * n] = -s[(i, j)];
-            h[(i + N) + j * n] = -q[(i, j)];
-            h[(i + N) + (j + N) * n] = -a[(j, i)];
-        }
-    }
     let fallback = 1.0f64.max((a.norm_squared() + s.norm() * q.norm()).sqrt() / (N as f64).sqrt());
     let mut log_det = 0.0;
     for k in 0..n {

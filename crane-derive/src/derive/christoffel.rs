@@ -5,7 +5,7 @@
 //! forward-mode duals over the already built inertia graph.
 
 use crate::ir::{map, Ctx, Sym, SymDual, Var};
-use crate::parse::ast::rules::RuleScalar;
+use crane_math::rules::RuleScalar;
 
 /// `dm[k][i][j] = dM_ij / dq_k`.
 pub type MassDerivatives<'g> = Vec<Vec<Vec<Sym<'g>>>>;

@@ -6,8 +6,8 @@
 
 use super::lower::lower;
 use crate::ir::{map, Ctx, Sym, SymDual, Var};
-use crate::parse::ast::rules::RuleScalar;
 use crate::parse::ast::{Energy, Frame};
+use crane_math::rules::RuleScalar;
 
 /// `(T, V_bodies)`: the kinetic energy and the gravitational potential of the bodies.
 pub fn energies<'g>(ctx: &'g Ctx, energy: &Energy, nq: usize) -> (Sym<'g>, Sym<'g>) {

@@ -8,7 +8,7 @@
 
 use super::ldl::{solve, Ldl};
 use crate::ir::{map, Ctx, Sym, SymDual, Var};
-use crate::parse::ast::rules::RuleScalar;
+use crane_math::rules::RuleScalar;
 
 /// Index of a leaf in the interleaved state, if it is a state.
 pub fn state_index(v: Var) -> Option<usize> {

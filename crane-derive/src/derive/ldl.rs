@@ -5,7 +5,7 @@
 //! checks (`D_j > 0` for all `j` iff `M` is positive definite). Run on [`Sym`](crate::ir::Sym)
 //! it produces the straight-line factorization; on `f64` it is the reference for tests.
 
-use crate::parse::ast::rules::RuleScalar;
+use crane_math::rules::RuleScalar;
 
 /// The factors of `M = L D L'`.
 #[derive(Clone, Debug)]

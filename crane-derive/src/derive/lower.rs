@@ -1,8 +1,8 @@
 //! Model-language expressions -> any [`RuleScalar`] (symbolic, dual or `f64`).
 
 use crate::ir::Var;
-use crate::parse::ast::rules::RuleScalar;
 use crate::parse::ast::{BinOp, Expr, Func, Symbol};
+use crane_math::rules::RuleScalar;
 
 /// The leaf a resolved symbol stands for.
 pub fn var_of(s: Symbol) -> Var {

@@ -15,9 +15,9 @@ pub mod lower;
 mod tests;
 
 use crate::ir::{map, Ctx, Sym, SymDual, Var};
-use crate::parse::ast::rules::RuleScalar;
 use crate::parse::ast::{Coriolis, Entry, Gravity, Model, ModelError, Pos};
 use christoffel::MassDerivatives;
+use crane_math::rules::RuleScalar;
 use ldl::Ldl;
 use lower::lower;
 

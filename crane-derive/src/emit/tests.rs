@@ -92,8 +92,8 @@ fn every_model_file_generates_valid_rust() {
 fn rendering_keeps_precedence_and_binds_shared_nodes() {
     use super::function::{render, Body};
     use crate::ir::{Ctx, Graph, Sym, Var};
-    use crate::parse::ast::rules::RuleScalar;
     use crate::parse::ast::Func;
+    use crane_math::rules::RuleScalar;
     let ctx = Ctx::new(Graph::new());
     let v = |i| Sym::var(&ctx, Var::Coord(i));
     let (a, b, c) = (v(0), v(1), v(2));
@@ -231,8 +231,8 @@ fn every_model_file_gets_the_generic_lagrangian() {
 fn generic_rendering_uses_the_scalar_parameter() {
     use super::function::{render, Body};
     use crate::ir::{Ctx, Graph, Sym, Var};
-    use crate::parse::ast::rules::RuleScalar;
     use crate::parse::ast::Func;
+    use crane_math::rules::RuleScalar;
     let ctx = Ctx::new(Graph::new());
     let a = Sym::var(&ctx, Var::Coord(0));
     let p = Sym::var(&ctx, Var::Param(0));

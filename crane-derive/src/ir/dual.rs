@@ -6,8 +6,8 @@
 //! the tower crane small. Every elementary derivative comes from `rules.rs`.
 
 use super::sym::Sym;
-use crate::parse::ast::rules::{self, RuleScalar};
 use crate::parse::ast::Func;
+use crane_math::rules::{self, RuleScalar};
 
 /// A dual number `value + sum tangent_k e_k` with symbolic parts.
 #[derive(Clone, Debug)]

@@ -4,7 +4,7 @@
 
 use super::node::{Node, NodeId, Var};
 use super::sym::Ctx;
-use crate::parse::ast::rules::RuleScalar;
+use crane_math::rules::RuleScalar;
 
 /// Evaluates `roots` of the graph in `ctx` with leaves given by `leaf`; the scalar's own
 /// operations (and so, for duals, the rules of `rules.rs`) are applied node by node.

@@ -5,8 +5,8 @@
 
 use super::graph::Graph;
 use super::node::{NodeId, Var};
-use crate::parse::ast::rules::RuleScalar;
 use crate::parse::ast::Func;
+use crane_math::rules::RuleScalar;
 use std::cell::RefCell;
 
 /// The graph under construction, shared by all handles into it.

@@ -1,6 +1,6 @@
 use super::*;
-use crate::parse::ast::rules::RuleScalar;
 use crate::parse::ast::Func;
+use crane_math::rules::RuleScalar;
 
 fn ctx() -> Ctx {
     Ctx::new(Graph::new())

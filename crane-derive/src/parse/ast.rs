@@ -3,10 +3,7 @@
 //! Every expression and entry remembers where it stands in the model file, so that any later
 //! stage (derive, check) can report `file:line:col`.
 
-#[path = "../../../crane-runtime/src/dual/rules.rs"]
-pub mod rules;
-
-pub use rules::Func;
+pub use crane_math::rules::Func;
 
 /// A 1-based line and column (in characters) in the model file.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Hash)]

@@ -1,12 +1,13 @@
 //! Forward-mode dual numbers for run-time Jacobians of generic (hand-written) code.
 //!
-//! The derivative of every elementary function comes from [`rules`], the same table the code
-//! generator differentiates with at generation time.
+//! The derivative of every elementary function comes from [`rules`] (the `crane-math` crate),
+//! the same table the code generator differentiates with at generation time.
+
+pub use crane_math::rules;
 
 mod jacobian;
 mod number;
 mod real;
-pub mod rules;
 
 pub use jacobian::{seed, unseed};
 pub use number::Dual;

@@ -1,11 +1,9 @@
 //! The derivative rules of every elementary function of the model language, written once.
 //!
-//! This file is compiled twice: into `crane-runtime` (for the runtime `Dual`
-//! number) and, through `#[path]`, into `crane-derive` (for the symbolic forward-mode
-//! differentiator that runs at generation time). Both instantiate the same generic rules with
-//! their own scalar type, so a rule can never disagree between the two paths.
-//!
-//! It must stay dependency-free: it only sees the [`RuleScalar`] trait below.
+//! Used by `crane-runtime` (for the runtime `Dual` number) and by `crane-derive` (for the
+//! symbolic forward-mode differentiator that runs at generation time). Both instantiate the
+//! same generic rules with their own scalar type, so a rule can never disagree between the two
+//! paths. The rules only see the [`RuleScalar`] trait below.
 
 /// Elementary functions of the model language (`sin(x)` etc. in model files).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -52,13 +50,13 @@ impl Func {
     /// Evaluates the function on `f64`.
     pub fn eval(self, x: f64) -> f64 {
         match self {
-            Func::Sin => x.sin(),
-            Func::Cos => x.cos(),
-            Func::Tan => x.tan(),
-            Func::Sqrt => x.sqrt(),
-            Func::Exp => x.exp(),
-            Func::Ln => x.ln(),
-            Func::Abs => x.abs(),
+            Func::Sin => crate::sin(x),
+            Func::Cos => crate::cos(x),
+            Func::Tan => crate::tan(x),
+            Func::Sqrt => crate::sqrt(x),
+            Func::Exp => crate::exp(x),
+            Func::Ln => crate::ln(x),
+            Func::Abs => crate::abs(x),
         }
     }
 }
@@ -142,7 +140,7 @@ impl RuleScalar for f64 {
         f.eval(*self)
     }
     fn powi(&self, n: i32) -> Self {
-        f64::powi(*self, n)
+        crate::powi(*self, n)
     }
     fn signum(&self) -> Self {
         if *self == 0.0 {

@@ -7,12 +7,10 @@
 //! (the whole 30 s closed-loop test 1: 3000 periods of plant, filter and controller).
 
 use crane::models::TowerCrane;
+use crane::study::{run_test_with, tower_controller_params, tower_filter_params, TowerOptionsFor};
 use crane_runtime::control::NonlinearHinfController;
 use crane_runtime::estimate::HinfKalmanFilter;
 use crane_runtime::linalg::{hinf_quadratic_term, solve_care, RiccatiWorkspace};
-use crane_runtime::study::{
-    run_test_with, tower_controller_params, tower_filter_params, TowerOptionsFor,
-};
 use crane_runtime::CraneModel;
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use nalgebra::{SMatrix, SVector};

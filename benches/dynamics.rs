@@ -5,9 +5,9 @@
 //! `dynamics/handwritten_dual/linearize`, `dynamics/finite_difference/linearize`.
 
 use crane::models::TowerCrane as Generated;
-use crane_runtime::handwritten::TowerCrane as Handwritten;
-use crane_runtime::testing::{random_state, SplitMix64};
 use crane_runtime::{CraneModel, Linearization};
+use crane_testkit::handwritten::TowerCrane as Handwritten;
+use crane_testkit::{random_state, SplitMix64};
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use nalgebra::{SMatrix, SVector};
 

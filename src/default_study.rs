@@ -8,11 +8,11 @@
 //! setpoint of test 1 (found by bisection when the study is built); the model's own input
 //! limits; the filter of the tower study generalized to any outputs.
 
+use crate::study::{Scenario, Study};
 use crane_runtime::control::ControllerParams;
 use crane_runtime::estimate::HinfFilterParams;
 use crane_runtime::linalg::{rho_min, RhoMinParams};
 use crane_runtime::simulate::Reference;
-use crane_runtime::study::{Scenario, Study};
 use crane_runtime::CraneModel;
 use nalgebra::{SMatrix, SVector};
 use std::marker::PhantomData;
@@ -170,8 +170,8 @@ where
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crane_runtime::report::{Metrics, MetricsParams};
-    use crane_runtime::study::{run_study_test, StudyOptions};
+    use crate::report::{Metrics, MetricsParams};
+    use crate::study::{run_study_test, StudyOptions};
 
     /// The default study must bring a model it was not tuned for to rest at its setpoints.
     fn converges<M: CraneModel<4, 8, 2>>() {

@@ -8,3 +8,5 @@ pub use crane_runtime as runtime;
 pub mod default_study;
 pub mod models;
 pub mod registry;
+pub mod report;
+pub mod study;

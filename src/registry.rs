@@ -1,17 +1,17 @@
 //! The built-in models with their simulation studies, behind one object-safe interface so the
 //! command line can pick one by name. Registering a model is one line in [`models`].
 
+use crate::report::{
+    write_run_outputs, FigureParams, Metrics, MetricsParams, Progress, RunSummary, StudyReport,
+};
+use crate::study::{
+    run_study_sweep, run_study_test, BoomStudy, OverheadStudy, Study, StudyOptions, TowerStudy,
+};
 use crane_runtime::control::equilibrium_input;
 use crane_runtime::linalg::{rho_min, RhoMinParams};
 use crane_runtime::model::{split_state, CraneModel, ModelInfo, Parameters};
-use crane_runtime::report::{
-    write_run_outputs, FigureParams, Metrics, MetricsParams, Progress, RunSummary, StudyReport,
-};
 use crane_runtime::simulate::Trajectory;
-use crane_runtime::study::{
-    run_study_sweep, run_study_test, BoomStudy, OverheadStudy, Study, StudyOptions, TowerStudy,
-};
-use crane_runtime::testing::{self, BatteryReport, CaseComparison};
+use crane_testkit::{self as testing, BatteryReport, CaseComparison};
 use nalgebra::{SMatrix, SVector};
 use serde_json::{json, Map, Value};
 use std::marker::PhantomData;
@@ -349,7 +349,7 @@ where
 fn tower_vs_handwritten(points: usize, seed: u64) -> Result<CaseComparison, String> {
     testing::compare_models::<
         crate::models::TowerCrane,
-        crane_runtime::handwritten::TowerCrane,
+        crane_testkit::handwritten::TowerCrane,
         4,
         8,
         2,

@@ -7,8 +7,8 @@
 //! with it (dual-number Jacobian of the hand-written model).
 
 use crane::models::{TowerCrane, TowerCraneGeometry};
-use crane_runtime::testing::compare_models;
 use crane_runtime::CraneModel;
+use crane_testkit::compare_models;
 
 #[test]
 fn every_registered_model_passes_the_battery() {

@@ -5,12 +5,12 @@
 
 use crane::models::BoomCrane;
 use crane::registry::{find, RunOptions};
-use crane_runtime::report::RunSummary;
-use crane_runtime::simulate::Trajectory;
-use crane_runtime::study::{
+use crane::report::RunSummary;
+use crane::study::{
     run_boom_test, BoomOptionsFor, BOOM_SLEW_TORQUE_LIMIT, BRIDGE_FORCE_LIMIT, LUFF_TORQUE_LIMIT,
     OVERHEAD_TROLLEY_FORCE_LIMIT,
 };
+use crane_runtime::simulate::Trajectory;
 use crane_runtime::{CraneModel, Parameters};
 
 /// Final-error tolerance per state (`[q1, q1', ...]`): 1e-3 m or rad on the coordinates and

@@ -2,11 +2,11 @@
 //! central finite differences, the hand-written model with dual numbers, and the identities.
 
 use crane::models::TowerCrane;
-use crane_runtime::handwritten::TowerCrane as Handwritten;
-use crane_runtime::testing::{
+use crane_runtime::{CraneModel, DynamicsError};
+use crane_testkit::handwritten::TowerCrane as Handwritten;
+use crane_testkit::{
     battery, compare_models, compare_with_cases, jacobian_vs_finite_differences, load_cases,
 };
-use crane_runtime::{CraneModel, DynamicsError};
 use nalgebra::SVector;
 
 type Params = <TowerCrane as CraneModel<4, 8, 2>>::Params;

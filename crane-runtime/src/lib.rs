@@ -7,13 +7,9 @@
 pub mod control;
 pub mod dual;
 pub mod estimate;
-pub mod handwritten;
 pub mod linalg;
 pub mod model;
-pub mod report;
 pub mod simulate;
-pub mod study;
-pub mod testing;
 
 pub use model::{
     CoordinateInfo, CraneModel, DynamicsError, InputInfo, Linearization, ModelInfo, ParamInfo,

@@ -1,9 +1,9 @@
 //! The plant integrator conserves energy on the frictionless, unforced tower crane, and is
 //! fourth order.
 
-use crane_runtime::handwritten::{TowerCrane, TowerCraneParams};
 use crane_runtime::model::{split_state, CraneModel};
 use crane_runtime::simulate::Plant;
+use crane_testkit::handwritten::{TowerCrane, TowerCraneParams};
 use nalgebra::{SVector, Vector2, Vector4};
 
 fn frictionless() -> TowerCraneParams {

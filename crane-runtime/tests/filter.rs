@@ -1,10 +1,8 @@
 //! The H-infinity Kalman filter against an independent plain Kalman filter, its existence
 //! back-off, its typed errors, and velocity reconstruction on the tower crane.
 
-mod common;
-
-use common::{oscillator_zoh, OscParams, Oscillator};
 use crane_runtime::estimate::{FilterError, HinfFilterParams, HinfKalmanFilter};
+use crane_testkit::fixtures::{oscillator_zoh, OscParams, Oscillator};
 use nalgebra::{Matrix1, Matrix2, SMatrix, SVector, Vector1, Vector2};
 
 type OscFilter = HinfKalmanFilter<Oscillator, 1, 2, 1, 1>;

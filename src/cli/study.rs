@@ -1,7 +1,7 @@
 //! `crane run` (and `cargo run --release` without arguments): the whole study of a model.
 
 use super::{model, CliError};
-use crane::runtime::report::Progress;
+use crane::report::Progress;
 use std::path::PathBuf;
 
 /// Arguments of `crane run`.

@@ -5,7 +5,7 @@
 use super::cases::Case;
 use super::dual_path::jacobian_vs_dual;
 use super::rng::{random_state, SplitMix64};
-use crate::model::{split_state, CraneModel, DynamicsError, GenericLagrangian, Parameters};
+use crane_runtime::model::{split_state, CraneModel, DynamicsError, GenericLagrangian, Parameters};
 use nalgebra::{SMatrix, SVector};
 use std::fmt;
 

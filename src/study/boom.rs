@@ -13,7 +13,7 @@
 //! | 4 | phi' 0.2, beta 0.6, beta' 0.1, delta1 0.2, delta2 0.15 | phi -1.0, beta 1.1 rad | 30 s |
 //!
 //! Every setpoint holds the boom against gravity: the controller's `u_eq(x_d)`
-//! ([`crate::control::equilibrium_input`]) supplies the static luff torque
+//! ([`crane_runtime::control::equilibrium_input`]) supplies the static luff torque
 //! `(mb lb / 2 + m lb) g cos beta_d`, so the feedback only removes the error and `beta` settles
 //! on its setpoint with no steady-state error (test 3 holds `beta = 1.0` for the last 20 s).
 //!
@@ -47,11 +47,11 @@ use super::runner::{
     run_study_all, run_study_sweep, run_study_test, Study, StudyError, StudyOptions, SweepPoint,
 };
 use super::scenario::Scenario;
-use crate::control::ControllerParams;
-use crate::estimate::HinfFilterParams;
-use crate::linalg::RiccatiParams;
-use crate::model::CraneModel;
-use crate::simulate::{Reference, Trajectory};
+use crane_runtime::control::ControllerParams;
+use crane_runtime::estimate::HinfFilterParams;
+use crane_runtime::linalg::RiccatiParams;
+use crane_runtime::model::CraneModel;
+use crane_runtime::simulate::{Reference, Trajectory};
 use nalgebra::{SMatrix, SVector};
 use std::marker::PhantomData;
 
@@ -98,7 +98,7 @@ pub type BoomOptionsFor<M> = StudyOptions<<M as CraneModel<4, 8, 2>>::Params, 8,
 /// times are shorter (worst 4.7 s against 6.6 s with 20).
 /// `r = 0.02`. `rho = 30`: the stiffer weights raise `rho_min` to 12.4-14.3 at the tests'
 /// setpoints and 18.2 at the swinging start of test 2 (by bisection,
-/// [`crate::linalg::rho_min`]); rho = 15 failed 10 solves in test 1 (measured with a 0.5 rad luff error bound), 30 fails
+/// [`crane_runtime::linalg::rho_min`]); rho = 15 failed 10 solves in test 1 (measured with a 0.5 rad luff error bound), 30 fails
 /// none.
 /// Feedforward on: `u_eq = (0, (mb lb/2 + m lb) g cos beta_d)`. Input limits
 /// [`BOOM_SLEW_TORQUE_LIMIT`], [`LUFF_TORQUE_LIMIT`]; error bound [`BOOM_ERROR_LIMITS`].

@@ -1,14 +1,14 @@
 //! The paper's eight tower-crane tests converge, the trolley-mass sweep converges to +60 %,
 //! and bad input ends a run with a typed error.
 
-use crane_runtime::control::ControlError;
-use crane_runtime::estimate::FilterError;
-use crane_runtime::handwritten::TowerCrane;
-use crane_runtime::simulate::{simulate_closed_loop, SimulationError, Trajectory};
-use crane_runtime::study::{
+use crane::study::{
     run_test, scenario_setup, sweep, tower_scenarios, StudyError, TowerOptions, TowerStudy,
     SLEW_TORQUE_LIMIT, TROLLEY_FORCE_LIMIT,
 };
+use crane_runtime::control::ControlError;
+use crane_runtime::estimate::FilterError;
+use crane_runtime::simulate::{simulate_closed_loop, SimulationError, Trajectory};
+use crane_testkit::handwritten::TowerCrane;
 
 /// Largest |e_i| from `t_from` on, per state.
 fn worst_error_after(tr: &Trajectory<8, 2>, t_from: f64) -> [f64; 8] {

@@ -38,11 +38,11 @@ use super::runner::{
     run_study_all, run_study_sweep, run_study_test, Study, StudyError, StudyOptions, SweepPoint,
 };
 use super::scenario::Scenario;
-use crate::control::ControllerParams;
-use crate::estimate::HinfFilterParams;
-use crate::linalg::RiccatiParams;
-use crate::model::CraneModel;
-use crate::simulate::{Reference, Trajectory};
+use crane_runtime::control::ControllerParams;
+use crane_runtime::estimate::HinfFilterParams;
+use crane_runtime::linalg::RiccatiParams;
+use crane_runtime::model::CraneModel;
+use crane_runtime::simulate::{Reference, Trajectory};
 use nalgebra::{SMatrix, SVector};
 use std::marker::PhantomData;
 
@@ -77,7 +77,7 @@ pub type OverheadOptionsFor<M> = StudyOptions<<M as CraneModel<4, 8, 2>>::Params
 /// tower crane's position weights, because here the swing is excited only through the two
 /// translations and a stiffer position loop settled faster without more swing (the tower's
 /// `Q` gives 4.9 / 4.9 / 6.5 s worst in tests 1-3). `r = 0.02`. `rho = 15`: `rho_min` (by
-/// bisection, [`crate::linalg::rho_min`]) is 5.3-5.4 at the tests' setpoints and starting
+/// bisection, [`crane_runtime::linalg::rho_min`]) is 5.3-5.4 at the tests' setpoints and starting
 /// states (it does not depend on x, y), a factor 2.8 of margin; no solve fails. Feedforward
 /// on (`u_eq = 0` here: nothing gravity-loaded is actuated). Input limits
 /// [`BRIDGE_FORCE_LIMIT`], [`OVERHEAD_TROLLEY_FORCE_LIMIT`]; error bound

@@ -26,7 +26,7 @@
 //! 60 %. No Riccati failure in any run.
 //!
 //! Test 7's recorded `x_d` carries the quasi-static swing of the commanded motion (below
-//! 0.01 rad; see [`crate::control::consistent_setpoint`]): with zero swing setpoints the
+//! 0.01 rad; see [`crane_runtime::control::consistent_setpoint`]): with zero swing setpoints the
 //! payload physically cannot accelerate with the trolley, and the error could not vanish.
 //!
 //! The robustness sweep (paper Table 2) runs test 5 (Table 2's 0 % row is Table 1's test 5)
@@ -37,12 +37,12 @@ use super::runner::{
     run_study_all, run_study_sweep, run_study_test, Study, StudyError, StudyOptions, SweepPoint,
 };
 use super::scenario::Scenario;
-use crate::control::ControllerParams;
-use crate::estimate::HinfFilterParams;
-use crate::handwritten::{TowerCrane, TowerCraneParams};
-use crate::linalg::RiccatiParams;
-use crate::model::CraneModel;
-use crate::simulate::{Reference, Sinusoid, Trajectory};
+use crane_runtime::control::ControllerParams;
+use crane_runtime::estimate::HinfFilterParams;
+use crane_runtime::linalg::RiccatiParams;
+use crane_runtime::model::CraneModel;
+use crane_runtime::simulate::{Reference, Sinusoid, Trajectory};
+use crane_testkit::handwritten::{TowerCrane, TowerCraneParams};
 use nalgebra::{SMatrix, SVector};
 use std::f64::consts::PI;
 use std::marker::PhantomData;
@@ -111,7 +111,7 @@ pub const ERROR_LIMITS: [f64; 8] = [0.5, 1.0, 0.5, 1.0, 1.0, 10.0, 1.0, 10.0];
 /// H-infinity bound (a scan gave the same settle times for theta = 1 to 1e3, with swing-rate
 /// estimation RMSE 1.6e-3 at theta = 1, 2.1e-3 at 1e2, 7e-3 at 1e3; from 1e4 on the covariance
 /// grows every step and the filter diverges, which the filter reports as
-/// [`crate::estimate::FilterError::Diverged`]).
+/// [`crane_runtime::estimate::FilterError::Diverged`]).
 pub fn tower_filter_params() -> HinfFilterParams<8, 4> {
     HinfFilterParams::diagonal(
         [1e-10, 1e-7, 1e-10, 1e-7, 1e-10, 1e-7, 1e-10, 1e-7],

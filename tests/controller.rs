@@ -1,15 +1,13 @@
 //! The controller: gain formula, limits, equilibrium input, kept gain on Riccati failure,
 //! consistent setpoints, typed errors.
 
-mod common;
-
-use common::{ArmPendulum, LosesControl, OscParams};
+use crane::study::tower_controller_params;
 use crane_runtime::control::{
     consistent_setpoint, equilibrium_input, ControlError, ControllerParams, NonlinearHinfController,
 };
-use crane_runtime::handwritten::{TowerCrane, TowerCraneParams};
 use crane_runtime::model::CraneModel;
-use crane_runtime::study::tower_controller_params;
+use crane_testkit::fixtures::{ArmPendulum, LosesControl, OscParams};
+use crane_testkit::handwritten::{TowerCrane, TowerCraneParams};
 use nalgebra::{Matrix2, SVector, Vector1, Vector2};
 
 fn toy_params() -> ControllerParams<2, 1> {

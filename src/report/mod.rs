@@ -1,18 +1,18 @@
 //! Reports of closed-loop runs (paper Section 6): metrics, CSV, SVG figures, the paper's
 //! Tables 1-4 in Markdown and plain text, the run summary JSON, and a terminal progress display.
 //!
-//! Every routine validates the [`Trajectory`](crate::simulate::Trajectory) first and returns
+//! Every routine validates the [`Trajectory`](crane_runtime::simulate::Trajectory) first and returns
 //! a [`ReportError`] for malformed or non-finite data; nothing here panics on bad input.
 //!
 //! Typical use by the CLI (`crane` with no arguments, and `crane simulate`):
 //!
 //! ```no_run
-//! use crane_runtime::report::{
+//! use crane::report::{
 //!     write_run_outputs, FigureParams, Metrics, MetricsParams, Progress, RunSummary, StudyReport,
 //! };
 //! use crane_runtime::simulate::Trajectory;
 //! # fn runs() -> (Vec<Trajectory<8, 2>>, Vec<(f64, Trajectory<8, 2>)>) { unimplemented!() }
-//! # fn main() -> Result<(), crane_runtime::report::ReportError> {
+//! # fn main() -> Result<(), crane::report::ReportError> {
 //! let (tests, sweep) = runs(); // from crate::study
 //! let params = MetricsParams { swing_indices: vec![4, 6], ..MetricsParams::default() };
 //! let dir = std::path::Path::new("results/tower");

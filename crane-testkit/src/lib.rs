@@ -6,6 +6,9 @@
 //! Every check returns the worst error it saw, so tests assert on it and tools (`crane check`)
 //! print it.
 
+pub mod fixtures;
+pub mod handwritten;
+
 mod cases;
 mod checks;
 mod dual_path;

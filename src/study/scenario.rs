@@ -1,6 +1,6 @@
 //! A test scenario of a study, as plain data.
 
-use crate::simulate::{DisturbancePulse, Reference};
+use crane_runtime::simulate::{DisturbancePulse, Reference};
 
 /// One closed-loop test: where the crane starts, what it must follow, for how long.
 #[derive(Clone, Debug, PartialEq)]

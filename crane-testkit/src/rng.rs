@@ -1,6 +1,6 @@
 //! A tiny deterministic PRNG for sampling test states (no dependency, reproducible by seed).
 
-use crate::model::ModelInfo;
+use crane_runtime::model::ModelInfo;
 use nalgebra::SVector;
 
 /// SplitMix64: fast, statistically fine for sampling test points.

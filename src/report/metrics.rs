@@ -13,8 +13,8 @@
 
 use super::error::ReportError;
 use super::validate::validate;
-use crate::model::ModelInfo;
-use crate::simulate::{RiccatiStats, Trajectory};
+use crane_runtime::model::ModelInfo;
+use crane_runtime::simulate::{RiccatiStats, Trajectory};
 
 /// How convergence (settle) time is measured.
 ///

@@ -1,7 +1,7 @@
 //! A Cholesky solve generic over the scalar, so dual numbers flow through it.
 
-use crate::dual::Real;
-use crate::model::DynamicsError;
+use crane_runtime::dual::Real;
+use crane_runtime::model::DynamicsError;
 use nalgebra::{SMatrix, SVector};
 
 /// Solves `M x = b` for symmetric positive definite `M` by `M = L L'`.

@@ -1,7 +1,7 @@
 //! Checks that a trajectory is well formed before any report reads it.
 
 use super::error::ReportError;
-use crate::simulate::Trajectory;
+use crane_runtime::simulate::Trajectory;
 
 /// Checks lengths, finiteness and strictly increasing time; every report routine calls it first.
 ///

@@ -8,8 +8,8 @@
 //! Generic over [`Real`], so `f64` gives values and [`Dual`] gives the Jacobian.
 
 use super::cholesky::cholesky_solve;
-use crate::dual::{seed, unseed, Dual, Real};
-use crate::model::{
+use crane_runtime::dual::{seed, unseed, Dual, Real};
+use crane_runtime::model::{
     join_state, split_state, CoordinateInfo, CraneModel, DynamicsError, GenericLagrangian,
     InputInfo, Linearization, ModelInfo, ParamInfo, Parameters, UnknownParameter,
 };

@@ -1,7 +1,7 @@
 //! The battery on the hand-written tower crane: reference data, finite differences, identities.
 
-use crane_runtime::handwritten::{TowerCrane, TowerCraneParams};
-use crane_runtime::testing::{battery, compare_with_cases, load_cases};
+use crane_testkit::handwritten::{TowerCrane, TowerCraneParams};
+use crane_testkit::{battery, compare_with_cases, load_cases};
 use nalgebra::SVector;
 
 const CASES: &str = concat!(

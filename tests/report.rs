@@ -1,12 +1,12 @@
 // Reports of closed-loop runs: metrics against closed-form answers, CSV round trip, SVG
 // structure, tables, summary JSON, and typed errors on malformed or non-finite trajectories.
 
-use crane_runtime::model::{CoordinateInfo, InputInfo, ModelInfo};
-use crane_runtime::report::{
+use crane::report::{
     setpoint_segments, swing_state_indices, write_csv, write_figures, write_run_outputs,
     FigureParams, Metrics, MetricsParams, Progress, ReportError, RunSummary, SettleParams,
     StudyReport,
 };
+use crane_runtime::model::{CoordinateInfo, InputInfo, ModelInfo};
 use crane_runtime::simulate::{RiccatiStats, Trajectory};
 
 const NAMES: [&str; 8] = [
@@ -377,7 +377,7 @@ fn csv_round_trip() {
     let mut anon = r.clone();
     anon.state_names.clear();
     anon.input_names.clear();
-    let h = crane_runtime::report::csv_header(&anon);
+    let h = crane::report::csv_header(&anon);
     assert_eq!(&h[..3], &["t", "x_1", "x_2"]);
     assert_eq!(h[25], "u_1");
     std::fs::remove_dir_all(&dir).ok();
@@ -447,7 +447,7 @@ fn svg_figures_have_the_expected_curves() {
 fn long_runs_are_thinned_but_keep_their_peaks() {
     let mut r = zero_run(30001, 0.001);
     r.u[12345][0] = 7.5;
-    let svg = crane_runtime::report::inputs_svg(&r, &FigureParams::default()).unwrap();
+    let svg = crane::report::inputs_svg(&r, &FigureParams::default()).unwrap();
     let poly = svg
         .split("<polyline")
         .find(|e| e.contains("#1E3CDC"))
@@ -691,7 +691,7 @@ fn non_finite_and_malformed_trajectories_give_typed_errors() {
         index: 5,
     };
     assert_eq!(Metrics::compute(&r, &p).unwrap_err(), want);
-    assert_eq!(crane_runtime::report::csv_string(&r).unwrap_err(), want);
+    assert_eq!(crane::report::csv_string(&r).unwrap_err(), want);
     assert_eq!(write_figures(&r, &dir, "bad", &fp).unwrap_err(), want);
     assert!(!dir.join("bad_states_a.svg").exists());
 
@@ -783,7 +783,7 @@ fn non_finite_and_malformed_trajectories_give_typed_errors() {
         ..FigureParams::default()
     };
     assert!(matches!(
-        crane_runtime::report::inputs_svg(&r, &tiny),
+        crane::report::inputs_svg(&r, &tiny),
         Err(ReportError::BadParameter(_))
     ));
     // Errors display as readable messages.

@@ -1,5 +1,5 @@
-//! Shared test fixtures: a linear toy model with a closed-form transition matrix.
-#![allow(dead_code)]
+//! Small models with known answers for the tests: a linear oscillator with a closed-form
+//! transition matrix, a model that loses control authority, and a pendulum on an arm.
 
 use crane_runtime::model::{
     CoordinateInfo, CraneModel, DynamicsError, InputInfo, Linearization, ModelInfo, ParamInfo,

@@ -7,7 +7,7 @@ use super::error::{io_error, ReportError};
 use super::figures::{write_figures, FigureParams};
 use super::metrics::{Metrics, MetricsParams};
 use super::tables::StudyReport;
-use crate::simulate::Trajectory;
+use crane_runtime::simulate::Trajectory;
 
 /// Writes `<dir>/<stem>.csv` and the four figures `<dir>/<stem>_{states_a,states_b,inputs,errors}.svg`
 /// (`dir` is created if missing); returns the paths, CSV first.

@@ -10,7 +10,7 @@ use std::path::Path;
 
 use super::error::{io_error, ReportError};
 use super::validate::validate;
-use crate::simulate::Trajectory;
+use crane_runtime::simulate::Trajectory;
 
 /// The header line's column names.
 pub fn csv_header<const NX: usize, const NU: usize>(traj: &Trajectory<NX, NU>) -> Vec<String> {

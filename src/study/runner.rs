@@ -5,10 +5,10 @@
 //! trait (issue 4).
 
 use super::scenario::Scenario;
-use crate::control::ControllerParams;
-use crate::estimate::HinfFilterParams;
-use crate::model::{CraneModel, Parameters, UnknownParameter};
-use crate::simulate::{
+use crane_runtime::control::ControllerParams;
+use crane_runtime::estimate::HinfFilterParams;
+use crane_runtime::model::{CraneModel, Parameters, UnknownParameter};
+use crane_runtime::simulate::{
     simulate_closed_loop, ClosedLoopSetup, InitialEstimate, SimulationError, Trajectory,
 };
 use std::fmt;

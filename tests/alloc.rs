@@ -1,11 +1,11 @@
 //! The control step (filter update + linearize + Riccati + gain) and the filter's time update
 //! perform no heap allocation: a counting global allocator proves it.
 
+use crane::study::{tower_controller_params, tower_filter_params};
 use crane_runtime::control::NonlinearHinfController;
 use crane_runtime::estimate::HinfKalmanFilter;
-use crane_runtime::handwritten::{TowerCrane, TowerCraneParams};
 use crane_runtime::simulate::Plant;
-use crane_runtime::study::{tower_controller_params, tower_filter_params};
+use crane_testkit::handwritten::{TowerCrane, TowerCraneParams};
 use nalgebra::{SVector, Vector4};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;

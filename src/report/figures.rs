@@ -12,7 +12,7 @@ use plotters::prelude::*;
 
 use super::error::{io_error, ReportError};
 use super::validate::{input_label, state_label, validate};
-use crate::simulate::Trajectory;
+use crane_runtime::simulate::Trajectory;
 
 /// Figure layout and resolution.
 #[derive(Clone, Debug, PartialEq)]

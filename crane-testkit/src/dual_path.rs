@@ -9,9 +9,9 @@
 
 use super::checks::{rel_err, rows, Worst};
 use super::rng::{random_state, SplitMix64};
-use crate::dual::{seed, unseed, Dual};
 use crate::handwritten::cholesky_solve;
-use crate::model::{split_state, DynamicsError, GenericLagrangian, Linearization};
+use crane_runtime::dual::{seed, unseed, Dual};
+use crane_runtime::model::{split_state, DynamicsError, GenericLagrangian, Linearization};
 use nalgebra::{SMatrix, SVector};
 
 /// `x'`, `A = d(f + g u)/dx` and `B = g(x)` at `(x, u)` through the generic path.
@@ -102,8 +102,8 @@ where
 mod tests {
     use super::*;
     use crate::handwritten::{TowerCrane, TowerCraneParams};
-    use crate::model::CraneModel;
-    use crate::testing::load_cases;
+    use crate::load_cases;
+    use crane_runtime::model::CraneModel;
 
     const CASES: &str = concat!(
         env!("CARGO_MANIFEST_DIR"),
@@ -118,7 +118,7 @@ mod tests {
         for (k, case) in cases.iter().enumerate() {
             let mut p = TowerCraneParams::default();
             for (name, v) in &case.params {
-                crate::Parameters::set(&mut p, name, *v).unwrap();
+                crane_runtime::Parameters::set(&mut p, name, *v).unwrap();
             }
             let x = SVector::<f64, 8>::from_column_slice(&case.x);
             let u = SVector::<f64, 2>::from_column_slice(&case.u);
@@ -155,7 +155,7 @@ mod tests {
 
     impl<const IN_B: bool> CraneModel<4, 8, 2> for Perturbed<IN_B> {
         type Params = TowerCraneParams;
-        fn info() -> &'static crate::ModelInfo {
+        fn info() -> &'static crane_runtime::ModelInfo {
             TowerCrane::info()
         }
         fn mass_matrix(p: &Self::Params, q: &SVector<f64, 4>) -> SMatrix<f64, 4, 4> {
@@ -213,23 +213,26 @@ mod tests {
     }
 
     impl<const IN_B: bool> GenericLagrangian<4, 8, 2> for Perturbed<IN_B> {
-        fn mass_matrix_generic<T: crate::dual::Real>(
+        fn mass_matrix_generic<T: crane_runtime::dual::Real>(
             p: &TowerCraneParams,
             q: &[T; 4],
         ) -> [[T; 4]; 4] {
             TowerCrane::mass_matrix_generic(p, q)
         }
-        fn coriolis_qd_generic<T: crate::dual::Real>(
+        fn coriolis_qd_generic<T: crane_runtime::dual::Real>(
             p: &TowerCraneParams,
             q: &[T; 4],
             qd: &[T; 4],
         ) -> [T; 4] {
             TowerCrane::coriolis_qd_generic(p, q, qd)
         }
-        fn gravity_generic<T: crate::dual::Real>(p: &TowerCraneParams, q: &[T; 4]) -> [T; 4] {
+        fn gravity_generic<T: crane_runtime::dual::Real>(
+            p: &TowerCraneParams,
+            q: &[T; 4],
+        ) -> [T; 4] {
             TowerCrane::gravity_generic(p, q)
         }
-        fn dissipation_generic<T: crate::dual::Real>(
+        fn dissipation_generic<T: crane_runtime::dual::Real>(
             p: &TowerCraneParams,
             q: &[T; 4],
             qd: &[T; 4],

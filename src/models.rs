@@ -5,23 +5,23 @@
 
 use crane_derive::CraneModel;
 
-/// The 4-DOF tower crane of the paper (Section 2.2, corrected), from `model/tower_crane.ron`.
+/// The 4-DOF tower crane of the paper (Section 2.2, corrected), from `model/tower.ron`.
 #[derive(CraneModel)]
-#[crane(model = "model/tower_crane.ron")]
+#[crane(model = "model/tower.ron")]
 pub struct TowerCrane;
 
 /// The tower crane declared by its geometry (bodies and energies), from
-/// `model/tower_crane_geometry.ron`; the same dynamics as [`TowerCrane`].
+/// `model/tower_geometry.ron`; the same dynamics as [`TowerCrane`].
 #[derive(CraneModel)]
-#[crane(model = "model/tower_crane_geometry.ron")]
+#[crane(model = "model/tower_geometry.ron")]
 pub struct TowerCraneGeometry;
 
-/// The overhead (gantry) crane, from `model/overhead_crane.ron`.
+/// The overhead (gantry) crane, from `model/overhead.ron`.
 #[derive(CraneModel)]
-#[crane(model = "model/overhead_crane.ron")]
+#[crane(model = "model/overhead.ron")]
 pub struct OverheadCrane;
 
-/// The boom (slewing and luffing) crane, from `model/boom_crane.ron`.
+/// The boom (slewing and luffing) crane, from `model/boom.ron`.
 #[derive(CraneModel)]
-#[crane(model = "model/boom_crane.ron")]
+#[crane(model = "model/boom.ron")]
 pub struct BoomCrane;

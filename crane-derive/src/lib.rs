@@ -4,7 +4,7 @@
 //! use crane_derive::CraneModel;
 //!
 //! #[derive(CraneModel)]
-//! #[crane(model = "model/tower_crane.ron")]
+//! #[crane(model = "model/tower.ron")]
 //! pub struct TowerCrane;
 //! ```
 //!

@@ -1,5 +1,5 @@
 //! The simulation study of the boom (slewing and luffing) crane (issue 4,
-//! `model/boom_crane.ron`).
+//! `model/boom.ron`).
 //!
 //! `x = [phi, phi', beta, beta', delta1, delta1', delta2, delta2']`, `Ts = 0.01 s`, default
 //! parameters (J0 = 2 kg m^2, boom mb = 2 kg, lb = 2 m, Jb = mb lb^2 / 3, payload m = 1 kg on

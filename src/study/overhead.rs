@@ -1,4 +1,4 @@
-//! The simulation study of the overhead (gantry) crane (issue 4, `model/overhead_crane.ron`).
+//! The simulation study of the overhead (gantry) crane (issue 4, `model/overhead.ron`).
 //!
 //! `x = [x, x', y, y', theta1, theta1', theta2, theta2']`, `Ts = 0.01 s`, default parameters
 //! (Mx = 5 kg bridge and trolley, My = 2 kg trolley, m = 1 kg payload, L = 1 m rope):

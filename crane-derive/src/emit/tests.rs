@@ -1,12 +1,12 @@
 use super::*;
 
-const TOWER: &str = include_str!("../../../model/tower_crane.ron");
+const TOWER: &str = include_str!("../../../model/tower.ron");
 
 fn tower() -> Emitted {
     generate(
         "TowerCrane",
-        "model/tower_crane.ron",
-        "/abs/model/tower_crane.ron",
+        "model/tower.ron",
+        "/abs/model/tower.ron",
         TOWER,
     )
     .expect("the tower crane generates")

@@ -4,7 +4,7 @@ use super::*;
 
 #[test]
 fn tower_crane_declarations() {
-    let m = load_model("model/tower_crane.ron", TOWER).unwrap();
+    let m = load_model("model/tower.ron", TOWER).unwrap();
     let names = |v: Vec<&str>| v.join(" ");
     assert_eq!(m.name, "tower_crane");
     assert_eq!(

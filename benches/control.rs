@@ -6,8 +6,17 @@
 //! `control/step` (filter update + linearize + Riccati + gain) and `control/simulate_test1`
 //! (the whole 30 s closed-loop test 1: 3000 periods of plant, filter and controller).
 
-use crane::models::TowerCrane;
-use crane::study::{run_test_with, tower_controller_params, tower_filter_params, TowerOptionsFor};
+use crane::models::Tower as TowerCrane;
+use crane::study::{tower_controller_params, tower_filter_params, tower_study, StudyOptions};
+
+type TowerOptionsFor<M> = StudyOptions<<M as crane_runtime::CraneModel<4, 8, 2>>::Params, 8, 2, 4>;
+
+fn run_test_with<M: crane_runtime::CraneModel<4, 8, 2>>(
+    n: usize,
+    o: &TowerOptionsFor<M>,
+) -> Result<crane_runtime::simulate::Trajectory<8, 2>, crane::study::StudyError> {
+    tower_study::<M>().run_test::<M>(n, o)
+}
 use crane_runtime::control::NonlinearHinfController;
 use crane_runtime::estimate::HinfKalmanFilter;
 use crane_runtime::linalg::{hinf_quadratic_term, solve_care, RiccatiWorkspace};

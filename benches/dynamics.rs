@@ -4,7 +4,7 @@
 //! `dynamics/generated/linearize`, `dynamics/handwritten/xdot`,
 //! `dynamics/handwritten_dual/linearize`, `dynamics/finite_difference/linearize`.
 
-use crane::models::TowerCrane as Generated;
+use crane::models::Tower as Generated;
 use crane_runtime::{CraneModel, Linearization};
 use crane_testkit::handwritten::TowerCrane as Handwritten;
 use crane_testkit::{random_state, SplitMix64};

@@ -1,27 +1,9 @@
-//! The built-in crane models, generated at build time from `model/*.ron` by `crane-derive`.
+//! The crane models, one per file in `model/`, generated at build time by `crane-derive`.
 //!
-//! Each is a unit type implementing [`crane_runtime::CraneModel`]; edit the model file and
-//! `cargo build` regenerates it. `X::info().generated` holds the Rust that was emitted.
+//! The build script lists `model/` and declares, for `model/NAME.ron`, a unit type `Name`
+//! (CamelCase) with `#[derive(CraneModel)]`, registered under the key `NAME` (underscores as
+//! hyphens): `model/tower.ron` is [`Tower`], key `tower`. Edit a file and `cargo build`
+//! regenerates it; add or remove one and the next build adds or removes the model.
+//! `X::info().generated` holds the Rust that was emitted.
 
-use crane_derive::CraneModel;
-
-/// The 4-DOF tower crane of the paper (Section 2.2, corrected), from `model/tower.ron`.
-#[derive(CraneModel)]
-#[crane(model = "model/tower.ron")]
-pub struct TowerCrane;
-
-/// The tower crane declared by its geometry (bodies and energies), from
-/// `model/tower_geometry.ron`; the same dynamics as [`TowerCrane`].
-#[derive(CraneModel)]
-#[crane(model = "model/tower_geometry.ron")]
-pub struct TowerCraneGeometry;
-
-/// The overhead (gantry) crane, from `model/overhead.ron`.
-#[derive(CraneModel)]
-#[crane(model = "model/overhead.ron")]
-pub struct OverheadCrane;
-
-/// The boom (slewing and luffing) crane, from `model/boom.ron`.
-#[derive(CraneModel)]
-#[crane(model = "model/boom.ron")]
-pub struct BoomCrane;
+include!(concat!(env!("OUT_DIR"), "/models.rs"));

@@ -1,13 +1,19 @@
-//! The built-in models with their simulation studies, behind one object-safe interface so the
-//! command line can pick one by name. Registering a model is one line in [`models`].
+//! Every model the command line knows, behind one object-safe interface so that a model can be
+//! picked by name. The models are found by the build script: each `model/NAME.ron` becomes a
+//! generated type (see [`crate::models`]) registered under the key `NAME` (underscores as
+//! hyphens), with `model/NAME.study.ron` as its study when that file exists. Nothing here is
+//! edited to add a crane.
 
+use crate::error::{failed, input, Error};
 use crate::report::{
     write_run_outputs, FigureParams, Metrics, MetricsParams, Progress, RunSummary, StudyReport,
 };
 use crate::study::{
-    run_study_sweep, run_study_test, BoomStudy, OverheadStudy, Study, StudyOptions, TowerStudy,
+    self, default_study, resolve_controller, resolve_filter, run_test, ControllerSpec, FilterSpec,
+    LawSettings, RunSettings, Study, UniqueMap,
 };
 use crane_runtime::control::equilibrium_input;
+use crane_runtime::estimate::HinfFilterParams;
 use crane_runtime::linalg::{rho_min, RhoMinParams};
 use crane_runtime::model::{split_state, CraneModel, ModelInfo, Parameters};
 use crane_runtime::simulate::Trajectory;
@@ -20,12 +26,29 @@ use std::path::{Path, PathBuf};
 /// An independent implementation to compare against: `(points, seed) -> worst errors`.
 pub type ReferenceCheck = fn(usize, u64) -> Result<CaseComparison, String>;
 
-/// Options of one closed-loop run from the command line.
+/// A study given on the command line (`--study FILE`): its path and text.
+#[derive(Clone, Debug)]
+pub struct StudySource {
+    /// The path, as shown in messages.
+    pub path: String,
+    /// The file's text.
+    pub text: String,
+}
+
+/// Options of closed-loop runs from the command line.
 #[derive(Clone, Debug, Default)]
 pub struct RunOptions {
-    /// Parameter overrides (controller model and plant).
-    pub params: Map<String, Value>,
-    /// Change of the study's robustness parameter in the plant only, percent.
+    /// A study replacing the model's own.
+    pub study: Option<StudySource>,
+    /// Controller settings laid over the study's.
+    pub controller: ControllerSpec,
+    /// Filter settings laid over the study's.
+    pub filter: FilterSpec,
+    /// Parameter overrides of the model (controller, filter and plant).
+    pub params: UniqueMap<f64>,
+    /// Parameter overrides of the plant only, on top of `params` (model mismatch).
+    pub plant_params: UniqueMap<f64>,
+    /// Change of the study's sweep parameter in the plant only, percent.
     pub delta_pct: f64,
     /// Seed of the measurement noise.
     pub seed: u64,
@@ -36,7 +59,11 @@ pub struct RunOptions {
 /// The outcome of one run: its summary and the files written.
 #[derive(Clone, Debug)]
 pub struct RunOutcome {
+    /// The run's summary.
     pub summary: RunSummary,
+    /// The settings behind it, as text.
+    pub header: String,
+    /// The files written.
     pub files: Vec<PathBuf>,
 }
 
@@ -51,6 +78,7 @@ pub struct Tuning {
     pub r: f64,
     /// The operating point.
     pub x: Vec<f64>,
+    /// The input at the operating point.
     pub u: Vec<f64>,
 }
 
@@ -60,71 +88,89 @@ pub trait AnyModel: Sync {
     fn key(&self) -> &'static str;
     /// The model's static description.
     fn info(&self) -> &'static ModelInfo;
+    /// The path of the model's own study file, if it has one.
+    fn study_path(&self) -> Option<&'static str>;
     /// Evaluates everything at one point: the JSON object of `crane eval`.
-    fn eval(&self, params: &Map<String, Value>, x: &[f64], u: &[f64]) -> Result<Value, String>;
+    fn eval(&self, params: &UniqueMap<f64>, x: &[f64], u: &[f64]) -> Result<Value, Error>;
     /// Runs the battery (finite differences, identities, energy) at `points` random states.
     fn battery(&self, points: usize) -> Result<BatteryReport, String>;
     /// Compares with an independent implementation of the same crane, if there is one.
     fn compare_with_reference(&self, points: usize) -> Option<Result<CaseComparison, String>>;
     /// The study's tests: `(name, description)`, test `n` being element `n - 1`.
-    fn tests(&self) -> Vec<(&'static str, &'static str)>;
+    fn tests(&self, options: &RunOptions) -> Result<Vec<(String, String)>, Error>;
     /// Runs test `n` (1-based).
-    fn simulate(&self, n: usize, options: &RunOptions) -> Result<RunOutcome, String>;
+    fn simulate(&self, n: usize, options: &RunOptions) -> Result<RunOutcome, Error>;
     /// Runs every test and the robustness sweep, writes `dir`, returns the tables as text.
-    fn study(&self, dir: &Path, progress: &mut Progress) -> Result<String, String>;
+    fn study(
+        &self,
+        dir: &Path,
+        options: &RunOptions,
+        progress: &mut Progress,
+    ) -> Result<String, Error>;
     /// Number of runs of [`AnyModel::study`] (for the progress display).
-    fn study_runs(&self) -> usize;
-    /// `rho_min` at an operating point (default: the setpoint of test 1 and its equilibrium input).
-    fn tune(&self, x: Option<&[f64]>, u: Option<&[f64]>) -> Result<Tuning, String>;
+    fn study_runs(&self, options: &RunOptions) -> Result<usize, Error>;
+    /// `rho_min` at an operating point (default: the setpoint of test 1 and its equilibrium
+    /// input), with the study's `Q`, `r` and the model parameters of `options`.
+    fn tune(
+        &self,
+        options: &RunOptions,
+        x: Option<&[f64]>,
+        u: Option<&[f64]>,
+    ) -> Result<Tuning, Error>;
 }
 
-/// A registered study `S` (its model is `S::Model`) with its dimensions.
-pub struct Registered<S, const NQ: usize, const NX: usize, const NU: usize, const NY: usize> {
+/// Model `M` with its dimensions, key and study.
+pub struct Registered<M, const NQ: usize, const NX: usize, const NU: usize, const NY: usize> {
     key: &'static str,
+    study: Option<(&'static str, &'static str)>,
     reference: Option<ReferenceCheck>,
-    _study: PhantomData<fn() -> S>,
+    _model: PhantomData<fn() -> M>,
 }
 
-impl<S, const NQ: usize, const NX: usize, const NU: usize, const NY: usize>
-    Registered<S, NQ, NX, NU, NY>
+impl<M, const NQ: usize, const NX: usize, const NU: usize, const NY: usize>
+    Registered<M, NQ, NX, NU, NY>
 {
-    /// Registers study `S` under `key`.
-    pub const fn new(key: &'static str) -> Self {
+    /// Registers model `M` under `key`, with its study file `(path, text)` if it has one.
+    pub const fn new(key: &'static str, study: Option<(&'static str, &'static str)>) -> Self {
         Registered {
             key,
+            study,
             reference: None,
-            _study: PhantomData,
+            _model: PhantomData,
         }
     }
 
-    /// Registers study `S` with an independent implementation of its model to compare against.
-    pub const fn with_reference(key: &'static str, reference: ReferenceCheck) -> Self {
-        Registered {
-            key,
-            reference: Some(reference),
-            _study: PhantomData,
-        }
+    /// The same, with an independent implementation of the model to compare against.
+    pub const fn with_reference(mut self, reference: ReferenceCheck) -> Self {
+        self.reference = Some(reference);
+        self
     }
 }
 
-/// Parameters from defaults overridden by a JSON object of name -> number.
-pub fn params_from_json<P: Parameters>(overrides: &Map<String, Value>) -> Result<P, String> {
-    let mut p = P::default();
-    for (name, value) in overrides {
-        let v = value
-            .as_f64()
-            .ok_or_else(|| format!("parameter `{name}` must be a number, got {value}"))?;
-        p.set(name, v).map_err(|e| e.to_string())?;
+/// Parameters `base` overridden by `overrides`; every name and value checked by the model.
+pub fn params_from_map<P: Parameters>(base: &P, overrides: &UniqueMap<f64>) -> Result<P, Error> {
+    let mut p = base.clone();
+    for (name, value) in overrides.iter() {
+        p.set(name, *value).map_err(|e| input(e.to_string()))?;
     }
     Ok(p)
 }
 
-fn vector<const N: usize>(name: &str, v: &[f64]) -> Result<SVector<f64, N>, String> {
+/// Parses a JSON object of parameter values, rejecting duplicate keys and non-numbers.
+pub fn params_from_json(name: &str, text: &str) -> Result<UniqueMap<f64>, Error> {
+    serde_json::from_str(text)
+        .map_err(|e| input(format!("--{name} must be a JSON object of numbers: {e}.")))
+}
+
+fn vector<const N: usize>(name: &str, v: &[f64]) -> Result<SVector<f64, N>, Error> {
     if v.len() != N {
-        return Err(format!("`{name}` must have {N} entries, got {}", v.len()));
+        return Err(input(format!(
+            "`{name}` must have {N} entries, got {}.",
+            v.len()
+        )));
     }
     if let Some(bad) = v.iter().find(|x| !x.is_finite()) {
-        return Err(format!("`{name}` must be finite, got {bad}"));
+        return Err(input(format!("`{name}` must be finite, got {bad}.")));
     }
     Ok(SVector::from_column_slice(v))
 }
@@ -154,68 +200,205 @@ fn frictionless<P: Parameters>(p: &P, info: &ModelInfo) -> P {
     p
 }
 
-impl<S, const NQ: usize, const NX: usize, const NU: usize, const NY: usize>
-    Registered<S, NQ, NX, NU, NY>
+/// `name = value` for every parameter of `p`.
+fn param_list<P: Parameters>(info: &ModelInfo, p: &P) -> String {
+    info.params
+        .iter()
+        .map(|d| format!("{} = {}", d.name, p.get(d.name).unwrap_or(f64::NAN)))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+fn diag<const N: usize>(m: &SMatrix<f64, N, N>) -> String {
+    (0..N)
+        .map(|i| format!("{}", m[(i, i)]))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// The settings behind a run, as lines of text (for the terminal and `tables.md`).
+fn describe<M, const NQ: usize, const NX: usize, const NU: usize, const NY: usize>(
+    study: &Study<NQ, NX, NU, NY>,
+    settings: &RunSettings<M::Params, NX, NU, NY>,
+) -> String
 where
-    S: Study<NQ, NX, NU, NY>,
+    M: CraneModel<NQ, NX, NU>,
 {
-    fn run(&self, n: usize, options: &RunOptions) -> Result<Trajectory<NX, NU>, String> {
-        let opts = StudyOptions {
-            seed: options.seed,
-            params: Some(params_from_json(&options.params)?),
-            delta_pct: options.delta_pct,
-            ..StudyOptions::default()
+    let info = M::info();
+    let c = &settings.controller.params;
+    let law = settings.controller.law;
+    let limits = c.limits.map_or("the model's".to_string(), |l| {
+        info.inputs
+            .iter()
+            .zip(l.iter())
+            .map(|(i, (lo, hi))| format!("{} [{lo}, {hi}]", i.name))
+            .collect::<Vec<_>>()
+            .join(", ")
+    });
+    let f = &settings.filter;
+    let plant = if info
+        .params
+        .iter()
+        .all(|d| settings.plant.get(d.name) == settings.model.get(d.name))
+    {
+        "the model's".to_string()
+    } else {
+        param_list(info, &settings.plant)
+    };
+    format!(
+        "- study: {} ({})\n\
+         - controller: `{}`, {}\n\
+         - Q = diag({}), r = {}, rho = {}, L = I, Ts = {} s\n\
+         - input limits: {limits}; error bound: {}; reference feedforward: {}\n\
+         - filter: H-infinity Kalman filter, theta = {}, W = I, existence margin {}, Q_f = diag({}), R = diag({}), P0 = diag({})\n\
+         - model parameters (controller and filter): {}\n\
+         - plant parameters: {plant}\n\
+         - noise seed: {}, noise {}\n",
+        study.path,
+        study.file.doc,
+        law.name(),
+        law.description(),
+        diag(&c.q),
+        c.r,
+        c.rho,
+        c.ts,
+        c.error_limits.map_or("none".to_string(), |e| format!("{e:?}")),
+        if c.feedforward { "on" } else { "off" },
+        f.theta,
+        f.existence_margin,
+        diag(&f.q_f),
+        diag(&f.r),
+        diag(&f.p0),
+        param_list(info, &settings.model),
+        settings.seed,
+        if settings.noise { "on" } else { "off" },
+    )
+}
+
+impl<M, const NQ: usize, const NX: usize, const NU: usize, const NY: usize>
+    Registered<M, NQ, NX, NU, NY>
+where
+    M: CraneModel<NQ, NX, NU>,
+{
+    /// The study in force: `--study`, else the model's file, else the default study.
+    fn load_study(&self, options: &RunOptions) -> Result<Study<NQ, NX, NU, NY>, Error> {
+        let (path, text) = match (&options.study, self.study) {
+            (Some(s), _) => (s.path.clone(), s.text.clone()),
+            (None, Some((path, text))) => (path.to_string(), text.to_string()),
+            (None, None) => {
+                let file = default_study(M::info());
+                return Ok(study::resolve::<M, NQ, NX, NU, NY>(
+                    "default study",
+                    "",
+                    file,
+                )?);
+            }
         };
-        let mut traj = run_study_test::<S, NQ, NX, NU, NY>(n, &opts).map_err(|e| e.to_string())?;
+        let file = study::parse(&path, &text)?;
+        Ok(study::resolve::<M, NQ, NX, NU, NY>(&path, &text, file)?)
+    }
+
+    /// The model and plant parameters of `options`.
+    fn params(&self, options: &RunOptions) -> Result<(M::Params, M::Params), Error> {
+        let model = params_from_map(&M::Params::default(), &options.params)?;
+        let plant = params_from_map(&model, &options.plant_params)?;
+        Ok((model, plant))
+    }
+
+    /// Everything one run of `study` needs under `options`.
+    fn settings(
+        &self,
+        study: &Study<NQ, NX, NU, NY>,
+        options: &RunOptions,
+    ) -> Result<RunSettings<M::Params, NX, NU, NY>, Error> {
+        let (model, mut plant) = self.params(options)?;
+        if options.delta_pct != 0.0 {
+            let sweep = study.file.sweep.as_ref().ok_or_else(|| {
+                input(format!(
+                    "{} has no robustness sweep, so there is no parameter to change.",
+                    study.path
+                ))
+            })?;
+            let nominal = plant.get(&sweep.parameter).unwrap_or(f64::NAN);
+            let changed = nominal * (1.0 + options.delta_pct / 100.0);
+            plant
+                .set(&sweep.parameter, changed)
+                .map_err(|e| input(e.to_string()))?;
+        }
+        let spec = study.file.controller.overlay(&options.controller);
+        let controller: LawSettings<NX, NU> =
+            resolve_controller::<M, NQ, NX, NU, NY>(study, &spec, &model)?;
+        let filter: HinfFilterParams<NX, NY> = resolve_filter::<M, NQ, NX, NU, NY>(
+            study,
+            &study.file.filter.overlay(&options.filter),
+        )?;
+        Ok(RunSettings {
+            model,
+            plant,
+            controller,
+            filter,
+            seed: options.seed,
+            noise: true,
+        })
+    }
+
+    fn run(
+        &self,
+        study: &Study<NQ, NX, NU, NY>,
+        n: usize,
+        settings: &RunSettings<M::Params, NX, NU, NY>,
+    ) -> Result<Trajectory<NX, NU>, Error> {
+        let mut traj = run_test::<M, NQ, NX, NU, NY>(study, n, settings)?;
         traj.model = self.key.to_string();
         Ok(traj)
     }
 
-    fn metrics(traj: &Trajectory<NX, NU>) -> Result<Metrics<NX, NU>, String> {
-        Metrics::compute(traj, &MetricsParams::for_model(S::Model::info()))
-            .map_err(|e| e.to_string())
+    fn metrics(traj: &Trajectory<NX, NU>) -> Result<Metrics<NX, NU>, Error> {
+        Metrics::compute(traj, &MetricsParams::for_model(M::info()))
+            .map_err(|e| failed(e.to_string()))
     }
 }
 
-impl<S, const NQ: usize, const NX: usize, const NU: usize, const NY: usize> AnyModel
-    for Registered<S, NQ, NX, NU, NY>
+impl<M, const NQ: usize, const NX: usize, const NU: usize, const NY: usize> AnyModel
+    for Registered<M, NQ, NX, NU, NY>
 where
-    S: Study<NQ, NX, NU, NY>,
     // The battery's dual-number path evaluates the model's generic M, C q', G and d.
-    S::Model: crane_runtime::model::GenericLagrangian<NQ, NX, NU>,
+    M: CraneModel<NQ, NX, NU> + crane_runtime::model::GenericLagrangian<NQ, NX, NU>,
 {
     fn key(&self) -> &'static str {
         self.key
     }
 
     fn info(&self) -> &'static ModelInfo {
-        S::Model::info()
+        M::info()
     }
 
-    fn eval(&self, params: &Map<String, Value>, x: &[f64], u: &[f64]) -> Result<Value, String> {
-        type M<S, const NQ: usize, const NX: usize, const NU: usize, const NY: usize> =
-            <S as Study<NQ, NX, NU, NY>>::Model;
-        let p: <M<S, NQ, NX, NU, NY> as CraneModel<NQ, NX, NU>>::Params = params_from_json(params)?;
+    fn study_path(&self) -> Option<&'static str> {
+        self.study.map(|(path, _)| path)
+    }
+
+    fn eval(&self, params: &UniqueMap<f64>, x: &[f64], u: &[f64]) -> Result<Value, Error> {
+        let p = params_from_map(&M::Params::default(), params)?;
         let x = vector::<NX>("x", x)?;
         let u = vector::<NU>("u", u)?;
         let (q, qd) = split_state::<NQ, NX>(&x);
-        let err = |e: crane_runtime::DynamicsError| e.to_string();
-        let lin = S::Model::linearize(&p, &x, &u).map_err(err)?;
-        let names = S::Model::info().params.iter().map(|i| i.name);
-        let params: Map<String, Value> = names
-            .zip(p.values())
-            .map(|(n, v)| (n.to_string(), json!(v)))
+        let err = |e: crane_runtime::DynamicsError| failed(e.to_string());
+        let lin = M::linearize(&p, &x, &u).map_err(err)?;
+        let params: Map<String, Value> = M::info()
+            .params
+            .iter()
+            .map(|d| (d.name.to_string(), json!(p.get(d.name))))
             .collect();
         Ok(json!({
             "model": self.key,
             "params": params,
             "x": vector_json(&x),
             "u": vector_json(&u),
-            "M": matrix_json(&S::Model::mass_matrix(&p, &q)),
-            "Cqd": vector_json(&S::Model::coriolis_qd(&p, &q, &qd)),
-            "G": vector_json(&S::Model::gravity(&p, &q)),
-            "f": vector_json(&S::Model::f(&p, &x).map_err(err)?),
-            "g": matrix_json(&S::Model::g(&p, &x).map_err(err)?),
+            "M": matrix_json(&M::mass_matrix(&p, &q)),
+            "Cqd": vector_json(&M::coriolis_qd(&p, &q, &qd)),
+            "G": vector_json(&M::gravity(&p, &q)),
+            "f": vector_json(&M::f(&p, &x).map_err(err)?),
+            "g": matrix_json(&M::g(&p, &x).map_err(err)?),
             "xdot": vector_json(&lin.xdot),
             "A": matrix_json(&lin.a),
             "B": matrix_json(&lin.b),
@@ -223,54 +406,66 @@ where
     }
 
     fn battery(&self, points: usize) -> Result<BatteryReport, String> {
-        let info = S::Model::info();
+        let info = M::info();
         let p = frictionless(&Default::default(), info);
         // A swinging start with every coordinate moving, inside the declared ranges.
         let mut rng = testing::SplitMix64(7);
         let x0: SVector<f64, NX> = testing::random_state(info, &mut rng);
-        testing::battery::<S::Model, NQ, NX, NU>(&p, points, &x0)
+        testing::battery::<M, NQ, NX, NU>(&p, points, &x0)
     }
 
     fn compare_with_reference(&self, points: usize) -> Option<Result<CaseComparison, String>> {
         self.reference.map(|f| f(points, 11))
     }
 
-    fn tests(&self) -> Vec<(&'static str, &'static str)> {
-        S::scenarios()
+    fn tests(&self, options: &RunOptions) -> Result<Vec<(String, String)>, Error> {
+        let study = self.load_study(options)?;
+        Ok(study
+            .scenarios
             .iter()
-            .map(|s| (s.name, s.description))
-            .collect()
+            .map(|s| (s.name.clone(), s.description.clone()))
+            .collect())
     }
 
-    fn simulate(&self, n: usize, options: &RunOptions) -> Result<RunOutcome, String> {
-        let traj = self.run(n, options)?;
+    fn simulate(&self, n: usize, options: &RunOptions) -> Result<RunOutcome, Error> {
+        let study = self.load_study(options)?;
+        study.scenario(n)?;
+        let settings = self.settings(&study, options)?;
+        let header = describe::<M, NQ, NX, NU, NY>(&study, &settings);
+        let traj = self.run(&study, n, &settings)?;
         let metrics = Self::metrics(&traj)?;
         let files = match &options.out_dir {
             Some(dir) => write_run_outputs(&traj, dir, &traj.test, &FigureParams::default())
-                .map_err(|e| e.to_string())?,
+                .map_err(|e| input(e.to_string()))?,
             None => Vec::new(),
         };
         Ok(RunOutcome {
             summary: RunSummary::new(self.key, &n.to_string(), &metrics),
+            header,
             files,
         })
     }
 
-    fn study_runs(&self) -> usize {
-        S::scenarios().len() + S::sweep_deltas().len()
+    fn study_runs(&self, options: &RunOptions) -> Result<usize, Error> {
+        let study = self.load_study(options)?;
+        Ok(study.scenarios.len() + study.file.sweep.as_ref().map_or(0, |s| s.deltas.len()))
     }
 
-    fn study(&self, dir: &Path, progress: &mut Progress) -> Result<String, String> {
-        let options = RunOptions {
-            seed: 1,
-            ..RunOptions::default()
-        };
+    fn study(
+        &self,
+        dir: &Path,
+        options: &RunOptions,
+        progress: &mut Progress,
+    ) -> Result<String, Error> {
+        let study = self.load_study(options)?;
+        let settings = self.settings(&study, options)?;
+        let header = describe::<M, NQ, NX, NU, NY>(&study, &settings);
         let mut tests = Vec::new();
-        for (n, scenario) in S::scenarios().iter().enumerate() {
+        for (n, scenario) in study.scenarios.iter().enumerate() {
             progress.start(&format!("{} {}", self.key, scenario.name));
-            let traj = self.run(n + 1, &options)?;
+            let traj = self.run(&study, n + 1, &settings)?;
             write_run_outputs(&traj, dir, &traj.test, &FigureParams::default())
-                .map_err(|e| e.to_string())?;
+                .map_err(|e| input(e.to_string()))?;
             let m = Self::metrics(&traj)?;
             let worst = m
                 .settle_time
@@ -280,48 +475,69 @@ where
                 .finish(&worst.map_or("did not settle".into(), |t| format!("settled in {t:.1} s")));
             tests.push(traj);
         }
-        let study_opts = StudyOptions {
-            params: Some(Default::default()),
-            ..StudyOptions::default()
-        };
-        let deltas = S::sweep_deltas();
-        progress.start(&format!(
-            "{} robustness sweep ({} runs)",
-            self.key,
-            deltas.len()
-        ));
-        let mut sweep = run_study_sweep::<S, NQ, NX, NU, NY>(&deltas, &study_opts)
-            .map_err(|e| e.to_string())?;
-        progress.finish("done");
-        for point in &mut sweep {
-            point.trajectory.model = self.key.to_string();
+        let mut sweep = Vec::new();
+        let mut sweep_test = "-".to_string();
+        let mut label = "-".to_string();
+        if let Some(spec) = &study.file.sweep {
+            progress.start(&format!(
+                "{} robustness sweep ({} runs)",
+                self.key,
+                spec.deltas.len()
+            ));
+            for &delta_pct in &spec.deltas {
+                let opts = RunOptions {
+                    delta_pct,
+                    ..options.clone()
+                };
+                let s = self.settings(&study, &opts)?;
+                let mut traj = self.run(&study, spec.test, &s)?;
+                traj.test = format!("{}_delta{}", traj.test, delta_pct);
+                sweep.push((delta_pct, traj));
+            }
+            progress.finish("done");
+            sweep_test = study.scenarios[spec.test - 1].name.clone();
+            label = M::info()
+                .params
+                .iter()
+                .find(|p| p.name == spec.parameter)
+                .map_or(spec.parameter.clone(), |p| format!("{} {}", p.doc, p.name));
         }
-        let sweep_test = S::scenarios()
-            .get(S::sweep_test().saturating_sub(1))
-            .map_or("?", |s| s.name);
-        let param = S::robustness_parameter();
-        let label = S::Model::info()
-            .params
-            .iter()
-            .find(|p| p.name == param)
-            .map_or(param.to_string(), |p| format!("{} {param}", p.doc));
         let report = StudyReport::from_trajectories(
             &tests,
-            sweep_test,
+            &sweep_test,
             &label,
-            sweep.iter().map(|s| (s.delta_pct, &s.trajectory)),
-            &MetricsParams::for_model(S::Model::info()),
+            sweep.iter().map(|(d, t)| (*d, t)),
+            &MetricsParams::for_model(M::info()),
         )
-        .map_err(|e| e.to_string())?;
-        report
-            .write_markdown(&dir.join("tables.md"))
-            .map_err(|e| e.to_string())?;
-        report.text().map_err(|e| e.to_string())
+        .map_err(|e| failed(e.to_string()))?;
+        let markdown = report.markdown().map_err(|e| failed(e.to_string()))?;
+        let text = format!(
+            "# {} study\n\nThe tests are of this project's design; the paper prints no setpoints.\n\n## Settings\n\n{header}\n{markdown}",
+            self.key
+        );
+        std::fs::create_dir_all(dir)
+            .map_err(|e| input(format!("cannot create {}: {e}.", dir.display())))?;
+        std::fs::write(dir.join("tables.md"), text).map_err(|e| {
+            input(format!(
+                "cannot write {}: {e}.",
+                dir.join("tables.md").display()
+            ))
+        })?;
+        let tables = report.text().map_err(|e| failed(e.to_string()))?;
+        Ok(format!("{header}\n{tables}"))
     }
 
-    fn tune(&self, x: Option<&[f64]>, u: Option<&[f64]>) -> Result<Tuning, String> {
-        let scenarios = S::scenarios();
-        let first = scenarios.first().ok_or("the study has no tests")?;
+    fn tune(
+        &self,
+        options: &RunOptions,
+        x: Option<&[f64]>,
+        u: Option<&[f64]>,
+    ) -> Result<Tuning, Error> {
+        let study = self.load_study(options)?;
+        let (model, _) = self.params(options)?;
+        let settings = self.settings(&study, options)?;
+        let c = &settings.controller.params;
+        let first = study.scenario(1)?;
         let x = match x {
             Some(x) => vector::<NX>("x", x)?,
             None => first.reference.at(0.0).0,
@@ -329,13 +545,13 @@ where
         let u = match u {
             Some(u) => vector::<NU>("u", u)?,
             // The input that holds x (for a gravity-loaded joint it is not zero).
-            None => equilibrium_input::<S::Model, NQ, NX, NU>(&Default::default(), &x)
-                .map_err(|e| e.to_string())?,
+            None => equilibrium_input::<M, NQ, NX, NU>(&model, &x)
+                .map_err(|e| failed(format!("no input holds the operating point: {e}.")))?,
         };
-        let c = S::controller_params();
-        let lin = S::Model::linearize(&Default::default(), &x, &u).map_err(|e| e.to_string())?;
+        let lin = M::linearize(&model, &x, &u)
+            .map_err(|e| failed(format!("the model cannot be linearized there: {e}.")))?;
         let rho = rho_min(&lin.a, &lin.b, &c.q, c.r, &c.l, &RhoMinParams::default())
-            .map_err(|e| e.to_string())?;
+            .map_err(|e| failed(format!("rho_min could not be found: {e}.")))?;
         Ok(Tuning {
             rho_min: rho,
             rho: c.rho,
@@ -347,41 +563,60 @@ where
 }
 
 fn tower_vs_handwritten(points: usize, seed: u64) -> Result<CaseComparison, String> {
-    testing::compare_models::<
-        crate::models::TowerCrane,
-        crane_testkit::handwritten::TowerCrane,
-        4,
-        8,
-        2,
-    >(&Default::default(), points, seed)
+    testing::compare_models::<crate::models::Tower, crane_testkit::handwritten::TowerCrane, 4, 8, 2>(
+        &Default::default(),
+        points,
+        seed,
+    )
 }
 
-/// Every built-in model. Add yours here (one line).
+/// The hand-written tower crane: the benchmarks' baseline, with the tower crane's study.
+static TOWER_HANDWRITTEN: Registered<crane_testkit::handwritten::TowerCrane, 4, 8, 2, 4> =
+    Registered::new(
+        "tower-handwritten",
+        Some((
+            "model/tower.study.ron",
+            include_str!("../model/tower.study.ron"),
+        )),
+    );
+
+/// Every model: one per file in `model/` (found by the build script), then the hand-written
+/// tower crane.
 pub fn models() -> &'static [&'static dyn AnyModel] {
-    use crate::models;
-    static MODELS: &[&dyn AnyModel] = &[
-        &Registered::<TowerStudy<models::TowerCrane>, 4, 8, 2, 4>::with_reference(
-            "tower",
-            tower_vs_handwritten,
-        ),
-        &Registered::<TowerStudy, 4, 8, 2, 4>::new("tower-handwritten"),
-        &Registered::<TowerStudy<models::TowerCraneGeometry>, 4, 8, 2, 4>::new("tower-geometry"),
-        &Registered::<OverheadStudy<models::OverheadCrane>, 4, 8, 2, 4>::new("overhead"),
-        &Registered::<BoomStudy<models::BoomCrane>, 4, 8, 2, 4>::new("boom"),
-        // A new model without a tuned study of its own:
-        // &Registered::<crate::default_study::DefaultStudy<models::MyCrane>, 4, 8, 2, 4>::new("my-crane"),
-    ];
-    MODELS
+    static MODELS: std::sync::OnceLock<Vec<&'static dyn AnyModel>> = std::sync::OnceLock::new();
+    MODELS.get_or_init(|| {
+        let mut all: Vec<&'static dyn AnyModel> = crate::models::REGISTERED.to_vec();
+        for m in all.iter_mut() {
+            if m.key() == "tower" {
+                *m = &TOWER_WITH_REFERENCE;
+            }
+        }
+        all.push(&TOWER_HANDWRITTEN);
+        all
+    })
 }
+
+/// The generated tower crane, compared in `crane check` with the hand-written one.
+static TOWER_WITH_REFERENCE: Registered<crate::models::Tower, 4, 8, 2, 4> = Registered::new(
+    "tower",
+    Some((
+        "model/tower.study.ron",
+        include_str!("../model/tower.study.ron"),
+    )),
+)
+.with_reference(tower_vs_handwritten);
 
 /// Looks a model up by its command-line name.
-pub fn find(key: &str) -> Result<&'static dyn AnyModel, String> {
+pub fn find(key: &str) -> Result<&'static dyn AnyModel, Error> {
     models()
         .iter()
         .copied()
         .find(|m| m.key() == key)
         .ok_or_else(|| {
             let known: Vec<_> = models().iter().map(|m| m.key()).collect();
-            format!("unknown model `{key}` (built-in: {})", known.join(", "))
+            input(format!(
+                "unknown model `{key}` (known: {}).",
+                known.join(", ")
+            ))
         })
 }

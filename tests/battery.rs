@@ -6,7 +6,7 @@
 //! frictionless unforced motion, and, where an independent implementation exists, agreement
 //! with it (dual-number Jacobian of the hand-written model).
 
-use crane::models::{TowerCrane, TowerCraneGeometry};
+use crane::models::{Tower, TowerGeometry};
 use crane_runtime::CraneModel;
 use crane_testkit::compare_models;
 
@@ -69,8 +69,8 @@ fn every_registered_model_passes_the_battery() {
 
 #[test]
 fn geometry_and_entry_declared_tower_cranes_are_identical() {
-    let p = <TowerCrane as CraneModel<4, 8, 2>>::Params::default();
-    let cmp = compare_models::<TowerCrane, TowerCraneGeometry, 4, 8, 2>(&p, 1000, 5).unwrap();
+    let p = <Tower as CraneModel<4, 8, 2>>::Params::default();
+    let cmp = compare_models::<Tower, TowerGeometry, 4, 8, 2>(&p, 1000, 5).unwrap();
     assert!(cmp.max() <= 1e-12, "{cmp:#?}");
 }
 
@@ -84,7 +84,7 @@ fn every_registered_models_tests_converge() {
         ..Default::default()
     };
     for m in crane::registry::models() {
-        for (n, (name, _)) in m.tests().iter().enumerate() {
+        for (n, (name, _)) in m.tests(&options).unwrap().iter().enumerate() {
             let s = m
                 .simulate(n + 1, &options)
                 .unwrap_or_else(|e| panic!("{} {name}: {e}", m.key()))

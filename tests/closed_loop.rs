@@ -1,14 +1,39 @@
 //! The paper's eight tower-crane tests converge, the trolley-mass sweep converges to +60 %,
 //! and bad input ends a run with a typed error.
 
-use crane::study::{
-    run_test, scenario_setup, sweep, tower_scenarios, StudyError, TowerOptions, TowerStudy,
-    SLEW_TORQUE_LIMIT, TROLLEY_FORCE_LIMIT,
-};
+use crane::study::{tower_study, BuiltinStudy, Scenario, StudyError, StudyOptions, SweepPoint};
 use crane_runtime::control::ControlError;
 use crane_runtime::estimate::FilterError;
-use crane_runtime::simulate::{simulate_closed_loop, SimulationError, Trajectory};
-use crane_testkit::handwritten::TowerCrane;
+use crane_runtime::simulate::{SimulationError, Trajectory};
+use crane_testkit::handwritten::{TowerCrane, TowerCraneParams};
+
+type TowerOptions = StudyOptions<TowerCraneParams, 8, 2, 4>;
+
+fn study() -> BuiltinStudy<4, 8, 2, 4> {
+    tower_study::<TowerCrane>()
+}
+
+fn run_test(n: usize, o: &TowerOptions) -> Result<Trajectory<8, 2>, StudyError> {
+    study().run_test::<TowerCrane>(n, o)
+}
+
+fn sweep(deltas: &[f64], o: &TowerOptions) -> Result<Vec<SweepPoint<8, 2>>, StudyError> {
+    study().sweep::<TowerCrane>(deltas, o)
+}
+
+fn tower_scenarios() -> Vec<Scenario<4, 8>> {
+    study().scenarios().to_vec()
+}
+
+/// The study's input limits (slew torque, trolley force).
+fn limits() -> [(f64, f64); 2] {
+    study()
+        .controller::<TowerCrane>(&Default::default())
+        .unwrap()
+        .params
+        .limits
+        .unwrap()
+}
 
 /// Largest |e_i| from `t_from` on, per state.
 fn worst_error_after(tr: &Trajectory<8, 2>, t_from: f64) -> [f64; 8] {
@@ -58,7 +83,7 @@ fn assert_converged(tr: &Trajectory<8, 2>) {
 
 fn assert_limits_respected(tr: &Trajectory<8, 2>) {
     for u in &tr.u {
-        assert!(u[0].abs() <= SLEW_TORQUE_LIMIT && u[1].abs() <= TROLLEY_FORCE_LIMIT);
+        assert!(u[0].abs() <= limits()[0].1 && u[1].abs() <= limits()[1].1);
     }
 }
 
@@ -68,7 +93,7 @@ fn all_eight_tests_converge_without_riccati_failures() {
     assert_eq!(scenarios.len(), 8);
     for n in 1..=8 {
         let tr = run_test(n, &TowerOptions::default()).unwrap();
-        assert_eq!(tr.test, scenarios[n - 1].name);
+        assert_eq!(tr.test, scenarios[n - 1].name.as_str());
         let expected = (scenarios[n - 1].duration / 0.01).round() as usize + 1;
         assert_eq!(tr.t.len(), expected);
         assert_converged(&tr);
@@ -161,7 +186,7 @@ fn unknown_test_and_bad_delta_are_typed_errors() {
                 ..Default::default()
             }
         ),
-        Err(StudyError::InvalidDelta { .. })
+        Err(StudyError::Invalid { .. })
     ));
 }
 
@@ -172,37 +197,37 @@ fn non_finite_values_end_the_run_with_typed_errors() {
         ..Default::default()
     };
     // NaN in the initial state.
-    let (_, mut setup) = scenario_setup::<TowerStudy, 4, 8, 2, 4>(1, &opts).unwrap();
-    setup.x0[3] = f64::NAN;
+    let mut setup = study().setup::<TowerCrane>(1, &opts).unwrap();
+    setup.setup.x0[3] = f64::NAN;
     assert_eq!(
-        simulate_closed_loop(&setup, "nan").err(),
+        setup.run().err(),
         Some(SimulationError::NonFiniteState { t: 0.0 })
     );
     // NaN measurement noise level gives an invalid setup, not NaN measurements.
-    let (_, mut setup) = scenario_setup::<TowerStudy, 4, 8, 2, 4>(1, &opts).unwrap();
-    setup.noise_sigma[0] = f64::NAN;
+    let mut setup = study().setup::<TowerCrane>(1, &opts).unwrap();
+    setup.setup.noise_sigma[0] = f64::NAN;
     assert!(matches!(
-        simulate_closed_loop(&setup, "nan").err(),
+        setup.run().err(),
         Some(SimulationError::InvalidSetup { .. })
     ));
     // A NaN initial estimate is a filter error.
-    let (_, mut setup) = scenario_setup::<TowerStudy, 4, 8, 2, 4>(1, &opts).unwrap();
-    setup.initial_estimate = crane_runtime::simulate::InitialEstimate::Given([f64::NAN; 8]);
+    let mut setup = study().setup::<TowerCrane>(1, &opts).unwrap();
+    setup.setup.initial_estimate = crane_runtime::simulate::InitialEstimate::Given([f64::NAN; 8]);
     assert!(matches!(
-        simulate_closed_loop(&setup, "nan").err(),
+        setup.run().err(),
         Some(SimulationError::Filter {
             error: FilterError::NonFiniteInput,
             ..
         })
     ));
     // A plant that blows up (an absurd disturbance) is reported, not propagated as NaN.
-    let (_, mut setup) = scenario_setup::<TowerStudy, 4, 8, 2, 4>(1, &opts).unwrap();
-    setup.disturbances = vec![crane_runtime::simulate::DisturbancePulse {
+    let mut setup = study().setup::<TowerCrane>(1, &opts).unwrap();
+    setup.setup.disturbances = vec![crane_runtime::simulate::DisturbancePulse {
         start: 0.2,
         duration: 0.1,
         force: [f64::INFINITY, 0.0, 0.0, 0.0],
     }];
-    let err = simulate_closed_loop(&setup, "inf").expect_err("must fail");
+    let err = setup.run().expect_err("must fail");
     assert!(
         matches!(
             err,
@@ -211,10 +236,10 @@ fn non_finite_values_end_the_run_with_typed_errors() {
         "{err:?}"
     );
     // Invalid controller settings.
-    let (_, mut setup) = scenario_setup::<TowerStudy, 4, 8, 2, 4>(1, &opts).unwrap();
-    setup.controller.r = 0.0;
+    let mut setup = study().setup::<TowerCrane>(1, &opts).unwrap();
+    setup.controller.params.r = 0.0;
     assert!(matches!(
-        simulate_closed_loop(&setup, "r0").err(),
+        setup.run().err(),
         Some(SimulationError::Control {
             error: ControlError::InvalidParams { .. },
             ..
@@ -225,14 +250,15 @@ fn non_finite_values_end_the_run_with_typed_errors() {
 #[test]
 fn a_disturbance_pulse_is_rejected() {
     // A 2 N m slew push for 0.5 s at 15 s on test 5 (holding position).
-    let (_, mut setup) =
-        scenario_setup::<TowerStudy, 4, 8, 2, 4>(5, &TowerOptions::default()).unwrap();
-    setup.disturbances = vec![crane_runtime::simulate::DisturbancePulse {
+    let mut setup = study()
+        .setup::<TowerCrane>(5, &TowerOptions::default())
+        .unwrap();
+    setup.setup.disturbances = vec![crane_runtime::simulate::DisturbancePulse {
         start: 15.0,
         duration: 0.5,
         force: [2.0, 2.0, 0.0, 0.0],
     }];
-    let tr = simulate_closed_loop::<TowerCrane, 4, 8, 2, 4>(&setup, "pulse").unwrap();
+    let tr = setup.run().unwrap();
     let k15 = tr.t.iter().position(|t| *t >= 15.6).unwrap();
     let moved = (tr.x[k15][0] - tr.x_d[k15][0]).abs() + (tr.x[k15][2] - tr.x_d[k15][2]).abs();
     assert!(moved > 1e-3, "the pulse had no effect ({moved:e})");

@@ -1,6 +1,6 @@
 //! Runs are deterministic for a seed, and the seed matters.
 
-use crane::study::{run_test, TowerOptions};
+use crane::study::tower::{run_test, TowerOptions};
 
 #[test]
 fn same_seed_gives_an_identical_trajectory() {

@@ -3,13 +3,11 @@
 //! actuator limits, and the boom holds a luff angle with no steady-state error because the
 //! controller adds the gravity-holding input `u_eq`.
 
-use crane::models::BoomCrane;
+use crane::models::Boom;
+use crane::models::Overhead;
 use crane::registry::{find, RunOptions};
 use crane::report::RunSummary;
-use crane::study::{
-    run_boom_test, BoomOptionsFor, BOOM_SLEW_TORQUE_LIMIT, BRIDGE_FORCE_LIMIT, LUFF_TORQUE_LIMIT,
-    OVERHEAD_TROLLEY_FORCE_LIMIT,
-};
+use crane::study::{boom_study, overhead_study, StudyError, StudyOptions};
 use crane_runtime::simulate::Trajectory;
 use crane_runtime::{CraneModel, Parameters};
 
@@ -18,6 +16,21 @@ use crane_runtime::{CraneModel, Parameters};
 /// below 1e-4 on the coordinates and 1.2e-3 on the rates, so this is a factor 4-10 above what
 /// converged runs give, and far below any unsettled transient.
 const FINAL_TOL: [f64; 8] = [1e-3, 5e-3, 1e-3, 5e-3, 1e-3, 5e-3, 1e-3, 5e-3];
+
+type BoomOptionsFor<M> = StudyOptions<<M as CraneModel<4, 8, 2>>::Params, 8, 2, 4>;
+
+fn run_boom_test<M: CraneModel<4, 8, 2>>(
+    n: usize,
+    options: &BoomOptionsFor<M>,
+) -> Result<Trajectory<8, 2>, StudyError> {
+    boom_study::<M>().run_test::<M>(n, options)
+}
+
+/// The upper input limits a study file sets.
+fn upper_limits(limits: Option<[(f64, f64); 2]>) -> [f64; 2] {
+    let l = limits.expect("the studies set input limits");
+    [l[0].1, l[1].1]
+}
 
 fn run(key: &str, n: usize, delta_pct: f64) -> RunSummary {
     let model = find(key).unwrap();
@@ -52,24 +65,36 @@ fn assert_converged(s: &RunSummary, limits: [f64; 2]) {
 #[test]
 fn overhead_tests_converge() {
     let model = find("overhead").unwrap();
-    assert!(model.tests().len() >= 3);
-    for n in 1..=model.tests().len() {
-        assert_converged(
-            &run("overhead", n, 0.0),
-            [BRIDGE_FORCE_LIMIT, OVERHEAD_TROLLEY_FORCE_LIMIT],
-        );
+    let tests = model.tests(&RunOptions::default()).unwrap();
+    assert!(tests.len() >= 3);
+    let study = overhead_study::<Overhead>();
+    let limits = upper_limits(
+        study
+            .controller::<Overhead>(&Default::default())
+            .unwrap()
+            .params
+            .limits,
+    );
+    for n in 1..=tests.len() {
+        assert_converged(&run("overhead", n, 0.0), limits);
     }
 }
 
 #[test]
 fn boom_tests_converge() {
     let model = find("boom").unwrap();
-    assert!(model.tests().len() >= 3);
-    for n in 1..=model.tests().len() {
-        assert_converged(
-            &run("boom", n, 0.0),
-            [BOOM_SLEW_TORQUE_LIMIT, LUFF_TORQUE_LIMIT],
-        );
+    let tests = model.tests(&RunOptions::default()).unwrap();
+    assert!(tests.len() >= 3);
+    let study = boom_study::<Boom>();
+    let limits = upper_limits(
+        study
+            .controller::<Boom>(&Default::default())
+            .unwrap()
+            .params
+            .limits,
+    );
+    for n in 1..=tests.len() {
+        assert_converged(&run("boom", n, 0.0), limits);
     }
 }
 
@@ -98,8 +123,8 @@ fn luff_error_tail(traj: &Trajectory<8, 2>) -> (f64, f64) {
 /// independently of the generated model.
 #[test]
 fn boom_holds_a_luff_angle_without_steady_state_error() {
-    let options = BoomOptionsFor::<BoomCrane>::default();
-    let traj = run_boom_test::<BoomCrane>(3, &options).unwrap();
+    let options = BoomOptionsFor::<Boom>::default();
+    let traj = run_boom_test::<Boom>(3, &options).unwrap();
     let end = *traj.t.last().unwrap();
     let tail: Vec<usize> = (0..traj.t.len())
         .filter(|&k| traj.t[k] >= end - 5.0)
@@ -114,7 +139,7 @@ fn boom_holds_a_luff_angle_without_steady_state_error() {
     assert!(mean.abs() < 1e-4, "beta offset {mean}");
     assert_eq!(traj.x_d[tail[0]][2], 1.0);
 
-    let p = <BoomCrane as CraneModel<4, 8, 2>>::Params::default();
+    let p = <Boom as CraneModel<4, 8, 2>>::Params::default();
     let v = |name: &str| p.get(name).unwrap();
     let hold = (v("mb") * v("lb") / 2.0 + v("m") * v("lb")) * v("g") * 1.0f64.cos();
     let tau2 = tail.iter().map(|&k| traj.u[k][1]).sum::<f64>() / tail.len() as f64;
@@ -129,11 +154,11 @@ fn boom_holds_a_luff_angle_without_steady_state_error() {
 /// boom sags below its setpoint (the law has no integral action).
 #[test]
 fn a_heavier_payload_than_modelled_leaves_a_luff_offset() {
-    let options = BoomOptionsFor::<BoomCrane> {
+    let options = BoomOptionsFor::<Boom> {
         delta_pct: 30.0,
         ..Default::default()
     };
-    let traj = run_boom_test::<BoomCrane>(3, &options).unwrap();
+    let traj = run_boom_test::<Boom>(3, &options).unwrap();
     let (offset, _) = luff_error_tail(&traj);
     assert!(offset < -1e-2, "beta offset {offset}");
 }
@@ -141,7 +166,8 @@ fn a_heavier_payload_than_modelled_leaves_a_luff_offset() {
 #[test]
 fn tower_geometry_runs_the_tower_study() {
     let geometry = find("tower-geometry").unwrap();
-    assert_eq!(geometry.tests(), find("tower").unwrap().tests());
+    let o = RunOptions::default();
+    assert_eq!(geometry.tests(&o), find("tower").unwrap().tests(&o));
     let a = run("tower-geometry", 5, 0.0);
     let b = run("tower", 5, 0.0);
     assert_converged(&a, [10.0, 10.0]);

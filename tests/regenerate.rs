@@ -76,10 +76,7 @@ fn editing_the_model_file_regenerates_the_code() {
             "(name: \"M\",  default: 3.5,",
         )
         .replace("\"m22\": \"m + M\"", "\"m22\": \"m + M + 1\"");
-    assert_ne!(
-        edited, original,
-        "the edits must apply to model/tower.ron"
-    );
+    assert_ne!(edited, original, "the edits must apply to model/tower.ron");
     std::fs::write(dir.join("model.ron"), &edited).unwrap();
     assert_eq!(build_and_run(&dir), "3.5 5.5");
 }

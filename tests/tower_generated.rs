@@ -1,7 +1,7 @@
 //! The generated tower crane against the independent references: the 250 ground-truth cases,
 //! central finite differences, the hand-written model with dual numbers, and the identities.
 
-use crane::models::TowerCrane;
+use crane::models::Tower as TowerCrane;
 use crane_runtime::{CraneModel, DynamicsError};
 use crane_testkit::handwritten::TowerCrane as Handwritten;
 use crane_testkit::{

@@ -1,16 +1,32 @@
-//! Runtime of crane: the model contract, dual numbers, Riccati solvers, the nonlinear
-//! H-infinity controller, the H-infinity Kalman filter, the closed-loop simulator and reports.
+//! The control library of crane: the model contract, dual numbers, fixed-size linear algebra
+//! (Riccati, Lyapunov, Schur, LU), the nonlinear H-infinity controller, the H-infinity Kalman
+//! filter, numerical integration and the closed-loop simulator.
 //!
 //! Pipeline at run time (paper Sections 3-6): linearize -> Riccati -> control -> estimate ->
-//! simulate -> report.
+//! simulate. Controllers and estimators are parts behind the [`control::Controller`] and
+//! [`estimate::Estimator`] interfaces.
+//!
+//! Without the default `std` feature the crate is `#![no_std]`: the model contract, duals,
+//! linear algebra, control and estimation need neither an allocator nor an operating system
+//! (float functions come from `libm`). The `alloc` feature adds the closed-loop simulator,
+//! whose trajectory records grow with the run; `std` adds wall-clock timing of the solves.
+
+#![cfg_attr(not(feature = "std"), no_std)]
+
+#[cfg(feature = "alloc")]
+extern crate alloc;
 
 pub mod control;
 pub mod dual;
 pub mod estimate;
+pub mod integrate;
 pub mod linalg;
 pub mod model;
+pub mod random;
+#[cfg(feature = "alloc")]
 pub mod simulate;
 
+pub use crane_math as math;
 pub use model::{
     CoordinateInfo, CraneModel, DynamicsError, InputInfo, Linearization, ModelInfo, ParamInfo,
     Parameters, UnknownParameter,

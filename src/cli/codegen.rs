@@ -14,7 +14,7 @@ pub struct Args {
 pub fn run(args: &Args) -> Result<(), CliError> {
     let info = model(&args.model)?.info();
     if info.generated.is_empty() {
-        return Err(CliError::Usage(format!(
+        return Err(CliError::Input(format!(
             "model `{}` is hand-written: nothing was generated",
             args.model
         )));

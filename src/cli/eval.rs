@@ -1,8 +1,9 @@
 //! `crane eval`: every quantity of a model at one point, as JSON.
 
 use super::{json_arg, model, usage, CliError};
+use crane::study::UniqueMap;
 use serde::Deserialize;
-use serde_json::{Map, Value};
+use serde_json::Value;
 
 /// Arguments of `crane eval`.
 #[derive(clap::Args)]
@@ -28,7 +29,7 @@ pub struct Args {
 #[serde(deny_unknown_fields)]
 struct Point {
     #[serde(default)]
-    params: Map<String, Value>,
+    params: UniqueMap<f64>,
     x: Vec<f64>,
     u: Vec<f64>,
 }
@@ -36,14 +37,16 @@ struct Point {
 /// Runs `crane eval`.
 pub fn run(args: &Args) -> Result<(), CliError> {
     let m = model(&args.model)?;
-    let base: Map<String, Value> = match &args.params {
-        Some(text) => json_arg("params", text)?,
-        None => Map::new(),
+    let base: UniqueMap<f64> = match &args.params {
+        Some(text) => crane::registry::params_from_json("params", text)?,
+        None => UniqueMap::new(),
     };
-    let eval = |params: &Map<String, Value>, x: &[f64], u: &[f64]| {
+    let eval = |params: &UniqueMap<f64>, x: &[f64], u: &[f64]| {
         let mut all = base.clone();
-        all.extend(params.clone());
-        m.eval(&all, x, u).map_err(usage)
+        for (k, v) in params.iter() {
+            all.insert(k.clone(), *v);
+        }
+        m.eval(&all, x, u)
     };
     let out = if let Some(path) = &args.cases {
         let text = std::fs::read_to_string(path).map_err(|e| usage(format!("{path}: {e}")))?;
@@ -53,14 +56,17 @@ pub fn run(args: &Args) -> Result<(), CliError> {
             .iter()
             .enumerate()
             .map(|(k, p)| {
-                eval(&p.params, &p.x, &p.u).map_err(|e| usage(format!("{path}: case {k}: {e}")))
+                eval(&p.params, &p.x, &p.u).map_err(|e| match e {
+                    CliError::Input(m) => usage(format!("{path}: case {k}: {m}")),
+                    CliError::Failed(m) => CliError::Failed(format!("{path}: case {k}: {m}")),
+                })
             })
             .collect::<Result<Vec<_>, _>>()?;
         Value::from(results)
     } else {
         let x: Vec<f64> = json_arg("x", args.x.as_deref().unwrap_or_default())?;
         let u: Vec<f64> = json_arg("u", args.u.as_deref().unwrap_or_default())?;
-        eval(&Map::new(), &x, &u)?
+        eval(&UniqueMap::new(), &x, &u)?
     };
     println!(
         "{}",

@@ -1,4 +1,4 @@
-//! The subcommands of `crane`, one file each.
+//! The subcommands of `crane`, one file each, and the options they share.
 
 pub mod check;
 pub mod codegen;
@@ -8,46 +8,85 @@ pub mod simulate;
 pub mod study;
 pub mod tune;
 
-use std::fmt;
-
-/// A command's failure: bad input (exit code 2) or a failed computation (exit code 1).
-#[derive(Debug)]
-pub enum CliError {
-    /// The arguments or input files are invalid.
-    Usage(String),
-    /// The computation failed (e.g. a check found errors above tolerance).
-    Failed(String),
-}
-
-impl CliError {
-    /// The process exit code.
-    pub fn exit_code(&self) -> u8 {
-        match self {
-            CliError::Usage(_) => 2,
-            CliError::Failed(_) => 1,
-        }
-    }
-}
-
-impl fmt::Display for CliError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            CliError::Usage(m) | CliError::Failed(m) => f.write_str(m),
-        }
-    }
-}
+use crane::error::input;
+pub use crane::error::Error as CliError;
+use crane::registry::{params_from_json, RunOptions, StudySource};
+use crane::study::{ControllerSpec, FilterSpec, UniqueMap};
+use std::path::PathBuf;
 
 /// Shorthand: an invalid-input error.
 pub fn usage(msg: impl Into<String>) -> CliError {
-    CliError::Usage(msg.into())
+    input(msg)
 }
 
 /// Looks up `--model`.
 pub fn model(key: &str) -> Result<&'static dyn crane::registry::AnyModel, CliError> {
-    crane::registry::find(key).map_err(CliError::Usage)
+    crane::registry::find(key)
 }
 
 /// Parses a JSON argument, naming the argument in the error.
 pub fn json_arg<T: serde::de::DeserializeOwned>(name: &str, text: &str) -> Result<T, CliError> {
-    serde_json::from_str(text).map_err(|e| usage(format!("--{name}: invalid JSON: {e}")))
+    serde_json::from_str(text).map_err(|e| usage(format!("--{name}: invalid JSON: {e}.")))
+}
+
+/// The options of a closed-loop run that `simulate`, `run` and `tune` share.
+#[derive(clap::Args, Clone, Debug, Default)]
+pub struct RunArgs {
+    /// A study file replacing the model's own (`model/NAME.study.ron` format).
+    #[arg(long)]
+    pub study: Option<PathBuf>,
+    /// Controller settings over the study's, as JSON: any of law ("hinf", "paper"), q (by
+    /// state), r, rho, rho_factor, limits (by input, [lo, hi]), feedforward, error_limits.
+    #[arg(long)]
+    pub controller: Option<String>,
+    /// Filter settings over the study's, as JSON: any of q_f, p0, r, theta,
+    /// existence_margin, theta_backoff, max_backoffs, substeps.
+    #[arg(long)]
+    pub filter: Option<String>,
+    /// Parameter values of the model and the plant, as a JSON object, e.g. '{"m": 1.5}'.
+    #[arg(long)]
+    pub params: Option<String>,
+    /// Parameter values of the plant only, on top of --params (a model mismatch).
+    #[arg(long)]
+    pub plant_params: Option<String>,
+    /// Seed of the measurement noise.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+}
+
+impl RunArgs {
+    /// The registry's run options (no output folder).
+    pub fn options(&self) -> Result<RunOptions, CliError> {
+        let study = match &self.study {
+            Some(path) => Some(StudySource {
+                path: path.display().to_string(),
+                text: std::fs::read_to_string(path).map_err(|e| {
+                    usage(format!("cannot read the study {}: {e}.", path.display()))
+                })?,
+            }),
+            None => None,
+        };
+        let controller: ControllerSpec = match &self.controller {
+            Some(t) => json_arg("controller", t)?,
+            None => ControllerSpec::default(),
+        };
+        let filter: FilterSpec = match &self.filter {
+            Some(t) => json_arg("filter", t)?,
+            None => FilterSpec::default(),
+        };
+        let map = |name: &str, t: &Option<String>| -> Result<UniqueMap<f64>, CliError> {
+            t.as_deref()
+                .map_or(Ok(UniqueMap::new()), |t| params_from_json(name, t))
+        };
+        Ok(RunOptions {
+            study,
+            controller,
+            filter,
+            params: map("params", &self.params)?,
+            plant_params: map("plant-params", &self.plant_params)?,
+            delta_pct: 0.0,
+            seed: self.seed,
+            out_dir: None,
+        })
+    }
 }

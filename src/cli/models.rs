@@ -6,7 +6,13 @@ use super::CliError;
 pub fn run() -> Result<(), CliError> {
     for m in crane::registry::models() {
         let info = m.info();
-        println!("{}  ({})", m.key(), info.name);
+        let study = m.study_path().unwrap_or("none (the default study)");
+        println!(
+            "{}  ({}, {}; study: {study})",
+            m.key(),
+            info.name,
+            info.source_path
+        );
         println!("  {}", info.doc.trim());
         println!("  states:  {}", info.states.join(", "));
         let coords: Vec<String> = info

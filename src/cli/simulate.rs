@@ -1,8 +1,6 @@
 //! `crane simulate`: one closed-loop test of a model's study.
 
-use super::{json_arg, model, usage, CliError};
-use crane::registry::RunOptions;
-use serde_json::{Map, Value};
+use super::{model, usage, CliError, RunArgs};
 use std::path::PathBuf;
 
 /// Arguments of `crane simulate`.
@@ -14,18 +12,14 @@ pub struct Args {
     /// Test number (1-based; `crane simulate --model M --list` shows them).
     #[arg(long, required_unless_present = "list")]
     test: Option<usize>,
-    /// List the model's tests and exit.
+    /// List the study's tests and exit.
     #[arg(long)]
     list: bool,
-    /// Parameter overrides as a JSON object (controller model and plant), e.g. '{"m":1.5}'.
-    #[arg(long)]
-    params: Option<String>,
-    /// Change of the trolley mass (the study's robustness parameter) in the plant only, percent.
+    #[command(flatten)]
+    run: RunArgs,
+    /// Change of the study's sweep parameter (e.g. the trolley mass) in the plant only, percent.
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     delta_mass: f64,
-    /// Seed of the measurement noise.
-    #[arg(long, default_value_t = 1)]
-    seed: u64,
     /// Write the run summary as JSON to this file.
     #[arg(long)]
     summary_json: Option<PathBuf>,
@@ -37,7 +31,8 @@ pub struct Args {
 /// Runs `crane simulate`.
 pub fn run(args: &Args) -> Result<(), CliError> {
     let m = model(&args.model)?;
-    let tests = m.tests();
+    let mut options = args.run.options()?;
+    let tests = m.tests(&options)?;
     if args.list {
         for (n, (name, doc)) in tests.iter().enumerate() {
             println!("{:>2}  {name:<8} {doc}", n + 1);
@@ -47,36 +42,24 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     let n = args.test.unwrap_or_default();
     if n == 0 || n > tests.len() {
         return Err(usage(format!(
-            "--test must be 1 to {} for model `{}`",
+            "--test must be 1 to {} for model `{}`.",
             tests.len(),
             args.model
         )));
     }
     if !args.delta_mass.is_finite() || args.delta_mass <= -100.0 {
-        return Err(usage("--delta-mass must be a finite percentage above -100"));
+        return Err(usage(
+            "--delta-mass must be a finite percentage above -100.",
+        ));
     }
-    let params: Map<String, Value> = match &args.params {
-        Some(text) => json_arg("params", text)?,
-        None => Map::new(),
-    };
-    let options = RunOptions {
-        params,
-        delta_pct: args.delta_mass,
-        seed: args.seed,
-        out_dir: Some(
-            args.out
-                .clone()
-                .unwrap_or_else(|| PathBuf::from("results").join(m.key())),
-        ),
-    };
-    // Parameter errors are the user's; a diverging simulation is a failure.
-    let outcome = m.simulate(n, &options).map_err(|e| {
-        if e.contains("parameter") {
-            CliError::Usage(e)
-        } else {
-            CliError::Failed(e)
-        }
-    })?;
+    options.delta_pct = args.delta_mass;
+    options.out_dir = Some(
+        args.out
+            .clone()
+            .unwrap_or_else(|| PathBuf::from("results").join(m.key())),
+    );
+    let outcome = m.simulate(n, &options)?;
+    eprint!("{}", outcome.header);
     let json = outcome
         .summary
         .to_json()
@@ -85,7 +68,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         outcome
             .summary
             .write_json(path)
-            .map_err(|e| CliError::Failed(e.to_string()))?;
+            .map_err(|e| CliError::Input(e.to_string()))?;
     }
     println!("{json}");
     for f in &outcome.files {

@@ -1,6 +1,6 @@
 //! `crane run` (and `cargo run --release` without arguments): the whole study of a model.
 
-use super::{model, CliError};
+use super::{model, CliError, RunArgs};
 use crane::report::Progress;
 use std::path::PathBuf;
 
@@ -13,6 +13,8 @@ pub struct Args {
     /// Output folder; each model writes `<out>/<model>/`.
     #[arg(long, default_value = "results")]
     pub out: PathBuf,
+    #[command(flatten)]
+    pub run: RunArgs,
 }
 
 impl Default for Args {
@@ -20,6 +22,7 @@ impl Default for Args {
         Args {
             model: "tower".into(),
             out: PathBuf::from("results"),
+            run: RunArgs::default(),
         }
     }
 }
@@ -36,11 +39,15 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     } else {
         vec![model(&args.model)?]
     };
-    let runs = models.iter().map(|m| m.study_runs()).sum();
+    let options = args.run.options()?;
+    let mut runs = 0;
+    for m in &models {
+        runs += m.study_runs(&options)?;
+    }
     let mut progress = Progress::new(runs);
     for m in models {
         let dir = args.out.join(m.key());
-        let tables = m.study(&dir, &mut progress).map_err(CliError::Failed)?;
+        let tables = m.study(&dir, &options, &mut progress)?;
         println!("\n{tables}");
         println!("wrote {}/ (CSV and SVG per test, tables.md)", dir.display());
     }

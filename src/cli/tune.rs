@@ -1,6 +1,6 @@
 //! `crane tune`: the smallest attenuation `rho_min` at an operating point, by bisection.
 
-use super::{json_arg, model, CliError};
+use super::{json_arg, model, CliError, RunArgs};
 
 /// Arguments of `crane tune`.
 #[derive(clap::Args)]
@@ -14,6 +14,8 @@ pub struct Args {
     /// Operating input as a JSON list (default: the equilibrium input that holds x).
     #[arg(long)]
     u: Option<String>,
+    #[command(flatten)]
+    run: RunArgs,
 }
 
 /// Runs `crane tune`.
@@ -21,11 +23,10 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     let m = model(&args.model)?;
     let x: Option<Vec<f64>> = args.x.as_deref().map(|t| json_arg("x", t)).transpose()?;
     let u: Option<Vec<f64>> = args.u.as_deref().map(|t| json_arg("u", t)).transpose()?;
-    let t = m
-        .tune(x.as_deref(), u.as_deref())
-        .map_err(CliError::Usage)?;
+    let options = args.run.options()?;
+    let t = m.tune(&options, x.as_deref(), u.as_deref())?;
     println!("model {} at x = {:?}, u = {:?}", m.key(), t.x, t.u);
-    println!("  with the study's Q, L and r = {}:", t.r);
+    println!("  with the study's Q, L = I and r = {}:", t.r);
     println!(
         "  rho_min = {:.6}  (no stabilizing P > 0 below it)",
         t.rho_min

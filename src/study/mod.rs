@@ -1,29 +1,29 @@
-//! Simulation studies: scenario lists with tuned settings, and the runner. The tower crane
-//! study reproduces the paper's Section 6.
+//! Simulation studies as data: a model's tests, controller and filter settings, noise and
+//! robustness sweep, read from `model/NAME.study.ron` ([`file`]), checked against the model
+//! ([`resolve`]) and run ([`runner`]). A model without a study file gets [`default_study`].
 
-pub mod boom;
-pub mod overhead;
+pub mod default;
+pub mod error;
+pub mod file;
+pub mod laws;
+pub mod resolve;
 pub mod runner;
 pub mod scenario;
 pub mod tower;
+pub mod typed;
+pub mod unique;
 
-pub use boom::{
-    boom_controller_params, boom_filter_params, boom_scenarios, boom_sweep, run_boom_all,
-    run_boom_test, BoomOptionsFor, BoomStudy, BOOM_ERROR_LIMITS, BOOM_NOISE_SIGMA,
-    BOOM_SLEW_TORQUE_LIMIT, LUFF_TORQUE_LIMIT,
-};
-pub use overhead::{
-    overhead_controller_params, overhead_filter_params, overhead_scenarios, overhead_sweep,
-    run_overhead_all, run_overhead_test, OverheadOptionsFor, OverheadStudy, BRIDGE_FORCE_LIMIT,
-    OVERHEAD_ERROR_LIMITS, OVERHEAD_NOISE_SIGMA, OVERHEAD_TROLLEY_FORCE_LIMIT,
-};
-pub use runner::{
-    run_study_all, run_study_sweep, run_study_test, scenario_setup, Study, StudyError,
-    StudyOptions, SweepPoint,
-};
+pub use default::default_study;
+pub use error::StudyError;
+pub use file::{ControllerSpec, FilterSpec, StudyFile};
+pub use laws::{build_controller, Law, LawSettings};
+pub use resolve::{parse, resolve, resolve_controller, resolve_filter, rho_min_at_setpoint, Study};
+pub use runner::{run_test, RunSettings};
 pub use scenario::Scenario;
 pub use tower::{
-    run_all, run_all_with, run_test, run_test_with, sweep, sweep_with, tower_controller_params,
-    tower_filter_params, tower_scenarios, TowerOptions, TowerOptionsFor, TowerStudy, ERROR_LIMITS,
-    NOISE_SIGMA, SLEW_TORQUE_LIMIT, SWEEP_DELTAS, TROLLEY_FORCE_LIMIT,
+    run_test as run_tower_test, tower_controller_params, tower_filter_params, TowerOptions,
 };
+pub use typed::{
+    boom_study, overhead_study, tower_study, BuiltinStudy, RunSetup, StudyOptions, SweepPoint,
+};
+pub use unique::UniqueMap;

@@ -1,20 +1,20 @@
-//! A test scenario of a study, as plain data.
+//! One closed-loop test of a study: start, setpoint schedule, length, disturbances.
 
 use crane_runtime::simulate::{DisturbancePulse, Reference};
 
-/// One closed-loop test: where the crane starts, what it must follow, for how long.
+/// One closed-loop test.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Scenario<const NQ: usize, const NX: usize> {
-    /// Short name, e.g. `test1` (used for file names).
-    pub name: &'static str,
-    /// One-line description.
-    pub description: &'static str,
-    /// Length of the run, seconds.
+    /// Short name, used for output files (`test1`).
+    pub name: String,
+    /// One line describing the test.
+    pub description: String,
+    /// Length, seconds.
     pub duration: f64,
     /// Initial plant state.
     pub x0: [f64; NX],
     /// Setpoint schedule.
     pub reference: Reference<NX>,
-    /// External disturbance forces on the plant (none in the paper's tests).
+    /// External force pulses on the plant.
     pub disturbances: Vec<DisturbancePulse<NQ>>,
 }

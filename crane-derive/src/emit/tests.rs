@@ -66,7 +66,9 @@ fn every_model_file_generates_valid_rust() {
     let mut n = 0;
     for entry in std::fs::read_dir(dir).unwrap() {
         let path = entry.unwrap().path();
-        if path.extension().and_then(|e| e.to_str()) != Some("ron") {
+        if path.extension().and_then(|e| e.to_str()) != Some("ron")
+            || path.to_string_lossy().ends_with(".study.ron")
+        {
             continue;
         }
         let src = std::fs::read_to_string(&path).unwrap();
@@ -151,7 +153,9 @@ fn every_model_file_gets_the_generic_lagrangian() {
     let mut n = 0;
     for entry in std::fs::read_dir(dir).unwrap() {
         let path = entry.unwrap().path();
-        if path.extension().and_then(|e| e.to_str()) != Some("ron") {
+        if path.extension().and_then(|e| e.to_str()) != Some("ron")
+            || path.to_string_lossy().ends_with(".study.ron")
+        {
             continue;
         }
         let src = std::fs::read_to_string(&path).unwrap();

@@ -5,7 +5,7 @@ use nalgebra::{SMatrix, SVector};
 
 /// Seeds `x` as `N` dual variables: `x[k]` carries the unit tangent `e_k`.
 pub fn seed<const N: usize>(x: &SVector<f64, N>) -> [Dual<N>; N] {
-    std::array::from_fn(|k| Dual::variable(x[k], k))
+    core::array::from_fn(|k| Dual::variable(x[k], k))
 }
 
 /// Splits dual outputs into values and the Jacobian `d out / d seed` (row `i` = output `i`).

@@ -1,7 +1,7 @@
 //! [`Dual`]: a forward-mode dual number with `N` tangent directions.
 
 use super::rules::{self, Func, RuleScalar};
-use std::ops::{Add, AddAssign, Div, Mul, MulAssign, Neg, Sub, SubAssign};
+use core::ops::{Add, AddAssign, Div, Mul, MulAssign, Neg, Sub, SubAssign};
 
 /// `re + sum_k eps[k] e_k` with `e_j e_k = 0`: the value and gradient of a function of `N`
 /// seeded variables, carried through arithmetic.

@@ -2,8 +2,8 @@
 
 use super::rules::{Func, RuleScalar};
 use super::Dual;
-use std::fmt::Debug;
-use std::ops::{Add, Div, Mul, Neg, Sub};
+use core::fmt::Debug;
+use core::ops::{Add, Div, Mul, Neg, Sub};
 
 /// A real scalar that generic model code can be written over; `f64` gives values, [`Dual`]
 /// gives values and derivatives.

@@ -28,11 +28,11 @@
 
 use super::expm::{expm, ExpmError};
 use super::params::HinfFilterParams;
+use crate::integrate::rk4_period;
 use crate::model::{CraneModel, DynamicsError};
-use crate::simulate::integrate::rk4_period;
+use core::fmt;
+use core::marker::PhantomData;
 use nalgebra::{SMatrix, SVector};
-use std::fmt;
-use std::marker::PhantomData;
 
 /// Why a filter operation failed.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -83,7 +83,7 @@ impl fmt::Display for FilterError {
     }
 }
 
-impl std::error::Error for FilterError {}
+impl core::error::Error for FilterError {}
 
 impl From<DynamicsError> for FilterError {
     fn from(e: DynamicsError) -> Self {
@@ -134,7 +134,7 @@ where
     x: SVector<f64, NX>,
     p: SMatrix<f64, NX, NX>,
     stats: FilterStats,
-    _model: PhantomData<M>,
+    _model: PhantomData<fn() -> M>,
 }
 
 impl<M, const NQ: usize, const NX: usize, const NU: usize, const NY: usize>
@@ -361,5 +361,36 @@ fn symmetrize<const N: usize>(p: &mut SMatrix<f64, N, N>) {
             p[(i, j)] = v;
             p[(j, i)] = v;
         }
+    }
+}
+
+impl<M, const NQ: usize, const NX: usize, const NU: usize, const NY: usize>
+    super::Estimator<M, NQ, NX, NU, NY> for HinfKalmanFilter<M, NQ, NX, NU, NY>
+where
+    M: CraneModel<NQ, NX, NU>,
+{
+    fn output_matrix(&self) -> &SMatrix<f64, NY, NX> {
+        &self.c
+    }
+
+    fn reset(&mut self, x0: &SVector<f64, NX>) {
+        HinfKalmanFilter::reset(self, *x0);
+    }
+
+    fn update(&mut self, y: &SVector<f64, NY>) -> Result<UpdateInfo<NY>, FilterError> {
+        HinfKalmanFilter::update(self, y)
+    }
+
+    fn predict(
+        &mut self,
+        model: &M::Params,
+        u: &SVector<f64, NU>,
+        ts: f64,
+    ) -> Result<(), FilterError> {
+        HinfKalmanFilter::predict(self, model, u, ts)
+    }
+
+    fn estimate(&self) -> &SVector<f64, NX> {
+        &self.x
     }
 }

@@ -1,10 +1,12 @@
-//! State estimation: the H-infinity Kalman filter of paper Section 5.2 and the matrix
-//! exponential it discretizes with.
+//! State estimation: the [`Estimator`] interface and the H-infinity Kalman filter of paper
+//! Section 5.2.
 
 pub mod expm;
 pub mod hinf_filter;
+pub mod interface;
 pub mod params;
 
 pub use expm::{expm, ExpmError};
 pub use hinf_filter::{FilterError, FilterStats, HinfKalmanFilter, UpdateInfo};
+pub use interface::Estimator;
 pub use params::HinfFilterParams;

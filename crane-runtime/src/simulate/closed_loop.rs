@@ -1,5 +1,6 @@
-//! The closed loop of paper Fig. 2: plant -> noisy measurement -> H-infinity Kalman filter ->
-//! nonlinear H-infinity controller -> zero-order hold -> plant.
+//! The closed loop of paper Fig. 2: plant -> noisy measurement -> estimator -> controller ->
+//! zero-order hold -> plant, for any [`Controller`] and [`Estimator`] (the paper's pair is the
+//! H-infinity Kalman filter and the nonlinear H-infinity controller).
 //!
 //! At each sampling instant t_k = k Ts: measure `y_k = C x(t_k) + v_k` (seeded Gaussian `v`),
 //! update the filter, compute `u_k` from `x_hat(t_k)`, record the sample, then integrate the
@@ -7,22 +8,23 @@
 //! filter's time update with the same `u_k`. Every failure, including a non-finite plant state,
 //! is returned as a typed [`SimulationError`] stamped with its time.
 //!
-//! With `controller.feedforward` on, the setpoint is first made consistent
+//! With a controller that uses reference feedforward
+//! ([`Controller::uses_reference_feedforward`]), the setpoint is first made consistent
 //! ([`consistent_setpoint`]: the unactuated coordinates of a moving reference get the
 //! quasi-static values its accelerations require; a reference at rest is unchanged), and that
 //! is the `x_d` recorded.
 
-use super::noise::GaussianNoise;
 use super::plant::{Plant, PlantError};
 use super::reference::Reference;
 use super::trajectory::Trajectory;
-use crate::control::{
-    consistent_setpoint, reference_input, ControlError, ControllerParams, NonlinearHinfController,
-};
-use crate::estimate::{FilterError, HinfFilterParams, HinfKalmanFilter};
+use crate::control::{consistent_setpoint, reference_input, ControlError, Controller};
+use crate::estimate::{Estimator, FilterError};
 use crate::model::CraneModel;
+use crate::random::GaussianNoise;
+use alloc::string::ToString;
+use alloc::vec::Vec;
+use core::fmt;
 use nalgebra::SVector;
-use std::fmt;
 
 /// An external generalized force `force` acting on `[start, start + duration)`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -57,10 +59,8 @@ where
     pub model: M::Params,
     /// The plant's parameters (may differ from `model`).
     pub plant: M::Params,
-    /// Controller settings (its `ts` is the sampling period of the loop).
-    pub controller: ControllerParams<NX, NU>,
-    /// Filter settings.
-    pub filter: HinfFilterParams<NX, NY>,
+    /// Sampling period `Ts` of controller and estimator, seconds.
+    pub ts: f64,
     /// RK4 sub-steps of the plant per sampling period.
     pub plant_substeps: usize,
     /// Standard deviation of the noise on each measured output.
@@ -108,7 +108,7 @@ impl fmt::Display for SimulationError {
     }
 }
 
-impl std::error::Error for SimulationError {}
+impl core::error::Error for SimulationError {}
 
 /// The sum of the disturbance pulses active at `t`.
 pub fn disturbance_at<const NQ: usize>(
@@ -154,15 +154,28 @@ where
     Ok(xc)
 }
 
-/// Runs the closed loop and records it as a [`Trajectory`] named `model`/`test`.
-pub fn simulate_closed_loop<M, const NQ: usize, const NX: usize, const NU: usize, const NY: usize>(
+/// Runs the closed loop with `controller` and `estimator` (both reset here) and records it as
+/// a [`Trajectory`] named `model`/`test`.
+pub fn simulate_closed_loop<
+    M,
+    C,
+    E,
+    const NQ: usize,
+    const NX: usize,
+    const NU: usize,
+    const NY: usize,
+>(
     setup: &ClosedLoopSetup<M, NQ, NX, NU, NY>,
+    controller: &mut C,
+    estimator: &mut E,
     test: &str,
 ) -> Result<Trajectory<NX, NU>, SimulationError>
 where
     M: CraneModel<NQ, NX, NU>,
+    C: Controller<M, NQ, NX, NU> + ?Sized,
+    E: Estimator<M, NQ, NX, NU, NY> + ?Sized,
 {
-    let ts = setup.controller.ts;
+    let ts = setup.ts;
     if !(ts.is_finite() && ts > 0.0) {
         return Err(SimulationError::InvalidSetup {
             what: "Ts must be finite and > 0",
@@ -191,13 +204,8 @@ where
     let sigma = SVector::<f64, NY>::from(setup.noise_sigma);
     let mut noise = GaussianNoise::new(setup.seed);
     let mut plant = Plant::<M, NQ, NX, NU>::new(setup.plant.clone(), x0, setup.plant_substeps);
-    let mut controller = NonlinearHinfController::<M, NQ, NX, NU>::new(setup.controller.clone())
-        .map_err(|error| SimulationError::Control { t: 0.0, error })?;
-
-    // The filter is built with a placeholder prior to get C, then given its real prior.
-    let mut filter = HinfKalmanFilter::<M, NQ, NX, NU, NY>::new(setup.filter, SVector::zeros())
-        .map_err(|error| SimulationError::Filter { t: 0.0, error })?;
-    let c = *filter.output_matrix();
+    let feedforward = controller.uses_reference_feedforward();
+    let c = *estimator.output_matrix();
     let mut y = c * x0 + noise.normal_vector(&sigma);
     let x_hat0 = match setup.initial_estimate {
         InitialEstimate::TrueState => x0,
@@ -210,7 +218,7 @@ where
             error: FilterError::NonFiniteInput,
         });
     }
-    filter.reset(x_hat0);
+    estimator.reset(&x_hat0);
 
     let (xd0, xdd0) = setup.reference.at(0.0);
     let u0 = reference_input::<M, NQ, NX, NU>(&setup.model, &xd0, &xdd0).map_err(|e| {
@@ -219,7 +227,7 @@ where
             error: ControlError::Dynamics(e),
         }
     })?;
-    controller.reset(u0);
+    controller.reset(&u0);
 
     let info = M::info();
     let mut traj = Trajectory::<NX, NU> {
@@ -245,12 +253,12 @@ where
         if k > 0 {
             y = c * x + noise.normal_vector(&sigma);
         }
-        filter
+        estimator
             .update(&y)
             .map_err(|error| SimulationError::Filter { t, error })?;
-        let x_hat = *filter.estimate();
+        let x_hat = *estimator.estimate();
         let (mut x_d, xdot_d) = setup.reference.at(t);
-        if setup.controller.feedforward {
+        if feedforward {
             // A setpoint at rest that did not change keeps its consistent form: saves the
             // Newton solve at almost every step of the step-setpoint tests.
             let at_rest = xdot_d.iter().all(|v| *v == 0.0);
@@ -286,10 +294,10 @@ where
             }
             error => SimulationError::Plant { t, error },
         })?;
-        filter
+        estimator
             .predict(&setup.model, &step.u, ts)
             .map_err(|error| SimulationError::Filter { t, error })?;
     }
-    traj.riccati = controller.riccati_stats();
+    traj.riccati = controller.stats();
     Ok(traj)
 }

@@ -3,11 +3,11 @@
 //! The plant owns its own parameters, which may differ from the controller's model (the
 //! robustness runs of paper Table 2 change the trolley mass in the plant only).
 
-use super::integrate::rk4_period;
+use crate::integrate::rk4_period;
 use crate::model::{CraneModel, DynamicsError};
+use core::fmt;
+use core::marker::PhantomData;
 use nalgebra::SVector;
-use std::fmt;
-use std::marker::PhantomData;
 
 /// Why a plant step failed.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -32,7 +32,7 @@ impl fmt::Display for PlantError {
     }
 }
 
-impl std::error::Error for PlantError {}
+impl core::error::Error for PlantError {}
 
 impl From<DynamicsError> for PlantError {
     fn from(e: DynamicsError) -> Self {
@@ -50,7 +50,7 @@ where
     x: SVector<f64, NX>,
     t: f64,
     substeps: usize,
-    _model: PhantomData<M>,
+    _model: PhantomData<fn() -> M>,
 }
 
 impl<M, const NQ: usize, const NX: usize, const NU: usize> Plant<M, NQ, NX, NU>

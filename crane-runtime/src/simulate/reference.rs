@@ -61,7 +61,7 @@ impl<const NX: usize> Reference<NX> {
                     if i + 1 >= NX || w.period <= 0.0 {
                         continue;
                     }
-                    let omega = 2.0 * std::f64::consts::PI / w.period;
+                    let omega = 2.0 * core::f64::consts::PI / w.period;
                     let arg = omega * t + w.phase;
                     xd[i] += w.amplitude * arg.sin();
                     xd[i + 1] += w.amplitude * omega * arg.cos();

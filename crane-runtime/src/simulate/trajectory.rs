@@ -1,23 +1,8 @@
 //! The record of one closed-loop run: what the simulator produces and the reports consume.
 
-/// Statistics of the Riccati solves of one run.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct RiccatiStats {
-    /// Number of solves attempted (one per sampling instant).
-    pub solves: usize,
-    /// Solves that failed; the controller then kept its last valid gain.
-    pub failures: usize,
-    /// Solves that were warm-started from the previous P.
-    pub warm_starts: usize,
-    /// Mean wall-clock time of a solve, in seconds.
-    pub mean_time: f64,
-    /// Worst wall-clock time of a solve, in seconds.
-    pub worst_time: f64,
-    /// Mean number of iterations.
-    pub mean_iterations: f64,
-    /// Worst relative residual of an accepted solution.
-    pub worst_residual: f64,
-}
+use crate::control::RiccatiStats;
+use alloc::string::String;
+use alloc::vec::Vec;
 
 /// Samples of one run at the controller's sampling instants.
 ///

@@ -384,7 +384,9 @@ fn every_shipped_model_loads() {
     let mut n = 0;
     for entry in std::fs::read_dir(dir).unwrap() {
         let path = entry.unwrap().path();
-        if path.extension().is_some_and(|e| e == "ron") {
+        if path.extension().is_some_and(|e| e == "ron")
+            && !path.to_string_lossy().ends_with(".study.ron")
+        {
             let src = std::fs::read_to_string(&path).unwrap();
             let shown = path.display().to_string();
             if let Err(errs) = load_model(&shown, &src) {

@@ -1,4 +1,5 @@
-//! Seeded Gaussian noise: xoshiro256** seeded by splitmix64, normals by Box-Muller.
+//! The one pseudo-random generator of crane: splitmix64 for seeding and sampling test points,
+//! xoshiro256** for the measurement noise, normals by Box-Muller.
 //!
 //! Written here rather than pulled in as a dependency: runs must be bit-for-bit reproducible
 //! for a seed on every platform, which this small generator guarantees (integer arithmetic
@@ -6,7 +7,30 @@
 
 use nalgebra::SVector;
 
-/// One step of splitmix64 (Steele, Lea, Flood 2014): expands a 64-bit seed into a state.
+/// SplitMix64 (Steele, Lea, Flood 2014): a 64-bit generator with a one-word state. It seeds
+/// [`Xoshiro256StarStar`] and samples test points; the state is public so a sequence can be
+/// restarted from any point.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct SplitMix64(pub u64);
+
+impl SplitMix64 {
+    /// The next 64 random bits.
+    pub fn next_u64(&mut self) -> u64 {
+        splitmix64(&mut self.0)
+    }
+
+    /// Uniform in `[0, 1)`, 53 random bits.
+    pub fn uniform(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// Uniform in `[lo, hi)`.
+    pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.uniform()
+    }
+}
+
+/// One step of splitmix64 on a bare state word.
 pub fn splitmix64(state: &mut u64) -> u64 {
     *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
     let mut z = *state;
@@ -86,10 +110,11 @@ impl GaussianNoise {
         // Box-Muller: u1 in (0, 1) keeps ln finite.
         let u1 = self.rng.uniform_open();
         let u2 = self.rng.uniform_open();
-        let radius = (-2.0 * u1.ln()).sqrt();
-        let angle = 2.0 * std::f64::consts::PI * u2;
-        self.spare = Some(radius * angle.sin());
-        radius * angle.cos()
+        let radius = crane_math::sqrt(-2.0 * crane_math::ln(u1));
+        let angle = 2.0 * core::f64::consts::PI * u2;
+        let (sin, cos) = (crane_math::sin(angle), crane_math::cos(angle));
+        self.spare = Some(radius * sin);
+        radius * cos
     }
 
     /// A vector of independent N(0, sigma_i^2) samples.

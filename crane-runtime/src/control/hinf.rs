@@ -16,76 +16,13 @@
 //! gain and counts the failure; only a failure before any valid gain is an error.
 
 use super::equilibrium::reference_input;
+use super::interface::{ControlError, Controller, StepInfo};
 use super::params::ControllerParams;
-use crate::linalg::{solve_care, RiccatiError, RiccatiInfo, RiccatiWorkspace};
-use crate::model::{CraneModel, DynamicsError};
-use crate::simulate::RiccatiStats;
+use super::stats::RiccatiStats;
+use crate::linalg::{solve_care, RiccatiWorkspace};
+use crate::model::CraneModel;
+use core::marker::PhantomData;
 use nalgebra::{SMatrix, SVector};
-use std::fmt;
-use std::marker::PhantomData;
-use std::time::Instant;
-
-/// Why a control step failed.
-#[derive(Clone, Debug, PartialEq)]
-pub enum ControlError {
-    /// The state estimate is NaN or infinite.
-    NonFiniteState,
-    /// The setpoint or its derivative is NaN or infinite.
-    NonFiniteSetpoint,
-    /// A parameter is unusable (`what` says which).
-    InvalidParams { what: &'static str },
-    /// The model could not be evaluated at the linearization point.
-    Dynamics(DynamicsError),
-    /// The Riccati solve failed and there is no earlier gain to keep.
-    NoValidGain(RiccatiError),
-    /// The computed input is not finite.
-    NonFiniteInput,
-}
-
-impl fmt::Display for ControlError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            ControlError::NonFiniteState => write!(f, "state estimate is not finite"),
-            ControlError::NonFiniteSetpoint => write!(f, "setpoint is not finite"),
-            ControlError::InvalidParams { what } => {
-                write!(f, "invalid controller parameter: {what}")
-            }
-            ControlError::Dynamics(e) => write!(f, "linearization failed: {e}"),
-            ControlError::NoValidGain(e) => {
-                write!(
-                    f,
-                    "Riccati solve failed with no earlier gain to keep: {e:?}"
-                )
-            }
-            ControlError::NonFiniteInput => write!(f, "computed control input is not finite"),
-        }
-    }
-}
-
-impl std::error::Error for ControlError {}
-
-impl From<DynamicsError> for ControlError {
-    fn from(e: DynamicsError) -> Self {
-        ControlError::Dynamics(e)
-    }
-}
-
-/// What one control step did.
-#[derive(Clone, Debug, PartialEq)]
-pub struct StepInfo<const NU: usize> {
-    /// The applied (clipped) input.
-    pub u: SVector<f64, NU>,
-    /// The input before clipping.
-    pub u_unclipped: SVector<f64, NU>,
-    /// The feedforward part `u_eq(x_d)` (or `u_ref(x_d, x_d')`).
-    pub u_ref: SVector<f64, NU>,
-    /// True if any input was clipped.
-    pub saturated: bool,
-    /// The solver's report, or `None` if this step's solve failed (the last gain was kept).
-    pub riccati: Option<RiccatiInfo>,
-    /// Wall-clock time of this step's Riccati solve, seconds.
-    pub solve_time: f64,
-}
 
 /// Nonlinear H-infinity controller for model `M`, with its Riccati workspace and last gain.
 #[derive(Clone, Debug)]
@@ -110,7 +47,7 @@ where
     time_worst: f64,
     iterations_sum: usize,
     worst_residual: f64,
-    _model: PhantomData<M>,
+    _model: PhantomData<fn() -> M>,
 }
 
 impl<M, const NQ: usize, const NX: usize, const NU: usize> NonlinearHinfController<M, NQ, NX, NU>
@@ -271,7 +208,8 @@ where
         // symmetric), with the constant L L' / rho^2 formed once.
         let s = lin.b * lin.b.transpose() * (2.0 / self.params.r) - self.disturbance_term;
         self.p_trial = self.p;
-        let start = Instant::now();
+        #[cfg(feature = "std")]
+        let start = std::time::Instant::now();
         let result = solve_care::<NX>(
             &lin.a,
             &s,
@@ -280,7 +218,10 @@ where
             &mut self.workspace,
             &mut self.p_trial,
         );
+        #[cfg(feature = "std")]
         let solve_time = start.elapsed().as_secs_f64();
+        #[cfg(not(feature = "std"))]
+        let solve_time = 0.0;
         self.solves += 1;
         self.time_sum += solve_time;
         self.time_worst = self.time_worst.max(solve_time);
@@ -337,5 +278,33 @@ where
             riccati,
             solve_time,
         })
+    }
+}
+
+impl<M, const NQ: usize, const NX: usize, const NU: usize> Controller<M, NQ, NX, NU>
+    for NonlinearHinfController<M, NQ, NX, NU>
+where
+    M: CraneModel<NQ, NX, NU>,
+{
+    fn reset(&mut self, u_prev: &SVector<f64, NU>) {
+        NonlinearHinfController::reset(self, *u_prev);
+    }
+
+    fn step(
+        &mut self,
+        model: &M::Params,
+        x_hat: &SVector<f64, NX>,
+        x_d: &SVector<f64, NX>,
+        xdot_d: &SVector<f64, NX>,
+    ) -> Result<StepInfo<NU>, ControlError> {
+        NonlinearHinfController::step(self, model, x_hat, x_d, xdot_d)
+    }
+
+    fn stats(&self) -> RiccatiStats {
+        self.riccati_stats()
+    }
+
+    fn uses_reference_feedforward(&self) -> bool {
+        self.params.feedforward
     }
 }

@@ -1,0 +1,105 @@
+//! The interface every controller implements, so that the closed loop, the studies and the
+//! comparisons run any of them on the same tests.
+//!
+//! A controller is called once per sampling instant `t_k` with the estimate `x_hat(t_k)`,
+//! the setpoint `x_d(t_k)` and its derivative, and returns the input held over
+//! `[t_k, t_k+1)`. It owns every workspace it needs (built once, in its constructor); a step
+//! allocates nothing.
+
+use super::stats::RiccatiStats;
+use crate::linalg::{RiccatiError, RiccatiInfo};
+use crate::model::{CraneModel, DynamicsError};
+use core::fmt;
+use nalgebra::SVector;
+
+/// A state-feedback law for model `M`, stepped once per sampling instant.
+pub trait Controller<M, const NQ: usize, const NX: usize, const NU: usize>
+where
+    M: CraneModel<NQ, NX, NU>,
+{
+    /// Forgets everything learned so far (gains, solver state, statistics); `u_prev` is the
+    /// input assumed held before the first step.
+    fn reset(&mut self, u_prev: &SVector<f64, NU>);
+
+    /// One sampling instant: the input for `x_hat` tracking `x_d` (`xdot_d` is the setpoint's
+    /// time derivative, zero for a constant setpoint).
+    fn step(
+        &mut self,
+        model: &M::Params,
+        x_hat: &SVector<f64, NX>,
+        x_d: &SVector<f64, NX>,
+        xdot_d: &SVector<f64, NX>,
+    ) -> Result<StepInfo<NU>, ControlError>;
+
+    /// Statistics since the last reset.
+    fn stats(&self) -> RiccatiStats;
+
+    /// True if the law adds a reference-following feedforward; the closed loop then also
+    /// makes a moving setpoint consistent (quasi-static swing, see
+    /// [`super::consistent_setpoint`]).
+    fn uses_reference_feedforward(&self) -> bool {
+        false
+    }
+}
+
+/// Why a control step failed.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ControlError {
+    /// The state estimate is NaN or infinite.
+    NonFiniteState,
+    /// The setpoint or its derivative is NaN or infinite.
+    NonFiniteSetpoint,
+    /// A parameter is unusable (`what` says which).
+    InvalidParams { what: &'static str },
+    /// The model could not be evaluated at the linearization point.
+    Dynamics(DynamicsError),
+    /// The Riccati solve failed and there is no earlier gain to keep.
+    NoValidGain(RiccatiError),
+    /// The computed input is not finite.
+    NonFiniteInput,
+}
+
+impl fmt::Display for ControlError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ControlError::NonFiniteState => write!(f, "state estimate is not finite"),
+            ControlError::NonFiniteSetpoint => write!(f, "setpoint is not finite"),
+            ControlError::InvalidParams { what } => {
+                write!(f, "invalid controller parameter: {what}")
+            }
+            ControlError::Dynamics(e) => write!(f, "linearization failed: {e}"),
+            ControlError::NoValidGain(e) => {
+                write!(
+                    f,
+                    "the Riccati solve failed with no earlier gain to keep: {e}"
+                )
+            }
+            ControlError::NonFiniteInput => write!(f, "computed control input is not finite"),
+        }
+    }
+}
+
+impl core::error::Error for ControlError {}
+
+impl From<DynamicsError> for ControlError {
+    fn from(e: DynamicsError) -> Self {
+        ControlError::Dynamics(e)
+    }
+}
+
+/// What one control step did.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StepInfo<const NU: usize> {
+    /// The applied (clipped) input.
+    pub u: SVector<f64, NU>,
+    /// The input before clipping.
+    pub u_unclipped: SVector<f64, NU>,
+    /// The feedforward part `u_eq(x_d)` (or `u_ref(x_d, x_d')`).
+    pub u_ref: SVector<f64, NU>,
+    /// True if any input was clipped.
+    pub saturated: bool,
+    /// The solver's report, or `None` if this step's solve failed (the last gain was kept).
+    pub riccati: Option<RiccatiInfo>,
+    /// Wall-clock time of this step's Riccati solve, seconds.
+    pub solve_time: f64,
+}

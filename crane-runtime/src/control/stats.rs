@@ -1,0 +1,21 @@
+//! What a controller reports about its run.
+
+/// Statistics of a controller's Riccati solves since its last reset (all zero for a law that
+/// solves none).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RiccatiStats {
+    /// Number of solves attempted (one per sampling instant).
+    pub solves: usize,
+    /// Solves that failed; the controller then kept its last valid gain.
+    pub failures: usize,
+    /// Solves that were warm-started from the previous P.
+    pub warm_starts: usize,
+    /// Mean wall-clock time of a solve, in seconds (zero without `std`, which has no clock).
+    pub mean_time: f64,
+    /// Worst wall-clock time of a solve, in seconds.
+    pub worst_time: f64,
+    /// Mean number of iterations.
+    pub mean_iterations: f64,
+    /// Worst relative residual of an accepted solution.
+    pub worst_residual: f64,
+}

@@ -1,0 +1,114 @@
+//! The study of a model that has no study file: what `crane simulate` and `crane run` use for
+//! a newly added crane until its author writes `model/NAME.study.ron`.
+//!
+//! Tests: (1) positioning, each actuated coordinate from the middle of its declared range by a
+//! fifth of the range; (2) swing suppression, each unactuated coordinate released from 0.2
+//! (clamped into its range) at the middle of the ranges. Tuning: `Q` weights actuated
+//! positions 20 and their rates 2, unactuated (swing) coordinates 40 and their rates 5;
+//! `r = 0.02`; `rho = 3 rho_min` at the setpoint of test 1; the model's own input limits;
+//! reference feedforward on; the filter's defaults with `R` from 1e-4 noise on every output.
+//! The sweep changes the first parameter measured in kg by 0..60 % on test 2.
+
+use super::file::{ControllerSpec, FilterSpec, ReferenceSpec, StudyFile, SweepSpec, TestSpec};
+use super::unique::UniqueMap;
+use crane_runtime::model::ModelInfo;
+
+/// The default study of the model described by `info` (see the module docs).
+pub fn default_study(info: &ModelInfo) -> StudyFile {
+    let nq = info.coordinates.len();
+    let actuated: Vec<bool> = (0..nq)
+        .map(|i| info.inputs.iter().any(|u| u.drives == i))
+        .collect();
+    let position = |i: usize| info.states[2 * i].to_string();
+    let velocity = |i: usize| info.states[2 * i + 1].to_string();
+    let middle = |i: usize| {
+        let (lo, hi) = info.coordinates[i].range;
+        // Swing angles hang at rest at 0 when 0 is in range; positions start mid-range.
+        if !actuated[i] && lo < 0.0 && hi > 0.0 {
+            0.0
+        } else {
+            0.5 * (lo + hi)
+        }
+    };
+    let rest: UniqueMap<f64> = (0..nq).map(|i| (position(i), middle(i))).collect();
+    let moved: UniqueMap<f64> = (0..nq)
+        .map(|i| {
+            let (lo, hi) = info.coordinates[i].range;
+            let step = if actuated[i] { 0.2 * (hi - lo) } else { 0.0 };
+            (position(i), middle(i) + step)
+        })
+        .collect();
+    let swinging: UniqueMap<f64> = (0..nq)
+        .map(|i| {
+            let (lo, hi) = info.coordinates[i].range;
+            let v = if actuated[i] {
+                middle(i)
+            } else {
+                0.2f64.clamp(lo, hi)
+            };
+            (position(i), v)
+        })
+        .collect();
+    let q: UniqueMap<f64> = (0..nq)
+        .flat_map(|i| {
+            let (p, v) = if actuated[i] {
+                (20.0, 2.0)
+            } else {
+                (40.0, 5.0)
+            };
+            [(position(i), p), (velocity(i), v)]
+        })
+        .collect();
+    let noise: UniqueMap<f64> = info
+        .outputs
+        .iter()
+        .map(|&s| (info.states[s].to_string(), 1e-4))
+        .collect();
+    let sweep = info
+        .params
+        .iter()
+        .find(|p| p.unit == "kg")
+        .map(|p| SweepSpec {
+            parameter: p.name.to_string(),
+            test: 2,
+            deltas: (0..=6).map(|i| 10.0 * i as f64).collect(),
+        });
+    StudyFile {
+        doc: format!(
+            "Default study of {}: positioning and swing suppression",
+            info.name
+        ),
+        ts: 0.01,
+        plant_substeps: 2,
+        noise,
+        initial_estimate: Default::default(),
+        controller: ControllerSpec {
+            law: Some("hinf".into()),
+            q: Some(q),
+            r: Some(0.02),
+            rho_factor: Some(3.0),
+            feedforward: Some(true),
+            ..ControllerSpec::default()
+        },
+        filter: FilterSpec::default(),
+        sweep,
+        tests: vec![
+            TestSpec {
+                name: "test1".into(),
+                description: "positioning: actuated coordinates by a fifth of their range".into(),
+                duration: 30.0,
+                x0: rest.clone(),
+                reference: ReferenceSpec::Constant(moved),
+                disturbances: vec![],
+            },
+            TestSpec {
+                name: "test2".into(),
+                description: "swing suppression: swing coordinates released from 0.2".into(),
+                duration: 30.0,
+                x0: swinging,
+                reference: ReferenceSpec::Constant(rest),
+                disturbances: vec![],
+            },
+        ],
+    }
+}

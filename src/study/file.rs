@@ -1,0 +1,242 @@
+//! The study file format (`model/NAME.study.ron`): scenarios, controller, filter, noise and the
+//! robustness sweep of one model, as data. Documented in `model/README.md`.
+//!
+//! Everything is named, not indexed: states by the model's state names (`phi`, `dphi`, ...),
+//! inputs by input name, outputs and forces by coordinate name, so a study reads like the
+//! model file and survives a reordering of coordinates. A state left out of `x0` or of a
+//! setpoint is 0.
+//!
+//! The controller and filter sections have only optional fields: the same types read the
+//! command line's `--controller JSON` and `--filter JSON`, whose fields replace the study's
+//! ([`ControllerSpec::overlay`]).
+
+use super::unique::UniqueMap;
+use serde::Deserialize;
+
+/// One study file.
+#[derive(Clone, Debug, Default, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, rename = "Study")]
+pub struct StudyFile {
+    /// One line describing the study.
+    #[serde(default)]
+    pub doc: String,
+    /// Sampling period of controller and estimator, seconds.
+    #[serde(default = "default_ts")]
+    pub ts: f64,
+    /// RK4 sub-steps of the plant per sampling period.
+    #[serde(default = "default_substeps")]
+    pub plant_substeps: usize,
+    /// Standard deviation of the measurement noise per measured output (coordinate name).
+    pub noise: UniqueMap<f64>,
+    /// How the estimator starts.
+    #[serde(default)]
+    pub initial_estimate: InitialEstimateSpec,
+    /// The control law and its settings.
+    pub controller: ControllerSpec,
+    /// The estimator's settings.
+    pub filter: FilterSpec,
+    /// The robustness sweep, if any.
+    #[serde(default)]
+    pub sweep: Option<SweepSpec>,
+    /// The tests, test `n` being element `n - 1`.
+    pub tests: Vec<TestSpec>,
+}
+
+fn default_ts() -> f64 {
+    0.01
+}
+
+fn default_substeps() -> usize {
+    2
+}
+
+/// How the estimator starts.
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq)]
+pub enum InitialEstimateSpec {
+    /// Measured states from the first measurement, the rest zero (what a real system knows at
+    /// power-up).
+    #[default]
+    FirstMeasurement,
+    /// The true initial state.
+    TrueState,
+}
+
+/// The control law and its settings; every field optional (see the module docs).
+#[derive(Clone, Debug, Default, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ControllerSpec {
+    /// The law's name (see [`super::laws::Law`]): `hinf` (the nonlinear H-infinity law with
+    /// the options below), `paper` (the bare law of the paper: no error bound, no
+    /// feedforward, no input limits).
+    pub law: Option<String>,
+    /// Diagonal of the state weight `Q`, by state name (every state needs a weight).
+    pub q: Option<UniqueMap<f64>>,
+    /// Input weight `r > 0`.
+    pub r: Option<f64>,
+    /// Attenuation level `rho > 0`.
+    pub rho: Option<f64>,
+    /// `rho = rho_factor * rho_min`, `rho_min` at the setpoint of test 1 (instead of `rho`).
+    pub rho_factor: Option<f64>,
+    /// Input limits `(lo, hi)` by input name; inputs left out use the model's limits.
+    pub limits: Option<UniqueMap<(f64, f64)>>,
+    /// Reference-following feedforward and consistent setpoints for moving references.
+    pub feedforward: Option<bool>,
+    /// Bound on the tracking error fed to the gain, by state name (every state needs one).
+    pub error_limits: Option<UniqueMap<f64>>,
+}
+
+/// The filter's settings; every field optional.
+#[derive(Clone, Debug, Default, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct FilterSpec {
+    /// Diagonal of the process noise covariance `Q_f`, by state name.
+    pub q_f: Option<UniqueMap<f64>>,
+    /// Diagonal of the initial covariance `P0`, by state name.
+    pub p0: Option<UniqueMap<f64>>,
+    /// Diagonal of `R` by output; default: the squares of the study's noise.
+    pub r: Option<UniqueMap<f64>>,
+    /// Performance bound `theta >= 0` (`0`: the ordinary Kalman filter).
+    pub theta: Option<f64>,
+    /// Margin in `[0, 1)` of the existence condition.
+    pub existence_margin: Option<f64>,
+    /// Factor in `(0, 1)` by which `theta` is reduced when the condition fails.
+    pub theta_backoff: Option<f64>,
+    /// Reductions tried before `theta = 0` for the step.
+    pub max_backoffs: Option<usize>,
+    /// RK4 sub-steps of the prediction per period.
+    pub substeps: Option<usize>,
+}
+
+/// The robustness sweep: one test with one plant parameter changed by each of `deltas` %.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SweepSpec {
+    /// The plant parameter changed (the controller and filter keep the nominal value).
+    pub parameter: String,
+    /// The test run (1-based).
+    pub test: usize,
+    /// The changes, percent.
+    pub deltas: Vec<f64>,
+}
+
+/// One closed-loop test.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct TestSpec {
+    /// Short name, used for file names (`test1.csv`).
+    pub name: String,
+    /// One line describing the test.
+    #[serde(default)]
+    pub description: String,
+    /// Length of the run, seconds.
+    pub duration: f64,
+    /// Initial plant state by state name (states left out are 0).
+    #[serde(default)]
+    pub x0: UniqueMap<f64>,
+    /// The setpoint schedule.
+    pub reference: ReferenceSpec,
+    /// External force pulses on the plant.
+    #[serde(default)]
+    pub disturbances: Vec<PulseSpec>,
+}
+
+/// A setpoint schedule; setpoints by state name (states left out are 0).
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub enum ReferenceSpec {
+    /// One constant setpoint.
+    Constant(UniqueMap<f64>),
+    /// Piecewise-constant setpoints `(start time, setpoint)`.
+    Steps(Vec<(f64, UniqueMap<f64>)>),
+    /// A constant base plus sinusoids on coordinates, with the matching velocities.
+    Sinusoids {
+        /// Constant part.
+        base: UniqueMap<f64>,
+        /// The sinusoids.
+        waves: Vec<WaveSpec>,
+    },
+}
+
+/// `amplitude sin(2 pi t / period + phase)` added to a coordinate.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct WaveSpec {
+    /// Coordinate name.
+    pub coordinate: String,
+    /// Amplitude, in the coordinate's unit.
+    pub amplitude: f64,
+    /// Period, seconds.
+    pub period: f64,
+    /// Phase, rad.
+    #[serde(default)]
+    pub phase: f64,
+}
+
+/// A generalized force on `[start, start + duration)`, by coordinate name.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PulseSpec {
+    /// Start, seconds.
+    pub start: f64,
+    /// Duration, seconds.
+    pub duration: f64,
+    /// Force per coordinate (N m for angles, N for lengths).
+    pub force: UniqueMap<f64>,
+}
+
+impl ControllerSpec {
+    /// `self` with every field that `over` sets replaced by `over`'s. Maps merge key by key.
+    pub fn overlay(&self, over: &ControllerSpec) -> ControllerSpec {
+        ControllerSpec {
+            law: over.law.clone().or_else(|| self.law.clone()),
+            q: merge(&self.q, &over.q),
+            r: over.r.or(self.r),
+            rho: over.rho.or(if over.rho_factor.is_some() {
+                None
+            } else {
+                self.rho
+            }),
+            rho_factor: over.rho_factor.or(if over.rho.is_some() {
+                None
+            } else {
+                self.rho_factor
+            }),
+            limits: merge(&self.limits, &over.limits),
+            feedforward: over.feedforward.or(self.feedforward),
+            error_limits: merge(&self.error_limits, &over.error_limits),
+        }
+    }
+}
+
+impl FilterSpec {
+    /// `self` with every field that `over` sets replaced by `over`'s. Maps merge key by key.
+    pub fn overlay(&self, over: &FilterSpec) -> FilterSpec {
+        FilterSpec {
+            q_f: merge(&self.q_f, &over.q_f),
+            p0: merge(&self.p0, &over.p0),
+            r: merge(&self.r, &over.r),
+            theta: over.theta.or(self.theta),
+            existence_margin: over.existence_margin.or(self.existence_margin),
+            theta_backoff: over.theta_backoff.or(self.theta_backoff),
+            max_backoffs: over.max_backoffs.or(self.max_backoffs),
+            substeps: over.substeps.or(self.substeps),
+        }
+    }
+}
+
+fn merge<V: Clone>(
+    base: &Option<UniqueMap<V>>,
+    over: &Option<UniqueMap<V>>,
+) -> Option<UniqueMap<V>> {
+    match (base, over) {
+        (Some(b), Some(o)) => {
+            let mut m = b.clone();
+            for (k, v) in o.iter() {
+                m.insert(k.clone(), v.clone());
+            }
+            Some(m)
+        }
+        (b, None) => b.clone(),
+        (None, o) => o.clone(),
+    }
+}

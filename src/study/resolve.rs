@@ -1,0 +1,700 @@
+//! From a study file to the fixed-size settings of one model: names checked against the
+//! model, every number checked, errors at `path:line:col`.
+
+// `!(x > 0.0)` is deliberate: it also rejects NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
+use super::error::{Source, StudyError};
+use super::file::{ControllerSpec, FilterSpec, InitialEstimateSpec, ReferenceSpec, StudyFile};
+use super::laws::{Law, LawSettings};
+use super::scenario::Scenario;
+use super::unique::UniqueMap;
+use crane_runtime::control::{equilibrium_input, ControllerParams};
+use crane_runtime::estimate::HinfFilterParams;
+use crane_runtime::linalg::{rho_min, RhoMinParams, RiccatiParams};
+use crane_runtime::model::ModelInfo;
+use crane_runtime::simulate::{DisturbancePulse, InitialEstimate, Reference, Sinusoid};
+use crane_runtime::CraneModel;
+use nalgebra::{SMatrix, SVector};
+
+/// A study resolved for one model: scenarios as fixed-size data, the controller and filter
+/// sections kept as specs (the command line may still overlay them).
+#[derive(Clone, Debug)]
+pub struct Study<const NQ: usize, const NX: usize, const NU: usize, const NY: usize> {
+    /// Where the study came from (a path, or `default study`).
+    pub path: String,
+    /// Its text (empty for the built-in default study).
+    pub text: String,
+    /// The file as read.
+    pub file: StudyFile,
+    /// The tests.
+    pub scenarios: Vec<Scenario<NQ, NX>>,
+    /// Noise standard deviation per measured output.
+    pub noise: [f64; NY],
+    /// How the estimator starts.
+    pub initial_estimate: InitialEstimate<NX>,
+}
+
+/// Reads a study file; RON and type errors at `path:line:col`.
+pub fn parse(path: &str, text: &str) -> Result<StudyFile, StudyError> {
+    // Optional fields are written plainly (`rho: 15.0`, not `rho: Some(15.0)`).
+    ron::Options::default()
+        .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
+        .from_str::<StudyFile>(text)
+        .map_err(|e| StudyError::Invalid {
+            at: format!("{path}:{}:{}", e.position.line, e.position.col),
+            message: sentence(&e.code.to_string()),
+        })
+}
+
+/// A message as a sentence: a capital first letter is left alone, a final period added.
+fn sentence(msg: &str) -> String {
+    let msg = msg.trim();
+    if msg.ends_with('.') {
+        msg.to_string()
+    } else {
+        format!("{msg}.")
+    }
+}
+
+/// The names a study may use for a model.
+struct Names<'a> {
+    info: &'a ModelInfo,
+}
+
+impl Names<'_> {
+    fn state(&self, name: &str) -> Option<usize> {
+        self.info.states.iter().position(|s| *s == name)
+    }
+    fn coordinate(&self, name: &str) -> Option<usize> {
+        self.info.coordinates.iter().position(|c| c.name == name)
+    }
+    fn input(&self, name: &str) -> Option<usize> {
+        self.info.inputs.iter().position(|i| i.name == name)
+    }
+    fn output(&self, name: &str) -> Option<usize> {
+        self.info
+            .outputs
+            .iter()
+            .position(|&s| self.info.states.get(s) == Some(&name))
+    }
+    fn states(&self) -> String {
+        self.info.states.join(", ")
+    }
+    fn coordinates(&self) -> String {
+        self.info
+            .coordinates
+            .iter()
+            .map(|c| c.name)
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+    fn inputs(&self) -> String {
+        self.info
+            .inputs
+            .iter()
+            .map(|c| c.name)
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+    fn outputs(&self) -> String {
+        self.info
+            .outputs
+            .iter()
+            .filter_map(|&s| self.info.states.get(s).copied())
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+}
+
+/// Resolves `map` (state name -> value) into a state-sized array; `missing` fills states left
+/// out, or (`None`) makes a missing state an error.
+fn states_array<const NX: usize>(
+    src: &Source,
+    names: &Names,
+    section: &str,
+    what: &str,
+    map: &UniqueMap<f64>,
+    missing: Option<f64>,
+) -> Result<[f64; NX], StudyError> {
+    let mut out = [f64::NAN; NX];
+    for (k, v) in map.iter() {
+        let i = names.state(k).ok_or_else(|| {
+            src.error(
+                section,
+                &format!("\"{k}\""),
+                format!(
+                    "{what} names an unknown state `{k}` (the model's states: {}).",
+                    names.states()
+                ),
+            )
+        })?;
+        if !v.is_finite() {
+            return Err(src.error(
+                section,
+                &format!("\"{k}\""),
+                format!("{what}: `{k}` must be a finite number, got {v}."),
+            ));
+        }
+        out[i] = *v;
+    }
+    for (i, slot) in out.iter_mut().enumerate() {
+        if slot.is_nan() {
+            *slot = missing.ok_or_else(|| {
+                src.error(
+                    section,
+                    section,
+                    format!(
+                        "{what} has no value for state `{}`; every state needs one.",
+                        names.info.states[i]
+                    ),
+                )
+            })?;
+        }
+    }
+    Ok(out)
+}
+
+/// Resolves the scenarios, noise and initial estimate of `file` for model `M`.
+pub fn resolve<M, const NQ: usize, const NX: usize, const NU: usize, const NY: usize>(
+    path: &str,
+    text: &str,
+    file: StudyFile,
+) -> Result<Study<NQ, NX, NU, NY>, StudyError>
+where
+    M: CraneModel<NQ, NX, NU>,
+{
+    let src = Source { path, text };
+    let names = Names { info: M::info() };
+    let bad = |section: &str, needle: &str, message: String| src.error(section, needle, message);
+    if !(file.ts.is_finite() && file.ts > 0.0) {
+        return Err(bad(
+            "ts",
+            "ts",
+            format!(
+                "`ts` must be a positive number of seconds, got {}.",
+                file.ts
+            ),
+        ));
+    }
+    if !(1..=1000).contains(&file.plant_substeps) {
+        return Err(bad(
+            "plant_substeps",
+            "plant_substeps",
+            format!(
+                "`plant_substeps` must be 1 to 1000, got {}.",
+                file.plant_substeps
+            ),
+        ));
+    }
+    let mut noise = [f64::NAN; NY];
+    for (k, v) in file.noise.iter() {
+        let i = names.output(k).ok_or_else(|| {
+            bad(
+                "noise",
+                &format!("\"{k}\""),
+                format!(
+                    "`noise` names `{k}`, which is not a measured output (the model measures: {}).",
+                    names.outputs()
+                ),
+            )
+        })?;
+        if !(v.is_finite() && *v >= 0.0) {
+            return Err(bad(
+                "noise",
+                &format!("\"{k}\""),
+                format!("the noise of `{k}` must be a finite standard deviation >= 0, got {v}."),
+            ));
+        }
+        noise[i] = *v;
+    }
+    if let Some(i) = noise.iter().position(|v| v.is_nan()) {
+        return Err(bad(
+            "noise",
+            "noise",
+            format!(
+                "`noise` has no value for the measured output `{}`.",
+                names.info.states[names.info.outputs[i]]
+            ),
+        ));
+    }
+    if file.tests.is_empty() {
+        return Err(bad("tests", "tests", "the study has no tests.".into()));
+    }
+    let mut scenarios = Vec::new();
+    for (n, t) in file.tests.iter().enumerate() {
+        let section = format!("\"{}\"", t.name);
+        let here = |needle: &str, message: String| src.error(&section, needle, message);
+        if t.name.is_empty()
+            || !t
+                .name
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+        {
+            return Err(here(&section, format!("test {}: the name `{}` must be letters, digits, `_` or `-` (it names output files).", n + 1, t.name)));
+        }
+        if file.tests[..n].iter().any(|o| o.name == t.name) {
+            return Err(here(&section, format!("two tests are named `{}`.", t.name)));
+        }
+        if !(t.duration.is_finite() && t.duration > 0.0 && t.duration <= 1e5) {
+            return Err(here(
+                "duration",
+                format!(
+                    "test `{}`: `duration` must be in (0, 1e5] seconds, got {}.",
+                    t.name, t.duration
+                ),
+            ));
+        }
+        let what = format!("test `{}`", t.name);
+        let x0 = states_array::<NX>(
+            &src,
+            &names,
+            &section,
+            &format!("{what} x0"),
+            &t.x0,
+            Some(0.0),
+        )?;
+        let reference = match &t.reference {
+            ReferenceSpec::Constant(m) => Reference::Constant(states_array::<NX>(
+                &src,
+                &names,
+                &section,
+                &format!("{what} setpoint"),
+                m,
+                Some(0.0),
+            )?),
+            ReferenceSpec::Steps(steps) => {
+                if steps.is_empty() {
+                    return Err(here(
+                        "Steps",
+                        format!("{what}: `Steps` needs at least one setpoint."),
+                    ));
+                }
+                let mut out = Vec::new();
+                for (i, (start, m)) in steps.iter().enumerate() {
+                    if !start.is_finite() || (i > 0 && *start < steps[i - 1].0) {
+                        return Err(here("Steps", format!("{what}: step start times must be finite and increasing, got {start}.")));
+                    }
+                    out.push((
+                        *start,
+                        states_array::<NX>(
+                            &src,
+                            &names,
+                            &section,
+                            &format!("{what} setpoint"),
+                            m,
+                            Some(0.0),
+                        )?,
+                    ));
+                }
+                Reference::Steps(out)
+            }
+            ReferenceSpec::Sinusoids { base, waves } => {
+                let base = states_array::<NX>(
+                    &src,
+                    &names,
+                    &section,
+                    &format!("{what} base"),
+                    base,
+                    Some(0.0),
+                )?;
+                let mut out = Vec::new();
+                for w in waves {
+                    let coordinate = names.coordinate(&w.coordinate).ok_or_else(|| {
+                        here(&format!("\"{}\"", w.coordinate), format!("{what}: a wave names an unknown coordinate `{}` (the model's coordinates: {}).", w.coordinate, names.coordinates()))
+                    })?;
+                    if !(w.amplitude.is_finite()
+                        && w.period.is_finite()
+                        && w.period > 0.0
+                        && w.phase.is_finite())
+                    {
+                        return Err(here("period", format!("{what}: a wave needs a finite amplitude and phase and a positive period.")));
+                    }
+                    out.push(Sinusoid {
+                        coordinate,
+                        amplitude: w.amplitude,
+                        period: w.period,
+                        phase: w.phase,
+                    });
+                }
+                Reference::Sinusoids { base, waves: out }
+            }
+        };
+        let mut disturbances = Vec::new();
+        for p in &t.disturbances {
+            let mut force = [0.0; NQ];
+            for (k, v) in p.force.iter() {
+                let i = names.coordinate(k).ok_or_else(|| {
+                    here(&format!("\"{k}\""), format!("{what}: a disturbance names an unknown coordinate `{k}` (the model's coordinates: {}).", names.coordinates()))
+                })?;
+                if !v.is_finite() {
+                    return Err(here(
+                        &format!("\"{k}\""),
+                        format!("{what}: the disturbance on `{k}` must be finite, got {v}."),
+                    ));
+                }
+                force[i] = *v;
+            }
+            if !(p.start.is_finite() && p.duration.is_finite() && p.duration >= 0.0) {
+                return Err(here(
+                    "start",
+                    format!("{what}: a disturbance needs a finite start and a duration >= 0."),
+                ));
+            }
+            disturbances.push(DisturbancePulse {
+                start: p.start,
+                duration: p.duration,
+                force,
+            });
+        }
+        scenarios.push(Scenario {
+            name: t.name.clone(),
+            description: t.description.clone(),
+            duration: t.duration,
+            x0,
+            reference,
+            disturbances,
+        });
+    }
+    if let Some(s) = &file.sweep {
+        if !names.info.params.iter().any(|p| p.name == s.parameter) {
+            let known: Vec<_> = names.info.params.iter().map(|p| p.name).collect();
+            return Err(bad(
+                "sweep",
+                &format!("\"{}\"", s.parameter),
+                format!(
+                    "the sweep changes `{}`, which is not a parameter of the model (it has: {}).",
+                    s.parameter,
+                    known.join(", ")
+                ),
+            ));
+        }
+        if s.test == 0 || s.test > scenarios.len() {
+            return Err(bad(
+                "sweep",
+                "test",
+                format!(
+                    "the sweep runs test {}, but the study has tests 1 to {}.",
+                    s.test,
+                    scenarios.len()
+                ),
+            ));
+        }
+        if let Some(d) = s.deltas.iter().find(|d| !(d.is_finite() && **d > -100.0)) {
+            return Err(bad(
+                "sweep",
+                "deltas",
+                format!("sweep changes must be finite and above -100 %, got {d}."),
+            ));
+        }
+    }
+    let initial_estimate = match file.initial_estimate {
+        InitialEstimateSpec::FirstMeasurement => InitialEstimate::FirstMeasurement,
+        InitialEstimateSpec::TrueState => InitialEstimate::TrueState,
+    };
+    // The controller and filter sections must resolve too, so that a bad file fails here.
+    let study = Study {
+        path: path.to_string(),
+        text: text.to_string(),
+        file,
+        scenarios,
+        noise,
+        initial_estimate,
+    };
+    resolve_filter::<M, NQ, NX, NU, NY>(&study, &study.file.filter)?;
+    Ok(study)
+}
+
+impl<const NQ: usize, const NX: usize, const NU: usize, const NY: usize> Study<NQ, NX, NU, NY> {
+    fn source(&self) -> Source<'_> {
+        Source {
+            path: &self.path,
+            text: &self.text,
+        }
+    }
+
+    /// Test `n` (1-based).
+    pub fn scenario(&self, n: usize) -> Result<&Scenario<NQ, NX>, StudyError> {
+        n.checked_sub(1)
+            .and_then(|i| self.scenarios.get(i))
+            .ok_or(StudyError::UnknownTest {
+                n,
+                available: self.scenarios.len(),
+            })
+    }
+}
+
+/// The controller settings of `spec` for model `M` with parameters `params` (used for
+/// `rho_factor` and the equilibrium input at the setpoint of test 1).
+pub fn resolve_controller<M, const NQ: usize, const NX: usize, const NU: usize, const NY: usize>(
+    study: &Study<NQ, NX, NU, NY>,
+    spec: &ControllerSpec,
+    params: &M::Params,
+) -> Result<LawSettings<NX, NU>, StudyError>
+where
+    M: CraneModel<NQ, NX, NU>,
+{
+    let src = study.source();
+    let names = Names { info: M::info() };
+    let bad = |needle: &str, message: String| src.error("controller", needle, message);
+    let law_name = spec.law.as_deref().unwrap_or("hinf");
+    let law = Law::from_name(law_name).ok_or_else(|| {
+        bad(
+            &format!("\"{law_name}\""),
+            format!(
+                "unknown control law `{law_name}` (known: {}).",
+                Law::names()
+            ),
+        )
+    })?;
+    let q_map = spec.q.as_ref().ok_or_else(|| {
+        bad(
+            "controller",
+            "the controller needs `q`, the diagonal of the state weight.".into(),
+        )
+    })?;
+    let q = states_array::<NX>(&src, &names, "controller", "`q`", q_map, None)?;
+    if let Some(v) = q.iter().find(|v| **v < 0.0) {
+        return Err(bad(
+            "q",
+            format!("the weights in `q` must be >= 0, got {v}."),
+        ));
+    }
+    let r = spec.r.ok_or_else(|| {
+        bad(
+            "controller",
+            "the controller needs `r`, the input weight.".into(),
+        )
+    })?;
+    if !(r.is_finite() && r > 0.0) {
+        return Err(bad(
+            "r:",
+            format!("`r` must be a finite number > 0, got {r}."),
+        ));
+    }
+    let q = SMatrix::from_diagonal(&SVector::<f64, NX>::from(q));
+    let l = SMatrix::<f64, NX, NX>::identity();
+    let rho = match (spec.rho, spec.rho_factor) {
+        (Some(_), Some(_)) => {
+            return Err(bad(
+                "rho",
+                "give either `rho` or `rho_factor`, not both.".into(),
+            ))
+        }
+        (None, None) => {
+            return Err(bad(
+                "controller",
+                "the controller needs `rho` (or `rho_factor`).".into(),
+            ))
+        }
+        (Some(rho), None) => {
+            if !(rho.is_finite() && rho > 0.0) {
+                return Err(bad(
+                    "rho",
+                    format!("`rho` must be a finite number > 0, got {rho}."),
+                ));
+            }
+            rho
+        }
+        (None, Some(k)) => {
+            if !(k.is_finite() && k > 1.0) {
+                return Err(bad(
+                    "rho_factor",
+                    format!("`rho_factor` must be a finite number > 1, got {k}."),
+                ));
+            }
+            let rho0 = rho_min_at_setpoint::<M, NQ, NX, NU, NY>(study, params, &q, r)
+                .map_err(|m| bad("rho_factor", m))?;
+            k * rho0
+        }
+    };
+    let mut limits: [(f64, f64); NU] = core::array::from_fn(|i| {
+        names
+            .info
+            .inputs
+            .get(i)
+            .and_then(|inp| inp.limits)
+            .unwrap_or((f64::NEG_INFINITY, f64::INFINITY))
+    });
+    if let Some(map) = &spec.limits {
+        for (k, (lo, hi)) in map.iter() {
+            let i = names.input(k).ok_or_else(|| {
+                bad(
+                    &format!("\"{k}\""),
+                    format!(
+                        "`limits` names an unknown input `{k}` (the model's inputs: {}).",
+                        names.inputs()
+                    ),
+                )
+            })?;
+            if lo.is_nan() || hi.is_nan() || lo >= hi {
+                return Err(bad(
+                    &format!("\"{k}\""),
+                    format!("the limits of `{k}` must satisfy lo < hi, got ({lo}, {hi})."),
+                ));
+            }
+            limits[i] = (*lo, *hi);
+        }
+    }
+    let error_limits = match &spec.error_limits {
+        Some(map) => {
+            let e = states_array::<NX>(
+                &src,
+                &names,
+                "controller",
+                "`error_limits`",
+                map,
+                Some(f64::INFINITY),
+            )?;
+            if let Some(v) = e.iter().find(|v| !(**v > 0.0)) {
+                return Err(bad(
+                    "error_limits",
+                    format!("error limits must be > 0, got {v}."),
+                ));
+            }
+            Some(e)
+        }
+        None => None,
+    };
+    let mut params = ControllerParams {
+        q,
+        r,
+        rho,
+        l,
+        ts: study.file.ts,
+        limits: Some(limits),
+        feedforward: spec.feedforward.unwrap_or(false),
+        error_limits,
+        riccati: RiccatiParams::default(),
+    };
+    if law == Law::Paper {
+        params.error_limits = None;
+        params.feedforward = false;
+        params.limits = Some([(f64::NEG_INFINITY, f64::INFINITY); NU]);
+    }
+    Ok(LawSettings { law, params })
+}
+
+/// `rho_min` at the setpoint of test 1 with its equilibrium input.
+pub fn rho_min_at_setpoint<M, const NQ: usize, const NX: usize, const NU: usize, const NY: usize>(
+    study: &Study<NQ, NX, NU, NY>,
+    params: &M::Params,
+    q: &SMatrix<f64, NX, NX>,
+    r: f64,
+) -> Result<f64, String>
+where
+    M: CraneModel<NQ, NX, NU>,
+{
+    let first = study.scenarios.first().ok_or("the study has no tests")?;
+    let x = first.reference.at(0.0).0;
+    let u = equilibrium_input::<M, NQ, NX, NU>(params, &x)
+        .map_err(|e| format!("no equilibrium input at the setpoint of test 1: {e}."))?;
+    let lin = M::linearize(params, &x, &u)
+        .map_err(|e| format!("the model cannot be linearized at the setpoint of test 1: {e}."))?;
+    rho_min(
+        &lin.a,
+        &lin.b,
+        q,
+        r,
+        &SMatrix::identity(),
+        &RhoMinParams::default(),
+    )
+    .map_err(|e| format!("rho_min could not be found at the setpoint of test 1: {e}."))
+}
+
+/// The filter settings of `spec`.
+pub fn resolve_filter<M, const NQ: usize, const NX: usize, const NU: usize, const NY: usize>(
+    study: &Study<NQ, NX, NU, NY>,
+    spec: &FilterSpec,
+) -> Result<HinfFilterParams<NX, NY>, StudyError>
+where
+    M: CraneModel<NQ, NX, NU>,
+{
+    let src = study.source();
+    let names = Names { info: M::info() };
+    let bad = |needle: &str, message: String| src.error("filter", needle, message);
+    let q_f = match &spec.q_f {
+        Some(m) => states_array::<NX>(&src, &names, "filter", "`q_f`", m, None)?,
+        None => core::array::from_fn(|k| if k % 2 == 0 { 1e-10 } else { 1e-7 }),
+    };
+    let p0 = match &spec.p0 {
+        Some(m) => states_array::<NX>(&src, &names, "filter", "`p0`", m, None)?,
+        None => core::array::from_fn(|k| if k % 2 == 0 { 1e-6 } else { 0.1 }),
+    };
+    if let Some(v) = q_f.iter().find(|v| **v < 0.0) {
+        return Err(bad("q_f", format!("`q_f` must be >= 0, got {v}.")));
+    }
+    if let Some(v) = p0.iter().find(|v| !(**v > 0.0)) {
+        return Err(bad("p0", format!("`p0` must be > 0, got {v}.")));
+    }
+    let mut f = HinfFilterParams::diagonal(q_f, study.noise, p0);
+    if let Some(m) = &spec.r {
+        for (k, v) in m.iter() {
+            let i = names.output(k).ok_or_else(|| {
+                bad(
+                    &format!("\"{k}\""),
+                    format!(
+                        "`r` names `{k}`, which is not a measured output (the model measures: {}).",
+                        names.outputs()
+                    ),
+                )
+            })?;
+            if !(v.is_finite() && *v > 0.0) {
+                return Err(bad(
+                    &format!("\"{k}\""),
+                    format!("`r` of `{k}` must be > 0, got {v}."),
+                ));
+            }
+            f.r[(i, i)] = *v;
+        }
+    }
+    if (0..NY).any(|i| !(f.r[(i, i)] > 0.0)) {
+        return Err(bad("filter", "the measurement noise covariance R must be positive: give a noise > 0 for every output, or `filter.r`.".into()));
+    }
+    if let Some(t) = spec.theta {
+        if !(t.is_finite() && t >= 0.0) {
+            return Err(bad(
+                "theta",
+                format!("`theta` must be a finite number >= 0, got {t}."),
+            ));
+        }
+        f.theta = t;
+    }
+    if let Some(m) = spec.existence_margin {
+        if !(0.0..1.0).contains(&m) {
+            return Err(bad(
+                "existence_margin",
+                format!("`existence_margin` must lie in [0, 1), got {m}."),
+            ));
+        }
+        f.existence_margin = m;
+    }
+    if let Some(b) = spec.theta_backoff {
+        if !(b > 0.0 && b < 1.0) {
+            return Err(bad(
+                "theta_backoff",
+                format!("`theta_backoff` must lie in (0, 1), got {b}."),
+            ));
+        }
+        f.theta_backoff = b;
+    }
+    if let Some(n) = spec.max_backoffs {
+        if n > 1000 {
+            return Err(bad(
+                "max_backoffs",
+                format!("`max_backoffs` must be at most 1000, got {n}."),
+            ));
+        }
+        f.max_backoffs = n;
+    }
+    if let Some(n) = spec.substeps {
+        if !(1..=1000).contains(&n) {
+            return Err(bad(
+                "substeps",
+                format!("`substeps` must be 1 to 1000, got {n}."),
+            ));
+        }
+        f.substeps = n;
+    }
+    Ok(f)
+}

@@ -1,0 +1,271 @@
+//! The built-in studies as typed Rust values, for tests, benches and programs that drive a
+//! study directly rather than through the command line: [`BuiltinStudy`] reads a study file
+//! embedded at build time and runs its tests on any model with the matching states.
+
+use super::error::StudyError;
+use super::file::StudyFile;
+use super::laws::{build_controller, Law, LawSettings};
+use super::resolve::{parse, resolve, resolve_controller, resolve_filter, Study};
+use super::scenario::Scenario;
+use crane_runtime::control::ControllerParams;
+use crane_runtime::estimate::{HinfFilterParams, HinfKalmanFilter};
+use crane_runtime::model::{CraneModel, Parameters};
+use crane_runtime::simulate::{simulate_closed_loop, ClosedLoopSetup, SimulationError, Trajectory};
+
+/// Options of one run; `Default` runs the study as written (seed 1, default parameters).
+#[derive(Clone, Debug)]
+pub struct StudyOptions<P, const NX: usize, const NU: usize, const NY: usize> {
+    /// Seed of the measurement noise.
+    pub seed: u64,
+    /// Model parameters for controller, filter and plant; `None` uses the model's defaults.
+    pub params: Option<P>,
+    /// Change of the sweep parameter in the plant only, percent (`+60` = 1.6 x).
+    pub delta_pct: f64,
+    /// Measurement noise on (`false` makes the measurements exact).
+    pub noise: bool,
+    /// Controller settings replacing the study's (the law stays the study's).
+    pub controller: Option<ControllerParams<NX, NU>>,
+    /// Filter settings replacing the study's.
+    pub filter: Option<HinfFilterParams<NX, NY>>,
+    /// Duration replacing the scenario's, seconds.
+    pub duration: Option<f64>,
+    /// Plant RK4 sub-steps per period replacing the study's.
+    pub plant_substeps: Option<usize>,
+}
+
+impl<P, const NX: usize, const NU: usize, const NY: usize> Default for StudyOptions<P, NX, NU, NY> {
+    fn default() -> Self {
+        StudyOptions {
+            seed: 1,
+            params: None,
+            delta_pct: 0.0,
+            noise: true,
+            controller: None,
+            filter: None,
+            duration: None,
+            plant_substeps: None,
+        }
+    }
+}
+
+/// One point of the robustness sweep.
+#[derive(Clone, Debug)]
+pub struct SweepPoint<const NX: usize, const NU: usize> {
+    /// Change of the sweep parameter, percent.
+    pub delta_pct: f64,
+    /// The run.
+    pub trajectory: Trajectory<NX, NU>,
+}
+
+/// A closed-loop run, fully specified: what [`simulate_closed_loop`] needs plus the parts.
+#[derive(Clone, Debug)]
+pub struct RunSetup<M, const NQ: usize, const NX: usize, const NU: usize, const NY: usize>
+where
+    M: CraneModel<NQ, NX, NU>,
+{
+    /// The scenario.
+    pub scenario: Scenario<NQ, NX>,
+    /// The loop.
+    pub setup: ClosedLoopSetup<M, NQ, NX, NU, NY>,
+    /// The control law.
+    pub controller: LawSettings<NX, NU>,
+    /// The filter.
+    pub filter: HinfFilterParams<NX, NY>,
+}
+
+impl<M, const NQ: usize, const NX: usize, const NU: usize, const NY: usize>
+    RunSetup<M, NQ, NX, NU, NY>
+where
+    M: CraneModel<NQ, NX, NU>,
+{
+    /// Builds the parts and runs the loop.
+    pub fn run(&self) -> Result<Trajectory<NX, NU>, SimulationError> {
+        let mut controller = build_controller::<M, NQ, NX, NU>(&self.controller)
+            .map_err(|error| SimulationError::Control { t: 0.0, error })?;
+        let mut filter =
+            HinfKalmanFilter::<M, NQ, NX, NU, NY>::new(self.filter, nalgebra::SVector::zeros())
+                .map_err(|error| SimulationError::Filter { t: 0.0, error })?;
+        simulate_closed_loop(
+            &self.setup,
+            controller.as_mut(),
+            &mut filter,
+            &self.scenario.name,
+        )
+    }
+}
+
+/// A study file embedded in the binary, read for model `M`.
+pub struct BuiltinStudy<const NQ: usize, const NX: usize, const NU: usize, const NY: usize> {
+    study: Study<NQ, NX, NU, NY>,
+}
+
+impl<const NQ: usize, const NX: usize, const NU: usize, const NY: usize>
+    BuiltinStudy<NQ, NX, NU, NY>
+{
+    /// Reads `text` (from `path`) for model `M`.
+    pub fn new<M: CraneModel<NQ, NX, NU>>(path: &str, text: &str) -> Result<Self, StudyError> {
+        let file: StudyFile = parse(path, text)?;
+        Ok(BuiltinStudy {
+            study: resolve::<M, NQ, NX, NU, NY>(path, text, file)?,
+        })
+    }
+
+    /// The resolved study.
+    pub fn study(&self) -> &Study<NQ, NX, NU, NY> {
+        &self.study
+    }
+
+    /// The tests.
+    pub fn scenarios(&self) -> &[Scenario<NQ, NX>] {
+        &self.study.scenarios
+    }
+
+    /// The controller settings with model parameters `p`.
+    pub fn controller<M: CraneModel<NQ, NX, NU>>(
+        &self,
+        p: &M::Params,
+    ) -> Result<LawSettings<NX, NU>, StudyError> {
+        resolve_controller::<M, NQ, NX, NU, NY>(&self.study, &self.study.file.controller, p)
+    }
+
+    /// The filter settings.
+    pub fn filter<M: CraneModel<NQ, NX, NU>>(
+        &self,
+    ) -> Result<HinfFilterParams<NX, NY>, StudyError> {
+        resolve_filter::<M, NQ, NX, NU, NY>(&self.study, &self.study.file.filter)
+    }
+
+    /// The full setup of test `n` (1-based) under `options`.
+    pub fn setup<M: CraneModel<NQ, NX, NU>>(
+        &self,
+        n: usize,
+        options: &StudyOptions<M::Params, NX, NU, NY>,
+    ) -> Result<RunSetup<M, NQ, NX, NU, NY>, StudyError> {
+        let scenario = self.study.scenario(n)?.clone();
+        let model = options.params.clone().unwrap_or_default();
+        let mut plant = model.clone();
+        if options.delta_pct != 0.0 {
+            let sweep = self.study.file.sweep.as_ref().ok_or(StudyError::Invalid {
+                at: self.study.path.clone(),
+                message: "the study has no sweep parameter to change.".into(),
+            })?;
+            let nominal = plant.get(&sweep.parameter).unwrap_or(f64::NAN);
+            let changed = nominal * (1.0 + options.delta_pct / 100.0);
+            if !(changed.is_finite() && changed > 0.0) {
+                return Err(StudyError::Invalid {
+                    at: "delta".into(),
+                    message: format!(
+                        "a change of {} % makes `{}` {changed}, which is not a positive number.",
+                        options.delta_pct, sweep.parameter
+                    ),
+                });
+            }
+            plant
+                .set(&sweep.parameter, changed)
+                .map_err(|e| StudyError::Invalid {
+                    at: "delta".into(),
+                    message: e.to_string(),
+                })?;
+        }
+        let controller = match &options.controller {
+            Some(params) => LawSettings {
+                law: Law::Hinf,
+                params: params.clone(),
+            },
+            None => self.controller::<M>(&model)?,
+        };
+        let filter = match options.filter {
+            Some(f) => f,
+            None => self.filter::<M>()?,
+        };
+        let setup = ClosedLoopSetup {
+            model,
+            plant,
+            ts: controller.params.ts,
+            plant_substeps: options
+                .plant_substeps
+                .unwrap_or(self.study.file.plant_substeps),
+            noise_sigma: if options.noise {
+                self.study.noise
+            } else {
+                [0.0; NY]
+            },
+            seed: options.seed,
+            duration: options.duration.unwrap_or(scenario.duration),
+            x0: scenario.x0,
+            initial_estimate: self.study.initial_estimate,
+            reference: scenario.reference.clone(),
+            disturbances: scenario.disturbances.clone(),
+        };
+        Ok(RunSetup {
+            scenario,
+            setup,
+            controller,
+            filter,
+        })
+    }
+
+    /// Runs test `n` (1-based) on model `M`.
+    pub fn run_test<M: CraneModel<NQ, NX, NU>>(
+        &self,
+        n: usize,
+        options: &StudyOptions<M::Params, NX, NU, NY>,
+    ) -> Result<Trajectory<NX, NU>, StudyError> {
+        let s = self.setup::<M>(n, options)?;
+        s.run().map_err(|error| StudyError::Simulation {
+            test: s.scenario.name.clone(),
+            error,
+        })
+    }
+
+    /// Runs the sweep's test with the plant's sweep parameter changed by each of `deltas` %.
+    pub fn sweep<M: CraneModel<NQ, NX, NU>>(
+        &self,
+        deltas: &[f64],
+        options: &StudyOptions<M::Params, NX, NU, NY>,
+    ) -> Result<Vec<SweepPoint<NX, NU>>, StudyError> {
+        let test = self.study.file.sweep.as_ref().map_or(1, |s| s.test);
+        deltas
+            .iter()
+            .map(|&delta_pct| {
+                let opts = StudyOptions {
+                    delta_pct,
+                    ..options.clone()
+                };
+                let mut trajectory = self.run_test::<M>(test, &opts)?;
+                trajectory.test = format!("{}_delta{}", trajectory.test, delta_pct);
+                Ok(SweepPoint {
+                    delta_pct,
+                    trajectory,
+                })
+            })
+            .collect()
+    }
+}
+
+/// The tower crane study (`model/tower.study.ron`) for a 4-DOF tower model `M`.
+pub fn tower_study<M: CraneModel<4, 8, 2>>() -> BuiltinStudy<4, 8, 2, 4> {
+    BuiltinStudy::new::<M>(
+        "model/tower.study.ron",
+        include_str!("../../model/tower.study.ron"),
+    )
+    .expect("the embedded tower study is valid (checked by the tests)")
+}
+
+/// The overhead crane study (`model/overhead.study.ron`) for model `M`.
+pub fn overhead_study<M: CraneModel<4, 8, 2>>() -> BuiltinStudy<4, 8, 2, 4> {
+    BuiltinStudy::new::<M>(
+        "model/overhead.study.ron",
+        include_str!("../../model/overhead.study.ron"),
+    )
+    .expect("the embedded overhead study is valid (checked by the tests)")
+}
+
+/// The boom crane study (`model/boom.study.ron`) for model `M`.
+pub fn boom_study<M: CraneModel<4, 8, 2>>() -> BuiltinStudy<4, 8, 2, 4> {
+    BuiltinStudy::new::<M>(
+        "model/boom.study.ron",
+        include_str!("../../model/boom.study.ron"),
+    )
+    .expect("the embedded boom study is valid (checked by the tests)")
+}

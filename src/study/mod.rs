@@ -1,6 +1,6 @@
 //! Simulation studies as data: a model's tests, controller and filter settings, noise and
-//! robustness sweep, read from `model/NAME.study.ron` ([`file`]), checked against the model
-//! ([`resolve`]) and run ([`runner`]). A model without a study file gets [`default_study`].
+//! robustness sweep, read from `model/NAME.study.ron` ([`mod@file`]), checked against the model
+//! ([`mod@resolve`]) and run ([`runner`]). A model without a study file gets [`default_study`].
 
 pub mod default;
 pub mod error;

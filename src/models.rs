@@ -25,3 +25,14 @@ pub struct OverheadCrane;
 #[derive(CraneModel)]
 #[crane(model = "model/boom.ron")]
 pub struct BoomCrane;
+
+/// The tower crane with hoisting (rope length a coordinate), from `model/tower_hoist.ron`.
+#[derive(CraneModel)]
+#[crane(model = "model/tower_hoist.ron")]
+pub struct TowerHoist;
+
+/// The planar overhead crane with hook and payload (a double pendulum on a cart), from
+/// `model/double_pendulum.ron`.
+#[derive(CraneModel)]
+#[crane(model = "model/double_pendulum.ron")]
+pub struct DoublePendulum;

@@ -4,6 +4,9 @@
 //! Pipeline at run time (paper Sections 3-6): linearize -> Riccati -> control -> estimate ->
 //! simulate -> report.
 
+#[cfg(feature = "alloc")]
+extern crate alloc;
+
 pub mod control;
 pub mod dual;
 pub mod estimate;

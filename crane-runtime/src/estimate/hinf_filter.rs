@@ -26,8 +26,8 @@
 //! covariance is `P^- D = M^-1`, which this code forms from the same Cholesky factor: this
 //! keeps P symmetric positive definite by construction.
 
-use super::expm::{expm, ExpmError};
 use super::params::HinfFilterParams;
+use crate::linalg::{expm, ExpmError};
 use crate::model::{CraneModel, DynamicsError};
 use crate::simulate::integrate::rk4_period;
 use nalgebra::{SMatrix, SVector};

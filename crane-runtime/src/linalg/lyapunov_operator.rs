@@ -1,27 +1,36 @@
-//! Explicit inverse of the Lyapunov operator `L(Y) = Ac'Y + Y Ac` on symmetric `N x N`
-//! matrices, for the warm chord steps of the Riccati solver.
+//! The Lyapunov operator `L(Y) = Ac'Y + Y Ac` on symmetric `N x N` matrices as an explicit
+//! `m x m` matrix, `m = N(N+1)/2`, factored once by the shared LU ([`super::lu`]), for the
+//! warm chord steps of the Riccati solver.
 //!
-//! A symmetric `Y` is packed as its lower triangle (`m = N(N+1)/2` entries, `Y_ij` with
-//! `i >= j`), so `L` is an `m x m` matrix (36 x 36 at `N = 8`). Inverting it costs `m^3`
-//! flops (~45k at `N = 8`), but applying the inverse is a single dependency-free
-//! matrix-vector product (`m^2` flops), much cheaper than Bartels-Stewart's serial
-//! block substitution plus the two basis changes. The chord method needs the same operator for
-//! many right-hand sides across consecutive solves, which amortizes the inversion.
+//! A symmetric `Y` is packed as its lower triangle (`Y_ij` with `i >= j`, column by column),
+//! so `L` is `m x m` (36 x 36 at `N = 8`). Factoring it costs `2m^3/3` flops, but applying
+//! `L^-1` is then two triangular sweeps of `m^2` flops in all, each a run of contiguous axpys,
+//! much cheaper than Bartels-Stewart's serial block substitution plus the two basis changes.
+//! The chord method needs the same operator for many right-hand sides across consecutive
+//! solves, which amortizes the factorization.
 //!
-//! Storage is an `N^4` array (stable Rust cannot name `m^2` from `N`; `m^2 <= N^4`).
+//! The `m^2` factor entries live on the heap (`alloc`), allocated once by
+//! [`LyapunovInverse::new`] and reused by every [`build`](LyapunovInverse::build): inline they
+//! would need an `N^4` array (stable Rust cannot name `m^2` from `N`), 1.3 MB at `N = 20`.
 
+use super::lu::{factor_in_place, solve_factored_in_place};
 use super::lyapunov::SingularLyapunov;
+use alloc::vec;
+use alloc::vec::Vec;
 use nalgebra::SMatrix;
 
-/// `L^-1` for `L(Y) = Ac'Y + Y Ac`, column-major in the first `m^2` entries.
+/// `L^-1` for `L(Y) = Ac'Y + Y Ac`, as the LU factors of `L` on packed symmetric matrices.
 #[derive(Clone)]
 pub struct LyapunovInverse<const N: usize> {
-    inv: [[[[f64; N]; N]; N]; N],
+    /// LU factors of `L`, column-major `m x m` (heap, allocated once).
+    lu: Vec<f64>,
+    /// Row interchanges of the LU (the first `m` of the `N^2 >= m` entries).
+    perm: [[usize; N]; N],
     valid: bool,
 }
 
-impl<const N: usize> std::fmt::Debug for LyapunovInverse<N> {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+impl<const N: usize> core::fmt::Debug for LyapunovInverse<N> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         f.debug_struct("LyapunovInverse")
             .field("n", &N)
             .field("valid", &self.valid)
@@ -47,10 +56,11 @@ fn packed_ref<const N: usize>(i: usize, j: usize) -> usize {
 impl<const N: usize> LyapunovInverse<N> {
     const M: usize = N * (N + 1) / 2;
 
-    /// An empty (invalid) operator.
+    /// An empty (invalid) operator; allocates its `m^2` entries.
     pub fn new() -> Self {
         Self {
-            inv: [[[[0.0; N]; N]; N]; N],
+            lu: vec![0.0; Self::M * Self::M],
+            perm: [[0; N]; N],
             valid: false,
         }
     }
@@ -65,36 +75,27 @@ impl<const N: usize> LyapunovInverse<N> {
         self.valid = false;
     }
 
-    fn store(&mut self) -> &mut [f64] {
-        self.inv
-            .as_flattened_mut()
-            .as_flattened_mut()
-            .as_flattened_mut()
-    }
-
-    /// Forms and inverts `L` for `ac` (Gauss-Jordan with partial pivoting). Fails (and leaves
-    /// the operator invalid) if `L` is numerically singular (`ac` has eigenvalues
-    /// `l1 + l2 ~ 0`).
+    /// Forms and factors `L` for `ac` (LU with partial pivoting). Fails (and leaves the
+    /// operator invalid) if `L` is numerically singular (`ac` has eigenvalues `l1 + l2 ~ 0`).
     pub fn build(&mut self, ac: &SMatrix<f64, N, N>) -> Result<(), SingularLyapunov> {
         self.valid = false;
         let m = Self::M;
-        let a = &mut self.store()[..m * m];
+        let a = &mut self.lu[..m * m];
         a.fill(0.0);
-        // Row-major storage of L' (= column-major L): a[c * m + r] = L[r, c]. The inverse of
-        // L' computed in place is then inv(L) column-major, which `apply` reads as axpys.
-        // Column c = (k, l) of L is L(E_kl), E_kl = e_k e_l' + e_l e_k' (or e_k e_k'); with
-        // G = Ac' E_kl, the packed L(E)_(a,b) = G_ab + G_ba.
+        // Column-major L: a[c * m + r] = L[r, c]. Column c = (k, l) of L is L(E_kl),
+        // E_kl = e_k e_l' + e_l e_k' (or e_k e_k'); with G = Ac' E_kl, the packed
+        // L(E)_(a,b) = G_ab + G_ba.
         for l in 0..N {
             for k in l..N {
                 let c = packed::<N>(k, l);
-                let row = &mut a[c * m..(c + 1) * m];
+                let col = &mut a[c * m..(c + 1) * m];
                 for i in 0..N {
                     // G_(i,l) = Ac_(k,i); and, if k != l, G_(i,k) = Ac_(l,i).
                     let v = ac[(k, i)];
-                    row[packed::<N>(i, l)] += if i == l { 2.0 * v } else { v };
+                    col[packed::<N>(i, l)] += if i == l { 2.0 * v } else { v };
                     if k != l {
                         let w = ac[(l, i)];
-                        row[packed::<N>(i, k)] += if i == k { 2.0 * w } else { w };
+                        col[packed::<N>(i, k)] += if i == k { 2.0 * w } else { w };
                     }
                 }
             }
@@ -104,53 +105,7 @@ impl<const N: usize> LyapunovInverse<N> {
             return Err(SingularLyapunov);
         }
         let tiny = f64::EPSILON * scale * m as f64;
-        let mut perm = [[0usize; N]; N];
-        let perm = perm.as_flattened_mut();
-        for k in 0..m {
-            let mut p = k;
-            for i in k + 1..m {
-                if a[i * m + k].abs() > a[p * m + k].abs() {
-                    p = i;
-                }
-            }
-            if !(a[p * m + k].abs() > tiny) {
-                return Err(SingularLyapunov);
-            }
-            perm[k] = p;
-            if p != k {
-                for j in 0..m {
-                    a.swap(k * m + j, p * m + j);
-                }
-            }
-            let inv = 1.0 / a[k * m + k];
-            a[k * m + k] = 1.0;
-            for v in &mut a[k * m..(k + 1) * m] {
-                *v *= inv;
-            }
-            let (before, rest) = a.split_at_mut(k * m);
-            let (pivot_row, after) = rest.split_at_mut(m);
-            for row in before.chunks_exact_mut(m).chain(after.chunks_exact_mut(m)) {
-                let f = row[k];
-                if f != 0.0 {
-                    row[k] = 0.0;
-                    for (x, y) in row.iter_mut().zip(pivot_row.iter()) {
-                        *x -= f * y;
-                    }
-                }
-            }
-        }
-        // Row interchanges of the matrix are column interchanges of its inverse.
-        for k in (0..m).rev() {
-            let p = perm[k];
-            if p != k {
-                for i in 0..m {
-                    a.swap(i * m + k, i * m + p);
-                }
-            }
-        }
-        if a.iter().any(|v| !v.is_finite()) {
-            return Err(SingularLyapunov);
-        }
+        factor_in_place(a, m, self.perm.as_flattened_mut(), tiny).map_err(|_| SingularLyapunov)?;
         self.valid = true;
         Ok(())
     }
@@ -162,19 +117,16 @@ impl<const N: usize> LyapunovInverse<N> {
     pub fn apply(&self, r: &SMatrix<f64, N, N>, y: &mut SMatrix<f64, N, N>) {
         debug_assert!(self.valid);
         let m = Self::M;
-        let a = &self.inv.as_flattened().as_flattened().as_flattened()[..m * m];
-        let mut out = [[0.0f64; N]; N];
-        let out = &mut out.as_flattened_mut()[..m];
+        let mut buf = [[0.0f64; N]; N];
+        let out = &mut buf.as_flattened_mut()[..m];
         let mut c = 0;
         for l in 0..N {
             for k in l..N {
-                let v = r[(k, l)];
-                for (o, x) in out.iter_mut().zip(&a[c * m..(c + 1) * m]) {
-                    *o += v * x;
-                }
+                out[c] = r[(k, l)];
                 c += 1;
             }
         }
+        solve_factored_in_place(&self.lu[..m * m], m, self.perm.as_flattened(), out);
         let mut c = 0;
         for l in 0..N {
             for k in l..N {

@@ -1,8 +1,15 @@
 //! Fixed-size dense linear algebra for the controller: the H-infinity Riccati solver
-//! ([`solve_care`], paper eqs. 99/107), the `rho_min` search ([`rho_min`]) and the kernels
-//! behind them. Everything works on `SMatrix<f64, N, N>` (or on stack arrays) and never
-//! allocates; `N` is a const generic with no extra bounds (nalgebra's own LU/Schur on a generic
-//! `Const<N>` would need `ToTypenum` bounds in every caller, so the kernels are written here).
+//! ([`solve_care`], paper eqs. 99/107), the `rho_min` search ([`rho_min`]), the matrix
+//! exponential of the filter ([`expm`]) and the kernels behind them. Everything works on
+//! `SMatrix<f64, N, N>` (or on stack arrays); `N` is a const generic with no extra bounds
+//! (nalgebra's own LU/Schur on a generic `Const<N>` would need `ToTypenum` bounds in every
+//! caller, so the kernels are written here, once each: one LU ([`Lu`]), one Cholesky
+//! ([`Cholesky`]), one real Schur form ([`real_schur`])).
+//!
+//! Ready for `no_std`: only `core` is used, and the float functions that `core` lacks come
+//! from `crane_math`. The one heap object is the explicit Lyapunov operator of the warm
+//! Riccati path ([`LyapunovInverse`], `alloc` feature), allocated once per workspace; solves
+//! never allocate.
 //!
 //! # Method, and why
 //!
@@ -19,14 +26,14 @@
 //! - **Refinement: Newton** ([`correction_step`]): Kleinman's Newton step is a Lyapunov
 //!   solve by Bartels-Stewart ([`solve_lyapunov_schur`]) on the real Schur form
 //!   ([`real_schur`]) of `A - SP`, reused as a chord while the residual contracts fast.
-//! - **Warm start: chord steps with an explicit inverse Lyapunov operator**
-//!   ([`LyapunovInverse`]): between consecutive linearizations the closed loop barely moves,
-//!   so the inverse of `X -> Ac0'X + X Ac0` for an earlier `Ac0` (a 36 x 36 matrix on packed
-//!   symmetric matrices at `N = 8`, ~15 us to build) serves many solves; each chord step is
-//!   then a residual and one matrix-vector product (~0.5 us), linear convergence at a rate
-//!   ~ `||Ac - Ac0|| / sep` (1e-4..1e-2 on the crane: 3-6 steps). Chosen over chord steps in a
-//!   stored Schur basis (Bartels-Stewart's serial substitution plus four basis changes per
-//!   solve cost twice as much) and over a Schur form per solve (~2.8 us alone).
+//! - **Warm start: chord steps with an explicit Lyapunov operator** ([`LyapunovInverse`]):
+//!   between consecutive linearizations the closed loop barely moves, so the LU factors of
+//!   `X -> Ac0'X + X Ac0` for an earlier `Ac0` (a 36 x 36 matrix on packed symmetric matrices
+//!   at `N = 8`) serve many solves; each chord step is then a residual and two triangular
+//!   sweeps, linear convergence at a rate ~ `||Ac - Ac0|| / sep` (1e-4..1e-2 on the crane:
+//!   3-6 steps). Chosen over chord steps in a stored Schur basis (Bartels-Stewart's serial
+//!   substitution plus four basis changes per solve cost about twice as much), which remain
+//!   the fallback and the method without `alloc`, and over a Schur form per solve.
 //! - **Acceptance**: `P > 0` (Cholesky) and `A - SP` stable, which certifies that the
 //!   Hamiltonian, with eigenvalues `+-eig(A - SP)`, is off the imaginary axis. Stability comes
 //!   from the real Schur form (exact spectral abscissa) on cold and refreshed solves, and on
@@ -40,9 +47,12 @@
 // to write these small dense kernels.
 #![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
 
+mod cholesky;
+pub(crate) mod expm;
 mod hamiltonian;
 mod lu;
 mod lyapunov;
+#[cfg(feature = "alloc")]
 mod lyapunov_operator;
 mod newton;
 mod rho_min;
@@ -51,9 +61,12 @@ mod schur;
 mod sda;
 mod symmetric;
 
+pub use cholesky::{is_positive_definite, Cholesky, NotPositiveDefinite};
+pub use expm::{expm, ExpmError};
 pub use hamiltonian::closest_to_imaginary_axis;
 pub use lu::{Lu, SingularMatrix};
 pub use lyapunov::{solve_lyapunov_schur, solve_quasi_triangular_lyapunov, SingularLyapunov};
+#[cfg(feature = "alloc")]
 pub use lyapunov_operator::LyapunovInverse;
 pub use newton::{care_residual, correction_step};
 pub use rho_min::{hinf_feasible, rho_min, RhoMinParams};
@@ -63,7 +76,20 @@ pub use riccati::{
 };
 pub use schur::{real_schur, schur_eigenvalues, standardize_2x2, SchurFailed};
 pub use sda::{sda, SdaFailure, SdaOutcome};
-pub use symmetric::{is_positive_definite, symmetric_eigenvalues};
+pub use symmetric::symmetric_eigenvalues;
+
+/// `sqrt(x^2 + y^2)` without undue overflow or underflow (`f64::hypot` is not in `core`):
+/// the larger modulus times `sqrt(1 + r^2)`, `r <= 1` the ratio of the two.
+#[inline]
+pub(crate) fn hypot(x: f64, y: f64) -> f64 {
+    let (x, y) = (x.abs(), y.abs());
+    let (big, small) = if x >= y { (x, y) } else { (y, x) };
+    if big == 0.0 || big == f64::INFINITY {
+        return big + small;
+    }
+    let r = small / big;
+    big * crane_math::sqrt(1.0 + r * r)
+}
 
 /// A linear congruential generator for the kernels' randomized tests: uniform in [-0.5, 0.5).
 #[cfg(test)]
@@ -72,4 +98,30 @@ pub(crate) fn test_lcg(s: &mut u64) -> f64 {
         .wrapping_mul(6364136223846793005)
         .wrapping_add(1442695040888963407);
     (*s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hypot_matches_std_without_overflow() {
+        for (x, y) in [
+            (3.0, 4.0),
+            (-5.0, 12.0),
+            (1e-200, 1e-200),
+            (1e300, 1e300),
+            (0.0, -2.0),
+        ] {
+            let h = hypot(x, y);
+            let reference = f64::hypot(x, y);
+            assert!(
+                (h - reference).abs() <= 2.0 * f64::EPSILON * reference,
+                "{x} {y}: {h}"
+            );
+        }
+        assert_eq!(hypot(0.0, 0.0), 0.0);
+        assert_eq!(hypot(f64::INFINITY, 1.0), f64::INFINITY);
+        assert!(hypot(f64::NAN, 1.0).is_nan());
+    }
 }

@@ -12,7 +12,7 @@ use super::riccati::{
 };
 use nalgebra::SMatrix;
 
-/// Settings of [`rho_min`].
+/// Settings of [`rho_min`]; [`validate`](Self::validate) says whether they make sense.
 #[derive(Clone, Copy, Debug)]
 pub struct RhoMinParams {
     /// Lower end of the search bracket (must be infeasible, else it is returned as is).
@@ -26,6 +26,25 @@ pub struct RhoMinParams {
     /// (`||P|| ~ 1 / (rho - rho_min)`) and this is an existence test, not a design solve; the
     /// sign of the huge eigenvalue of `P` that decides it is robust to that inaccuracy.
     pub riccati: RiccatiParams,
+}
+
+impl RhoMinParams {
+    /// Checks the settings: `0 < lower < upper < inf` ([`RiccatiError::InvalidArgument`], the
+    /// bracket being the search's argument), `rel_tolerance` positive and finite and the
+    /// solver settings ([`RiccatiParams::validate`]) ([`RiccatiError::InvalidParams`]).
+    pub fn validate(&self) -> Result<(), RiccatiError> {
+        if !(self.lower > 0.0 && self.upper > self.lower && self.upper.is_finite()) {
+            return Err(RiccatiError::InvalidArgument(
+                "the rho bracket needs 0 < lower < upper < infinity",
+            ));
+        }
+        if !(self.rel_tolerance > 0.0 && self.rel_tolerance.is_finite()) {
+            return Err(RiccatiError::InvalidParams {
+                what: "rel_tolerance must be positive and finite",
+            });
+        }
+        self.riccati.validate()
+    }
 }
 
 impl Default for RhoMinParams {
@@ -54,7 +73,8 @@ pub fn hinf_feasible<const N: usize, const NU: usize>(
     params: &RiccatiParams,
 ) -> Result<bool, RiccatiError> {
     let s = hinf_quadratic_term(b, r, l, rho);
-    let mut ws = RiccatiWorkspace::<N>::new();
+    // Cold solves only: no chord operator (and no allocation) needed.
+    let mut ws = RiccatiWorkspace::<N>::without_operator();
     let mut p = SMatrix::<f64, N, N>::zeros();
     let cold = RiccatiParams {
         warm_start: false,
@@ -70,10 +90,11 @@ pub fn hinf_feasible<const N: usize, const NU: usize>(
 /// Smallest `rho` in `[params.lower, params.upper]` with a stabilizing positive definite
 /// solution, to `params.rel_tolerance` (the feasible end of the final bracket is returned).
 ///
-/// Errors: `NonFinite` for NaN/inf input, `InvalidArgument` for `r <= 0` or a bad bracket,
+/// Errors: `InvalidParams` for invalid settings ([`RhoMinParams::validate`], checked first),
+/// `NonFinite` for NaN/inf input, `InvalidArgument` for `r <= 0` or a bad bracket,
 /// `NoStabilizingSolution` if even `params.upper` is infeasible. If `params.lower` is already
 /// feasible it is returned (the true `rho_min` is then below the bracket).
-/// Cost: about `log2(ln(upper / lower) / rel_tolerance)` cold solves (~40 by default).
+/// About `log2(ln(upper / lower) / rel_tolerance)` cold solves (~40 by default).
 pub fn rho_min<const N: usize, const NU: usize>(
     a: &SMatrix<f64, N, N>,
     b: &SMatrix<f64, N, NU>,
@@ -82,21 +103,17 @@ pub fn rho_min<const N: usize, const NU: usize>(
     l: &SMatrix<f64, N, N>,
     params: &RhoMinParams,
 ) -> Result<f64, RiccatiError> {
+    params.validate()?;
     if !(r > 0.0 && r.is_finite()) {
         return Err(RiccatiError::InvalidArgument(
             "r must be positive and finite",
         ));
     }
     let (mut lo, mut hi) = (params.lower, params.upper);
-    if !(lo > 0.0 && hi > lo && hi.is_finite() && params.rel_tolerance > 0.0) {
-        return Err(RiccatiError::InvalidArgument(
-            "need 0 < lower < upper < inf and rel_tolerance > 0",
-        ));
-    }
     if !hinf_feasible(a, b, q, r, l, hi, &params.riccati)? {
         // Report why the upper end fails (typed), so the caller can widen the bracket.
         let s = hinf_quadratic_term(b, r, l, hi);
-        let mut ws = RiccatiWorkspace::<N>::new();
+        let mut ws = RiccatiWorkspace::<N>::without_operator();
         let mut p = SMatrix::<f64, N, N>::zeros();
         let cold = RiccatiParams {
             warm_start: false,
@@ -112,7 +129,7 @@ pub fn rho_min<const N: usize, const NU: usize>(
         return Ok(lo);
     }
     while hi / lo - 1.0 > params.rel_tolerance {
-        let mid = (lo * hi).sqrt();
+        let mid = crane_math::sqrt(lo * hi);
         if hinf_feasible(a, b, q, r, l, mid, &params.riccati)? {
             hi = mid;
         } else {

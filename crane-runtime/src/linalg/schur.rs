@@ -6,6 +6,8 @@
 //! closed-loop matrix (hot path) and the `2N x 2N` Hamiltonian (diagnostics only) without
 //! `2 * N` const expressions. No allocation.
 
+use super::hypot;
+
 /// Returned when the QR iteration does not deflate within `30 n` sweeps or meets a non-finite
 /// entry.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -27,7 +29,7 @@ fn house3(x: [f64; 3], len: usize) -> ([f64; 3], f64) {
     if tail == 0.0 {
         return ([1.0, 0.0, 0.0], 0.0);
     }
-    let norm = (x[0] * x[0] + tail).sqrt();
+    let norm = crane_math::sqrt(x[0] * x[0] + tail);
     let alpha = if x[0] >= 0.0 { -norm } else { norm };
     let v0 = x[0] - alpha;
     let v = [v0, x[1], if len == 3 { x[2] } else { 0.0 }];
@@ -112,7 +114,7 @@ fn hessenberg(h: &mut [f64], mut z: Option<&mut [f64]>, n: usize) {
             continue;
         }
         let x0 = h[at(n, k + 1, k)];
-        let norm = (x0 * x0 + tail).sqrt();
+        let norm = crane_math::sqrt(x0 * x0 + tail);
         let alpha = if x0 >= 0.0 { -norm } else { norm };
         let v0 = x0 - alpha;
         let beta = 2.0 / (v0 * v0 + tail);
@@ -177,7 +179,7 @@ pub fn standardize_2x2(a: f64, b: f64, c: f64, d: f64) -> ([f64; 4], f64, f64) {
     } else if b == 0.0 {
         cs = 0.0;
         sn = 1.0;
-        std::mem::swap(&mut a, &mut d);
+        core::mem::swap(&mut a, &mut d);
         b = -c;
         c = 0.0;
     } else if a - d == 0.0 && b.signum() != c.signum() {
@@ -192,10 +194,10 @@ pub fn standardize_2x2(a: f64, b: f64, c: f64, d: f64) -> ([f64; 4], f64, f64) {
         let z = p / scale * p + bcmax / scale * bcmis;
         if z >= 4.0 * eps {
             // Real eigenvalues.
-            let z = p + (scale.sqrt() * z.sqrt()).copysign(p);
+            let z = p + (crane_math::sqrt(scale) * crane_math::sqrt(z)).copysign(p);
             a = d + z;
             d -= bcmax / z * bcmis;
-            let tau = c.hypot(z);
+            let tau = hypot(c, z);
             cs = z / tau;
             sn = c / tau;
             b -= c;
@@ -203,8 +205,8 @@ pub fn standardize_2x2(a: f64, b: f64, c: f64, d: f64) -> ([f64; 4], f64, f64) {
         } else {
             // Complex or nearly equal real eigenvalues: make the diagonal equal.
             let sigma = b + c;
-            let tau = sigma.hypot(temp);
-            cs = (0.5 * (1.0 + sigma.abs() / tau)).sqrt();
+            let tau = hypot(sigma, temp);
+            cs = crane_math::sqrt(0.5 * (1.0 + sigma.abs() / tau));
             sn = -(p / (tau * cs)) * if sigma >= 0.0 { 1.0 } else { -1.0 };
             let aa = a * cs + b * sn;
             let bb = -a * sn + b * cs;
@@ -221,10 +223,10 @@ pub fn standardize_2x2(a: f64, b: f64, c: f64, d: f64) -> ([f64; 4], f64, f64) {
                 if b != 0.0 {
                     if b.signum() == c.signum() {
                         // Real eigenvalues after all: reduce to upper triangular.
-                        let sab = b.abs().sqrt();
-                        let sac = c.abs().sqrt();
+                        let sab = crane_math::sqrt(b.abs());
+                        let sac = crane_math::sqrt(c.abs());
                         let p = (sab * sac).copysign(c);
-                        let tau = 1.0 / (b + c).abs().sqrt();
+                        let tau = 1.0 / crane_math::sqrt((b + c).abs());
                         a = temp + p;
                         d = temp - p;
                         b -= c;
@@ -412,7 +414,7 @@ pub fn schur_eigenvalues(t: &[f64], n: usize, mut f: impl FnMut(f64, f64)) {
             // Standardized block: a = d (up to rounding), b c < 0.
             let re = 0.5 * (a + d);
             let disc = 0.25 * (a - d) * (a - d) + b * c;
-            let im = (-disc).max(0.0).sqrt();
+            let im = crane_math::sqrt((-disc).max(0.0));
             f(re, im);
             f(re, -im);
             i += 2;

@@ -1,41 +1,9 @@
-//! Small symmetric-matrix tools: a Cholesky positive-definiteness test and cyclic Jacobi
-//! eigenvalues (Golub & Van Loan Alg. 8.5.3), both fixed-size and allocation-free.
+//! Eigenvalues of small symmetric matrices by cyclic Jacobi rotations (Golub & Van Loan
+//! Alg. 8.5.3), fixed-size and allocation-free. Positive definiteness is decided by the
+//! Cholesky factorization instead ([`is_positive_definite`](super::is_positive_definite)),
+//! which is much cheaper than the spectrum.
 
 use nalgebra::SMatrix;
-
-/// True if the symmetric `m` has a Cholesky factor with all pivots above
-/// `rel_tol * max_i m_ii` (so `m` is numerically positive definite).
-pub fn is_positive_definite<const N: usize>(m: &SMatrix<f64, N, N>, rel_tol: f64) -> bool {
-    let mut l = *m;
-    let mut dmax = 0.0f64;
-    for i in 0..N {
-        dmax = dmax.max(m[(i, i)]);
-    }
-    // `!(dmax > 0)` also catches NaN.
-    if !(dmax > 0.0) || !dmax.is_finite() {
-        return false;
-    }
-    let tiny = rel_tol * dmax;
-    for j in 0..N {
-        let mut d = l[(j, j)];
-        for k in 0..j {
-            d -= l[(j, k)] * l[(j, k)];
-        }
-        if !(d > tiny) {
-            return false;
-        }
-        let d = d.sqrt();
-        l[(j, j)] = d;
-        for i in j + 1..N {
-            let mut s = l[(i, j)];
-            for k in 0..j {
-                s -= l[(i, k)] * l[(j, k)];
-            }
-            l[(i, j)] = s / d;
-        }
-    }
-    true
-}
 
 /// Eigenvalues of the symmetric `m` (ascending), by cyclic Jacobi rotations.
 pub fn symmetric_eigenvalues<const N: usize>(m: &SMatrix<f64, N, N>) -> [f64; N] {
@@ -59,9 +27,9 @@ pub fn symmetric_eigenvalues<const N: usize>(m: &SMatrix<f64, N, N>) -> [f64; N]
                     continue;
                 }
                 let theta = (a[(q, q)] - a[(p, p)]) / (2.0 * apq);
-                let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
+                let t = theta.signum() / (theta.abs() + crane_math::sqrt(theta * theta + 1.0));
                 let t = if theta == 0.0 { 1.0 } else { t };
-                let c = 1.0 / (t * t + 1.0).sqrt();
+                let c = 1.0 / crane_math::sqrt(t * t + 1.0);
                 let s = t * c;
                 for k in 0..N {
                     let akp = a[(k, p)];
@@ -89,6 +57,7 @@ pub fn symmetric_eigenvalues<const N: usize>(m: &SMatrix<f64, N, N>) -> [f64; N]
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::linalg::is_positive_definite;
     use nalgebra::Matrix4;
 
     #[test]

@@ -6,9 +6,16 @@
 //! r_m = (V - U)^-1 (V + U) (U odd, V even part of the numerator) and square s times. The
 //! backward error is below the unit roundoff. Used for the filter's transition matrix
 //! Phi = exp(A Ts), where ||A Ts|| is usually well below 1, so a degree 5-9 approximant with
-//! no squaring is the common case.
+//! no squaring is the common case. The Pade denominator is solved with the shared LU
+//! ([`Lu`]).
 
+use super::lu::Lu;
+use core::fmt;
 use nalgebra::SMatrix;
+
+/// Re-exported for `crate::estimate::expm::solve_partial_pivoting`, the path under which the
+/// rest of the crate has always found this solve.
+pub(crate) use super::lu::solve_partial_pivoting;
 
 /// Why `expm` failed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -19,16 +26,20 @@ pub enum ExpmError {
     SingularDenominator,
 }
 
-impl std::fmt::Display for ExpmError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+impl fmt::Display for ExpmError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            ExpmError::NonFinite => write!(f, "matrix exponential of a non-finite matrix"),
-            ExpmError::SingularDenominator => write!(f, "singular Pade denominator in expm"),
+            ExpmError::NonFinite => f.write_str(
+                "the matrix exponential is not defined here: the matrix or the result contains NaN or infinity",
+            ),
+            ExpmError::SingularDenominator => f.write_str(
+                "the matrix exponential failed: the Pade denominator is singular",
+            ),
         }
     }
 }
 
-impl std::error::Error for ExpmError {}
+impl core::error::Error for ExpmError {}
 
 /// Higham's theta_m for m = 3, 5, 7, 9, 13 (double precision).
 const THETA: [(usize, f64); 5] = [
@@ -61,12 +72,9 @@ pub fn expm<const N: usize>(a: &SMatrix<f64, N, N>) -> Result<SMatrix<f64, N, N>
     let norm = norm1(a);
     let (m, s) = match THETA.iter().find(|(_, th)| norm <= *th) {
         Some((m, _)) => (*m, 0i32),
-        None => {
-            let s = (norm / THETA[4].1).log2().ceil().max(0.0) as i32;
-            (13, s)
-        }
+        None => (13, ceil_log2(norm / THETA[4].1)),
     };
-    let scaled = a * 2f64.powi(-s);
+    let scaled = a * crane_math::powi(2.0, -s);
     let mut c = [0.0; 14];
     pade_coefficients(m, &mut c);
 
@@ -88,7 +96,10 @@ pub fn expm<const N: usize>(a: &SMatrix<f64, N, N>) -> Result<SMatrix<f64, N, N>
     let u = scaled * u_inner;
     let den = v - u;
     let num = v + u;
-    let mut r = solve_partial_pivoting(den, num).ok_or(ExpmError::SingularDenominator)?;
+    let mut r = num;
+    Lu::new(&den, 0.0)
+        .map_err(|_| ExpmError::SingularDenominator)?
+        .solve_in_place(&mut r);
     for _ in 0..s {
         r = r * r;
     }
@@ -99,49 +110,19 @@ pub fn expm<const N: usize>(a: &SMatrix<f64, N, N>) -> Result<SMatrix<f64, N, N>
     }
 }
 
-/// Solves `a x = b` by Gaussian elimination with partial pivoting, in place.
-///
-/// Written out because nalgebra's `LU` needs type-level dimension bounds that a
-/// `const N: usize` generic cannot name.
-pub(crate) fn solve_partial_pivoting<const N: usize, const C: usize>(
-    mut a: SMatrix<f64, N, N>,
-    mut b: SMatrix<f64, N, C>,
-) -> Option<SMatrix<f64, N, C>> {
-    for k in 0..N {
-        let (piv, max) = (k..N)
-            .map(|i| (i, a[(i, k)].abs()))
-            .fold((k, -1.0), |acc, v| if v.1 > acc.1 { v } else { acc });
-        if max.is_nan() || max <= 0.0 {
-            return None;
-        }
-        if piv != k {
-            a.swap_rows(piv, k);
-            b.swap_rows(piv, k);
-        }
-        let d = a[(k, k)];
-        for i in k + 1..N {
-            let l = a[(i, k)] / d;
-            if l != 0.0 {
-                for j in k..N {
-                    a[(i, j)] -= l * a[(k, j)];
-                }
-                for j in 0..C {
-                    b[(i, j)] -= l * b[(k, j)];
-                }
-            }
-        }
+/// `max(0, ceil(log2 r))` without `f64::ceil` (not in `core`).
+fn ceil_log2(r: f64) -> i32 {
+    let l = crane_math::log2(r);
+    if !(l > 0.0) {
+        return 0;
     }
-    for k in (0..N).rev() {
-        let d = a[(k, k)];
-        for j in 0..C {
-            let mut s = b[(k, j)];
-            for i in k + 1..N {
-                s -= a[(k, i)] * b[(i, j)];
-            }
-            b[(k, j)] = s / d;
-        }
+    // `as` truncates (towards zero, saturating), which is the floor for l > 0.
+    let s = l as i32;
+    if (s as f64) < l {
+        s.saturating_add(1)
+    } else {
+        s
     }
-    Some(b)
 }
 
 #[cfg(test)]
@@ -212,6 +193,13 @@ mod tests {
         let f = expm(&(-a)).unwrap();
         let id = SMatrix::<f64, 8, 8>::identity();
         assert!((e * f - id).norm() < 1e-11);
+    }
+
+    #[test]
+    fn ceil_log2_matches_the_float_ceiling() {
+        for r in [0.3, 1.0, 1.5, 2.0, 2.000001, 7.9, 8.0, 1e6, 3.3e12] {
+            assert_eq!(ceil_log2(r), r.log2().ceil().max(0.0) as i32, "{r}");
+        }
     }
 
     #[test]

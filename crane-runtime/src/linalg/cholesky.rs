@@ -1,0 +1,149 @@
+//! Cholesky factorization `M = L L'` of a fixed-size symmetric matrix, and the
+//! positive-definiteness test built on it: the one Cholesky of `linalg`.
+//!
+//! Only the lower triangle of `M` is read. A pivot counts as positive if it is above
+//! `rel_tol * max_i m_ii`, so "positive definite" means numerically so, with a margin the
+//! caller chooses (the Riccati acceptance test and the Lyapunov certificates use different
+//! ones).
+
+use core::fmt;
+use nalgebra::SMatrix;
+
+/// Returned when a Cholesky pivot is not above the threshold (or is NaN): the matrix is not
+/// numerically positive definite.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct NotPositiveDefinite;
+
+impl fmt::Display for NotPositiveDefinite {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(
+            "the matrix is not numerically positive definite (a Cholesky pivot is too small)",
+        )
+    }
+}
+
+impl core::error::Error for NotPositiveDefinite {}
+
+/// `M = L L'` with `L` lower triangular (stored with zeros above the diagonal).
+#[derive(Clone, Copy, Debug)]
+pub struct Cholesky<const N: usize> {
+    l: SMatrix<f64, N, N>,
+}
+
+impl<const N: usize> Cholesky<N> {
+    /// Factors the symmetric `m` (lower triangle read); fails unless every pivot `l_jj^2` is
+    /// above `rel_tol * max_i m_ii` (and that maximum is positive and finite).
+    #[inline]
+    pub fn new(m: &SMatrix<f64, N, N>, rel_tol: f64) -> Result<Self, NotPositiveDefinite> {
+        let mut l = *m;
+        let mut dmax = 0.0f64;
+        for i in 0..N {
+            dmax = dmax.max(m[(i, i)]);
+        }
+        // `!(dmax > 0)` also catches NaN.
+        if !(dmax > 0.0) || !dmax.is_finite() {
+            return Err(NotPositiveDefinite);
+        }
+        let tiny = rel_tol * dmax;
+        for j in 0..N {
+            let mut d = l[(j, j)];
+            for k in 0..j {
+                d -= l[(j, k)] * l[(j, k)];
+            }
+            if !(d > tiny) {
+                return Err(NotPositiveDefinite);
+            }
+            let d = crane_math::sqrt(d);
+            l[(j, j)] = d;
+            for i in j + 1..N {
+                let mut s = l[(i, j)];
+                for k in 0..j {
+                    s -= l[(i, k)] * l[(j, k)];
+                }
+                l[(i, j)] = s / d;
+            }
+        }
+        for j in 1..N {
+            for i in 0..j {
+                l[(i, j)] = 0.0;
+            }
+        }
+        Ok(Self { l })
+    }
+
+    /// The factor `L`.
+    pub fn l(&self) -> &SMatrix<f64, N, N> {
+        &self.l
+    }
+
+    /// Overwrites `b` with `M^-1 b` (`L y = b`, then `L' x = y`).
+    pub fn solve_in_place<const C: usize>(&self, b: &mut SMatrix<f64, N, C>) {
+        let l = &self.l;
+        for c in 0..C {
+            for i in 0..N {
+                let mut s = b[(i, c)];
+                for k in 0..i {
+                    s -= l[(i, k)] * b[(k, c)];
+                }
+                b[(i, c)] = s / l[(i, i)];
+            }
+            for i in (0..N).rev() {
+                let mut s = b[(i, c)];
+                for k in i + 1..N {
+                    s -= l[(k, i)] * b[(k, c)];
+                }
+                b[(i, c)] = s / l[(i, i)];
+            }
+        }
+    }
+}
+
+/// True if the symmetric `m` has a Cholesky factor with all pivots above
+/// `rel_tol * max_i m_ii` (so `m` is numerically positive definite).
+#[inline]
+pub fn is_positive_definite<const N: usize>(m: &SMatrix<f64, N, N>, rel_tol: f64) -> bool {
+    Cholesky::new(m, rel_tol).is_ok()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::linalg::test_lcg as lcg;
+    use nalgebra::{Matrix2, Matrix3};
+
+    #[test]
+    fn factor_reconstructs_and_solves_random_spd_matrices() {
+        let mut seed = 17u64;
+        for _ in 0..50 {
+            let g = SMatrix::<f64, 6, 6>::from_fn(|_, _| lcg(&mut seed));
+            let m = g * g.transpose() + SMatrix::<f64, 6, 6>::identity() * 0.1;
+            let ch = Cholesky::new(&m, 1e-14).unwrap();
+            let l = ch.l();
+            assert!((l * l.transpose() - m).norm() <= 1e-13 * m.norm());
+            assert!((0..6).all(|i| l[(i, i)] > 0.0 && (i + 1..6).all(|j| l[(i, j)] == 0.0)));
+            let b = SMatrix::<f64, 6, 2>::from_fn(|_, _| lcg(&mut seed));
+            let mut x = b;
+            ch.solve_in_place(&mut x);
+            assert!((m * x - b).norm() <= 1e-10 * b.norm());
+            assert!(is_positive_definite(&m, 1e-14));
+        }
+    }
+
+    #[test]
+    fn indefinite_semidefinite_and_nan_are_rejected() {
+        // Eigenvalues 3 and -1.
+        assert!(!is_positive_definite(
+            &Matrix2::new(1.0, 2.0, 2.0, 1.0),
+            1e-14
+        ));
+        // Rank one: the second pivot is zero (up to rounding).
+        let v = nalgebra::Vector3::new(1.0, 2.0, 3.0);
+        assert!(!is_positive_definite(&(v * v.transpose()), 1e-12));
+        let mut m = Matrix3::<f64>::identity();
+        m[(2, 1)] = f64::NAN;
+        assert_eq!(Cholesky::new(&m, 1e-14).err(), Some(NotPositiveDefinite));
+        // The margin is relative to the largest diagonal entry.
+        let d = Matrix2::new(1.0, 0.0, 0.0, 1e-10);
+        assert!(is_positive_definite(&d, 1e-12) && !is_positive_definite(&d, 1e-8));
+    }
+}

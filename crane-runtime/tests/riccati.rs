@@ -589,3 +589,212 @@ fn solver_paths_do_not_allocate() {
     let v = std::hint::black_box(vec![1u8; 3]);
     assert!(counting_allocator::allocations() > after && v.len() == 3);
 }
+
+/// Runs `f` on a thread with a 2 MiB stack (the default of test threads), so that a
+/// workspace or solver frame that grows like `N^4` overflows here instead of passing on a
+/// larger main-thread stack.
+fn on_small_stack(f: impl FnOnce() + Send + 'static) {
+    std::thread::Builder::new()
+        .stack_size(2 << 20)
+        .spawn(f)
+        .expect("spawn")
+        .join()
+        .expect("solver thread panicked (or overflowed its stack)");
+}
+
+/// Cold and warm solves of a random stabilizable `N`-state H-infinity problem
+/// (`S = (2/r) BB' - rho^-2 LL'`, `Q = I`): residual, stability of `A - SP`, `P > 0`, warm
+/// agreement with a cold solve of the perturbed data; with and without the chord operator.
+fn random_problem_cold_and_warm<const N: usize, const NU: usize>(seed: u64) {
+    let mut rng = Rng(seed);
+    let a = SMatrix::<f64, N, N>::from_fn(|_, _| rng.next());
+    let b = SMatrix::<f64, N, NU>::from_fn(|_, _| rng.next());
+    let l = SMatrix::<f64, N, N>::from_fn(|_, _| 0.1 * rng.next());
+    let s = hinf_quadratic_term(&b, 0.5, &l, 10.0);
+    let q = SMatrix::<f64, N, N>::identity();
+    let a2 = a.map(|v| v * (1.0 + 1e-3));
+    let params = RiccatiParams::default();
+    let check = |a: &SMatrix<f64, N, N>, p: &SMatrix<f64, N, N>| {
+        assert!(rel_residual(a, &s, &q, p) < 1e-10, "residual");
+        let ac = DMatrix::from_column_slice(N, N, (a - s * p).as_slice());
+        let abscissa = ac
+            .complex_eigenvalues()
+            .iter()
+            .map(|z| z.re)
+            .fold(f64::NEG_INFINITY, f64::max);
+        assert!(abscissa < 0.0, "A - SP unstable: {abscissa}");
+        let pd = DMatrix::from_column_slice(N, N, p.as_slice());
+        assert!(
+            pd.symmetric_eigenvalues().min() > 0.0,
+            "P not positive definite"
+        );
+    };
+    let mut reference = SMatrix::<f64, N, N>::zeros();
+    let cold2 = solve_care(
+        &a2,
+        &s,
+        &q,
+        &params,
+        &mut RiccatiWorkspace::new(),
+        &mut reference,
+    )
+    .expect("cold solve of the perturbed data");
+    assert!(!cold2.warm_started);
+    check(&a2, &reference);
+    for mut ws in [
+        RiccatiWorkspace::<N>::new(),
+        RiccatiWorkspace::<N>::without_operator(),
+    ] {
+        let mut p = SMatrix::<f64, N, N>::zeros();
+        let cold = solve_care(&a, &s, &q, &params, &mut ws, &mut p).expect("cold solve");
+        assert!(!cold.warm_started && !cold.abscissa_is_bound);
+        check(&a, &p);
+        let warm = solve_care(&a2, &s, &q, &params, &mut ws, &mut p).expect("warm solve");
+        assert!(warm.warm_started, "{warm:?}");
+        check(&a2, &p);
+        assert!(
+            (p - reference).norm() <= 1e-8 * reference.norm(),
+            "warm and cold disagree: {}",
+            (p - reference).norm() / reference.norm()
+        );
+        // And back: a second warm solve (the operator, if any, is now in service).
+        let back = solve_care(&a, &s, &q, &params, &mut ws, &mut p).expect("second warm solve");
+        assert!(back.warm_started);
+        check(&a, &p);
+    }
+}
+
+#[test]
+fn twenty_states_solve_cold_and_warm_on_a_2_mib_stack() {
+    // The workspace itself is small: only the chord operator's m^2 entries are on the heap.
+    assert!(std::mem::size_of::<RiccatiWorkspace<20>>() < 64 << 10);
+    on_small_stack(|| random_problem_cold_and_warm::<20, 4>(2024));
+}
+
+#[test]
+fn two_states_solve_cold_and_warm_on_a_2_mib_stack() {
+    on_small_stack(|| {
+        random_problem_cold_and_warm::<2, 1>(7);
+        // Double integrator with S = diag(0, s), Q = I: P = [s b c, b; b, c] with
+        // b = 1/sqrt(s), c = sqrt((2b + 1)/s).
+        let a = SMatrix::<f64, 2, 2>::new(0.0, 1.0, 0.0, 0.0);
+        let sv = 4.0;
+        let s = SMatrix::<f64, 2, 2>::new(0.0, 0.0, 0.0, sv);
+        let q = SMatrix::<f64, 2, 2>::identity();
+        let bb = 1.0 / sv.sqrt();
+        let c = ((2.0 * bb + 1.0) / sv).sqrt();
+        let exact = SMatrix::<f64, 2, 2>::new(sv * bb * c, bb, bb, c);
+        let mut ws = RiccatiWorkspace::new();
+        let mut p = SMatrix::<f64, 2, 2>::zeros();
+        solve_care(&a, &s, &q, &RiccatiParams::default(), &mut ws, &mut p).expect("cold");
+        assert!((p - exact).norm() <= 1e-12 * exact.norm(), "{p}");
+        // Warm from a different equation's solution: still the exact solution of this one.
+        let s2 = s * 1.01;
+        solve_care(&a, &s2, &q, &RiccatiParams::default(), &mut ws, &mut p).expect("other");
+        let info =
+            solve_care(&a, &s, &q, &RiccatiParams::default(), &mut ws, &mut p).expect("warm");
+        assert!(info.warm_started);
+        assert!((p - exact).norm() <= 1e-11 * exact.norm(), "{p}");
+    });
+}
+
+#[test]
+fn invalid_settings_are_refused_by_solve_care_and_rho_min() {
+    let d = reference();
+    let a: M8 = mat(&d["A"]);
+    let b: SMatrix<f64, 8, 2> = mat(&d["B"]);
+    let l: M8 = mat(&d["L"]);
+    let case = &d["cases"]["Q=I, rho=5"];
+    let (s, q): (M8, M8) = (mat(&case["S"]), mat(&case["Q"]));
+    let ok = RiccatiParams::default();
+    let bad_riccati = [
+        RiccatiParams {
+            tolerance: -1.0,
+            ..ok
+        },
+        RiccatiParams {
+            tolerance: f64::NAN,
+            ..ok
+        },
+        RiccatiParams {
+            tolerance: 0.0,
+            ..ok
+        },
+        RiccatiParams {
+            axis_tolerance: -1e-3,
+            ..ok
+        },
+        RiccatiParams {
+            definiteness_tolerance: 0.0,
+            ..ok
+        },
+        RiccatiParams {
+            max_iterations: 0,
+            ..ok
+        },
+        RiccatiParams {
+            max_refinements: 0,
+            ..ok
+        },
+        RiccatiParams {
+            shift: Some(-1.0),
+            ..ok
+        },
+    ];
+    let mut ws = RiccatiWorkspace::new();
+    let mut p = M8::zeros();
+    solve_care(&a, &s, &q, &ok, &mut ws, &mut p).expect("valid settings solve");
+    let solved = p;
+    for bad in bad_riccati {
+        assert!(matches!(
+            bad.validate(),
+            Err(RiccatiError::InvalidParams { .. })
+        ));
+        let r = solve_care(&a, &s, &q, &bad, &mut ws, &mut p);
+        assert!(
+            matches!(r, Err(RiccatiError::InvalidParams { .. })),
+            "{r:?}"
+        );
+        assert_eq!(p, solved, "p must be untouched");
+        let rho = RhoMinParams {
+            riccati: bad,
+            ..Default::default()
+        };
+        assert!(matches!(
+            rho_min(&a, &b, &q, 0.01, &l, &rho),
+            Err(RiccatiError::InvalidParams { .. })
+        ));
+    }
+    for rel_tolerance in [0.0, -1e-6, f64::NAN, f64::INFINITY] {
+        let rho = RhoMinParams {
+            rel_tolerance,
+            ..Default::default()
+        };
+        assert!(matches!(
+            rho.validate(),
+            Err(RiccatiError::InvalidParams { .. })
+        ));
+        assert!(matches!(
+            rho_min(&a, &b, &q, 0.01, &l, &rho),
+            Err(RiccatiError::InvalidParams { .. })
+        ));
+    }
+    // The bracket is the search's argument: InvalidArgument, as before.
+    for (lower, upper) in [
+        (0.0, 2.0),
+        (3.0, 2.0),
+        (1.0, f64::INFINITY),
+        (f64::NAN, 2.0),
+    ] {
+        let rho = RhoMinParams {
+            lower,
+            upper,
+            ..Default::default()
+        };
+        assert!(matches!(
+            rho.validate(),
+            Err(RiccatiError::InvalidArgument(_))
+        ));
+    }
+    assert_eq!(RhoMinParams::default().validate(), Ok(()));
+}

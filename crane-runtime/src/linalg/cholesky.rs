@@ -36,33 +36,7 @@ impl<const N: usize> Cholesky<N> {
     #[inline]
     pub fn new(m: &SMatrix<f64, N, N>, rel_tol: f64) -> Result<Self, NotPositiveDefinite> {
         let mut l = *m;
-        let mut dmax = 0.0f64;
-        for i in 0..N {
-            dmax = dmax.max(m[(i, i)]);
-        }
-        // `!(dmax > 0)` also catches NaN.
-        if !(dmax > 0.0) || !dmax.is_finite() {
-            return Err(NotPositiveDefinite);
-        }
-        let tiny = rel_tol * dmax;
-        for j in 0..N {
-            let mut d = l[(j, j)];
-            for k in 0..j {
-                d -= l[(j, k)] * l[(j, k)];
-            }
-            if !(d > tiny) {
-                return Err(NotPositiveDefinite);
-            }
-            let d = crane_math::sqrt(d);
-            l[(j, j)] = d;
-            for i in j + 1..N {
-                let mut s = l[(i, j)];
-                for k in 0..j {
-                    s -= l[(i, k)] * l[(j, k)];
-                }
-                l[(i, j)] = s / d;
-            }
-        }
+        factor_lower_in_place(&mut l, rel_tol)?;
         for j in 1..N {
             for i in 0..j {
                 l[(i, j)] = 0.0;
@@ -98,11 +72,50 @@ impl<const N: usize> Cholesky<N> {
     }
 }
 
+/// Overwrites the lower triangle of the symmetric `l` with its Cholesky factor (the upper
+/// triangle is left as it is). Inlined into its two callers, so that the positive-definiteness
+/// test compiles to a loop on a local copy, as fast as a dedicated test.
+#[inline(always)]
+fn factor_lower_in_place<const N: usize>(
+    l: &mut SMatrix<f64, N, N>,
+    rel_tol: f64,
+) -> Result<(), NotPositiveDefinite> {
+    let mut dmax = 0.0f64;
+    for i in 0..N {
+        dmax = dmax.max(l[(i, i)]);
+    }
+    // `!(dmax > 0)` also catches NaN.
+    if !(dmax > 0.0) || !dmax.is_finite() {
+        return Err(NotPositiveDefinite);
+    }
+    let tiny = rel_tol * dmax;
+    for j in 0..N {
+        let mut d = l[(j, j)];
+        for k in 0..j {
+            d -= l[(j, k)] * l[(j, k)];
+        }
+        if !(d > tiny) {
+            return Err(NotPositiveDefinite);
+        }
+        let d = crane_math::sqrt(d);
+        l[(j, j)] = d;
+        for i in j + 1..N {
+            let mut s = l[(i, j)];
+            for k in 0..j {
+                s -= l[(i, k)] * l[(j, k)];
+            }
+            l[(i, j)] = s / d;
+        }
+    }
+    Ok(())
+}
+
 /// True if the symmetric `m` has a Cholesky factor with all pivots above
 /// `rel_tol * max_i m_ii` (so `m` is numerically positive definite).
-#[inline]
 pub fn is_positive_definite<const N: usize>(m: &SMatrix<f64, N, N>, rel_tol: f64) -> bool {
-    Cholesky::new(m, rel_tol).is_ok()
+    // The factor itself is not needed: skip `Cholesky::new`'s clearing of the upper triangle.
+    let mut l = *m;
+    factor_lower_in_place(&mut l, rel_tol).is_ok()
 }
 
 #[cfg(test)]

@@ -149,6 +149,42 @@ pub(crate) fn solve_transpose_factored_in_place(
     }
 }
 
+/// Writes `A^-1` (column-major `n x n`) into `inv`, from the factors of [`factor_in_place`]:
+/// `A X = I` column by column, the forward sweep of column `j` starting at the row where the
+/// permuted unit vector `P e_j` has its one (the entries above stay zero), so the inversion
+/// costs what Gauss-Jordan would.
+#[cfg(feature = "alloc")]
+pub(crate) fn invert_factored(lu: &[f64], n: usize, perm: &[usize], inv: &mut [f64]) {
+    let inv = &mut inv[..n * n];
+    inv.fill(0.0);
+    for (j, col) in inv.chunks_exact_mut(n).enumerate() {
+        // Where the interchanges k <-> perm[k], in order, move the one of e_j.
+        let mut pos = j;
+        for (k, &pk) in perm[..n].iter().enumerate() {
+            if pos == k {
+                pos = pk;
+            } else if pos == pk {
+                pos = k;
+            }
+        }
+        col[pos] = 1.0;
+        for k in pos..n {
+            let bk = col[k];
+            let lk = &lu[k * n + k + 1..(k + 1) * n];
+            for (ci, li) in col[k + 1..].iter_mut().zip(lk) {
+                *ci -= li * bk;
+            }
+        }
+        for k in (0..n).rev() {
+            let bk = col[k] / lu[k * n + k];
+            col[k] = bk;
+            for (ci, ui) in col[..k].iter_mut().zip(&lu[k * n..k * n + k]) {
+                *ci -= ui * bk;
+            }
+        }
+    }
+}
+
 /// `ln |det A|` from the factors of [`factor_in_place`] (the sum of `ln |u_kk|`).
 pub(crate) fn log_abs_det_factored(lu: &[f64], n: usize) -> f64 {
     (0..n).map(|k| crane_math::ln(lu[k * n + k].abs())).sum()
@@ -236,6 +272,16 @@ mod tests {
             assert!((x - reference).norm() <= 1e-10 * reference.norm());
             let det = Lu::new(&m, 0.0).unwrap().log_abs_det();
             assert!((det - m.determinant().abs().ln()).abs() < 1e-10);
+            #[cfg(feature = "alloc")]
+            {
+                let mut lu = m;
+                let mut perm = [0usize; 7];
+                factor_in_place(lu.as_mut_slice(), 7, &mut perm, 0.0).unwrap();
+                let mut inv = SMatrix::<f64, 7, 7>::zeros();
+                invert_factored(lu.as_slice(), 7, &perm, inv.as_mut_slice());
+                let id = SMatrix::<f64, 7, 7>::identity();
+                assert!((m * inv - id).norm() <= 1e-10 * m.norm() * inv.norm());
+            }
         }
     }
 

@@ -1,28 +1,32 @@
-//! The Lyapunov operator `L(Y) = Ac'Y + Y Ac` on symmetric `N x N` matrices as an explicit
-//! `m x m` matrix, `m = N(N+1)/2`, factored once by the shared LU ([`super::lu`]), for the
-//! warm chord steps of the Riccati solver.
+//! Explicit inverse of the Lyapunov operator `L(Y) = Ac'Y + Y Ac` on symmetric `N x N`
+//! matrices, for the warm chord steps of the Riccati solver.
 //!
 //! A symmetric `Y` is packed as its lower triangle (`Y_ij` with `i >= j`, column by column),
-//! so `L` is `m x m` (36 x 36 at `N = 8`). Factoring it costs `2m^3/3` flops, but applying
-//! `L^-1` is then two triangular sweeps of `m^2` flops in all, each a run of contiguous axpys,
-//! much cheaper than Bartels-Stewart's serial block substitution plus the two basis changes.
-//! The chord method needs the same operator for many right-hand sides across consecutive
-//! solves, which amortizes the factorization.
+//! so `L` is an `m x m` matrix, `m = N(N+1)/2` (36 x 36 at `N = 8`). It is factored by the
+//! shared LU ([`super::lu`]) and inverted from the factors (`L X = I`), `2m^3` flops, but
+//! applying the inverse is then a single dependency-free matrix-vector product (`m^2` flops),
+//! cheaper than the two triangular sweeps of the factors (whose lengths are only known at run
+//! time) and much cheaper than Bartels-Stewart's serial block substitution plus the two basis
+//! changes. The chord method needs the same operator for many right-hand sides across
+//! consecutive solves, which amortizes the inversion.
 //!
-//! The `m^2` factor entries live on the heap (`alloc`), allocated once by
-//! [`LyapunovInverse::new`] and reused by every [`build`](LyapunovInverse::build): inline they
-//! would need an `N^4` array (stable Rust cannot name `m^2` from `N`), 1.3 MB at `N = 20`.
+//! The `m^2` entries of the inverse and of the factors live on the heap (`alloc`), allocated
+//! once by [`LyapunovInverse::new`] and reused by every [`build`](LyapunovInverse::build):
+//! inline they would need `N^4` arrays (stable Rust cannot name `m^2` from `N`), 1.3 MB each
+//! at `N = 20`.
 
-use super::lu::{factor_in_place, solve_factored_in_place};
+use super::lu::{factor_in_place, invert_factored};
 use super::lyapunov::SingularLyapunov;
 use alloc::vec;
 use alloc::vec::Vec;
 use nalgebra::SMatrix;
 
-/// `L^-1` for `L(Y) = Ac'Y + Y Ac`, as the LU factors of `L` on packed symmetric matrices.
+/// `L^-1` for `L(Y) = Ac'Y + Y Ac` on packed symmetric matrices.
 #[derive(Clone)]
 pub struct LyapunovInverse<const N: usize> {
-    /// LU factors of `L`, column-major `m x m` (heap, allocated once).
+    /// `L^-1`, column-major `m x m` (heap, allocated once).
+    inv: Vec<f64>,
+    /// LU factors of `L`, column-major `m x m` (heap, allocated once; scratch of `build`).
     lu: Vec<f64>,
     /// Row interchanges of the LU (the first `m` of the `N^2 >= m` entries).
     perm: [[usize; N]; N],
@@ -56,9 +60,10 @@ fn packed_ref<const N: usize>(i: usize, j: usize) -> usize {
 impl<const N: usize> LyapunovInverse<N> {
     const M: usize = N * (N + 1) / 2;
 
-    /// An empty (invalid) operator; allocates its `m^2` entries.
+    /// An empty (invalid) operator; allocates its `2 m^2` entries.
     pub fn new() -> Self {
         Self {
+            inv: vec![0.0; Self::M * Self::M],
             lu: vec![0.0; Self::M * Self::M],
             perm: [[0; N]; N],
             valid: false,
@@ -75,8 +80,9 @@ impl<const N: usize> LyapunovInverse<N> {
         self.valid = false;
     }
 
-    /// Forms and factors `L` for `ac` (LU with partial pivoting). Fails (and leaves the
-    /// operator invalid) if `L` is numerically singular (`ac` has eigenvalues `l1 + l2 ~ 0`).
+    /// Forms `L` for `ac`, factors it (LU with partial pivoting) and inverts it from the
+    /// factors. Fails (and leaves the operator invalid) if `L` is numerically singular (`ac`
+    /// has eigenvalues `l1 + l2 ~ 0`).
     pub fn build(&mut self, ac: &SMatrix<f64, N, N>) -> Result<(), SingularLyapunov> {
         self.valid = false;
         let m = Self::M;
@@ -105,7 +111,13 @@ impl<const N: usize> LyapunovInverse<N> {
             return Err(SingularLyapunov);
         }
         let tiny = f64::EPSILON * scale * m as f64;
-        factor_in_place(a, m, self.perm.as_flattened_mut(), tiny).map_err(|_| SingularLyapunov)?;
+        let perm = self.perm.as_flattened_mut();
+        factor_in_place(a, m, perm, tiny).map_err(|_| SingularLyapunov)?;
+        let inv = &mut self.inv[..m * m];
+        invert_factored(a, m, perm, inv);
+        if inv.iter().any(|v| !v.is_finite()) {
+            return Err(SingularLyapunov);
+        }
         self.valid = true;
         Ok(())
     }
@@ -117,16 +129,20 @@ impl<const N: usize> LyapunovInverse<N> {
     pub fn apply(&self, r: &SMatrix<f64, N, N>, y: &mut SMatrix<f64, N, N>) {
         debug_assert!(self.valid);
         let m = Self::M;
+        let a = &self.inv[..m * m];
         let mut buf = [[0.0f64; N]; N];
         let out = &mut buf.as_flattened_mut()[..m];
+        // out = sum over packed columns c of r_c * (column c of L^-1): independent axpys.
         let mut c = 0;
         for l in 0..N {
             for k in l..N {
-                out[c] = r[(k, l)];
+                let v = r[(k, l)];
+                for (o, x) in out.iter_mut().zip(&a[c * m..(c + 1) * m]) {
+                    *o += v * x;
+                }
                 c += 1;
             }
         }
-        solve_factored_in_place(&self.lu[..m * m], m, self.perm.as_flattened(), out);
         let mut c = 0;
         for l in 0..N {
             for k in l..N {

@@ -72,8 +72,9 @@ fn all_finite<const N: usize>(m: &SMatrix<f64, N, N>) -> bool {
 /// indefinite), and requires `P > 0`.
 ///
 /// Invalid `params` are refused first ([`RiccatiError::InvalidParams`]), then non-finite
-/// data. `S` and `Q` are symmetrized. With `params.warm_start` and a stored solution the
-/// [warm path](warm) runs first; if it fails, the [cold path](cold). On success `p` holds the
+/// data. `S` and `Q` are symmetrized. With `params.warm_start` and a stored solution the warm
+/// path (chord steps from it) runs first; if it fails, the cold one (SDA, then Newton). See
+/// the [`linalg` docs](crate::linalg) for both. On success `p` holds the
 /// solution and `ws` remembers it for the next warm start; on failure `p` and the stored
 /// solution are left untouched (never a wrong `P` or a NaN; only the chord operator may have
 /// been rebuilt). Never allocates.

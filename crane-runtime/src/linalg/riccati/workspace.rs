@@ -13,7 +13,9 @@ use nalgebra::SMatrix;
 
 /// Warm solves an operator serves before a failed chord iteration may discard it (doubled,
 /// up to [`OP_MAX_PATIENCE`], each time a fresh operator contracts poorly).
+#[cfg(feature = "alloc")]
 pub(super) const OP_MIN_AGE: usize = 8;
+#[cfg(feature = "alloc")]
 pub(super) const OP_MAX_PATIENCE: usize = 512;
 
 /// The real Schur form `Ac = Z T Z'` of the closed loop of the last exact acceptance (one
@@ -97,9 +99,11 @@ impl<const N: usize> ChordOperator<N> {
     }
 }
 
-/// Mutable state of the solver: the last accepted solution and what warm starts from it need.
-/// Fixed-size data except the chord operator (see the [module docs](self)); `Clone` copies
-/// everything.
+/// Mutable state of the solver: the last accepted solution and what warm starts from it need
+/// (the Schur basis of the last exact acceptance, the explicit chord operator and when to
+/// rebuild it). Fixed-size inline data except the operator's `m^2` entries, `m = N(N+1)/2`,
+/// which are on the heap (`alloc` feature), allocated once by [`new`](Self::new); `Clone`
+/// copies everything.
 #[derive(Clone, Debug)]
 pub struct RiccatiWorkspace<const N: usize> {
     /// The last accepted solution.

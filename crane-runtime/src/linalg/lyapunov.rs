@@ -11,6 +11,10 @@ use nalgebra::SMatrix;
 pub struct SingularLyapunov;
 
 /// Gaussian elimination with partial pivoting on a 4 x 4 system (fully unrolled).
+// A deliberate hot-path specialization next to the shared LU (`super::lu`): it runs once per
+// pair of 2x2 Schur blocks in every Bartels-Stewart sweep, and on arrays in registers it
+// beats the general kernel (measured: the shared LU in its place costs several percent more
+// instructions per warm solve close to rho_min, where the chord steps in a Schur basis run).
 #[inline(always)]
 fn solve4(mut a: [[f64; 4]; 4], mut b: [f64; 4], tiny: f64) -> Result<[f64; 4], SingularLyapunov> {
     const M: usize = 4;

@@ -10,7 +10,7 @@
 //!
 //! then `x' = f + g u` and `linearize` against these, and energy conservation without friction.
 
-use crane::models::{DoublePendulum, TowerCrane, TowerHoist};
+use crane::models::{DoublePendulum, Tower as TowerCrane, TowerHoist};
 use crane_runtime::simulate::{rk4_step, Xoshiro256StarStar};
 use crane_runtime::{CraneModel, Parameters};
 use nalgebra::{DMatrix, SMatrix, SVector, Vector3};

@@ -9,7 +9,9 @@
 //! Without the default `std` feature the crate is `#![no_std]`: the model contract, duals,
 //! linear algebra, control and estimation need neither an allocator nor an operating system
 //! (float functions come from `libm`). The `alloc` feature adds the closed-loop simulator,
-//! whose trajectory records grow with the run; `std` adds wall-clock timing of the solves.
+//! whose trajectory records grow with the run, and stores the Riccati solver's inverse
+//! Lyapunov operator (large for big models) on the heap, allocated once per workspace; `std`
+//! adds wall-clock timing of the solves.
 
 #![cfg_attr(not(feature = "std"), no_std)]
 

@@ -7,7 +7,7 @@
 //! weight. For a moving reference it adds the friction, Coriolis and inertia feedforward of the
 //! actuated joints, so tracking does not need a steady error to push the motors.
 
-use crate::estimate::expm::solve_partial_pivoting;
+use crate::linalg::solve_partial_pivoting;
 use crate::model::{CraneModel, DynamicsError};
 use nalgebra::{SMatrix, SVector};
 

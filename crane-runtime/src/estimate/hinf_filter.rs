@@ -26,9 +26,9 @@
 //! covariance is `P^- D = M^-1`, which this code forms from the same Cholesky factor: this
 //! keeps P symmetric positive definite by construction.
 
-use super::expm::{expm, ExpmError};
 use super::params::HinfFilterParams;
 use crate::integrate::rk4_period;
+use crate::linalg::{expm, ExpmError};
 use crate::model::{CraneModel, DynamicsError};
 use core::fmt;
 use core::marker::PhantomData;

@@ -203,17 +203,17 @@ where
         let lin = S::Model::linearize(&p, &x, &u).map_err(err)?;
         let names = S::Model::info().params.iter().map(|i| i.name);
         let params: Map<String, Value> = names
-            .zip(p.values())
-            .map(|(n, v)| (n.to_string(), json!(v)))
+            .enumerate()
+            .map(|(i, n)| (n.to_string(), json!(p.value(i))))
             .collect();
         Ok(json!({
             "model": self.key,
             "params": params,
             "x": vector_json(&x),
             "u": vector_json(&u),
-            "M": matrix_json(&S::Model::mass_matrix(&p, &q)),
-            "Cqd": vector_json(&S::Model::coriolis_qd(&p, &q, &qd)),
-            "G": vector_json(&S::Model::gravity(&p, &q)),
+            "M": matrix_json(&S::Model::mass_matrix(&p, &q).map_err(err)?),
+            "Cqd": vector_json(&S::Model::coriolis_qd(&p, &q, &qd).map_err(err)?),
+            "G": vector_json(&S::Model::gravity(&p, &q).map_err(err)?),
             "f": vector_json(&S::Model::f(&p, &x).map_err(err)?),
             "g": matrix_json(&S::Model::g(&p, &x).map_err(err)?),
             "xdot": vector_json(&lin.xdot),

@@ -19,7 +19,7 @@ pub struct Probe;
 fn main() {
     let p = ProbeParams::default();
     let q = crane_runtime::nalgebra::Vector4::new(0.1, 1.0, 0.2, 0.3);
-    let m = Probe::mass_matrix(&p, &q);
+    let m = Probe::mass_matrix(&p, &q).expect("M at a finite state");
     println!("{} {}", p.M, m[(1, 1)]);
 }
 "#;

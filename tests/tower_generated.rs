@@ -60,9 +60,9 @@ fn singular_inertia_and_non_finite_state_are_typed_errors() {
     let x = SVector::<f64, 8>::from([0.0, 0.0, 1.0, 0.0, 0.1, 0.0, 0.1, 0.0]);
     let u = SVector::<f64, 2>::zeros();
     let mut p = Params::default();
-    for name in ["M", "m", "J"] {
-        crane_runtime::Parameters::set(&mut p, name, 0.0).unwrap();
-    }
+    // `set` refuses a zero mass (inadmissible); the fields themselves are plain data.
+    assert!(crane_runtime::Parameters::set(&mut p, "M", 0.0).is_err());
+    (p.M, p.m, p.J) = (0.0, 0.0, 0.0);
     assert!(matches!(
         TowerCrane::xdot(&p, &x, &u),
         Err(DynamicsError::SingularInertia { .. })
@@ -75,10 +75,10 @@ fn singular_inertia_and_non_finite_state_are_typed_errors() {
     bad[5] = f64::NAN;
     assert_eq!(
         TowerCrane::xdot(&Params::default(), &bad, &u),
-        Err(DynamicsError::NonFinite)
+        Err(DynamicsError::NonFiniteInput)
     );
     assert_eq!(
         TowerCrane::linearize(&Params::default(), &bad, &u).map(|l| l.xdot),
-        Err(DynamicsError::NonFinite)
+        Err(DynamicsError::NonFiniteInput)
     );
 }

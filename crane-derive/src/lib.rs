@@ -23,6 +23,10 @@
 //!   plain expressions over any `T: Real` (no symbolic Jacobian, no generated solve), the
 //!   independent path the test battery differentiates with run-time dual numbers.
 //!
+//! Nothing else is implemented for `X`: derive `Clone`, `Debug` and so on yourself if you
+//! want them. The generated code uses `core` only (elementary functions through
+//! `crane_runtime::math`), so it builds in a `#![no_std]` crate.
+//!
 //! The path is relative to `CARGO_MANIFEST_DIR` of the crate that uses the derive; if no such
 //! file exists there, the ancestors of that directory are tried in turn (so a path relative to
 //! the workspace root also works from tools that build in `target/`). If the environment
@@ -30,7 +34,8 @@
 //! tests set it, as trybuild compiles them in a generated crate). The file is included with
 //! `include_bytes!`, so editing it makes `cargo build` regenerate.
 //!
-//! Every problem in the model file (syntax, names, arity, and the model checks: positive
+//! Every problem in the model file (syntax, names, arity, a parameter default outside its
+//! declared admissible set, and the model checks: positive
 //! definite inertia, Christoffel-consistent Coriolis terms, skew-symmetry of `M' - 2C`,
 //! gravity = gradient of the potential) is a compile error `path:line:col: message`.
 //! The generated code needs the `crane-runtime` crate as a dependency.

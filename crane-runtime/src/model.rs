@@ -2,7 +2,7 @@
 //!
 //! A model is a unit type implementing [`CraneModel`]; its numbers live in `Params`
 //! (constant model data), and every evaluation works on caller-owned fixed-size values, so
-//! nothing here allocates.
+//! nothing here allocates, and nothing here needs `std` (only `core`).
 //!
 //! Conventions, for every model:
 //!
@@ -11,10 +11,13 @@
 //! x = [q1, q1', q2, q2', ..., qn, qn']     (interleaved, as in the paper)
 //! x' = f(x) + g(x) u,   A = d(f + g u)/dx at (x, u),   B = g(x)   (paper eqs. 18-19)
 //! ```
+//!
+//! Every evaluation is total: it returns `Ok` with finite values only, or a
+//! [`DynamicsError`] saying which input, pivot or output was not finite.
 
 use crate::dual::Real;
+use core::fmt;
 use nalgebra::{SMatrix, SVector};
-use std::fmt;
 
 /// One generalized coordinate.
 #[derive(Clone, Copy, Debug)]
@@ -46,17 +49,62 @@ pub struct InputInfo {
     pub limits: Option<(f64, f64)>,
 }
 
+/// The set of values a parameter may take, as declared in the model file. Every set holds
+/// finite numbers only.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Admissible {
+    /// Any finite number.
+    Any,
+    /// `v > 0` (masses, lengths, inertias, gravity).
+    Positive,
+    /// `v >= 0` (friction and damping coefficients).
+    Nonnegative,
+    /// `lo <= v <= hi`, with finite `lo <= hi`.
+    Range {
+        /// Smallest admissible value.
+        lo: f64,
+        /// Largest admissible value.
+        hi: f64,
+    },
+}
+
+impl Admissible {
+    /// Whether `value` is finite and in the set.
+    pub fn contains(&self, value: f64) -> bool {
+        value.is_finite()
+            && match *self {
+                Admissible::Any => true,
+                Admissible::Positive => value > 0.0,
+                Admissible::Nonnegative => value >= 0.0,
+                Admissible::Range { lo, hi } => lo <= value && value <= hi,
+            }
+    }
+}
+
+impl fmt::Display for Admissible {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Admissible::Any => f.write_str("finite"),
+            Admissible::Positive => f.write_str("positive"),
+            Admissible::Nonnegative => f.write_str("nonnegative"),
+            Admissible::Range { lo, hi } => write!(f, "in [{lo}, {hi}]"),
+        }
+    }
+}
+
 /// One parameter.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ParamInfo {
     /// Name in the model file, e.g. `M`.
     pub name: &'static str,
-    /// Default value.
+    /// Default value (always admissible).
     pub default: f64,
     /// Unit, e.g. `kg`.
     pub unit: &'static str,
     /// One-line description.
     pub doc: &'static str,
+    /// The values the parameter may take.
+    pub admissible: Admissible,
 }
 
 /// Everything static a model knows about itself.
@@ -72,7 +120,7 @@ pub struct ModelInfo {
     pub states: &'static [&'static str],
     /// Inputs, in order.
     pub inputs: &'static [InputInfo],
-    /// Parameters, in declaration order (the order of [`Parameters::values`]).
+    /// Parameters, in declaration order (the indices of [`Parameters::value`]).
     pub params: &'static [ParamInfo],
     /// Indices into the state of the measured outputs (`y = C x` selects them).
     pub outputs: &'static [usize],
@@ -85,45 +133,222 @@ pub struct ModelInfo {
 }
 
 /// Run-time parameters of a model: a plain struct with one `f64` field per parameter.
+///
+/// Implementors give the declared parameters and indexed access to the fields; name lookup,
+/// checked assignment and validation against the declared [`Admissible`] sets are provided.
 pub trait Parameters: Clone + Default + fmt::Debug + Send + Sync + 'static {
-    /// Values in declaration order.
-    fn values(&self) -> Vec<f64>;
+    /// The declared parameters, in field order (the same slice as [`ModelInfo::params`]).
+    fn declared() -> &'static [ParamInfo];
+
+    /// The value of parameter `index` (declaration order), `None` past the end.
+    fn value(&self, index: usize) -> Option<f64>;
+
+    /// The field of parameter `index`, `None` past the end. Writing through it is unchecked;
+    /// [`Parameters::set`] checks.
+    fn value_mut(&mut self, index: usize) -> Option<&mut f64>;
+
+    /// The index of the parameter called `name`.
+    fn index_of(name: &str) -> Option<usize> {
+        Self::declared().iter().position(|p| p.name == name)
+    }
+
     /// The value of the parameter called `name`.
-    fn get(&self, name: &str) -> Option<f64>;
-    /// Sets the parameter called `name`; fails on an unknown name.
-    fn set(&mut self, name: &str, value: f64) -> Result<(), UnknownParameter>;
-}
+    fn get(&self, name: &str) -> Option<f64> {
+        Self::index_of(name).and_then(|i| self.value(i))
+    }
 
-/// A parameter name the model does not declare.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct UnknownParameter {
-    /// The name that was asked for.
-    pub name: String,
-    /// The names the model declares.
-    pub known: Vec<&'static str>,
-}
+    /// Sets the parameter called `name` to `value`; fails, leaving `self` unchanged, on an
+    /// unknown name, a non-finite value or a value outside the declared set.
+    fn set(&mut self, name: &str, value: f64) -> Result<(), ParamError> {
+        let declared = Self::declared();
+        let index = Self::index_of(name).ok_or_else(|| ParamError::Unknown {
+            name: ParamName::new(name),
+            known: declared,
+        })?;
+        check_value(&declared[index], value)?;
+        match self.value_mut(index) {
+            Some(slot) => {
+                *slot = value;
+                Ok(())
+            }
+            None => Err(ParamError::Unknown {
+                name: ParamName::new(name),
+                known: declared,
+            }),
+        }
+    }
 
-impl fmt::Display for UnknownParameter {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(
-            f,
-            "unknown parameter `{}` (the model has: {})",
-            self.name,
-            self.known.join(", ")
-        )
+    /// Checks that every parameter is finite and in its declared set; the error names the
+    /// first that is not.
+    fn validate(&self) -> Result<(), ParamError> {
+        for (i, info) in Self::declared().iter().enumerate() {
+            check_value(info, self.value(i).unwrap_or(f64::NAN))?;
+        }
+        Ok(())
     }
 }
 
-impl std::error::Error for UnknownParameter {}
+fn check_value(info: &ParamInfo, value: f64) -> Result<(), ParamError> {
+    if !value.is_finite() {
+        Err(ParamError::NonFinite {
+            name: info.name,
+            value,
+            admissible: info.admissible,
+        })
+    } else if !info.admissible.contains(value) {
+        Err(ParamError::Inadmissible {
+            name: info.name,
+            value,
+            admissible: info.admissible,
+        })
+    } else {
+        Ok(())
+    }
+}
+
+/// A parameter name as asked for, kept without allocating: at most
+/// [`ParamName::CAPACITY`] bytes, longer names are cut at a character boundary.
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub struct ParamName {
+    bytes: [u8; ParamName::CAPACITY],
+    len: u8,
+    truncated: bool,
+}
+
+impl ParamName {
+    /// Bytes kept of a name.
+    pub const CAPACITY: usize = 48;
+
+    /// Keeps (a prefix of) `name`.
+    pub fn new(name: &str) -> Self {
+        let mut len = name.len().min(Self::CAPACITY);
+        while !name.is_char_boundary(len) {
+            len -= 1;
+        }
+        let mut bytes = [0; Self::CAPACITY];
+        bytes[..len].copy_from_slice(&name.as_bytes()[..len]);
+        ParamName {
+            bytes,
+            len: len as u8,
+            truncated: len < name.len(),
+        }
+    }
+
+    /// The kept text.
+    pub fn as_str(&self) -> &str {
+        // Cut at a character boundary of a `&str`, so always UTF-8.
+        core::str::from_utf8(&self.bytes[..self.len as usize]).unwrap_or("")
+    }
+}
+
+impl fmt::Display for ParamName {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())?;
+        if self.truncated {
+            f.write_str("...")?;
+        }
+        Ok(())
+    }
+}
+
+impl fmt::Debug for ParamName {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{:?}", self.as_str())
+    }
+}
+
+/// Why a parameter value was refused.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ParamError {
+    /// The model declares no parameter of that name.
+    Unknown {
+        /// The name that was asked for.
+        name: ParamName,
+        /// The parameters the model declares.
+        known: &'static [ParamInfo],
+    },
+    /// The value is NaN or infinite.
+    NonFinite {
+        /// The parameter.
+        name: &'static str,
+        /// The value refused.
+        value: f64,
+        /// Its declared set.
+        admissible: Admissible,
+    },
+    /// The value is finite but outside the declared set.
+    Inadmissible {
+        /// The parameter.
+        name: &'static str,
+        /// The value refused.
+        value: f64,
+        /// Its declared set.
+        admissible: Admissible,
+    },
+}
+
+impl fmt::Display for ParamError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ParamError::Unknown { name, known } => {
+                write!(
+                    f,
+                    "the model has no parameter `{name}`; its parameters are "
+                )?;
+                for (i, p) in known.iter().enumerate() {
+                    if i > 0 {
+                        f.write_str(", ")?;
+                    }
+                    write!(f, "`{}`", p.name)?;
+                }
+                if known.is_empty() {
+                    f.write_str("none")?;
+                }
+                Ok(())
+            }
+            ParamError::NonFinite {
+                name,
+                value,
+                admissible: Admissible::Any,
+            } => write!(f, "parameter `{name}` must be finite, got {value}"),
+            ParamError::NonFinite {
+                name,
+                value,
+                admissible,
+            } => write!(
+                f,
+                "parameter `{name}` must be finite and {admissible}, got {value}"
+            ),
+            ParamError::Inadmissible {
+                name,
+                value,
+                admissible,
+            } => write!(f, "parameter `{name}` must be {admissible}, got {value}"),
+        }
+    }
+}
+
+impl core::error::Error for ParamError {}
 
 /// Why an evaluation of the dynamics failed.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum DynamicsError {
     /// The inertia matrix is not positive definite at this state: pivot `index` of its
     /// LDL' factorization was `pivot` (<= 0, or not finite).
-    SingularInertia { index: usize, pivot: f64 },
-    /// An input of the evaluation (state or input) is NaN or infinite.
-    NonFinite,
+    SingularInertia {
+        /// Index of the pivot.
+        index: usize,
+        /// Its value.
+        pivot: f64,
+    },
+    /// An input of the evaluation (state, coordinates, velocities or input) is NaN or infinite.
+    NonFiniteInput,
+    /// The inputs were finite but the result was not (overflow, or a parameter that is not
+    /// finite): `what` names the quantity, e.g. `"M"`, `"f"`, `"A"`.
+    NonFiniteOutput {
+        /// The quantity: `M`, `C q'`, `G`, `d`, `f`, `g`, `x'`, `A` or `B`.
+        what: &'static str,
+    },
 }
 
 impl fmt::Display for DynamicsError {
@@ -131,14 +356,18 @@ impl fmt::Display for DynamicsError {
         match self {
             DynamicsError::SingularInertia { index, pivot } => write!(
                 f,
-                "inertia matrix not positive definite: LDL' pivot {index} is {pivot:e}"
+                "the inertia matrix is not positive definite: LDL' pivot {index} is {pivot:e}"
             ),
-            DynamicsError::NonFinite => write!(f, "state or input is not finite"),
+            DynamicsError::NonFiniteInput => f.write_str("the state or input is not finite"),
+            DynamicsError::NonFiniteOutput { what } => write!(
+                f,
+                "the state and input are finite but the computed {what} is not"
+            ),
         }
     }
 }
 
-impl std::error::Error for DynamicsError {}
+impl core::error::Error for DynamicsError {}
 
 /// `x' = f(x) + g(x) u` and its Jacobians at one point.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -154,9 +383,9 @@ pub struct Linearization<const NX: usize, const NU: usize> {
 /// A crane: Lagrangian dynamics with `NQ` coordinates, `NX = 2 NQ` states and `NU` inputs.
 ///
 /// Implemented by `#[derive(CraneModel)]` (see `crane-derive`) and by hand-written models.
-/// Every function is pure and allocation-free.
+/// Every function is pure and allocation-free; a `Result` is `Ok` only with finite values.
 pub trait CraneModel<const NQ: usize, const NX: usize, const NU: usize>:
-    Copy + Default + fmt::Debug + Send + Sync + 'static
+    Sized + Send + Sync + 'static
 {
     /// Run-time parameters.
     type Params: Parameters;
@@ -165,23 +394,26 @@ pub trait CraneModel<const NQ: usize, const NX: usize, const NU: usize>:
     fn info() -> &'static ModelInfo;
 
     /// `M(q)`, symmetric positive definite.
-    fn mass_matrix(p: &Self::Params, q: &SVector<f64, NQ>) -> SMatrix<f64, NQ, NQ>;
+    fn mass_matrix(
+        p: &Self::Params,
+        q: &SVector<f64, NQ>,
+    ) -> Result<SMatrix<f64, NQ, NQ>, DynamicsError>;
     /// `C(q, q') q'`.
     fn coriolis_qd(
         p: &Self::Params,
         q: &SVector<f64, NQ>,
         qd: &SVector<f64, NQ>,
-    ) -> SVector<f64, NQ>;
+    ) -> Result<SVector<f64, NQ>, DynamicsError>;
     /// `G(q)`.
-    fn gravity(p: &Self::Params, q: &SVector<f64, NQ>) -> SVector<f64, NQ>;
+    fn gravity(p: &Self::Params, q: &SVector<f64, NQ>) -> Result<SVector<f64, NQ>, DynamicsError>;
     /// `d(q, q')`, the dissipative generalized forces (on the left-hand side).
     fn dissipation(
         p: &Self::Params,
         q: &SVector<f64, NQ>,
         qd: &SVector<f64, NQ>,
-    ) -> SVector<f64, NQ>;
-    /// The potential energy `V(q)`, if the model declares one.
-    fn potential(p: &Self::Params, q: &SVector<f64, NQ>) -> Option<f64>;
+    ) -> Result<SVector<f64, NQ>, DynamicsError>;
+    /// The potential energy `V(q)`: `Ok(None)` if the model declares none.
+    fn potential(p: &Self::Params, q: &SVector<f64, NQ>) -> Result<Option<f64>, DynamicsError>;
     /// `S`, the constant map from inputs to generalized forces.
     fn input_map() -> SMatrix<f64, NQ, NU>;
 
@@ -242,4 +474,27 @@ pub fn join_state<const NQ: usize, const NX: usize>(
 ) -> SVector<f64, NX> {
     debug_assert_eq!(NX, 2 * NQ);
     SVector::<f64, NX>::from_fn(|i, _| if i % 2 == 0 { q[i / 2] } else { qd[i / 2] })
+}
+
+/// `Ok(())` if every value is finite, else [`DynamicsError::NonFiniteInput`]: the input
+/// check of hand-written models.
+pub fn check_inputs(values: &[f64]) -> Result<(), DynamicsError> {
+    if values.iter().all(|v| v.is_finite()) {
+        Ok(())
+    } else {
+        Err(DynamicsError::NonFiniteInput)
+    }
+}
+
+/// `Ok(m)` if every entry of `m` is finite, else [`DynamicsError::NonFiniteOutput`] naming
+/// `what`: the output check of hand-written models.
+pub fn finite_output<const R: usize, const C: usize>(
+    what: &'static str,
+    m: SMatrix<f64, R, C>,
+) -> Result<SMatrix<f64, R, C>, DynamicsError> {
+    if m.iter().all(|v| v.is_finite()) {
+        Ok(m)
+    } else {
+        Err(DynamicsError::NonFiniteOutput { what })
+    }
 }

@@ -19,9 +19,11 @@ fn frictionless() -> TowerCraneParams {
 /// `(T, V)` with `T = 1/2 q'^T M(q) q'` and `V` from the model.
 fn energies(p: &TowerCraneParams, x: &SVector<f64, 8>) -> (f64, f64) {
     let (q, qd) = split_state::<4, 8>(x);
-    let m = TowerCrane::mass_matrix(p, &q);
+    let m = TowerCrane::mass_matrix(p, &q).expect("M at a finite state");
     let t = 0.5 * (qd.transpose() * m * qd)[(0, 0)];
-    let v = TowerCrane::potential(p, &q).expect("the tower crane declares V");
+    let v = TowerCrane::potential(p, &q)
+        .expect("V at a finite state")
+        .expect("the tower crane declares V");
     (t, v)
 }
 

@@ -120,15 +120,23 @@ where
         let (q, qd) = split_state::<NQ, NX>(&x);
         let err = |e: DynamicsError| format!("case {k}: {e}");
         out.mass_matrix.update(
-            rel_err(&rows(&Mdl::mass_matrix(&p, &q)), &flat(&case.M)),
+            rel_err(
+                &rows(&Mdl::mass_matrix(&p, &q).map_err(err)?),
+                &flat(&case.M),
+            ),
             at,
         );
         out.coriolis_qd.update(
-            rel_err(Mdl::coriolis_qd(&p, &q, &qd).as_slice(), &case.Cqd),
+            rel_err(
+                Mdl::coriolis_qd(&p, &q, &qd).map_err(err)?.as_slice(),
+                &case.Cqd,
+            ),
             at,
         );
-        out.gravity
-            .update(rel_err(Mdl::gravity(&p, &q).as_slice(), &case.G), at);
+        out.gravity.update(
+            rel_err(Mdl::gravity(&p, &q).map_err(err)?.as_slice(), &case.G),
+            at,
+        );
         out.f.update(
             rel_err(Mdl::f(&p, &x).map_err(err)?.as_slice(), &case.f),
             at,
@@ -162,7 +170,8 @@ where
     M2: CraneModel<NQ, NX, NU>,
 {
     let mut p2 = M2::Params::default();
-    for (info, value) in M1::info().params.iter().zip(p1.values()) {
+    for (i, info) in M1::info().params.iter().enumerate() {
+        let value = p1.value(i).unwrap_or(f64::NAN);
         p2.set(info.name, value).map_err(|e| e.to_string())?;
     }
     let mut rng = SplitMix64(seed);
@@ -175,22 +184,22 @@ where
         let err = |e: DynamicsError| format!("point {k}: {e}");
         out.mass_matrix.update(
             rel_err(
-                &rows(&M1::mass_matrix(p1, &q)),
-                &rows(&M2::mass_matrix(&p2, &q)),
+                &rows(&M1::mass_matrix(p1, &q).map_err(err)?),
+                &rows(&M2::mass_matrix(&p2, &q).map_err(err)?),
             ),
             at,
         );
         out.coriolis_qd.update(
             rel_err(
-                M1::coriolis_qd(p1, &q, &qd).as_slice(),
-                M2::coriolis_qd(&p2, &q, &qd).as_slice(),
+                M1::coriolis_qd(p1, &q, &qd).map_err(err)?.as_slice(),
+                M2::coriolis_qd(&p2, &q, &qd).map_err(err)?.as_slice(),
             ),
             at,
         );
         out.gravity.update(
             rel_err(
-                M1::gravity(p1, &q).as_slice(),
-                M2::gravity(&p2, &q).as_slice(),
+                M1::gravity(p1, &q).map_err(err)?.as_slice(),
+                M2::gravity(&p2, &q).map_err(err)?.as_slice(),
             ),
             at,
         );
@@ -270,7 +279,11 @@ where
     for k in 0..points {
         let x: SVector<f64, NX> = random_state(Mdl::info(), &mut rng);
         let (q, _) = split_state::<NQ, NX>(&x);
-        let m = Mdl::mass_matrix(p, &q);
+        let Ok(m) = Mdl::mass_matrix(p, &q) else {
+            // An evaluation error at a sampled state is a failure of the check.
+            min_ratio = f64::NEG_INFINITY;
+            continue;
+        };
         asym.update(rel_err(&rows(&m.transpose()), &rows(&m)), || {
             format!("point {k}")
         });
@@ -304,14 +317,22 @@ where
         let x: SVector<f64, NX> = random_state(Mdl::info(), &mut rng);
         let (q, qd) = split_state::<NQ, NX>(&x);
         let h = 1e-5;
-        let mdot =
-            (Mdl::mass_matrix(p, &(q + qd * h)) - Mdl::mass_matrix(p, &(q - qd * h))) / (2.0 * h);
+        let at = || format!("point {k}, x = {:?}", x.as_slice());
+        let (Ok(mp), Ok(mm), Ok(m), Ok(cqd)) = (
+            Mdl::mass_matrix(p, &(q + qd * h)),
+            Mdl::mass_matrix(p, &(q - qd * h)),
+            Mdl::mass_matrix(p, &q),
+            Mdl::coriolis_qd(p, &q, &qd),
+        ) else {
+            // An evaluation error at a sampled state is a failure of the check.
+            worst.update(f64::INFINITY, at);
+            continue;
+        };
+        let mdot = (mp - mm) / (2.0 * h);
         let a = qd.dot(&(mdot * qd));
-        let b = 2.0 * qd.dot(&Mdl::coriolis_qd(p, &q, &qd));
-        let scale = a.abs() + b.abs() + 1e-9 * Mdl::mass_matrix(p, &q).norm() * qd.norm_squared();
-        worst.update((a - b).abs() / scale, || {
-            format!("point {k}, x = {:?}", x.as_slice())
-        });
+        let b = 2.0 * qd.dot(&cqd);
+        let scale = a.abs() + b.abs() + 1e-9 * m.norm() * qd.norm_squared();
+        worst.update((a - b).abs() / scale, at);
     }
     worst
 }
@@ -333,8 +354,10 @@ where
 {
     let rhs = |x: &SVector<f64, NX>| -> Result<SVector<f64, NX>, String> {
         let (q, qd) = split_state::<NQ, NX>(x);
-        let m = Mdl::mass_matrix(p, &q);
-        let force = -Mdl::coriolis_qd(p, &q, &qd) - Mdl::gravity(p, &q);
+        let err = |e: DynamicsError| e.to_string();
+        let m = Mdl::mass_matrix(p, &q).map_err(err)?;
+        let force =
+            -Mdl::coriolis_qd(p, &q, &qd).map_err(err)? - Mdl::gravity(p, &q).map_err(err)?;
         let qdd = m
             .cholesky()
             .ok_or_else(|| "mass matrix not positive definite".to_string())?
@@ -349,8 +372,11 @@ where
     };
     let energy = |x: &SVector<f64, NX>| -> Result<f64, String> {
         let (q, qd) = split_state::<NQ, NX>(x);
-        let v = Mdl::potential(p, &q).ok_or("the model declares no potential energy")?;
-        Ok(0.5 * qd.dot(&(Mdl::mass_matrix(p, &q) * qd)) + v)
+        let err = |e: DynamicsError| e.to_string();
+        let v = Mdl::potential(p, &q)
+            .map_err(err)?
+            .ok_or("the model declares no potential energy")?;
+        Ok(0.5 * qd.dot(&(Mdl::mass_matrix(p, &q).map_err(err)? * qd)) + v)
     };
     let e0 = energy(x0)?;
     let mut x = *x0;
@@ -366,7 +392,8 @@ where
     }
     // Relative to the energy scale of the motion (|V| alone can be ~0 at some states).
     let (q0, qd0) = split_state::<NQ, NX>(x0);
-    let kinetic = 0.5 * qd0.dot(&(Mdl::mass_matrix(p, &q0) * qd0));
+    let m0 = Mdl::mass_matrix(p, &q0).map_err(|e| e.to_string())?;
+    let kinetic = 0.5 * qd0.dot(&(m0 * qd0));
     let scale = e0.abs().max(kinetic).max(1e-12);
     Ok(worst / scale)
 }

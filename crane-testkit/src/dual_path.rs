@@ -11,15 +11,18 @@ use super::checks::{rel_err, rows, Worst};
 use super::rng::{random_state, SplitMix64};
 use crate::handwritten::cholesky_solve;
 use crane_runtime::dual::{seed, unseed, Dual};
-use crane_runtime::model::{split_state, DynamicsError, GenericLagrangian, Linearization};
+use crane_runtime::model::{
+    check_inputs, finite_output, split_state, DynamicsError, GenericLagrangian, Linearization,
+};
 use nalgebra::{SMatrix, SVector};
 
 /// `x'`, `A = d(f + g u)/dx` and `B = g(x)` at `(x, u)` through the generic path.
 ///
 /// `q'' = M^-1 (S u - C q' - G - d)` by [`cholesky_solve`] over `Dual<NX>` seeded with `x`
 /// (paper eq. 18 by forward mode), and `B` from solving `M b_j = S e_j` in `f64` (eq. 19).
-/// Errors: [`DynamicsError::NonFinite`] for a non-finite `x` or `u`,
-/// [`DynamicsError::SingularInertia`] when `M` is not positive definite.
+/// Errors: [`DynamicsError::NonFiniteInput`] for a non-finite `x` or `u`,
+/// [`DynamicsError::SingularInertia`] when `M` is not positive definite,
+/// [`DynamicsError::NonFiniteOutput`] when a result overflows.
 pub fn dual_linearize<Mdl, const NQ: usize, const NX: usize, const NU: usize>(
     p: &Mdl::Params,
     x: &SVector<f64, NX>,
@@ -28,9 +31,8 @@ pub fn dual_linearize<Mdl, const NQ: usize, const NX: usize, const NU: usize>(
 where
     Mdl: GenericLagrangian<NQ, NX, NU>,
 {
-    if !x.iter().chain(u.iter()).all(|v| v.is_finite()) {
-        return Err(DynamicsError::NonFinite);
-    }
+    check_inputs(x.as_slice())?;
+    check_inputs(u.as_slice())?;
     let s = Mdl::input_map();
     let xs = seed(x);
     let q: [Dual<NX>; NQ] = std::array::from_fn(|i| xs[2 * i]);
@@ -60,7 +62,11 @@ where
             b[(2 * i + 1, j)] = col[i];
         }
     }
-    Ok(Linearization { xdot, a, b })
+    Ok(Linearization {
+        xdot: finite_output("x'", xdot)?,
+        a: finite_output("A", a)?,
+        b: finite_output("B", b)?,
+    })
 }
 
 /// `M::linearize` against [`dual_linearize`] at `points` random states and inputs.
@@ -140,7 +146,7 @@ mod tests {
         let mut x = SVector::<f64, 8>::zeros();
         x[3] = f64::NAN;
         let e = dual_linearize::<TowerCrane, 4, 8, 2>(&p, &x, &u).unwrap_err();
-        assert_eq!(e, DynamicsError::NonFinite);
+        assert_eq!(e, DynamicsError::NonFiniteInput);
         // No payload: the swing rows of M vanish.
         let p = TowerCraneParams { m: 0.0, ..p };
         let x = SVector::<f64, 8>::from_fn(|i, _| if i == 2 { 1.0 } else { 0.0 });
@@ -158,27 +164,33 @@ mod tests {
         fn info() -> &'static crane_runtime::ModelInfo {
             TowerCrane::info()
         }
-        fn mass_matrix(p: &Self::Params, q: &SVector<f64, 4>) -> SMatrix<f64, 4, 4> {
+        fn mass_matrix(
+            p: &Self::Params,
+            q: &SVector<f64, 4>,
+        ) -> Result<SMatrix<f64, 4, 4>, DynamicsError> {
             TowerCrane::mass_matrix(p, q)
         }
         fn coriolis_qd(
             p: &Self::Params,
             q: &SVector<f64, 4>,
             qd: &SVector<f64, 4>,
-        ) -> SVector<f64, 4> {
+        ) -> Result<SVector<f64, 4>, DynamicsError> {
             TowerCrane::coriolis_qd(p, q, qd)
         }
-        fn gravity(p: &Self::Params, q: &SVector<f64, 4>) -> SVector<f64, 4> {
+        fn gravity(
+            p: &Self::Params,
+            q: &SVector<f64, 4>,
+        ) -> Result<SVector<f64, 4>, DynamicsError> {
             TowerCrane::gravity(p, q)
         }
         fn dissipation(
             p: &Self::Params,
             q: &SVector<f64, 4>,
             qd: &SVector<f64, 4>,
-        ) -> SVector<f64, 4> {
+        ) -> Result<SVector<f64, 4>, DynamicsError> {
             TowerCrane::dissipation(p, q, qd)
         }
-        fn potential(p: &Self::Params, q: &SVector<f64, 4>) -> Option<f64> {
+        fn potential(p: &Self::Params, q: &SVector<f64, 4>) -> Result<Option<f64>, DynamicsError> {
             TowerCrane::potential(p, q)
         }
         fn input_map() -> SMatrix<f64, 4, 2> {

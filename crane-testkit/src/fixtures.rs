@@ -2,8 +2,8 @@
 //! transition matrix, a model that loses control authority, and a pendulum on an arm.
 
 use crane_runtime::model::{
-    CoordinateInfo, CraneModel, DynamicsError, InputInfo, Linearization, ModelInfo, ParamInfo,
-    Parameters, UnknownParameter,
+    check_inputs, finite_output, Admissible, CoordinateInfo, CraneModel, DynamicsError, InputInfo,
+    Linearization, ModelInfo, ParamInfo, Parameters,
 };
 use nalgebra::{SMatrix, SVector};
 
@@ -21,28 +21,18 @@ impl Default for OscParams {
 }
 
 impl Parameters for OscParams {
-    fn values(&self) -> Vec<f64> {
-        vec![self.w, self.c]
+    fn declared() -> &'static [ParamInfo] {
+        OSC_INFO.params
     }
-    fn get(&self, name: &str) -> Option<f64> {
-        match name {
-            "w" => Some(self.w),
-            "c" => Some(self.c),
+    fn value(&self, index: usize) -> Option<f64> {
+        [self.w, self.c].get(index).copied()
+    }
+    fn value_mut(&mut self, index: usize) -> Option<&mut f64> {
+        match index {
+            0 => Some(&mut self.w),
+            1 => Some(&mut self.c),
             _ => None,
         }
-    }
-    fn set(&mut self, name: &str, value: f64) -> Result<(), UnknownParameter> {
-        match name {
-            "w" => self.w = value,
-            "c" => self.c = value,
-            _ => {
-                return Err(UnknownParameter {
-                    name: name.to_string(),
-                    known: vec!["w", "c"],
-                })
-            }
-        }
-        Ok(())
     }
 }
 
@@ -74,12 +64,14 @@ static OSC_INFO: ModelInfo = ModelInfo {
             default: 2.0,
             unit: "rad/s",
             doc: "natural frequency",
+            admissible: Admissible::Positive,
         },
         ParamInfo {
             name: "c",
             default: 0.0,
             unit: "1/s",
             doc: "damping",
+            admissible: Admissible::Nonnegative,
         },
     ],
     outputs: &[0],
@@ -93,31 +85,51 @@ impl CraneModel<1, 2, 1> for Oscillator {
     fn info() -> &'static ModelInfo {
         &OSC_INFO
     }
-    fn mass_matrix(_: &OscParams, _: &SVector<f64, 1>) -> SMatrix<f64, 1, 1> {
-        SMatrix::identity()
+    fn mass_matrix(
+        _: &OscParams,
+        q: &SVector<f64, 1>,
+    ) -> Result<SMatrix<f64, 1, 1>, DynamicsError> {
+        check_inputs(q.as_slice())?;
+        Ok(SMatrix::identity())
     }
-    fn coriolis_qd(_: &OscParams, _: &SVector<f64, 1>, _: &SVector<f64, 1>) -> SVector<f64, 1> {
-        SVector::zeros()
+    fn coriolis_qd(
+        _: &OscParams,
+        q: &SVector<f64, 1>,
+        qd: &SVector<f64, 1>,
+    ) -> Result<SVector<f64, 1>, DynamicsError> {
+        check_inputs(q.as_slice())?;
+        check_inputs(qd.as_slice())?;
+        Ok(SVector::zeros())
     }
-    fn gravity(p: &OscParams, q: &SVector<f64, 1>) -> SVector<f64, 1> {
-        q * (p.w * p.w)
+    fn gravity(p: &OscParams, q: &SVector<f64, 1>) -> Result<SVector<f64, 1>, DynamicsError> {
+        check_inputs(q.as_slice())?;
+        finite_output("G", q * (p.w * p.w))
     }
-    fn dissipation(p: &OscParams, _: &SVector<f64, 1>, qd: &SVector<f64, 1>) -> SVector<f64, 1> {
-        qd * p.c
+    fn dissipation(
+        p: &OscParams,
+        _: &SVector<f64, 1>,
+        qd: &SVector<f64, 1>,
+    ) -> Result<SVector<f64, 1>, DynamicsError> {
+        check_inputs(qd.as_slice())?;
+        finite_output("d", qd * p.c)
     }
-    fn potential(p: &OscParams, q: &SVector<f64, 1>) -> Option<f64> {
-        Some(0.5 * p.w * p.w * q[0] * q[0])
+    fn potential(p: &OscParams, q: &SVector<f64, 1>) -> Result<Option<f64>, DynamicsError> {
+        check_inputs(q.as_slice())?;
+        let v = 0.5 * p.w * p.w * q[0] * q[0];
+        finite_output("V", SVector::<f64, 1>::new(v)).map(|v| Some(v[0]))
     }
     fn input_map() -> SMatrix<f64, 1, 1> {
         SMatrix::identity()
     }
     fn f(p: &OscParams, x: &SVector<f64, 2>) -> Result<SVector<f64, 2>, DynamicsError> {
-        if !x.iter().all(|v| v.is_finite()) {
-            return Err(DynamicsError::NonFinite);
-        }
-        Ok(SVector::<f64, 2>::new(x[1], -p.w * p.w * x[0] - p.c * x[1]))
+        check_inputs(x.as_slice())?;
+        finite_output(
+            "f",
+            SVector::<f64, 2>::new(x[1], -p.w * p.w * x[0] - p.c * x[1]),
+        )
     }
-    fn g(_: &OscParams, _: &SVector<f64, 2>) -> Result<SMatrix<f64, 2, 1>, DynamicsError> {
+    fn g(_: &OscParams, x: &SVector<f64, 2>) -> Result<SMatrix<f64, 2, 1>, DynamicsError> {
+        check_inputs(x.as_slice())?;
         Ok(SMatrix::<f64, 2, 1>::new(0.0, 1.0))
     }
     fn xdot(
@@ -125,16 +137,18 @@ impl CraneModel<1, 2, 1> for Oscillator {
         x: &SVector<f64, 2>,
         u: &SVector<f64, 1>,
     ) -> Result<SVector<f64, 2>, DynamicsError> {
-        Ok(Self::f(p, x)? + Self::g(p, x)? * u)
+        check_inputs(u.as_slice())?;
+        finite_output("x'", Self::f(p, x)? + Self::g(p, x)? * u)
     }
     fn linearize(
         p: &OscParams,
         x: &SVector<f64, 2>,
         u: &SVector<f64, 1>,
     ) -> Result<Linearization<2, 1>, DynamicsError> {
+        let xdot = Self::xdot(p, x, u)?;
         Ok(Linearization {
-            xdot: Self::xdot(p, x, u)?,
-            a: SMatrix::<f64, 2, 2>::new(0.0, 1.0, -p.w * p.w, -p.c),
+            xdot,
+            a: finite_output("A", SMatrix::<f64, 2, 2>::new(0.0, 1.0, -p.w * p.w, -p.c))?,
             b: Self::g(p, x)?,
         })
     }
@@ -192,31 +206,48 @@ impl CraneModel<1, 2, 1> for LosesControl {
     fn info() -> &'static ModelInfo {
         &LOSES_INFO
     }
-    fn mass_matrix(_: &OscParams, _: &SVector<f64, 1>) -> SMatrix<f64, 1, 1> {
-        SMatrix::identity()
+    fn mass_matrix(
+        _: &OscParams,
+        q: &SVector<f64, 1>,
+    ) -> Result<SMatrix<f64, 1, 1>, DynamicsError> {
+        check_inputs(q.as_slice())?;
+        Ok(SMatrix::identity())
     }
-    fn coriolis_qd(_: &OscParams, _: &SVector<f64, 1>, _: &SVector<f64, 1>) -> SVector<f64, 1> {
-        SVector::zeros()
+    fn coriolis_qd(
+        _: &OscParams,
+        q: &SVector<f64, 1>,
+        qd: &SVector<f64, 1>,
+    ) -> Result<SVector<f64, 1>, DynamicsError> {
+        check_inputs(q.as_slice())?;
+        check_inputs(qd.as_slice())?;
+        Ok(SVector::zeros())
     }
-    fn gravity(_: &OscParams, q: &SVector<f64, 1>) -> SVector<f64, 1> {
-        -q
+    fn gravity(_: &OscParams, q: &SVector<f64, 1>) -> Result<SVector<f64, 1>, DynamicsError> {
+        check_inputs(q.as_slice())?;
+        finite_output("G", -q)
     }
-    fn dissipation(_: &OscParams, _: &SVector<f64, 1>, _: &SVector<f64, 1>) -> SVector<f64, 1> {
-        SVector::zeros()
+    fn dissipation(
+        _: &OscParams,
+        _: &SVector<f64, 1>,
+        qd: &SVector<f64, 1>,
+    ) -> Result<SVector<f64, 1>, DynamicsError> {
+        check_inputs(qd.as_slice())?;
+        finite_output("d", SVector::zeros())
     }
-    fn potential(_: &OscParams, q: &SVector<f64, 1>) -> Option<f64> {
-        Some(-0.5 * q[0] * q[0])
+    fn potential(_: &OscParams, q: &SVector<f64, 1>) -> Result<Option<f64>, DynamicsError> {
+        check_inputs(q.as_slice())?;
+        let v = -0.5 * q[0] * q[0];
+        finite_output("V", SVector::<f64, 1>::new(v)).map(|v| Some(v[0]))
     }
     fn input_map() -> SMatrix<f64, 1, 1> {
         SMatrix::identity()
     }
     fn f(_: &OscParams, x: &SVector<f64, 2>) -> Result<SVector<f64, 2>, DynamicsError> {
-        if !x.iter().all(|v| v.is_finite()) {
-            return Err(DynamicsError::NonFinite);
-        }
-        Ok(SVector::<f64, 2>::new(x[1], x[0]))
+        check_inputs(x.as_slice())?;
+        finite_output("f", SVector::<f64, 2>::new(x[1], x[0]))
     }
     fn g(_: &OscParams, x: &SVector<f64, 2>) -> Result<SMatrix<f64, 2, 1>, DynamicsError> {
+        check_inputs(x.as_slice())?;
         Ok(SMatrix::<f64, 2, 1>::new(0.0, loses_b(x)))
     }
     fn xdot(
@@ -224,15 +255,17 @@ impl CraneModel<1, 2, 1> for LosesControl {
         x: &SVector<f64, 2>,
         u: &SVector<f64, 1>,
     ) -> Result<SVector<f64, 2>, DynamicsError> {
-        Ok(Self::f(p, x)? + Self::g(p, x)? * u)
+        check_inputs(u.as_slice())?;
+        finite_output("x'", Self::f(p, x)? + Self::g(p, x)? * u)
     }
     fn linearize(
         p: &OscParams,
         x: &SVector<f64, 2>,
         u: &SVector<f64, 1>,
     ) -> Result<Linearization<2, 1>, DynamicsError> {
+        let xdot = Self::xdot(p, x, u)?;
         Ok(Linearization {
-            xdot: Self::xdot(p, x, u)?,
+            xdot,
             a: SMatrix::<f64, 2, 2>::new(0.0, 1.0, 1.0, 0.0),
             b: Self::g(p, x)?,
         })
@@ -268,12 +301,14 @@ static ARM_INFO: ModelInfo = ModelInfo {
             default: 2.0,
             unit: "N m",
             doc: "m g l",
+            admissible: Admissible::Positive,
         },
         ParamInfo {
             name: "c",
             default: 0.0,
             unit: "N m s",
             doc: "damping",
+            admissible: Admissible::Nonnegative,
         },
     ],
     outputs: &[0],
@@ -287,31 +322,51 @@ impl CraneModel<1, 2, 1> for ArmPendulum {
     fn info() -> &'static ModelInfo {
         &ARM_INFO
     }
-    fn mass_matrix(_: &OscParams, _: &SVector<f64, 1>) -> SMatrix<f64, 1, 1> {
-        SMatrix::identity()
+    fn mass_matrix(
+        _: &OscParams,
+        q: &SVector<f64, 1>,
+    ) -> Result<SMatrix<f64, 1, 1>, DynamicsError> {
+        check_inputs(q.as_slice())?;
+        Ok(SMatrix::identity())
     }
-    fn coriolis_qd(_: &OscParams, _: &SVector<f64, 1>, _: &SVector<f64, 1>) -> SVector<f64, 1> {
-        SVector::zeros()
+    fn coriolis_qd(
+        _: &OscParams,
+        q: &SVector<f64, 1>,
+        qd: &SVector<f64, 1>,
+    ) -> Result<SVector<f64, 1>, DynamicsError> {
+        check_inputs(q.as_slice())?;
+        check_inputs(qd.as_slice())?;
+        Ok(SVector::zeros())
     }
-    fn gravity(p: &OscParams, q: &SVector<f64, 1>) -> SVector<f64, 1> {
-        SVector::<f64, 1>::new(p.w * q[0].sin())
+    fn gravity(p: &OscParams, q: &SVector<f64, 1>) -> Result<SVector<f64, 1>, DynamicsError> {
+        check_inputs(q.as_slice())?;
+        finite_output("G", SVector::<f64, 1>::new(p.w * q[0].sin()))
     }
-    fn dissipation(p: &OscParams, _: &SVector<f64, 1>, qd: &SVector<f64, 1>) -> SVector<f64, 1> {
-        qd * p.c
+    fn dissipation(
+        p: &OscParams,
+        _: &SVector<f64, 1>,
+        qd: &SVector<f64, 1>,
+    ) -> Result<SVector<f64, 1>, DynamicsError> {
+        check_inputs(qd.as_slice())?;
+        finite_output("d", qd * p.c)
     }
-    fn potential(p: &OscParams, q: &SVector<f64, 1>) -> Option<f64> {
-        Some(-p.w * q[0].cos())
+    fn potential(p: &OscParams, q: &SVector<f64, 1>) -> Result<Option<f64>, DynamicsError> {
+        check_inputs(q.as_slice())?;
+        let v = -p.w * q[0].cos();
+        finite_output("V", SVector::<f64, 1>::new(v)).map(|v| Some(v[0]))
     }
     fn input_map() -> SMatrix<f64, 1, 1> {
         SMatrix::identity()
     }
     fn f(p: &OscParams, x: &SVector<f64, 2>) -> Result<SVector<f64, 2>, DynamicsError> {
-        if !x.iter().all(|v| v.is_finite()) {
-            return Err(DynamicsError::NonFinite);
-        }
-        Ok(SVector::<f64, 2>::new(x[1], -p.w * x[0].sin() - p.c * x[1]))
+        check_inputs(x.as_slice())?;
+        finite_output(
+            "f",
+            SVector::<f64, 2>::new(x[1], -p.w * x[0].sin() - p.c * x[1]),
+        )
     }
-    fn g(_: &OscParams, _: &SVector<f64, 2>) -> Result<SMatrix<f64, 2, 1>, DynamicsError> {
+    fn g(_: &OscParams, x: &SVector<f64, 2>) -> Result<SMatrix<f64, 2, 1>, DynamicsError> {
+        check_inputs(x.as_slice())?;
         Ok(SMatrix::<f64, 2, 1>::new(0.0, 1.0))
     }
     fn xdot(
@@ -319,16 +374,21 @@ impl CraneModel<1, 2, 1> for ArmPendulum {
         x: &SVector<f64, 2>,
         u: &SVector<f64, 1>,
     ) -> Result<SVector<f64, 2>, DynamicsError> {
-        Ok(Self::f(p, x)? + Self::g(p, x)? * u)
+        check_inputs(u.as_slice())?;
+        finite_output("x'", Self::f(p, x)? + Self::g(p, x)? * u)
     }
     fn linearize(
         p: &OscParams,
         x: &SVector<f64, 2>,
         u: &SVector<f64, 1>,
     ) -> Result<Linearization<2, 1>, DynamicsError> {
+        let xdot = Self::xdot(p, x, u)?;
         Ok(Linearization {
-            xdot: Self::xdot(p, x, u)?,
-            a: SMatrix::<f64, 2, 2>::new(0.0, 1.0, -p.w * x[0].cos(), -p.c),
+            xdot,
+            a: finite_output(
+                "A",
+                SMatrix::<f64, 2, 2>::new(0.0, 1.0, -p.w * x[0].cos(), -p.c),
+            )?,
             b: Self::g(p, x)?,
         })
     }

@@ -52,6 +52,6 @@ fn singular_inertia_and_nan_are_typed_errors() {
     bad[3] = f64::NAN;
     assert_eq!(
         TowerCrane::xdot(&TowerCraneParams::default(), &bad, &u),
-        Err(DynamicsError::NonFinite)
+        Err(DynamicsError::NonFiniteInput)
     );
 }

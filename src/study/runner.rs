@@ -7,7 +7,7 @@
 use super::scenario::Scenario;
 use crane_runtime::control::ControllerParams;
 use crane_runtime::estimate::HinfFilterParams;
-use crane_runtime::model::{CraneModel, Parameters, UnknownParameter};
+use crane_runtime::model::{CraneModel, ParamError, ParamName, Parameters};
 use crane_runtime::simulate::{
     simulate_closed_loop, ClosedLoopSetup, InitialEstimate, SimulationError, Trajectory,
 };
@@ -89,7 +89,7 @@ pub enum StudyError {
     /// There is no test `n`; the study has tests `1..=available`.
     UnknownTest { n: usize, available: usize },
     /// The robustness parameter is not a parameter of the model.
-    UnknownParameter(UnknownParameter),
+    UnknownParameter(ParamError),
     /// The change is not finite or makes the parameter non-positive.
     InvalidDelta { delta_pct: f64 },
     /// The closed loop failed.
@@ -144,13 +144,9 @@ where
     if options.delta_pct != 0.0 {
         let name = S::robustness_parameter();
         let nominal = plant.get(name).ok_or_else(|| {
-            StudyError::UnknownParameter(UnknownParameter {
-                name: name.to_string(),
-                known: <S::Model as CraneModel<NQ, NX, NU>>::info()
-                    .params
-                    .iter()
-                    .map(|p| p.name)
-                    .collect(),
+            StudyError::UnknownParameter(ParamError::Unknown {
+                name: ParamName::new(name),
+                known: <S::Model as CraneModel<NQ, NX, NU>>::info().params,
             })
         })?;
         let changed = nominal * (1.0 + options.delta_pct / 100.0);

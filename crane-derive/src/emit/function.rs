@@ -2,17 +2,47 @@
 //!
 //! The reachable nodes are emitted in id order (a topological order): a node used more than
 //! once gets one `let`, a node used once is written inline into its user. `sin` and `cos` of
-//! the same argument become one `sin_cos`. Pivots of the LDL' factorization are checked
-//! right after they are computed.
+//! the same argument become one `sin_cos`. Elementary functions are called through
+//! `::crane_runtime::math`, so the code builds without `std`.
+//!
+//! [`Guard::Checked`] bodies return a `Result`: the input arrays are checked finite first,
+//! each LDL' pivot of M is checked finite and positive right after it is computed, and the
+//! outputs are checked before they are written, cheaply: one `is_finite` on a balanced sum of
+//! all of them, and only if that fails (a non-finite output, or an overflow of the sum of
+//! finite ones) the outputs are checked one quantity at a time.
 //!
 //! With [`Body::generic`] the same nodes are rendered over a scalar type parameter `T:
 //! crane_runtime::dual::Real` instead of `f64` (constants `T::from(c)`, functions through
-//! `Real`/`RuleScalar`, no `sin_cos` fusion), for the independent dual-number path.
+//! `Real`/`RuleScalar`, no `sin_cos` fusion, never checked), for the independent dual-number
+//! path.
 
 use crate::ir::{Graph, Node, NodeId, Var};
 use crate::parse::ast::Func;
 use std::collections::HashMap;
 use std::fmt::Write;
+
+/// One output of a body.
+pub struct Output {
+    /// The statement writing it, with one `{}` replaced by the root's expression.
+    pub stmt: String,
+    /// The graph node.
+    pub root: NodeId,
+    /// The quantity it belongs to, as `DynamicsError::NonFiniteOutput` names it (`"A"`).
+    pub what: &'static str,
+}
+
+/// What a body checks.
+pub enum Guard {
+    /// Nothing: the body is a plain expression list.
+    Unchecked,
+    /// Inputs, pivots and outputs; the body ends with `Ok(..)`.
+    Checked {
+        /// Expressions (array elements) that must be finite, checked first.
+        finite: Vec<String>,
+        /// Pivot nodes (`(index, node)`) checked finite and positive when computed.
+        pivots: Vec<(usize, NodeId)>,
+    },
+}
 
 /// What to emit.
 pub struct Body<'a> {
@@ -20,17 +50,21 @@ pub struct Body<'a> {
     pub leaf: &'a dyn Fn(Var) -> String,
     /// The local name a leaf gets (e.g. `phi`).
     pub leaf_name: &'a dyn Fn(Var) -> String,
-    /// `(statement, root)`: each statement has one `{}` replaced by the root's expression.
-    pub outputs: Vec<(String, NodeId)>,
-    /// Pivot nodes to check (`(index, node)`); the function then returns a `Result`.
-    pub pivots: Vec<(usize, NodeId)>,
-    /// Expressions (arrays' elements) that must be finite, checked first.
-    pub finite: Vec<String>,
+    /// The outputs, written in order after every check passed.
+    pub outputs: Vec<Output>,
+    /// What is checked.
+    pub guard: Guard,
     /// The final statement (e.g. `Ok(())`), if any.
     pub tail: Option<String>,
     /// Render over the generic scalar `T: Real` instead of `f64` (leaves must already be `T`).
     pub generic: bool,
 }
+
+/// The path of the `f64` elementary functions as the generated code names them.
+const MATH: &str = "::crane_runtime::math";
+
+/// The error type as the generated code names it.
+const ERR: &str = "::crane_runtime::DynamicsError";
 
 /// Operator precedence of a rendered expression: higher binds tighter.
 const SUM: u8 = 1;
@@ -70,6 +104,21 @@ fn literal(c: f64) -> (String, u8) {
 }
 
 impl Emitter<'_> {
+    /// The expression of `id` as a function argument: no outer parentheses (a negative
+    /// literal is rendered `(-2.0)`, which rustc would flag as an argument).
+    fn argument(&self, id: NodeId) -> String {
+        match self.graph.node(id) {
+            Node::Const(bits) if !self.generic && !self.names.contains_key(&id) => {
+                let (text, _) = literal(f64::from_bits(bits));
+                match text.strip_prefix('(').and_then(|t| t.strip_suffix(')')) {
+                    Some(inner) => inner.to_string(),
+                    None => text,
+                }
+            }
+            _ => self.expr(id).0,
+        }
+    }
+
     fn wrap(&self, id: NodeId, min: u8) -> String {
         let (s, p) = self.expr(id);
         if p < min {
@@ -111,7 +160,8 @@ impl Emitter<'_> {
                 PRODUCT,
             ),
             Node::Neg(a) => (format!("-{}", self.wrap(a, ATOM)), PREFIX),
-            Node::Powi(a, n) => (format!("{}.powi({n})", self.wrap(a, ATOM)), ATOM),
+            Node::Powi(a, n) if self.generic => (format!("{}.powi({n})", self.wrap(a, ATOM)), ATOM),
+            Node::Powi(a, n) => (format!("{MATH}::powi({}, {n})", self.argument(a)), ATOM),
             Node::Func(f, a) if self.generic => {
                 let x = self.wrap(a, ATOM);
                 match f {
@@ -119,13 +169,14 @@ impl Emitter<'_> {
                     _ => (format!("{x}.apply({FUNC_PATH}::{f:?})"), ATOM),
                 }
             }
-            Node::Func(f, a) => (format!("{}.{}()", self.wrap(a, ATOM), f.name()), ATOM),
+            Node::Func(f, a) => (format!("{MATH}::{}({})", f.name(), self.argument(a)), ATOM),
             // `RuleScalar::signum` is already 0 at 0.
             Node::Signum(a) if self.generic => (format!("{}.signum()", self.wrap(a, ATOM)), ATOM),
+            // 0 at 0, NaN at NaN (without `f64::signum`, which `core` may lack).
             Node::Signum(a) => {
                 let x = self.wrap(a, ATOM);
                 (
-                    format!("(if {x} == 0.0 {{ 0.0 }} else {{ {x}.signum() }})"),
+                    format!("(if {x} > 0.0 {{ 1.0 }} else if {x} < 0.0 {{ -1.0 }} else {{ {x} }})"),
                     ATOM,
                 )
             }
@@ -136,8 +187,13 @@ impl Emitter<'_> {
 /// Renders `body` as indented statements (without the surrounding `fn`), `indent` spaces deep.
 pub fn render(graph: &Graph, body: &Body, indent: usize) -> String {
     let pad = " ".repeat(indent);
-    let mut roots: Vec<NodeId> = body.outputs.iter().map(|o| o.1).collect();
-    roots.extend(body.pivots.iter().map(|p| p.1));
+    let no_pivots = Vec::new();
+    let (finite, pivots, checked) = match &body.guard {
+        Guard::Unchecked => (&[][..], &no_pivots, false),
+        Guard::Checked { finite, pivots } => (&finite[..], pivots, true),
+    };
+    let mut roots: Vec<NodeId> = body.outputs.iter().map(|o| o.root).collect();
+    roots.extend(pivots.iter().map(|p| p.1));
     let needed = graph.reachable(&roots);
     let mut uses = vec![0usize; needed.len()];
     for (id, &n) in needed.iter().enumerate() {
@@ -148,7 +204,7 @@ pub fn render(graph: &Graph, body: &Body, indent: usize) -> String {
         }
     }
     for o in &body.outputs {
-        uses[o.1 as usize] += 1;
+        uses[o.root as usize] += 1;
     }
     // sin and cos of one argument: computed together.
     let mut sin_of: HashMap<NodeId, NodeId> = HashMap::new();
@@ -179,7 +235,7 @@ pub fn render(graph: &Graph, body: &Body, indent: usize) -> String {
             _ => None,
         })
         .collect();
-    let pivot_index: HashMap<NodeId, usize> = body.pivots.iter().map(|&(i, n)| (n, i)).collect();
+    let pivot_index: HashMap<NodeId, usize> = pivots.iter().map(|&(i, n)| (n, i)).collect();
     let must_bind = |id: NodeId| {
         let node = graph.node(id);
         match node {
@@ -195,17 +251,10 @@ pub fn render(graph: &Graph, body: &Body, indent: usize) -> String {
     };
 
     let mut out = String::new();
-    if !body.finite.is_empty() {
-        let all: Vec<String> = body
-            .finite
-            .iter()
-            .map(|e| format!("{e}.is_finite()"))
-            .collect();
+    if !finite.is_empty() {
+        let all: Vec<String> = finite.iter().map(|e| format!("{e}.is_finite()")).collect();
         let _ = writeln!(out, "{pad}if !({}) {{", all.join(" & "));
-        let _ = writeln!(
-            out,
-            "{pad}    return Err(::crane_runtime::DynamicsError::NonFinite);"
-        );
+        let _ = writeln!(out, "{pad}    return Err({ERR}::NonFiniteInput);");
         let _ = writeln!(out, "{pad}}}");
     }
     let mut em = Emitter {
@@ -225,8 +274,8 @@ pub fn render(graph: &Graph, body: &Body, indent: usize) -> String {
             let Node::Func(_, a) = graph.node(s) else {
                 unreachable!("paired nodes are sin/cos")
             };
-            let arg = em.wrap(a, ATOM);
-            let _ = writeln!(out, "{pad}let (t{s}, t{c}) = {arg}.sin_cos();");
+            let arg = em.argument(a);
+            let _ = writeln!(out, "{pad}let (t{s}, t{c}) = {MATH}::sin_cos({arg});");
             em.names.insert(s, format!("t{s}"));
             em.names.insert(c, format!("t{c}"));
         } else {
@@ -236,20 +285,85 @@ pub fn render(graph: &Graph, body: &Body, indent: usize) -> String {
         }
         if let Some(&j) = pivot_index.get(&id) {
             let name = &em.names[&id];
-            let _ = writeln!(out, "{pad}if !({name} > 0.0) {{");
+            let _ = writeln!(out, "{pad}if !({name} > 0.0 && {name}.is_finite()) {{");
             let _ = writeln!(
                 out,
-                "{pad}    return Err(::crane_runtime::DynamicsError::SingularInertia {{ index: {j}, pivot: {name} }});"
+                "{pad}    return Err({ERR}::SingularInertia {{ index: {j}, pivot: {name} }});"
             );
             let _ = writeln!(out, "{pad}}}");
         }
     }
-    for (stmt, root) in &body.outputs {
-        let (e, _) = em.expr(*root);
-        let _ = writeln!(out, "{pad}{}", stmt.replacen("{}", &e, 1));
+    // The outputs, as names (checked) or expressions (unchecked).
+    let mut values = Vec::with_capacity(body.outputs.len());
+    for (k, o) in body.outputs.iter().enumerate() {
+        let constant = matches!(graph.node(o.root), Node::Const(_));
+        if checked && !constant && !em.names.contains_key(&o.root) {
+            let (e, _) = em.expr(o.root);
+            let _ = writeln!(out, "{pad}let o{k} = {e};");
+            values.push(format!("o{k}"));
+        } else {
+            values.push(em.expr(o.root).0);
+        }
+    }
+    // Constants and the checked inputs are finite already; a node output twice is tested once.
+    let mut tested = std::collections::HashSet::new();
+    let mut groups: Vec<(&'static str, Vec<&str>)> = Vec::new();
+    for (o, v) in body.outputs.iter().zip(&values) {
+        let known_finite = match graph.node(o.root) {
+            Node::Const(_) => true,
+            Node::Var(v) => !matches!(v, Var::Param(_)),
+            _ => false,
+        };
+        if !checked || known_finite || !tested.insert(o.root) {
+            continue;
+        }
+        match groups.iter_mut().find(|g| g.0 == o.what) {
+            Some(g) => g.1.push(v),
+            None => groups.push((o.what, vec![v])),
+        }
+    }
+    if !groups.is_empty() {
+        let all: Vec<String> = groups
+            .iter()
+            .flat_map(|g| g.1.iter().map(|v| v.to_string()))
+            .collect();
+        let _ = writeln!(out, "{pad}if !({}).is_finite() {{", balanced_sum(&all));
+        for (what, vs) in groups {
+            let all: Vec<String> = vs.iter().map(|v| format!("{v}.is_finite()")).collect();
+            let _ = writeln!(out, "{pad}    if !({}) {{", all.join(" & "));
+            let _ = writeln!(
+                out,
+                "{pad}        return Err({ERR}::NonFiniteOutput {{ what: {what:?} }});"
+            );
+            let _ = writeln!(out, "{pad}    }}");
+        }
+        let _ = writeln!(out, "{pad}}}");
+    }
+    for (o, v) in body.outputs.iter().zip(&values) {
+        let _ = writeln!(out, "{pad}{}", o.stmt.replacen("{}", v, 1));
     }
     if let Some(t) = &body.tail {
         let _ = writeln!(out, "{pad}{t}");
     }
     out
+}
+
+/// `a + b + ...` as a balanced tree: depth `log2 n` instead of a chain of `n - 1` additions.
+fn balanced_sum(terms: &[String]) -> String {
+    match terms {
+        [] => "0.0".into(),
+        [one] => one.clone(),
+        _ => {
+            let (l, r) = terms.split_at(terms.len() / 2);
+            let wrap = |t: &[String]| {
+                let s = balanced_sum(t);
+                if t.len() > 1 {
+                    format!("({s})")
+                } else {
+                    s
+                }
+            };
+            format!("{} + {}", wrap(l), wrap(r))
+        }
+    }
 }

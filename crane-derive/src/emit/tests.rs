@@ -36,17 +36,16 @@ fn emitted_code_is_straight_line_and_checked() {
             .lines()
             .map(str::trim_start)
             .filter(|l| l.starts_with(banned) || (banned.len() > 5 && l.contains(banned)))
-            // Parameters::values/set return Vecs by the trait's design; not a hot path.
-            .filter(|l| !l.contains("::std::vec!["))
             .collect();
         assert!(hits.is_empty(), "`{banned}` in generated code: {hits:?}");
     }
     assert!(
-        e.code.contains("sin_cos()"),
+        e.code.contains("::crane_runtime::math::sin_cos("),
         "sin and cos of one angle are not fused"
     );
     assert!(e.code.contains("SingularInertia"));
-    assert!(e.code.contains("DynamicsError::NonFinite"));
+    assert!(e.code.contains("DynamicsError::NonFiniteInput"));
+    assert!(e.code.contains("DynamicsError::NonFiniteOutput"));
     // M is factored, never inverted: the linearization has one division per pivot at most.
     let lin = e
         .code
@@ -58,6 +57,102 @@ fn emitted_code_is_straight_line_and_checked() {
         .unwrap();
     let divisions = lin.matches(" / ").count();
     assert!(divisions <= 4, "{divisions} divisions in the linearization");
+}
+
+/// The emitted code needs `core` only: no `std`, no allocation, no formatting, and every
+/// elementary function goes through `::crane_runtime::math`.
+#[test]
+fn emitted_code_builds_without_std() {
+    let e = tower();
+    for banned in [
+        "std::",
+        "Vec<",
+        "Vec::",
+        "String",
+        "format!",
+        "vec!",
+        "to_string",
+        "Box<",
+        ".sin()",
+        ".cos()",
+        ".sqrt()",
+        ".powi(",
+        ".sin_cos()",
+    ] {
+        // The generic path calls `Real` methods on `T`; only the f64 code is checked here.
+        let f64_code = e
+            .code
+            .split("impl ::crane_runtime::model::GenericLagrangian")
+            .next();
+        assert!(
+            !f64_code.unwrap().contains(banned),
+            "`{banned}` in the generated f64 code"
+        );
+    }
+    assert!(e.code.contains("::crane_runtime::math::sin_cos("));
+    let info = e.info.split("generated: ").next().unwrap();
+    for banned in ["std::", "vec!", "Vec<", "String"] {
+        assert!(!info.contains(banned), "`{banned}` in the info static");
+    }
+}
+
+/// A checked body tests its inputs first, each pivot finite and positive when computed, and
+/// its outputs (one sum, then per quantity) before writing any of them.
+#[test]
+fn checked_rendering_guards_inputs_pivots_and_outputs() {
+    use super::function::{render, Body, Guard, Output};
+    use crate::ir::{Ctx, Graph, Sym, Var};
+    use crane_math::rules::RuleScalar;
+    let ctx = Ctx::new(Graph::new());
+    let a = Sym::var(&ctx, Var::Coord(0));
+    let b = Sym::var(&ctx, Var::Coord(1));
+    let pivot = a.mul(&a).add(&b);
+    let outs = [(pivot.clone(), "M"), (b.div(&pivot), "A"), (a.sub(&b), "A")];
+    let outputs = outs
+        .iter()
+        .enumerate()
+        .map(|(i, (s, what))| Output {
+            stmt: format!("out({i}, {{}});"),
+            root: s.id(&ctx),
+            what,
+        })
+        .collect();
+    let text = render(
+        &ctx.borrow(),
+        &Body {
+            leaf: &|v| match v {
+                Var::Coord(i) => format!("x[{i}]"),
+                _ => unreachable!(),
+            },
+            leaf_name: &|v| match v {
+                Var::Coord(i) => ["a", "b"][i].to_string(),
+                _ => unreachable!(),
+            },
+            outputs,
+            guard: Guard::Checked {
+                finite: vec!["x[0]".into(), "x[1]".into()],
+                pivots: vec![(0, pivot.id(&ctx))],
+            },
+            tail: Some("Ok(())".into()),
+            generic: false,
+        },
+        0,
+    );
+    let at = |needle: &str| {
+        text.find(needle)
+            .unwrap_or_else(|| panic!("no `{needle}` in\n{text}"))
+    };
+    assert!(at("if !(x[0].is_finite() & x[1].is_finite())") < at("let a = x[0];"));
+    let p = at("> 0.0 && t");
+    assert!(at("SingularInertia { index: 0") > p);
+    // One sum of the three outputs, then one test per quantity, then the writes.
+    let sum = at(".is_finite() {");
+    assert!(text[sum - 40..sum].contains(" + "), "{text}");
+    assert!(at("NonFiniteOutput { what: \"M\" }") > sum);
+    assert!(at("NonFiniteOutput { what: \"A\" }") > at("NonFiniteOutput { what: \"M\" }"));
+    assert_eq!(text.matches("NonFiniteOutput").count(), 2, "{text}");
+    assert!(at("out(0, ") > at("NonFiniteOutput { what: \"A\" }"));
+    assert!(text.trim_end().ends_with("Ok(())"));
 }
 
 #[test]
@@ -90,7 +185,7 @@ fn every_model_file_generates_valid_rust() {
 
 #[test]
 fn rendering_keeps_precedence_and_binds_shared_nodes() {
-    use super::function::{render, Body};
+    use super::function::{render, Body, Guard, Output};
     use crate::ir::{Ctx, Graph, Sym, Var};
     use crate::parse::ast::Func;
     use crane_math::rules::RuleScalar;
@@ -107,7 +202,11 @@ fn rendering_keeps_precedence_and_binds_shared_nodes() {
     let outputs = outs
         .iter()
         .enumerate()
-        .map(|(i, s)| (format!("out({i}, {{}});"), s.id(&ctx)))
+        .map(|(i, s)| Output {
+            stmt: format!("out({i}, {{}});"),
+            root: s.id(&ctx),
+            what: "y",
+        })
         .collect();
     let names = |v: Var| match v {
         Var::Coord(i) => ["a", "b", "c"][i].to_string(),
@@ -127,8 +226,7 @@ fn rendering_keeps_precedence_and_binds_shared_nodes() {
             },
             leaf_name: &names,
             outputs,
-            pivots: Vec::new(),
-            finite: Vec::new(),
+            guard: Guard::Unchecked,
             tail: None,
             generic: false,
         },
@@ -137,8 +235,14 @@ fn rendering_keeps_precedence_and_binds_shared_nodes() {
     assert!(text.contains("out(0, a - (b - c));"), "{text}");
     assert!(text.contains("out(1, a / (b * c));"), "{text}");
     assert!(text.contains("out(2, -(a + b));"), "{text}");
-    assert!(text.contains("out(3, -(a * b).powi(3));"), "{text}");
-    assert!(text.contains(".sin_cos();"), "{text}");
+    assert!(
+        text.contains("out(3, -::crane_runtime::math::powi(a * b, 3));"),
+        "{text}"
+    );
+    assert!(
+        text.contains(" = ::crane_runtime::math::sin_cos(c);"),
+        "{text}"
+    );
     assert!(text.contains("let a = q[0];"), "{text}");
 }
 
@@ -229,7 +333,7 @@ fn every_model_file_gets_the_generic_lagrangian() {
 
 #[test]
 fn generic_rendering_uses_the_scalar_parameter() {
-    use super::function::{render, Body};
+    use super::function::{render, Body, Guard, Output};
     use crate::ir::{Ctx, Graph, Sym, Var};
     use crate::parse::ast::Func;
     use crane_math::rules::RuleScalar;
@@ -245,7 +349,11 @@ fn generic_rendering_uses_the_scalar_parameter() {
     let outputs = outs
         .iter()
         .enumerate()
-        .map(|(i, s)| (format!("out[{i}] = {{}};"), s.id(&ctx)))
+        .map(|(i, s)| Output {
+            stmt: format!("out[{i}] = {{}};"),
+            root: s.id(&ctx),
+            what: "",
+        })
         .collect();
     let text = render(
         &ctx.borrow(),
@@ -259,8 +367,7 @@ fn generic_rendering_uses_the_scalar_parameter() {
                 _ => "k".to_string(),
             },
             outputs,
-            pivots: Vec::new(),
-            finite: Vec::new(),
+            guard: Guard::Unchecked,
             tail: Some("out".into()),
             generic: true,
         },

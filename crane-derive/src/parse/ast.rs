@@ -84,7 +84,45 @@ pub struct Param {
     pub default: f64,
     pub unit: String,
     pub doc: String,
+    /// The values the parameter may take (the default is one of them).
+    pub admissible: Admissible,
     pub pos: Pos,
+}
+
+/// The declared set of values of a parameter (mirrors `crane_runtime::Admissible`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Admissible {
+    /// Any finite number.
+    Any,
+    /// `v > 0`.
+    Positive,
+    /// `v >= 0`.
+    Nonnegative,
+    /// `lo <= v <= hi`, finite `lo < hi`.
+    Range(f64, f64),
+}
+
+impl Admissible {
+    /// Whether the finite `v` is in the set.
+    pub fn contains(self, v: f64) -> bool {
+        match self {
+            Admissible::Any => true,
+            Admissible::Positive => v > 0.0,
+            Admissible::Nonnegative => v >= 0.0,
+            Admissible::Range(lo, hi) => lo <= v && v <= hi,
+        }
+    }
+}
+
+impl std::fmt::Display for Admissible {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Admissible::Any => f.write_str("finite"),
+            Admissible::Positive => f.write_str("positive"),
+            Admissible::Nonnegative => f.write_str("nonnegative"),
+            Admissible::Range(lo, hi) => write!(f, "in [{lo}, {hi}]"),
+        }
+    }
 }
 
 /// A generalized coordinate. Its velocity is named `d<name>` (e.g. `ddelta1`).

@@ -1,11 +1,12 @@
 //! Parameters, coordinates (and their velocities), inputs and outputs.
 
-use super::ast::{Coordinate, Input, Param, Symbol};
+use super::ast::{Admissible, Coordinate, Input, Param, Symbol};
 use super::Step::{self, Field, Item};
 use super::{expr, resolve, schema, Loader};
 
 impl Loader<'_> {
-    /// Parameters: valid, unique names and finite defaults.
+    /// Parameters: valid, unique names, well-formed admissible sets and finite, admissible
+    /// defaults.
     pub(super) fn params(&mut self, decls: &[schema::ParamDecl]) -> Vec<Param> {
         let mut out = Vec::new();
         for (i, d) in decls.iter().enumerate() {
@@ -21,11 +22,35 @@ impl Loader<'_> {
                     format!("{what}: default must be a finite number, got {}", d.default),
                 );
             }
+            let set_path = [Field("parameters"), Item(i), Field("admissible")];
+            let admissible = match d.admissible {
+                schema::AdmissibleDecl::Any => Admissible::Any,
+                schema::AdmissibleDecl::Positive => Admissible::Positive,
+                schema::AdmissibleDecl::Nonnegative => Admissible::Nonnegative,
+                schema::AdmissibleDecl::Range(lo, hi) => Admissible::Range(lo, hi),
+            };
+            let well_formed = match admissible {
+                Admissible::Range(lo, hi) => {
+                    self.range(&format!("{what} admissible range"), (lo, hi), &set_path)
+                }
+                _ => true,
+            };
+            if well_formed && d.default.is_finite() && !admissible.contains(d.default) {
+                let p = self.pos(&[Field("parameters"), Item(i), Field("default")]);
+                self.error(
+                    p,
+                    format!(
+                        "{what}: default {} is not admissible, the parameter must be {admissible}",
+                        d.default
+                    ),
+                );
+            }
             out.push(Param {
                 name: d.name.clone(),
                 default: d.default,
                 unit: d.unit.clone(),
                 doc: d.doc.clone(),
+                admissible,
                 pos: self.pos(&name_path),
             });
         }

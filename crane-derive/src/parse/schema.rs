@@ -37,7 +37,7 @@ pub struct Crane {
     pub checks: ChecksDecl,
 }
 
-/// `(name: "M", default: 2.0, unit: "kg", doc: "trolley mass")`.
+/// `(name: "M", default: 2.0, unit: "kg", doc: "trolley mass", admissible: Positive)`.
 #[derive(Debug, Deserialize)]
 #[serde(rename = "Parameter")]
 #[serde(deny_unknown_fields)]
@@ -48,6 +48,19 @@ pub struct ParamDecl {
     pub unit: String,
     #[serde(default)]
     pub doc: String,
+    #[serde(default)]
+    pub admissible: AdmissibleDecl,
+}
+
+/// `Any` (default), `Positive`, `Nonnegative` or `Range(lo, hi)`.
+#[derive(Debug, Default, Deserialize)]
+#[serde(rename = "Admissible")]
+pub enum AdmissibleDecl {
+    #[default]
+    Any,
+    Positive,
+    Nonnegative,
+    Range(f64, f64),
 }
 
 /// `(name: "eta", unit: "m", doc: "...", range: (0.2, 3.0))`.

@@ -43,7 +43,7 @@ where
     let normal = ga.transpose() * ga;
     let trace = normal.trace();
     if !trace.is_finite() {
-        return Err(DynamicsError::NonFinite);
+        return Err(DynamicsError::NonFiniteOutput { what: "u" });
     }
     if trace == 0.0 {
         return Ok(SVector::zeros());
@@ -51,12 +51,12 @@ where
     let regularized = normal + SMatrix::<f64, NU, NU>::identity() * (1e-13 * trace);
     let u = match regularized.cholesky() {
         Some(ch) => ch.solve(&(ga.transpose() * rhs)),
-        None => return Err(DynamicsError::NonFinite),
+        None => return Err(DynamicsError::NonFiniteOutput { what: "u" }),
     };
     if u.iter().all(|v| v.is_finite()) {
         Ok(u)
     } else {
-        Err(DynamicsError::NonFinite)
+        Err(DynamicsError::NonFiniteOutput { what: "u" })
     }
 }
 

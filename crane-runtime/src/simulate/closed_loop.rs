@@ -281,9 +281,10 @@ where
         }
         let tau = disturbance_at(&setup.disturbances, t);
         plant.step(&step.u, &tau, ts).map_err(|error| match error {
-            PlantError::Dynamics(crate::model::DynamicsError::NonFinite) => {
-                SimulationError::NonFiniteState { t: t + ts }
-            }
+            PlantError::Dynamics(
+                crate::model::DynamicsError::NonFiniteInput
+                | crate::model::DynamicsError::NonFiniteOutput { .. },
+            ) => SimulationError::NonFiniteState { t: t + ts },
             error => SimulationError::Plant { t, error },
         })?;
         filter

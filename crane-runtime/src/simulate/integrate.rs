@@ -22,10 +22,10 @@ where
     let mut xd = M::xdot(p, x, u)?;
     if tau_d.iter().any(|v| *v != 0.0) {
         if !tau_d.iter().all(|v| v.is_finite()) {
-            return Err(DynamicsError::NonFinite);
+            return Err(DynamicsError::NonFiniteInput);
         }
         let (q, _) = split_state::<NQ, NX>(x);
-        let mass = M::mass_matrix(p, &q);
+        let mass = M::mass_matrix(p, &q)?;
         let chol = mass.cholesky().ok_or(DynamicsError::SingularInertia {
             index: 0,
             pivot: f64::NAN,
@@ -57,7 +57,7 @@ where
     if next.iter().all(|v| v.is_finite()) {
         Ok(next)
     } else {
-        Err(DynamicsError::NonFinite)
+        Err(DynamicsError::NonFiniteOutput { what: "x" })
     }
 }
 

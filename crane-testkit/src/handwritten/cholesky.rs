@@ -6,7 +6,7 @@ use nalgebra::{SMatrix, SVector};
 
 /// Solves `M x = b` for symmetric positive definite `M` by `M = L L'`.
 ///
-/// Errors with [`DynamicsError::SingularInertia`] when a pivot is not positive (or NaN).
+/// Errors with [`DynamicsError::SingularInertia`] when a pivot is not positive and finite.
 pub fn cholesky_solve<T: Real + nalgebra::Scalar, const N: usize>(
     m: &SMatrix<T, N, N>,
     b: &SVector<T, N>,
@@ -18,7 +18,7 @@ pub fn cholesky_solve<T: Real + nalgebra::Scalar, const N: usize>(
             d = d - l[(j, k)] * l[(j, k)];
         }
         let pivot = d.re();
-        if pivot.is_nan() || pivot <= 0.0 {
+        if !(pivot > 0.0 && pivot.is_finite()) {
             return Err(DynamicsError::SingularInertia { index: j, pivot });
         }
         let djj = d.sqrt();

@@ -10,8 +10,8 @@
 use super::cholesky::cholesky_solve;
 use crane_runtime::dual::{seed, unseed, Dual, Real};
 use crane_runtime::model::{
-    join_state, split_state, CoordinateInfo, CraneModel, DynamicsError, GenericLagrangian,
-    InputInfo, Linearization, ModelInfo, ParamInfo, Parameters, UnknownParameter,
+    check_inputs, finite_output, join_state, split_state, Admissible, CoordinateInfo, CraneModel,
+    DynamicsError, GenericLagrangian, InputInfo, Linearization, ModelInfo, ParamInfo, Parameters,
 };
 use nalgebra::{Matrix4, SMatrix, SVector, Vector4};
 
@@ -55,45 +55,32 @@ impl Default for TowerCraneParams {
     }
 }
 
-const PARAM_NAMES: [&str; 9] = ["M", "m", "L", "J", "g", "w1", "w2", "w3", "w4"];
-
 impl TowerCraneParams {
-    fn field_mut(&mut self, name: &str) -> Option<&mut f64> {
-        Some(match name {
-            "M" => &mut self.M,
-            "m" => &mut self.m,
-            "L" => &mut self.L,
-            "J" => &mut self.J,
-            "g" => &mut self.g,
-            "w1" => &mut self.w1,
-            "w2" => &mut self.w2,
-            "w3" => &mut self.w3,
-            "w4" => &mut self.w4,
+    fn field_mut(&mut self, index: usize) -> Option<&mut f64> {
+        Some(match index {
+            0 => &mut self.M,
+            1 => &mut self.m,
+            2 => &mut self.L,
+            3 => &mut self.J,
+            4 => &mut self.g,
+            5 => &mut self.w1,
+            6 => &mut self.w2,
+            7 => &mut self.w3,
+            8 => &mut self.w4,
             _ => return None,
         })
     }
 }
 
 impl Parameters for TowerCraneParams {
-    fn values(&self) -> Vec<f64> {
-        vec![
-            self.M, self.m, self.L, self.J, self.g, self.w1, self.w2, self.w3, self.w4,
-        ]
+    fn declared() -> &'static [ParamInfo] {
+        &PARAMS
     }
-    fn get(&self, name: &str) -> Option<f64> {
-        self.clone().field_mut(name).map(|v| *v)
+    fn value(&self, index: usize) -> Option<f64> {
+        self.clone().field_mut(index).map(|v| *v)
     }
-    fn set(&mut self, name: &str, value: f64) -> Result<(), UnknownParameter> {
-        match self.field_mut(name) {
-            Some(v) => {
-                *v = value;
-                Ok(())
-            }
-            None => Err(UnknownParameter {
-                name: name.to_string(),
-                known: PARAM_NAMES.to_vec(),
-            }),
-        }
+    fn value_mut(&mut self, index: usize) -> Option<&mut f64> {
+        self.field_mut(index)
     }
 }
 
@@ -229,14 +216,6 @@ pub fn xdot<T: Real + nalgebra::Scalar>(
     }))
 }
 
-fn check_finite(values: &[f64]) -> Result<(), DynamicsError> {
-    if values.iter().all(|v| v.is_finite()) {
-        Ok(())
-    } else {
-        Err(DynamicsError::NonFinite)
-    }
-}
-
 static COORDINATES: [CoordinateInfo; 4] = [
     CoordinateInfo {
         name: "phi",
@@ -291,54 +270,63 @@ static PARAMS: [ParamInfo; 9] = [
         default: 2.0,
         unit: "kg",
         doc: "trolley mass",
+        admissible: Admissible::Positive,
     },
     ParamInfo {
         name: "m",
         default: 1.0,
         unit: "kg",
         doc: "payload mass",
+        admissible: Admissible::Positive,
     },
     ParamInfo {
         name: "L",
         default: 1.0,
         unit: "m",
         doc: "rope length",
+        admissible: Admissible::Positive,
     },
     ParamInfo {
         name: "J",
         default: 5.0,
         unit: "kg m^2",
         doc: "jib inertia",
+        admissible: Admissible::Positive,
     },
     ParamInfo {
         name: "g",
         default: 9.81,
         unit: "m/s^2",
         doc: "gravitational acceleration",
+        admissible: Admissible::Positive,
     },
     ParamInfo {
         name: "w1",
         default: 0.5,
         unit: "N m s",
         doc: "slew friction",
+        admissible: Admissible::Nonnegative,
     },
     ParamInfo {
         name: "w2",
         default: 0.5,
         unit: "N s/m",
         doc: "trolley friction",
+        admissible: Admissible::Nonnegative,
     },
     ParamInfo {
         name: "w3",
         default: 0.1,
         unit: "N m s",
         doc: "swing damping delta1",
+        admissible: Admissible::Nonnegative,
     },
     ParamInfo {
         name: "w4",
         default: 0.1,
         unit: "N m s",
         doc: "swing damping delta2",
+        admissible: Admissible::Nonnegative,
     },
 ];
 
@@ -364,24 +352,43 @@ impl CraneModel<4, 8, 2> for TowerCrane {
         &INFO
     }
 
-    fn mass_matrix(p: &Self::Params, q: &Vector4<f64>) -> Matrix4<f64> {
-        mass_matrix(p, q)
+    fn mass_matrix(p: &Self::Params, q: &Vector4<f64>) -> Result<Matrix4<f64>, DynamicsError> {
+        check_inputs(q.as_slice())?;
+        finite_output("M", mass_matrix(p, q))
     }
 
-    fn coriolis_qd(p: &Self::Params, q: &Vector4<f64>, qd: &Vector4<f64>) -> Vector4<f64> {
-        coriolis_qd(p, q, qd)
+    fn coriolis_qd(
+        p: &Self::Params,
+        q: &Vector4<f64>,
+        qd: &Vector4<f64>,
+    ) -> Result<Vector4<f64>, DynamicsError> {
+        check_inputs(q.as_slice())?;
+        check_inputs(qd.as_slice())?;
+        finite_output("C q'", coriolis_qd(p, q, qd))
     }
 
-    fn gravity(p: &Self::Params, q: &Vector4<f64>) -> Vector4<f64> {
-        gravity(p, q)
+    fn gravity(p: &Self::Params, q: &Vector4<f64>) -> Result<Vector4<f64>, DynamicsError> {
+        check_inputs(q.as_slice())?;
+        finite_output("G", gravity(p, q))
     }
 
-    fn dissipation(p: &Self::Params, _q: &Vector4<f64>, qd: &Vector4<f64>) -> Vector4<f64> {
-        dissipation(p, qd)
+    fn dissipation(
+        p: &Self::Params,
+        q: &Vector4<f64>,
+        qd: &Vector4<f64>,
+    ) -> Result<Vector4<f64>, DynamicsError> {
+        check_inputs(q.as_slice())?;
+        check_inputs(qd.as_slice())?;
+        finite_output("d", dissipation(p, qd))
     }
 
-    fn potential(p: &Self::Params, q: &Vector4<f64>) -> Option<f64> {
-        Some(-p.m * p.g * p.L * q[2].cos() * q[3].cos())
+    fn potential(p: &Self::Params, q: &Vector4<f64>) -> Result<Option<f64>, DynamicsError> {
+        check_inputs(q.as_slice())?;
+        let v = -p.m * p.g * p.L * q[2].cos() * q[3].cos();
+        match v.is_finite() {
+            true => Ok(Some(v)),
+            false => Err(DynamicsError::NonFiniteOutput { what: "V" }),
+        }
     }
 
     fn input_map() -> SMatrix<f64, 4, 2> {
@@ -389,11 +396,12 @@ impl CraneModel<4, 8, 2> for TowerCrane {
     }
 
     fn f(p: &Self::Params, x: &SVector<f64, 8>) -> Result<SVector<f64, 8>, DynamicsError> {
-        Self::xdot(p, x, &SVector::zeros())
+        check_inputs(x.as_slice())?;
+        finite_output("f", xdot(p, x, &SVector::zeros())?)
     }
 
     fn g(p: &Self::Params, x: &SVector<f64, 8>) -> Result<SMatrix<f64, 8, 2>, DynamicsError> {
-        check_finite(x.as_slice())?;
+        check_inputs(x.as_slice())?;
         let (q, _qd): (Vector4<f64>, Vector4<f64>) = split_state(x);
         let m = mass_matrix(p, &q);
         let mut g = SMatrix::<f64, 8, 2>::zeros();
@@ -402,7 +410,7 @@ impl CraneModel<4, 8, 2> for TowerCrane {
             let zero = Vector4::zeros();
             g.set_column(j, &join_state::<4, 8>(&zero, &col));
         }
-        Ok(g)
+        finite_output("g", g)
     }
 
     fn xdot(
@@ -410,9 +418,9 @@ impl CraneModel<4, 8, 2> for TowerCrane {
         x: &SVector<f64, 8>,
         u: &SVector<f64, 2>,
     ) -> Result<SVector<f64, 8>, DynamicsError> {
-        check_finite(x.as_slice())?;
-        check_finite(u.as_slice())?;
-        xdot(p, x, u)
+        check_inputs(x.as_slice())?;
+        check_inputs(u.as_slice())?;
+        finite_output("x'", xdot(p, x, u)?)
     }
 
     fn linearize(
@@ -420,13 +428,17 @@ impl CraneModel<4, 8, 2> for TowerCrane {
         x: &SVector<f64, 8>,
         u: &SVector<f64, 2>,
     ) -> Result<Linearization<8, 2>, DynamicsError> {
-        check_finite(u.as_slice())?;
+        check_inputs(u.as_slice())?;
         let b = Self::g(p, x)?;
         let xd = SVector::<Dual<8>, 8>::from(seed(x));
         let ud = u.map(Dual::<8>::constant);
         let out = xdot(p, &xd, &ud)?;
         let (xdot, a) = unseed(&out.into());
-        Ok(Linearization { xdot, a, b })
+        Ok(Linearization {
+            xdot: finite_output("x'", xdot)?,
+            a: finite_output("A", a)?,
+            b: finite_output("B", b)?,
+        })
     }
 }
 

@@ -36,9 +36,25 @@ pub enum Arg {
 pub enum Check {
     /// Not at all (the generic-scalar path).
     Nothing,
-    /// These argument arrays finite, the pivots of M it depends on finite and positive, and
-    /// the outputs finite; the body returns `Result<(), DynamicsError>`.
-    Finite(&'static [Arg]),
+    /// These argument arrays finite, the outputs finite and, for the quantities that solve
+    /// with M, the LDL' pivots they depend on finite and positive; the body returns
+    /// `Result<(), DynamicsError>`.
+    Finite {
+        /// The argument arrays checked first.
+        args: &'static [Arg],
+        /// What the pivots of M mean to the body.
+        pivots: Pivots,
+    },
+}
+
+/// Whether a checked body tests the LDL' pivots of M.
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub enum Pivots {
+    /// The Lagrangian terms: a pivot that happens to be an output (`d1 = m11`) is only an
+    /// output here.
+    Ignore,
+    /// Quantities that solve `M q'' = r`: each pivot they depend on is tested.
+    Check,
 }
 
 /// How to render one body.
@@ -85,11 +101,12 @@ impl Ctx<'_> {
         let graph = self.dy.ctx.borrow();
         let guard = match spec.check {
             Check::Nothing => Guard::Unchecked,
-            Check::Finite(args) => {
+            Check::Finite { args, pivots } => {
                 // Only check the pivots this function actually depends on.
                 let roots: Vec<NodeId> = outputs.iter().map(|o| o.root).collect();
                 let needed = graph.reachable(&roots);
                 let pivots = (self.dy.ldl.d.iter().enumerate())
+                    .filter(|_| pivots == Pivots::Check)
                     .filter(|(_, d)| d.as_const().is_none())
                     .map(|(j, d)| (j, self.id(d)))
                     .filter(|&(_, id)| needed.get(id as usize).copied().unwrap_or(false))

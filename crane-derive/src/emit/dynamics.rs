@@ -3,24 +3,30 @@
 //! the non-zero outputs through sink closures (`out_a(i, j, value)`). The array functions and
 //! the nalgebra trait methods are thin wrappers, so the code exists once for both layouts.
 
-use super::body::{Arg, Check, Ctx, Leaves, Spec};
+use super::body::{Arg, Check, Ctx, Leaves, Pivots, Spec};
 use crate::derive::Dynamics;
 use std::fmt::Write;
 
-/// A checked body over `q`/`qd` arrays.
+/// A checked body over `q`/`qd` arrays (a Lagrangian term: no solve, no pivots).
 const fn on_coordinates(args: &'static [Arg]) -> Spec<'static> {
     Spec {
         leaves: Leaves::Coordinates,
-        check: Check::Finite(args),
+        check: Check::Finite {
+            args,
+            pivots: Pivots::Ignore,
+        },
         tail: Some("Ok(())"),
     }
 }
 
-/// A checked body over the state `x` (and input `u`).
+/// A checked body over the state `x` (and input `u`), solving with M.
 const fn on_state(args: &'static [Arg]) -> Spec<'static> {
     Spec {
         leaves: Leaves::State,
-        check: Check::Finite(args),
+        check: Check::Finite {
+            args,
+            pivots: Pivots::Check,
+        },
         tail: Some("Ok(())"),
     }
 }

@@ -107,7 +107,7 @@ fn checked_rendering_guards_inputs_pivots_and_outputs() {
     let a = Sym::var(&ctx, Var::Coord(0));
     let b = Sym::var(&ctx, Var::Coord(1));
     let pivot = a.mul(&a).add(&b);
-    let outs = [(pivot.clone(), "M"), (b.div(&pivot), "A"), (a.sub(&b), "A")];
+    let outs = [(pivot, "M"), (b.div(&pivot), "A"), (a.sub(&b), "A")];
     let outputs = outs
         .iter()
         .enumerate()

@@ -73,17 +73,9 @@ fn main() {
              pub struct {ty};\n"
         )
         .unwrap();
-        let ny = std::fs::read_to_string(dir.join(format!("{stem}.ron")))
-            .ok()
-            .and_then(|t| {
-                let start = t.find("outputs:")?;
-                let end = start + t[start..].find(']')?;
-                Some(t[start..end].matches('"').count() / 2)
-            })
-            .unwrap_or(0);
         writeln!(
             entries,
-            "    &crate::registry::Registered::<{ty}, {{ {ty}::NQ }}, {{ {ty}::NX }}, {{ {ty}::NU }}, {ny}>::new(\"{key}\", {study}),"
+            "    &crate::registry::Registered::<{ty}, {{ {ty}::NQ }}, {{ {ty}::NX }}, {{ {ty}::NU }}, {{ {ty}::NY }}>::new(\"{key}\", {study}),"
         )
         .unwrap();
     }

@@ -477,16 +477,18 @@ where
         let x: SVector<f64, NX> = join(&q, &qd);
 
         let mass = hand.mass(&q);
-        e.mass = e.mass.max(rel(&H::Model::mass_matrix(&p, &q), &mass));
+        e.mass = e
+            .mass
+            .max(rel(&H::Model::mass_matrix(&p, &q).unwrap(), &mass));
         e.coriolis = e.coriolis.max(rel(
-            &H::Model::coriolis_qd(&p, &q, &qd),
+            &H::Model::coriolis_qd(&p, &q, &qd).unwrap(),
             &hand.coriolis_qd(&q, &qd),
         ));
         e.gravity = e
             .gravity
-            .max(rel(&H::Model::gravity(&p, &q), &hand.gravity(&q)));
+            .max(rel(&H::Model::gravity(&p, &q).unwrap(), &hand.gravity(&q)));
         e.dissipation = e.dissipation.max(rel(
-            &H::Model::dissipation(&p, &q, &qd),
+            &H::Model::dissipation(&p, &q, &qd).unwrap(),
             &hand.dissipation(&qd),
         ));
 
@@ -640,21 +642,21 @@ fn tower_hoist_with_frozen_rope_is_the_tower_crane() {
             let q4 = SVector::<f64, 4>::from_fn(|i, _| q[KEEP[i]]);
             let qd4 = SVector::<f64, 4>::from_fn(|i, _| qd[KEEP[i]]);
 
-            let m5 = TowerHoist::mass_matrix(&p, &q);
+            let m5 = TowerHoist::mass_matrix(&p, &q).unwrap();
             let m5 = SMatrix::<f64, 4, 4>::from_fn(|r, c| m5[(KEEP[r], KEEP[c])]);
-            worst[0] = worst[0].max(rel(&m5, &TowerCrane::mass_matrix(&tp, &q4)));
+            worst[0] = worst[0].max(rel(&m5, &TowerCrane::mass_matrix(&tp, &q4).unwrap()));
             let pick = |v: SVector<f64, 5>| SVector::<f64, 4>::from_fn(|i, _| v[KEEP[i]]);
             worst[1] = worst[1].max(rel(
-                &pick(TowerHoist::coriolis_qd(&p, &q, &qd)),
-                &TowerCrane::coriolis_qd(&tp, &q4, &qd4),
+                &pick(TowerHoist::coriolis_qd(&p, &q, &qd).unwrap()),
+                &TowerCrane::coriolis_qd(&tp, &q4, &qd4).unwrap(),
             ));
             worst[2] = worst[2].max(rel(
-                &pick(TowerHoist::gravity(&p, &q)),
-                &TowerCrane::gravity(&tp, &q4),
+                &pick(TowerHoist::gravity(&p, &q).unwrap()),
+                &TowerCrane::gravity(&tp, &q4).unwrap(),
             ));
             worst[3] = worst[3].max(rel(
-                &pick(TowerHoist::dissipation(&p, &q, &qd)),
-                &TowerCrane::dissipation(&tp, &q4, &qd4),
+                &pick(TowerHoist::dissipation(&p, &q, &qd).unwrap()),
+                &TowerCrane::dissipation(&tp, &q4, &qd4).unwrap(),
             ));
         }
     }
@@ -671,7 +673,7 @@ fn tower_hoist_gravity_pulls_the_rope_out() {
     let hand = HoistHand::DEFAULT;
     let p = hand.params();
     let x = SVector::<f64, 10>::from([0.4, 0.0, 1.5, 0.0, 1.2, 0.0, 0.0, 0.0, 0.0, 0.0]);
-    let g_l = TowerHoist::gravity(&p, &split::<5, 10>(&x).0)[2];
+    let g_l = TowerHoist::gravity(&p, &split::<5, 10>(&x).0).unwrap()[2];
     assert!((g_l + hand.m * hand.g).abs() < 1e-12, "G_l = {g_l}");
     let free = TowerHoist::xdot(&p, &x, &SVector::zeros()).unwrap();
     let expected = hand.m * hand.g / (hand.m + hand.mh);

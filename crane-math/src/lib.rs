@@ -43,6 +43,12 @@ unary! {
     exp;
     /// `cbrt x`.
     cbrt;
+    /// `x` rounded to the nearest integer, half away from zero.
+    round;
+    /// The largest integer `<= x`.
+    floor;
+    /// The smallest integer `>= x`.
+    ceil;
 }
 
 /// The natural logarithm `ln x`.

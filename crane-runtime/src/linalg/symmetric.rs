@@ -50,7 +50,7 @@ pub fn symmetric_eigenvalues<const N: usize>(m: &SMatrix<f64, N, N>) -> [f64; N]
     for (i, e) in ev.iter_mut().enumerate() {
         *e = a[(i, i)];
     }
-    ev.sort_by(|x, y| x.total_cmp(y));
+    ev.sort_unstable_by(|x, y| x.total_cmp(y));
     ev
 }
 

@@ -200,7 +200,7 @@ where
     if !x0.iter().all(|v| v.is_finite()) {
         return Err(SimulationError::NonFiniteState { t: 0.0 });
     }
-    let steps = (setup.duration / ts).round() as usize;
+    let steps = crane_math::round(setup.duration / ts) as usize;
     let sigma = SVector::<f64, NY>::from(setup.noise_sigma);
     let mut noise = GaussianNoise::new(setup.seed);
     let mut plant = Plant::<M, NQ, NX, NU>::new(setup.plant.clone(), x0, setup.plant_substeps);

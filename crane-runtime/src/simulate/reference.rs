@@ -4,6 +4,7 @@
 //! entries consistent with the positions (`d/dt x_d[2i] = x_d[2i+1]`), so the controller's
 //! feedforward sees a physically possible motion.
 
+use alloc::vec::Vec;
 use nalgebra::SVector;
 
 /// A sinusoid added to coordinate `coordinate`: `amplitude sin(2 pi t / period + phase)`.
@@ -63,9 +64,10 @@ impl<const NX: usize> Reference<NX> {
                     }
                     let omega = 2.0 * core::f64::consts::PI / w.period;
                     let arg = omega * t + w.phase;
-                    xd[i] += w.amplitude * arg.sin();
-                    xd[i + 1] += w.amplitude * omega * arg.cos();
-                    xdd[i + 1] -= w.amplitude * omega * omega * arg.sin();
+                    let (sin, cos) = (crane_math::sin(arg), crane_math::cos(arg));
+                    xd[i] += w.amplitude * sin;
+                    xd[i + 1] += w.amplitude * omega * cos;
+                    xdd[i + 1] -= w.amplitude * omega * omega * sin;
                 }
             }
         }

@@ -26,6 +26,7 @@ fn zero_run(n: usize, dt: f64) -> Trajectory<8, 2> {
         x_d: vec![[0.0; 8]; n],
         u: vec![[0.0; 2]; n],
         riccati: RiccatiStats::default(),
+        divergence: None,
     }
 }
 
@@ -206,6 +207,7 @@ fn riccati_stats_pass_through() {
         worst_time: 2e-5,
         mean_iterations: 2.5,
         worst_residual: 1e-14,
+        ..RiccatiStats::default()
     };
     let m = Metrics::compute(&r, &MetricsParams::default()).unwrap();
     assert_eq!(m.riccati, r.riccati);
@@ -481,6 +483,7 @@ fn study() -> StudyReport<8, 2> {
         worst_time: 3.1e-5,
         mean_iterations: 3.0,
         worst_residual: 2.5e-13,
+        ..RiccatiStats::default()
     };
     let m1 = Metrics::compute(&t1, &swing_params()).unwrap();
     let m6 = Metrics::compute(&stepped, &swing_params()).unwrap();
@@ -808,6 +811,7 @@ fn generic_over_sizes() {
         x_d: vec![[0.0, 0.0, 1.0]; n],
         u: vec![[1.0]; n],
         riccati: RiccatiStats::default(),
+        divergence: None,
     };
     let m = Metrics::compute(&r, &MetricsParams::default()).unwrap();
     assert_eq!(m.max_abs_swing.len(), 0);

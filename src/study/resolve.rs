@@ -9,7 +9,7 @@ use super::file::{ControllerSpec, FilterSpec, InitialEstimateSpec, ReferenceSpec
 use super::laws::{Law, LawSettings};
 use super::scenario::Scenario;
 use super::unique::UniqueMap;
-use crane_runtime::control::{equilibrium_input, ControllerParams};
+use crane_runtime::control::{equilibrium_input, ControllerParams, RhoBackoff};
 use crane_runtime::estimate::HinfFilterParams;
 use crane_runtime::linalg::{rho_min, RhoMinParams, RiccatiParams};
 use crane_runtime::model::ModelInfo;
@@ -566,6 +566,7 @@ where
         feedforward: spec.feedforward.unwrap_or(false),
         error_limits,
         riccati: RiccatiParams::default(),
+        rho_backoff: RhoBackoff::default(),
     };
     if law == Law::Paper {
         params.error_limits = None;

@@ -19,7 +19,7 @@ use super::equilibrium::reference_input;
 use super::interface::{ControlError, Controller, StepInfo};
 use super::params::ControllerParams;
 use super::stats::RiccatiStats;
-use crate::linalg::{solve_care, RiccatiWorkspace};
+use crate::linalg::{solve_care, RiccatiError, RiccatiWorkspace};
 use crate::model::CraneModel;
 use core::marker::PhantomData;
 use nalgebra::{SMatrix, SVector};
@@ -47,6 +47,11 @@ where
     time_worst: f64,
     iterations_sum: usize,
     worst_residual: f64,
+    rho_backoff_steps: usize,
+    stale_gain_steps: usize,
+    max_rho: f64,
+    /// The attenuation level of the gain in force.
+    rho_used: f64,
     _model: PhantomData<fn() -> M>,
 }
 
@@ -101,6 +106,15 @@ where
                 }
             }
         }
+        ok(
+            params.rho_backoff.factor.is_finite() && params.rho_backoff.factor > 1.0,
+            "the rho back-off factor must be finite and > 1",
+        )?;
+        ok(
+            params.rho_backoff.max_raises <= 64,
+            "at most 64 rho raises per step",
+        )?;
+        let rho = params.rho;
         let disturbance_term = params.l * params.l.transpose() * (1.0 / (params.rho * params.rho));
         Ok(NonlinearHinfController {
             disturbance_term,
@@ -119,6 +133,10 @@ where
             time_worst: 0.0,
             iterations_sum: 0,
             worst_residual: 0.0,
+            rho_backoff_steps: 0,
+            stale_gain_steps: 0,
+            max_rho: 0.0,
+            rho_used: rho,
             _model: PhantomData,
         })
     }
@@ -162,6 +180,10 @@ where
         self.time_worst = 0.0;
         self.iterations_sum = 0;
         self.worst_residual = 0.0;
+        self.rho_backoff_steps = 0;
+        self.stale_gain_steps = 0;
+        self.max_rho = 0.0;
+        self.rho_used = self.params.rho;
     }
 
     /// Statistics of the solves so far (in the run record's format).
@@ -183,6 +205,9 @@ where
                 0.0
             },
             worst_residual: self.worst_residual,
+            rho_backoff_steps: self.rho_backoff_steps,
+            stale_gain_steps: self.stale_gain_steps,
+            max_rho: self.max_rho,
         }
     }
 
@@ -206,18 +231,58 @@ where
         let lin = M::linearize(model, x_hat, &self.u_prev)?;
         // The same expression as `hinf_quadratic_term` (bit for bit: B B' and L L' are exactly
         // symmetric), with the constant L L' / rho^2 formed once.
-        let s = lin.b * lin.b.transpose() * (2.0 / self.params.r) - self.disturbance_term;
-        self.p_trial = self.p;
+        let bbt = lin.b * lin.b.transpose() * (2.0 / self.params.r);
         #[cfg(feature = "std")]
         let start = std::time::Instant::now();
-        let result = solve_care::<NX>(
-            &lin.a,
-            &s,
-            &self.params.q,
-            &self.params.riccati,
-            &mut self.workspace,
-            &mut self.p_trial,
-        );
+        // Attempt 0 at rho, then the gamma-iteration (see `RhoBackoff`).
+        let backoff = self.params.rho_backoff;
+        let attempts = 1 + backoff.max_raises + usize::from(backoff.lqr_limit);
+        let mut outcome = None;
+        let mut first_error = None;
+        for attempt in 0..attempts {
+            let lqr = backoff.lqr_limit && attempt == attempts - 1 && attempt > 0;
+            let rho = if lqr {
+                f64::INFINITY
+            } else {
+                self.params.rho * crane_math::powi(backoff.factor, attempt as i32)
+            };
+            // The same expression as `hinf_quadratic_term` (bit for bit at attempt 0: B B' and
+            // L L' are exactly symmetric), with the constant L L' / rho^2 formed once.
+            let s = if attempt == 0 {
+                bbt - self.disturbance_term
+            } else if lqr {
+                bbt
+            } else {
+                let scale = self.params.rho / rho;
+                bbt - self.disturbance_term * (scale * scale)
+            };
+            self.p_trial = self.p;
+            let result = solve_care::<NX>(
+                &lin.a,
+                &s,
+                &self.params.q,
+                &self.params.riccati,
+                &mut self.workspace,
+                &mut self.p_trial,
+            );
+            match result {
+                Ok(info) => {
+                    outcome = Some((info, rho));
+                    break;
+                }
+                Err(e) => {
+                    if attempt == 0 {
+                        self.failures += 1;
+                        first_error = Some(e);
+                    }
+                    if !matches!(e, RiccatiError::NoStabilizingSolution { .. }) {
+                        // Raising rho only helps when the solution was lost to the attenuation
+                        // level, not when the solver itself failed.
+                        break;
+                    }
+                }
+            }
+        }
         #[cfg(feature = "std")]
         let solve_time = start.elapsed().as_secs_f64();
         #[cfg(not(feature = "std"))]
@@ -225,23 +290,31 @@ where
         self.solves += 1;
         self.time_sum += solve_time;
         self.time_worst = self.time_worst.max(solve_time);
-        let riccati = match result {
-            Ok(info) => {
+        let riccati = match outcome {
+            Some((info, rho)) => {
                 self.p = self.p_trial;
                 self.k = lin.b.transpose() * self.p / self.params.r;
                 self.has_gain = true;
                 if info.warm_started {
                     self.warm_starts += 1;
                 }
+                if rho != self.params.rho {
+                    self.rho_backoff_steps += 1;
+                }
+                self.rho_used = rho;
+                self.max_rho = self.max_rho.max(rho);
                 self.iterations_sum += info.iterations;
                 self.worst_residual = self.worst_residual.max(info.residual);
                 Some(info)
             }
-            Err(e) => {
-                self.failures += 1;
+            None => {
                 if !self.has_gain {
+                    let e = first_error.unwrap_or(RiccatiError::InvalidParams {
+                        what: "no attempt was made",
+                    });
                     return Err(ControlError::NoValidGain(e));
                 }
+                self.stale_gain_steps += 1;
                 None
             }
         };
@@ -276,6 +349,7 @@ where
             u_ref,
             saturated,
             riccati,
+            rho: self.rho_used,
             solve_time,
         })
     }

@@ -100,6 +100,9 @@ pub struct StepInfo<const NU: usize> {
     pub saturated: bool,
     /// The solver's report, or `None` if this step's solve failed (the last gain was kept).
     pub riccati: Option<RiccatiInfo>,
+    /// The attenuation level of the gain applied (raised above the configured `rho` by the
+    /// gamma-iteration, `inf` for the LQR limit; for a kept gain, the level it was computed at).
+    pub rho: f64,
     /// Wall-clock time of this step's Riccati solve, seconds.
     pub solve_time: f64,
 }

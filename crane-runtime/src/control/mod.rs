@@ -10,5 +10,5 @@ pub mod stats;
 pub use equilibrium::{consistent_setpoint, equilibrium_input, reference_input};
 pub use hinf::NonlinearHinfController;
 pub use interface::{ControlError, Controller, StepInfo};
-pub use params::ControllerParams;
+pub use params::{ControllerParams, RhoBackoff};
 pub use stats::RiccatiStats;

@@ -36,6 +36,36 @@ pub struct ControllerParams<const NX: usize, const NU: usize> {
     pub error_limits: Option<[f64; NX]>,
     /// Settings of the Riccati solver.
     pub riccati: RiccatiParams,
+    /// What to do when the Riccati equation has no stabilizing solution at `rho`.
+    pub rho_backoff: RhoBackoff,
+}
+
+/// Gamma-iteration within a sampling instant: when the Riccati equation (eq. 99) has no
+/// stabilizing solution at `rho` (the operating point's `rho_min` exceeds it), the solve is
+/// repeated at `rho * factor^k`, `k = 1..=max_raises`, and finally at the LQR limit
+/// `rho -> infinity` (`S = (2/r) B B'`), which has a solution whenever `(A, B)` is stabilizable
+/// and `(A, Q)` detectable. The step then applies that gain: the attenuation guarantee is
+/// weaker at that instant, but the gain is current. `max_raises = 0` and `lqr_limit = false`
+/// keep the last valid gain instead (a stale gain).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RhoBackoff {
+    /// Factor by which `rho` grows per attempt (> 1).
+    pub factor: f64,
+    /// Raised attempts before the LQR limit.
+    pub max_raises: usize,
+    /// Try the LQR limit after the raised attempts.
+    pub lqr_limit: bool,
+}
+
+impl Default for RhoBackoff {
+    /// Doubling up to 8 times (256 rho), then the LQR limit.
+    fn default() -> Self {
+        RhoBackoff {
+            factor: 2.0,
+            max_raises: 8,
+            lqr_limit: true,
+        }
+    }
 }
 
 impl<const NX: usize, const NU: usize> Default for ControllerParams<NX, NU> {
@@ -52,6 +82,7 @@ impl<const NX: usize, const NU: usize> Default for ControllerParams<NX, NU> {
             feedforward: false,
             error_limits: None,
             riccati: RiccatiParams::default(),
+            rho_backoff: RhoBackoff::default(),
         }
     }
 }

@@ -18,4 +18,11 @@ pub struct RiccatiStats {
     pub mean_iterations: f64,
     /// Worst relative residual of an accepted solution.
     pub worst_residual: f64,
+    /// Steps whose Riccati equation was solved at an attenuation level raised above the
+    /// configured `rho` because it had no stabilizing solution there (gamma-iteration).
+    pub rho_backoff_steps: usize,
+    /// Steps that applied a gain not computed at that step (the last valid one was kept).
+    pub stale_gain_steps: usize,
+    /// The largest attenuation level used in any step.
+    pub max_rho: f64,
 }

@@ -14,4 +14,4 @@ pub use closed_loop::{
 };
 pub use plant::{Plant, PlantError};
 pub use reference::{Reference, Sinusoid};
-pub use trajectory::Trajectory;
+pub use trajectory::{Divergence, DivergenceReason, Trajectory};

@@ -4,6 +4,28 @@ use crate::control::RiccatiStats;
 use alloc::string::String;
 use alloc::vec::Vec;
 
+/// Why a run was stopped before its end: the closed loop left what a working loop can do.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum DivergenceReason {
+    /// A coordinate left the model's declared range (`coordinate` is its index).
+    LeftRange { coordinate: usize, value: f64 },
+    /// The tracking error grew past the bound (`state` is its index).
+    ErrorBound {
+        state: usize,
+        error: f64,
+        bound: f64,
+    },
+}
+
+/// When and why a run was stopped.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Divergence {
+    /// Time of the stop, seconds.
+    pub t: f64,
+    /// Why.
+    pub reason: DivergenceReason,
+}
+
 /// Samples of one run at the controller's sampling instants.
 ///
 /// Row `k` of every field belongs to time `t[k]`; `e = x - x_d`.
@@ -29,4 +51,6 @@ pub struct Trajectory<const NX: usize, const NU: usize> {
     pub u: Vec<[f64; NU]>,
     /// Riccati statistics.
     pub riccati: RiccatiStats,
+    /// Set if the run was stopped because it diverged; the samples end there.
+    pub divergence: Option<Divergence>,
 }

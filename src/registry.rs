@@ -50,6 +50,8 @@ pub struct RunOptions {
     pub plant_params: UniqueMap<f64>,
     /// Change of the study's sweep parameter in the plant only, percent.
     pub delta_pct: f64,
+    /// A constant disturbance on the plant's inputs, by input name.
+    pub disturbance: UniqueMap<f64>,
     /// Seed of the measurement noise.
     pub seed: u64,
     /// Where CSV and figures go (`None`: write nothing).
@@ -65,6 +67,55 @@ pub struct RunOutcome {
     pub header: String,
     /// The files written.
     pub files: Vec<PathBuf>,
+    /// Why and when the run was stopped as diverged, if it was (a sentence).
+    pub divergence: Option<String>,
+}
+
+/// A sentence naming the states that never settled, if any did not.
+fn unsettled_message<const NX: usize, const NU: usize>(
+    info: &ModelInfo,
+    m: &Metrics<NX, NU>,
+) -> Option<String> {
+    let never: Vec<String> = m
+        .settle_time
+        .iter()
+        .enumerate()
+        .filter(|(_, t)| t.is_none())
+        .map(|(i, _)| {
+            format!(
+                "`{}` (final error {:.3e})",
+                info.states.get(i).copied().unwrap_or("?"),
+                m.final_error[i]
+            )
+        })
+        .collect();
+    (!never.is_empty()).then(|| {
+        format!(
+            "the run did not converge: {} never settled in its band.",
+            never.join(", ")
+        )
+    })
+}
+
+/// A sentence saying when and why a run diverged.
+pub fn divergence_message(info: &ModelInfo, d: &crane_runtime::simulate::Divergence) -> String {
+    use crane_runtime::simulate::DivergenceReason;
+    let what = match d.reason {
+        DivergenceReason::LeftRange { coordinate, value } => {
+            let c = info.coordinates.get(coordinate);
+            format!(
+                "the coordinate `{}` reached {value:.4} {}, beyond its declared range {:?} by more than the range's width",
+                c.map_or("?", |c| c.name),
+                c.map_or("", |c| c.unit),
+                c.map_or((0.0, 0.0), |c| c.range),
+            )
+        }
+        DivergenceReason::ErrorBound { state, error, bound } => format!(
+            "the error of `{}` reached {error:.4}, beyond the bound {bound:.4} (twice the coordinate's range)",
+            info.states.get(state).copied().unwrap_or("?")
+        ),
+    };
+    format!("the run diverged at t = {:.2} s: {what}.", d.t)
 }
 
 /// The result of `crane tune`.
@@ -216,6 +267,33 @@ fn diag<const N: usize>(m: &SMatrix<f64, N, N>) -> String {
         .join(", ")
 }
 
+/// The input disturbance of `--disturbance`, by input name.
+fn input_disturbance<M, const NQ: usize, const NX: usize, const NU: usize>(
+    map: &UniqueMap<f64>,
+) -> Result<[f64; NU], Error>
+where
+    M: CraneModel<NQ, NX, NU>,
+{
+    let inputs = M::info().inputs;
+    let mut d = [0.0; NU];
+    for (name, v) in map.iter() {
+        let i = inputs.iter().position(|u| u.name == *name).ok_or_else(|| {
+            let known: Vec<_> = inputs.iter().map(|u| u.name).collect();
+            input(format!(
+                "--disturbance names an unknown input `{name}` (the model's inputs: {}).",
+                known.join(", ")
+            ))
+        })?;
+        if !v.is_finite() {
+            return Err(input(format!(
+                "--disturbance: `{name}` must be finite, got {v}."
+            )));
+        }
+        d[i] = *v;
+    }
+    Ok(d)
+}
+
 /// The settings behind a run, as lines of text (for the terminal and `tables.md`).
 fn describe<M, const NQ: usize, const NX: usize, const NU: usize, const NY: usize>(
     study: &Study<NQ, NX, NU, NY>,
@@ -339,6 +417,7 @@ where
             filter,
             seed: options.seed,
             noise: true,
+            input_disturbance: input_disturbance::<M, NQ, NX, NU>(&options.disturbance)?,
         })
     }
 
@@ -443,6 +522,11 @@ where
             summary: RunSummary::new(self.key, &n.to_string(), &metrics),
             header,
             files,
+            divergence: traj
+                .divergence
+                .as_ref()
+                .map(|d| divergence_message(M::info(), d))
+                .or_else(|| unsettled_message(M::info(), &metrics)),
         })
     }
 
@@ -464,6 +548,14 @@ where
         for (n, scenario) in study.scenarios.iter().enumerate() {
             progress.start(&format!("{} {}", self.key, scenario.name));
             let traj = self.run(&study, n + 1, &settings)?;
+            if let Some(d) = &traj.divergence {
+                return Err(failed(format!(
+                    "{} {}: {}",
+                    self.key,
+                    scenario.name,
+                    divergence_message(M::info(), d)
+                )));
+            }
             write_run_outputs(&traj, dir, &traj.test, &FigureParams::default())
                 .map_err(|e| input(e.to_string()))?;
             let m = Self::metrics(&traj)?;

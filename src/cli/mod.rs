@@ -49,6 +49,9 @@ pub struct RunArgs {
     /// Parameter values of the plant only, on top of --params (a model mismatch).
     #[arg(long)]
     pub plant_params: Option<String>,
+    /// A constant disturbance on the plant's inputs, by input name, e.g. '{"tau1": 1.0}'.
+    #[arg(long)]
+    pub disturbance: Option<String>,
     /// Seed of the measurement noise.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -84,6 +87,7 @@ impl RunArgs {
             filter,
             params: map("params", &self.params)?,
             plant_params: map("plant-params", &self.plant_params)?,
+            disturbance: map("disturbance", &self.disturbance)?,
             delta_pct: 0.0,
             seed: self.seed,
             out_dir: None,

@@ -74,5 +74,8 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     for f in &outcome.files {
         eprintln!("wrote {}", f.display());
     }
-    Ok(())
+    match outcome.divergence {
+        Some(reason) => Err(CliError::Failed(reason)),
+        None => Ok(()),
+    }
 }

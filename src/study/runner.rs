@@ -23,6 +23,40 @@ pub struct RunSettings<P, const NX: usize, const NU: usize, const NY: usize> {
     pub seed: u64,
     /// Measurement noise on (`false`: exact measurements).
     pub noise: bool,
+    /// A constant disturbance on every input at the plant.
+    pub input_disturbance: [f64; NU],
+}
+
+/// The bounds past which a run counts as diverged: each coordinate may leave its declared
+/// range by one range width on either side, and a position error may not exceed twice the
+/// range width. A working loop never comes near either (the declared ranges cover the
+/// crane's workspace); a diverging one passes them long before it overflows.
+pub fn divergence_bounds<M, const NQ: usize, const NX: usize, const NU: usize>(
+) -> ([(f64, f64); NQ], [f64; NX])
+where
+    M: CraneModel<NQ, NX, NU>,
+{
+    let coords = M::info().coordinates;
+    let width = |i: usize| {
+        coords
+            .get(i)
+            .map_or(f64::INFINITY, |c| c.range.1 - c.range.0)
+    };
+    let bounds = core::array::from_fn(|i| {
+        coords
+            .get(i)
+            .map_or((f64::NEG_INFINITY, f64::INFINITY), |c| {
+                (c.range.0 - width(i), c.range.1 + width(i))
+            })
+    });
+    let error = core::array::from_fn(|k| {
+        if k % 2 == 0 {
+            2.0 * width(k / 2)
+        } else {
+            f64::INFINITY
+        }
+    });
+    (bounds, error)
 }
 
 /// Runs test `n` (1-based) of `study` on model `M`.
@@ -51,6 +85,9 @@ where
         initial_estimate: study.initial_estimate,
         reference: scenario.reference.clone(),
         disturbances: scenario.disturbances.clone(),
+        input_disturbance: run.input_disturbance,
+        coordinate_bounds: Some(divergence_bounds::<M, NQ, NX, NU>().0),
+        error_bound: Some(divergence_bounds::<M, NQ, NX, NU>().1),
     };
     let mut controller = build_controller::<M, NQ, NX, NU>(&run.controller)
         .map_err(|error| fail(SimulationError::Control { t: 0.0, error }))?;

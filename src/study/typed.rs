@@ -196,6 +196,9 @@ impl<const NQ: usize, const NX: usize, const NU: usize, const NY: usize>
             initial_estimate: self.study.initial_estimate,
             reference: scenario.reference.clone(),
             disturbances: scenario.disturbances.clone(),
+            input_disturbance: [0.0; NU],
+            coordinate_bounds: Some(super::runner::divergence_bounds::<M, NQ, NX, NU>().0),
+            error_bound: Some(super::runner::divergence_bounds::<M, NQ, NX, NU>().1),
         };
         Ok(RunSetup {
             scenario,

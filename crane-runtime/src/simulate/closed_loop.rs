@@ -16,7 +16,7 @@
 
 use super::plant::{Plant, PlantError};
 use super::reference::Reference;
-use super::trajectory::Trajectory;
+use super::trajectory::{Divergence, DivergenceReason, Trajectory};
 use crate::control::{consistent_setpoint, reference_input, ControlError, Controller};
 use crate::estimate::{Estimator, FilterError};
 use crate::model::CraneModel;
@@ -77,6 +77,13 @@ where
     pub reference: Reference<NX>,
     /// External disturbance forces on the plant.
     pub disturbances: Vec<DisturbancePulse<NQ>>,
+    /// A constant disturbance added to every input at the plant (an unmodelled load or an
+    /// actuator bias the controller does not know about).
+    pub input_disturbance: [f64; NU],
+    /// The run is stopped as diverged when a coordinate of the plant leaves these bounds.
+    pub coordinate_bounds: Option<[(f64, f64); NQ]>,
+    /// The run is stopped as diverged when `|x_i - x_d,i|` exceeds `error_bound[i]`.
+    pub error_bound: Option<[f64; NX]>,
 }
 
 /// What failed, and when.
@@ -244,11 +251,33 @@ where
     };
 
     let mut consistent_cache: Option<(SVector<f64, NX>, SVector<f64, NX>)> = None;
+    let input_disturbance = SVector::<f64, NU>::from(setup.input_disturbance);
+    if !input_disturbance.iter().all(|v| v.is_finite()) {
+        return Err(SimulationError::InvalidSetup {
+            what: "the input disturbance must be finite",
+        });
+    }
     for k in 0..=steps {
         let t = k as f64 * ts;
         let x = *plant.state();
         if !x.iter().all(|v| v.is_finite()) {
             return Err(SimulationError::NonFiniteState { t });
+        }
+        if let Some(bounds) = &setup.coordinate_bounds {
+            let left = bounds.iter().enumerate().find(|(i, (lo, hi))| {
+                let q = x[2 * i];
+                !(q >= *lo && q <= *hi)
+            });
+            if let Some((coordinate, _)) = left {
+                traj.divergence = Some(Divergence {
+                    t,
+                    reason: DivergenceReason::LeftRange {
+                        coordinate,
+                        value: x[2 * coordinate],
+                    },
+                });
+                break;
+            }
         }
         if k > 0 {
             y = c * x + noise.normal_vector(&sigma);
@@ -276,6 +305,22 @@ where
                 }
             };
         }
+        if let Some(bound) = &setup.error_bound {
+            // NaN-safe: an error that is not provably within the bound counts as beyond it.
+            let within = |i: usize| (x[i] - x_d[i]).abs() <= bound[i];
+            let beyond = (0..NX).find(|&i| !within(i));
+            if let Some(state) = beyond {
+                traj.divergence = Some(Divergence {
+                    t,
+                    reason: DivergenceReason::ErrorBound {
+                        state,
+                        error: x[state] - x_d[state],
+                        bound: bound[state],
+                    },
+                });
+                break;
+            }
+        }
         let step = controller
             .step(&setup.model, &x_hat, &x_d, &xdot_d)
             .map_err(|error| SimulationError::Control { t, error })?;
@@ -288,13 +333,15 @@ where
             break;
         }
         let tau = disturbance_at(&setup.disturbances, t);
-        plant.step(&step.u, &tau, ts).map_err(|error| match error {
-            PlantError::Dynamics(
-                crate::model::DynamicsError::NonFiniteInput
-                | crate::model::DynamicsError::NonFiniteOutput { .. },
-            ) => SimulationError::NonFiniteState { t: t + ts },
-            error => SimulationError::Plant { t, error },
-        })?;
+        plant
+            .step(&(step.u + input_disturbance), &tau, ts)
+            .map_err(|error| match error {
+                PlantError::Dynamics(
+                    crate::model::DynamicsError::NonFiniteInput
+                    | crate::model::DynamicsError::NonFiniteOutput { .. },
+                ) => SimulationError::NonFiniteState { t: t + ts },
+                error => SimulationError::Plant { t, error },
+            })?;
         estimator
             .predict(&setup.model, &step.u, ts)
             .map_err(|error| SimulationError::Filter { t, error })?;

@@ -6,6 +6,7 @@
 
 pub use crane_runtime as runtime;
 
+pub mod compare;
 pub mod error;
 pub mod models;
 pub mod registry;

@@ -29,6 +29,8 @@ enum Command {
     Tune(cli::tune::Args),
     /// Run a model's whole study (all tests and the robustness sweep); the default command.
     Run(cli::study::Args),
+    /// Run every control law (hinf, paper, lqr-step, lqr) on every test of a model's study.
+    Compare(cli::compare::Args),
 }
 
 fn main() -> ExitCode {
@@ -42,6 +44,7 @@ fn main() -> ExitCode {
         Some(Command::Simulate(args)) => cli::simulate::run(&args),
         Some(Command::Tune(args)) => cli::tune::run(&args),
         Some(Command::Run(args)) => cli::study::run(&args),
+        Some(Command::Compare(args)) => cli::compare::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

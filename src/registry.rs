@@ -160,6 +160,14 @@ pub trait AnyModel: Sync {
     ) -> Result<String, Error>;
     /// Number of runs of [`AnyModel::study`] (for the progress display).
     fn study_runs(&self, options: &RunOptions) -> Result<usize, Error>;
+    /// Runs every law on every test (`crane compare`); writes `compare.md` and one overlay
+    /// figure per test into `dir`, returns the report.
+    fn compare(
+        &self,
+        dir: &Path,
+        options: &RunOptions,
+        progress: &mut Progress,
+    ) -> Result<String, Error>;
     /// `rho_min` at an operating point (default: the setpoint of test 1 and its equilibrium
     /// input), with the study's `Q`, `r` and the model parameters of `options`.
     fn tune(
@@ -617,6 +625,72 @@ where
         })?;
         let tables = report.text().map_err(|e| failed(e.to_string()))?;
         Ok(format!("{header}\n{tables}"))
+    }
+
+    fn compare(
+        &self,
+        dir: &Path,
+        options: &RunOptions,
+        progress: &mut Progress,
+    ) -> Result<String, Error> {
+        use crate::compare::{markdown, overlay_svg, LawResult, LawRun, TestComparison};
+        let study = self.load_study(options)?;
+        let header = describe::<M, NQ, NX, NU, NY>(&study, &self.settings(&study, options)?);
+        let mut tests = Vec::new();
+        for (i, scenario) in study.scenarios.iter().enumerate() {
+            let mut runs = Vec::new();
+            for law in crate::study::Law::ALL {
+                progress.start(&format!("{} {} {}", self.key, scenario.name, law.name()));
+                let mut opts = options.clone();
+                opts.controller.law = Some(law.name().to_string());
+                let outcome = self.settings(&study, &opts).and_then(|settings| {
+                    let traj = self.run(&study, i + 1, &settings)?;
+                    let m = Self::metrics(&traj)?;
+                    let diverged = traj
+                        .divergence
+                        .as_ref()
+                        .map(|d| divergence_message(M::info(), d));
+                    Ok(LawResult::new(
+                        &m,
+                        &traj.t,
+                        |k| core::array::from_fn(|j| traj.x[k][j] - traj.x_d[k][j]),
+                        |k| traj.x[k],
+                        diverged,
+                    ))
+                });
+                let note = match &outcome {
+                    Ok(r) if r.diverged.is_some() => "diverged".to_string(),
+                    Ok(r) => r
+                        .settle
+                        .map_or("did not settle".into(), |t| format!("settled in {t:.1} s")),
+                    Err(_) => "failed".into(),
+                };
+                progress.finish(&note);
+                runs.push(LawRun {
+                    law,
+                    outcome: outcome.map_err(|e| e.to_string()),
+                });
+            }
+            tests.push(TestComparison {
+                test: scenario.name.clone(),
+                description: scenario.description.clone(),
+                runs,
+            });
+        }
+        std::fs::create_dir_all(dir)
+            .map_err(|e| input(format!("cannot create {}: {e}.", dir.display())))?;
+        let text = markdown(self.key, &header, &tests);
+        for t in &tests {
+            overlay_svg(dir, t)
+                .map_err(|e| failed(format!("cannot draw the overlay of {}: {e}.", t.test)))?;
+        }
+        std::fs::write(dir.join("compare.md"), &text).map_err(|e| {
+            input(format!(
+                "cannot write {}: {e}.",
+                dir.join("compare.md").display()
+            ))
+        })?;
+        Ok(text)
     }
 
     fn tune(

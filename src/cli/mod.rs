@@ -2,6 +2,7 @@
 
 pub mod check;
 pub mod codegen;
+pub mod compare;
 pub mod eval;
 pub mod models;
 pub mod simulate;

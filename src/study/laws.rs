@@ -3,7 +3,9 @@
 //! A new law is one file implementing [`crane_runtime::control::Controller`] plus one variant
 //! here: its name, and its construction in [`build_controller`].
 
-use crane_runtime::control::{ControlError, Controller, ControllerParams, NonlinearHinfController};
+use crane_runtime::control::{
+    ControlError, Controller, ControllerParams, FixedGainLqr, NonlinearHinfController,
+};
 use crane_runtime::CraneModel;
 
 /// A control law by name.
@@ -15,18 +17,31 @@ pub enum Law {
     /// The bare law of the paper (eqs. 94-99): `u = -(1/r) B'P (x_hat - x_d)` plus the
     /// equilibrium input, no error bound, no reference feedforward, no input limits: `paper`.
     Paper,
+    /// Per-step LQR: the same relinearization every step, at the `rho -> infinity` limit (no
+    /// disturbance term), with the study's options: `lqr-step`.
+    LqrStep,
+    /// LQR with the gain of the setpoint's linearization, kept while the setpoint stays, with
+    /// the study's options: `lqr`.
+    LqrFixed,
 }
 
 impl Law {
     /// Every law, in the order `crane compare` lists them.
-    pub const ALL: [Law; 2] = [Law::Hinf, Law::Paper];
+    pub const ALL: [Law; 4] = [Law::Hinf, Law::Paper, Law::LqrStep, Law::LqrFixed];
 
     /// The name used in study files and on the command line.
     pub fn name(self) -> &'static str {
         match self {
             Law::Hinf => "hinf",
             Law::Paper => "paper",
+            Law::LqrStep => "lqr-step",
+            Law::LqrFixed => "lqr",
         }
+    }
+
+    /// True for the LQR laws, which have no attenuation level.
+    pub fn is_lqr(self) -> bool {
+        matches!(self, Law::LqrStep | Law::LqrFixed)
     }
 
     /// One line for reports.
@@ -34,6 +49,8 @@ impl Law {
         match self {
             Law::Hinf => "nonlinear H-infinity (per-step linearization and Riccati solve) with error bound, feedforward and input limits as configured",
             Law::Paper => "the paper's bare nonlinear H-infinity law (no error bound, no feedforward, no input limits)",
+            Law::LqrStep => "per-step LQR (linearized every step, rho -> infinity) with the study's error bound, feedforward and input limits",
+            Law::LqrFixed => "LQR with the gain of the setpoint's linearization, with the study's error bound, feedforward and input limits",
         }
     }
 
@@ -65,7 +82,12 @@ where
     M: CraneModel<NQ, NX, NU>,
 {
     match settings.law {
-        Law::Hinf | Law::Paper => Ok(Box::new(NonlinearHinfController::<M, NQ, NX, NU>::new(
+        Law::Hinf | Law::Paper | Law::LqrStep => {
+            Ok(Box::new(NonlinearHinfController::<M, NQ, NX, NU>::new(
+                settings.params.clone(),
+            )?))
+        }
+        Law::LqrFixed => Ok(Box::new(FixedGainLqr::<M, NQ, NX, NU>::new(
             settings.params.clone(),
         )?)),
     }

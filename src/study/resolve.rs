@@ -475,6 +475,7 @@ where
     let q = SMatrix::from_diagonal(&SVector::<f64, NX>::from(q));
     let l = SMatrix::<f64, NX, NX>::identity();
     let rho = match (spec.rho, spec.rho_factor) {
+        _ if law.is_lqr() => f64::INFINITY,
         (Some(_), Some(_)) => {
             return Err(bad(
                 "rho",

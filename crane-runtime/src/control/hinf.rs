@@ -15,7 +15,7 @@
 //! solution at this operating point, or no convergence) the controller keeps the last valid
 //! gain and counts the failure; only a failure before any valid gain is an error.
 
-use super::equilibrium::reference_input;
+use super::feedback::state_feedback;
 use super::interface::{ControlError, Controller, StepInfo};
 use super::params::ControllerParams;
 use super::stats::RiccatiStats;
@@ -61,6 +61,7 @@ where
 {
     /// A controller with no gain yet and `u(t_{-1}) = 0`; checks the parameters.
     pub fn new(params: ControllerParams<NX, NU>) -> Result<Self, ControlError> {
+        let limits = params.validate::<M, NQ>()?;
         let ok = |c: bool, what: &'static str| {
             if c {
                 Ok(())
@@ -68,44 +69,6 @@ where
                 Err(ControlError::InvalidParams { what })
             }
         };
-        ok(
-            params.r.is_finite() && params.r > 0.0,
-            "r must be finite and > 0",
-        )?;
-        ok(
-            params.rho.is_finite() && params.rho > 0.0,
-            "rho must be finite and > 0",
-        )?;
-        ok(
-            params.ts.is_finite() && params.ts > 0.0,
-            "Ts must be finite and > 0",
-        )?;
-        ok(params.q.iter().all(|v| v.is_finite()), "Q must be finite")?;
-        ok(
-            (params.q - params.q.transpose()).amax() <= 1e-12 * params.q.amax().max(1.0),
-            "Q must be symmetric",
-        )?;
-        ok(params.l.iter().all(|v| v.is_finite()), "L must be finite")?;
-        if let Some(el) = &params.error_limits {
-            ok(el.iter().all(|v| *v > 0.0), "error limits must be > 0")?;
-        }
-        let mut limits = [None; NU];
-        match params.limits {
-            Some(l) => {
-                for (i, (lo, hi)) in l.iter().enumerate() {
-                    ok(
-                        !lo.is_nan() && !hi.is_nan() && lo <= hi,
-                        "limits must satisfy lo <= hi",
-                    )?;
-                    limits[i] = Some((*lo, *hi));
-                }
-            }
-            None => {
-                for (i, info) in M::info().inputs.iter().take(NU).enumerate() {
-                    limits[i] = info.limits;
-                }
-            }
-        }
         ok(
             params.rho_backoff.factor.is_finite() && params.rho_backoff.factor > 1.0,
             "the rho back-off factor must be finite and > 1",
@@ -236,7 +199,11 @@ where
         let start = std::time::Instant::now();
         // Attempt 0 at rho, then the gamma-iteration (see `RhoBackoff`).
         let backoff = self.params.rho_backoff;
-        let attempts = 1 + backoff.max_raises + usize::from(backoff.lqr_limit);
+        let attempts = if self.params.rho.is_infinite() {
+            1
+        } else {
+            1 + backoff.max_raises + usize::from(backoff.lqr_limit)
+        };
         let mut outcome = None;
         let mut first_error = None;
         for attempt in 0..attempts {
@@ -318,30 +285,15 @@ where
                 None
             }
         };
-        let u_ref = if self.params.feedforward {
-            reference_input::<M, NQ, NX, NU>(model, x_d, xdot_d)?
-        } else {
-            reference_input::<M, NQ, NX, NU>(model, x_d, &SVector::zeros())?
-        };
-        let mut e = x_hat - x_d;
-        if let Some(limits) = &self.params.error_limits {
-            for (ei, lim) in e.iter_mut().zip(limits) {
-                *ei = ei.clamp(-lim, *lim);
-            }
-        }
-        let u_unclipped = u_ref - self.k * e;
-        if !u_unclipped.iter().all(|v| v.is_finite()) {
-            return Err(ControlError::NonFiniteInput);
-        }
-        let mut u = u_unclipped;
-        let mut saturated = false;
-        for (i, lim) in self.limits.iter().enumerate() {
-            if let Some((lo, hi)) = lim {
-                let c = u[i].clamp(*lo, *hi);
-                saturated |= c != u[i];
-                u[i] = c;
-            }
-        }
+        let (u_ref, u_unclipped, u, saturated) = state_feedback::<M, NQ, NX, NU>(
+            &self.params,
+            &self.limits,
+            &self.k,
+            model,
+            x_hat,
+            x_d,
+            xdot_d,
+        )?;
         self.u_prev = u;
         Ok(StepInfo {
             u,

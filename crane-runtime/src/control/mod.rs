@@ -1,14 +1,18 @@
 //! Control laws: the [`Controller`] interface, the nonlinear H-infinity controller of the paper
-//! (Sections 4.2-4.3) and the equilibrium/feedforward inputs they share.
+//! (Sections 4.2-4.3, and its LQR limit), the fixed-gain LQR baseline, and the
+//! equilibrium/feedforward inputs they share.
 
 pub mod equilibrium;
+mod feedback;
 pub mod hinf;
 pub mod interface;
+pub mod lqr;
 pub mod params;
 pub mod stats;
 
 pub use equilibrium::{consistent_setpoint, equilibrium_input, reference_input};
 pub use hinf::NonlinearHinfController;
 pub use interface::{ControlError, Controller, StepInfo};
+pub use lqr::FixedGainLqr;
 pub use params::{ControllerParams, RhoBackoff};
 pub use stats::RiccatiStats;

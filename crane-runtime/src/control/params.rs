@@ -1,6 +1,8 @@
 //! Settings of the nonlinear H-infinity controller (paper Sections 4.2-4.3).
 
+use super::interface::ControlError;
 use crate::linalg::RiccatiParams;
+use crate::model::CraneModel;
 use nalgebra::SMatrix;
 
 /// Parameters of [`super::NonlinearHinfController`].
@@ -84,5 +86,63 @@ impl<const NX: usize, const NU: usize> Default for ControllerParams<NX, NU> {
             riccati: RiccatiParams::default(),
             rho_backoff: RhoBackoff::default(),
         }
+    }
+}
+
+impl<const NX: usize, const NU: usize> ControllerParams<NX, NU> {
+    /// Checks the settings and returns the input limits in force for model `M` (these
+    /// settings' own, else the model's declared ones).
+    pub fn validate<M, const NQ: usize>(&self) -> Result<[Option<(f64, f64)>; NU], ControlError>
+    where
+        M: CraneModel<NQ, NX, NU>,
+    {
+        let ok = |c: bool, what: &'static str| {
+            if c {
+                Ok(())
+            } else {
+                Err(ControlError::InvalidParams { what })
+            }
+        };
+        ok(
+            self.r.is_finite() && self.r > 0.0,
+            "r must be finite and > 0",
+        )?;
+        // rho = +inf is the LQR limit (no disturbance term).
+        ok(self.rho > 0.0, "rho must be > 0 (inf for the LQR limit)")?;
+        ok(
+            self.ts.is_finite() && self.ts > 0.0,
+            "Ts must be finite and > 0",
+        )?;
+        ok(self.q.iter().all(|v| v.is_finite()), "Q must be finite")?;
+        ok(
+            (self.q - self.q.transpose()).amax() <= 1e-12 * self.q.amax().max(1.0),
+            "Q must be symmetric",
+        )?;
+        ok(self.l.iter().all(|v| v.is_finite()), "L must be finite")?;
+        if let Some(el) = &self.error_limits {
+            ok(el.iter().all(|v| *v > 0.0), "error limits must be > 0")?;
+        }
+        let mut limits = [None; NU];
+        match self.limits {
+            Some(l) => {
+                for (i, (lo, hi)) in l.iter().enumerate() {
+                    ok(
+                        !lo.is_nan() && !hi.is_nan() && lo <= hi,
+                        "limits must satisfy lo <= hi",
+                    )?;
+                    limits[i] = Some((*lo, *hi));
+                }
+            }
+            None => {
+                for (i, info) in M::info().inputs.iter().take(NU).enumerate() {
+                    limits[i] = info.limits;
+                }
+            }
+        }
+        ok(
+            self.riccati.validate().is_ok(),
+            "the Riccati solver settings are invalid",
+        )?;
+        Ok(limits)
     }
 }

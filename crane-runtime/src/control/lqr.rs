@@ -1,0 +1,151 @@
+//! A baseline: LQR with a gain fixed at the setpoint.
+//!
+//! The gain is computed once per setpoint, from the linearization at the setpoint and its
+//! equilibrium input `(x_d, u_eq(x_d))`, as the `rho -> infinity` limit of the paper's design
+//! (the same `Q`, `r` and gain formula, eq. 99 without the disturbance term):
+//!
+//! ```text
+//! A'P + PA + Q - (2/r) P B B' P = 0,   K = (1/r) B'P,   u = u_eq(x_d) - K (x_hat - x_d)
+//! ```
+//!
+//! and kept while the setpoint stays; a new setpoint (a jump, or every step of a moving
+//! reference) recomputes it. It is what a designer who linearizes once around the operating
+//! point would build, so comparing it with the per-step laws shows what relinearizing buys.
+
+use super::equilibrium::equilibrium_input;
+use super::feedback::state_feedback;
+use super::interface::{ControlError, Controller, StepInfo};
+use super::params::ControllerParams;
+use super::stats::RiccatiStats;
+use crate::linalg::{solve_care, RiccatiWorkspace};
+use crate::model::CraneModel;
+use core::marker::PhantomData;
+use nalgebra::{SMatrix, SVector};
+
+/// LQR with the gain of the setpoint's linearization.
+#[derive(Clone, Debug)]
+pub struct FixedGainLqr<M, const NQ: usize, const NX: usize, const NU: usize> {
+    params: ControllerParams<NX, NU>,
+    limits: [Option<(f64, f64)>; NU],
+    workspace: RiccatiWorkspace<NX>,
+    p: SMatrix<f64, NX, NX>,
+    k: SMatrix<f64, NU, NX>,
+    /// The setpoint the gain belongs to.
+    gain_at: Option<SVector<f64, NX>>,
+    stats: RiccatiStats,
+    _model: PhantomData<fn() -> M>,
+}
+
+impl<M, const NQ: usize, const NX: usize, const NU: usize> FixedGainLqr<M, NQ, NX, NU>
+where
+    M: CraneModel<NQ, NX, NU>,
+{
+    /// A controller with no gain yet; checks the parameters (`rho` is not used).
+    pub fn new(params: ControllerParams<NX, NU>) -> Result<Self, ControlError> {
+        let limits = params.validate::<M, NQ>()?;
+        Ok(FixedGainLqr {
+            params,
+            limits,
+            workspace: RiccatiWorkspace::new(),
+            p: SMatrix::zeros(),
+            k: SMatrix::zeros(),
+            gain_at: None,
+            stats: RiccatiStats::default(),
+            _model: PhantomData,
+        })
+    }
+
+    /// The gain in force.
+    pub fn gain(&self) -> &SMatrix<f64, NU, NX> {
+        &self.k
+    }
+}
+
+impl<M, const NQ: usize, const NX: usize, const NU: usize> Controller<M, NQ, NX, NU>
+    for FixedGainLqr<M, NQ, NX, NU>
+where
+    M: CraneModel<NQ, NX, NU>,
+{
+    fn reset(&mut self, _u_prev: &SVector<f64, NU>) {
+        self.workspace.reset();
+        self.gain_at = None;
+        self.stats = RiccatiStats::default();
+    }
+
+    fn step(
+        &mut self,
+        model: &M::Params,
+        x_hat: &SVector<f64, NX>,
+        x_d: &SVector<f64, NX>,
+        xdot_d: &SVector<f64, NX>,
+    ) -> Result<StepInfo<NU>, ControlError> {
+        if !x_hat.iter().all(|v| v.is_finite()) {
+            return Err(ControlError::NonFiniteState);
+        }
+        if !x_d.iter().chain(xdot_d.iter()).all(|v| v.is_finite()) {
+            return Err(ControlError::NonFiniteSetpoint);
+        }
+        let mut riccati = None;
+        if self.gain_at != Some(*x_d) {
+            let u_eq = equilibrium_input::<M, NQ, NX, NU>(model, x_d)?;
+            let lin = M::linearize(model, x_d, &u_eq)?;
+            let s = lin.b * lin.b.transpose() * (2.0 / self.params.r);
+            let mut p = self.p;
+            self.stats.solves += 1;
+            match solve_care::<NX>(
+                &lin.a,
+                &s,
+                &self.params.q,
+                &self.params.riccati,
+                &mut self.workspace,
+                &mut p,
+            ) {
+                Ok(info) => {
+                    self.p = p;
+                    self.k = lin.b.transpose() * self.p / self.params.r;
+                    self.gain_at = Some(*x_d);
+                    // Running mean over the successful solves.
+                    let ok = (self.stats.solves - self.stats.failures) as f64;
+                    self.stats.mean_iterations +=
+                        (info.iterations as f64 - self.stats.mean_iterations) / ok;
+                    self.stats.worst_residual = self.stats.worst_residual.max(info.residual);
+                    self.stats.max_rho = f64::INFINITY;
+                    riccati = Some(info);
+                }
+                Err(e) => {
+                    self.stats.failures += 1;
+                    if self.gain_at.is_none() {
+                        return Err(ControlError::NoValidGain(e));
+                    }
+                    self.stats.stale_gain_steps += 1;
+                }
+            }
+        }
+        let (u_ref, u_unclipped, u, saturated) = state_feedback::<M, NQ, NX, NU>(
+            &self.params,
+            &self.limits,
+            &self.k,
+            model,
+            x_hat,
+            x_d,
+            xdot_d,
+        )?;
+        Ok(StepInfo {
+            u,
+            u_unclipped,
+            u_ref,
+            saturated,
+            riccati,
+            rho: f64::INFINITY,
+            solve_time: 0.0,
+        })
+    }
+
+    fn stats(&self) -> RiccatiStats {
+        self.stats
+    }
+
+    fn uses_reference_feedforward(&self) -> bool {
+        self.params.feedforward
+    }
+}

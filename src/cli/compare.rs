@@ -1,0 +1,34 @@
+//! `crane compare`: every control law on every test of a model's study.
+
+use super::{model, CliError, RunArgs};
+use crane::report::Progress;
+use std::path::PathBuf;
+
+/// Arguments of `crane compare`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Model name (see `crane models`).
+    #[arg(long, default_value = "tower")]
+    model: String,
+    /// Output folder (default `results/<model>`).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    #[command(flatten)]
+    run: RunArgs,
+}
+
+/// Runs `crane compare`.
+pub fn run(args: &Args) -> Result<(), CliError> {
+    let m = model(&args.model)?;
+    let options = args.run.options()?;
+    let runs = m.tests(&options)?.len() * crane::study::Law::ALL.len();
+    let dir = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("results").join(m.key()));
+    let mut progress = Progress::new(runs);
+    let text = m.compare(&dir, &options, &mut progress)?;
+    println!("{text}");
+    eprintln!("wrote {}/compare.md and compare_<test>.svg", dir.display());
+    Ok(())
+}

@@ -187,6 +187,9 @@ const COLORS: [RGBColor; 4] = [
     RGBColor(150, 100, 0),
 ];
 
+/// Picks one curve of a run.
+type CurveOf = fn(&LawResult) -> &Vec<(f64, f64)>;
+
 /// One overlay figure: position error and swing over time, one curve per law.
 pub fn overlay_svg(dir: &Path, t: &TestComparison) -> Result<PathBuf, String> {
     let path = dir.join(format!("compare_{}.svg", t.test));
@@ -194,7 +197,7 @@ pub fn overlay_svg(dir: &Path, t: &TestComparison) -> Result<PathBuf, String> {
         let root = SVGBackend::new(&path, (900, 560)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| e.to_string())?;
         let panels = root.split_evenly((2, 1));
-        let series: Vec<(&str, fn(&LawResult) -> &Vec<(f64, f64)>)> = vec![
+        let series: [(&str, CurveOf); 2] = [
             ("max |position error|", |m| &m.error_curve),
             ("max |swing angle|", |m| &m.swing_curve),
         ];

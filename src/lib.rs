@@ -9,6 +9,7 @@ pub use crane_runtime as runtime;
 pub mod compare;
 pub mod error;
 pub mod models;
+pub mod montecarlo;
 pub mod registry;
 pub mod report;
 pub mod study;

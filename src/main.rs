@@ -31,6 +31,8 @@ enum Command {
     Run(cli::study::Args),
     /// Run every control law (hinf, paper, lqr-step, lqr) on every test of a model's study.
     Compare(cli::compare::Args),
+    /// Success rate and settle times over plants drawn around nominal, in parallel.
+    Montecarlo(cli::montecarlo::Args),
 }
 
 fn main() -> ExitCode {
@@ -45,6 +47,7 @@ fn main() -> ExitCode {
         Some(Command::Tune(args)) => cli::tune::run(&args),
         Some(Command::Run(args)) => cli::study::run(&args),
         Some(Command::Compare(args)) => cli::compare::run(&args),
+        Some(Command::Montecarlo(args)) => cli::montecarlo::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

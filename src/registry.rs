@@ -168,6 +168,16 @@ pub trait AnyModel: Sync {
         options: &RunOptions,
         progress: &mut Progress,
     ) -> Result<String, Error>;
+    /// `runs` Monte Carlo runs of test `n` with the plant's parameters drawn within
+    /// `spread_pct` % of nominal (see [`crate::montecarlo`]), on `threads` threads.
+    fn montecarlo(
+        &self,
+        n: usize,
+        runs: usize,
+        spread_pct: f64,
+        threads: usize,
+        options: &RunOptions,
+    ) -> Result<(crate::montecarlo::McSummary, Vec<crate::montecarlo::McRun>), Error>;
     /// `rho_min` at an operating point (default: the setpoint of test 1 and its equilibrium
     /// input), with the study's `Q`, `r` and the model parameters of `options`.
     fn tune(
@@ -625,6 +635,106 @@ where
         })?;
         let tables = report.text().map_err(|e| failed(e.to_string()))?;
         Ok(format!("{header}\n{tables}"))
+    }
+
+    fn montecarlo(
+        &self,
+        n: usize,
+        runs: usize,
+        spread_pct: f64,
+        threads: usize,
+        options: &RunOptions,
+    ) -> Result<(crate::montecarlo::McSummary, Vec<crate::montecarlo::McRun>), Error> {
+        use crate::montecarlo::{draw, summarize, McRun};
+        use std::sync::atomic::{AtomicUsize, Ordering};
+        let study = self.load_study(options)?;
+        let scenario = study.scenario(n)?;
+        let base = self.settings(&study, options)?;
+        let info = M::info();
+        let nominal: Vec<f64> = info
+            .params
+            .iter()
+            .map(|d| base.plant.get(d.name).unwrap_or(f64::NAN))
+            .collect();
+        let units: Vec<&str> = info.params.iter().map(|d| d.unit).collect();
+        let one = |run: usize| -> McRun {
+            let values = draw(&nominal, &units, spread_pct, options.seed, run);
+            let mut settings = base.clone();
+            settings.seed = options.seed.wrapping_add(run as u64);
+            let mut bad = None;
+            for (d, v) in info.params.iter().zip(&values) {
+                if let Err(e) = settings.plant.set(d.name, *v) {
+                    bad = Some(e.to_string());
+                }
+            }
+            let outcome = match bad {
+                Some(e) => Err(e),
+                None => self
+                    .run(&study, n, &settings)
+                    .map_err(|e| e.to_string())
+                    .and_then(|traj| {
+                        Self::metrics(&traj)
+                            .map(|m| (traj, m))
+                            .map_err(|e| e.to_string())
+                    }),
+            };
+            match outcome {
+                Ok((traj, m)) => {
+                    let settle = m
+                        .settle_time
+                        .iter()
+                        .try_fold(0.0f64, |w, s| s.map(|s| w.max(s)));
+                    let diverged = traj
+                        .divergence
+                        .as_ref()
+                        .map(|d| divergence_message(info, d));
+                    let reason = diverged
+                        .clone()
+                        .or_else(|| unsettled_message(info, &m))
+                        .unwrap_or_default();
+                    McRun {
+                        run,
+                        params: values,
+                        converged: diverged.is_none() && settle.is_some(),
+                        diverged: diverged.is_some(),
+                        settle_time: settle,
+                        reason,
+                    }
+                }
+                Err(e) => McRun {
+                    run,
+                    params: values,
+                    converged: false,
+                    diverged: false,
+                    settle_time: None,
+                    reason: e,
+                },
+            }
+        };
+        let next = AtomicUsize::new(0);
+        let mut all: Vec<McRun> = std::thread::scope(|scope| {
+            let workers: Vec<_> = (0..threads.max(1))
+                .map(|_| {
+                    scope.spawn(|| {
+                        let mut mine = Vec::new();
+                        loop {
+                            let i = next.fetch_add(1, Ordering::Relaxed);
+                            if i >= runs {
+                                break mine;
+                            }
+                            mine.push(one(i));
+                        }
+                    })
+                })
+                .collect();
+            workers
+                .into_iter()
+                .flat_map(|w| w.join().unwrap_or_default())
+                .collect()
+        });
+        all.sort_by_key(|r| r.run);
+        let summary = summarize(self.key, &scenario.name, spread_pct, options.seed, &all);
+        Ok((summary, all))
     }
 
     fn compare(

@@ -5,6 +5,7 @@ pub mod codegen;
 pub mod compare;
 pub mod eval;
 pub mod models;
+pub mod montecarlo;
 pub mod simulate;
 pub mod study;
 pub mod tune;

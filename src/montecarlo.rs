@@ -1,0 +1,217 @@
+//! `crane montecarlo`: robustness by sampling. Every run draws the plant's parameters around
+//! nominal (each `p (1 + s u)`, `u` uniform in [-1, 1], `s` the spread; gravitational
+//! accelerations, unit `m/s^2`, stay nominal), keeps the controller's and filter's model
+//! nominal, and runs one test of the study with its own noise seed. Runs are independent and
+//! spread over all cores.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use plotters::prelude::*;
+use serde::Serialize;
+
+/// One Monte Carlo run.
+#[derive(Clone, Debug, Serialize)]
+pub struct McRun {
+    /// Run index (0-based).
+    pub run: usize,
+    /// The plant's parameters, in the model's order.
+    pub params: Vec<f64>,
+    /// Every state settled and the run did not diverge.
+    pub converged: bool,
+    /// The run was stopped as diverged.
+    pub diverged: bool,
+    /// Worst convergence time, s (for converged runs).
+    pub settle_time: Option<f64>,
+    /// What went wrong, if anything (a sentence).
+    pub reason: String,
+}
+
+/// The summary JSON.
+#[derive(Clone, Debug, Serialize)]
+pub struct McSummary {
+    /// Model key.
+    pub model: String,
+    /// Test run.
+    pub test: String,
+    /// Spread, percent.
+    pub spread_pct: f64,
+    /// Seed.
+    pub seed: u64,
+    /// Number of runs.
+    pub runs: usize,
+    /// Runs that converged.
+    pub converged: usize,
+    /// Runs stopped as diverged.
+    pub diverged: usize,
+    /// Runs that neither converged nor diverged (did not settle, or failed).
+    pub other: usize,
+    /// `converged / runs`.
+    pub success_rate: f64,
+    /// Settle-time quantiles of the converged runs: min, 5 %, 50 %, 95 %, max (s).
+    pub settle_quantiles: Vec<f64>,
+    /// The five slowest converged runs and every failed one (up to 20), by index.
+    pub worst_runs: Vec<usize>,
+}
+
+/// Draws the plant parameters of run `run`.
+pub fn draw(nominal: &[f64], units: &[&str], spread_pct: f64, seed: u64, run: usize) -> Vec<f64> {
+    let mut rng =
+        crane_runtime::random::SplitMix64(seed ^ (run as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15));
+    nominal
+        .iter()
+        .zip(units)
+        .map(|(&p, unit)| {
+            let u = rng.range(-1.0, 1.0);
+            if *unit == "m/s^2" {
+                p
+            } else {
+                p * (1.0 + spread_pct / 100.0 * u)
+            }
+        })
+        .collect()
+}
+
+fn quantile(sorted: &[f64], q: f64) -> f64 {
+    if sorted.is_empty() {
+        return 0.0;
+    }
+    let i = ((sorted.len() - 1) as f64 * q).round() as usize;
+    sorted[i.min(sorted.len() - 1)]
+}
+
+/// Summarizes the runs.
+pub fn summarize(model: &str, test: &str, spread_pct: f64, seed: u64, runs: &[McRun]) -> McSummary {
+    let converged = runs.iter().filter(|r| r.converged).count();
+    let diverged = runs.iter().filter(|r| r.diverged).count();
+    let mut settle: Vec<f64> = runs
+        .iter()
+        .filter_map(|r| r.settle_time.filter(|_| r.converged))
+        .collect();
+    settle.sort_by(f64::total_cmp);
+    let mut by_settle: Vec<&McRun> = runs.iter().filter(|r| r.converged).collect();
+    by_settle.sort_by(|a, b| {
+        b.settle_time
+            .unwrap_or(0.0)
+            .total_cmp(&a.settle_time.unwrap_or(0.0))
+    });
+    let mut worst: Vec<usize> = runs
+        .iter()
+        .filter(|r| !r.converged)
+        .map(|r| r.run)
+        .take(15)
+        .collect();
+    worst.extend(by_settle.iter().take(5).map(|r| r.run));
+    McSummary {
+        model: model.into(),
+        test: test.into(),
+        spread_pct,
+        seed,
+        runs: runs.len(),
+        converged,
+        diverged,
+        other: runs.len() - converged - diverged,
+        success_rate: if runs.is_empty() {
+            0.0
+        } else {
+            converged as f64 / runs.len() as f64
+        },
+        settle_quantiles: [0.0, 0.05, 0.5, 0.95, 1.0]
+            .iter()
+            .map(|&q| quantile(&settle, q))
+            .collect(),
+        worst_runs: worst,
+    }
+}
+
+/// Writes `montecarlo_<test>.csv`, `montecarlo_<test>.json` and `montecarlo_<test>.svg` (the
+/// settle-time histogram) into `dir`; returns the paths.
+pub fn write(
+    dir: &Path,
+    param_names: &[&str],
+    summary: &McSummary,
+    runs: &[McRun],
+) -> Result<Vec<PathBuf>, String> {
+    std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}.", dir.display()))?;
+    let stem = format!("montecarlo_{}", summary.test);
+    let mut csv = String::from("run,");
+    for p in param_names {
+        let _ = write!(csv, "{p},");
+    }
+    csv.push_str("converged,diverged,settle_time,reason\n");
+    for r in runs {
+        let _ = write!(csv, "{},", r.run);
+        for v in &r.params {
+            let _ = write!(csv, "{v},");
+        }
+        let settle = r.settle_time.map_or("never".to_string(), |t| t.to_string());
+        let _ = writeln!(
+            csv,
+            "{},{},{settle},\"{}\"",
+            r.converged,
+            r.diverged,
+            r.reason.replace('"', "'")
+        );
+    }
+    let csv_path = dir.join(format!("{stem}.csv"));
+    std::fs::write(&csv_path, csv)
+        .map_err(|e| format!("cannot write {}: {e}.", csv_path.display()))?;
+    let json_path = dir.join(format!("{stem}.json"));
+    let json = serde_json::to_string_pretty(summary).map_err(|e| e.to_string())?;
+    std::fs::write(&json_path, json + "\n")
+        .map_err(|e| format!("cannot write {}: {e}.", json_path.display()))?;
+    let svg_path = dir.join(format!("{stem}.svg"));
+    histogram(&svg_path, summary, runs)?;
+    Ok(vec![csv_path, json_path, svg_path])
+}
+
+fn histogram(path: &Path, summary: &McSummary, runs: &[McRun]) -> Result<(), String> {
+    let settle: Vec<f64> = runs
+        .iter()
+        .filter(|r| r.converged)
+        .filter_map(|r| r.settle_time)
+        .collect();
+    let lo = settle.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = settle.iter().copied().fold(0.0, f64::max);
+    let bins = 30usize;
+    let (lo, hi) = if settle.is_empty() {
+        (0.0, 1.0)
+    } else {
+        (lo.floor(), hi.ceil().max(lo.floor() + 1.0))
+    };
+    let width = (hi - lo) / bins as f64;
+    let mut counts = vec![0usize; bins];
+    for s in &settle {
+        let b = (((s - lo) / width) as usize).min(bins - 1);
+        counts[b] += 1;
+    }
+    let root = SVGBackend::new(path, (900, 420)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let top = counts.iter().copied().max().unwrap_or(1).max(1);
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            format!(
+                "{} {}: settle time of {} converged runs of {} (spread {} %)",
+                summary.model, summary.test, summary.converged, summary.runs, summary.spread_pct
+            ),
+            ("sans-serif", 16),
+        )
+        .margin(10)
+        .x_label_area_size(35)
+        .y_label_area_size(50)
+        .build_cartesian_2d(lo..hi, 0usize..top + 1)
+        .map_err(|e| e.to_string())?;
+    chart
+        .configure_mesh()
+        .x_desc("worst settle time (s)")
+        .y_desc("runs")
+        .draw()
+        .map_err(|e| e.to_string())?;
+    chart
+        .draw_series(counts.iter().enumerate().map(|(i, &c)| {
+            let x0 = lo + i as f64 * width;
+            Rectangle::new([(x0, 0), (x0 + width, c)], RGBColor(30, 60, 200).filled())
+        }))
+        .map_err(|e| e.to_string())?;
+    root.present().map_err(|e| e.to_string())
+}

@@ -517,6 +517,8 @@ where
 
     fn tests(&self, options: &RunOptions) -> Result<Vec<(String, String)>, Error> {
         let study = self.load_study(options)?;
+        // Every section must resolve, so that a bad study is reported before any run.
+        self.settings(&study, options)?;
         Ok(study
             .scenarios
             .iter()

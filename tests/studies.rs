@@ -1,0 +1,303 @@
+//! Study files and run options: errors located in the file, every knob reaching the run,
+//! the gamma-iteration keeping a current gain, divergence reported, baselines and Monte Carlo.
+
+use crane::registry::{find, RunOptions, StudySource};
+use crane::study::{parse, ControllerSpec, UniqueMap};
+
+fn tower_study_text() -> String {
+    std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/model/tower.study.ron"
+    ))
+    .unwrap()
+}
+
+fn options_with_study(text: &str) -> RunOptions {
+    RunOptions {
+        study: Some(StudySource {
+            path: "bad.study.ron".into(),
+            text: text.into(),
+        }),
+        seed: 1,
+        ..RunOptions::default()
+    }
+}
+
+/// The error message of loading `text` as the tower's study, and the (line, col) of the first
+/// occurrence of `needle` in it.
+fn error_at(text: &str, needle: &str) -> (String, (usize, usize)) {
+    let m = find("tower").unwrap();
+    let err = m.tests(&options_with_study(text)).unwrap_err();
+    let offset = text.find(needle).expect("needle in the text");
+    let line = text[..offset].matches('\n').count() + 1;
+    let col = offset - text[..offset].rfind('\n').map_or(0, |i| i + 1) + 1;
+    (err.to_string(), (line, col))
+}
+
+#[test]
+fn every_shipped_study_file_resolves_for_its_model() {
+    for m in crane::registry::models() {
+        let tests = m.tests(&RunOptions::default()).unwrap();
+        assert!(!tests.is_empty(), "{}", m.key());
+    }
+}
+
+#[test]
+fn unknown_names_are_located_at_their_line_and_column() {
+    let text = tower_study_text().replacen("\"deta\": 2.0", "\"detta\": 2.0", 1);
+    let (msg, (line, col)) = error_at(&text, "\"detta\"");
+    assert!(
+        msg.starts_with(&format!("bad.study.ron:{line}:{col}:")),
+        "{msg}"
+    );
+    assert!(
+        msg.contains("unknown state `detta`") && msg.contains("deta"),
+        "{msg}"
+    );
+
+    let text = tower_study_text().replacen("\"tau2\": (-10.0, 10.0)", "\"tau3\": (-10.0, 10.0)", 1);
+    let (msg, (line, col)) = error_at(&text, "\"tau3\"");
+    assert!(
+        msg.starts_with(&format!("bad.study.ron:{line}:{col}:")),
+        "{msg}"
+    );
+    assert!(msg.contains("unknown input `tau3`"), "{msg}");
+
+    let text = tower_study_text().replacen("law: \"hinf\"", "law: \"hinff\"", 1);
+    let (msg, _) = error_at(&text, "\"hinff\"");
+    assert!(
+        msg.contains("unknown control law `hinff`") && msg.contains("lqr"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn syntax_type_and_duplicate_errors_carry_a_position() {
+    // A missing comma, a string where a number belongs, a key given twice, an unknown field.
+    for (from, to, what) in [
+        ("r: 0.02,", "r: 0.02", "Expected"),
+        ("r: 0.02,", "r: \"small\",", ""),
+        (
+            "\"phi\": 20.0,",
+            "\"phi\": 20.0, \"phi\": 21.0,",
+            "given twice",
+        ),
+        ("r: 0.02,", "r: 0.02, gain: 3.0,", "gain"),
+    ] {
+        let text = tower_study_text().replacen(from, to, 1);
+        assert_ne!(text, tower_study_text(), "{from}");
+        let err = parse("bad.study.ron", &text).unwrap_err().to_string();
+        let at: Vec<&str> = err.splitn(4, ':').collect();
+        assert_eq!(at[0], "bad.study.ron", "{err}");
+        assert!(at[1].parse::<usize>().unwrap() > 1, "{err}");
+        assert!(at[2].parse::<usize>().unwrap() >= 1, "{err}");
+        assert!(err.contains(what), "{err}");
+    }
+}
+
+#[test]
+fn values_are_checked() {
+    for (from, to, what) in [
+        ("r: 0.02,", "r: -0.02,", "`r` must be"),
+        ("rho: 15.0,", "rho: 0.0,", "`rho` must be"),
+        ("duration: 40.0", "duration: -1.0", "duration"),
+        ("theta: 10.0,", "theta: -1.0,", "theta"),
+        ("test: 5,", "test: 9,", "sweep runs test 9"),
+    ] {
+        let text = tower_study_text().replacen(from, to, 1);
+        assert_ne!(text, tower_study_text(), "{from}");
+        let m = find("tower").unwrap();
+        let o = options_with_study(&text);
+        let err = m
+            .tests(&o)
+            .and_then(|_| {
+                m.simulate(
+                    1,
+                    &RunOptions {
+                        out_dir: None,
+                        ..o.clone()
+                    },
+                )
+            })
+            .err()
+            .unwrap_or_else(|| panic!("{to} was accepted"));
+        assert_eq!(err.exit_code(), 2, "{err}");
+        assert!(err.to_string().contains(what), "{to}: {err}");
+    }
+}
+
+fn summary(key: &str, n: usize, options: &RunOptions) -> crane::registry::RunOutcome {
+    find(key).unwrap().simulate(n, options).unwrap()
+}
+
+#[test]
+fn controller_and_plant_options_change_the_run() {
+    let base = summary(
+        "tower",
+        1,
+        &RunOptions {
+            seed: 1,
+            ..RunOptions::default()
+        },
+    );
+    let rho30 = summary(
+        "tower",
+        1,
+        &RunOptions {
+            seed: 1,
+            controller: ControllerSpec {
+                rho: Some(30.0),
+                ..ControllerSpec::default()
+            },
+            ..RunOptions::default()
+        },
+    );
+    assert_ne!(base.summary.rmse, rho30.summary.rmse);
+    assert!(rho30.header.contains("rho = 30"), "{}", rho30.header);
+    let heavy_trolley: UniqueMap<f64> = [("M".to_string(), 3.0)].into_iter().collect();
+    let mismatch = summary(
+        "tower",
+        1,
+        &RunOptions {
+            seed: 1,
+            plant_params: heavy_trolley,
+            ..RunOptions::default()
+        },
+    );
+    assert_ne!(base.summary.rmse, mismatch.summary.rmse);
+    assert!(
+        mismatch.header.contains("plant parameters: M = 3"),
+        "{}",
+        mismatch.header
+    );
+    assert!(
+        base.header.contains("plant parameters: the model's"),
+        "{}",
+        base.header
+    );
+}
+
+#[test]
+fn the_bare_law_of_the_paper_runs_and_its_divergence_is_reported() {
+    let paper = RunOptions {
+        seed: 1,
+        controller: ControllerSpec {
+            law: Some("paper".into()),
+            ..ControllerSpec::default()
+        },
+        ..RunOptions::default()
+    };
+    // A small move: the bare law converges.
+    let ok = summary("tower", 1, &paper);
+    assert!(ok.divergence.is_none(), "{:?}", ok.divergence);
+    assert!(ok.header.contains("`paper`") && ok.header.contains("error bound: none"));
+    // The 1.5 m trolley jump of test 4: the input-dependent linearization flips the unbounded
+    // slew torque every period and the loop diverges, which is reported with its time.
+    let bad = summary("tower", 4, &paper);
+    let reason = bad.divergence.expect("diverges");
+    assert!(reason.contains("diverged at t = "), "{reason}");
+}
+
+#[test]
+fn a_heavy_crane_gets_a_current_gain_at_every_step() {
+    use crane::models::Tower;
+    use crane::study::{tower_study, StudyOptions};
+    use crane_runtime::{CraneModel, Parameters};
+    // rho_min of this crane exceeds the study's rho = 15 along the run: without the
+    // gamma-iteration most solves failed and a stale gain was applied.
+    let mut p = <Tower as CraneModel<4, 8, 2>>::Params::default();
+    for (k, v) in [("M", 10.0), ("m", 2.5), ("L", 3.0), ("J", 6.0)] {
+        p.set(k, v).unwrap();
+    }
+    let study = tower_study::<Tower>();
+    for n in [2, 4] {
+        let traj = study
+            .run_test::<Tower>(
+                n,
+                &StudyOptions {
+                    params: Some(p.clone()),
+                    ..StudyOptions::default()
+                },
+            )
+            .unwrap();
+        let r = traj.riccati;
+        assert!(
+            r.failures > 0,
+            "test {n}: the test needs rho < rho_min somewhere"
+        );
+        assert_eq!(
+            r.rho_backoff_steps, r.failures,
+            "test {n}: every failed solve rescued"
+        );
+        assert_eq!(r.stale_gain_steps, 0, "test {n}");
+        assert!(r.max_rho > 15.0, "test {n}");
+        assert!(traj.divergence.is_none(), "test {n}: {:?}", traj.divergence);
+    }
+}
+
+#[test]
+fn every_law_runs_on_the_same_tests() {
+    let dir = std::env::temp_dir().join(format!("crane-compare-{}", std::process::id()));
+    let m = find("double-pendulum").unwrap();
+    let mut progress = crane::report::Progress::hidden(8);
+    let text = m
+        .compare(
+            &dir,
+            &RunOptions {
+                seed: 1,
+                ..RunOptions::default()
+            },
+            &mut progress,
+        )
+        .unwrap();
+    for law in ["hinf", "paper", "lqr-step", "lqr"] {
+        assert!(text.contains(&format!("| {law} |")), "{law}: {text}");
+    }
+    assert!(dir.join("compare.md").is_file());
+    assert!(dir.join("compare_test1.svg").is_file());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn monte_carlo_runs_are_reproducible_and_summarized() {
+    let m = find("double-pendulum").unwrap();
+    let o = RunOptions {
+        seed: 3,
+        ..RunOptions::default()
+    };
+    let (a, runs) = m.montecarlo(1, 6, 10.0, 2, &o).unwrap();
+    let (b, _) = m.montecarlo(1, 6, 10.0, 1, &o).unwrap();
+    assert_eq!(a.runs, 6);
+    assert_eq!(a.converged + a.diverged + a.other, 6);
+    assert_eq!(a.converged, b.converged);
+    assert_eq!(a.settle_quantiles, b.settle_quantiles);
+    // The plants really differ, within the spread.
+    let nominal = 2.0; // the trolley mass M
+    assert!(runs.iter().any(|r| (r.params[0] - nominal).abs() > 1e-3));
+    assert!(runs
+        .iter()
+        .all(|r| (r.params[0] - nominal).abs() <= 0.1 * nominal + 1e-12));
+}
+
+#[test]
+fn tune_follows_the_parameters() {
+    let m = find("tower").unwrap();
+    let long: UniqueMap<f64> = [("L".to_string(), 5.0)].into_iter().collect();
+    let short = m.tune(&RunOptions::default(), None, None).unwrap();
+    let t = m
+        .tune(
+            &RunOptions {
+                params: long,
+                ..RunOptions::default()
+            },
+            None,
+            None,
+        )
+        .unwrap();
+    assert!(
+        t.rho_min > 2.0 * short.rho_min,
+        "{} vs {}",
+        t.rho_min,
+        short.rho_min
+    );
+}

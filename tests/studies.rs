@@ -215,7 +215,7 @@ fn a_heavy_crane_gets_a_current_gain_at_every_step() {
             .run_test::<Tower>(
                 n,
                 &StudyOptions {
-                    params: Some(p.clone()),
+                    params: Some(p),
                     ..StudyOptions::default()
                 },
             )

@@ -345,7 +345,7 @@ where
         "- study: {} ({})\n\
          - controller: `{}`, {}\n\
          - Q = diag({}), r = {}, rho = {}, L = I, Ts = {} s\n\
-         - input limits: {limits}; error bound: {}; reference feedforward: {}\n\
+         - input limits: {limits}; error bound: {}; reference feedforward: {}; integral action: {}\n\
          - filter: H-infinity Kalman filter, theta = {}, W = I, existence margin {}, Q_f = diag({}), R = diag({}), P0 = diag({})\n\
          - model parameters (controller and filter): {}\n\
          - plant parameters: {plant}\n\
@@ -360,6 +360,7 @@ where
         c.ts,
         c.error_limits.map_or("none".to_string(), |e| format!("{e:?}")),
         if c.feedforward { "on" } else { "off" },
+        c.integral_time.map_or("off".to_string(), |t| format!("T_i = {t} s")),
         f.theta,
         f.existence_margin,
         diag(&f.q_f),

@@ -149,18 +149,44 @@ fn boom_holds_a_luff_angle_without_steady_state_error() {
     );
 }
 
-/// The same check detects an offset when there is one: with the plant's payload 30 % heavier
-/// than the controller's model, `u_eq` is short by `0.3 m g lb cos beta` (3.2 N m) and the
-/// boom sags below its setpoint (the law has no integral action).
+/// A payload 30 % heavier in the plant than in the controller's model: `u_eq` is short by
+/// `0.3 m g lb cos beta` (3.2 N m). Without integral action the boom sags below its setpoint;
+/// the study's integral action on the luff joint removes the offset.
 #[test]
-fn a_heavier_payload_than_modelled_leaves_a_luff_offset() {
+fn a_heavier_payload_than_modelled_is_held_by_the_integral_action() {
     let options = BoomOptionsFor::<Boom> {
         delta_pct: 30.0,
         ..Default::default()
     };
     let traj = run_boom_test::<Boom>(3, &options).unwrap();
     let (offset, _) = luff_error_tail(&traj);
-    assert!(offset < -1e-2, "beta offset {offset}");
+    assert!(
+        offset.abs() < 1e-3,
+        "beta offset {offset} with integral action"
+    );
+
+    let mut bare = boom_study::<Boom>()
+        .controller::<Boom>(&Default::default())
+        .unwrap()
+        .params;
+    assert!(
+        bare.integral_time.is_some(),
+        "the study turns integral action on"
+    );
+    bare.integral_time = None;
+    let traj = run_boom_test::<Boom>(
+        3,
+        &BoomOptionsFor::<Boom> {
+            controller: Some(bare),
+            ..options
+        },
+    )
+    .unwrap();
+    let (offset, _) = luff_error_tail(&traj);
+    assert!(
+        offset < -1e-2,
+        "beta offset {offset} without integral action"
+    );
 }
 
 #[test]

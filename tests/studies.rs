@@ -301,3 +301,48 @@ fn tune_follows_the_parameters() {
         short.rho_min
     );
 }
+
+#[test]
+fn integral_action_removes_the_offset_of_a_constant_load() {
+    let load: UniqueMap<f64> = [("tau1", 1.0), ("tau2", 1.0)]
+        .into_iter()
+        .map(|(k, v)| (k.to_string(), v))
+        .collect();
+    let m = find("tower").unwrap();
+    let plain = RunOptions {
+        seed: 1,
+        disturbance: load.clone(),
+        ..RunOptions::default()
+    };
+    let without = m.simulate(1, &plain).unwrap().summary;
+    // The load is unknown to the model: without integral action the positions sag.
+    assert!(
+        without.final_error[0] > 1e-2 && without.final_error[2] > 1e-2,
+        "{:?}",
+        without.final_error
+    );
+    // Integral action, and a filter that lets the rates follow an unmodelled acceleration (with
+    // the study's 1e-7 the rate estimates stay biased by the load and the integral settles on
+    // the estimate's offset, 1.4e-3 m on the trolley).
+    let with = RunOptions {
+        controller: ControllerSpec {
+            integral_time: Some(4.0),
+            ..ControllerSpec::default()
+        },
+        filter: serde_json::from_str(r#"{"q_f": {"dphi": 1e-5, "deta": 1e-5}}"#).unwrap(),
+        ..plain
+    };
+    let s = m.simulate(1, &with).unwrap();
+    assert!(
+        s.header.contains("integral action: T_i = 4 s"),
+        "{}",
+        s.header
+    );
+    for i in [0, 2] {
+        assert!(
+            s.summary.final_error[i] < 1e-3,
+            "state {i}: {:?}",
+            s.summary.final_error
+        );
+    }
+}

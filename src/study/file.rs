@@ -81,8 +81,12 @@ pub struct ControllerSpec {
     pub limits: Option<UniqueMap<(f64, f64)>>,
     /// Reference-following feedforward and consistent setpoints for moving references.
     pub feedforward: Option<bool>,
-    /// Bound on the tracking error fed to the gain, by state name (every state needs one).
+    /// Bound on the tracking error fed to the gain, by state name (states left out are not
+    /// bounded).
     pub error_limits: Option<UniqueMap<f64>>,
+    /// Integral action on the coordinate each input drives, with this integral time in seconds
+    /// (`0` switches it off).
+    pub integral_time: Option<f64>,
 }
 
 /// The filter's settings; every field optional.
@@ -204,6 +208,7 @@ impl ControllerSpec {
             limits: merge(&self.limits, &over.limits),
             feedforward: over.feedforward.or(self.feedforward),
             error_limits: merge(&self.error_limits, &over.error_limits),
+            integral_time: over.integral_time.or(self.integral_time),
         }
     }
 }

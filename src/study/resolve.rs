@@ -566,12 +566,25 @@ where
         limits: Some(limits),
         feedforward: spec.feedforward.unwrap_or(false),
         error_limits,
+        integral_time: match spec.integral_time {
+            Some(0.0) => None,
+            Some(t) if !(t.is_finite() && t > 0.0) => {
+                return Err(bad(
+                    "integral_time",
+                    format!(
+                        "`integral_time` must be a number of seconds > 0 (or 0 for none), got {t}."
+                    ),
+                ));
+            }
+            t => t,
+        },
         riccati: RiccatiParams::default(),
         rho_backoff: RhoBackoff::default(),
     };
     if law == Law::Paper {
         params.error_limits = None;
         params.feedforward = false;
+        params.integral_time = None;
         params.limits = Some([(f64::NEG_INFINITY, f64::INFINITY); NU]);
     }
     Ok(LawSettings { law, params })

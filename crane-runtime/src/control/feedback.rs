@@ -1,11 +1,44 @@
 //! The part every state-feedback law shares: `u = u_ref - K e`, with the error optionally
-//! bounded and the input clipped to the limits (paper eq. 98/108).
+//! bounded and the input clipped to the limits (paper eq. 98/108), and optional integral
+//! action on the coordinate each input drives.
 
 use super::equilibrium::reference_input;
 use super::interface::ControlError;
 use super::params::ControllerParams;
 use crate::model::CraneModel;
 use nalgebra::{SMatrix, SVector};
+
+/// Integral action: `z_j = int e_{q(j)} dt`, the integrated position error of the coordinate
+/// `q(j)` that input `j` drives, and its term `-(K_{j,q(j)} / T_i) z_j` in `u_j`: a PI law on
+/// each actuated coordinate whose proportional gain is the current state-feedback gain, so the
+/// integral scales with the design. A constant load (or a model error in the gravity holding
+/// input) then leaves no steady offset on the actuated coordinates. Anti-windup by conditional
+/// integration: `z_j` does not integrate while input `j` is clipped.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct IntegralState<const NU: usize> {
+    /// The coordinate each input drives.
+    pub drives: [usize; NU],
+    /// The integrals.
+    pub z: [f64; NU],
+}
+
+impl<const NU: usize> IntegralState<NU> {
+    /// Zero integrals for inputs driving `drives`.
+    pub fn new(drives: [usize; NU]) -> Self {
+        IntegralState {
+            drives,
+            z: [0.0; NU],
+        }
+    }
+}
+
+/// What a state-feedback law keeps besides its gain: the input limits in force and the
+/// integral state.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct FeedbackState<const NU: usize> {
+    pub(crate) limits: [Option<(f64, f64)>; NU],
+    pub(crate) integral: IntegralState<NU>,
+}
 
 /// `(u_ref, u before clipping, u, saturated)` for gain `k` at `(x_hat, x_d)`.
 ///
@@ -14,12 +47,12 @@ use nalgebra::{SMatrix, SVector};
 #[allow(clippy::type_complexity)]
 pub(crate) fn state_feedback<M, const NQ: usize, const NX: usize, const NU: usize>(
     params: &ControllerParams<NX, NU>,
-    limits: &[Option<(f64, f64)>; NU],
     k: &SMatrix<f64, NU, NX>,
     model: &M::Params,
     x_hat: &SVector<f64, NX>,
     x_d: &SVector<f64, NX>,
     xdot_d: &SVector<f64, NX>,
+    state: &mut FeedbackState<NU>,
 ) -> Result<(SVector<f64, NU>, SVector<f64, NU>, SVector<f64, NU>, bool), ControlError>
 where
     M: CraneModel<NQ, NX, NU>,
@@ -35,7 +68,16 @@ where
             *ei = ei.clamp(-lim, *lim);
         }
     }
-    let u_unclipped = u_ref - k * e;
+    let FeedbackState { limits, integral } = state;
+    let mut u_unclipped = u_ref - k * e;
+    if let Some(ti) = params.integral_time {
+        for j in 0..NU {
+            let i = 2 * integral.drives[j];
+            if i < NX {
+                u_unclipped[j] -= k[(j, i)] / ti * integral.z[j];
+            }
+        }
+    }
     if !u_unclipped.iter().all(|v| v.is_finite()) {
         return Err(ControlError::NonFiniteInput);
     }
@@ -46,6 +88,14 @@ where
             let c = u[i].clamp(*lo, *hi);
             saturated |= c != u[i];
             u[i] = c;
+        }
+    }
+    if params.integral_time.is_some() {
+        for j in 0..NU {
+            let i = 2 * integral.drives[j];
+            if i < NX && u[j] == u_unclipped[j] {
+                integral.z[j] += params.ts * e[i];
+            }
         }
     }
     Ok((u_ref, u_unclipped, u, saturated))

@@ -15,7 +15,7 @@
 //! solution at this operating point, or no convergence) the controller keeps the last valid
 //! gain and counts the failure; only a failure before any valid gain is an error.
 
-use super::feedback::state_feedback;
+use super::feedback::{state_feedback, FeedbackState, IntegralState};
 use super::interface::{ControlError, Controller, StepInfo};
 use super::params::ControllerParams;
 use super::stats::RiccatiStats;
@@ -33,7 +33,7 @@ where
     params: ControllerParams<NX, NU>,
     /// `(1/rho^2) L L'`, the constant part of `S` (eq. 99), formed once.
     disturbance_term: SMatrix<f64, NX, NX>,
-    limits: [Option<(f64, f64)>; NU],
+    feedback: FeedbackState<NU>,
     workspace: RiccatiWorkspace<NX>,
     p: SMatrix<f64, NX, NX>,
     p_trial: SMatrix<f64, NX, NX>,
@@ -82,7 +82,6 @@ where
         Ok(NonlinearHinfController {
             disturbance_term,
             params,
-            limits,
             workspace: RiccatiWorkspace::new(),
             p: SMatrix::zeros(),
             p_trial: SMatrix::zeros(),
@@ -100,6 +99,10 @@ where
             stale_gain_steps: 0,
             max_rho: 0.0,
             rho_used: rho,
+            feedback: FeedbackState {
+                limits,
+                integral: IntegralState::new(drives::<M, NQ, NX, NU>()),
+            },
             _model: PhantomData,
         })
     }
@@ -111,7 +114,7 @@ where
 
     /// The input limits in force (the controller's own, else the model's).
     pub fn limits(&self) -> &[Option<(f64, f64)>; NU] {
-        &self.limits
+        &self.feedback.limits
     }
 
     /// The current gain `K = (1/r) B'P` (zero before the first valid solve).
@@ -147,6 +150,7 @@ where
         self.stale_gain_steps = 0;
         self.max_rho = 0.0;
         self.rho_used = self.params.rho;
+        self.feedback.integral.z = [0.0; NU];
     }
 
     /// Statistics of the solves so far (in the run record's format).
@@ -287,12 +291,12 @@ where
         };
         let (u_ref, u_unclipped, u, saturated) = state_feedback::<M, NQ, NX, NU>(
             &self.params,
-            &self.limits,
             &self.k,
             model,
             x_hat,
             x_d,
             xdot_d,
+            &mut self.feedback,
         )?;
         self.u_prev = u;
         Ok(StepInfo {
@@ -333,4 +337,13 @@ where
     fn uses_reference_feedforward(&self) -> bool {
         self.params.feedforward
     }
+}
+
+/// The coordinate each input drives.
+pub(crate) fn drives<M, const NQ: usize, const NX: usize, const NU: usize>() -> [usize; NU]
+where
+    M: CraneModel<NQ, NX, NU>,
+{
+    let inputs = M::info().inputs;
+    core::array::from_fn(|j| inputs.get(j).map_or(usize::MAX / 4, |i| i.drives))
 }

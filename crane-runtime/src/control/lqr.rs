@@ -13,7 +13,7 @@
 //! point would build, so comparing it with the per-step laws shows what relinearizing buys.
 
 use super::equilibrium::equilibrium_input;
-use super::feedback::state_feedback;
+use super::feedback::{state_feedback, FeedbackState, IntegralState};
 use super::interface::{ControlError, Controller, StepInfo};
 use super::params::ControllerParams;
 use super::stats::RiccatiStats;
@@ -26,7 +26,7 @@ use nalgebra::{SMatrix, SVector};
 #[derive(Clone, Debug)]
 pub struct FixedGainLqr<M, const NQ: usize, const NX: usize, const NU: usize> {
     params: ControllerParams<NX, NU>,
-    limits: [Option<(f64, f64)>; NU],
+    feedback: FeedbackState<NU>,
     workspace: RiccatiWorkspace<NX>,
     p: SMatrix<f64, NX, NX>,
     k: SMatrix<f64, NU, NX>,
@@ -45,12 +45,15 @@ where
         let limits = params.validate::<M, NQ>()?;
         Ok(FixedGainLqr {
             params,
-            limits,
             workspace: RiccatiWorkspace::new(),
             p: SMatrix::zeros(),
             k: SMatrix::zeros(),
             gain_at: None,
             stats: RiccatiStats::default(),
+            feedback: FeedbackState {
+                limits,
+                integral: IntegralState::new(super::hinf::drives::<M, NQ, NX, NU>()),
+            },
             _model: PhantomData,
         })
     }
@@ -70,6 +73,7 @@ where
         self.workspace.reset();
         self.gain_at = None;
         self.stats = RiccatiStats::default();
+        self.feedback.integral.z = [0.0; NU];
     }
 
     fn step(
@@ -123,12 +127,12 @@ where
         }
         let (u_ref, u_unclipped, u, saturated) = state_feedback::<M, NQ, NX, NU>(
             &self.params,
-            &self.limits,
             &self.k,
             model,
             x_hat,
             x_d,
             xdot_d,
+            &mut self.feedback,
         )?;
         Ok(StepInfo {
             u,

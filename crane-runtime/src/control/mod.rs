@@ -11,6 +11,7 @@ pub mod params;
 pub mod stats;
 
 pub use equilibrium::{consistent_setpoint, equilibrium_input, reference_input};
+pub use feedback::IntegralState;
 pub use hinf::NonlinearHinfController;
 pub use interface::{ControlError, Controller, StepInfo};
 pub use lqr::FixedGainLqr;

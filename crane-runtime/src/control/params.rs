@@ -36,6 +36,9 @@ pub struct ControllerParams<const NX: usize, const NU: usize> {
     /// sign can flip it every period (a limit cycle at the Nyquist frequency). Bounding the
     /// error keeps that loop gain below one; within the bounds the law is unchanged.
     pub error_limits: Option<[f64; NX]>,
+    /// Integral action on the coordinate each input drives, with integral time `T_i` in
+    /// seconds (see [`super::IntegralState`]); `None`: none (the paper's law).
+    pub integral_time: Option<f64>,
     /// Settings of the Riccati solver.
     pub riccati: RiccatiParams,
     /// What to do when the Riccati equation has no stabilizing solution at `rho`.
@@ -83,6 +86,7 @@ impl<const NX: usize, const NU: usize> Default for ControllerParams<NX, NU> {
             limits: None,
             feedforward: false,
             error_limits: None,
+            integral_time: None,
             riccati: RiccatiParams::default(),
             rho_backoff: RhoBackoff::default(),
         }

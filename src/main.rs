@@ -46,7 +46,8 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e}");
+            // A closed stderr must not turn into a panic: the exit code still tells the class.
+            crane::report::stdout::note(&format!("error: {e}\n"));
             ExitCode::from(e.exit_code())
         }
     }

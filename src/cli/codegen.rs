@@ -1,6 +1,7 @@
 //! `crane codegen`: the Rust generated from a model file, exactly as compiled.
 
 use super::{model, CliError};
+use crane::report::stdout::emit;
 
 /// Arguments of `crane codegen`.
 #[derive(clap::Args)]
@@ -10,16 +11,22 @@ pub struct Args {
     model: String,
 }
 
-/// Runs `crane codegen`.
+/// Runs `crane codegen` (a closed standard output ends the listing quietly).
 pub fn run(args: &Args) -> Result<(), CliError> {
     let info = model(&args.model)?.info();
     if info.generated.is_empty() {
         return Err(CliError::Input(format!(
-            "model `{}` is hand-written: nothing was generated",
+            "model `{}` is hand-written: nothing was generated.",
             args.model
         )));
     }
-    println!("// Generated from {} by crane-derive.", info.source_path);
-    println!("{}", info.generated);
-    Ok(())
+    emit(|out| {
+        writeln!(
+            out,
+            "// Generated from {} by crane-derive.",
+            info.source_path
+        )?;
+        writeln!(out, "{}", info.generated)
+    })
+    .map(drop)
 }

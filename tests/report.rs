@@ -483,6 +483,8 @@ fn study() -> StudyReport<8, 2> {
         worst_time: 3.1e-5,
         mean_iterations: 3.0,
         worst_residual: 2.5e-13,
+        rho_backoff_steps: 7,
+        stale_gain_steps: 3,
         ..RiccatiStats::default()
     };
     let m1 = Metrics::compute(&t1, &swing_params()).unwrap();
@@ -557,8 +559,9 @@ fn tables_md_has_the_four_tables_with_the_right_numbers() {
     md_row(&md, "per setpoint segment", "test6 from 20.00 s");
     let row = md_row(&md, "Riccati statistics", "test1");
     assert_eq!(&row[1..4], &["257", "2", "250"]);
-    assert_eq!(row[4], "4.2"); // 4.25 us, rounded half to even by the formatter
-    assert_eq!(row[5], "31.0");
+    // Rho backoff and stale gain steps; wall-clock times are not in tables.md.
+    assert_eq!(&row[4..6], &["7", "3"]);
+    assert!(!md.contains("µs"));
     assert_eq!(row[7], "2.50e-13");
     let row = md_row(&md, "Peak inputs", "test1");
     assert!((row[1].parse::<f64>().unwrap() - m1.max_abs_input[0]).abs() <= 5e-5);
@@ -596,7 +599,7 @@ fn summary_json_has_exactly_the_required_keys() {
     let mut r = r;
     r.riccati.solves = 3001;
     r.riccati.failures = 4;
-    // State 6 oscillates to the end: its settle time is null.
+    // State 6 oscillates to the end: its settle time is "never".
     for k in 0..r.t.len() {
         r.x[k][6] = 0.1 * (3.0 * r.t[k]).sin();
     }
@@ -618,6 +621,9 @@ fn summary_json_has_exactly_the_required_keys() {
         "max_abs_swing",
         "riccati_solves",
         "riccati_failures",
+        "rho_backoff_steps",
+        "stale_gain_steps",
+        "diverged",
     ];
     want.sort_unstable();
     assert_eq!(keys, want);
@@ -635,7 +641,7 @@ fn summary_json_has_exactly_the_required_keys() {
     assert_eq!(obj["test"], "6");
     assert_eq!(obj["riccati_solves"], 3001);
     assert_eq!(obj["riccati_failures"], 4);
-    assert!(obj["settle_time"][6].is_null());
+    assert_eq!(obj["settle_time"][6], "never");
     assert!((obj["settle_time"][0].as_f64().unwrap() - m.settle_time[0].unwrap()).abs() < 1e-12);
     assert!((obj["max_abs_swing"][1].as_f64().unwrap() - m.max_abs_swing[1]).abs() < 1e-15);
     // serde_json parses floats to within an ulp, not always bit-exactly.
@@ -770,12 +776,12 @@ fn non_finite_and_malformed_trajectories_give_typed_errors() {
         Metrics::compute(&r, &bad_floors),
         Err(ReportError::BadParameter(_))
     ));
-    // An unwritable destination is an i/o error naming the path, not a panic.
+    // An unwritable destination is an output error naming the path, not a panic.
     let file = dir.join("plain_file");
     std::fs::write(&file, "x").unwrap();
     assert!(matches!(
         write_figures(&r, &file, "f", &fp),
-        Err(ReportError::Io(_))
+        Err(ReportError::Output(_))
     ));
     assert!(matches!(
         write_csv(&r, &file.join("sub.csv")),

@@ -14,7 +14,7 @@
 use super::error::ReportError;
 use super::validate::validate;
 use crane_runtime::model::ModelInfo;
-use crane_runtime::simulate::{RiccatiStats, Trajectory};
+use crane_runtime::simulate::{Divergence, RiccatiStats, Trajectory};
 
 /// How convergence (settle) time is measured.
 ///
@@ -119,6 +119,8 @@ pub struct Metrics<const NX: usize, const NU: usize> {
     pub control_energy: f64,
     /// Riccati statistics of the run, passed through.
     pub riccati: RiccatiStats,
+    /// Why and when the run was stopped early, passed through (`None`: it ran to the end).
+    pub divergence: Option<Divergence>,
 }
 
 /// State indices of the coordinates that no input drives (x interleaved: coordinate j is
@@ -290,6 +292,7 @@ impl<const NX: usize, const NU: usize> Metrics<NX, NU> {
             max_abs_swing,
             control_energy,
             riccati: traj.riccati,
+            divergence: traj.divergence,
         })
     }
 }

@@ -9,8 +9,9 @@
 
 use std::path::Path;
 
-use super::error::{io_error, ReportError};
+use super::error::ReportError;
 use super::metrics::{Metrics, SettleParams};
+use super::publish::write_atomic;
 
 /// Everything the tables are made of: the runs of a study and how they were measured.
 #[derive(Clone, Debug, PartialEq)]
@@ -114,10 +115,6 @@ fn milli(v: f64) -> String {
 
 fn seconds(v: Option<f64>) -> String {
     v.map_or_else(|| "never".into(), |s| format!("{s:.2}"))
-}
-
-fn micros(v: f64) -> String {
-    format!("{:.1}", v * 1e6)
 }
 
 impl<const NX: usize, const NU: usize> StudyReport<NX, NU> {
@@ -303,8 +300,8 @@ impl<const NX: usize, const NU: usize> StudyReport<NX, NU> {
                 "solves",
                 "failures",
                 "warm starts",
-                "mean time (µs)",
-                "worst time (µs)",
+                "rho backoff steps",
+                "stale gain steps",
                 "mean iterations",
                 "worst residual",
             ]
@@ -319,8 +316,8 @@ impl<const NX: usize, const NU: usize> StudyReport<NX, NU> {
                         r.solves.to_string(),
                         r.failures.to_string(),
                         r.warm_starts.to_string(),
-                        micros(r.mean_time),
-                        micros(r.worst_time),
+                        r.rho_backoff_steps.to_string(),
+                        r.stale_gain_steps.to_string(),
                         format!("{:.2}", r.mean_iterations),
                         format!("{:.2e}", r.worst_residual),
                     ]
@@ -362,9 +359,12 @@ impl<const NX: usize, const NU: usize> StudyReport<NX, NU> {
              - **Control energy**: ∫ u'u dt = Σ_(k<N-1) u(t_k)'u(t_k) (t_(k+1) - t_k), exact under the \
              zero-order hold.\n\
              - **Riccati statistics**: solves attempted, failures (the last valid gain was kept), \
-             warm-started solves, wall-clock mean and worst time per solve, mean iterations, worst \
-             relative residual ||A'P + PA + Q - PSP|| / (||A'P|| + ||PA|| + ||Q|| + ||PSP||) of an \
-             accepted solution.\n",
+             warm-started solves, steps solved at an attenuation level raised above the configured \
+             rho (rho backoff), steps that applied a gain not computed at that step (stale gain), \
+             mean iterations, worst relative residual ||A'P + PA + Q - PSP|| / (||A'P|| + ||PA|| + \
+             ||Q|| + ||PSP||) of an accepted solution. Wall-clock solve times are deliberately not \
+             reported in this file, the CSV or the figures, so that identical runs give \
+             byte-identical files (the criterion benches in `benches/` measure them).\n",
             hold = s.min_hold,
             ja = s.jump_abs,
             jr = s.jump_ratio,
@@ -394,10 +394,10 @@ impl<const NX: usize, const NU: usize> StudyReport<NX, NU> {
         Ok(out)
     }
 
-    /// Writes [`markdown`](Self::markdown) to `path`.
+    /// Writes [`markdown`](Self::markdown) to `path`, atomically ([`write_atomic`]).
     pub fn write_markdown(&self, path: &Path) -> Result<(), ReportError> {
         let text = self.markdown()?;
-        std::fs::write(path, text).map_err(|e| io_error(path, e))
+        write_atomic(path, text.as_bytes())
     }
 }
 

@@ -435,8 +435,7 @@ where
         let traj = self.run(&study, n, &settings)?;
         let metrics = Self::metrics(&traj)?;
         let files = match &options.out_dir {
-            Some(dir) => write_run_outputs(&traj, dir, &traj.test, &FigureParams::default())
-                .map_err(|e| input(e.to_string()))?,
+            Some(dir) => write_run_outputs(&traj, dir, &traj.test, &FigureParams::default())?,
             None => Vec::new(),
         };
         Ok(RunOutcome {
@@ -460,12 +459,13 @@ where
         let study = self.load_study(options)?;
         let settings = self.settings(&study, options)?;
         let header = describe::<M, NQ, NX, NU, NY>(&study, &settings);
+        // Every file of the study is staged, and published together after the last one.
+        let mut staging = crate::report::publish::Staging::new(dir)?;
         let mut tests = Vec::new();
         for (n, scenario) in study.scenarios.iter().enumerate() {
             progress.start(&format!("{} {}", self.key, scenario.name));
             let traj = self.run(&study, n + 1, &settings)?;
-            write_run_outputs(&traj, dir, &traj.test, &FigureParams::default())
-                .map_err(|e| input(e.to_string()))?;
+            staging.run_outputs(&traj, &traj.test, &FigureParams::default())?;
             let m = Self::metrics(&traj)?;
             let worst = m
                 .settle_time
@@ -515,14 +515,8 @@ where
             "# {} study\n\nThe tests are of this project's design; the paper prints no setpoints.\n\n## Settings\n\n{header}\n{markdown}",
             self.key
         );
-        std::fs::create_dir_all(dir)
-            .map_err(|e| input(format!("cannot create {}: {e}.", dir.display())))?;
-        std::fs::write(dir.join("tables.md"), text).map_err(|e| {
-            input(format!(
-                "cannot write {}: {e}.",
-                dir.join("tables.md").display()
-            ))
-        })?;
+        staging.write("tables.md", text.as_bytes())?;
+        staging.publish()?;
         let tables = report.text().map_err(|e| failed(e.to_string()))?;
         Ok(format!("{header}\n{tables}"))
     }

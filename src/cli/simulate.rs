@@ -1,6 +1,8 @@
 //! `crane simulate`: one closed-loop test of a model's study.
 
 use super::{model, usage, CliError, RunArgs};
+use crane::report::publish::{check_file_target, prepare_dir};
+use crane::report::stdout::{emit, note};
 use std::path::PathBuf;
 
 /// Arguments of `crane simulate`.
@@ -28,16 +30,21 @@ pub struct Args {
     out: Option<PathBuf>,
 }
 
-/// Runs `crane simulate`.
+/// Runs `crane simulate`: checks the output folder and the summary path first, runs the test,
+/// publishes its files together, prints the summary JSON. A run that diverged still writes
+/// its files and summary (with `diverged`, `reason`, `diverged_at`) and then fails.
 pub fn run(args: &Args) -> Result<(), CliError> {
     let m = model(&args.model)?;
     let mut options = args.run.options()?;
     let tests = m.tests(&options)?;
     if args.list {
-        for (n, (name, doc)) in tests.iter().enumerate() {
-            println!("{:>2}  {name:<8} {doc}", n + 1);
-        }
-        return Ok(());
+        return emit(|out| {
+            for (n, (name, doc)) in tests.iter().enumerate() {
+                writeln!(out, "{:>2}  {name:<8} {doc}", n + 1)?;
+            }
+            Ok(())
+        })
+        .map(drop);
     }
     let n = args.test.unwrap_or_default();
     if n == 0 || n > tests.len() {
@@ -53,26 +60,33 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         ));
     }
     options.delta_pct = args.delta_mass;
-    options.out_dir = Some(
-        args.out
-            .clone()
-            .unwrap_or_else(|| PathBuf::from("results").join(m.key())),
-    );
-    let outcome = m.simulate(n, &options)?;
-    eprint!("{}", outcome.header);
-    let json = outcome
-        .summary
-        .to_json()
-        .map_err(|e| CliError::Failed(e.to_string()))?;
+    let dir = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("results").join(m.key()));
+    // Unusable output paths are found before any simulation work.
+    prepare_dir(&dir)?;
     if let Some(path) = &args.summary_json {
-        outcome
-            .summary
-            .write_json(path)
-            .map_err(|e| CliError::Input(e.to_string()))?;
+        check_file_target(path)?;
     }
-    println!("{json}");
+    options.out_dir = Some(dir);
+    let outcome = m.simulate(n, &options)?;
+    note(&outcome.header);
+    let json = outcome.summary.to_json()?;
+    if let Some(path) = &args.summary_json {
+        outcome.summary.write_json(path)?;
+    }
+    let mut wrote = String::new();
     for f in &outcome.files {
-        eprintln!("wrote {}", f.display());
+        wrote.push_str(&format!("wrote {}\n", f.display()));
     }
-    Ok(())
+    note(&wrote);
+    emit(|out| writeln!(out, "{json}"))?;
+    match &outcome.summary.reason {
+        Some(reason) => Err(CliError::Failed(format!(
+            "test {n} of model `{}`: {reason}",
+            m.key()
+        ))),
+        None => Ok(()),
+    }
 }

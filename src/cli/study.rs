@@ -1,6 +1,8 @@
 //! `crane run` (and `cargo run --release` without arguments): the whole study of a model.
 
 use super::{model, CliError, RunArgs};
+use crane::report::publish::prepare_dir;
+use crane::report::stdout::emit;
 use crane::report::Progress;
 use std::path::PathBuf;
 
@@ -28,7 +30,8 @@ impl Default for Args {
 }
 
 /// Runs every test and the robustness sweep of the chosen models, prints the tables and
-/// writes CSV, SVG figures and `tables.md` under `<out>/<model>/`.
+/// writes CSV, SVG figures and `tables.md` under `<out>/<model>/` (each model's files
+/// published together). Every output folder is checked before the first run.
 pub fn run(args: &Args) -> Result<(), CliError> {
     let models: Vec<_> = if args.model == "all" {
         crane::registry::models()
@@ -43,13 +46,20 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     let mut runs = 0;
     for m in &models {
         runs += m.study_runs(&options)?;
+        prepare_dir(&args.out.join(m.key()))?;
     }
     let mut progress = Progress::new(runs);
     for m in models {
         let dir = args.out.join(m.key());
         let tables = m.study(&dir, &options, &mut progress)?;
-        println!("\n{tables}");
-        println!("wrote {}/ (CSV and SVG per test, tables.md)", dir.display());
+        emit(|out| {
+            writeln!(out, "\n{tables}")?;
+            writeln!(
+                out,
+                "wrote {}/ (CSV and SVG per test, tables.md)",
+                dir.display()
+            )
+        })?;
     }
     Ok(())
 }

@@ -3,12 +3,14 @@
 //! Columns, in order: `t`, then `x_<s>` for every state, `x_hat_<s>`, `x_d_<s>`, `u_<v>` for
 //! every input, and `e_<s>` with `e = x - x_d`; `<s>`/`<v>` is the state/input name (commas,
 //! quotes and whitespace replaced by `_`) or its 1-based index when the trajectory has no
-//! names. Numbers are written so that parsing them gives back the same `f64` exactly.
+//! names. Numbers are written so that parsing them gives back the same `f64` exactly; a
+//! non-finite value (including an error column that overflows) is an error, never written.
 
 use std::fmt::Write as _;
 use std::path::Path;
 
-use super::error::{io_error, ReportError};
+use super::error::ReportError;
+use super::publish::write_atomic;
 use super::validate::validate;
 use crane_runtime::simulate::Trajectory;
 
@@ -68,7 +70,15 @@ pub fn csv_string<const NX: usize, const NU: usize>(
             .chain(&traj.u[k])
             .copied()
             .chain((0..NX).map(|i| traj.x[k][i] - traj.x_d[k][i]));
-        for v in values {
+        for (c, v) in values.enumerate() {
+            if !v.is_finite() {
+                // Only the error column e = x - x_d can overflow; the rest was validated.
+                return Err(ReportError::NonFinite {
+                    field: "e",
+                    sample: k,
+                    index: c.saturating_sub(3 * NX + NU),
+                });
+            }
             out.push(',');
             push_number(&mut out, v);
         }
@@ -77,13 +87,14 @@ pub fn csv_string<const NX: usize, const NU: usize>(
     Ok(out)
 }
 
-/// Writes the CSV of a run to `path` (parent directories must exist).
+/// Writes the CSV of a run to `path` (parent directories must exist), atomically
+/// ([`write_atomic`]).
 pub fn write_csv<const NX: usize, const NU: usize>(
     traj: &Trajectory<NX, NU>,
     path: &Path,
 ) -> Result<(), ReportError> {
     let text = csv_string(traj)?;
-    std::fs::write(path, text).map_err(|e| io_error(path, e))
+    write_atomic(path, text.as_bytes())
 }
 
 #[cfg(test)]

@@ -50,8 +50,13 @@ pub enum ReportError {
     BadParameter(String),
     /// Tables were asked for runs of different state/input names or sizes.
     Inconsistent(String),
-    /// Filesystem error, with the path.
+    /// Filesystem error while writing, with the path.
     Io(String),
+    /// An output path cannot be used (a file in place of the folder, a symbolic link, a
+    /// folder that cannot be written); found before any work where possible.
+    Output(String),
+    /// Another run holds the output folder's lock.
+    Busy(String),
     /// Error of the plotting backend.
     Plot(String),
     /// JSON serialization error.
@@ -95,6 +100,7 @@ impl fmt::Display for ReportError {
             Self::BadParameter(s) => write!(f, "invalid report parameter: {s}"),
             Self::Inconsistent(s) => write!(f, "inconsistent runs: {s}"),
             Self::Io(s) => write!(f, "i/o error: {s}"),
+            Self::Output(s) | Self::Busy(s) => write!(f, "{s}."),
             Self::Plot(s) => write!(f, "plotting error: {s}"),
             Self::Json(s) => write!(f, "json error: {s}"),
         }
@@ -102,6 +108,24 @@ impl fmt::Display for ReportError {
 }
 
 impl std::error::Error for ReportError {}
+
+impl ReportError {
+    /// Whether the fault is the caller's input (an unusable output path): exit code 2.
+    /// Everything else (bad data, a failed write, a busy folder) is a failed computation.
+    pub fn is_input_error(&self) -> bool {
+        matches!(self, Self::Output(_))
+    }
+}
+
+impl From<ReportError> for crate::error::Error {
+    fn from(e: ReportError) -> Self {
+        if e.is_input_error() {
+            crate::error::Error::Input(e.to_string())
+        } else {
+            crate::error::Error::Failed(e.to_string())
+        }
+    }
+}
 
 /// Wraps an `std::io::Error` with the path it concerns.
 pub(crate) fn io_error(path: &std::path::Path, e: std::io::Error) -> ReportError {

@@ -10,7 +10,8 @@ use std::path::{Path, PathBuf};
 
 use plotters::prelude::*;
 
-use super::error::{io_error, ReportError};
+use super::error::ReportError;
+use super::publish::{prepare_dir, write_atomic};
 use super::validate::{input_label, state_label, validate};
 use crane_runtime::simulate::Trajectory;
 
@@ -292,17 +293,15 @@ pub fn errors_svg<const NX: usize, const NU: usize>(
     render(&title, &panels, p)
 }
 
-/// Writes the four figures of a run into `dir` (created if missing) and returns their paths:
-/// `<stem>_states_a.svg` (first `ceil(NX/2)` states), `<stem>_states_b.svg` (the rest),
-/// `<stem>_inputs.svg`, `<stem>_errors.svg`.
-pub fn write_figures<const NX: usize, const NU: usize>(
+/// The four figures of a run as `(file name, SVG text)`: `<stem>_states_a.svg` (first
+/// `ceil(NX/2)` states), `<stem>_states_b.svg` (the rest, if any), `<stem>_inputs.svg`,
+/// `<stem>_errors.svg`.
+pub fn figure_svgs<const NX: usize, const NU: usize>(
     traj: &Trajectory<NX, NU>,
-    dir: &Path,
     stem: &str,
     p: &FigureParams,
-) -> Result<Vec<PathBuf>, ReportError> {
+) -> Result<Vec<(String, String)>, ReportError> {
     validate(traj)?;
-    std::fs::create_dir_all(dir).map_err(|e| io_error(dir, e))?;
     let half = NX.div_ceil(2);
     let first: Vec<usize> = (0..half).collect();
     let second: Vec<usize> = (half..NX).collect();
@@ -312,10 +311,26 @@ pub fn write_figures<const NX: usize, const NU: usize>(
     }
     figures.push(("inputs", inputs_svg(traj, p)?));
     figures.push(("errors", errors_svg(traj, p)?));
+    Ok(figures
+        .into_iter()
+        .map(|(kind, svg)| (format!("{stem}_{kind}.svg"), svg))
+        .collect())
+}
+
+/// Writes the [`figure_svgs`] of a run into `dir` (checked, and created if missing, by
+/// [`prepare_dir`]), each file atomically ([`write_atomic`]); returns their paths.
+pub fn write_figures<const NX: usize, const NU: usize>(
+    traj: &Trajectory<NX, NU>,
+    dir: &Path,
+    stem: &str,
+    p: &FigureParams,
+) -> Result<Vec<PathBuf>, ReportError> {
+    let figures = figure_svgs(traj, stem, p)?;
+    prepare_dir(dir)?;
     let mut paths = Vec::with_capacity(figures.len());
-    for (kind, svg) in figures {
-        let path = dir.join(format!("{stem}_{kind}.svg"));
-        std::fs::write(&path, svg).map_err(|e| io_error(&path, e))?;
+    for (name, svg) in figures {
+        let path = dir.join(name);
+        write_atomic(&path, svg.as_bytes())?;
         paths.push(path);
     }
     Ok(paths)

@@ -38,6 +38,8 @@ pub mod figures;
 pub mod metrics;
 pub mod outputs;
 pub mod progress;
+pub mod publish;
+pub mod stdout;
 pub mod summary;
 pub mod tables;
 pub mod validate;

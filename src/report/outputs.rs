@@ -2,27 +2,26 @@
 
 use std::path::{Path, PathBuf};
 
-use super::csv::write_csv;
-use super::error::{io_error, ReportError};
-use super::figures::{write_figures, FigureParams};
+use super::error::ReportError;
+use super::figures::FigureParams;
 use super::metrics::{Metrics, MetricsParams};
+use super::publish::Staging;
 use super::tables::StudyReport;
 use crane_runtime::simulate::Trajectory;
 
 /// Writes `<dir>/<stem>.csv` and the four figures `<dir>/<stem>_{states_a,states_b,inputs,errors}.svg`
-/// (`dir` is created if missing); returns the paths, CSV first.
+/// (`dir` is checked and created if missing, see [`prepare_dir`](super::publish::prepare_dir));
+/// returns the paths, CSV first. The files are staged and published together
+/// ([`Staging`]): after a failure the old files are untouched.
 pub fn write_run_outputs<const NX: usize, const NU: usize>(
     traj: &Trajectory<NX, NU>,
     dir: &Path,
     stem: &str,
     figures: &FigureParams,
 ) -> Result<Vec<PathBuf>, ReportError> {
-    std::fs::create_dir_all(dir).map_err(|e| io_error(dir, e))?;
-    let csv = dir.join(format!("{stem}.csv"));
-    write_csv(traj, &csv)?;
-    let mut paths = vec![csv];
-    paths.extend(write_figures(traj, dir, stem, figures)?);
-    Ok(paths)
+    let mut staging = Staging::new(dir)?;
+    staging.run_outputs(traj, stem, figures)?;
+    staging.publish()
 }
 
 impl<const NX: usize, const NU: usize> StudyReport<NX, NU> {

@@ -8,11 +8,9 @@
 use super::{json_arg, model, usage, CliError};
 use crane::report::stdout::{classify, emit};
 use crane::study::UniqueMap;
-use serde::de::{self, Deserializer, SeqAccess, Visitor};
 use serde::Deserialize;
 use serde_json::Value;
-use std::fmt;
-use std::io::{self, BufReader, BufWriter, Write};
+use std::io::{self, BufRead, BufReader, BufWriter, Write};
 
 /// Arguments of `crane eval`.
 #[derive(clap::Args)]
@@ -112,62 +110,85 @@ pub fn run(args: &Args) -> Result<(), CliError> {
 
 /// Why streaming stopped before the end of the array.
 enum Stop {
+    /// The file is not a JSON array of cases (the message says where).
+    Invalid(String),
     /// Case `k` could not be evaluated.
     Case(usize, CliError),
     /// Standard output failed (a closed pipe included).
     Output(io::Error),
 }
 
-/// The state of a streaming evaluation: the evaluator, the output and what stopped it.
-struct Stream<'a, F> {
-    eval: F,
-    out: &'a mut dyn Write,
-    written: usize,
-    stop: Option<Stop>,
-}
-
-impl<F> Stream<'_, F> {
-    /// Writes one result as an element of a pretty-printed array (two-space indent).
-    fn write_item(&mut self, v: &Value) -> io::Result<()> {
-        let text = serde_json::to_string_pretty(v).map_err(io::Error::other)?;
-        self.out
-            .write_all(if self.written == 0 { b"[\n" } else { b",\n" })?;
-        for (i, line) in text.lines().enumerate() {
-            if i > 0 {
-                self.out.write_all(b"\n")?;
-            }
-            self.out.write_all(b"  ")?;
-            self.out.write_all(line.as_bytes())?;
+/// Reads the JSON array from `r` one element at a time and hands each element's text to
+/// `each` (memory: the largest element). Each element is then parsed on its own, with the
+/// same number parser as `--x` and `--u`, so a case gives bit-identical results either way.
+fn for_each_element(
+    r: impl BufRead,
+    mut each: impl FnMut(usize, &[u8]) -> Result<(), Stop>,
+) -> Result<(), Stop> {
+    let invalid = |m: &str| Stop::Invalid(m.to_string());
+    let mut bytes = r.bytes();
+    let mut next = move || -> Result<Option<u8>, Stop> {
+        bytes
+            .next()
+            .transpose()
+            .map_err(|e| Stop::Invalid(format!("cannot read: {e}")))
+    };
+    let skip_ws = |next: &mut dyn FnMut() -> Result<Option<u8>, Stop>| loop {
+        match next()? {
+            Some(b) if b.is_ascii_whitespace() => {}
+            other => return Ok::<_, Stop>(other),
         }
-        self.written += 1;
-        Ok(())
+    };
+    if skip_ws(&mut next)? != Some(b'[') {
+        return Err(invalid("expected a JSON array of cases"));
     }
-}
-
-impl<'de, F> Visitor<'de> for &mut Stream<'_, F>
-where
-    F: Fn(&UniqueMap<f64>, &[f64], &[f64]) -> Result<Value, CliError>,
-{
-    type Value = ();
-
-    fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str("a list of cases {\"params\"?: {...}, \"x\": [...], \"u\": [...]}")
-    }
-
-    fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<(), A::Error> {
-        let mut k = 0;
-        while let Some(p) = seq.next_element::<Point>()? {
-            let stop = match (self.eval)(&p.params, &p.x, &p.u) {
-                Ok(v) => self.write_item(&v).err().map(Stop::Output),
-                Err(e) => Some(Stop::Case(k, e)),
+    let mut buf = Vec::new();
+    let mut k = 0;
+    loop {
+        buf.clear();
+        let first = skip_ws(&mut next)?;
+        if k == 0 && first == Some(b']') {
+            break;
+        }
+        let (mut depth, mut in_str, mut esc) = (0usize, false, false);
+        let mut byte = first;
+        let end = loop {
+            let Some(b) = byte else {
+                return Err(invalid("the array is not closed"));
             };
-            if let Some(stop) = stop {
-                self.stop = Some(stop);
-                return Err(de::Error::custom("stopped"));
+            if in_str {
+                if esc {
+                    esc = false;
+                } else if b == b'\\' {
+                    esc = true;
+                } else if b == b'"' {
+                    in_str = false;
+                }
+            } else {
+                match b {
+                    b'"' => in_str = true,
+                    b'[' | b'{' => depth += 1,
+                    b']' | b'}' if depth == 0 => break b,
+                    b']' | b'}' => depth -= 1,
+                    b',' if depth == 0 => break b,
+                    _ => {}
+                }
             }
-            k += 1;
+            buf.push(b);
+            byte = next()?;
+        };
+        if end == b'}' {
+            return Err(invalid("unbalanced `}` in the array"));
         }
-        Ok(())
+        each(k, &buf)?;
+        k += 1;
+        if end == b']' {
+            break;
+        }
+    }
+    match skip_ws(&mut next)? {
+        None => Ok(()),
+        Some(_) => Err(invalid("trailing characters after the array")),
     }
 }
 
@@ -180,28 +201,40 @@ where
         .map_err(|e| usage(format!("cannot read the cases file {path}: {e}.")))?;
     let stdout = io::stdout();
     let mut out = BufWriter::new(stdout.lock());
-    let mut stream = Stream {
-        eval,
-        out: &mut out,
-        written: 0,
-        stop: None,
-    };
-    let mut de = serde_json::Deserializer::from_reader(BufReader::new(file));
-    let parsed = (&mut de)
-        .deserialize_seq(&mut stream)
-        .and_then(|()| de.end());
-    let (written, stop) = (stream.written, stream.stop.take());
-    match stop {
-        Some(Stop::Case(k, CliError::Input(m))) => {
-            return Err(usage(format!("{path}: case {k}: {m}")))
+    let mut written = 0usize;
+    let result = for_each_element(BufReader::new(file), |k, text| {
+        let p: Point =
+            serde_json::from_slice(text).map_err(|e| Stop::Invalid(format!("case {k}: {e}")))?;
+        let v = eval(&p.params, &p.x, &p.u).map_err(|e| Stop::Case(k, e))?;
+        write_item(&mut out, written, &v).map_err(Stop::Output)?;
+        written += 1;
+        Ok(())
+    });
+    match result {
+        Err(Stop::Invalid(m)) => Err(usage(format!("{path}: invalid cases: {m}."))),
+        Err(Stop::Case(k, CliError::Input(m))) => Err(usage(format!("{path}: case {k}: {m}"))),
+        Err(Stop::Case(k, CliError::Failed(m))) => {
+            Err(CliError::Failed(format!("{path}: case {k}: {m}")))
         }
-        Some(Stop::Case(k, CliError::Failed(m))) => {
-            return Err(CliError::Failed(format!("{path}: case {k}: {m}")))
+        Err(Stop::Output(e)) => classify(Err(e)).map(drop),
+        Ok(()) => {
+            let end: &[u8] = if written == 0 { b"[]\n" } else { b"\n]\n" };
+            classify(out.write_all(end).and_then(|()| out.flush())).map(drop)
         }
-        Some(Stop::Output(e)) => return classify(Err(e)).map(drop),
-        None => {}
     }
-    parsed.map_err(|e| usage(format!("{path}: invalid cases: {e}.")))?;
-    let end: &[u8] = if written == 0 { b"[]\n" } else { b"\n]\n" };
-    classify(out.write_all(end).and_then(|()| out.flush())).map(drop)
+}
+
+/// Writes result number `index` as an element of a pretty-printed array (two-space indent,
+/// the layout of `serde_json::to_string_pretty` of the whole array).
+fn write_item(out: &mut impl Write, index: usize, v: &Value) -> io::Result<()> {
+    let text = serde_json::to_string_pretty(v).map_err(io::Error::other)?;
+    out.write_all(if index == 0 { b"[\n" } else { b",\n" })?;
+    for (i, line) in text.lines().enumerate() {
+        if i > 0 {
+            out.write_all(b"\n")?;
+        }
+        out.write_all(b"  ")?;
+        out.write_all(line.as_bytes())?;
+    }
+    Ok(())
 }

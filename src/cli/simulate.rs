@@ -64,11 +64,12 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("results").join(m.key()));
-    // Unusable output paths are found before any simulation work.
-    prepare_dir(&dir)?;
+    // Unusable output paths are found before any simulation work (and before the output
+    // folder is created).
     if let Some(path) = &args.summary_json {
         check_file_target(path)?;
     }
+    prepare_dir(&dir)?;
     options.out_dir = Some(dir);
     let outcome = m.simulate(n, &options)?;
     note(&outcome.header);

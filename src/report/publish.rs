@@ -29,7 +29,7 @@ pub const LOCK_NAME: &str = ".crane.lock";
 pub const TEMP_PREFIX: &str = ".crane-tmp-";
 
 /// How long [`Staging::publish`] waits for another run's lock before giving up.
-const LOCK_WAIT: Duration = Duration::from_secs(10);
+const LOCK_WAIT: Duration = Duration::from_secs(5);
 
 /// A name unique within this process and, through the process id, across processes.
 fn unique_name(what: &str) -> String {
@@ -167,7 +167,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ReportError> {
 struct Lock(PathBuf);
 
 impl Lock {
-    fn acquire(dir: &Path) -> Result<Self, ReportError> {
+    fn acquire(dir: &Path, wait: Duration) -> Result<Self, ReportError> {
         let path = dir.join(LOCK_NAME);
         let start = Instant::now();
         loop {
@@ -177,7 +177,7 @@ impl Lock {
                     return Ok(Lock(path));
                 }
                 Err(e) if e.kind() == io::ErrorKind::AlreadyExists => {
-                    if start.elapsed() >= LOCK_WAIT {
+                    if start.elapsed() >= wait {
                         return Err(ReportError::Busy(format!(
                             "another run is publishing into {} (its lock file {} exists); \
                              wait for it, or remove the lock file if no run is active",
@@ -271,7 +271,13 @@ impl Staging {
     /// folder, then renames each file into place (a symbolic link at a target is replaced,
     /// not followed). Returns the published paths in staging order.
     pub fn publish(self) -> Result<Vec<PathBuf>, ReportError> {
-        let _lock = Lock::acquire(&self.dir)?;
+        self.publish_within(LOCK_WAIT)
+    }
+
+    /// As [`publish`](Self::publish), waiting at most `wait` for another run's lock
+    /// ([`ReportError::Busy`] after that).
+    pub fn publish_within(self, wait: Duration) -> Result<Vec<PathBuf>, ReportError> {
+        let _lock = Lock::acquire(&self.dir, wait)?;
         let targets: Vec<PathBuf> = self.names.iter().map(|n| self.dir.join(n)).collect();
         for t in &targets {
             if fs::symlink_metadata(t).is_ok_and(|m| m.is_dir()) {

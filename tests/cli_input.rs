@@ -131,7 +131,7 @@ fn random_json(rng: &mut SplitMix64, depth: u32) -> String {
                     format!("\"{k}\":{}", random_json(rng, depth - 1))
                 })
                 .collect();
-            if rng.next_u64() % 3 == 0 {
+            if rng.next_u64().is_multiple_of(3) {
                 if let Some(first) = items.first().cloned() {
                     items.push(first); // a duplicated key
                 }

@@ -6,7 +6,6 @@ use crate::report::Metrics;
 use crate::study::Law;
 use plotters::prelude::*;
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
 
 /// One law's run of one test.
 #[derive(Clone, Debug)]
@@ -190,11 +189,11 @@ const COLORS: [RGBColor; 4] = [
 /// Picks one curve of a run.
 type CurveOf = fn(&LawResult) -> &Vec<(f64, f64)>;
 
-/// One overlay figure: position error and swing over time, one curve per law.
-pub fn overlay_svg(dir: &Path, t: &TestComparison) -> Result<PathBuf, String> {
-    let path = dir.join(format!("compare_{}.svg", t.test));
+/// One overlay figure (SVG text): position error and swing over time, one curve per law.
+pub fn overlay_svg(t: &TestComparison) -> Result<String, String> {
+    let mut svg = String::new();
     {
-        let root = SVGBackend::new(&path, (900, 560)).into_drawing_area();
+        let root = SVGBackend::with_string(&mut svg, (900, 560)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| e.to_string())?;
         let panels = root.split_evenly((2, 1));
         let series: [(&str, CurveOf); 2] = [
@@ -251,5 +250,5 @@ pub fn overlay_svg(dir: &Path, t: &TestComparison) -> Result<PathBuf, String> {
         }
         root.present().map_err(|e| e.to_string())?;
     }
-    Ok(path)
+    Ok(svg)
 }

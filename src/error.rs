@@ -52,3 +52,9 @@ pub fn input(msg: impl Into<String>) -> Error {
 pub fn failed(msg: impl Into<String>) -> Error {
     Error::Failed(msg.into())
 }
+
+/// `e` as a clause inside a sentence: its own final period dropped.
+pub fn clause(e: impl std::fmt::Display) -> String {
+    let s = e.to_string();
+    s.strip_suffix('.').map_or(s.clone(), str::to_string)
+}

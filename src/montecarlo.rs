@@ -125,14 +125,14 @@ pub fn summarize(model: &str, test: &str, spread_pct: f64, seed: u64, runs: &[Mc
 }
 
 /// Writes `montecarlo_<test>.csv`, `montecarlo_<test>.json` and `montecarlo_<test>.svg` (the
-/// settle-time histogram) into `dir`; returns the paths.
+/// settle-time histogram) into `dir`, published together; returns the paths.
 pub fn write(
     dir: &Path,
     param_names: &[&str],
     summary: &McSummary,
     runs: &[McRun],
-) -> Result<Vec<PathBuf>, String> {
-    std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}.", dir.display()))?;
+) -> Result<Vec<PathBuf>, crate::error::Error> {
+    let mut staging = crate::report::publish::Staging::new(dir)?;
     let stem = format!("montecarlo_{}", summary.test);
     let mut csv = String::from("run,");
     for p in param_names {
@@ -153,19 +153,25 @@ pub fn write(
             r.reason.replace('"', "'")
         );
     }
-    let csv_path = dir.join(format!("{stem}.csv"));
-    std::fs::write(&csv_path, csv)
-        .map_err(|e| format!("cannot write {}: {e}.", csv_path.display()))?;
-    let json_path = dir.join(format!("{stem}.json"));
-    let json = serde_json::to_string_pretty(summary).map_err(|e| e.to_string())?;
-    std::fs::write(&json_path, json + "\n")
-        .map_err(|e| format!("cannot write {}: {e}.", json_path.display()))?;
-    let svg_path = dir.join(format!("{stem}.svg"));
-    histogram(&svg_path, summary, runs)?;
-    Ok(vec![csv_path, json_path, svg_path])
+    staging.write(&format!("{stem}.csv"), csv.as_bytes())?;
+    let json = serde_json::to_string_pretty(summary).map_err(|e| {
+        crate::error::failed(format!(
+            "cannot write the summary: {}.",
+            crate::error::clause(e)
+        ))
+    })?;
+    staging.write(&format!("{stem}.json"), (json + "\n").as_bytes())?;
+    let svg = histogram(summary, runs).map_err(|e| {
+        crate::error::failed(format!(
+            "cannot draw the histogram: {}.",
+            crate::error::clause(e)
+        ))
+    })?;
+    staging.write(&format!("{stem}.svg"), svg.as_bytes())?;
+    Ok(staging.publish()?)
 }
 
-fn histogram(path: &Path, summary: &McSummary, runs: &[McRun]) -> Result<(), String> {
+fn histogram(summary: &McSummary, runs: &[McRun]) -> Result<String, String> {
     let settle: Vec<f64> = runs
         .iter()
         .filter(|r| r.converged)
@@ -185,33 +191,41 @@ fn histogram(path: &Path, summary: &McSummary, runs: &[McRun]) -> Result<(), Str
         let b = (((s - lo) / width) as usize).min(bins - 1);
         counts[b] += 1;
     }
-    let root = SVGBackend::new(path, (900, 420)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| e.to_string())?;
-    let top = counts.iter().copied().max().unwrap_or(1).max(1);
-    let mut chart = ChartBuilder::on(&root)
-        .caption(
-            format!(
-                "{} {}: settle time of {} converged runs of {} (spread {} %)",
-                summary.model, summary.test, summary.converged, summary.runs, summary.spread_pct
-            ),
-            ("sans-serif", 16),
-        )
-        .margin(10)
-        .x_label_area_size(35)
-        .y_label_area_size(50)
-        .build_cartesian_2d(lo..hi, 0usize..top + 1)
-        .map_err(|e| e.to_string())?;
-    chart
-        .configure_mesh()
-        .x_desc("worst settle time (s)")
-        .y_desc("runs")
-        .draw()
-        .map_err(|e| e.to_string())?;
-    chart
-        .draw_series(counts.iter().enumerate().map(|(i, &c)| {
-            let x0 = lo + i as f64 * width;
-            Rectangle::new([(x0, 0), (x0 + width, c)], RGBColor(30, 60, 200).filled())
-        }))
-        .map_err(|e| e.to_string())?;
-    root.present().map_err(|e| e.to_string())
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (900, 420)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        let top = counts.iter().copied().max().unwrap_or(1).max(1);
+        let mut chart = ChartBuilder::on(&root)
+            .caption(
+                format!(
+                    "{} {}: settle time of {} converged runs of {} (spread {} %)",
+                    summary.model,
+                    summary.test,
+                    summary.converged,
+                    summary.runs,
+                    summary.spread_pct
+                ),
+                ("sans-serif", 16),
+            )
+            .margin(10)
+            .x_label_area_size(35)
+            .y_label_area_size(50)
+            .build_cartesian_2d(lo..hi, 0usize..top + 1)
+            .map_err(|e| e.to_string())?;
+        chart
+            .configure_mesh()
+            .x_desc("worst settle time (s)")
+            .y_desc("runs")
+            .draw()
+            .map_err(|e| e.to_string())?;
+        chart
+            .draw_series(counts.iter().enumerate().map(|(i, &c)| {
+                let x0 = lo + i as f64 * width;
+                Rectangle::new([(x0, 0), (x0 + width, c)], RGBColor(30, 60, 200).filled())
+            }))
+            .map_err(|e| e.to_string())?;
+        root.present().map_err(|e| e.to_string())?;
+    }
+    Ok(svg)
 }

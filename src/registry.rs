@@ -227,8 +227,12 @@ pub fn params_from_map<P: Parameters>(base: &P, overrides: &UniqueMap<f64>) -> R
 
 /// Parses a JSON object of parameter values, rejecting duplicate keys and non-numbers.
 pub fn params_from_json(name: &str, text: &str) -> Result<UniqueMap<f64>, Error> {
-    serde_json::from_str(text)
-        .map_err(|e| input(format!("--{name} must be a JSON object of numbers: {e}.")))
+    serde_json::from_str(text).map_err(|e| {
+        input(format!(
+            "--{name} must be a JSON object of numbers: {}.",
+            crate::error::clause(e)
+        ))
+    })
 }
 
 fn vector<const N: usize>(name: &str, v: &[f64]) -> Result<SVector<f64, N>, Error> {
@@ -535,8 +539,7 @@ where
         let traj = self.run(&study, n, &settings)?;
         let metrics = Self::metrics(&traj)?;
         let files = match &options.out_dir {
-            Some(dir) => write_run_outputs(&traj, dir, &traj.test, &FigureParams::default())
-                .map_err(|e| input(e.to_string()))?,
+            Some(dir) => write_run_outputs(&traj, dir, &traj.test, &FigureParams::default())?,
             None => Vec::new(),
         };
         Ok(RunOutcome {
@@ -565,6 +568,8 @@ where
         let study = self.load_study(options)?;
         let settings = self.settings(&study, options)?;
         let header = describe::<M, NQ, NX, NU, NY>(&study, &settings);
+        // Every file of the study is staged, and published together after the last one.
+        let mut staging = crate::report::publish::Staging::new(dir)?;
         let mut tests = Vec::new();
         for (n, scenario) in study.scenarios.iter().enumerate() {
             progress.start(&format!("{} {}", self.key, scenario.name));
@@ -577,8 +582,7 @@ where
                     divergence_message(M::info(), d)
                 )));
             }
-            write_run_outputs(&traj, dir, &traj.test, &FigureParams::default())
-                .map_err(|e| input(e.to_string()))?;
+            staging.run_outputs(&traj, &traj.test, &FigureParams::default())?;
             let m = Self::metrics(&traj)?;
             let worst = m
                 .settle_time
@@ -628,14 +632,8 @@ where
             "# {} study\n\nThe tests are of this project's design; the paper prints no setpoints.\n\n## Settings\n\n{header}\n{markdown}",
             self.key
         );
-        std::fs::create_dir_all(dir)
-            .map_err(|e| input(format!("cannot create {}: {e}.", dir.display())))?;
-        std::fs::write(dir.join("tables.md"), text).map_err(|e| {
-            input(format!(
-                "cannot write {}: {e}.",
-                dir.join("tables.md").display()
-            ))
-        })?;
+        staging.write("tables.md", text.as_bytes())?;
+        staging.publish()?;
         let tables = report.text().map_err(|e| failed(e.to_string()))?;
         Ok(format!("{header}\n{tables}"))
     }
@@ -790,19 +788,15 @@ where
                 runs,
             });
         }
-        std::fs::create_dir_all(dir)
-            .map_err(|e| input(format!("cannot create {}: {e}.", dir.display())))?;
+        let mut staging = crate::report::publish::Staging::new(dir)?;
         let text = markdown(self.key, &header, &tests);
         for t in &tests {
-            overlay_svg(dir, t)
+            let svg = overlay_svg(t)
                 .map_err(|e| failed(format!("cannot draw the overlay of {}: {e}.", t.test)))?;
+            staging.write(&format!("compare_{}.svg", t.test), svg.as_bytes())?;
         }
-        std::fs::write(dir.join("compare.md"), &text).map_err(|e| {
-            input(format!(
-                "cannot write {}: {e}.",
-                dir.join("compare.md").display()
-            ))
-        })?;
+        staging.write("compare.md", text.as_bytes())?;
+        staging.publish()?;
         Ok(text)
     }
 
@@ -824,13 +818,26 @@ where
         let u = match u {
             Some(u) => vector::<NU>("u", u)?,
             // The input that holds x (for a gravity-loaded joint it is not zero).
-            None => equilibrium_input::<M, NQ, NX, NU>(&model, &x)
-                .map_err(|e| failed(format!("no input holds the operating point: {e}.")))?,
+            None => equilibrium_input::<M, NQ, NX, NU>(&model, &x).map_err(|e| {
+                failed(format!(
+                    "no input holds the operating point: {}.",
+                    crate::error::clause(e)
+                ))
+            })?,
         };
-        let lin = M::linearize(&model, &x, &u)
-            .map_err(|e| failed(format!("the model cannot be linearized there: {e}.")))?;
-        let rho = rho_min(&lin.a, &lin.b, &c.q, c.r, &c.l, &RhoMinParams::default())
-            .map_err(|e| failed(format!("rho_min could not be found: {e}.")))?;
+        let lin = M::linearize(&model, &x, &u).map_err(|e| {
+            failed(format!(
+                "the model cannot be linearized there: {}.",
+                crate::error::clause(e)
+            ))
+        })?;
+        let rho =
+            rho_min(&lin.a, &lin.b, &c.q, c.r, &c.l, &RhoMinParams::default()).map_err(|e| {
+                failed(format!(
+                    "rho_min could not be found: {}.",
+                    crate::error::clause(e)
+                ))
+            })?;
         Ok(Tuning {
             rho_min: rho,
             rho: c.rho,

@@ -1,6 +1,7 @@
 //! `crane compare`: every control law on every test of a model's study.
 
 use super::{model, CliError, RunArgs};
+use crane::report::stdout::{emit, note};
 use crane::report::Progress;
 use std::path::PathBuf;
 
@@ -28,7 +29,9 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         .unwrap_or_else(|| PathBuf::from("results").join(m.key()));
     let mut progress = Progress::new(runs);
     let text = m.compare(&dir, &options, &mut progress)?;
-    println!("{text}");
-    eprintln!("wrote {}/compare.md and compare_<test>.svg", dir.display());
-    Ok(())
+    note(&format!(
+        "wrote {}/compare.md and compare_<test>.svg\n",
+        dir.display()
+    ));
+    emit(|out| writeln!(out, "{text}")).map(drop)
 }

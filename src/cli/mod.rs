@@ -28,7 +28,12 @@ pub fn model(key: &str) -> Result<&'static dyn crane::registry::AnyModel, CliErr
 
 /// Parses a JSON argument, naming the argument in the error.
 pub fn json_arg<T: serde::de::DeserializeOwned>(name: &str, text: &str) -> Result<T, CliError> {
-    serde_json::from_str(text).map_err(|e| usage(format!("--{name}: invalid JSON: {e}.")))
+    serde_json::from_str(text).map_err(|e| {
+        usage(format!(
+            "--{name}: invalid JSON: {}.",
+            crane::error::clause(e)
+        ))
+    })
 }
 
 /// The options of a closed-loop run that `simulate`, `run` and `tune` share.

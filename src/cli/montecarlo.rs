@@ -2,6 +2,7 @@
 //! nominal.
 
 use super::{model, usage, CliError, RunArgs};
+use crane::report::stdout::{emit, note};
 use std::path::PathBuf;
 
 /// Arguments of `crane montecarlo`.
@@ -51,13 +52,15 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         .unwrap_or_else(|| PathBuf::from("results").join(m.key()));
     let (summary, runs) = m.montecarlo(args.test, args.runs, args.spread, threads, &options)?;
     let names: Vec<&str> = m.info().params.iter().map(|p| p.name).collect();
-    let files = crane::montecarlo::write(&dir, &names, &summary, &runs).map_err(CliError::Input)?;
-    println!(
-        "{}",
-        serde_json::to_string_pretty(&summary).map_err(|e| CliError::Failed(e.to_string()))?
-    );
+    let files = crane::montecarlo::write(&dir, &names, &summary, &runs)?;
+    let json = serde_json::to_string_pretty(&summary).map_err(|e| {
+        CliError::Failed(format!(
+            "cannot write the summary: {}.",
+            crane::error::clause(e)
+        ))
+    })?;
     for f in files {
-        eprintln!("wrote {}", f.display());
+        note(&format!("wrote {}\n", f.display()));
     }
-    Ok(())
+    emit(|out| writeln!(out, "{json}")).map(drop)
 }

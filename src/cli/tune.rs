@@ -1,6 +1,7 @@
 //! `crane tune`: the smallest attenuation `rho_min` at an operating point, by bisection.
 
 use super::{json_arg, model, CliError, RunArgs};
+use crane::report::stdout::emit;
 
 /// Arguments of `crane tune`.
 #[derive(clap::Args)]
@@ -25,16 +26,20 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     let u: Option<Vec<f64>> = args.u.as_deref().map(|t| json_arg("u", t)).transpose()?;
     let options = args.run.options()?;
     let t = m.tune(&options, x.as_deref(), u.as_deref())?;
-    println!("model {} at x = {:?}, u = {:?}", m.key(), t.x, t.u);
-    println!("  with the study's Q, L = I and r = {}:", t.r);
-    println!(
-        "  rho_min = {:.6}  (no stabilizing P > 0 below it)",
-        t.rho_min
-    );
-    println!(
-        "  the study uses rho = {} ({:.2} rho_min)",
-        t.rho,
-        t.rho / t.rho_min
-    );
-    Ok(())
+    emit(|out| {
+        writeln!(out, "model {} at x = {:?}, u = {:?}", m.key(), t.x, t.u)?;
+        writeln!(out, "  with the study's Q, L = I and r = {}:", t.r)?;
+        writeln!(
+            out,
+            "  rho_min = {:.6}  (no stabilizing P > 0 below it)",
+            t.rho_min
+        )?;
+        writeln!(
+            out,
+            "  the study uses rho = {} ({:.2} rho_min)",
+            t.rho,
+            t.rho / t.rho_min
+        )
+    })
+    .map(drop)
 }

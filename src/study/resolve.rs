@@ -602,10 +602,18 @@ where
 {
     let first = study.scenarios.first().ok_or("the study has no tests")?;
     let x = first.reference.at(0.0).0;
-    let u = equilibrium_input::<M, NQ, NX, NU>(params, &x)
-        .map_err(|e| format!("no equilibrium input at the setpoint of test 1: {e}."))?;
-    let lin = M::linearize(params, &x, &u)
-        .map_err(|e| format!("the model cannot be linearized at the setpoint of test 1: {e}."))?;
+    let u = equilibrium_input::<M, NQ, NX, NU>(params, &x).map_err(|e| {
+        format!(
+            "no equilibrium input at the setpoint of test 1: {}.",
+            crate::error::clause(e)
+        )
+    })?;
+    let lin = M::linearize(params, &x, &u).map_err(|e| {
+        format!(
+            "the model cannot be linearized at the setpoint of test 1: {}.",
+            crate::error::clause(e)
+        )
+    })?;
     rho_min(
         &lin.a,
         &lin.b,
@@ -614,7 +622,12 @@ where
         &SMatrix::identity(),
         &RhoMinParams::default(),
     )
-    .map_err(|e| format!("rho_min could not be found at the setpoint of test 1: {e}."))
+    .map_err(|e| {
+        format!(
+            "rho_min could not be found at the setpoint of test 1: {}.",
+            crate::error::clause(e)
+        )
+    })
 }
 
 /// The filter settings of `spec`.

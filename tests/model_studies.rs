@@ -1,4 +1,4 @@
-//! The simulation studies of the overhead and boom cranes (issue 4) on the generated models,
+//! The simulation studies of the overhead and boom cranes on the generated models,
 //! run through the command line's registry: every test converges, inputs respect the
 //! actuator limits, and the boom holds a luff angle with no steady-state error because the
 //! controller adds the gravity-holding input `u_eq`.

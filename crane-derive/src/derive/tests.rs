@@ -267,7 +267,7 @@ fn jacobian_matches_central_differences_of_xdot() {
     }
 }
 
-/// The tower crane by its geometry (issue 4): jib frame turning by phi, trolley at
+/// The tower crane by its geometry: jib frame turning by phi, trolley at
 /// (eta, 0, 0), payload at (eta + L sin d1 cos d2, L sin d2, -L cos d1 cos d2).
 fn tower_geometry() -> String {
     let head = TOWER.split("    // Upper triangle").next().unwrap();

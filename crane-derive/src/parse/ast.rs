@@ -215,7 +215,7 @@ pub struct PointMass {
     pub pos: Pos,
 }
 
-/// A crane declared by its geometry or energies instead of matrix entries (issue 4).
+/// A crane declared by its geometry or energies instead of matrix entries.
 ///
 /// `T = sum 1/2 m |v|^2 + kinetic`, `V = sum m g z + Model::potential`; the generator then
 /// derives `M = d2T/dq'dq'`, the Christoffel `C` and `G = dV/dq`.

@@ -1,4 +1,4 @@
-//! The geometry/energy form of a model (issue 4): point masses, extra kinetic energy, gravity.
+//! The geometry/energy form of a model: point masses, extra kinetic energy, gravity.
 
 use super::ast::{Coordinate, Energy, Expr, Frame, PointMass};
 use super::Step::{Field, Item};

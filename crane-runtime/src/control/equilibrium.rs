@@ -2,7 +2,7 @@
 //!
 //! Solves the rows of `f(x_d) + g(x_d) u = x_d'` that belong to the accelerations of the
 //! actuated coordinates (`InputInfo::drives`) in the least-squares sense. For a constant
-//! setpoint (`x_d' = 0`) this is the equilibrium input `u_eq(x_d)` of issue 3: zero for the
+//! setpoint (`x_d' = 0`) this is the equilibrium input `u_eq(x_d)`: zero for the
 //! tower crane at rest, the gravity-holding torque for cranes whose actuated joints carry
 //! weight. For a moving reference it adds the friction, Coriolis and inertia feedforward of the
 //! actuated joints, so tracking does not need a steady error to push the motors.

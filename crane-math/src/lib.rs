@@ -3,6 +3,7 @@
 //! and the runtime (`crane-runtime`, whose dual numbers differentiate with them at run time).
 //!
 //! - [`rules`]: the table of derivative rules, generic over a scalar ([`rules::RuleScalar`]);
+//! - [`random`]: the one pseudo-random generator (SplitMix64), for sampling and seeding;
 //! - [`f64`-valued functions](sqrt) that work with and without `std`: with the `std` feature
 //!   (default) they are `f64`'s own methods; without it they come from the pure-Rust `libm`
 //!   crate, so the same code builds for embedded targets.
@@ -11,6 +12,7 @@
 
 #![cfg_attr(not(feature = "std"), no_std)]
 
+pub mod random;
 pub mod rules;
 
 macro_rules! unary {

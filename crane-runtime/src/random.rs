@@ -7,37 +7,7 @@
 
 use nalgebra::SVector;
 
-/// SplitMix64 (Steele, Lea, Flood 2014): a 64-bit generator with a one-word state. It seeds
-/// [`Xoshiro256StarStar`] and samples test points; the state is public so a sequence can be
-/// restarted from any point.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct SplitMix64(pub u64);
-
-impl SplitMix64 {
-    /// The next 64 random bits.
-    pub fn next_u64(&mut self) -> u64 {
-        splitmix64(&mut self.0)
-    }
-
-    /// Uniform in `[0, 1)`, 53 random bits.
-    pub fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    /// Uniform in `[lo, hi)`.
-    pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.uniform()
-    }
-}
-
-/// One step of splitmix64 on a bare state word.
-pub fn splitmix64(state: &mut u64) -> u64 {
-    *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    let mut z = *state;
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
+pub use crane_math::random::{splitmix64, SplitMix64};
 
 /// xoshiro256** (Blackman and Vigna 2018), a fast 64-bit generator with a 2^256 - 1 period.
 #[derive(Clone, Debug, PartialEq, Eq)]

@@ -7,7 +7,7 @@
 //! forward mode), the solve (Cholesky instead of the unrolled LDL') and, for explicit Coriolis
 //! entries, the form of `C q'` (declared instead of possibly Christoffel) are all different.
 
-use super::checks::{rel_err, rows, Worst};
+use super::measure::{rel_err, rows, Worst};
 use super::rng::{random_state, SplitMix64};
 use crate::handwritten::cholesky_solve;
 use crane_runtime::dual::{seed, unseed, Dual};

@@ -12,6 +12,7 @@ pub mod handwritten;
 mod cases;
 mod checks;
 mod dual_path;
+mod measure;
 mod rng;
 
 pub use cases::{load_cases, Case, CaseError};

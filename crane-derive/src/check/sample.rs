@@ -2,36 +2,12 @@
 
 use crate::ir::Point;
 use crate::parse::ast::Model;
-
-/// SplitMix64: tiny, fast, and the same sequence on every machine and every build.
-pub struct SplitMix(u64);
-
-impl SplitMix {
-    /// A generator with the given seed.
-    pub fn new(seed: u64) -> Self {
-        SplitMix(seed)
-    }
-
-    /// Uniform in `[0, 1)`.
-    pub fn next_f64(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        (z >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    /// Uniform in `[lo, hi)`.
-    pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.next_f64()
-    }
-}
+use crane_math::random::SplitMix64;
 
 /// `n` points: default parameters, coordinates uniform in their declared ranges, velocities
 /// uniform in `[-1, 1]`, zero inputs.
 pub fn points(model: &Model, n: usize) -> Vec<Point> {
-    let mut rng = SplitMix::new(0x00C0_FFEE);
+    let mut rng = SplitMix64(0x00C0_FFEE);
     (0..n)
         .map(|_| Point {
             params: model.params.iter().map(|p| p.default).collect(),

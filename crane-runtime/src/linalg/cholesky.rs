@@ -121,20 +121,20 @@ pub fn is_positive_definite<const N: usize>(m: &SMatrix<f64, N, N>, rel_tol: f64
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::linalg::test_lcg as lcg;
+    use crate::linalg::test_uniform as uniform;
     use nalgebra::{Matrix2, Matrix3};
 
     #[test]
     fn factor_reconstructs_and_solves_random_spd_matrices() {
         let mut seed = 17u64;
         for _ in 0..50 {
-            let g = SMatrix::<f64, 6, 6>::from_fn(|_, _| lcg(&mut seed));
+            let g = SMatrix::<f64, 6, 6>::from_fn(|_, _| uniform(&mut seed));
             let m = g * g.transpose() + SMatrix::<f64, 6, 6>::identity() * 0.1;
             let ch = Cholesky::new(&m, 1e-14).unwrap();
             let l = ch.l();
             assert!((l * l.transpose() - m).norm() <= 1e-13 * m.norm());
             assert!((0..6).all(|i| l[(i, i)] > 0.0 && (i + 1..6).all(|j| l[(i, j)] == 0.0)));
-            let b = SMatrix::<f64, 6, 2>::from_fn(|_, _| lcg(&mut seed));
+            let b = SMatrix::<f64, 6, 2>::from_fn(|_, _| uniform(&mut seed));
             let mut x = b;
             ch.solve_in_place(&mut x);
             assert!((m * x - b).norm() <= 1e-10 * b.norm());

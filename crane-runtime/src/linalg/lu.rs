@@ -243,7 +243,7 @@ pub(crate) fn solve_partial_pivoting<const N: usize, const C: usize>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::linalg::test_lcg as lcg;
+    use crate::linalg::test_uniform as uniform;
     use nalgebra::{Matrix3, Matrix3x2};
 
     #[test]
@@ -265,8 +265,8 @@ mod tests {
     fn random_systems_agree_with_nalgebra() {
         let mut seed = 5u64;
         for _ in 0..50 {
-            let m = SMatrix::<f64, 7, 7>::from_fn(|_, _| lcg(&mut seed));
-            let b = SMatrix::<f64, 7, 3>::from_fn(|_, _| lcg(&mut seed));
+            let m = SMatrix::<f64, 7, 7>::from_fn(|_, _| uniform(&mut seed));
+            let b = SMatrix::<f64, 7, 3>::from_fn(|_, _| uniform(&mut seed));
             let x = solve_partial_pivoting(m, b).unwrap();
             let reference = m.lu().solve(&b).unwrap();
             assert!((x - reference).norm() <= 1e-10 * reference.norm());

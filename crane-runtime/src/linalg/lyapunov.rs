@@ -250,15 +250,15 @@ mod tests {
     use super::*;
     use crate::linalg::real_schur;
 
-    use crate::linalg::test_lcg as lcg;
+    use crate::linalg::test_uniform as uniform;
 
     #[test]
     fn bartels_stewart_satisfies_the_equation() {
         let mut seed = 3u64;
         for _ in 0..200 {
-            let a = SMatrix::<f64, 6, 6>::from_fn(|_, _| lcg(&mut seed) * 3.0)
+            let a = SMatrix::<f64, 6, 6>::from_fn(|_, _| uniform(&mut seed) * 3.0)
                 - SMatrix::<f64, 6, 6>::identity() * 2.0;
-            let g = SMatrix::<f64, 6, 6>::from_fn(|_, _| lcg(&mut seed));
+            let g = SMatrix::<f64, 6, 6>::from_fn(|_, _| uniform(&mut seed));
             let c = g + g.transpose();
             let mut t = a;
             let mut z = SMatrix::<f64, 6, 6>::identity();

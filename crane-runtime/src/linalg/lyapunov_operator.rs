@@ -164,7 +164,7 @@ impl<const N: usize> Default for LyapunovInverse<N> {
 mod tests {
     use super::*;
 
-    use crate::linalg::test_lcg as lcg;
+    use crate::linalg::test_uniform as uniform;
 
     #[test]
     fn packed_index_is_the_lower_triangle_by_columns() {
@@ -184,9 +184,9 @@ mod tests {
         let mut seed = 11u64;
         let mut op = LyapunovInverse::<6>::new();
         for _ in 0..100 {
-            let ac = SMatrix::<f64, 6, 6>::from_fn(|_, _| lcg(&mut seed) * 3.0)
+            let ac = SMatrix::<f64, 6, 6>::from_fn(|_, _| uniform(&mut seed) * 3.0)
                 - SMatrix::<f64, 6, 6>::identity() * 2.0;
-            let g = SMatrix::<f64, 6, 6>::from_fn(|_, _| lcg(&mut seed));
+            let g = SMatrix::<f64, 6, 6>::from_fn(|_, _| uniform(&mut seed));
             let r = g + g.transpose();
             op.build(&ac).unwrap();
             let mut y = SMatrix::<f64, 6, 6>::zeros();

@@ -92,13 +92,10 @@ pub(crate) fn hypot(x: f64, y: f64) -> f64 {
     big * crane_math::sqrt(1.0 + r * r)
 }
 
-/// A linear congruential generator for the kernels' randomized tests: uniform in [-0.5, 0.5).
+/// Uniform in [-0.5, 0.5) from the crate's one generator, for the kernels' randomized tests.
 #[cfg(test)]
-pub(crate) fn test_lcg(s: &mut u64) -> f64 {
-    *s = s
-        .wrapping_mul(6364136223846793005)
-        .wrapping_add(1442695040888963407);
-    (*s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+pub(crate) fn test_uniform(state: &mut u64) -> f64 {
+    (crate::random::splitmix64(state) >> 11) as f64 / (1u64 << 53) as f64 - 0.5
 }
 
 #[cfg(test)]

@@ -430,13 +430,13 @@ mod tests {
     use super::*;
     use nalgebra::SMatrix;
 
-    use crate::linalg::test_lcg as lcg;
+    use crate::linalg::test_uniform as uniform;
 
     #[test]
     fn schur_form_reconstructs_the_matrix_and_matches_nalgebra_eigenvalues() {
         let mut seed = 7u64;
         for trial in 0..200 {
-            let m = SMatrix::<f64, 7, 7>::from_fn(|_, _| lcg(&mut seed) * 4.0);
+            let m = SMatrix::<f64, 7, 7>::from_fn(|_, _| uniform(&mut seed) * 4.0);
             let mut t = m;
             let mut z = SMatrix::<f64, 7, 7>::identity();
             real_schur(t.as_mut_slice(), Some(z.as_mut_slice()), 7).unwrap();

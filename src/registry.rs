@@ -131,6 +131,40 @@ pub struct Tuning {
     pub x: Vec<f64>,
     /// The input at the operating point.
     pub u: Vec<f64>,
+    /// The diagonal of `Q` by state name.
+    pub q: Vec<(String, f64)>,
+    /// The input limits in force by input name.
+    pub limits: Vec<(String, f64, f64)>,
+}
+
+impl Tuning {
+    /// A controller section for a study file with `rho = factor * rho_min` at this point.
+    pub fn controller_section(&self, factor: f64) -> String {
+        let q: Vec<String> = self
+            .q
+            .iter()
+            .map(|(k, v)| format!("\"{k}\": {v:?}"))
+            .collect();
+        let limits: Vec<String> = self
+            .limits
+            .iter()
+            .filter(|(_, lo, hi)| lo.is_finite() && hi.is_finite())
+            .map(|(k, lo, hi)| format!("\"{k}\": ({lo:?}, {hi:?})"))
+            .collect();
+        let mut s = format!(
+            "    controller: (\n        law: \"hinf\",\n        q: {{{}}},\n        r: {:?},\n        // {factor} rho_min ({:.4}) at x = {:?}\n        rho: {:.4},\n",
+            q.join(", "),
+            self.r,
+            self.rho_min,
+            self.x,
+            factor * self.rho_min
+        );
+        if !limits.is_empty() {
+            s.push_str(&format!("        limits: {{{}}},\n", limits.join(", ")));
+        }
+        s.push_str("        feedforward: true,\n    ),\n");
+        s
+    }
 }
 
 /// What the command line can do with any registered model.
@@ -556,7 +590,8 @@ where
 
     fn study_runs(&self, options: &RunOptions) -> Result<usize, Error> {
         let study = self.load_study(options)?;
-        Ok(study.scenarios.len() + study.file.sweep.as_ref().map_or(0, |s| s.deltas.len()))
+        // One progress step per test and one for the whole sweep.
+        Ok(study.scenarios.len() + usize::from(study.file.sweep.is_some()))
     }
 
     fn study(
@@ -838,12 +873,28 @@ where
                     crate::error::clause(e)
                 ))
             })?;
+        let info = M::info();
         Ok(Tuning {
             rho_min: rho,
             rho: c.rho,
             r: c.r,
             x: x.as_slice().to_vec(),
             u: u.as_slice().to_vec(),
+            q: (0..NX)
+                .map(|i| {
+                    (
+                        info.states.get(i).copied().unwrap_or("?").to_string(),
+                        c.q[(i, i)],
+                    )
+                })
+                .collect(),
+            limits: c.limits.map_or(Vec::new(), |l| {
+                info.inputs
+                    .iter()
+                    .zip(l.iter())
+                    .map(|(u, (lo, hi))| (u.name.to_string(), *lo, *hi))
+                    .collect()
+            }),
         })
     }
 }

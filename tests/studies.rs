@@ -346,3 +346,37 @@ fn integral_action_removes_the_offset_of_a_constant_load() {
         );
     }
 }
+
+#[test]
+fn the_controller_section_tune_prints_is_a_valid_study_section() {
+    let m = find("tower").unwrap();
+    let long: UniqueMap<f64> = [("L".to_string(), 5.0)].into_iter().collect();
+    let o = RunOptions {
+        params: long,
+        seed: 1,
+        ..RunOptions::default()
+    };
+    let t = m.tune(&o, None, None).unwrap();
+    let section = t.controller_section(3.0);
+    // Put it in place of the study's own controller section.
+    let text = tower_study_text();
+    let start = text.find("    controller: (").unwrap();
+    let end = start + text[start..].find("\n    ),\n").unwrap() + "\n    ),\n".len();
+    let replaced = format!("{}{}{}", &text[..start], section, &text[end..]);
+    let with = RunOptions {
+        study: Some(StudySource {
+            path: "tuned.study.ron".into(),
+            text: replaced,
+        }),
+        ..o
+    };
+    let s = m.simulate(1, &with).unwrap();
+    assert!(
+        s.header.contains(&format!("rho = {:.4}", 3.0 * t.rho_min)),
+        "{}",
+        s.header
+    );
+    // At 3 rho_min of the 5 m rope's setpoint, no solve needs a raised rho in test 1.
+    let json = s.summary.to_json().unwrap();
+    assert!(json.contains("\"rho_backoff_steps\": 0"), "{json}");
+}

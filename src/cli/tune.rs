@@ -39,7 +39,12 @@ pub fn run(args: &Args) -> Result<(), CliError> {
             "  the study uses rho = {} ({:.2} rho_min)",
             t.rho,
             t.rho / t.rho_min
-        )
+        )?;
+        writeln!(
+            out,
+            "\n// A controller section for a study file (rho = 3 rho_min here):"
+        )?;
+        write!(out, "{}", t.controller_section(3.0))
     })
     .map(drop)
 }

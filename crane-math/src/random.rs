@@ -3,8 +3,8 @@
 //! arithmetic only: the same sequence on every machine and every build.
 
 /// SplitMix64 (Steele, Lea, Flood 2014): a 64-bit generator with a one-word state. It seeds
-/// [`Xoshiro256StarStar`] and samples test points; the state is public so a sequence can be
-/// restarted from any point.
+/// the runtime's xoshiro256** noise generator and samples test points; the state is public,
+/// so a sequence can be restarted from any point.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct SplitMix64(pub u64);
 

@@ -32,6 +32,21 @@ impl<const NU: usize> IntegralState<NU> {
     }
 }
 
+/// Rejects a non-finite estimate or setpoint before a step does any work.
+pub(crate) fn check_step_inputs<const NX: usize>(
+    x_hat: &SVector<f64, NX>,
+    x_d: &SVector<f64, NX>,
+    xdot_d: &SVector<f64, NX>,
+) -> Result<(), ControlError> {
+    if !x_hat.iter().all(|v| v.is_finite()) {
+        return Err(ControlError::NonFiniteState);
+    }
+    if !x_d.iter().chain(xdot_d.iter()).all(|v| v.is_finite()) {
+        return Err(ControlError::NonFiniteSetpoint);
+    }
+    Ok(())
+}
+
 /// What a state-feedback law keeps besides its gain: the input limits in force and the
 /// integral state.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -15,7 +15,7 @@
 //! solution at this operating point, or no convergence) the controller keeps the last valid
 //! gain and counts the failure; only a failure before any valid gain is an error.
 
-use super::feedback::{state_feedback, FeedbackState, IntegralState};
+use super::feedback::{check_step_inputs, state_feedback, FeedbackState, IntegralState};
 use super::interface::{ControlError, Controller, StepInfo};
 use super::params::ControllerParams;
 use super::stats::RiccatiStats;
@@ -189,12 +189,7 @@ where
         x_d: &SVector<f64, NX>,
         xdot_d: &SVector<f64, NX>,
     ) -> Result<StepInfo<NU>, ControlError> {
-        if !x_hat.iter().all(|v| v.is_finite()) {
-            return Err(ControlError::NonFiniteState);
-        }
-        if !x_d.iter().chain(xdot_d.iter()).all(|v| v.is_finite()) {
-            return Err(ControlError::NonFiniteSetpoint);
-        }
+        check_step_inputs(x_hat, x_d, xdot_d)?;
         let lin = M::linearize(model, x_hat, &self.u_prev)?;
         // The same expression as `hinf_quadratic_term` (bit for bit: B B' and L L' are exactly
         // symmetric), with the constant L L' / rho^2 formed once.

@@ -13,7 +13,7 @@
 //! point would build, so comparing it with the per-step laws shows what relinearizing buys.
 
 use super::equilibrium::equilibrium_input;
-use super::feedback::{state_feedback, FeedbackState, IntegralState};
+use super::feedback::{check_step_inputs, state_feedback, FeedbackState, IntegralState};
 use super::interface::{ControlError, Controller, StepInfo};
 use super::params::ControllerParams;
 use super::stats::RiccatiStats;
@@ -83,12 +83,7 @@ where
         x_d: &SVector<f64, NX>,
         xdot_d: &SVector<f64, NX>,
     ) -> Result<StepInfo<NU>, ControlError> {
-        if !x_hat.iter().all(|v| v.is_finite()) {
-            return Err(ControlError::NonFiniteState);
-        }
-        if !x_d.iter().chain(xdot_d.iter()).all(|v| v.is_finite()) {
-            return Err(ControlError::NonFiniteSetpoint);
-        }
+        check_step_inputs(x_hat, x_d, xdot_d)?;
         let mut riccati = None;
         if self.gain_at != Some(*x_d) {
             let u_eq = equilibrium_input::<M, NQ, NX, NU>(model, x_d)?;

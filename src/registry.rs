@@ -52,6 +52,8 @@ pub struct RunOptions {
     pub delta_pct: f64,
     /// A constant disturbance on the plant's inputs, by input name.
     pub disturbance: UniqueMap<f64>,
+    /// A sensor fault to inject.
+    pub sensor_fault: Option<SensorFaultSpec>,
     /// Seed of the measurement noise.
     pub seed: u64,
     /// Where CSV and figures go (`None`: write nothing).
@@ -323,6 +325,67 @@ fn diag<const N: usize>(m: &SMatrix<f64, N, N>) -> String {
         .join(", ")
 }
 
+/// A sensor fault as given on the command line (`--sensor-fault`).
+#[derive(Clone, Debug, PartialEq, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensorFaultSpec {
+    /// The measured output, by name (e.g. `eta`).
+    pub output: String,
+    /// `stuck`, `dead` or `spike`.
+    pub kind: String,
+    /// When the fault begins, seconds.
+    pub start: f64,
+    /// The spike's size (for `spike`).
+    #[serde(default)]
+    pub size: f64,
+}
+
+fn sensor_fault<M, const NQ: usize, const NX: usize, const NU: usize>(
+    spec: &SensorFaultSpec,
+) -> Result<crane_runtime::simulate::SensorFault, Error>
+where
+    M: CraneModel<NQ, NX, NU>,
+{
+    use crane_runtime::simulate::{SensorFault, SensorFaultKind};
+    let info = M::info();
+    let names: Vec<&str> = info
+        .outputs
+        .iter()
+        .filter_map(|&s| info.states.get(s).copied())
+        .collect();
+    let output = names
+        .iter()
+        .position(|n| *n == spec.output)
+        .ok_or_else(|| {
+            input(format!(
+            "--sensor-fault names `{}`, which is not a measured output (the model measures: {}).",
+            spec.output,
+            names.join(", ")
+        ))
+        })?;
+    let kind = match spec.kind.as_str() {
+        "stuck" => SensorFaultKind::Stuck,
+        "dead" => SensorFaultKind::Dead,
+        "spike" if spec.size.is_finite() => SensorFaultKind::Spike { size: spec.size },
+        other => {
+            return Err(input(format!(
+                "--sensor-fault: `kind` must be `stuck`, `dead` or `spike` (with a finite `size`), got `{other}`."
+            )))
+        }
+    };
+    if !(spec.start.is_finite() && spec.start >= 0.0) {
+        return Err(input(format!(
+            "--sensor-fault: `start` must be a time >= 0, got {}.",
+            spec.start
+        )));
+    }
+    Ok(SensorFault {
+        output,
+        start: spec.start,
+        kind,
+    })
+}
+
 /// The input disturbance of `--disturbance`, by input name.
 fn input_disturbance<M, const NQ: usize, const NX: usize, const NU: usize>(
     map: &UniqueMap<f64>,
@@ -475,6 +538,11 @@ where
             seed: options.seed,
             noise: true,
             input_disturbance: input_disturbance::<M, NQ, NX, NU>(&options.disturbance)?,
+            sensor_fault: options
+                .sensor_fault
+                .as_ref()
+                .map(sensor_fault::<M, NQ, NX, NU>)
+                .transpose()?,
         })
     }
 

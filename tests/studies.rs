@@ -380,3 +380,50 @@ fn the_controller_section_tune_prints_is_a_valid_study_section() {
     let json = s.summary.to_json().unwrap();
     assert!(json.contains("\"rho_backoff_steps\": 0"), "{json}");
 }
+
+#[test]
+fn stuck_and_dead_sensors_are_reported_and_a_spike_is_rejected() {
+    use crane::registry::SensorFaultSpec;
+    use crane::study::FilterSpec;
+    let m = find("tower").unwrap();
+    let gated = RunOptions {
+        seed: 1,
+        filter: FilterSpec {
+            innovation_threshold: Some(36.0),
+            ..FilterSpec::default()
+        },
+        ..RunOptions::default()
+    };
+    // The healthy run passes the gate.
+    let ok = m.simulate(1, &gated).unwrap();
+    assert!(ok.divergence.is_none(), "{:?}", ok.divergence);
+    let fault = |output: &str, kind: &str, start: f64, size: f64| RunOptions {
+        sensor_fault: Some(SensorFaultSpec {
+            output: output.into(),
+            kind: kind.into(),
+            start,
+            size,
+        }),
+        ..gated.clone()
+    };
+    // A trolley encoder stuck while the trolley moves, a dead swing sensor while it swings.
+    for (output, kind, start) in [("eta", "stuck", 1.0), ("delta1", "dead", 3.0)] {
+        let err = m.simulate(1, &fault(output, kind, start, 0.0)).unwrap_err();
+        assert_eq!(err.exit_code(), 1, "{err}");
+        assert!(err.to_string().contains("innovation check"), "{err}");
+    }
+    // Without the gate the stuck encoder drives the trolley off silently; the run does not
+    // converge (the silent drive-off the gate prevents).
+    let silent = RunOptions {
+        filter: FilterSpec::default(),
+        ..fault("eta", "stuck", 1.0, 0.0)
+    };
+    let s = m.simulate(1, &silent).unwrap();
+    assert!(
+        s.divergence.is_some(),
+        "a stuck encoder went unnoticed and the run converged"
+    );
+    // A single 0.5 m spike is rejected and the run converges.
+    let spike = m.simulate(1, &fault("eta", "spike", 3.0, 0.5)).unwrap();
+    assert!(spike.divergence.is_none(), "{:?}", spike.divergence);
+}

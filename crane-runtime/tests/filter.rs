@@ -18,6 +18,7 @@ fn osc_params(theta: f64) -> HinfFilterParams<2, 1> {
         theta_backoff: 0.5,
         max_backoffs: 30,
         substeps: 8,
+        innovation_gate: None,
     }
 }
 

@@ -59,6 +59,10 @@ pub struct RunArgs {
     /// A constant disturbance on the plant's inputs, by input name, e.g. '{"tau1": 1.0}'.
     #[arg(long)]
     pub disturbance: Option<String>,
+    /// A sensor fault to inject, e.g. '{"output": "eta", "kind": "stuck", "start": 2.0}'
+    /// (kinds: stuck, dead, spike with "size").
+    #[arg(long)]
+    pub sensor_fault: Option<String>,
     /// Seed of the measurement noise.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -95,6 +99,11 @@ impl RunArgs {
             params: map("params", &self.params)?,
             plant_params: map("plant-params", &self.plant_params)?,
             disturbance: map("disturbance", &self.disturbance)?,
+            sensor_fault: self
+                .sensor_fault
+                .as_deref()
+                .map(|t| json_arg("sensor-fault", t))
+                .transpose()?,
             delta_pct: 0.0,
             seed: self.seed,
             out_dir: None,

@@ -109,6 +109,11 @@ pub struct FilterSpec {
     pub max_backoffs: Option<usize>,
     /// RK4 sub-steps of the prediction per period.
     pub substeps: Option<usize>,
+    /// Sensor-fault gate on the normalized innovation `nu^2 / S` of each output (e.g. 36, a
+    /// 6-sigma innovation; absent or 0: no monitoring).
+    pub innovation_threshold: Option<f64>,
+    /// Consecutive gated updates of one output that make a sensor fault (default 25).
+    pub innovation_periods: Option<usize>,
 }
 
 /// The robustness sweep: one test with one plant parameter changed by each of `deltas` %.
@@ -225,6 +230,8 @@ impl FilterSpec {
             theta_backoff: over.theta_backoff.or(self.theta_backoff),
             max_backoffs: over.max_backoffs.or(self.max_backoffs),
             substeps: over.substeps.or(self.substeps),
+            innovation_threshold: over.innovation_threshold.or(self.innovation_threshold),
+            innovation_periods: over.innovation_periods.or(self.innovation_periods),
         }
     }
 }

@@ -10,7 +10,7 @@ use super::laws::{Law, LawSettings};
 use super::scenario::Scenario;
 use super::unique::UniqueMap;
 use crane_runtime::control::{equilibrium_input, ControllerParams, RhoBackoff};
-use crane_runtime::estimate::HinfFilterParams;
+use crane_runtime::estimate::{HinfFilterParams, InnovationGate};
 use crane_runtime::linalg::{rho_min, RhoMinParams, RiccatiParams};
 use crane_runtime::model::ModelInfo;
 use crane_runtime::simulate::{DisturbancePulse, InitialEstimate, Reference, Sinusoid};
@@ -715,6 +715,24 @@ where
         }
         f.max_backoffs = n;
     }
+    let gate = InnovationGate::default();
+    // Off unless asked for: with the studies' small process noise the filter is confident
+    // enough that a plant differing from the model (the sweep, Monte Carlo) trips the gate.
+    let threshold = spec.innovation_threshold.unwrap_or(0.0);
+    let periods = spec.innovation_periods.unwrap_or(gate.periods);
+    if !(threshold.is_finite() && threshold >= 0.0) {
+        return Err(bad(
+            "innovation_threshold",
+            format!("`innovation_threshold` must be a number >= 0 (0: off), got {threshold}."),
+        ));
+    }
+    if !(1..=100_000).contains(&periods) {
+        return Err(bad(
+            "innovation_periods",
+            format!("`innovation_periods` must be 1 to 100000, got {periods}."),
+        ));
+    }
+    f.innovation_gate = (threshold > 0.0).then_some(InnovationGate { threshold, periods });
     if let Some(n) = spec.substeps {
         if !(1..=1000).contains(&n) {
             return Err(bad(

@@ -6,7 +6,9 @@ use super::laws::{build_controller, LawSettings};
 use super::resolve::Study;
 use crane_runtime::estimate::{HinfFilterParams, HinfKalmanFilter};
 use crane_runtime::model::CraneModel;
-use crane_runtime::simulate::{simulate_closed_loop, ClosedLoopSetup, SimulationError, Trajectory};
+use crane_runtime::simulate::{
+    simulate_closed_loop, ClosedLoopSetup, SensorFault, SimulationError, Trajectory,
+};
 
 /// Everything a run takes besides the study's scenario.
 #[derive(Clone, Debug)]
@@ -25,6 +27,8 @@ pub struct RunSettings<P, const NX: usize, const NU: usize, const NY: usize> {
     pub noise: bool,
     /// A constant disturbance on every input at the plant.
     pub input_disturbance: [f64; NU],
+    /// A sensor fault injected into the measurements.
+    pub sensor_fault: Option<SensorFault>,
 }
 
 /// The bounds past which a run counts as diverged: each coordinate may leave its declared
@@ -86,6 +90,7 @@ where
         reference: scenario.reference.clone(),
         disturbances: scenario.disturbances.clone(),
         input_disturbance: run.input_disturbance,
+        sensor_fault: run.sensor_fault,
         coordinate_bounds: Some(divergence_bounds::<M, NQ, NX, NU>().0),
         error_bound: Some(divergence_bounds::<M, NQ, NX, NU>().1),
     };

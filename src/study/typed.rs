@@ -197,6 +197,7 @@ impl<const NQ: usize, const NX: usize, const NU: usize, const NY: usize>
             reference: scenario.reference.clone(),
             disturbances: scenario.disturbances.clone(),
             input_disturbance: [0.0; NU],
+            sensor_fault: None,
             coordinate_bounds: Some(super::runner::divergence_bounds::<M, NQ, NX, NU>().0),
             error_bound: Some(super::runner::divergence_bounds::<M, NQ, NX, NU>().1),
         };

@@ -52,6 +52,13 @@ pub enum FilterError {
     /// The estimate or its covariance left every sensible range (a `theta` too large for the
     /// problem makes the covariance grow at every step even though the filter exists).
     Diverged,
+    /// Measured output `index` failed its innovation check `periods` updates in a row (last
+    /// normalized innovation `nis`): a stuck, dead or disconnected sensor.
+    SensorFault {
+        index: usize,
+        periods: usize,
+        nis: f64,
+    },
     /// The model could not be evaluated at the estimate.
     Dynamics(DynamicsError),
     /// The transition matrix could not be computed.
@@ -65,6 +72,15 @@ impl fmt::Display for FilterError {
                 write!(f, "measurement {index} is not finite")
             }
             FilterError::NonFiniteInput => write!(f, "filter input is not finite"),
+            FilterError::SensorFault {
+                index,
+                periods,
+                nis,
+            } => write!(
+                f,
+                "measured output {index} failed its innovation check {periods} times in a row \
+                 (normalized innovation {nis:.3e}): the sensor is stuck, dead or disconnected"
+            ),
             FilterError::OutputCount { expected, declared } => write!(
                 f,
                 "filter built for {expected} outputs but the model declares {declared}"
@@ -119,6 +135,8 @@ pub struct FilterStats {
     pub backed_off_updates: usize,
     /// The smallest `theta` used.
     pub min_theta: f64,
+    /// Updates skipped because a measurement failed its innovation check.
+    pub rejected_updates: usize,
 }
 
 /// H-infinity Kalman filter on model `M` measuring the states `M::info().outputs`.
@@ -134,6 +152,8 @@ where
     x: SVector<f64, NX>,
     p: SMatrix<f64, NX, NX>,
     stats: FilterStats,
+    /// Consecutive rejected updates per measured output.
+    rejected: [usize; NY],
     _model: PhantomData<fn() -> M>,
 }
 
@@ -218,6 +238,7 @@ where
                 min_theta: params.theta,
                 ..FilterStats::default()
             },
+            rejected: [0; NY],
             _model: PhantomData,
         })
     }
@@ -255,12 +276,44 @@ where
             min_theta: self.params.theta,
             ..FilterStats::default()
         };
+        self.rejected = [0; NY];
     }
 
     /// Measurement update with `y` (eq. 120), backing `theta` off until the filter exists.
     pub fn update(&mut self, y: &SVector<f64, NY>) -> Result<UpdateInfo<NY>, FilterError> {
         if let Some(index) = y.iter().position(|v| !v.is_finite()) {
             return Err(FilterError::NonFiniteMeasurement { index });
+        }
+        if let Some(gate) = self.params.innovation_gate {
+            let innovation = y - self.c * self.x;
+            let s = self.c * self.p * self.c.transpose() + self.params.r;
+            let mut reject = false;
+            for i in 0..NY {
+                let nis = innovation[i] * innovation[i] / s[(i, i)];
+                if nis > gate.threshold {
+                    reject = true;
+                    self.rejected[i] += 1;
+                    if self.rejected[i] >= gate.periods {
+                        return Err(FilterError::SensorFault {
+                            index: i,
+                            periods: self.rejected[i],
+                            nis,
+                        });
+                    }
+                } else {
+                    self.rejected[i] = 0;
+                }
+            }
+            if reject {
+                // A measurement that fails the gate is not used: the estimate stays the
+                // prediction for this period.
+                self.stats.rejected_updates += 1;
+                return Ok(UpdateInfo {
+                    theta: self.params.theta,
+                    backoffs: 0,
+                    innovation,
+                });
+            }
         }
         let p_inv = self
             .p

@@ -8,4 +8,4 @@ pub mod params;
 pub use crate::linalg::{expm, ExpmError};
 pub use hinf_filter::{FilterError, FilterStats, HinfKalmanFilter, UpdateInfo};
 pub use interface::Estimator;
-pub use params::HinfFilterParams;
+pub use params::{HinfFilterParams, InnovationGate};

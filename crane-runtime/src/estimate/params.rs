@@ -27,6 +27,33 @@ pub struct HinfFilterParams<const NX: usize, const NY: usize> {
     pub max_backoffs: usize,
     /// RK4 sub-steps used to propagate the estimate over one period.
     pub substeps: usize,
+    /// Innovation monitoring: `None` off; see [`InnovationGate`].
+    pub innovation_gate: Option<InnovationGate>,
+}
+
+/// Sensor-fault detection by the normalized innovation of each measured output,
+/// `nu_i^2 / S_ii` with `S = C P^- C' + R`: about 1 for a healthy sensor (chi-square with one
+/// degree of freedom). A measurement whose normalized innovation exceeds `threshold` is not
+/// used for that update (a spike is rejected); the same output exceeding it for `periods`
+/// consecutive updates is a sensor fault, reported as [`super::FilterError::SensorFault`]
+/// (a stuck or dead sensor while the crane moves, a disconnected sensor).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct InnovationGate {
+    /// Threshold on `nu_i^2 / S_ii` (25 is a 5-sigma innovation).
+    pub threshold: f64,
+    /// Consecutive rejected updates of one output that make a fault.
+    pub periods: usize,
+}
+
+impl Default for InnovationGate {
+    /// A 6-sigma gate (`threshold = 36`), a fault after 25 consecutive rejections (0.25 s at
+    /// `Ts = 0.01 s`).
+    fn default() -> Self {
+        InnovationGate {
+            threshold: 36.0,
+            periods: 25,
+        }
+    }
 }
 
 impl<const NX: usize, const NY: usize> Default for HinfFilterParams<NX, NY> {
@@ -44,6 +71,7 @@ impl<const NX: usize, const NY: usize> Default for HinfFilterParams<NX, NY> {
             theta_backoff: 0.5,
             max_backoffs: 30,
             substeps: 4,
+            innovation_gate: None,
         }
     }
 }
@@ -63,6 +91,7 @@ impl<const NX: usize, const NY: usize> HinfFilterParams<NX, NY> {
             theta_backoff: 0.5,
             max_backoffs: 30,
             substeps: 1,
+            innovation_gate: None,
         }
     }
 }

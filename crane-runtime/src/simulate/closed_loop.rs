@@ -37,6 +37,28 @@ pub struct DisturbancePulse<const NQ: usize> {
     pub force: [f64; NQ],
 }
 
+/// A sensor fault injected into the measurements from `start` on.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SensorFault {
+    /// Index of the measured output.
+    pub output: usize,
+    /// When the fault begins, seconds.
+    pub start: f64,
+    /// What the sensor does.
+    pub kind: SensorFaultKind,
+}
+
+/// What a faulty sensor does.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum SensorFaultKind {
+    /// Keeps reporting the value it had at the start of the fault.
+    Stuck,
+    /// Reports zero.
+    Dead,
+    /// Adds `size` to the one sample at the start of the fault.
+    Spike { size: f64 },
+}
+
 /// How the filter's initial estimate is chosen.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum InitialEstimate<const NX: usize> {
@@ -80,6 +102,8 @@ where
     /// A constant disturbance added to every input at the plant (an unmodelled load or an
     /// actuator bias the controller does not know about).
     pub input_disturbance: [f64; NU],
+    /// A sensor fault injected into the measurements.
+    pub sensor_fault: Option<SensorFault>,
     /// The run is stopped as diverged when a coordinate of the plant leaves these bounds.
     pub coordinate_bounds: Option<[(f64, f64); NQ]>,
     /// The run is stopped as diverged when `|x_i - x_d,i|` exceeds `error_bound[i]`.
@@ -257,6 +281,7 @@ where
             what: "the input disturbance must be finite",
         });
     }
+    let mut stuck: Option<f64> = None;
     for k in 0..=steps {
         let t = k as f64 * ts;
         let x = *plant.state();
@@ -281,6 +306,20 @@ where
         }
         if k > 0 {
             y = c * x + noise.normal_vector(&sigma);
+        }
+        if let Some(fault) = &setup.sensor_fault {
+            if fault.output < NY && t >= fault.start {
+                let first = t - fault.start < 0.5 * ts;
+                match fault.kind {
+                    SensorFaultKind::Stuck => {
+                        let held = *stuck.get_or_insert(y[fault.output]);
+                        y[fault.output] = held;
+                    }
+                    SensorFaultKind::Dead => y[fault.output] = 0.0,
+                    SensorFaultKind::Spike { size } if first => y[fault.output] += size,
+                    SensorFaultKind::Spike { .. } => {}
+                }
+            }
         }
         estimator
             .update(&y)

@@ -10,7 +10,7 @@ pub use crate::integrate::{rk4_period, rk4_step, xdot_disturbed};
 pub use crate::random::{splitmix64, GaussianNoise, SplitMix64, Xoshiro256StarStar};
 pub use closed_loop::{
     consistent_reference, disturbance_at, simulate_closed_loop, ClosedLoopSetup, DisturbancePulse,
-    InitialEstimate, SimulationError,
+    InitialEstimate, SensorFault, SensorFaultKind, SimulationError,
 };
 pub use plant::{Plant, PlantError};
 pub use reference::{Reference, Sinusoid};

@@ -2,13 +2,12 @@
 //! the H-infinity Kalman filter on the nonlinear plant.
 
 use super::error::StudyError;
-use super::laws::{build_controller, LawSettings};
+use super::laws::LawSettings;
 use super::resolve::Study;
-use crane_runtime::estimate::{HinfFilterParams, HinfKalmanFilter};
+use super::typed::RunSetup;
+use crane_runtime::estimate::HinfFilterParams;
 use crane_runtime::model::CraneModel;
-use crane_runtime::simulate::{
-    simulate_closed_loop, ClosedLoopSetup, SensorFault, SimulationError, Trajectory,
-};
+use crane_runtime::simulate::{ClosedLoopSetup, SensorFault, Trajectory};
 
 /// Everything a run takes besides the study's scenario.
 #[derive(Clone, Debug)]
@@ -77,6 +76,7 @@ where
         test: scenario.name.clone(),
         error,
     };
+    let (bounds, error_bound) = divergence_bounds::<M, NQ, NX, NU>();
     let setup = ClosedLoopSetup::<M, NQ, NX, NU, NY> {
         model: run.model.clone(),
         plant: run.plant.clone(),
@@ -91,13 +91,15 @@ where
         disturbances: scenario.disturbances.clone(),
         input_disturbance: run.input_disturbance,
         sensor_fault: run.sensor_fault,
-        coordinate_bounds: Some(divergence_bounds::<M, NQ, NX, NU>().0),
-        error_bound: Some(divergence_bounds::<M, NQ, NX, NU>().1),
+        coordinate_bounds: Some(bounds),
+        error_bound: Some(error_bound),
     };
-    let mut controller = build_controller::<M, NQ, NX, NU>(&run.controller)
-        .map_err(|error| fail(SimulationError::Control { t: 0.0, error }))?;
-    let mut filter =
-        HinfKalmanFilter::<M, NQ, NX, NU, NY>::new(run.filter, nalgebra::SVector::zeros())
-            .map_err(|error| fail(SimulationError::Filter { t: 0.0, error }))?;
-    simulate_closed_loop(&setup, controller.as_mut(), &mut filter, &scenario.name).map_err(fail)
+    RunSetup {
+        scenario: scenario.clone(),
+        setup,
+        controller: run.controller.clone(),
+        filter: run.filter,
+    }
+    .run()
+    .map_err(fail)
 }

@@ -178,6 +178,7 @@ impl<const NQ: usize, const NX: usize, const NU: usize, const NY: usize>
             Some(f) => f,
             None => self.filter::<M>()?,
         };
+        let (bounds, error_bound) = super::runner::divergence_bounds::<M, NQ, NX, NU>();
         let setup = ClosedLoopSetup {
             model,
             plant,
@@ -198,8 +199,8 @@ impl<const NQ: usize, const NX: usize, const NU: usize, const NY: usize>
             disturbances: scenario.disturbances.clone(),
             input_disturbance: [0.0; NU],
             sensor_fault: None,
-            coordinate_bounds: Some(super::runner::divergence_bounds::<M, NQ, NX, NU>().0),
-            error_bound: Some(super::runner::divergence_bounds::<M, NQ, NX, NU>().1),
+            coordinate_bounds: Some(bounds),
+            error_bound: Some(error_bound),
         };
         Ok(RunSetup {
             scenario,

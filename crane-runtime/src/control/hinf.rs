@@ -62,21 +62,6 @@ where
     /// A controller with no gain yet and `u(t_{-1}) = 0`; checks the parameters.
     pub fn new(params: ControllerParams<NX, NU>) -> Result<Self, ControlError> {
         let limits = params.validate::<M, NQ>()?;
-        let ok = |c: bool, what: &'static str| {
-            if c {
-                Ok(())
-            } else {
-                Err(ControlError::InvalidParams { what })
-            }
-        };
-        ok(
-            params.rho_backoff.factor.is_finite() && params.rho_backoff.factor > 1.0,
-            "the rho back-off factor must be finite and > 1",
-        )?;
-        ok(
-            params.rho_backoff.max_raises <= 64,
-            "at most 64 rho raises per step",
-        )?;
         let rho = params.rho;
         let disturbance_term = params.l * params.l.transpose() * (1.0 / (params.rho * params.rho));
         Ok(NonlinearHinfController {

@@ -25,6 +25,7 @@ fn zero_run(n: usize, dt: f64) -> Trajectory<8, 2> {
         x_hat: vec![[0.0; 8]; n],
         x_d: vec![[0.0; 8]; n],
         u: vec![[0.0; 2]; n],
+        rho: vec![],
         riccati: RiccatiStats::default(),
         divergence: None,
     }
@@ -816,6 +817,7 @@ fn generic_over_sizes() {
         x_hat: vec![[0.0, 0.0, 1.0]; n],
         x_d: vec![[0.0, 0.0, 1.0]; n],
         u: vec![[1.0]; n],
+        rho: vec![],
         riccati: RiccatiStats::default(),
         divergence: None,
     };

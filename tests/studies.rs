@@ -202,6 +202,8 @@ fn the_bare_law_of_the_paper_runs_and_its_divergence_is_reported() {
 fn a_heavy_crane_gets_a_current_gain_at_every_step() {
     use crane::models::Tower;
     use crane::study::{tower_study, StudyOptions};
+    use crane_runtime::control::RhoBackoff;
+    use crane_runtime::linalg::{rho_min, RhoMinParams};
     use crane_runtime::{CraneModel, Parameters};
     // rho_min of this crane exceeds the study's rho = 15 along the run: without the
     // gamma-iteration most solves failed and a stale gain was applied.
@@ -225,13 +227,44 @@ fn a_heavy_crane_gets_a_current_gain_at_every_step() {
             r.failures > 0,
             "test {n}: the test needs rho < rho_min somewhere"
         );
-        assert_eq!(
-            r.rho_backoff_steps, r.failures,
+        assert!(
+            r.rho_backoff_steps >= r.failures,
             "test {n}: every failed solve rescued"
         );
         assert_eq!(r.stale_gain_steps, 0, "test {n}");
         assert!(r.max_rho > 15.0, "test {n}");
         assert!(traj.divergence.is_none(), "test {n}: {:?}", traj.divergence);
+        // The level tracks margin * rho_min: at the final operating point (at rest at the
+        // setpoint, so the level has settled) it lies in [margin, relax * margin] * rho_min
+        // (rho_min by an independent cold bisection), or is the configured rho.
+        let b = RhoBackoff::default();
+        let k = traj.t.len() - 1;
+        let law = study.controller::<Tower>(&p).unwrap();
+        let c = &law.params;
+        let x_hat = nalgebra::SVector::<f64, 8>::from(traj.x_hat[k]);
+        let u_prev = nalgebra::SVector::<f64, 2>::from(traj.u[k - 1]);
+        let lin = <Tower as CraneModel<4, 8, 2>>::linearize(&p, &x_hat, &u_prev).unwrap();
+        let fine = RhoMinParams {
+            rel_tolerance: 1e-4,
+            ..RhoMinParams::default()
+        };
+        let rho_min = rho_min(&lin.a, &lin.b, &c.q, c.r, &c.l, &fine).unwrap();
+        let level = traj.rho[k];
+        assert!(
+            rho_min > c.rho / b.margin,
+            "test {n}: the heavy crane needs a raised level at rest ({rho_min})"
+        );
+        assert!(
+            level >= b.margin * rho_min * 0.98 && level <= b.relax * b.margin * rho_min * 1.02,
+            "test {n}: level {level}, rho_min {rho_min}"
+        );
+        // The run settles: a current gain at every step is also a working one.
+        let e = traj.x[k]
+            .iter()
+            .zip(&traj.x_d[k])
+            .map(|(x, d)| (x - d).abs())
+            .fold(0.0, f64::max);
+        assert!(e < 1e-2, "test {n}: final error {e}");
     }
 }
 

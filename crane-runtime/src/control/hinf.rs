@@ -11,15 +11,20 @@
 //! Optionally the error is bounded componentwise before the gain
 //! ([`ControllerParams::error_limits`]); off by default.
 //!
-//! The Riccati solve is warm-started from the previous P. When a solve fails (no stabilizing
-//! solution at this operating point, or no convergence) the controller keeps the last valid
-//! gain and counts the failure; only a failure before any valid gain is an error.
+//! The Riccati solve is warm-started from the previous P. When the equation has no
+//! stabilizing solution at the level in force, the controller raises `rho` within the same
+//! instant and tracks `max(rho, margin * rho_min)` along the trajectory ([`RhoBackoff`], state
+//! in [`RhoLevel`]); only when every level fails (`(A, B)` not stabilizable, or back-off
+//! disabled) is the last valid gain kept (a stale gain, counted), and a failure before any
+//! valid gain is an error.
+//!
+//! [`RhoBackoff`]: super::RhoBackoff
 
 use super::feedback::{check_step_inputs, state_feedback, FeedbackState, IntegralState};
 use super::interface::{ControlError, Controller, StepInfo};
 use super::params::ControllerParams;
 use super::stats::RiccatiStats;
-use crate::linalg::{solve_care, RiccatiError, RiccatiWorkspace};
+use crate::linalg::{solve_care, RiccatiError, RiccatiInfo, RiccatiParams, RiccatiWorkspace};
 use crate::model::CraneModel;
 use core::marker::PhantomData;
 use nalgebra::{SMatrix, SVector};
@@ -52,6 +57,7 @@ where
     max_rho: f64,
     /// The attenuation level of the gain in force.
     rho_used: f64,
+    level: RhoLevel,
     _model: PhantomData<fn() -> M>,
 }
 
@@ -84,6 +90,7 @@ where
             stale_gain_steps: 0,
             max_rho: 0.0,
             rho_used: rho,
+            level: RhoLevel::new(rho),
             feedback: FeedbackState {
                 limits,
                 integral: IntegralState::new(drives::<M, NQ, NX, NU>()),
@@ -112,6 +119,11 @@ where
         &self.p
     }
 
+    /// The attenuation level the next step tries first.
+    pub fn rho_level(&self) -> &RhoLevel {
+        &self.level
+    }
+
     /// The last applied input `u(t_{k-1})`, the next linearization input.
     pub fn last_input(&self) -> &SVector<f64, NU> {
         &self.u_prev
@@ -135,6 +147,7 @@ where
         self.stale_gain_steps = 0;
         self.max_rho = 0.0;
         self.rho_used = self.params.rho;
+        self.level = RhoLevel::new(self.params.rho);
         self.feedback.integral.z = [0.0; NU];
     }
 
@@ -181,59 +194,7 @@ where
         let bbt = lin.b * lin.b.transpose() * (2.0 / self.params.r);
         #[cfg(feature = "std")]
         let start = std::time::Instant::now();
-        // Attempt 0 at rho, then the gamma-iteration (see `RhoBackoff`).
-        let backoff = self.params.rho_backoff;
-        let attempts = if self.params.rho.is_infinite() {
-            1
-        } else {
-            1 + backoff.max_raises + usize::from(backoff.lqr_limit)
-        };
-        let mut outcome = None;
-        let mut first_error = None;
-        for attempt in 0..attempts {
-            let lqr = backoff.lqr_limit && attempt == attempts - 1 && attempt > 0;
-            let rho = if lqr {
-                f64::INFINITY
-            } else {
-                self.params.rho * crane_math::powi(backoff.factor, attempt as i32)
-            };
-            // The same expression as `hinf_quadratic_term` (bit for bit at attempt 0: B B' and
-            // L L' are exactly symmetric), with the constant L L' / rho^2 formed once.
-            let s = if attempt == 0 {
-                bbt - self.disturbance_term
-            } else if lqr {
-                bbt
-            } else {
-                let scale = self.params.rho / rho;
-                bbt - self.disturbance_term * (scale * scale)
-            };
-            self.p_trial = self.p;
-            let result = solve_care::<NX>(
-                &lin.a,
-                &s,
-                &self.params.q,
-                &self.params.riccati,
-                &mut self.workspace,
-                &mut self.p_trial,
-            );
-            match result {
-                Ok(info) => {
-                    outcome = Some((info, rho));
-                    break;
-                }
-                Err(e) => {
-                    if attempt == 0 {
-                        self.failures += 1;
-                        first_error = Some(e);
-                    }
-                    if !matches!(e, RiccatiError::NoStabilizingSolution { .. }) {
-                        // Raising rho only helps when the solution was lost to the attenuation
-                        // level, not when the solver itself failed.
-                        break;
-                    }
-                }
-            }
-        }
+        let outcome = self.solve_step(&lin.a, &bbt);
         #[cfg(feature = "std")]
         let solve_time = start.elapsed().as_secs_f64();
         #[cfg(not(feature = "std"))]
@@ -242,8 +203,7 @@ where
         self.time_sum += solve_time;
         self.time_worst = self.time_worst.max(solve_time);
         let riccati = match outcome {
-            Some((info, rho)) => {
-                self.p = self.p_trial;
+            Ok((info, rho)) => {
                 self.k = lin.b.transpose() * self.p / self.params.r;
                 self.has_gain = true;
                 if info.warm_started {
@@ -258,11 +218,8 @@ where
                 self.worst_residual = self.worst_residual.max(info.residual);
                 Some(info)
             }
-            None => {
+            Err(e) => {
                 if !self.has_gain {
-                    let e = first_error.unwrap_or(RiccatiError::InvalidParams {
-                        what: "no attempt was made",
-                    });
                     return Err(ControlError::NoValidGain(e));
                 }
                 self.stale_gain_steps += 1;
@@ -288,6 +245,186 @@ where
             rho: self.rho_used,
             solve_time,
         })
+    }
+
+    /// The solve of one instant at the level in force, raised or lowered per
+    /// [`RhoBackoff`](super::RhoBackoff); on success `self.p` holds the solution applied and
+    /// the level it was solved at is returned. `bbt = (2/r) B B'`.
+    fn solve_step(
+        &mut self,
+        a: &SMatrix<f64, NX, NX>,
+        bbt: &SMatrix<f64, NX, NX>,
+    ) -> Result<(RiccatiInfo, f64), RiccatiError> {
+        let nominal = self.params.rho;
+        let backoff = self.params.rho_backoff;
+        let level = self.level.current;
+        let can_raise = nominal.is_finite() && (backoff.max_raises > 0 || backoff.lqr_limit);
+        if level > nominal && backoff.recheck > 0 {
+            self.level.since_check += 1;
+            if self.level.since_check >= backoff.recheck {
+                self.level.since_check = 0;
+                if let Some(found) = self.recheck(a, bbt, level) {
+                    return Ok(found);
+                }
+            }
+        }
+        match self.solve_at(a, bbt, level) {
+            Ok(info) => {
+                self.p = self.p_trial;
+                Ok((info, level))
+            }
+            Err(e) => {
+                self.failures += 1;
+                if !can_raise || is_fatal(&e) {
+                    return Err(e);
+                }
+                self.raise(a, bbt, level).ok_or(e)
+            }
+        }
+    }
+
+    /// Solves at `rho` into `self.p_trial` (warm-started from the workspace).
+    fn solve_at(
+        &mut self,
+        a: &SMatrix<f64, NX, NX>,
+        bbt: &SMatrix<f64, NX, NX>,
+        rho: f64,
+    ) -> Result<RiccatiInfo, RiccatiError> {
+        let riccati = self.params.riccati;
+        self.solve_at_with(a, bbt, rho, &riccati)
+    }
+
+    /// [`Self::solve_at`] with other solver settings.
+    fn solve_at_with(
+        &mut self,
+        a: &SMatrix<f64, NX, NX>,
+        bbt: &SMatrix<f64, NX, NX>,
+        rho: f64,
+        riccati: &RiccatiParams,
+    ) -> Result<RiccatiInfo, RiccatiError> {
+        // At the configured rho this is `hinf_quadratic_term` (bit for bit: B B' and L L' are
+        // exactly symmetric), with the constant L L' / rho^2 formed once.
+        let s = if rho == self.params.rho {
+            bbt - self.disturbance_term
+        } else if rho.is_infinite() {
+            *bbt
+        } else {
+            let scale = self.params.rho / rho;
+            bbt - self.disturbance_term * (scale * scale)
+        };
+        self.p_trial = self.p;
+        solve_care::<NX>(
+            a,
+            &s,
+            &self.params.q,
+            riccati,
+            &mut self.workspace,
+            &mut self.p_trial,
+        )
+    }
+
+    /// Whether the equation is solvable at `rho` (a probe; leaves `self.p` alone).
+    fn feasible(&mut self, a: &SMatrix<f64, NX, NX>, bbt: &SMatrix<f64, NX, NX>, rho: f64) -> bool {
+        self.solve_at(a, bbt, rho).is_ok()
+    }
+
+    /// Gamma-iteration from an infeasible level `from`: raise by `factor` (then the LQR
+    /// limit) to the first feasible `hi`, bisect `(lo, hi]`, and solve at
+    /// `max(rho, margin * hi)`. Sets `self.p` and the level in force.
+    fn raise(
+        &mut self,
+        a: &SMatrix<f64, NX, NX>,
+        bbt: &SMatrix<f64, NX, NX>,
+        from: f64,
+    ) -> Option<(RiccatiInfo, f64)> {
+        let b = self.params.rho_backoff;
+        let mut lo = from;
+        let mut found = None;
+        for k in 1..=b.max_raises + usize::from(b.lqr_limit) {
+            let rho = if k <= b.max_raises {
+                from * crane_math::powi(b.factor, k as i32)
+            } else {
+                f64::INFINITY
+            };
+            match self.solve_at(a, bbt, rho) {
+                Ok(info) => {
+                    found = Some((info, rho, self.p_trial));
+                    break;
+                }
+                Err(e) if is_fatal(&e) => return None,
+                Err(RiccatiError::NotConverged { residual, .. })
+                    if rho.is_infinite() && residual <= LAST_RESORT_TOLERANCE =>
+                {
+                    // The LQR limit stalled at the rounding floor just above the tolerance
+                    // (a badly scaled plant): accept it at the looser tolerance rather than
+                    // apply a stale gain.
+                    let loose = RiccatiParams {
+                        tolerance: LAST_RESORT_TOLERANCE,
+                        ..self.params.riccati
+                    };
+                    if let Ok(info) = self.solve_at_with(a, bbt, rho, &loose) {
+                        found = Some((info, rho, self.p_trial));
+                        break;
+                    }
+                }
+                Err(_) => lo = rho,
+            }
+        }
+        let (mut info, mut hi, mut p_hi) = found?;
+        if hi.is_finite() {
+            for _ in 0..b.bisections {
+                let mid = crane_math::sqrt(lo * hi);
+                match self.solve_at(a, bbt, mid) {
+                    Ok(i) => {
+                        (info, hi, p_hi) = (i, mid, self.p_trial);
+                    }
+                    Err(_) => lo = mid,
+                }
+            }
+            let target = (b.margin * hi).max(self.params.rho);
+            if target > hi {
+                if let Ok(i) = self.solve_at(a, bbt, target) {
+                    (info, hi, p_hi) = (i, target, self.p_trial);
+                }
+            }
+        }
+        self.p = p_hi;
+        self.level = RhoLevel {
+            current: hi,
+            since_check: 0,
+        };
+        Some((info, hi))
+    }
+
+    /// The periodic check of a raised `level`: lower it by `relax` if the lower level keeps
+    /// the margin over `rho_min`, raise it if the margin is lost, else keep it. `None` if no
+    /// level could be solved (the caller then tries `level` itself).
+    fn recheck(
+        &mut self,
+        a: &SMatrix<f64, NX, NX>,
+        bbt: &SMatrix<f64, NX, NX>,
+        level: f64,
+    ) -> Option<(RiccatiInfo, f64)> {
+        let b = self.params.rho_backoff;
+        let nominal = self.params.rho;
+        let lower = if level.is_infinite() {
+            nominal * crane_math::powi(b.factor, b.max_raises as i32)
+        } else {
+            (level / b.relax).max(nominal)
+        };
+        // Feasibility is monotone in rho, so a feasible `lower / margin` also vouches for
+        // `level / margin`.
+        let chosen = if self.feasible(a, bbt, lower / b.margin) {
+            lower
+        } else if level.is_finite() && !self.feasible(a, bbt, level / b.margin) {
+            return self.raise(a, bbt, level / b.margin);
+        } else {
+            level
+        };
+        let info = self.solve_at(a, bbt, chosen).ok()?;
+        self.p = self.p_trial;
+        self.level.current = chosen;
+        Some((info, chosen))
     }
 }
 
@@ -326,4 +463,37 @@ where
 {
     let inputs = M::info().inputs;
     core::array::from_fn(|j| inputs.get(j).map_or(usize::MAX / 4, |i| i.drives))
+}
+
+/// Relative residual accepted at the LQR limit when it is the last level left.
+const LAST_RESORT_TOLERANCE: f64 = 1e-6;
+
+/// Errors that no attenuation level can cure (bad data or settings).
+fn is_fatal(e: &RiccatiError) -> bool {
+    matches!(
+        e,
+        RiccatiError::NonFinite
+            | RiccatiError::InvalidArgument(_)
+            | RiccatiError::InvalidParams { .. }
+    )
+}
+
+/// The attenuation level a [`NonlinearHinfController`] tries first at its next step, kept
+/// between steps (see [`RhoBackoff`](super::RhoBackoff)).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RhoLevel {
+    /// The level (at least the configured `rho`; infinite: the LQR limit).
+    pub current: f64,
+    /// Steps since a raised level was last checked.
+    pub since_check: usize,
+}
+
+impl RhoLevel {
+    /// The configured level, unchecked.
+    pub fn new(rho: f64) -> Self {
+        RhoLevel {
+            current: rho,
+            since_check: 0,
+        }
+    }
 }

@@ -12,7 +12,7 @@ pub mod stats;
 
 pub use equilibrium::{consistent_setpoint, equilibrium_input, reference_input};
 pub use feedback::IntegralState;
-pub use hinf::NonlinearHinfController;
+pub use hinf::{NonlinearHinfController, RhoLevel};
 pub use interface::{ControlError, Controller, StepInfo};
 pub use lqr::FixedGainLqr;
 pub use params::{ControllerParams, RhoBackoff};

@@ -45,13 +45,25 @@ pub struct ControllerParams<const NX: usize, const NU: usize> {
     pub rho_backoff: RhoBackoff,
 }
 
-/// Gamma-iteration within a sampling instant: when the Riccati equation (eq. 99) has no
-/// stabilizing solution at `rho` (the operating point's `rho_min` exceeds it), the solve is
-/// repeated at `rho * factor^k`, `k = 1..=max_raises`, and finally at the LQR limit
-/// `rho -> infinity` (`S = (2/r) B B'`), which has a solution whenever `(A, B)` is stabilizable
-/// and `(A, Q)` detectable. The step then applies that gain: the attenuation guarantee is
-/// weaker at that instant, but the gain is current. `max_raises = 0` and `lqr_limit = false`
-/// keep the last valid gain instead (a stale gain).
+/// Gamma-iteration within a sampling instant, and tracking of `rho_min` along the trajectory.
+///
+/// When the Riccati equation (eq. 99) has no stabilizing solution at the level in force (the
+/// operating point's `rho_min` exceeds it), the solve is repeated at `rho * factor^k`,
+/// `k = 1..=max_raises`, and finally at the LQR limit `rho -> infinity`
+/// (`S = (2/r) B B'`), which has a solution whenever `(A, B)` is stabilizable and `(A, Q)`
+/// detectable. The first feasible level `hi` and the last infeasible one bracket `rho_min`;
+/// `bisections` geometric bisections narrow the bracket, and the step applies the gain at
+/// `max(rho, margin * hi)`, so the gain is both current and away from the blow-up of `P` at
+/// `rho_min`. The attenuation guarantee is weaker at that instant than the configured `rho`.
+///
+/// The raised level is kept for the following steps (a solve per step, as at the nominal
+/// level). Every `recheck` steps while it is raised, the margin is checked at
+/// `level / margin` (raised again if `rho_min` grew past it) and a level lower by `relax`
+/// is tried (taken if it keeps the margin), until the configured `rho` is back in force.
+/// So `rho(t_k) = max(rho, ~margin * rho_min(x_k, u_{k-1}))` along the trajectory, changing
+/// in steps of at most `relax` when it decreases.
+///
+/// `max_raises = 0` and `lqr_limit = false` keep the last valid gain instead (a stale gain).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RhoBackoff {
     /// Factor by which `rho` grows per attempt (> 1).
@@ -60,16 +72,63 @@ pub struct RhoBackoff {
     pub max_raises: usize,
     /// Try the LQR limit after the raised attempts.
     pub lqr_limit: bool,
+    /// Geometric bisections of the bracket `(last infeasible, first feasible]` after a raise.
+    pub bisections: usize,
+    /// Factor (>= 1) between the level applied after a raise and the estimated `rho_min`.
+    pub margin: f64,
+    /// Steps between checks of a raised level (0: a raised level is never lowered).
+    pub recheck: usize,
+    /// Factor (> 1) by which a raised level is lowered per check.
+    pub relax: f64,
 }
 
 impl Default for RhoBackoff {
-    /// Doubling up to 8 times (256 rho), then the LQR limit.
+    /// Doubling up to 8 times (256 rho), then the LQR limit; 3 bisections (rho_min to 9 %), a
+    /// margin of 2 over rho_min, a check every 10 steps lowering by 1.25.
     fn default() -> Self {
         RhoBackoff {
             factor: 2.0,
             max_raises: 8,
             lqr_limit: true,
+            bisections: 3,
+            margin: 2.0,
+            recheck: 10,
+            relax: 1.25,
         }
+    }
+}
+
+impl RhoBackoff {
+    /// Checks the settings: `factor > 1`, `margin >= 1`, `relax > 1`, all finite, at most 64
+    /// raises and 16 bisections (each is a Riccati solve within one sampling instant).
+    pub fn validate(&self) -> Result<(), ControlError> {
+        let ok = |c: bool, what: &'static str| {
+            if c {
+                Ok(())
+            } else {
+                Err(ControlError::InvalidParams { what })
+            }
+        };
+        ok(
+            self.factor.is_finite() && self.factor > 1.0,
+            "the rho back-off factor must be finite and > 1",
+        )?;
+        ok(
+            self.margin.is_finite() && self.margin >= 1.0,
+            "the rho back-off margin must be finite and >= 1",
+        )?;
+        ok(
+            self.relax.is_finite() && self.relax > 1.0,
+            "the rho back-off relax factor must be finite and > 1",
+        )?;
+        ok(
+            self.max_raises <= 64,
+            "the rho back-off may raise rho at most 64 times",
+        )?;
+        ok(
+            self.bisections <= 16,
+            "the rho back-off may bisect at most 16 times",
+        )
     }
 }
 
@@ -147,6 +206,7 @@ impl<const NX: usize, const NU: usize> ControllerParams<NX, NU> {
             self.riccati.validate().is_ok(),
             "the Riccati solver settings are invalid",
         )?;
+        self.rho_backoff.validate()?;
         Ok(limits)
     }
 }

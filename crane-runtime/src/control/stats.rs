@@ -6,7 +6,8 @@
 pub struct RiccatiStats {
     /// Number of solves attempted (one per sampling instant).
     pub solves: usize,
-    /// Solves that failed; the controller then kept its last valid gain.
+    /// Steps whose first solve (at the level in force) failed; the back-off then raised the
+    /// level, or the last valid gain was kept (see `stale_gain_steps`).
     pub failures: usize,
     /// Solves that were warm-started from the previous P.
     pub warm_starts: usize,

@@ -271,6 +271,7 @@ where
         x_hat: Vec::with_capacity(steps + 1),
         x_d: Vec::with_capacity(steps + 1),
         u: Vec::with_capacity(steps + 1),
+        rho: Vec::with_capacity(steps + 1),
         ..Trajectory::default()
     };
 
@@ -368,6 +369,7 @@ where
         traj.x_hat.push(x_hat.into());
         traj.x_d.push(x_d.into());
         traj.u.push(step.u.into());
+        traj.rho.push(step.rho);
         if k == steps {
             break;
         }

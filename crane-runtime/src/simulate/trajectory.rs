@@ -49,6 +49,9 @@ pub struct Trajectory<const NX: usize, const NU: usize> {
     pub x_d: Vec<[f64; NX]>,
     /// Applied (clipped) input, held over `[t[k], t[k+1])`.
     pub u: Vec<[f64; NU]>,
+    /// Attenuation level of the gain applied at each instant (infinite: the LQR limit; the
+    /// configured `rho` unless the gamma-iteration raised it; empty for a law without one).
+    pub rho: Vec<f64>,
     /// Riccati statistics.
     pub riccati: RiccatiStats,
     /// Set if the run was stopped because it diverged; the samples end there.

@@ -9,8 +9,8 @@ use crate::report::{
     write_run_outputs, FigureParams, Metrics, MetricsParams, Progress, RunSummary, StudyReport,
 };
 use crate::study::{
-    self, default_study, resolve_controller, resolve_filter, run_test, ControllerSpec, FilterSpec,
-    LawSettings, RunSettings, Study, UniqueMap,
+    self, default_study, resolve_controller, resolve_disturbance_model, resolve_filter, run_test,
+    ControllerSpec, FilterSpec, LawSettings, RunSettings, Study, UniqueMap,
 };
 use crane_runtime::control::equilibrium_input;
 use crane_runtime::estimate::HinfFilterParams;
@@ -448,6 +448,7 @@ where
          - Q = diag({}), r = {}, rho = {}, L = I, Ts = {} s\n\
          - input limits: {limits}; error bound: {}; reference feedforward: {}; integral action: {}\n\
          - filter: H-infinity Kalman filter, theta = {}, W = I, existence margin {}, Q_f = diag({}), R = diag({}), P0 = diag({})\n\
+         - input-disturbance estimate: {}; cancelled by the controller: {}; sensor-fault gate: {}\n\
          - model parameters (controller and filter): {}\n\
          - plant parameters: {plant}\n\
          - noise seed: {}, noise {}\n",
@@ -467,6 +468,16 @@ where
         diag(&f.q_f),
         diag(&f.r),
         diag(&f.p0),
+        settings.disturbance_model.map_or("off".to_string(), |d| format!(
+            "random walk with Q_d = diag({}) per period, P0_d = diag({})",
+            d.q_d.map(|v| format!("{v:e}")).join(", "),
+            d.p0_d.map(|v| format!("{v:e}")).join(", ")
+        )),
+        if c.disturbance_feedforward { "yes" } else { "no" },
+        f.innovation_gate.map_or("off".to_string(), |g| format!(
+            "normalized innovation above {} for {} periods",
+            g.threshold, g.periods
+        )),
         param_list(info, &settings.model),
         settings.seed,
         if settings.noise { "on" } else { "off" },
@@ -526,15 +537,17 @@ where
         let spec = study.file.controller.overlay(&options.controller);
         let controller: LawSettings<NX, NU> =
             resolve_controller::<M, NQ, NX, NU, NY>(study, &spec, &model)?;
-        let filter: HinfFilterParams<NX, NY> = resolve_filter::<M, NQ, NX, NU, NY>(
-            study,
-            &study.file.filter.overlay(&options.filter),
-        )?;
+        let filter_spec = study.file.filter.overlay(&options.filter);
+        let filter: HinfFilterParams<NX, NY> =
+            resolve_filter::<M, NQ, NX, NU, NY>(study, &filter_spec)?;
+        let disturbance_model =
+            resolve_disturbance_model::<M, NQ, NX, NU, NY>(study, &filter_spec)?;
         Ok(RunSettings {
             model,
             plant,
             controller,
             filter,
+            disturbance_model,
             seed: options.seed,
             noise: true,
             input_disturbance: input_disturbance::<M, NQ, NX, NU>(&options.disturbance)?,

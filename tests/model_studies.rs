@@ -150,10 +150,11 @@ fn boom_holds_a_luff_angle_without_steady_state_error() {
 }
 
 /// A payload 30 % heavier in the plant than in the controller's model: `u_eq` is short by
-/// `0.3 m g lb cos beta` (3.2 N m). Without integral action the boom sags below its setpoint;
-/// the study's integral action on the luff joint removes the offset.
+/// `0.3 m g lb cos beta` (3.2 N m). Uncompensated, the boom sags below its setpoint; the
+/// study's input-disturbance estimate (cancelled by the controller) removes the offset, and so
+/// does integral action in its place.
 #[test]
-fn a_heavier_payload_than_modelled_is_held_by_the_integral_action() {
+fn a_heavier_payload_than_modelled_is_held_by_the_disturbance_estimate() {
     let options = BoomOptionsFor::<Boom> {
         delta_pct: 30.0,
         ..Default::default()
@@ -162,30 +163,34 @@ fn a_heavier_payload_than_modelled_is_held_by_the_integral_action() {
     let (offset, _) = luff_error_tail(&traj);
     assert!(
         offset.abs() < 1e-3,
-        "beta offset {offset} with integral action"
+        "beta offset {offset} with the disturbance estimate"
     );
 
-    let mut bare = boom_study::<Boom>()
+    let study = boom_study::<Boom>()
         .controller::<Boom>(&Default::default())
         .unwrap()
         .params;
+    assert!(study.disturbance_feedforward && study.integral_time.is_none());
+    let run = |disturbance_feedforward: bool, integral_time: Option<f64>| {
+        let mut params = study.clone();
+        params.disturbance_feedforward = disturbance_feedforward;
+        params.integral_time = integral_time;
+        let traj = run_boom_test::<Boom>(
+            3,
+            &BoomOptionsFor::<Boom> {
+                controller: Some(params),
+                ..options.clone()
+            },
+        )
+        .unwrap();
+        luff_error_tail(&traj).0
+    };
+    let bare = run(false, None);
+    assert!(bare < -1e-2, "beta offset {bare} uncompensated");
+    let integral = run(false, Some(4.0));
     assert!(
-        bare.integral_time.is_some(),
-        "the study turns integral action on"
-    );
-    bare.integral_time = None;
-    let traj = run_boom_test::<Boom>(
-        3,
-        &BoomOptionsFor::<Boom> {
-            controller: Some(bare),
-            ..options
-        },
-    )
-    .unwrap();
-    let (offset, _) = luff_error_tail(&traj);
-    assert!(
-        offset < -1e-2,
-        "beta offset {offset} without integral action"
+        integral.abs() < 1e-3,
+        "beta offset {integral} with integral action"
     );
 }
 

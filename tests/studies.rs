@@ -336,7 +336,7 @@ fn tune_follows_the_parameters() {
 }
 
 #[test]
-fn integral_action_removes_the_offset_of_a_constant_load() {
+fn a_constant_load_leaves_no_offset() {
     let load: UniqueMap<f64> = [("tau1", 1.0), ("tau2", 1.0)]
         .into_iter()
         .map(|(k, v)| (k.to_string(), v))
@@ -347,20 +347,37 @@ fn integral_action_removes_the_offset_of_a_constant_load() {
         disturbance: load.clone(),
         ..RunOptions::default()
     };
-    let without = m.simulate(1, &plain).unwrap().summary;
-    // The load is unknown to the model: without integral action the positions sag.
+    // The study estimates the load with the state and cancels it: no offset.
+    let estimated = m.simulate(1, &plain).unwrap().summary;
+    for i in [0, 2] {
+        assert!(
+            estimated.final_error[i] < 1e-3,
+            "state {i}: {:?}",
+            estimated.final_error
+        );
+    }
+    // The load is unknown to the model: uncompensated, the positions sag.
+    let uncompensated = ControllerSpec {
+        disturbance_feedforward: Some(false),
+        ..ControllerSpec::default()
+    };
+    let bare = RunOptions {
+        controller: uncompensated.clone(),
+        ..plain.clone()
+    };
+    let without = m.simulate(1, &bare).unwrap().summary;
     assert!(
         without.final_error[0] > 1e-2 && without.final_error[2] > 1e-2,
         "{:?}",
         without.final_error
     );
-    // Integral action, and a filter that lets the rates follow an unmodelled acceleration (with
-    // the study's 1e-7 the rate estimates stay biased by the load and the integral settles on
-    // the estimate's offset, 1.4e-3 m on the trolley).
+    // Integral action in its place, and a filter that lets the rates follow an unmodelled
+    // acceleration (with 1e-6 the rate estimates stay biased by the load and the integral
+    // settles on the estimate's offset).
     let with = RunOptions {
         controller: ControllerSpec {
             integral_time: Some(4.0),
-            ..ControllerSpec::default()
+            ..uncompensated
         },
         filter: serde_json::from_str(r#"{"q_f": {"dphi": 1e-5, "deta": 1e-5}}"#).unwrap(),
         ..plain
@@ -419,12 +436,9 @@ fn stuck_and_dead_sensors_are_reported_and_a_spike_is_rejected() {
     use crane::registry::SensorFaultSpec;
     use crane::study::FilterSpec;
     let m = find("tower").unwrap();
+    // The study's own gate (on by default).
     let gated = RunOptions {
         seed: 1,
-        filter: FilterSpec {
-            innovation_threshold: Some(36.0),
-            ..FilterSpec::default()
-        },
         ..RunOptions::default()
     };
     // The healthy run passes the gate.
@@ -440,7 +454,11 @@ fn stuck_and_dead_sensors_are_reported_and_a_spike_is_rejected() {
         ..gated.clone()
     };
     // A trolley encoder stuck while the trolley moves, a dead swing sensor while it swings.
-    for (output, kind, start) in [("eta", "stuck", 1.0), ("delta1", "dead", 3.0)] {
+    for (output, kind, start) in [
+        ("eta", "stuck", 1.0),
+        ("phi", "stuck", 0.5),
+        ("delta2", "dead", 2.0),
+    ] {
         let err = m.simulate(1, &fault(output, kind, start, 0.0)).unwrap_err();
         assert_eq!(err.exit_code(), 1, "{err}");
         assert!(err.to_string().contains("innovation check"), "{err}");
@@ -448,7 +466,10 @@ fn stuck_and_dead_sensors_are_reported_and_a_spike_is_rejected() {
     // Without the gate the stuck encoder drives the trolley off silently; the run does not
     // converge (the silent drive-off the gate prevents).
     let silent = RunOptions {
-        filter: FilterSpec::default(),
+        filter: FilterSpec {
+            innovation_threshold: Some(0.0),
+            ..FilterSpec::default()
+        },
         ..fault("eta", "stuck", 1.0, 0.0)
     };
     let s = m.simulate(1, &silent).unwrap();

@@ -87,6 +87,9 @@ pub struct ControllerSpec {
     /// Integral action on the coordinate each input drives, with this integral time in seconds
     /// (`0` switches it off).
     pub integral_time: Option<f64>,
+    /// Cancel the filter's input-disturbance estimate (default `true`; only acts when the
+    /// filter has `disturbance`).
+    pub disturbance_feedforward: Option<bool>,
 }
 
 /// The filter's settings; every field optional.
@@ -114,6 +117,12 @@ pub struct FilterSpec {
     pub innovation_threshold: Option<f64>,
     /// Consecutive gated updates of one output that make a sensor fault (default 25).
     pub innovation_periods: Option<usize>,
+    /// Estimate a constant disturbance on the inputs: by input name, how fast its standard
+    /// deviation may grow, in input units per square root of a second (a random walk).
+    pub disturbance: Option<UniqueMap<f64>>,
+    /// Initial standard deviation of the disturbance estimate by input (default: 30 times the
+    /// rate).
+    pub disturbance_initial: Option<UniqueMap<f64>>,
 }
 
 /// The robustness sweep: one test with one plant parameter changed by each of `deltas` %.
@@ -214,6 +223,9 @@ impl ControllerSpec {
             feedforward: over.feedforward.or(self.feedforward),
             error_limits: merge(&self.error_limits, &over.error_limits),
             integral_time: over.integral_time.or(self.integral_time),
+            disturbance_feedforward: over
+                .disturbance_feedforward
+                .or(self.disturbance_feedforward),
         }
     }
 }
@@ -232,6 +244,8 @@ impl FilterSpec {
             substeps: over.substeps.or(self.substeps),
             innovation_threshold: over.innovation_threshold.or(self.innovation_threshold),
             innovation_periods: over.innovation_periods.or(self.innovation_periods),
+            disturbance: merge(&self.disturbance, &over.disturbance),
+            disturbance_initial: merge(&self.disturbance_initial, &over.disturbance_initial),
         }
     }
 }

@@ -17,7 +17,10 @@ pub use default::default_study;
 pub use error::StudyError;
 pub use file::{ControllerSpec, FilterSpec, StudyFile};
 pub use laws::{build_controller, Law, LawSettings};
-pub use resolve::{parse, resolve, resolve_controller, resolve_filter, rho_min_at_setpoint, Study};
+pub use resolve::{
+    parse, resolve, resolve_controller, resolve_disturbance_model, resolve_filter,
+    rho_min_at_setpoint, Study,
+};
 pub use runner::{run_test, RunSettings};
 pub use scenario::Scenario;
 pub use tower::{

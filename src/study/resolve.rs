@@ -10,7 +10,7 @@ use super::laws::{Law, LawSettings};
 use super::scenario::Scenario;
 use super::unique::UniqueMap;
 use crane_runtime::control::{equilibrium_input, ControllerParams, RhoBackoff};
-use crane_runtime::estimate::{HinfFilterParams, InnovationGate};
+use crane_runtime::estimate::{HinfFilterParams, InnovationGate, InputDisturbanceModel};
 use crane_runtime::linalg::{rho_min, RhoMinParams, RiccatiParams};
 use crane_runtime::model::ModelInfo;
 use crane_runtime::simulate::{DisturbancePulse, InitialEstimate, Reference, Sinusoid};
@@ -578,10 +578,12 @@ where
             }
             t => t,
         },
+        disturbance_feedforward: spec.disturbance_feedforward.unwrap_or(true),
         riccati: RiccatiParams::default(),
         rho_backoff: RhoBackoff::default(),
     };
     if law == Law::Paper {
+        params.disturbance_feedforward = false;
         params.error_limits = None;
         params.feedforward = false;
         params.integral_time = None;
@@ -629,6 +631,83 @@ where
         )
     })
 }
+
+/// The input-disturbance estimate of `spec` (`None` unless `disturbance` is given): a random
+/// walk per input with standard deviation growing by `disturbance[j]` per square root of a
+/// second, starting from `disturbance_initial[j]` (default: 30 times the rate). Inputs
+/// left out are not estimated (rate 0, a negligible initial variance).
+pub fn resolve_disturbance_model<
+    M,
+    const NQ: usize,
+    const NX: usize,
+    const NU: usize,
+    const NY: usize,
+>(
+    study: &Study<NQ, NX, NU, NY>,
+    spec: &FilterSpec,
+) -> Result<Option<InputDisturbanceModel<NU>>, StudyError>
+where
+    M: CraneModel<NQ, NX, NU>,
+{
+    let Some(rates) = &spec.disturbance else {
+        if spec.disturbance_initial.is_some() {
+            return Err(study.source().error(
+                "filter",
+                "disturbance_initial",
+                "`disturbance_initial` needs `disturbance` (the rates).".into(),
+            ));
+        }
+        return Ok(None);
+    };
+    let src = study.source();
+    let inputs = M::info().inputs;
+    let by_input = |what: &str, m: &UniqueMap<f64>| -> Result<[Option<f64>; NU], StudyError> {
+        let mut out = [None; NU];
+        for (k, v) in m.iter() {
+            let j = inputs.iter().position(|u| u.name == k).ok_or_else(|| {
+                src.error(
+                    "filter",
+                    &format!("\"{k}\""),
+                    format!(
+                        "`{what}` names `{k}`, which is not an input (the model's inputs: {}).",
+                        inputs.iter().map(|u| u.name).collect::<Vec<_>>().join(", ")
+                    ),
+                )
+            })?;
+            if !(v.is_finite() && *v >= 0.0) {
+                return Err(src.error(
+                    "filter",
+                    &format!("\"{k}\""),
+                    format!("`{what}` of `{k}` must be a finite number >= 0, got {v}."),
+                ));
+            }
+            out[j] = Some(*v);
+        }
+        Ok(out)
+    };
+    let rate = by_input("disturbance", rates)?;
+    let initial = match &spec.disturbance_initial {
+        Some(m) => by_input("disturbance_initial", m)?,
+        None => [None; NU],
+    };
+    let rate_j = |j: usize| rate[j].unwrap_or(0.0);
+    let initial_j = |j: usize| match initial[j].or(rate[j].map(|r| 30.0 * r)) {
+        Some(s) if s > 0.0 => s,
+        _ => 1e-6,
+    };
+    Ok(Some(InputDisturbanceModel::from_rates(
+        core::array::from_fn(rate_j),
+        core::array::from_fn(initial_j),
+        study.file.ts,
+    )))
+}
+
+/// The sensor-fault gate of a study that does not set `innovation_threshold`: a normalized
+/// innovation of 1000 (a 32-sigma innovation) for 25 periods. A stuck or dead sensor on a
+/// moving crane passes it within a second; the innovations of a plant that differs from the
+/// model (a payload 50 % heavier, a load disturbance the filter is still taking up) stay
+/// below it, while a 6-sigma gate (36) mistakes such a mismatch for a fault.
+pub const DEFAULT_INNOVATION_THRESHOLD: f64 = 1000.0;
 
 /// The filter settings of `spec`.
 pub fn resolve_filter<M, const NQ: usize, const NX: usize, const NU: usize, const NY: usize>(
@@ -716,9 +795,9 @@ where
         f.max_backoffs = n;
     }
     let gate = InnovationGate::default();
-    // Off unless asked for: with the studies' small process noise the filter is confident
-    // enough that a plant differing from the model (the sweep, Monte Carlo) trips the gate.
-    let threshold = spec.innovation_threshold.unwrap_or(0.0);
+    let threshold = spec
+        .innovation_threshold
+        .unwrap_or(DEFAULT_INNOVATION_THRESHOLD);
     let periods = spec.innovation_periods.unwrap_or(gate.periods);
     if !(threshold.is_finite() && threshold >= 0.0) {
         return Err(bad(

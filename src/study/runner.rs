@@ -5,7 +5,7 @@ use super::error::StudyError;
 use super::laws::LawSettings;
 use super::resolve::Study;
 use super::typed::RunSetup;
-use crane_runtime::estimate::HinfFilterParams;
+use crane_runtime::estimate::{HinfFilterParams, InputDisturbanceModel};
 use crane_runtime::model::CraneModel;
 use crane_runtime::simulate::{ClosedLoopSetup, SensorFault, Trajectory};
 
@@ -20,6 +20,8 @@ pub struct RunSettings<P, const NX: usize, const NU: usize, const NY: usize> {
     pub controller: LawSettings<NX, NU>,
     /// The filter.
     pub filter: HinfFilterParams<NX, NY>,
+    /// The filter's input-disturbance estimate, if any.
+    pub disturbance_model: Option<InputDisturbanceModel<NU>>,
     /// Seed of the measurement noise.
     pub seed: u64,
     /// Measurement noise on (`false`: exact measurements).
@@ -99,6 +101,7 @@ where
         setup,
         controller: run.controller.clone(),
         filter: run.filter,
+        disturbance_model: run.disturbance_model,
     }
     .run()
     .map_err(fail)

@@ -5,10 +5,12 @@
 use super::error::StudyError;
 use super::file::StudyFile;
 use super::laws::{build_controller, Law, LawSettings};
-use super::resolve::{parse, resolve, resolve_controller, resolve_filter, Study};
+use super::resolve::{
+    parse, resolve, resolve_controller, resolve_disturbance_model, resolve_filter, Study,
+};
 use super::scenario::Scenario;
 use crane_runtime::control::ControllerParams;
-use crane_runtime::estimate::{HinfFilterParams, HinfKalmanFilter};
+use crane_runtime::estimate::{HinfFilterParams, HinfKalmanFilter, InputDisturbanceModel};
 use crane_runtime::model::{CraneModel, Parameters};
 use crane_runtime::simulate::{simulate_closed_loop, ClosedLoopSetup, SimulationError, Trajectory};
 
@@ -71,6 +73,8 @@ where
     pub controller: LawSettings<NX, NU>,
     /// The filter.
     pub filter: HinfFilterParams<NX, NY>,
+    /// The filter's input-disturbance estimate, if any.
+    pub disturbance_model: Option<InputDisturbanceModel<NU>>,
 }
 
 impl<M, const NQ: usize, const NX: usize, const NU: usize, const NY: usize>
@@ -82,9 +86,13 @@ where
     pub fn run(&self) -> Result<Trajectory<NX, NU>, SimulationError> {
         let mut controller = build_controller::<M, NQ, NX, NU>(&self.controller)
             .map_err(|error| SimulationError::Control { t: 0.0, error })?;
+        let filter_error = |error| SimulationError::Filter { t: 0.0, error };
         let mut filter =
             HinfKalmanFilter::<M, NQ, NX, NU, NY>::new(self.filter, nalgebra::SVector::zeros())
-                .map_err(|error| SimulationError::Filter { t: 0.0, error })?;
+                .map_err(filter_error)?;
+        if let Some(d) = self.disturbance_model {
+            filter = filter.with_input_disturbance(d).map_err(filter_error)?;
+        }
         simulate_closed_loop(
             &self.setup,
             controller.as_mut(),
@@ -202,11 +210,14 @@ impl<const NQ: usize, const NX: usize, const NU: usize, const NY: usize>
             coordinate_bounds: Some(bounds),
             error_bound: Some(error_bound),
         };
+        let disturbance_model =
+            resolve_disturbance_model::<M, NQ, NX, NU, NY>(&self.study, &self.study.file.filter)?;
         Ok(RunSetup {
             scenario,
             setup,
             controller,
             filter,
+            disturbance_model,
         })
     }
 

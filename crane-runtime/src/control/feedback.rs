@@ -47,18 +47,49 @@ pub(crate) fn check_step_inputs<const NX: usize>(
     Ok(())
 }
 
-/// What a state-feedback law keeps besides its gain: the input limits in force and the
-/// integral state.
+/// What a state-feedback law keeps besides its gain: the input limits in force, the
+/// integral state and the input-disturbance estimate it cancels.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct FeedbackState<const NU: usize> {
     pub(crate) limits: [Option<(f64, f64)>; NU],
     pub(crate) integral: IntegralState<NU>,
+    /// The estimate `d` of the disturbance on the inputs (zero unless an estimator supplies
+    /// one and `params.disturbance_feedforward` is set).
+    pub(crate) disturbance: SVector<f64, NU>,
+}
+
+impl<const NU: usize> FeedbackState<NU> {
+    pub(crate) fn new(limits: [Option<(f64, f64)>; NU], drives: [usize; NU]) -> Self {
+        FeedbackState {
+            limits,
+            integral: IntegralState::new(drives),
+            disturbance: SVector::zeros(),
+        }
+    }
+
+    /// Forgets the integrals and the disturbance estimate.
+    pub(crate) fn reset(&mut self) {
+        self.integral.z = [0.0; NU];
+        self.disturbance = SVector::zeros();
+    }
+
+    /// Takes the estimator's disturbance estimate if the law cancels it.
+    pub(crate) fn set_disturbance<const NX: usize>(
+        &mut self,
+        params: &ControllerParams<NX, NU>,
+        d: &SVector<f64, NU>,
+    ) {
+        if params.disturbance_feedforward {
+            self.disturbance = *d;
+        }
+    }
 }
 
 /// `(u_ref, u before clipping, u, saturated)` for gain `k` at `(x_hat, x_d)`.
 ///
 /// `u_ref` is the equilibrium input of `x_d` (with `params.feedforward`, the input that follows
-/// the moving reference); the error `x_hat - x_d` is clamped to `params.error_limits` if set.
+/// the moving reference) less the disturbance estimate in `state`; the error `x_hat - x_d` is
+/// clamped to `params.error_limits` if set.
 #[allow(clippy::type_complexity)]
 pub(crate) fn state_feedback<M, const NQ: usize, const NX: usize, const NU: usize>(
     params: &ControllerParams<NX, NU>,
@@ -76,14 +107,16 @@ where
         reference_input::<M, NQ, NX, NU>(model, x_d, xdot_d)?
     } else {
         reference_input::<M, NQ, NX, NU>(model, x_d, &SVector::zeros())?
-    };
+    } - state.disturbance;
     let mut e = x_hat - x_d;
     if let Some(bound) = &params.error_limits {
         for (ei, lim) in e.iter_mut().zip(bound) {
             *ei = ei.clamp(-lim, *lim);
         }
     }
-    let FeedbackState { limits, integral } = state;
+    let FeedbackState {
+        limits, integral, ..
+    } = state;
     let mut u_unclipped = u_ref - k * e;
     if let Some(ti) = params.integral_time {
         for j in 0..NU {

@@ -20,7 +20,7 @@
 //!
 //! [`RhoBackoff`]: super::RhoBackoff
 
-use super::feedback::{check_step_inputs, state_feedback, FeedbackState, IntegralState};
+use super::feedback::{check_step_inputs, state_feedback, FeedbackState};
 use super::interface::{ControlError, Controller, StepInfo};
 use super::params::ControllerParams;
 use super::stats::RiccatiStats;
@@ -91,10 +91,7 @@ where
             max_rho: 0.0,
             rho_used: rho,
             level: RhoLevel::new(rho),
-            feedback: FeedbackState {
-                limits,
-                integral: IntegralState::new(drives::<M, NQ, NX, NU>()),
-            },
+            feedback: FeedbackState::new(limits, drives::<M, NQ, NX, NU>()),
             _model: PhantomData,
         })
     }
@@ -148,7 +145,7 @@ where
         self.max_rho = 0.0;
         self.rho_used = self.params.rho;
         self.level = RhoLevel::new(self.params.rho);
-        self.feedback.integral.z = [0.0; NU];
+        self.feedback.reset();
     }
 
     /// Statistics of the solves so far (in the run record's format).
@@ -188,7 +185,9 @@ where
         xdot_d: &SVector<f64, NX>,
     ) -> Result<StepInfo<NU>, ControlError> {
         check_step_inputs(x_hat, x_d, xdot_d)?;
-        let lin = M::linearize(model, x_hat, &self.u_prev)?;
+        // The input the plant saw: the last one plus the estimated input disturbance (zero
+        // unless cancelled).
+        let lin = M::linearize(model, x_hat, &(self.u_prev + self.feedback.disturbance))?;
         // The same expression as `hinf_quadratic_term` (bit for bit: B B' and L L' are exactly
         // symmetric), with the constant L L' / rho^2 formed once.
         let bbt = lin.b * lin.b.transpose() * (2.0 / self.params.r);
@@ -453,6 +452,10 @@ where
 
     fn uses_reference_feedforward(&self) -> bool {
         self.params.feedforward
+    }
+
+    fn set_input_disturbance(&mut self, d: &SVector<f64, NU>) {
+        self.feedback.set_disturbance(&self.params, d);
     }
 }
 

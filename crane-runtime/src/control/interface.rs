@@ -40,6 +40,13 @@ where
     fn uses_reference_feedforward(&self) -> bool {
         false
     }
+
+    /// Hands the controller the estimator's estimate `d` of a constant disturbance on the
+    /// inputs (the plant sees `u + d`), before [`Self::step`]. A law that cancels it subtracts
+    /// it from its input; the default ignores it.
+    fn set_input_disturbance(&mut self, d: &SVector<f64, NU>) {
+        let _ = d;
+    }
 }
 
 /// Why a control step failed.

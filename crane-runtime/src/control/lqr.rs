@@ -13,7 +13,7 @@
 //! point would build, so comparing it with the per-step laws shows what relinearizing buys.
 
 use super::equilibrium::equilibrium_input;
-use super::feedback::{check_step_inputs, state_feedback, FeedbackState, IntegralState};
+use super::feedback::{check_step_inputs, state_feedback, FeedbackState};
 use super::interface::{ControlError, Controller, StepInfo};
 use super::params::ControllerParams;
 use super::stats::RiccatiStats;
@@ -50,10 +50,7 @@ where
             k: SMatrix::zeros(),
             gain_at: None,
             stats: RiccatiStats::default(),
-            feedback: FeedbackState {
-                limits,
-                integral: IntegralState::new(super::hinf::drives::<M, NQ, NX, NU>()),
-            },
+            feedback: FeedbackState::new(limits, super::hinf::drives::<M, NQ, NX, NU>()),
             _model: PhantomData,
         })
     }
@@ -73,7 +70,7 @@ where
         self.workspace.reset();
         self.gain_at = None;
         self.stats = RiccatiStats::default();
-        self.feedback.integral.z = [0.0; NU];
+        self.feedback.reset();
     }
 
     fn step(
@@ -146,5 +143,9 @@ where
 
     fn uses_reference_feedforward(&self) -> bool {
         self.params.feedforward
+    }
+
+    fn set_input_disturbance(&mut self, d: &SVector<f64, NU>) {
+        self.feedback.set_disturbance(&self.params, d);
     }
 }

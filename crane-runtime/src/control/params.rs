@@ -39,6 +39,10 @@ pub struct ControllerParams<const NX: usize, const NU: usize> {
     /// Integral action on the coordinate each input drives, with integral time `T_i` in
     /// seconds (see [`super::IntegralState`]); `None`: none (the paper's law).
     pub integral_time: Option<f64>,
+    /// Cancel the estimator's estimate `d` of a constant input disturbance: `u_ref - d` in
+    /// place of `u_ref` (see [`super::Controller::set_input_disturbance`]), and linearize at
+    /// the input the plant sees, `u(t_{k-1}) + d`.
+    pub disturbance_feedforward: bool,
     /// Settings of the Riccati solver.
     pub riccati: RiccatiParams,
     /// What to do when the Riccati equation has no stabilizing solution at `rho`.
@@ -146,6 +150,7 @@ impl<const NX: usize, const NU: usize> Default for ControllerParams<NX, NU> {
             feedforward: false,
             error_limits: None,
             integral_time: None,
+            disturbance_feedforward: false,
             riccati: RiccatiParams::default(),
             rho_backoff: RhoBackoff::default(),
         }

@@ -26,9 +26,10 @@
 //! covariance is `P^- D = M^-1`, which this code forms from the same Cholesky factor: this
 //! keeps P symmetric positive definite by construction.
 
+use super::disturbance::{DisturbanceState, InputDisturbanceModel};
 use super::params::HinfFilterParams;
 use crate::integrate::rk4_period;
-use crate::linalg::{expm, ExpmError};
+use crate::linalg::{expm, expm_integral, ExpmError};
 use crate::model::{CraneModel, DynamicsError};
 use core::fmt;
 use core::marker::PhantomData;
@@ -154,6 +155,8 @@ where
     stats: FilterStats,
     /// Consecutive rejected updates per measured output.
     rejected: [usize; NY],
+    /// The input-disturbance estimate, if enabled ([`Self::with_input_disturbance`]).
+    disturbance: Option<DisturbanceState<NX, NU>>,
     _model: PhantomData<fn() -> M>,
 }
 
@@ -239,8 +242,29 @@ where
                 ..FilterStats::default()
             },
             rejected: [0; NY],
+            disturbance: None,
             _model: PhantomData,
         })
+    }
+
+    /// The same filter, also estimating a constant disturbance on the inputs (see
+    /// [`super::disturbance`]).
+    pub fn with_input_disturbance(
+        mut self,
+        model: InputDisturbanceModel<NU>,
+    ) -> Result<Self, FilterError> {
+        if !model.is_valid() {
+            return Err(FilterError::InvalidParams {
+                what: "the disturbance variances must be finite, q_d >= 0 and p0_d > 0",
+            });
+        }
+        self.disturbance = Some(DisturbanceState::new(model));
+        Ok(self)
+    }
+
+    /// The input-disturbance estimate and its covariance blocks, if enabled.
+    pub fn disturbance_state(&self) -> Option<&DisturbanceState<NX, NU>> {
+        self.disturbance.as_ref()
     }
 
     /// The current estimate (posterior after [`Self::update`], prior after [`Self::predict`]).
@@ -277,6 +301,9 @@ where
             ..FilterStats::default()
         };
         self.rejected = [0; NY];
+        if let Some(dist) = &mut self.disturbance {
+            *dist = DisturbanceState::new(dist.model);
+        }
     }
 
     /// Measurement update with `y` (eq. 120), backing `theta` off until the filter exists.
@@ -357,6 +384,27 @@ where
         if !x_new.iter().chain(p_post.iter()).all(|v| v.is_finite()) {
             return Err(FilterError::CovarianceNotPositive);
         }
+        if let Some(dist) = &mut self.disturbance {
+            // H = Pdx Pxx^-1; see the `disturbance` module for the update.
+            let h = dist.pxd.transpose() * p_inv;
+            let lambda = if theta > 0.0 {
+                self.ct_rinv_c - self.params.w * theta
+            } else {
+                self.ct_rinv_c
+            };
+            let h_post = h * p_post;
+            let d = dist.d + h * (x_new - self.x);
+            let mut pdd = dist.pdd - h_post * lambda * dist.pxd;
+            symmetrize(&mut pdd);
+            if !(d.iter().chain(pdd.iter()).all(|v| v.is_finite())
+                && pdd.diagonal().iter().all(|v| *v > 0.0))
+            {
+                return Err(FilterError::CovarianceNotPositive);
+            }
+            dist.d = d;
+            dist.pxd = h_post.transpose();
+            dist.pdd = pdd;
+        }
         self.x = x_new;
         self.p = p_post;
         self.stats.updates += 1;
@@ -386,19 +434,41 @@ where
             return Err(FilterError::Diverged);
         }
         let phi = expm(&(lin.a * ts))?;
+        let u_eff = match &self.disturbance {
+            Some(dist) => u + dist.d,
+            None => *u,
+        };
         let x_next = rk4_period::<M, NQ, NX, NU>(
             model,
             &self.x,
-            u,
+            &u_eff,
             &SVector::zeros(),
             ts,
             self.params.substeps,
         )?;
         let mut p_next = phi * self.p * phi.transpose() + self.params.q_f;
+        let mut dist_next = None;
+        if let Some(dist) = &self.disturbance {
+            let gamma = expm_integral(&lin.a, ts)? * lin.b;
+            let cross = phi * dist.pxd * gamma.transpose();
+            p_next += cross + cross.transpose() + gamma * dist.pdd * gamma.transpose();
+            let mut pdd = dist.pdd;
+            for j in 0..NU {
+                pdd[(j, j)] += dist.model.q_d[j];
+            }
+            dist_next = Some((phi * dist.pxd + gamma * dist.pdd, pdd));
+        }
         symmetrize(&mut p_next);
         // 1e12 is far beyond any physical variance, and still far from overflow.
         if !p_next.iter().all(|v| v.is_finite()) || p_next.trace() > 1e12 {
             return Err(FilterError::Diverged);
+        }
+        if let (Some(dist), Some((pxd, pdd))) = (&mut self.disturbance, dist_next) {
+            if !pxd.iter().chain(pdd.iter()).all(|v| v.is_finite()) {
+                return Err(FilterError::Diverged);
+            }
+            dist.pxd = pxd;
+            dist.pdd = pdd;
         }
         self.x = x_next;
         self.p = p_next;
@@ -445,5 +515,9 @@ where
 
     fn estimate(&self) -> &SVector<f64, NX> {
         &self.x
+    }
+
+    fn input_disturbance(&self) -> Option<&SVector<f64, NU>> {
+        self.disturbance.as_ref().map(|d| &d.d)
     }
 }

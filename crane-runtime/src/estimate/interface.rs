@@ -29,4 +29,9 @@ where
     ) -> Result<(), FilterError>;
     /// The current estimate.
     fn estimate(&self) -> &SVector<f64, NX>;
+    /// The estimate of a constant disturbance on the inputs, for an estimator that keeps one
+    /// (the closed loop hands it to the controller to cancel).
+    fn input_disturbance(&self) -> Option<&SVector<f64, NU>> {
+        None
+    }
 }

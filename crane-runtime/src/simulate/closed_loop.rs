@@ -326,6 +326,9 @@ where
             .update(&y)
             .map_err(|error| SimulationError::Filter { t, error })?;
         let x_hat = *estimator.estimate();
+        if let Some(d) = estimator.input_disturbance() {
+            controller.set_input_disturbance(d);
+        }
         let (mut x_d, xdot_d) = setup.reference.at(t);
         if feedforward {
             // A setpoint at rest that did not change keeps its consistent form: saves the

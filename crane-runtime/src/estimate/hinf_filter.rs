@@ -429,15 +429,16 @@ where
         if !(ts.is_finite() && ts > 0.0 && u.iter().all(|v| v.is_finite())) {
             return Err(FilterError::NonFiniteInput);
         }
-        let lin = M::linearize(model, &self.x, u)?;
-        if !lin.a.iter().all(|v| v.is_finite()) {
-            return Err(FilterError::Diverged);
-        }
-        let phi = expm(&(lin.a * ts))?;
+        // The input the plant sees: the one applied plus the disturbance estimate.
         let u_eff = match &self.disturbance {
             Some(dist) => u + dist.d,
             None => *u,
         };
+        let lin = M::linearize(model, &self.x, &u_eff)?;
+        if !lin.a.iter().all(|v| v.is_finite()) {
+            return Err(FilterError::Diverged);
+        }
+        let phi = expm(&(lin.a * ts))?;
         let x_next = rk4_period::<M, NQ, NX, NU>(
             model,
             &self.x,

@@ -19,7 +19,7 @@ pub struct LawRun {
 /// The measured outcome of one run.
 #[derive(Clone, Debug)]
 pub struct LawResult {
-    /// Worst convergence time over the states, `None` if a state never settled.
+    /// Worst convergence time over the coordinates, `None` if one never settled.
     pub settle: Option<f64>,
     /// Root mean square of the position errors (all coordinates), over the run.
     pub position_rmse: f64,
@@ -53,10 +53,7 @@ impl LawResult {
         diverged: Option<String>,
     ) -> Self {
         let positions: Vec<usize> = (0..NX).step_by(2).collect();
-        let settle = m
-            .settle_time
-            .iter()
-            .try_fold(0.0f64, |w, s| s.map(|s| w.max(s)));
+        let settle = m.convergence_time();
         let position_rmse = (positions
             .iter()
             .map(|&i| m.rmse[i] * m.rmse[i])
@@ -131,8 +128,8 @@ pub fn markdown(model: &str, header: &str, tests: &[TestComparison]) -> String {
             .join("; ")
     );
     s.push_str(
-        "Columns: worst convergence time over the states (s; `never` if a state did not settle \
-         in its band), RMS of the position errors over the run, peak swing (rad), peak |u|, \
+        "Columns: worst convergence time over the coordinates (s; `never` if one did not \
+         settle in its band), RMS of the position errors over the run, peak swing (rad), peak |u|, \
          control energy (integral of u'u dt), Riccati solves that failed at the configured rho, \
          steps solved at a raised rho, steps with a stale gain, and whether the run diverged.\n\n",
     );

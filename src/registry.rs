@@ -73,7 +73,8 @@ pub struct RunOutcome {
     pub divergence: Option<String>,
 }
 
-/// A sentence naming the states that never settled, if any did not.
+/// A sentence naming the coordinates that never settled, if any did not (the verdict of
+/// [`Metrics::convergence_time`]).
 fn unsettled_message<const NX: usize, const NU: usize>(
     info: &ModelInfo,
     m: &Metrics<NX, NU>,
@@ -82,6 +83,7 @@ fn unsettled_message<const NX: usize, const NU: usize>(
         .settle_time
         .iter()
         .enumerate()
+        .step_by(2)
         .filter(|(_, t)| t.is_none())
         .map(|(i, _)| {
             format!(
@@ -700,10 +702,7 @@ where
             }
             staging.run_outputs(&traj, &traj.test, &FigureParams::default())?;
             let m = Self::metrics(&traj)?;
-            let worst = m
-                .settle_time
-                .iter()
-                .try_fold(0.0f64, |w, t| t.map(|t| w.max(t)));
+            let worst = m.convergence_time();
             progress
                 .finish(&worst.map_or("did not settle".into(), |t| format!("settled in {t:.1} s")));
             tests.push(traj);
@@ -797,10 +796,7 @@ where
             };
             match outcome {
                 Ok((traj, m)) => {
-                    let settle = m
-                        .settle_time
-                        .iter()
-                        .try_fold(0.0f64, |w, s| s.map(|s| w.max(s)));
+                    let settle = m.convergence_time();
                     let diverged = traj
                         .divergence
                         .as_ref()

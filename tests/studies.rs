@@ -453,11 +453,12 @@ fn stuck_and_dead_sensors_are_reported_and_a_spike_is_rejected() {
         }),
         ..gated.clone()
     };
-    // A trolley encoder stuck while the trolley moves, a dead swing sensor while it swings.
+    // Encoders stuck or dead while the crane moves, a dead swing sensor while it swings.
     for (output, kind, start) in [
         ("eta", "stuck", 1.0),
         ("phi", "stuck", 0.5),
-        ("delta2", "dead", 2.0),
+        ("eta", "dead", 1.0),
+        ("delta1", "dead", 1.5),
     ] {
         let err = m.simulate(1, &fault(output, kind, start, 0.0)).unwrap_err();
         assert_eq!(err.exit_code(), 1, "{err}");
@@ -480,4 +481,57 @@ fn stuck_and_dead_sensors_are_reported_and_a_spike_is_rejected() {
     // A single 0.5 m spike is rejected and the run converges.
     let spike = m.simulate(1, &fault("eta", "spike", 3.0, 0.5)).unwrap();
     assert!(spike.divergence.is_none(), "{:?}", spike.divergence);
+}
+
+#[test]
+fn a_setpoint_the_drives_cannot_hold_is_refused_before_the_run() {
+    // A payload three times heavier: holding the boom at beta = 0.6 takes
+    // (mb lb / 2 + m lb) g cos(0.6) = 64.8 N m, beyond the luff drive's 50 N m.
+    let m = find("boom").unwrap();
+    let heavy = RunOptions {
+        seed: 1,
+        params: serde_json::from_str(r#"{"m": 3.0}"#).unwrap(),
+        ..RunOptions::default()
+    };
+    let err = m.simulate(1, &heavy).unwrap_err();
+    assert_eq!(err.exit_code(), 1, "{err}");
+    let text = err.to_string();
+    assert!(
+        text.contains("tau2 = 64.77") && text.contains("cannot hold"),
+        "{text}"
+    );
+    // Half as heavy again fits: 40.5 N m.
+    let ok = RunOptions {
+        params: serde_json::from_str(r#"{"m": 1.5}"#).unwrap(),
+        ..heavy
+    };
+    assert!(m.simulate(1, &ok).is_ok());
+}
+
+#[test]
+fn linearizing_at_the_reference_input_keeps_a_long_rope_from_diverging() {
+    // Tower crane with a 5 m rope, the large manoeuvre of test 8: linearized at u(t_{k-1}),
+    // the saturated torques flip sign period after period, and so does A; the trolley is
+    // driven through the tower axis. At the setpoint's reference input the run stays in its
+    // ranges.
+    let m = find("tower").unwrap();
+    let rope = |linearize_at: &str| RunOptions {
+        seed: 1,
+        params: serde_json::from_str(r#"{"L": 5.0}"#).unwrap(),
+        controller: ControllerSpec {
+            linearize_at: Some(linearize_at.into()),
+            ..ControllerSpec::default()
+        },
+        ..RunOptions::default()
+    };
+    let last = m.simulate(8, &rope("last_input")).unwrap();
+    assert!(last.summary.diverged, "{:?}", last.summary);
+    let reference = m.simulate(8, &rope("reference")).unwrap();
+    assert!(!reference.summary.diverged, "{:?}", reference.divergence);
+    let swing = reference
+        .summary
+        .max_abs_swing
+        .iter()
+        .fold(0.0, |a: f64, b| a.max(*b));
+    assert!(swing < 0.5, "peak swing {swing} rad");
 }

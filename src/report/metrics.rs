@@ -186,6 +186,18 @@ fn rms(values: impl Iterator<Item = f64>, n: usize) -> f64 {
 }
 
 impl<const NX: usize, const NU: usize> Metrics<NX, NU> {
+    /// The convergence time of the run: the worst settle time over the generalized
+    /// coordinates (the even states `x = (q_0, q_0', q_1, q_1', ...)`), `None` if one never
+    /// settled. The rates are left out of the verdict: at rest they carry the sensor noise
+    /// through the filter (a few 1e-4 rad/s on a swing rate), which can cross a 1e-3 band
+    /// at any time without the crane moving.
+    pub fn convergence_time(&self) -> Option<f64> {
+        self.settle_time
+            .iter()
+            .step_by(2)
+            .try_fold(0.0f64, |w, s| s.map(|s| w.max(s)))
+    }
+
     /// Computes the metrics; a malformed or non-finite trajectory or bad parameters give an error.
     pub fn compute(traj: &Trajectory<NX, NU>, p: &MetricsParams) -> Result<Self, ReportError> {
         validate(traj)?;

@@ -16,12 +16,18 @@ pub enum StudyError {
         test: String,
         error: SimulationError,
     },
+    /// A setpoint of `test` cannot be held within the input limits (a failed run, found
+    /// before it starts); `message` says which input needs how much.
+    Infeasible { test: String, message: String },
 }
 
 impl StudyError {
     /// True if the input was at fault (exit code 2), false if a computation failed (1).
     pub fn is_input_error(&self) -> bool {
-        !matches!(self, StudyError::Simulation { .. })
+        !matches!(
+            self,
+            StudyError::Simulation { .. } | StudyError::Infeasible { .. }
+        )
     }
 }
 
@@ -36,6 +42,7 @@ impl fmt::Display for StudyError {
                 )
             }
             StudyError::Simulation { test, error } => write!(f, "{test} failed {error}"),
+            StudyError::Infeasible { test, message } => write!(f, "{test} cannot run: {message}"),
         }
     }
 }

@@ -90,6 +90,9 @@ pub struct ControllerSpec {
     /// Cancel the filter's input-disturbance estimate (default `true`; only acts when the
     /// filter has `disturbance`).
     pub disturbance_feedforward: Option<bool>,
+    /// The input each step linearizes at: `last_input` (default, the paper's `u(t_{k-1})`) or
+    /// `reference` (the setpoint's reference input).
+    pub linearize_at: Option<String>,
 }
 
 /// The filter's settings; every field optional.
@@ -226,6 +229,10 @@ impl ControllerSpec {
             disturbance_feedforward: over
                 .disturbance_feedforward
                 .or(self.disturbance_feedforward),
+            linearize_at: over
+                .linearize_at
+                .clone()
+                .or_else(|| self.linearize_at.clone()),
         }
     }
 }

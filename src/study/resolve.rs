@@ -9,7 +9,7 @@ use super::file::{ControllerSpec, FilterSpec, InitialEstimateSpec, ReferenceSpec
 use super::laws::{Law, LawSettings};
 use super::scenario::Scenario;
 use super::unique::UniqueMap;
-use crane_runtime::control::{equilibrium_input, ControllerParams, RhoBackoff};
+use crane_runtime::control::{equilibrium_input, ControllerParams, LinearizationInput, RhoBackoff};
 use crane_runtime::estimate::{HinfFilterParams, InnovationGate, InputDisturbanceModel};
 use crane_runtime::linalg::{rho_min, RhoMinParams, RiccatiParams};
 use crane_runtime::model::ModelInfo;
@@ -579,11 +579,24 @@ where
             t => t,
         },
         disturbance_feedforward: spec.disturbance_feedforward.unwrap_or(true),
+        linearize_at: match spec.linearize_at.as_deref() {
+            None | Some("last_input") => LinearizationInput::LastInput,
+            Some("reference") => LinearizationInput::Reference,
+            Some(other) => {
+                return Err(bad(
+                    "linearize_at",
+                    format!(
+                        "`linearize_at` must be \"last_input\" or \"reference\", got \"{other}\"."
+                    ),
+                ))
+            }
+        },
         riccati: RiccatiParams::default(),
         rho_backoff: RhoBackoff::default(),
     };
     if law == Law::Paper {
         params.disturbance_feedforward = false;
+        params.linearize_at = LinearizationInput::LastInput;
         params.error_limits = None;
         params.feedforward = false;
         params.integral_time = None;

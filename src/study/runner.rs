@@ -96,13 +96,13 @@ where
         coordinate_bounds: Some(bounds),
         error_bound: Some(error_bound),
     };
-    RunSetup {
+    let run_setup = RunSetup {
         scenario: scenario.clone(),
         setup,
         controller: run.controller.clone(),
         filter: run.filter,
         disturbance_model: run.disturbance_model,
-    }
-    .run()
-    .map_err(fail)
+    };
+    run_setup.check_feasible()?;
+    run_setup.run().map_err(fail)
 }

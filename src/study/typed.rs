@@ -9,10 +9,12 @@ use super::resolve::{
     parse, resolve, resolve_controller, resolve_disturbance_model, resolve_filter, Study,
 };
 use super::scenario::Scenario;
-use crane_runtime::control::ControllerParams;
+use crane_runtime::control::{equilibrium_input, ControllerParams};
 use crane_runtime::estimate::{HinfFilterParams, HinfKalmanFilter, InputDisturbanceModel};
 use crane_runtime::model::{CraneModel, Parameters};
-use crane_runtime::simulate::{simulate_closed_loop, ClosedLoopSetup, SimulationError, Trajectory};
+use crane_runtime::simulate::{
+    simulate_closed_loop, ClosedLoopSetup, Reference, SimulationError, Trajectory,
+};
 
 /// Options of one run; `Default` runs the study as written (seed 1, default parameters).
 #[derive(Clone, Debug)]
@@ -82,6 +84,57 @@ impl<M, const NQ: usize, const NX: usize, const NU: usize, const NY: usize>
 where
     M: CraneModel<NQ, NX, NU>,
 {
+    /// Checks that the test's initial state (when at rest) and every constant setpoint can be
+    /// held: their equilibrium inputs (on the controller's model) within the controller's
+    /// input limits. A crane that cannot hold them (a payload too heavy for the luff drive)
+    /// would otherwise fall and be reported as diverged after the fact.
+    pub fn check_feasible(&self) -> Result<(), StudyError> {
+        let mut points: Vec<(String, [f64; NX])> = Vec::new();
+        let x0 = self.scenario.x0;
+        if x0.iter().skip(1).step_by(2).all(|v| *v == 0.0) {
+            points.push(("the initial state".into(), x0));
+        }
+        let at = |t: f64| format!("the setpoint from t = {t} s");
+        match &self.scenario.reference {
+            Reference::Constant(x) => points.push((at(0.0), *x)),
+            Reference::Steps(steps) => points.extend(steps.iter().map(|(t, x)| (at(*t), *x))),
+            Reference::Sinusoids { base, .. } => points.push((at(0.0), *base)),
+        }
+        let info = M::info();
+        let limits: [(f64, f64); NU] = match self.controller.params.limits {
+            Some(l) => l,
+            None => core::array::from_fn(|j| {
+                info.inputs
+                    .get(j)
+                    .and_then(|i| i.limits)
+                    .unwrap_or((f64::NEG_INFINITY, f64::INFINITY))
+            }),
+        };
+        for (what, x_d) in points {
+            let Ok(u) = equilibrium_input::<M, NQ, NX, NU>(
+                &self.setup.model,
+                &nalgebra::SVector::from(x_d),
+            ) else {
+                continue;
+            };
+            for (j, (lo, hi)) in limits.iter().enumerate() {
+                if !(u[j] >= *lo && u[j] <= *hi) {
+                    let input = info.inputs.get(j);
+                    return Err(StudyError::Infeasible {
+                        test: self.scenario.name.clone(),
+                        message: format!(
+                            "{what} needs {} = {:.4} {} to hold at rest, beyond its limits [{lo}, {hi}]; the crane cannot hold it.",
+                            input.map_or("?", |i| i.name),
+                            u[j],
+                            input.map_or("", |i| i.unit),
+                        ),
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// Builds the parts and runs the loop.
     pub fn run(&self) -> Result<Trajectory<NX, NU>, SimulationError> {
         let mut controller = build_controller::<M, NQ, NX, NU>(&self.controller)
@@ -228,6 +281,7 @@ impl<const NQ: usize, const NX: usize, const NU: usize, const NY: usize>
         options: &StudyOptions<M::Params, NX, NU, NY>,
     ) -> Result<Trajectory<NX, NU>, StudyError> {
         let s = self.setup::<M>(n, options)?;
+        s.check_feasible()?;
         s.run().map_err(|error| StudyError::Simulation {
             test: s.scenario.name.clone(),
             error,

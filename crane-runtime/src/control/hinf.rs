@@ -9,7 +9,8 @@
 //! ```
 //!
 //! Optionally the error is bounded componentwise before the gain
-//! ([`ControllerParams::error_limits`]); off by default.
+//! ([`ControllerParams::error_limits`]); off by default. The linearization input may be the
+//! setpoint's reference input instead of `u(t_{k-1})` ([`ControllerParams::linearize_at`]).
 //!
 //! The Riccati solve is warm-started from the previous P. When the equation has no
 //! stabilizing solution at the level in force, the controller raises `rho` within the same
@@ -20,9 +21,10 @@
 //!
 //! [`RhoBackoff`]: super::RhoBackoff
 
+use super::equilibrium::reference_input;
 use super::feedback::{check_step_inputs, state_feedback, FeedbackState};
 use super::interface::{ControlError, Controller, StepInfo};
-use super::params::ControllerParams;
+use super::params::{ControllerParams, LinearizationInput};
 use super::stats::RiccatiStats;
 use crate::linalg::{solve_care, RiccatiError, RiccatiInfo, RiccatiParams, RiccatiWorkspace};
 use crate::model::CraneModel;
@@ -185,9 +187,20 @@ where
         xdot_d: &SVector<f64, NX>,
     ) -> Result<StepInfo<NU>, ControlError> {
         check_step_inputs(x_hat, x_d, xdot_d)?;
-        // The input the plant saw: the last one plus the estimated input disturbance (zero
-        // unless cancelled).
-        let lin = M::linearize(model, x_hat, &(self.u_prev + self.feedback.disturbance))?;
+        let u_lin = match self.params.linearize_at {
+            // The input the plant saw: the last one plus the estimated input disturbance (zero
+            // unless cancelled).
+            LinearizationInput::LastInput => self.u_prev + self.feedback.disturbance,
+            LinearizationInput::Reference => {
+                let xdot = if self.params.feedforward {
+                    *xdot_d
+                } else {
+                    SVector::zeros()
+                };
+                reference_input::<M, NQ, NX, NU>(model, x_d, &xdot)?
+            }
+        };
+        let lin = M::linearize(model, x_hat, &u_lin)?;
         // The same expression as `hinf_quadratic_term` (bit for bit: B B' and L L' are exactly
         // symmetric), with the constant L L' / rho^2 formed once.
         let bbt = lin.b * lin.b.transpose() * (2.0 / self.params.r);

@@ -15,5 +15,5 @@ pub use feedback::IntegralState;
 pub use hinf::{NonlinearHinfController, RhoLevel};
 pub use interface::{ControlError, Controller, StepInfo};
 pub use lqr::FixedGainLqr;
-pub use params::{ControllerParams, RhoBackoff};
+pub use params::{ControllerParams, LinearizationInput, RhoBackoff};
 pub use stats::RiccatiStats;

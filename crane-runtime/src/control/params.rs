@@ -43,10 +43,26 @@ pub struct ControllerParams<const NX: usize, const NU: usize> {
     /// place of `u_ref` (see [`super::Controller::set_input_disturbance`]), and linearize at
     /// the input the plant sees, `u(t_{k-1}) + d`.
     pub disturbance_feedforward: bool,
+    /// The input at which each step linearizes (`A`, `B` of eqs. 94-95).
+    pub linearize_at: LinearizationInput,
     /// Settings of the Riccati solver.
     pub riccati: RiccatiParams,
     /// What to do when the Riccati equation has no stabilizing solution at `rho`.
     pub rho_backoff: RhoBackoff,
+}
+
+/// The input `u*` of the linearization `A = d(f + g u*)/dx` at each step.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum LinearizationInput {
+    /// The input the plant saw over the last period, `u(t_{k-1})` plus the estimated input
+    /// disturbance (paper eqs. 94-95).
+    #[default]
+    LastInput,
+    /// The setpoint's reference (equilibrium) input `u_ref(x_d)`, the input the plant sees at
+    /// rest there. `A` then does not follow the last input: when that input saturates and
+    /// changes sign from one period to the next (a long rope, a large move), the `g(x) u*` part
+    /// of `A` flips with it, and so does the gain.
+    Reference,
 }
 
 /// Gamma-iteration within a sampling instant, and tracking of `rho_min` along the trajectory.
@@ -151,6 +167,7 @@ impl<const NX: usize, const NU: usize> Default for ControllerParams<NX, NU> {
             error_limits: None,
             integral_time: None,
             disturbance_feedforward: false,
+            linearize_at: LinearizationInput::LastInput,
             riccati: RiccatiParams::default(),
             rho_backoff: RhoBackoff::default(),
         }

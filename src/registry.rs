@@ -12,7 +12,7 @@ use crate::study::{
     self, default_study, resolve_controller, resolve_disturbance_model, resolve_filter, run_test,
     ControllerSpec, FilterSpec, LawSettings, RunSettings, Study, UniqueMap,
 };
-use crane_runtime::control::equilibrium_input;
+use crane_runtime::control::{equilibrium_input, LinearizationInput};
 use crane_runtime::estimate::HinfFilterParams;
 use crane_runtime::linalg::{rho_min, RhoMinParams};
 use crane_runtime::model::{split_state, CraneModel, ModelInfo, Parameters};
@@ -448,7 +448,7 @@ where
         "- study: {} ({})\n\
          - controller: `{}`, {}\n\
          - Q = diag({}), r = {}, rho = {}, L = I, Ts = {} s\n\
-         - input limits: {limits}; error bound: {}; reference feedforward: {}; integral action: {}\n\
+         - input limits: {limits}; error bound: {}; reference feedforward: {}; integral action: {}; linearized at: {}\n\
          - filter: H-infinity Kalman filter, theta = {}, W = I, existence margin {}, Q_f = diag({}), R = diag({}), P0 = diag({})\n\
          - input-disturbance estimate: {}; cancelled by the controller: {}; sensor-fault gate: {}\n\
          - model parameters (controller and filter): {}\n\
@@ -465,6 +465,10 @@ where
         c.error_limits.map_or("none".to_string(), |e| format!("{e:?}")),
         if c.feedforward { "on" } else { "off" },
         c.integral_time.map_or("off".to_string(), |t| format!("T_i = {t} s")),
+        match c.linearize_at {
+            LinearizationInput::LastInput => "the last input u(t_{k-1})",
+            LinearizationInput::Reference => "the setpoint's reference input",
+        },
         f.theta,
         f.existence_margin,
         diag(&f.q_f),

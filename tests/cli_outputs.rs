@@ -294,7 +294,7 @@ fn no_null(v: &serde_json::Value) -> bool {
     }
 }
 
-const SUMMARY_KEYS: [&str; 13] = [
+const SUMMARY_KEYS: [&str; 14] = [
     "model",
     "test",
     "final_error",
@@ -307,6 +307,7 @@ const SUMMARY_KEYS: [&str; 13] = [
     "riccati_failures",
     "rho_backoff_steps",
     "stale_gain_steps",
+    "rejected_measurements",
     "diverged",
 ];
 

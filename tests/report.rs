@@ -27,6 +27,7 @@ fn zero_run(n: usize, dt: f64) -> Trajectory<8, 2> {
         u: vec![[0.0; 2]; n],
         rho: vec![],
         riccati: RiccatiStats::default(),
+        rejected_measurements: 0,
         divergence: None,
     }
 }
@@ -624,6 +625,7 @@ fn summary_json_has_exactly_the_required_keys() {
         "riccati_failures",
         "rho_backoff_steps",
         "stale_gain_steps",
+        "rejected_measurements",
         "diverged",
     ];
     want.sort_unstable();
@@ -819,6 +821,7 @@ fn generic_over_sizes() {
         u: vec![[1.0]; n],
         rho: vec![],
         riccati: RiccatiStats::default(),
+        rejected_measurements: 0,
         divergence: None,
     };
     let m = Metrics::compute(&r, &MetricsParams::default()).unwrap();

@@ -481,6 +481,13 @@ fn stuck_and_dead_sensors_are_reported_and_a_spike_is_rejected() {
     // A single 0.5 m spike is rejected and the run converges.
     let spike = m.simulate(1, &fault("eta", "spike", 3.0, 0.5)).unwrap();
     assert!(spike.divergence.is_none(), "{:?}", spike.divergence);
+    // ... and reported: the healthy run refused nothing.
+    assert!(
+        spike.summary.rejected_measurements >= 1,
+        "{:?}",
+        spike.summary
+    );
+    assert_eq!(ok.summary.rejected_measurements, 0);
 }
 
 #[test]

@@ -119,6 +119,8 @@ pub struct Metrics<const NX: usize, const NU: usize> {
     pub control_energy: f64,
     /// Riccati statistics of the run, passed through.
     pub riccati: RiccatiStats,
+    /// Measurements the filter's sensor-fault gate refused.
+    pub rejected_measurements: usize,
     /// Why and when the run was stopped early, passed through (`None`: it ran to the end).
     pub divergence: Option<Divergence>,
 }
@@ -304,6 +306,7 @@ impl<const NX: usize, const NU: usize> Metrics<NX, NU> {
             max_abs_swing,
             control_energy,
             riccati: traj.riccati,
+            rejected_measurements: traj.rejected_measurements,
             divergence: traj.divergence,
         })
     }

@@ -3,7 +3,8 @@
 //! Keys, in order: `model`, `test`, `final_error`, `rmse`, `estimation_rmse`, `settle_time`
 //! (seconds, or the string `"never"` for a state that never settled), `max_abs_input`,
 //! `max_abs_swing`, `riccati_solves`, `riccati_failures`, `rho_backoff_steps`,
-//! `stale_gain_steps`, `diverged` (bool) and, only when `diverged` is true, `reason` (a
+//! `stale_gain_steps`, `rejected_measurements` (refused by the sensor-fault gate: spikes),
+//! `diverged` (bool) and, only when `diverged` is true, `reason` (a
 //! sentence with the time) and `diverged_at` (seconds). Every number is finite: a summary
 //! holding NaN or an infinity is refused, never written as `null`.
 
@@ -51,6 +52,8 @@ pub struct RunSummary {
     pub rho_backoff_steps: usize,
     /// Steps that applied a gain not computed at that step.
     pub stale_gain_steps: usize,
+    /// Measurements the sensor-fault gate refused (a spike, the start of a sensor fault).
+    pub rejected_measurements: usize,
     /// Whether the run was stopped early because it diverged.
     pub diverged: bool,
     /// Why the run diverged, as a sentence with the time; only when `diverged`.
@@ -168,6 +171,7 @@ impl RunSummary {
             riccati_failures: m.riccati.failures,
             rho_backoff_steps: m.riccati.rho_backoff_steps,
             stale_gain_steps: m.riccati.stale_gain_steps,
+            rejected_measurements: m.rejected_measurements,
             diverged: m.divergence.is_some(),
             reason: m
                 .divergence

@@ -521,4 +521,8 @@ where
     fn input_disturbance(&self) -> Option<&SVector<f64, NU>> {
         self.disturbance.as_ref().map(|d| &d.d)
     }
+
+    fn rejected_measurements(&self) -> usize {
+        self.stats.rejected_updates
+    }
 }

@@ -34,4 +34,9 @@ where
     fn input_disturbance(&self) -> Option<&SVector<f64, NU>> {
         None
     }
+    /// Measurements refused since the last reset (a sensor-fault gate); 0 for an estimator
+    /// without one.
+    fn rejected_measurements(&self) -> usize {
+        0
+    }
 }

@@ -391,5 +391,6 @@ where
             .map_err(|error| SimulationError::Filter { t, error })?;
     }
     traj.riccati = controller.stats();
+    traj.rejected_measurements = estimator.rejected_measurements();
     Ok(traj)
 }

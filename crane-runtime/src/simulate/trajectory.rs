@@ -54,6 +54,8 @@ pub struct Trajectory<const NX: usize, const NU: usize> {
     pub rho: Vec<f64>,
     /// Riccati statistics.
     pub riccati: RiccatiStats,
+    /// Measurements the estimator refused (its sensor-fault gate rejected them).
+    pub rejected_measurements: usize,
     /// Set if the run was stopped because it diverged; the samples end there.
     pub divergence: Option<Divergence>,
 }

@@ -484,7 +484,13 @@ where
             (Some(s), _) => (s.path.clone(), s.text.clone()),
             (None, Some((path, text))) => (path.to_string(), text.to_string()),
             (None, None) => {
-                let file = default_study(M::info());
+                let (model, _) = self.params(options)?;
+                let file = default_study::<M, NQ, NX, NU>(&model).map_err(|m| {
+                    failed(format!(
+                        "the default study of `{}` has no tuning: {m}.",
+                        self.key
+                    ))
+                })?;
                 return Ok(study::resolve::<M, NQ, NX, NU, NY>(
                     "default study",
                     "",

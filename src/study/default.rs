@@ -3,24 +3,34 @@
 //!
 //! Tests: (1) positioning, each actuated coordinate from the middle of its declared range by a
 //! fifth of the range; (2) swing suppression, each unactuated coordinate released from 0.2
-//! (clamped into its range) at the middle of the ranges. Tuning: `Q` weights actuated
-//! positions 20 and their rates 2, unactuated (swing) coordinates 40 and their rates 5;
-//! `r = 0.02`; `rho = 3 rho_min` at the setpoint of test 1; the model's own input limits;
-//! reference feedforward on; the filter's defaults with `R` from 1e-4 noise on every output.
-//! The sweep changes the first parameter measured in kg by 0..60 % on test 2.
+//! (clamped into its range) at the middle of the ranges. Tuning: `Q` and `r` by Bryson's rule
+//! ([`super::bryson`]) from the coordinates' ranges, the model file's input limits and the
+//! natural frequency of the linearization at the setpoint of test 1, with the model parameters
+//! of the run, so the weights follow the crane (a longer rope, a heavier payload);
+//! `rho = 3 rho_min` there; the model's own input limits; reference feedforward on; the
+//! filter's defaults with `R` from 1e-4 noise on every output. The sweep changes the first
+//! parameter measured in kg by 0..60 % on test 2.
 
+use super::bryson::{self, RHO_FACTOR};
 use super::file::{ControllerSpec, FilterSpec, ReferenceSpec, StudyFile, SweepSpec, TestSpec};
 use super::unique::UniqueMap;
-use crane_runtime::model::ModelInfo;
+use crane_runtime::CraneModel;
+use nalgebra::SVector;
 
-/// The default study of the model described by `info` (see the module docs).
-pub fn default_study(info: &ModelInfo) -> StudyFile {
+/// The default study of model `M` with parameters `params` (see the module docs); an error
+/// says why Bryson's rule has no weights at the setpoint of test 1.
+pub fn default_study<M, const NQ: usize, const NX: usize, const NU: usize>(
+    params: &M::Params,
+) -> Result<StudyFile, String>
+where
+    M: CraneModel<NQ, NX, NU>,
+{
+    let info = M::info();
     let nq = info.coordinates.len();
     let actuated: Vec<bool> = (0..nq)
         .map(|i| info.inputs.iter().any(|u| u.drives == i))
         .collect();
     let position = |i: usize| info.states[2 * i].to_string();
-    let velocity = |i: usize| info.states[2 * i + 1].to_string();
     let middle = |i: usize| {
         let (lo, hi) = info.coordinates[i].range;
         // Swing angles hang at rest at 0 when 0 is in range; positions start mid-range.
@@ -49,16 +59,15 @@ pub fn default_study(info: &ModelInfo) -> StudyFile {
             (position(i), v)
         })
         .collect();
-    let q: UniqueMap<f64> = (0..nq)
-        .flat_map(|i| {
-            let (p, v) = if actuated[i] {
-                (20.0, 2.0)
-            } else {
-                (40.0, 5.0)
-            };
-            [(position(i), p), (velocity(i), v)]
-        })
-        .collect();
+    // The operating point of the tuning: the setpoint of test 1, at rest.
+    let x_op = SVector::<f64, NX>::from_fn(|k, _| {
+        if k % 2 == 0 {
+            moved.get(&position(k / 2)).copied().unwrap_or(0.0)
+        } else {
+            0.0
+        }
+    });
+    let weights = bryson::at_operating_point::<M, NQ, NX, NU>(params, &x_op, None)?;
     let noise: UniqueMap<f64> = info
         .outputs
         .iter()
@@ -73,7 +82,7 @@ pub fn default_study(info: &ModelInfo) -> StudyFile {
             test: 2,
             deltas: (0..=6).map(|i| 10.0 * i as f64).collect(),
         });
-    StudyFile {
+    Ok(StudyFile {
         doc: format!(
             "Default study of {}: positioning and swing suppression",
             info.name
@@ -84,9 +93,9 @@ pub fn default_study(info: &ModelInfo) -> StudyFile {
         initial_estimate: Default::default(),
         controller: ControllerSpec {
             law: Some("hinf".into()),
-            q: Some(q),
-            r: Some(0.02),
-            rho_factor: Some(3.0),
+            q: Some(weights.q_map(info)),
+            r: Some(weights.r),
+            rho_factor: Some(RHO_FACTOR),
             feedforward: Some(true),
             ..ControllerSpec::default()
         },
@@ -110,5 +119,5 @@ pub fn default_study(info: &ModelInfo) -> StudyFile {
                 disturbances: vec![],
             },
         ],
-    }
+    })
 }

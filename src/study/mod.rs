@@ -1,7 +1,9 @@
 //! Simulation studies as data: a model's tests, controller and filter settings, noise and
 //! robustness sweep, read from `model/NAME.study.ron` ([`mod@file`]), checked against the model
-//! ([`mod@resolve`]) and run ([`runner`]). A model without a study file gets [`default_study`].
+//! ([`mod@resolve`]) and run ([`runner`]). A model without a study file gets [`default_study`],
+//! tuned by Bryson's rule ([`bryson`]).
 
+pub mod bryson;
 pub mod default;
 pub mod error;
 pub mod file;

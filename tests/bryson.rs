@@ -1,0 +1,246 @@
+//! Bryson's rule (`crane::study::bryson`): the weights follow the model file's ranges and
+//! limits and the crane's physics (pendulum frequency, the force that tilts the payload), and
+//! the normalization leaves the law's gain unchanged.
+
+use crane::models::{Boom, Overhead};
+use crane::study::bryson::{self, Bryson, Frequency, InputScale, DEVIATION_FRACTION};
+use crane_runtime::control::equilibrium_input;
+use crane_runtime::linalg::{
+    hinf_quadratic_term, rho_min, solve_care, RhoMinParams, RiccatiParams, RiccatiWorkspace,
+};
+use crane_runtime::model::{CoordinateInfo, InputInfo, ModelInfo};
+use crane_runtime::{CraneModel, Parameters};
+use nalgebra::{SMatrix, SVector};
+
+type OverheadParams = <Overhead as CraneModel<4, 8, 2>>::Params;
+type BoomParams = <Boom as CraneModel<4, 8, 2>>::Params;
+
+fn params<P: Parameters>(values: &[(&str, f64)]) -> P {
+    let mut p = P::default();
+    for &(name, v) in values {
+        p.set(name, v).unwrap();
+    }
+    p
+}
+
+fn relative(a: f64, b: f64) -> f64 {
+    (a - b).abs() / b.abs()
+}
+
+/// `info` with coordinate `i`'s range scaled by `factor` about its middle.
+fn with_range(info: &ModelInfo, i: usize, factor: f64) -> ModelInfo {
+    let mut coords: Vec<CoordinateInfo> = info.coordinates.to_vec();
+    let (lo, hi) = coords[i].range;
+    let (mid, half) = (0.5 * (lo + hi), 0.5 * (hi - lo) * factor);
+    coords[i].range = (mid - half, mid + half);
+    ModelInfo {
+        coordinates: Box::leak(coords.into_boxed_slice()),
+        ..*info
+    }
+}
+
+/// `info` with the given input limits.
+fn with_limits(info: &ModelInfo, limits: &[(f64, f64)]) -> ModelInfo {
+    let inputs: Vec<InputInfo> = info
+        .inputs
+        .iter()
+        .zip(limits)
+        .map(|(i, l)| InputInfo {
+            limits: Some(*l),
+            ..*i
+        })
+        .collect();
+    ModelInfo {
+        inputs: Box::leak(inputs.into_boxed_slice()),
+        ..*info
+    }
+}
+
+/// Bryson's rule for the overhead crane described by `info`, at rest at `x = y = 0`.
+fn overhead(info: &ModelInfo, p: &OverheadParams) -> Bryson<8, 2> {
+    let x = SVector::<f64, 8>::zeros();
+    let u = equilibrium_input::<Overhead, 4, 8, 2>(p, &x).unwrap();
+    let lin = Overhead::linearize(p, &x, &u).unwrap();
+    bryson::from_linearization(info, &lin.a, &lin.b, &u, &bryson::declared_limits(info)).unwrap()
+}
+
+#[test]
+fn q_scales_as_one_over_the_range_squared() {
+    let p = OverheadParams::default();
+    // With limits r does not depend on the ranges: doubling a range divides that coordinate's
+    // position and rate weights by 4 and leaves every other weight as it was.
+    let limited = with_limits(Overhead::info(), &[(-20.0, 20.0), (-10.0, 10.0)]);
+    let base = overhead(&limited, &p);
+    for coordinate in 0..4 {
+        let doubled = overhead(&with_range(&limited, coordinate, 2.0), &p);
+        for i in 0..8 {
+            let expected = if i / 2 == coordinate {
+                base.q[i] / 4.0
+            } else {
+                base.q[i]
+            };
+            assert!(
+                relative(doubled.q[i], expected) < 1e-12,
+                "range of coordinate {coordinate} doubled: q[{i}] = {} vs {expected}",
+                doubled.q[i]
+            );
+        }
+        assert_eq!(doubled.r, base.r, "coordinate {coordinate}");
+    }
+    // Without limits the input scales follow the ranges too: every range doubled divides Q
+    // and r alike, so Q / r (what shapes the gain) is unchanged.
+    let plain = overhead(Overhead::info(), &p);
+    let mut all = *Overhead::info();
+    for coordinate in 0..4 {
+        all = with_range(&all, coordinate, 2.0);
+    }
+    let doubled = overhead(&all, &p);
+    assert!(relative(doubled.r, plain.r / 4.0) < 1e-12);
+    for i in 0..8 {
+        assert!(relative(doubled.q[i], plain.q[i] / 4.0) < 1e-12, "q[{i}]");
+    }
+}
+
+#[test]
+fn the_deviation_scales_are_fractions_of_the_ranges() {
+    let info = Overhead::info();
+    let b = overhead(info, &OverheadParams::default());
+    for (i, c) in info.coordinates.iter().enumerate() {
+        let xbar = DEVIATION_FRACTION * (c.range.1 - c.range.0);
+        assert!(relative(b.deviation[2 * i], xbar) < 1e-12, "{}", c.name);
+        assert!(relative(b.deviation[2 * i + 1], b.omega * xbar) < 1e-12);
+        assert!(relative(b.q[2 * i], 1.0 / (xbar * xbar)) < 1e-12);
+    }
+}
+
+#[test]
+fn omega_is_the_pendulum_frequency() {
+    // Without friction the linearization at rest has the undamped modes of a pendulum under a
+    // cart: omega^2 = g (Mc + m) / (Mc L) for the cart Mc it swings under; the slower of the
+    // bridge (Mx) and trolley (My) directions is the bridge's, the heavier cart.
+    for (m, l) in [(1.0, 1.0), (3.0, 1.0), (1.0, 0.5), (1.0, 3.0), (0.4, 2.2)] {
+        let p: OverheadParams = params(&[
+            ("m", m),
+            ("L", l),
+            ("w1", 0.0),
+            ("w2", 0.0),
+            ("w3", 0.0),
+            ("w4", 0.0),
+        ]);
+        let (g, mx) = (p.get("g").unwrap(), p.get("Mx").unwrap());
+        let b = overhead(Overhead::info(), &p);
+        assert_eq!(b.frequency, Frequency::Oscillation);
+        let expected = (g * (mx + m) / (mx * l)).sqrt();
+        assert!(
+            relative(b.omega, expected) < 1e-9,
+            "m {m}, L {l}: omega {} vs {expected}",
+            b.omega
+        );
+    }
+}
+
+#[test]
+fn without_limits_the_input_scale_is_the_force_that_tilts_the_payload() {
+    // A held force F on a cart Mc under a payload m accelerates both at F / (Mc + m) and tilts
+    // the rope to F / ((Mc + m) g): the force for the swing scale xbar is g (Mc + m) xbar,
+    // whatever the rope's length. r comes from the smaller one.
+    let info = Overhead::info();
+    let xbar_swing =
+        DEVIATION_FRACTION * (info.coordinates[2].range.1 - info.coordinates[2].range.0);
+    for (m, l) in [(1.0, 1.0), (3.0, 1.0), (1.0, 0.5), (1.0, 3.0)] {
+        let p: OverheadParams = params(&[("m", m), ("L", l)]);
+        let (g, mx, my) = (
+            p.get("g").unwrap(),
+            p.get("Mx").unwrap(),
+            p.get("My").unwrap(),
+        );
+        let b = overhead(info, &p);
+        assert_eq!(b.input_scale, [InputScale::Swing; 2]);
+        let expected = [g * (mx + m) * xbar_swing, g * (my + m) * xbar_swing];
+        for (got, want) in b.input.iter().zip(expected) {
+            assert!(
+                relative(*got, want) < 1e-9,
+                "m {m}, L {l}: ubar {got} vs {want}"
+            );
+        }
+        let smallest = expected[0].min(expected[1]);
+        assert!(relative(b.r, 1.0 / (smallest * smallest)) < 1e-9);
+    }
+}
+
+#[test]
+fn r_comes_from_the_limits_less_the_holding_input() {
+    // Symmetric limits at rest: the smaller limit.
+    let p = OverheadParams::default();
+    let b = overhead(
+        &with_limits(Overhead::info(), &[(-20.0, 20.0), (-10.0, 10.0)]),
+        &p,
+    );
+    assert_eq!(b.input_scale, [InputScale::Limits; 2]);
+    assert_eq!(b.input, [20.0, 10.0]);
+    assert_eq!(b.reference_input, 1);
+    assert!(relative(b.r, 1.0 / 100.0) < 1e-15);
+    // Asymmetric limits: the nearer one.
+    let b = overhead(
+        &with_limits(Overhead::info(), &[(-4.0, 30.0), (-10.0, 10.0)]),
+        &p,
+    );
+    assert_eq!(b.input, [4.0, 10.0]);
+    assert!(relative(b.r, 1.0 / 16.0) < 1e-15);
+
+    // The boom at luff angle beta holds its own weight and the payload's with
+    // tau2 = (mb lb / 2 + m lb) g cos(beta); the headroom left below the upper limit is the
+    // scale.
+    let p = BoomParams::default();
+    let v = |n: &str| p.get(n).unwrap();
+    for beta in [0.4, 1.01, 1.3] {
+        let mut x = SVector::<f64, 8>::zeros();
+        x[2] = beta;
+        let holding = (v("mb") * v("lb") / 2.0 + v("m") * v("lb")) * v("g") * beta.cos();
+        let u = SVector::<f64, 2>::new(0.0, holding);
+        let lin = Boom::linearize(&p, &x, &u).unwrap();
+        let limits = [Some((-10.0, 10.0)), Some((-45.0, 45.0))];
+        let b = bryson::from_linearization(Boom::info(), &lin.a, &lin.b, &u, &limits).unwrap();
+        assert!(relative(b.input[1], 45.0 - holding) < 1e-12, "beta {beta}");
+        let smallest = 10.0f64.min(45.0 - holding);
+        assert!(relative(b.r, 1.0 / (smallest * smallest)) < 1e-12);
+        // Limits that cannot hold the boom are refused, naming the input.
+        let weak = [Some((-10.0, 10.0)), Some((-0.5 * holding, 0.5 * holding))];
+        let err = bryson::from_linearization(Boom::info(), &lin.a, &lin.b, &u, &weak).unwrap_err();
+        assert!(err.contains("tau2"), "{err}");
+    }
+}
+
+#[test]
+fn scaling_q_and_r_together_leaves_the_gain_unchanged() {
+    // The normalization the module relies on: (c Q, c r) gives rho_min times sqrt(c) and, at
+    // 3 rho_min, the same gain K = (1/r) B'P.
+    let p = OverheadParams::default();
+    let b = overhead(Overhead::info(), &p);
+    let x = SVector::<f64, 8>::zeros();
+    let lin = Overhead::linearize(&p, &x, &SVector::zeros()).unwrap();
+    let l = SMatrix::<f64, 8, 8>::identity();
+    let gain = |c: f64| {
+        let q = SMatrix::from_diagonal(&SVector::<f64, 8>::from(b.q)) * c;
+        let r = b.r * c;
+        let level = rho_min(&lin.a, &lin.b, &q, r, &l, &RhoMinParams::default()).unwrap();
+        let s = hinf_quadratic_term(&lin.b, r, &l, 3.0 * level);
+        let mut p = SMatrix::zeros();
+        solve_care(
+            &lin.a,
+            &s,
+            &q,
+            &RiccatiParams::default(),
+            &mut RiccatiWorkspace::new(),
+            &mut p,
+        )
+        .unwrap();
+        (level, lin.b.transpose() * p / r)
+    };
+    let (level, k) = gain(1.0);
+    for c in [1e-3, 0.25, 50.0] {
+        let (level_c, k_c) = gain(c);
+        assert!(relative(level_c, c.sqrt() * level) < 1e-6, "c {c}");
+        assert!((k_c - k).amax() < 1e-6 * k.amax(), "c {c}: {k_c} vs {k}");
+    }
+}

@@ -9,8 +9,8 @@ use crate::report::{
     write_run_outputs, FigureParams, Metrics, MetricsParams, Progress, RunSummary, StudyReport,
 };
 use crate::study::{
-    self, default_study, resolve_controller, resolve_filter, run_test, ControllerSpec, FilterSpec,
-    LawSettings, RunSettings, Study, UniqueMap,
+    self, bryson, default_study, resolve_controller, resolve_filter, run_test, ControllerSpec,
+    FilterSpec, LawSettings, RunSettings, Study, UniqueMap,
 };
 use crane_runtime::control::equilibrium_input;
 use crane_runtime::estimate::HinfFilterParams;
@@ -40,6 +40,8 @@ pub struct StudySource {
 pub struct RunOptions {
     /// A study replacing the model's own.
     pub study: Option<StudySource>,
+    /// The default study (tuned by Bryson's rule) even if the model has a study file.
+    pub default_study: bool,
     /// Controller settings laid over the study's.
     pub controller: ControllerSpec,
     /// Filter settings laid over the study's.
@@ -123,6 +125,8 @@ pub fn divergence_message(info: &ModelInfo, d: &crane_runtime::simulate::Diverge
 /// The result of `crane tune`.
 #[derive(Clone, Debug)]
 pub struct Tuning {
+    /// The study in force (a path, or `default study`).
+    pub study: String,
     /// Smallest attenuation with a stabilizing positive definite solution.
     pub rho_min: f64,
     /// The study's rho.
@@ -137,16 +141,46 @@ pub struct Tuning {
     pub q: Vec<(String, f64)>,
     /// The input limits in force by input name.
     pub limits: Vec<(String, f64, f64)>,
+    /// Bryson's rule at the same point, with the same limits.
+    pub bryson: BrysonTuning,
+}
+
+/// Bryson's weights at the operating point of `crane tune` (see [`crate::study::bryson`]).
+#[derive(Clone, Debug)]
+pub struct BrysonTuning {
+    /// The diagonal of `Q` by state name.
+    pub q: Vec<(String, f64)>,
+    /// The input weight.
+    pub r: f64,
+    /// `rho_min` with these weights.
+    pub rho_min: f64,
+    /// The scales behind the weights, as comment lines of a study file.
+    pub notes: String,
 }
 
 impl Tuning {
-    /// A controller section for a study file with `rho = factor * rho_min` at this point.
+    /// A controller section for a study file with the study's weights and
+    /// `rho = factor * rho_min` at this point.
     pub fn controller_section(&self, factor: f64) -> String {
-        let q: Vec<String> = self
-            .q
-            .iter()
-            .map(|(k, v)| format!("\"{k}\": {v:?}"))
-            .collect();
+        self.section(&self.q, self.r, self.rho_min, factor, "")
+    }
+
+    /// A controller section for a study file with Bryson's weights and
+    /// `rho = factor * rho_min` (with those weights) at this point; the scales are comments.
+    pub fn bryson_section(&self, factor: f64) -> String {
+        let b = &self.bryson;
+        self.section(&b.q, b.r, b.rho_min, factor, &b.notes)
+    }
+
+    fn section(
+        &self,
+        q: &[(String, f64)],
+        r: f64,
+        rho_min: f64,
+        factor: f64,
+        notes: &str,
+    ) -> String {
+        let q: Vec<String> = q.iter().map(|(k, v)| format!("\"{k}\": {v:?}")).collect();
         let limits: Vec<String> = self
             .limits
             .iter()
@@ -154,12 +188,10 @@ impl Tuning {
             .map(|(k, lo, hi)| format!("\"{k}\": ({lo:?}, {hi:?})"))
             .collect();
         let mut s = format!(
-            "    controller: (\n        law: \"hinf\",\n        q: {{{}}},\n        r: {:?},\n        // {factor} rho_min ({:.4}) at x = {:?}\n        rho: {:.4},\n",
+            "    controller: (\n{notes}        law: \"hinf\",\n        q: {{{}}},\n        r: {r:?},\n        // {factor} rho_min ({rho_min:.4}) at x = {:?}\n        rho: {:.4},\n",
             q.join(", "),
-            self.r,
-            self.rho_min,
             self.x,
-            factor * self.rho_min
+            factor * rho_min
         );
         if !limits.is_empty() {
             s.push_str(&format!("        limits: {{{}}},\n", limits.join(", ")));
@@ -215,7 +247,8 @@ pub trait AnyModel: Sync {
         options: &RunOptions,
     ) -> Result<(crate::montecarlo::McSummary, Vec<crate::montecarlo::McRun>), Error>;
     /// `rho_min` at an operating point (default: the setpoint of test 1 and its equilibrium
-    /// input), with the study's `Q`, `r` and the model parameters of `options`.
+    /// input), with the study's `Q`, `r` and the model parameters of `options`, and Bryson's
+    /// weights at the same point with their `rho_min`.
     fn tune(
         &self,
         options: &RunOptions,
@@ -478,9 +511,16 @@ impl<M, const NQ: usize, const NX: usize, const NU: usize, const NY: usize>
 where
     M: CraneModel<NQ, NX, NU>,
 {
-    /// The study in force: `--study`, else the model's file, else the default study.
+    /// The study in force: `--study`, else the model's file, else the default study (also
+    /// with `--default-study`).
     fn load_study(&self, options: &RunOptions) -> Result<Study<NQ, NX, NU, NY>, Error> {
-        let (path, text) = match (&options.study, self.study) {
+        let own = self.study.filter(|_| !options.default_study);
+        let (path, text) = match (&options.study, own) {
+            (Some(_), _) if options.default_study => {
+                return Err(input(
+                    "give a study file or ask for the default study, not both.",
+                ))
+            }
             (Some(s), _) => (s.path.clone(), s.text.clone()),
             (None, Some((path, text))) => (path.to_string(), text.to_string()),
             (None, None) => {
@@ -940,28 +980,51 @@ where
                 crate::error::clause(e)
             ))
         })?;
-        let rho =
-            rho_min(&lin.a, &lin.b, &c.q, c.r, &c.l, &RhoMinParams::default()).map_err(|e| {
+        let rho_min_with = |q: &SMatrix<f64, NX, NX>, r: f64, what: &str| {
+            rho_min(&lin.a, &lin.b, q, r, &c.l, &RhoMinParams::default()).map_err(|e| {
                 failed(format!(
-                    "rho_min could not be found: {}.",
+                    "rho_min could not be found with {what}: {}.",
                     crate::error::clause(e)
                 ))
-            })?;
+            })
+        };
+        let rho = rho_min_with(&c.q, c.r, "the study's weights")?;
         let info = M::info();
+        // Bryson's rule with the limits in force (the study's, else the model file's).
+        let limits: [Option<(f64, f64)>; NU] = match c.limits {
+            Some(l) => l.map(Some),
+            None => bryson::declared_limits(info),
+        };
+        let weights = bryson::from_linearization(info, &lin.a, &lin.b, &u, &limits)
+            .map_err(|m| failed(format!("Bryson's rule has no weights here: {m}.")))?;
+        let bryson_q = SMatrix::from_diagonal(&SVector::<f64, NX>::from(weights.q));
+        let named = |q: &SMatrix<f64, NX, NX>| -> Vec<(String, f64)> {
+            (0..NX)
+                .map(|i| {
+                    (
+                        info.states.get(i).copied().unwrap_or("?").to_string(),
+                        q[(i, i)],
+                    )
+                })
+                .collect()
+        };
+        let bryson = BrysonTuning {
+            q: named(&bryson_q)
+                .into_iter()
+                .map(|(k, v)| (k, bryson::significant(v)))
+                .collect(),
+            r: bryson::significant(weights.r),
+            rho_min: rho_min_with(&bryson_q, weights.r, "Bryson's weights")?,
+            notes: weights.describe(info, "        "),
+        };
         Ok(Tuning {
+            study: study.path.clone(),
             rho_min: rho,
             rho: c.rho,
             r: c.r,
             x: x.as_slice().to_vec(),
             u: u.as_slice().to_vec(),
-            q: (0..NX)
-                .map(|i| {
-                    (
-                        info.states.get(i).copied().unwrap_or("?").to_string(),
-                        c.q[(i, i)],
-                    )
-                })
-                .collect(),
+            q: named(&c.q),
             limits: c.limits.map_or(Vec::new(), |l| {
                 info.inputs
                     .iter()
@@ -969,6 +1032,7 @@ where
                     .map(|(u, (lo, hi))| (u.name.to_string(), *lo, *hi))
                     .collect()
             }),
+            bryson,
         })
     }
 }

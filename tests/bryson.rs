@@ -1,9 +1,13 @@
-//! Bryson's rule (`crane::study::bryson`): the weights follow the model file's ranges and
-//! limits and the crane's physics (pendulum frequency, the force that tilts the payload), and
-//! the normalization leaves the law's gain unchanged.
+//! Bryson's rule (`crane::study::bryson`) and the default study it tunes: the weights follow
+//! the model file's ranges and limits and the crane's physics (pendulum frequency, the force
+//! that tilts the payload), the normalization leaves the law's gain unchanged, the default
+//! study of every registered model converges, and `crane tune`'s sections read back as study
+//! controller sections.
 
 use crane::models::{Boom, Overhead};
+use crane::registry::{find, models, RunOptions, StudySource};
 use crane::study::bryson::{self, Bryson, Frequency, InputScale, DEVIATION_FRACTION};
+use crane::study::{parse, UniqueMap};
 use crane_runtime::control::equilibrium_input;
 use crane_runtime::linalg::{
     hinf_quadratic_term, rho_min, solve_care, RhoMinParams, RiccatiParams, RiccatiWorkspace,
@@ -11,6 +15,7 @@ use crane_runtime::linalg::{
 use crane_runtime::model::{CoordinateInfo, InputInfo, ModelInfo};
 use crane_runtime::{CraneModel, Parameters};
 use nalgebra::{SMatrix, SVector};
+use std::process::Command;
 
 type OverheadParams = <Overhead as CraneModel<4, 8, 2>>::Params;
 type BoomParams = <Boom as CraneModel<4, 8, 2>>::Params;
@@ -242,5 +247,161 @@ fn scaling_q_and_r_together_leaves_the_gain_unchanged() {
         let (level_c, k_c) = gain(c);
         assert!(relative(level_c, c.sqrt() * level) < 1e-6, "c {c}");
         assert!((k_c - k).amax() < 1e-6 * k.amax(), "c {c}: {k_c} vs {k}");
+    }
+}
+
+#[test]
+fn the_default_study_follows_the_rope() {
+    // The default study's weights come from the run's parameters: a rope 4 times longer halves
+    // the pendulum frequency, so the rate weights (1 / (omega xbar)^2) grow 4 times; the
+    // positions' weights and r (the force that tilts the payload) stay.
+    let m = find("overhead").unwrap();
+    let tune = |l: f64| {
+        let frictionless: UniqueMap<f64> =
+            [("L", l), ("w1", 0.0), ("w2", 0.0), ("w3", 0.0), ("w4", 0.0)]
+                .into_iter()
+                .map(|(k, v)| (k.to_string(), v))
+                .collect();
+        let o = RunOptions {
+            default_study: true,
+            params: frictionless,
+            ..RunOptions::default()
+        };
+        m.tune(&o, None, None).unwrap()
+    };
+    let (short, long) = (tune(1.0), tune(4.0));
+    assert_eq!(short.study, "default study");
+    for (i, ((name, a), (_, b))) in short.q.iter().zip(&long.q).enumerate() {
+        let expected = if i % 2 == 1 { 4.0 * a } else { *a };
+        assert!(relative(*b, expected) < 1e-9, "{name}: {b} vs {expected}");
+    }
+    assert!(relative(long.r, short.r) < 1e-9);
+    // The study's weights are Bryson's, which tune prints rounded to 6 digits.
+    for ((_, a), (_, b)) in short.q.iter().zip(&short.bryson.q) {
+        assert!(relative(*b, *a) < 1e-5);
+    }
+}
+
+/// Every registered model's default study (Bryson's weights, `rho = 3 rho_min`), not its
+/// own study file, converges on every test: every state settles, the final error is small,
+/// no Riccati solve fails, nothing diverges.
+#[test]
+fn every_registered_models_default_study_converges() {
+    let options = RunOptions {
+        default_study: true,
+        seed: 1,
+        ..RunOptions::default()
+    };
+    for m in models() {
+        let tests = m.tests(&options).unwrap();
+        assert_eq!(tests.len(), 2, "{}", m.key());
+        for (n, (name, _)) in tests.iter().enumerate() {
+            let at = format!("{} {name} (default study)", m.key());
+            let run = m
+                .simulate(n + 1, &options)
+                .unwrap_or_else(|e| panic!("{at}: {e}"));
+            assert!(run.divergence.is_none(), "{at}: {:?}", run.divergence);
+            let s = run.summary;
+            assert!(
+                s.settle_time.iter().all(Option::is_some),
+                "{at}: settle {:?}",
+                s.settle_time
+            );
+            // Positions to 1 mm / 1 mrad, rates to 5e-3: the noise floor is ~1e-4.
+            for (i, e) in s.final_error.iter().enumerate() {
+                let tol = if i % 2 == 0 { 1e-3 } else { 5e-3 };
+                assert!(*e < tol, "{at}: final error of state {i} is {e:e}");
+            }
+            assert_eq!(s.riccati_failures, 0, "{at}");
+            assert!(s.riccati_solves > 0, "{at}");
+        }
+    }
+}
+
+#[test]
+fn the_default_study_is_refused_together_with_a_study_file() {
+    let m = find("tower").unwrap();
+    let o = RunOptions {
+        default_study: true,
+        study: Some(StudySource {
+            path: "other.study.ron".into(),
+            text: String::new(),
+        }),
+        ..RunOptions::default()
+    };
+    let err = m.tests(&o).unwrap_err();
+    assert_eq!(err.exit_code(), 2, "{err}");
+}
+
+/// The `controller: ( ... ),` block that follows `marker` in `text`.
+fn section_after<'a>(text: &'a str, marker: &str) -> &'a str {
+    let from = text
+        .find(marker)
+        .unwrap_or_else(|| panic!("no `{marker}` in\n{text}"));
+    let start = from + text[from..].find("    controller: (").unwrap();
+    let end = start + text[start..].find("\n    ),\n").unwrap() + "\n    ),\n".len();
+    &text[start..end]
+}
+
+/// `study` with its controller section replaced by `section`.
+fn replace_controller(study: &str, section: &str) -> String {
+    let start = study.find("    controller: (").unwrap();
+    let end = start + study[start..].find("\n    ),\n").unwrap() + "\n    ),\n".len();
+    format!("{}{}{}", &study[..start], section, &study[end..])
+}
+
+#[test]
+fn the_sections_crane_tune_prints_read_back_as_study_sections() {
+    for key in ["tower", "overhead", "boom"] {
+        let m = find(key).unwrap();
+        let out = Command::new(env!("CARGO_BIN_EXE_crane"))
+            .args(["tune", "--model", key])
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{key}: {out:?}");
+        let text = String::from_utf8(out.stdout).unwrap();
+        let t = m.tune(&RunOptions::default(), None, None).unwrap();
+        let own = std::fs::read_to_string(m.study_path().unwrap()).unwrap();
+        for (marker, q, r, level) in [
+            ("// The study's weights", &t.q, t.r, t.rho_min),
+            (
+                "// Bryson's rule at the same point",
+                &t.bryson.q,
+                t.bryson.r,
+                t.bryson.rho_min,
+            ),
+        ] {
+            let section = section_after(&text, marker);
+            let study = replace_controller(&own, section);
+            let file = parse("tuned.study.ron", &study)
+                .unwrap_or_else(|e| panic!("{key} {marker}: {e}\n{section}"));
+            let c = &file.controller;
+            assert_eq!(c.law.as_deref(), Some("hinf"));
+            let parsed = c.q.as_ref().unwrap();
+            assert_eq!(parsed.len(), q.len());
+            for (name, w) in q {
+                let got = *parsed.get(name).unwrap();
+                assert!(relative(got, *w) < 1e-12, "{key} {marker} {name}");
+            }
+            assert!(relative(c.r.unwrap(), r) < 1e-12, "{key} {marker}");
+            // rho is printed to 4 decimals.
+            assert!(
+                (c.rho.unwrap() - 3.0 * level).abs() <= 5e-5,
+                "{key} {marker}"
+            );
+        }
+        // Bryson's section, as printed, runs the model's first test to convergence.
+        let study = replace_controller(&own, section_after(&text, "// Bryson's rule"));
+        let o = RunOptions {
+            study: Some(StudySource {
+                path: "bryson.study.ron".into(),
+                text: study,
+            }),
+            seed: 1,
+            ..RunOptions::default()
+        };
+        let run = m.simulate(1, &o).unwrap();
+        assert!(run.divergence.is_none(), "{key}: {:?}", run.divergence);
+        assert_eq!(run.summary.riccati_failures, 0, "{key}");
     }
 }

@@ -42,6 +42,10 @@ pub struct RunArgs {
     /// A study file replacing the model's own (`model/NAME.study.ron` format).
     #[arg(long)]
     pub study: Option<PathBuf>,
+    /// The default study (tests and Bryson's-rule tuning from the model file) instead of the
+    /// model's own.
+    #[arg(long, conflicts_with = "study")]
+    pub default_study: bool,
     /// Controller settings over the study's, as JSON: any of law ("hinf", "paper"), q (by
     /// state), r, rho, rho_factor, limits (by input, [lo, hi]), feedforward, error_limits.
     #[arg(long)]
@@ -94,6 +98,7 @@ impl RunArgs {
         };
         Ok(RunOptions {
             study,
+            default_study: self.default_study,
             controller,
             filter,
             params: map("params", &self.params)?,

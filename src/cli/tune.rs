@@ -1,7 +1,10 @@
-//! `crane tune`: the smallest attenuation `rho_min` at an operating point, by bisection.
+//! `crane tune`: the smallest attenuation `rho_min` at an operating point, by bisection, with
+//! the study's weights and with Bryson's rule ([`crane::study::bryson`]), and a controller
+//! section for a study file with each.
 
 use super::{json_arg, model, CliError, RunArgs};
 use crane::report::stdout::emit;
+use crane::study::bryson::RHO_FACTOR;
 
 /// Arguments of `crane tune`.
 #[derive(clap::Args)]
@@ -28,7 +31,11 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     let t = m.tune(&options, x.as_deref(), u.as_deref())?;
     emit(|out| {
         writeln!(out, "model {} at x = {:?}, u = {:?}", m.key(), t.x, t.u)?;
-        writeln!(out, "  with the study's Q, L = I and r = {}:", t.r)?;
+        writeln!(
+            out,
+            "  with the weights of {}: Q as below, L = I and r = {}:",
+            t.study, t.r
+        )?;
         writeln!(
             out,
             "  rho_min = {:.6}  (no stabilizing P > 0 below it)",
@@ -42,9 +49,15 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         )?;
         writeln!(
             out,
-            "\n// A controller section for a study file (rho = 3 rho_min here):"
+            "\n// The study's weights as a controller section (rho = {RHO_FACTOR} rho_min here):"
         )?;
-        write!(out, "{}", t.controller_section(3.0))
+        write!(out, "{}", t.controller_section(RHO_FACTOR))?;
+        writeln!(
+            out,
+            "\n// Bryson's rule at the same point (rho_min = {:.6} with its weights; rho = {RHO_FACTOR} rho_min):",
+            t.bryson.rho_min
+        )?;
+        write!(out, "{}", t.bryson_section(RHO_FACTOR))
     })
     .map(drop)
 }

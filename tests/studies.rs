@@ -510,9 +510,17 @@ fn a_setpoint_the_drives_cannot_hold_is_refused_before_the_run() {
     // Half as heavy again fits: 40.5 N m.
     let ok = RunOptions {
         params: serde_json::from_str(r#"{"m": 1.5}"#).unwrap(),
-        ..heavy
+        ..heavy.clone()
     };
     assert!(m.simulate(1, &ok).is_ok());
+    // A payload released from a swing need not be held there: a tower crane with a 20 kg
+    // payload runs its swing-suppression test (holding the swung payload would take 44 N m).
+    let tower = find("tower").unwrap();
+    let swung = RunOptions {
+        params: serde_json::from_str(r#"{"m": 20.0}"#).unwrap(),
+        ..heavy
+    };
+    assert!(tower.simulate(5, &swung).is_ok());
 }
 
 #[test]

@@ -84,16 +84,14 @@ impl<M, const NQ: usize, const NX: usize, const NU: usize, const NY: usize>
 where
     M: CraneModel<NQ, NX, NU>,
 {
-    /// Checks that the test's initial state (when at rest) and every constant setpoint can be
-    /// held: their equilibrium inputs (on the controller's model) within the controller's
-    /// input limits. A crane that cannot hold them (a payload too heavy for the luff drive)
-    /// would otherwise fall and be reported as diverged after the fact.
+    /// Checks that the crane can be held where the test starts and at every constant
+    /// setpoint: the equilibrium inputs (on the controller's model) within the controller's
+    /// input limits. At the start the driven coordinates are taken where they are and the
+    /// others (the swing) where the first setpoint has them, at rest: a payload released from
+    /// a swing need not be held there. A crane that cannot be held (a payload too heavy for
+    /// the luff drive) would otherwise fall and be reported as diverged after the fact.
     pub fn check_feasible(&self) -> Result<(), StudyError> {
         let mut points: Vec<(String, [f64; NX])> = Vec::new();
-        let x0 = self.scenario.x0;
-        if x0.iter().skip(1).step_by(2).all(|v| *v == 0.0) {
-            points.push(("the initial state".into(), x0));
-        }
         let at = |t: f64| format!("the setpoint from t = {t} s");
         match &self.scenario.reference {
             Reference::Constant(x) => points.push((at(0.0), *x)),
@@ -101,6 +99,18 @@ where
             Reference::Sinusoids { base, .. } => points.push((at(0.0), *base)),
         }
         let info = M::info();
+        if let Some((_, first)) = points.first() {
+            let x0 = self.scenario.x0;
+            let start: [f64; NX] = core::array::from_fn(|k| {
+                let driven = info.inputs.iter().any(|u| 2 * u.drives == k);
+                match (k % 2, driven) {
+                    (1, _) => 0.0,
+                    (_, true) => x0[k],
+                    (_, false) => first[k],
+                }
+            });
+            points.insert(0, ("the start".into(), start));
+        }
         let limits: [(f64, f64); NU] = match self.controller.params.limits {
             Some(l) => l,
             None => core::array::from_fn(|j| {

@@ -85,29 +85,38 @@ impl<const NU: usize> FeedbackState<NU> {
     }
 }
 
-/// `(u_ref, u before clipping, u, saturated)` for gain `k` at `(x_hat, x_d)`.
-///
-/// `u_ref` is the equilibrium input of `x_d` (with `params.feedforward`, the input that follows
-/// the moving reference) less the disturbance estimate in `state`; the error `x_hat - x_d` is
-/// clamped to `params.error_limits` if set.
-#[allow(clippy::type_complexity)]
-pub(crate) fn state_feedback<M, const NQ: usize, const NX: usize, const NU: usize>(
+/// The input the plant needs at the setpoint: the equilibrium input of `x_d` (with
+/// `params.feedforward`, the input that follows the moving reference).
+pub(crate) fn plant_reference_input<M, const NQ: usize, const NX: usize, const NU: usize>(
     params: &ControllerParams<NX, NU>,
-    k: &SMatrix<f64, NU, NX>,
     model: &M::Params,
-    x_hat: &SVector<f64, NX>,
     x_d: &SVector<f64, NX>,
     xdot_d: &SVector<f64, NX>,
-    state: &mut FeedbackState<NU>,
-) -> Result<(SVector<f64, NU>, SVector<f64, NU>, SVector<f64, NU>, bool), ControlError>
+) -> Result<SVector<f64, NU>, ControlError>
 where
     M: CraneModel<NQ, NX, NU>,
 {
-    let u_ref = if params.feedforward {
+    Ok(if params.feedforward {
         reference_input::<M, NQ, NX, NU>(model, x_d, xdot_d)?
     } else {
         reference_input::<M, NQ, NX, NU>(model, x_d, &SVector::zeros())?
-    } - state.disturbance;
+    })
+}
+
+/// `(u_ref, u before clipping, u, saturated)` for gain `k` at `(x_hat, x_d)`.
+///
+/// `u_ref` is `plant_ref` (from [`plant_reference_input`]) less the disturbance estimate in
+/// `state`; the error `x_hat - x_d` is clamped to `params.error_limits` if set.
+#[allow(clippy::type_complexity)]
+pub(crate) fn state_feedback<const NX: usize, const NU: usize>(
+    params: &ControllerParams<NX, NU>,
+    k: &SMatrix<f64, NU, NX>,
+    plant_ref: &SVector<f64, NU>,
+    x_hat: &SVector<f64, NX>,
+    x_d: &SVector<f64, NX>,
+    state: &mut FeedbackState<NU>,
+) -> Result<(SVector<f64, NU>, SVector<f64, NU>, SVector<f64, NU>, bool), ControlError> {
+    let u_ref = plant_ref - state.disturbance;
     let mut e = x_hat - x_d;
     if let Some(bound) = &params.error_limits {
         for (ei, lim) in e.iter_mut().zip(bound) {

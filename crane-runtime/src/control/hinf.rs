@@ -21,8 +21,7 @@
 //!
 //! [`RhoBackoff`]: super::RhoBackoff
 
-use super::equilibrium::reference_input;
-use super::feedback::{check_step_inputs, state_feedback, FeedbackState};
+use super::feedback::{check_step_inputs, plant_reference_input, state_feedback, FeedbackState};
 use super::interface::{ControlError, Controller, StepInfo};
 use super::params::{ControllerParams, LinearizationInput};
 use super::stats::RiccatiStats;
@@ -187,18 +186,12 @@ where
         xdot_d: &SVector<f64, NX>,
     ) -> Result<StepInfo<NU>, ControlError> {
         check_step_inputs(x_hat, x_d, xdot_d)?;
+        let plant_ref = plant_reference_input::<M, NQ, NX, NU>(&self.params, model, x_d, xdot_d)?;
         let u_lin = match self.params.linearize_at {
             // The input the plant saw: the last one plus the estimated input disturbance (zero
             // unless cancelled).
             LinearizationInput::LastInput => self.u_prev + self.feedback.disturbance,
-            LinearizationInput::Reference => {
-                let xdot = if self.params.feedforward {
-                    *xdot_d
-                } else {
-                    SVector::zeros()
-                };
-                reference_input::<M, NQ, NX, NU>(model, x_d, &xdot)?
-            }
+            LinearizationInput::Reference => plant_ref,
         };
         let lin = M::linearize(model, x_hat, &u_lin)?;
         // The same expression as `hinf_quadratic_term` (bit for bit: B B' and L L' are exactly
@@ -238,13 +231,12 @@ where
                 None
             }
         };
-        let (u_ref, u_unclipped, u, saturated) = state_feedback::<M, NQ, NX, NU>(
+        let (u_ref, u_unclipped, u, saturated) = state_feedback(
             &self.params,
             &self.k,
-            model,
+            &plant_ref,
             x_hat,
             x_d,
-            xdot_d,
             &mut self.feedback,
         )?;
         self.u_prev = u;

@@ -13,7 +13,7 @@
 //! point would build, so comparing it with the per-step laws shows what relinearizing buys.
 
 use super::equilibrium::equilibrium_input;
-use super::feedback::{check_step_inputs, state_feedback, FeedbackState};
+use super::feedback::{check_step_inputs, plant_reference_input, state_feedback, FeedbackState};
 use super::interface::{ControlError, Controller, StepInfo};
 use super::params::ControllerParams;
 use super::stats::RiccatiStats;
@@ -117,13 +117,13 @@ where
                 }
             }
         }
-        let (u_ref, u_unclipped, u, saturated) = state_feedback::<M, NQ, NX, NU>(
+        let plant_ref = plant_reference_input::<M, NQ, NX, NU>(&self.params, model, x_d, xdot_d)?;
+        let (u_ref, u_unclipped, u, saturated) = state_feedback(
             &self.params,
             &self.k,
-            model,
+            &plant_ref,
             x_hat,
             x_d,
-            xdot_d,
             &mut self.feedback,
         )?;
         Ok(StepInfo {

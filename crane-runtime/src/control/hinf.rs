@@ -344,8 +344,10 @@ where
         let b = self.params.rho_backoff;
         let mut lo = from;
         let mut found = None;
-        for k in 1..=b.max_raises + usize::from(b.lqr_limit) {
-            let rho = if k <= b.max_raises {
+        // From the LQR limit itself only its last resort is left.
+        let raises = if from.is_finite() { b.max_raises } else { 0 };
+        for k in 1..=raises + usize::from(b.lqr_limit) {
+            let rho = if k <= raises {
                 from * crane_math::powi(b.factor, k as i32)
             } else {
                 f64::INFINITY

@@ -232,3 +232,43 @@ impl<const NX: usize, const NU: usize> ControllerParams<NX, NU> {
         Ok(limits)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn back_off_settings_are_checked() {
+        assert_eq!(RhoBackoff::default().validate(), Ok(()));
+        let d = RhoBackoff::default();
+        let bad = [
+            RhoBackoff { factor: 1.0, ..d },
+            RhoBackoff {
+                factor: f64::NAN,
+                ..d
+            },
+            RhoBackoff { margin: 0.5, ..d },
+            RhoBackoff { relax: 1.0, ..d },
+            RhoBackoff {
+                relax: f64::INFINITY,
+                ..d
+            },
+            RhoBackoff {
+                max_raises: 65,
+                ..d
+            },
+            RhoBackoff {
+                bisections: 17,
+                ..d
+            },
+        ];
+        for b in bad {
+            assert!(
+                matches!(b.validate(), Err(ControlError::InvalidParams { .. })),
+                "{b:?}"
+            );
+        }
+        // A margin of exactly 1 (apply the bisected rho itself) is allowed.
+        assert_eq!(RhoBackoff { margin: 1.0, ..d }.validate(), Ok(()));
+    }
+}

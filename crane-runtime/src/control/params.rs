@@ -118,17 +118,19 @@ impl Default for RhoBackoff {
     }
 }
 
+/// `Ok` if `c` holds, else the invalid-setting error `what`.
+fn ok(c: bool, what: &'static str) -> Result<(), ControlError> {
+    if c {
+        Ok(())
+    } else {
+        Err(ControlError::InvalidParams { what })
+    }
+}
+
 impl RhoBackoff {
     /// Checks the settings: `factor > 1`, `margin >= 1`, `relax > 1`, all finite, at most 64
     /// raises and 16 bisections (each is a Riccati solve within one sampling instant).
     pub fn validate(&self) -> Result<(), ControlError> {
-        let ok = |c: bool, what: &'static str| {
-            if c {
-                Ok(())
-            } else {
-                Err(ControlError::InvalidParams { what })
-            }
-        };
         ok(
             self.factor.is_finite() && self.factor > 1.0,
             "the rho back-off factor must be finite and > 1",
@@ -181,13 +183,6 @@ impl<const NX: usize, const NU: usize> ControllerParams<NX, NU> {
     where
         M: CraneModel<NQ, NX, NU>,
     {
-        let ok = |c: bool, what: &'static str| {
-            if c {
-                Ok(())
-            } else {
-                Err(ControlError::InvalidParams { what })
-            }
-        };
         ok(
             self.r.is_finite() && self.r > 0.0,
             "r must be finite and > 0",

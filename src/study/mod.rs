@@ -26,7 +26,8 @@ pub use resolve::{
 pub use runner::{run_test, RunSettings};
 pub use scenario::Scenario;
 pub use tower::{
-    run_test as run_tower_test, tower_controller_params, tower_filter_params, TowerOptions,
+    run_test as run_tower_test, tower_controller_params, tower_disturbance_model,
+    tower_filter_params, TowerOptions,
 };
 pub use typed::{
     boom_study, overhead_study, tower_study, BuiltinStudy, RunSetup, StudyOptions, SweepPoint,

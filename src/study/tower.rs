@@ -2,9 +2,10 @@
 //! tower crane, the benchmarks' baseline, as plain functions for tests and benches.
 
 use super::error::StudyError;
+use super::resolve::resolve_disturbance_model;
 use super::typed::{tower_study, StudyOptions, SweepPoint};
 use crane_runtime::control::ControllerParams;
-use crane_runtime::estimate::HinfFilterParams;
+use crane_runtime::estimate::{HinfFilterParams, InputDisturbanceModel};
 use crane_runtime::simulate::Trajectory;
 use crane_testkit::handwritten::{TowerCrane, TowerCraneParams};
 
@@ -33,5 +34,12 @@ pub fn tower_controller_params() -> ControllerParams<8, 2> {
 pub fn tower_filter_params() -> HinfFilterParams<8, 4> {
     tower_study::<TowerCrane>()
         .filter::<TowerCrane>()
+        .expect("the embedded tower study resolves (checked by the tests)")
+}
+
+/// The study's input-disturbance estimate (the filter's `disturbance`).
+pub fn tower_disturbance_model() -> Option<InputDisturbanceModel<2>> {
+    let study = tower_study::<TowerCrane>();
+    resolve_disturbance_model::<TowerCrane, 4, 8, 2, 4>(study.study(), &study.study().file.filter)
         .expect("the embedded tower study resolves (checked by the tests)")
 }

@@ -5,6 +5,14 @@
 //! the previous sampling instant's P), `control/filter_step` (measurement + time update),
 //! `control/step` (filter update + linearize + Riccati + gain) and `control/simulate_test1`
 //! (the whole 30 s closed-loop test 1: 3000 periods of plant, filter and controller).
+//!
+//! The parts of `control/step`, each on the same inputs as in the step:
+//! `control/step/filter_update` (the measurement update alone), `control/step/controller`
+//! (linearize + Riccati + gain + reference input), `control/step/linearize` (at the estimate
+//! and the previous input) and `control/step/reference_input` (the feedforward input of the
+//! setpoint). As in `control/step`, the filter is never propagated between its updates, so
+//! after the first hundred or so updates of a sample its covariance of the unmeasured rates
+//! is so large that every update backs `theta` off to 0 (`max_backoffs` reductions).
 
 use crane::models::Tower as TowerCrane;
 use crane::study::{tower_controller_params, tower_filter_params, tower_study, StudyOptions};
@@ -17,7 +25,7 @@ fn run_test_with<M: crane_runtime::CraneModel<4, 8, 2>>(
 ) -> Result<crane_runtime::simulate::Trajectory<8, 2>, crane::study::StudyError> {
     tower_study::<M>().run_test::<M>(n, o)
 }
-use crane_runtime::control::NonlinearHinfController;
+use crane_runtime::control::{reference_input, NonlinearHinfController};
 use crane_runtime::estimate::HinfKalmanFilter;
 use crane_runtime::linalg::{hinf_quadratic_term, solve_care, RiccatiWorkspace};
 use crane_runtime::CraneModel;
@@ -138,6 +146,55 @@ fn bench(c: &mut Criterion) {
             black_box((
                 upd,
                 controller.step(&p, &i.x_hat, &i.x_d, &zero).map(|s| s.u),
+            ))
+        })
+    });
+
+    // The parts of `control/step`, each on the same inputs as the step.
+    group.bench_function("step/filter_update", |b| {
+        let mut filter =
+            HinfKalmanFilter::<TowerCrane, 4, 8, 2, 4>::new(tower_filter_params(), run[0].x_hat)
+                .expect("filter");
+        let mut k = 0;
+        b.iter(|| {
+            let i = &run[k % run.len()];
+            k += 1;
+            black_box(filter.update(black_box(&i.y)).is_ok())
+        })
+    });
+
+    group.bench_function("step/controller", |b| {
+        let mut controller =
+            NonlinearHinfController::<TowerCrane, 4, 8, 2>::new(ctrl.clone()).expect("controller");
+        let zero = SVector::<f64, 8>::zeros();
+        let mut k = 0;
+        b.iter(|| {
+            let i = &run[k % run.len()];
+            k += 1;
+            black_box(controller.step(&p, &i.x_hat, &i.x_d, &zero).map(|s| s.u))
+        })
+    });
+
+    group.bench_function("step/linearize", |b| {
+        let mut k = 0;
+        b.iter(|| {
+            let i = &run[k % run.len()];
+            let u_prev = run[(k + run.len() - 1) % run.len()].u;
+            k += 1;
+            black_box(TowerCrane::linearize(&p, black_box(&i.x_hat), &u_prev))
+        })
+    });
+
+    group.bench_function("step/reference_input", |b| {
+        let zero = SVector::<f64, 8>::zeros();
+        let mut k = 0;
+        b.iter(|| {
+            let i = &run[k % run.len()];
+            k += 1;
+            black_box(reference_input::<TowerCrane, 4, 8, 2>(
+                &p,
+                black_box(&i.x_d),
+                &zero,
             ))
         })
     });

@@ -323,19 +323,28 @@ where
         let base = p_inv + self.ct_rinv_c;
         let mut theta = self.params.theta;
         let mut backoffs = 0;
+        let margin = self.params.existence_margin;
         let chol = loop {
-            let m = if theta > 0.0 {
-                base - self.params.w * theta
-            } else {
-                base
-            };
-            let exists = theta == 0.0
-                || (m - base * self.params.existence_margin)
-                    .cholesky()
-                    .is_some();
-            if exists {
-                if let Some(ch) = m.cholesky() {
-                    break ch;
+            // A diagonal entry that is not positive (or NaN) makes the Cholesky factorization
+            // of the existence test fail: its pivot only decreases. Checking the diagonal
+            // first (the same values the factorization would read) gives the same decision
+            // without forming the matrix, which matters while `theta` backs off.
+            let diagonal_positive = theta == 0.0
+                || (0..NX).all(|i| {
+                    let b = base[(i, i)];
+                    (b - self.params.w[(i, i)] * theta) - b * margin > 0.0
+                });
+            if diagonal_positive {
+                let m = if theta > 0.0 {
+                    base - self.params.w * theta
+                } else {
+                    base
+                };
+                let exists = theta == 0.0 || (m - base * margin).cholesky().is_some();
+                if exists {
+                    if let Some(ch) = m.cholesky() {
+                        break ch;
+                    }
                 }
             }
             if theta == 0.0 {

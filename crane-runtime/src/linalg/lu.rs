@@ -175,10 +175,18 @@ pub(crate) fn invert_factored(lu: &[f64], n: usize, perm: &[usize], inv: &mut [f
                 *ci -= li * bk;
             }
         }
-        for k in (0..n).rev() {
-            let bk = col[k] / lu[k * n + k];
-            col[k] = bk;
-            for (ci, ui) in col[..k].iter_mut().zip(&lu[k * n..k * n + k]) {
+    }
+    // The back substitution with k outermost: the columns are independent, so interleaving
+    // them hides the latency of each column's chain of divisions (every column still does
+    // the same operations in the same order).
+    for k in (0..n).rev() {
+        let ukk = lu[k * n + k];
+        let uk = &lu[k * n..k * n + k];
+        for col in inv.chunks_exact_mut(n) {
+            let (head, tail) = col.split_at_mut(k);
+            let bk = tail[0] / ukk;
+            tail[0] = bk;
+            for (ci, ui) in head.iter_mut().zip(uk) {
                 *ci -= ui * bk;
             }
         }

@@ -42,6 +42,10 @@ impl<const N: usize> core::fmt::Debug for LyapunovInverse<N> {
     }
 }
 
+/// Rows of `L^-1` that [`LyapunovInverse::apply`] accumulates together (12 partial sums: six
+/// SSE2 registers).
+const APPLY_ROWS: usize = 12;
+
 /// Packed index of `(i, j)`, `i >= j` (lower triangle, column by column).
 #[inline(always)]
 fn packed<const N: usize>(i: usize, j: usize) -> usize {
@@ -130,17 +134,36 @@ impl<const N: usize> LyapunovInverse<N> {
         debug_assert!(self.valid);
         let m = Self::M;
         let a = &self.inv[..m * m];
-        let mut buf = [[0.0f64; N]; N];
-        let out = &mut buf.as_flattened_mut()[..m];
-        // out = sum over packed columns c of r_c * (column c of L^-1): independent axpys.
+        let mut packed = [[0.0f64; N]; N];
+        let rp = &mut packed.as_flattened_mut()[..m];
         let mut c = 0;
         for l in 0..N {
             for k in l..N {
-                let v = r[(k, l)];
-                for (o, x) in out.iter_mut().zip(&a[c * m..(c + 1) * m]) {
-                    *o += v * x;
-                }
+                rp[c] = r[(k, l)];
                 c += 1;
+            }
+        }
+        let mut buf = [[0.0f64; N]; N];
+        let out = &mut buf.as_flattened_mut()[..m];
+        // out = sum over packed columns c of r_c * (column c of L^-1), `APPLY_ROWS` rows at a
+        // time so that their partial sums stay in registers; every entry still adds its terms
+        // in column order.
+        for (block, start) in out.chunks_mut(APPLY_ROWS).zip((0..m).step_by(APPLY_ROWS)) {
+            if block.len() == APPLY_ROWS {
+                let mut acc = [0.0f64; APPLY_ROWS];
+                for (c, &v) in rp.iter().enumerate() {
+                    let col = &a[c * m + start..][..APPLY_ROWS];
+                    for (o, x) in acc.iter_mut().zip(col) {
+                        *o += v * x;
+                    }
+                }
+                block.copy_from_slice(&acc);
+            } else {
+                for (c, &v) in rp.iter().enumerate() {
+                    for (o, x) in block.iter_mut().zip(&a[c * m + start..]) {
+                        *o += v * x;
+                    }
+                }
             }
         }
         let mut c = 0;

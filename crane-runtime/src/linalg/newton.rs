@@ -19,16 +19,25 @@ pub fn care_residual<const N: usize>(
     p: &SMatrix<f64, N, N>,
     out: &mut SMatrix<f64, N, N>,
 ) -> f64 {
-    let mut ap = SMatrix::<f64, N, N>::zeros();
-    a.tr_mul_to(p, &mut ap);
-    let mut sp = SMatrix::<f64, N, N>::zeros();
-    s.mul_to(p, &mut sp);
-    let mut psp = SMatrix::<f64, N, N>::zeros();
-    p.mul_to(&sp, &mut psp);
-    for j in 0..N {
-        for i in 0..N {
-            out[(i, j)] = ap[(i, j)] + ap[(j, i)] + q[(i, j)] - psp[(i, j)];
-        }
+    care_residual_with_sp(a, q, p, &(s * p), out)
+}
+
+/// [`care_residual`] given `sp = S P` (which also gives the closed loop `A - SP` of `P`).
+pub(crate) fn care_residual_with_sp<const N: usize>(
+    a: &SMatrix<f64, N, N>,
+    q: &SMatrix<f64, N, N>,
+    p: &SMatrix<f64, N, N>,
+    sp: &SMatrix<f64, N, N>,
+    out: &mut SMatrix<f64, N, N>,
+) -> f64 {
+    // The products are written into uninitialized storage (no zero fill first).
+    let ap = a.tr_mul(p);
+    let psp = p * sp;
+    // out = ap + ap' + q - psp, entry by entry on the contiguous storage.
+    let apt = ap.transpose();
+    let terms = ap.as_slice().iter().zip(apt.as_slice()).zip(q.as_slice());
+    for ((o, ((x, xt), qv)), y) in out.as_mut_slice().iter_mut().zip(terms).zip(psp.as_slice()) {
+        *o = x + xt + qv - y;
     }
     let den = 2.0 * ap.norm() + q.norm() + psp.norm();
     let num = out.norm();

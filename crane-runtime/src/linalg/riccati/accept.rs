@@ -74,13 +74,29 @@ pub(super) fn finalize<const N: usize>(
     ws: &mut RiccatiWorkspace<N>,
     p: &mut SMatrix<f64, N, N>,
 ) -> Result<RiccatiInfo, RiccatiError> {
+    finalize_with_sx(a, s, q, x, &(s * x), candidate, params, ws, p)
+}
+
+/// [`finalize`] given `sx = S X` (as the residual of `x` computed it).
+#[allow(clippy::too_many_arguments)]
+pub(super) fn finalize_with_sx<const N: usize>(
+    a: &SMatrix<f64, N, N>,
+    s: &SMatrix<f64, N, N>,
+    q: &SMatrix<f64, N, N>,
+    x: &SMatrix<f64, N, N>,
+    sx: &SMatrix<f64, N, N>,
+    candidate: Candidate,
+    params: &RiccatiParams,
+    ws: &mut RiccatiWorkspace<N>,
+    p: &mut SMatrix<f64, N, N>,
+) -> Result<RiccatiInfo, RiccatiError> {
     let Candidate {
         residual,
         iterations,
         warm_started,
         certify,
     } = candidate;
-    let ac = a - s * x;
+    let ac = a - sx;
     let ac_norm = ac.norm();
     let margin = params.axis_tolerance * ac_norm.max(1.0);
     if certify && is_positive_definite(x, params.definiteness_tolerance) {

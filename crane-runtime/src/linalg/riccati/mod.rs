@@ -65,7 +65,8 @@ fn symmetrize<const N: usize>(m: &mut SMatrix<f64, N, N>) {
 }
 
 fn all_finite<const N: usize>(m: &SMatrix<f64, N, N>) -> bool {
-    m.iter().all(|v| v.is_finite())
+    // On the contiguous storage, without early exit: a loop the compiler vectorizes.
+    m.as_slice().iter().fold(true, |ok, v| ok & v.is_finite())
 }
 
 /// Solves `A'P + PA + Q - PSP = 0` for the stabilizing symmetric `P` (`S` symmetric, possibly

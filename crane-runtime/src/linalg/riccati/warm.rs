@@ -20,6 +20,8 @@
 //! solve takes that Schur-basis path. If all fails, [`solve_care`](super::solve_care) solves
 //! cold.
 
+#[cfg(feature = "alloc")]
+use super::accept::finalize_with_sx;
 use super::accept::{finalize, Candidate};
 use super::cold::newton_refine;
 use super::error::RiccatiError;
@@ -35,6 +37,8 @@ use super::workspace::{
 use crate::linalg::cholesky::is_positive_definite;
 use crate::linalg::lyapunov::solve_quasi_triangular_lyapunov;
 use crate::linalg::newton::care_residual;
+#[cfg(feature = "alloc")]
+use crate::linalg::newton::care_residual_with_sp;
 use crate::linalg::schur::real_schur;
 use nalgebra::SMatrix;
 
@@ -147,11 +151,14 @@ fn solve_with_operator<const N: usize>(
     };
     let mut r = SMatrix::<f64, N, N>::zeros();
     let mut y = SMatrix::<f64, N, N>::zeros();
+    // `S X` of the current `x`: its residual and, once accepted, its closed loop.
+    let mut sx;
     let mut prev = f64::INFINITY;
     let mut steps = 0;
     let mut worst_rate = 0.0f64;
     let (converged, rel) = loop {
-        let rel = care_residual(a, s, q, &x, &mut r);
+        sx = s * x;
+        let rel = care_residual_with_sp(a, q, &x, &sx, &mut r);
         if !rel.is_finite() {
             return Err(RiccatiError::NonFinite);
         }
@@ -172,7 +179,9 @@ fn solve_with_operator<const N: usize>(
             worst_rate = worst_rate.max(rate);
         }
         prev = rel;
-        r.neg_mut();
+        for v in r.as_mut_slice() {
+            *v = -*v;
+        }
         op.inverse.apply(&r, &mut y);
         x += y;
         steps += 1;
@@ -196,7 +205,7 @@ fn solve_with_operator<const N: usize>(
         warm_started: true,
         certify: !built_here,
     };
-    let info = finalize(a, s, q, &x, candidate, params, ws, p)?;
+    let info = finalize_with_sx(a, s, q, &x, &sx, candidate, params, ws, p)?;
     // A slowly contracting operator costs more chord steps than a rebuild at the next solve,
     // unless a fresh one contracted no better (the data jump, not the drift, sets the rate).
     if let Some(op) = ws.chord.as_mut() {

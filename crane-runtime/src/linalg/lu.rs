@@ -150,9 +150,9 @@ pub(crate) fn solve_transpose_factored_in_place(
 }
 
 /// Writes `A^-1` (column-major `n x n`) into `inv`, from the factors of [`factor_in_place`]:
-/// `A X = I` column by column, the forward sweep of column `j` starting at the row where the
-/// permuted unit vector `P e_j` has its one (the entries above stay zero), so the inversion
-/// costs what Gauss-Jordan would.
+/// `A X = I`, the forward sweep of column `j` starting at the row where the permuted unit
+/// vector `P e_j` has its one (the entries above stay zero), so the inversion costs what
+/// Gauss-Jordan would; then the back substitution of all columns together.
 #[cfg(feature = "alloc")]
 pub(crate) fn invert_factored(lu: &[f64], n: usize, perm: &[usize], inv: &mut [f64]) {
     let inv = &mut inv[..n * n];

@@ -3,19 +3,24 @@
 //!
 //! Ids (read by tooling): `control/riccati/cold`, `control/riccati/warm` (warm-started from
 //! the previous sampling instant's P), `control/filter_step` (measurement + time update),
-//! `control/step` (filter update + linearize + Riccati + gain) and `control/simulate_test1`
-//! (the whole 30 s closed-loop test 1: 3000 periods of plant, filter and controller).
+//! `control/step` (one control period as the closed loop runs it: the filter's measurement
+//! update, the controller's step with the filter's input-disturbance estimate, and the
+//! filter's time update, with the study's filter including its disturbance estimate) and
+//! `control/simulate_test1` (the whole 30 s closed-loop test 1: 3000 periods of plant, filter
+//! and controller).
 //!
 //! The parts of `control/step`, each on the same inputs as in the step:
-//! `control/step/filter_update` (the measurement update alone), `control/step/controller`
+//! `control/step/filter_update` (the measurement update alone, each followed by an untimed
+//! time update so that the covariance evolves as in the loop), `control/step/controller`
 //! (linearize + Riccati + gain + reference input), `control/step/linearize` (at the estimate
 //! and the previous input) and `control/step/reference_input` (the feedforward input of the
-//! setpoint). As in `control/step`, the filter is never propagated between its updates, so
-//! after the first hundred or so updates of a sample its covariance of the unmeasured rates
-//! is so large that every update backs `theta` off to 0 (`max_backoffs` reductions).
+//! setpoint).
 
 use crane::models::Tower as TowerCrane;
-use crane::study::{tower_controller_params, tower_filter_params, tower_study, StudyOptions};
+use crane::study::{
+    tower_controller_params, tower_disturbance_model, tower_filter_params, tower_study,
+    StudyOptions,
+};
 
 type TowerOptionsFor<M> = StudyOptions<<M as crane_runtime::CraneModel<4, 8, 2>>::Params, 8, 2, 4>;
 
@@ -25,12 +30,13 @@ fn run_test_with<M: crane_runtime::CraneModel<4, 8, 2>>(
 ) -> Result<crane_runtime::simulate::Trajectory<8, 2>, crane::study::StudyError> {
     tower_study::<M>().run_test::<M>(n, o)
 }
-use crane_runtime::control::{reference_input, NonlinearHinfController};
-use crane_runtime::estimate::HinfKalmanFilter;
+use crane_runtime::control::{reference_input, Controller, NonlinearHinfController};
+use crane_runtime::estimate::{Estimator, HinfKalmanFilter};
 use crane_runtime::linalg::{hinf_quadratic_term, solve_care, RiccatiWorkspace};
 use crane_runtime::CraneModel;
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use nalgebra::{SMatrix, SVector};
+use std::time::{Duration, Instant as Clock};
 
 type M8 = SMatrix<f64, 8, 8>;
 type Params = <TowerCrane as CraneModel<4, 8, 2>>::Params;
@@ -116,10 +122,18 @@ fn bench(c: &mut Criterion) {
         })
     });
 
+    // The study's filter: its settings and its input-disturbance estimate.
+    let study_filter = |x0| {
+        let f = HinfKalmanFilter::<TowerCrane, 4, 8, 2, 4>::new(tower_filter_params(), x0)
+            .expect("filter");
+        match tower_disturbance_model() {
+            Some(d) => f.with_input_disturbance(d).expect("disturbance model"),
+            None => f,
+        }
+    };
+
     group.bench_function("filter_step", |b| {
-        let mut filter =
-            HinfKalmanFilter::<TowerCrane, 4, 8, 2, 4>::new(tower_filter_params(), run[0].x_hat)
-                .expect("filter");
+        let mut filter = study_filter(run[0].x_hat);
         let mut k = 0;
         b.iter(|| {
             let i = &run[k % run.len()];
@@ -131,9 +145,7 @@ fn bench(c: &mut Criterion) {
     });
 
     group.bench_function("step", |b| {
-        let mut filter =
-            HinfKalmanFilter::<TowerCrane, 4, 8, 2, 4>::new(tower_filter_params(), run[0].x_hat)
-                .expect("filter");
+        let mut filter = study_filter(run[0].x_hat);
         let mut controller =
             NonlinearHinfController::<TowerCrane, 4, 8, 2>::new(ctrl.clone()).expect("controller");
         let zero = SVector::<f64, 8>::zeros();
@@ -141,25 +153,36 @@ fn bench(c: &mut Criterion) {
         b.iter(|| {
             let i = &run[k % run.len()];
             k += 1;
+            if k % run.len() == 1 {
+                filter.reset(i.x_hat);
+            }
             let upd = filter.update(black_box(&i.y)).is_ok();
+            if let Some(d) = Estimator::input_disturbance(&filter) {
+                Controller::set_input_disturbance(&mut controller, d);
+            }
             // The recorded estimate keeps the controller on the run's trajectory.
-            black_box((
-                upd,
-                controller.step(&p, &i.x_hat, &i.x_d, &zero).map(|s| s.u),
-            ))
+            let u = controller.step(&p, &i.x_hat, &i.x_d, &zero).map(|s| s.u);
+            let pred = filter.predict(&p, &i.u, ctrl.ts).is_ok();
+            black_box((upd, u, pred))
         })
     });
 
     // The parts of `control/step`, each on the same inputs as the step.
     group.bench_function("step/filter_update", |b| {
-        let mut filter =
-            HinfKalmanFilter::<TowerCrane, 4, 8, 2, 4>::new(tower_filter_params(), run[0].x_hat)
-                .expect("filter");
+        let mut filter = study_filter(run[0].x_hat);
         let mut k = 0;
-        b.iter(|| {
-            let i = &run[k % run.len()];
-            k += 1;
-            black_box(filter.update(black_box(&i.y)).is_ok())
+        b.iter_custom(|iters| {
+            let mut timed = Duration::ZERO;
+            for _ in 0..iters {
+                let i = &run[k % run.len()];
+                k += 1;
+                let start = Clock::now();
+                black_box(filter.update(black_box(&i.y)).is_ok());
+                timed += start.elapsed();
+                // Untimed: the covariance evolves as in the loop.
+                let _ = filter.predict(&p, &i.u, ctrl.ts);
+            }
+            timed
         })
     });
 

@@ -29,7 +29,7 @@
 use super::disturbance::{DisturbanceState, InputDisturbanceModel};
 use super::params::HinfFilterParams;
 use crate::integrate::rk4_period;
-use crate::linalg::{expm, expm_integral, ExpmError};
+use crate::linalg::{expm, expm_integral_times, ExpmError};
 use crate::model::{CraneModel, DynamicsError};
 use core::fmt;
 use core::marker::PhantomData;
@@ -459,7 +459,7 @@ where
         let mut p_next = phi * self.p * phi.transpose() + self.params.q_f;
         let mut dist_next = None;
         if let Some(dist) = &self.disturbance {
-            let gamma = expm_integral(&lin.a, ts)? * lin.b;
+            let gamma = expm_integral_times(&lin.a, &lin.b, ts)?;
             let cross = phi * dist.pxd * gamma.transpose();
             p_next += cross + cross.transpose() + gamma * dist.pdd * gamma.transpose();
             let mut pdd = dist.pdd;

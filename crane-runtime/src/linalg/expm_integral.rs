@@ -47,6 +47,43 @@ pub fn expm_integral<const N: usize>(
     }
 }
 
+/// `int_0^t exp(A s) ds B` for finite `a`, `b` and `t >= 0`: the zero-order-hold input
+/// matrix `Gamma` of a period.
+///
+/// When `||A t||_1 <= 1` the series is applied to `B` directly (Horner on the `N x M` block,
+/// 18 terms: truncation below `1/19! < 1e-16`), which costs `N^2 M` per term instead of the
+/// `N^3` of [`expm_integral`]; otherwise it is [`expm_integral`] times `B`.
+pub fn expm_integral_times<const N: usize, const M: usize>(
+    a: &SMatrix<f64, N, N>,
+    b: &SMatrix<f64, N, M>,
+    t: f64,
+) -> Result<SMatrix<f64, N, M>, ExpmError> {
+    if !(t.is_finite() && t >= 0.0 && b.iter().all(|v| v.is_finite())) {
+        return Err(ExpmError::NonFinite);
+    }
+    let x = a * t;
+    let norm = (0..N)
+        .map(|j| x.column(j).iter().map(|v| v.abs()).sum::<f64>())
+        .fold(0.0, f64::max);
+    if !norm.is_finite() {
+        return Err(ExpmError::NonFinite);
+    }
+    if norm > 1.0 {
+        return Ok(expm_integral(a, t)? * b);
+    }
+    // phi_1(X) B = B + X/2 (B + X/3 (B + ...)).
+    let mut acc = *b;
+    for k in (2..=19).rev() {
+        acc = b + x * acc * (1.0 / k as f64);
+    }
+    let gamma = acc * t;
+    if gamma.iter().all(|v| v.is_finite()) {
+        Ok(gamma)
+    } else {
+        Err(ExpmError::NonFinite)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -75,6 +112,23 @@ mod tests {
             "{}",
             (psi - reference).amax()
         );
+    }
+
+    #[test]
+    fn applied_to_b_it_matches_the_full_integral() {
+        // A small norm (the series on B) and a large one (the scaled full integral).
+        let b = nalgebra::Matrix3x2::new(0.0, 1.0, 2.0, -1.0, 0.5, 0.3);
+        for scale in [0.01, 0.5, 3.0] {
+            let a = Matrix3::new(-3.0, 40.0, 0.0, -40.0, -3.0, 1.0, 0.0, 0.0, -0.5) * scale;
+            let t = 0.02;
+            let full = expm_integral(&a, t).unwrap() * b;
+            let direct = expm_integral_times(&a, &b, t).unwrap();
+            assert!(
+                (direct - full).amax() <= 1e-14 * full.amax(),
+                "scale {scale}: {}",
+                (direct - full).amax()
+            );
+        }
     }
 
     #[test]

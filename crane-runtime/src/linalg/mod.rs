@@ -64,7 +64,7 @@ mod symmetric;
 
 pub use cholesky::{is_positive_definite, Cholesky, NotPositiveDefinite};
 pub use expm::{expm, ExpmError};
-pub use expm_integral::expm_integral;
+pub use expm_integral::{expm_integral, expm_integral_times};
 pub use hamiltonian::closest_to_imaginary_axis;
 pub(crate) use lu::solve_partial_pivoting;
 pub use lu::{Lu, SingularMatrix};

@@ -25,6 +25,10 @@
 //! for which `M` is always positive definite). Since `D = (M P^-)^-1`, the posterior
 //! covariance is `P^- D = M^-1`, which this code forms from the same Cholesky factor: this
 //! keeps P symmetric positive definite by construction.
+//!
+//! Optionally ([`HinfKalmanFilter::with_input_disturbance`]) the filter also estimates a
+//! constant disturbance on the inputs; the blocks of the augmented covariance are updated as
+//! derived in [`super::disturbance`].
 
 use super::disturbance::{DisturbanceState, InputDisturbanceModel};
 use super::params::HinfFilterParams;

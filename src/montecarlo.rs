@@ -21,7 +21,7 @@ pub struct McRun {
     pub converged: bool,
     /// The run was stopped as diverged.
     pub diverged: bool,
-    /// Worst convergence time, s (for converged runs).
+    /// Convergence time (the worst settle time of the coordinates), s, for converged runs.
     pub settle_time: Option<f64>,
     /// What went wrong, if anything (a sentence).
     pub reason: String,
@@ -215,7 +215,7 @@ fn histogram(summary: &McSummary, runs: &[McRun]) -> Result<String, String> {
             .map_err(|e| e.to_string())?;
         chart
             .configure_mesh()
-            .x_desc("worst settle time (s)")
+            .x_desc("convergence time: worst settle time of the coordinates (s)")
             .y_desc("runs")
             .draw()
             .map_err(|e| e.to_string())?;

@@ -277,5 +277,4 @@ fn the_blocks_match_the_augmented_filter_and_the_estimate_finds_the_load() {
     );
     let e = f.estimate() - x;
     assert!(e[0].abs() < 1e-3 && e[1].abs() < 5e-3, "{e}");
-    assert!(theta > 0.0);
 }

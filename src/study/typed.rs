@@ -111,14 +111,10 @@ where
             });
             points.insert(0, ("the start".into(), start));
         }
-        let limits: [(f64, f64); NU] = match self.controller.params.limits {
-            Some(l) => l,
-            None => core::array::from_fn(|j| {
-                info.inputs
-                    .get(j)
-                    .and_then(|i| i.limits)
-                    .unwrap_or((f64::NEG_INFINITY, f64::INFINITY))
-            }),
+        // The limits in force (the controller's own, else the model's); settings the
+        // controller refuses are reported when it is built.
+        let Ok(limits) = self.controller.params.validate::<M, NQ>() else {
+            return Ok(());
         };
         for (what, x_d) in points {
             let Ok(u) = equilibrium_input::<M, NQ, NX, NU>(
@@ -127,8 +123,12 @@ where
             ) else {
                 continue;
             };
-            for (j, (lo, hi)) in limits.iter().enumerate() {
-                if !(u[j] >= *lo && u[j] <= *hi) {
+            for (j, (lo, hi)) in limits
+                .iter()
+                .enumerate()
+                .filter_map(|(j, l)| l.map(|l| (j, l)))
+            {
+                if !(u[j] >= lo && u[j] <= hi) {
                     let input = info.inputs.get(j);
                     return Err(StudyError::Infeasible {
                         test: self.scenario.name.clone(),

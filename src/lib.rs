@@ -6,9 +6,12 @@
 
 pub use crane_runtime as runtime;
 
+// First: the build script's `with_model!` is in scope for the modules below.
+#[macro_use]
+pub mod models;
+
 pub mod compare;
 pub mod error;
-pub mod models;
 pub mod montecarlo;
 pub mod registry;
 pub mod report;

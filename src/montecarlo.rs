@@ -48,8 +48,9 @@ pub struct McSummary {
     pub other: usize,
     /// `converged / runs`.
     pub success_rate: f64,
-    /// Settle-time quantiles of the converged runs: min, 5 %, 50 %, 95 %, max (s).
-    pub settle_quantiles: Vec<f64>,
+    /// Quantiles of the converged runs' convergence times (absent when no run converged).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub settle_quantiles: Option<SettleQuantiles>,
     /// The five slowest converged runs and every failed one (up to 20), by index.
     pub worst_runs: Vec<usize>,
 }
@@ -72,10 +73,47 @@ pub fn draw(nominal: &[f64], units: &[&str], spread_pct: f64, seed: u64, run: us
         .collect()
 }
 
-fn quantile(sorted: &[f64], q: f64) -> f64 {
-    if sorted.is_empty() {
-        return 0.0;
+/// Quantiles of the convergence times of the converged runs, seconds.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct SettleQuantiles {
+    /// The fastest run.
+    pub min: f64,
+    /// 5 % of the runs converged sooner.
+    pub p5: f64,
+    /// The median.
+    pub p50: f64,
+    /// 95 % of the runs converged sooner.
+    pub p95: f64,
+    /// The slowest run.
+    pub max: f64,
+}
+
+impl SettleQuantiles {
+    /// The quantiles of `sorted` (ascending), `None` if it is empty.
+    fn of(sorted: &[f64]) -> Option<Self> {
+        (!sorted.is_empty()).then(|| SettleQuantiles {
+            min: quantile(sorted, 0.0),
+            p5: quantile(sorted, 0.05),
+            p50: quantile(sorted, 0.5),
+            p95: quantile(sorted, 0.95),
+            max: quantile(sorted, 1.0),
+        })
     }
+}
+
+/// The result of a Monte Carlo study: its summary, every run, and the settings behind them.
+#[derive(Clone, Debug)]
+pub struct McOutcome {
+    /// The summary.
+    pub summary: McSummary,
+    /// Every run, in run order.
+    pub runs: Vec<McRun>,
+    /// The settings behind the runs, as text (the settings header every run prints).
+    pub header: String,
+}
+
+/// The nearest-rank quantile `q` of `sorted` (ascending, non-empty).
+fn quantile(sorted: &[f64], q: f64) -> f64 {
     let i = ((sorted.len() - 1) as f64 * q).round() as usize;
     sorted[i.min(sorted.len() - 1)]
 }
@@ -116,10 +154,7 @@ pub fn summarize(model: &str, test: &str, spread_pct: f64, seed: u64, runs: &[Mc
         } else {
             converged as f64 / runs.len() as f64
         },
-        settle_quantiles: [0.0, 0.05, 0.5, 0.95, 1.0]
-            .iter()
-            .map(|&q| quantile(&settle, q))
-            .collect(),
+        settle_quantiles: SettleQuantiles::of(&settle),
         worst_runs: worst,
     }
 }

@@ -209,8 +209,11 @@ pub trait AnyModel: Sync {
     fn key(&self) -> &'static str;
     /// The model's static description.
     fn info(&self) -> &'static ModelInfo;
-    /// The path of the model's own study file, if it has one.
-    fn study_path(&self) -> Option<&'static str>;
+    /// The model file, relative to the workspace (`model/NAME.ron`; for a hand-written
+    /// model, the file whose crane it implements).
+    fn file(&self) -> &'static str;
+    /// The path of the model's own study file (relative to the workspace), if it has one now.
+    fn study_path(&self) -> Option<String>;
     /// Evaluates everything at one point: the JSON object of `crane eval`.
     fn eval(&self, params: &UniqueMap<f64>, x: &[f64], u: &[f64]) -> Result<Value, Error>;
     /// Runs the battery (finite differences, identities, energy) at `points` random states.
@@ -247,7 +250,7 @@ pub trait AnyModel: Sync {
         spread_pct: f64,
         threads: usize,
         options: &RunOptions,
-    ) -> Result<(crate::montecarlo::McSummary, Vec<crate::montecarlo::McRun>), Error>;
+    ) -> Result<crate::montecarlo::McOutcome, Error>;
     /// `rho_min` at an operating point (default: the setpoint of test 1 and its equilibrium
     /// input), with the study's `Q`, `r` and the model parameters of `options`, and Bryson's
     /// weights at the same point with their `rho_min`.
@@ -259,32 +262,86 @@ pub trait AnyModel: Sync {
     ) -> Result<Tuning, Error>;
 }
 
-/// Model `M` with its dimensions, key and study.
+/// Model `M` with its dimensions, key, file and study.
 pub struct Registered<M, const NQ: usize, const NX: usize, const NU: usize, const NY: usize> {
     key: &'static str,
-    study: Option<(&'static str, &'static str)>,
-    reference: Option<ReferenceCheck>,
+    origin: Origin,
     _model: PhantomData<fn() -> M>,
+}
+
+/// Where a registered model comes from, and so where its study is.
+#[derive(Clone, Copy, Debug)]
+enum Origin {
+    /// Generated from `file`, whose `study:` field names `study`, if it does.
+    File {
+        file: &'static str,
+        study: Option<&'static str>,
+    },
+    /// Hand-written, implementing the crane of the model with this key (whose study it uses).
+    Implements(&'static str),
 }
 
 impl<M, const NQ: usize, const NX: usize, const NU: usize, const NY: usize>
     Registered<M, NQ, NX, NU, NY>
 {
-    /// Registers model `M` under `key`, with its study file `(path, text)` if it has one.
-    pub const fn new(key: &'static str, study: Option<(&'static str, &'static str)>) -> Self {
+    /// Registers model `M` of `file` (relative to the workspace, `model/NAME.ron`) under
+    /// `key`, with the study file its `study:` field names, if any (else its study is
+    /// `model/NAME.study.ron` when that exists when a command runs).
+    pub const fn new(key: &'static str, file: &'static str, study: Option<&'static str>) -> Self {
         Registered {
             key,
-            study,
-            reference: None,
+            origin: Origin::File { file, study },
             _model: PhantomData,
         }
     }
 
-    /// The same, with an independent implementation of the model to compare against.
-    pub const fn with_reference(mut self, reference: ReferenceCheck) -> Self {
-        self.reference = Some(reference);
-        self
+    /// The model's own study file now (relative to the workspace), if it has one.
+    fn own_study(&self) -> Option<String> {
+        match self.origin {
+            Origin::File { file, study } => study_of(file, study),
+            Origin::Implements(key) => find(key).ok()?.study_path(),
+        }
     }
+
+    /// Registers the hand-written model `M` under `key`, implementing the crane of the model
+    /// with key `model` (found when a command runs).
+    pub const fn implementing(key: &'static str, model: &'static str) -> Self {
+        Registered {
+            key,
+            origin: Origin::Implements(model),
+            _model: PhantomData,
+        }
+    }
+}
+
+/// Where the workspace's files are read at run time: the `model/` folder of this checkout.
+pub fn workspace_path(relative: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(relative)
+}
+
+/// The study of a model file `file` (`model/NAME.ron`): `declared` if its `study:` names one,
+/// else `model/NAME.study.ron` if that exists now, else none (the default study).
+fn study_of(file: &str, declared: Option<&'static str>) -> Option<String> {
+    if let Some(d) = declared {
+        return Some(d.to_string());
+    }
+    let own = format!("{}.study.ron", file.strip_suffix(".ron").unwrap_or(file));
+    workspace_path(&own).is_file().then_some(own)
+}
+
+/// Reads a study file given relative to the workspace (an input error if it cannot be read).
+pub fn read_study(path: &str) -> Result<StudySource, Error> {
+    std::fs::read_to_string(workspace_path(path))
+        .map(|text| StudySource {
+            path: path.to_string(),
+            text,
+        })
+        .map_err(|e| {
+            input(format!(
+                "cannot read the study file {path}: {}.",
+                crate::error::clause(e)
+            ))
+        })
 }
 
 /// Parameters `base` overridden by `overrides`; every name and value checked by the model.
@@ -531,7 +588,11 @@ where
     /// The study in force: `--study`, else the model's file, else the default study (also
     /// with `--default-study`).
     fn load_study(&self, options: &RunOptions) -> Result<Study<NQ, NX, NU, NY>, Error> {
-        let own = self.study.filter(|_| !options.default_study);
+        let own = if options.default_study {
+            None
+        } else {
+            self.own_study().map(|p| read_study(&p)).transpose()?
+        };
         let (path, text) = match (&options.study, own) {
             (Some(_), _) if options.default_study => {
                 return Err(input(
@@ -539,7 +600,7 @@ where
                 ))
             }
             (Some(s), _) => (s.path.clone(), s.text.clone()),
-            (None, Some((path, text))) => (path.to_string(), text.to_string()),
+            (None, Some(s)) => (s.path, s.text),
             (None, None) => {
                 let (model, _) = self.params(options)?;
                 let file = default_study::<M, NQ, NX, NU>(&model).map_err(|m| {
@@ -642,8 +703,15 @@ where
         M::info()
     }
 
-    fn study_path(&self) -> Option<&'static str> {
-        self.study.map(|(path, _)| path)
+    fn file(&self) -> &'static str {
+        match self.origin {
+            Origin::File { file, .. } => file,
+            Origin::Implements(key) => find(key).map_or("", |m| m.file()),
+        }
+    }
+
+    fn study_path(&self) -> Option<String> {
+        self.own_study()
     }
 
     fn eval(&self, params: &UniqueMap<f64>, x: &[f64], u: &[f64]) -> Result<Value, Error> {
@@ -684,7 +752,10 @@ where
     }
 
     fn compare_with_reference(&self, points: usize) -> Option<Result<CaseComparison, String>> {
-        self.reference.map(|f| f(points, 11))
+        match self.origin {
+            Origin::File { .. } => reference_check(self.key).map(|f| f(points, 11)),
+            Origin::Implements(_) => None,
+        }
     }
 
     fn tests(&self, options: &RunOptions) -> Result<Vec<(String, String)>, Error> {
@@ -810,12 +881,13 @@ where
         spread_pct: f64,
         threads: usize,
         options: &RunOptions,
-    ) -> Result<(crate::montecarlo::McSummary, Vec<crate::montecarlo::McRun>), Error> {
-        use crate::montecarlo::{draw, summarize, McRun};
+    ) -> Result<crate::montecarlo::McOutcome, Error> {
+        use crate::montecarlo::{draw, summarize, McOutcome, McRun};
         use std::sync::atomic::{AtomicUsize, Ordering};
         let study = self.load_study(options)?;
         let scenario = study.scenario(n)?;
         let base = self.settings(&study, options)?;
+        let header = describe::<M, NQ, NX, NU, NY>(&study, &base);
         let info = M::info();
         let nominal: Vec<f64> = info
             .params
@@ -897,7 +969,11 @@ where
         });
         all.sort_by_key(|r| r.run);
         let summary = summarize(self.key, &scenario.name, spread_pct, options.seed, &all);
-        Ok((summary, all))
+        Ok(McOutcome {
+            summary,
+            runs: all,
+            header,
+        })
     }
 
     fn compare(
@@ -1050,49 +1126,45 @@ where
     }
 }
 
-fn tower_vs_handwritten(points: usize, seed: u64) -> Result<CaseComparison, String> {
-    testing::compare_models::<crate::models::Tower, crane_testkit::handwritten::TowerCrane, 4, 8, 2>(
-        &Default::default(),
-        points,
-        seed,
-    )
+/// The generated model of key `model` against the hand-written crane `H` at the same
+/// parameters (copied by name).
+fn against_handwritten<M, H>(points: usize, seed: u64) -> Result<CaseComparison, String>
+where
+    M: CraneModel<4, 8, 2>,
+    H: CraneModel<4, 8, 2>,
+{
+    testing::compare_models::<M, H, 4, 8, 2>(&Default::default(), points, seed)
 }
 
-/// The hand-written tower crane: the benchmarks' baseline, with the tower crane's study.
+/// The independent implementation of the crane with command-line key `key`, if there is one:
+/// the hand-written tower crane implements the model `tower`.
+fn reference_check(key: &str) -> Option<ReferenceCheck> {
+    match key {
+        "tower" => {
+            with_generated_model!("tower", M => Some(against_handwritten::<M, crane_testkit::handwritten::TowerCrane> as ReferenceCheck), else None)
+        }
+        _ => None,
+    }
+}
+
+/// The hand-written tower crane: the benchmarks' baseline, with the study of the model `tower`.
 static TOWER_HANDWRITTEN: Registered<crane_testkit::handwritten::TowerCrane, 4, 8, 2, 4> =
-    Registered::new(
-        "tower-handwritten",
-        Some((
-            "model/tower.study.ron",
-            include_str!("../model/tower.study.ron"),
-        )),
-    );
+    Registered::implementing("tower-handwritten", "tower");
 
 /// Every model: one per file in `model/` (found by the build script), then the hand-written
 /// tower crane.
 pub fn models() -> &'static [&'static dyn AnyModel] {
     static MODELS: std::sync::OnceLock<Vec<&'static dyn AnyModel>> = std::sync::OnceLock::new();
     MODELS.get_or_init(|| {
-        let mut all: Vec<&'static dyn AnyModel> = crate::models::REGISTERED.to_vec();
-        for m in all.iter_mut() {
-            if m.key() == "tower" {
-                *m = &TOWER_WITH_REFERENCE;
-            }
-        }
+        let mut all: Vec<&'static dyn AnyModel> = crate::models::REGISTERED
+            .iter()
+            .flatten()
+            .copied()
+            .collect();
         all.push(&TOWER_HANDWRITTEN);
         all
     })
 }
-
-/// The generated tower crane, compared in `crane check` with the hand-written one.
-static TOWER_WITH_REFERENCE: Registered<crate::models::Tower, 4, 8, 2, 4> = Registered::new(
-    "tower",
-    Some((
-        "model/tower.study.ron",
-        include_str!("../model/tower.study.ron"),
-    )),
-)
-.with_reference(tower_vs_handwritten);
 
 /// Looks a model up by its command-line name.
 pub fn find(key: &str) -> Result<&'static dyn AnyModel, Error> {

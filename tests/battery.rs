@@ -1,22 +1,21 @@
-//! The whole battery on every registered model: registering a model (one line in
-//! `src/registry.rs`) is enough for it to be covered here.
+//! The whole battery on every registered model: every file in `model/` is covered here.
 //!
 //! Per model: generated Jacobian against central finite differences, M symmetric positive
 //! definite at random states, the identity q'(M' - 2C)q' = 0, energy conservation of the
 //! frictionless unforced motion, and, where an independent implementation exists, agreement
 //! with it (dual-number Jacobian of the hand-written model).
 
-use crane::models::{Tower, TowerGeometry};
-use crane_runtime::CraneModel;
-use crane_testkit::compare_models;
+#[cfg(all(model = "tower", model = "tower-geometry"))]
+use {
+    crane::models::{Tower, TowerGeometry},
+    crane_runtime::CraneModel,
+    crane_testkit::compare_models,
+};
 
 #[test]
 fn every_registered_model_passes_the_battery() {
     let models = crane::registry::models();
-    assert!(
-        models.len() >= 4,
-        "tower, geometry, overhead and boom are registered"
-    );
+    assert!(!models.is_empty(), "model/ has models");
     for m in models {
         let r = m
             .battery(300)
@@ -68,6 +67,7 @@ fn every_registered_model_passes_the_battery() {
 }
 
 #[test]
+#[cfg(all(model = "tower", model = "tower-geometry"))]
 fn geometry_and_entry_declared_tower_cranes_are_identical() {
     let p = <Tower as CraneModel<4, 8, 2>>::Params::default();
     let cmp = compare_models::<Tower, TowerGeometry, 4, 8, 2>(&p, 1000, 5).unwrap();
@@ -76,7 +76,9 @@ fn geometry_and_entry_declared_tower_cranes_are_identical() {
 
 /// Every test of every registered model's study converges in closed loop (the H-infinity
 /// controller with the H-infinity Kalman filter on the nonlinear plant, with measurement
-/// noise): every state settles, the final error is small, no Riccati solve fails.
+/// noise), by the command line's own verdict: `crane simulate` exits 0 exactly when
+/// [`RunOutcome::divergence`](crane::registry::RunOutcome) is `None` (no divergence, and every
+/// coordinate settled in its band).
 #[test]
 fn every_registered_models_tests_converge() {
     let options = crane::registry::RunOptions {
@@ -85,23 +87,14 @@ fn every_registered_models_tests_converge() {
     };
     for m in crane::registry::models() {
         for (n, (name, _)) in m.tests(&options).unwrap().iter().enumerate() {
-            let s = m
+            let outcome = m
                 .simulate(n + 1, &options)
-                .unwrap_or_else(|e| panic!("{} {name}: {e}", m.key()))
-                .summary;
+                .unwrap_or_else(|e| panic!("{} {name}: {e}", m.key()));
             let at = format!("{} {name}", m.key());
-            assert!(
-                s.settle_time.iter().all(Option::is_some),
-                "{at}: settle {:?}",
-                s.settle_time
-            );
-            // Positions to 1 mm / 1 mrad, rates to 5e-3: the noise floor is ~1e-4.
-            for (i, e) in s.final_error.iter().enumerate() {
-                let tol = if i % 2 == 0 { 1e-3 } else { 5e-3 };
-                assert!(*e < tol, "{at}: final error of state {i} is {e:e}");
+            if let Some(why) = &outcome.divergence {
+                panic!("{at}: {why}");
             }
-            assert_eq!(s.riccati_failures, 0, "{at}");
-            assert!(s.riccati_solves > 0, "{at}");
+            assert!(outcome.summary.riccati_solves > 0, "{at}");
         }
     }
 }

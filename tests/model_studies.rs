@@ -3,11 +3,16 @@
 //! actuator limits, and the boom holds a luff angle with no steady-state error because the
 //! controller adds the gravity-holding input `u_eq`.
 
+#[cfg(model = "boom")]
 use crane::models::Boom;
+#[cfg(model = "overhead")]
 use crane::models::Overhead;
 use crane::registry::{find, RunOptions};
 use crane::report::RunSummary;
-use crane::study::{boom_study, overhead_study, StudyError, StudyOptions};
+#[cfg(model = "overhead")]
+use crane::study::overhead_study;
+#[cfg(model = "boom")]
+use crane::study::{boom_study, StudyError, StudyOptions};
 use crane_runtime::simulate::Trajectory;
 use crane_runtime::{CraneModel, Parameters};
 
@@ -17,8 +22,10 @@ use crane_runtime::{CraneModel, Parameters};
 /// converged runs give, and far below any unsettled transient.
 const FINAL_TOL: [f64; 8] = [1e-3, 5e-3, 1e-3, 5e-3, 1e-3, 5e-3, 1e-3, 5e-3];
 
+#[cfg(model = "boom")]
 type BoomOptionsFor<M> = StudyOptions<<M as CraneModel<4, 8, 2>>::Params, 8, 2, 4>;
 
+#[cfg(model = "boom")]
 fn run_boom_test<M: CraneModel<4, 8, 2>>(
     n: usize,
     options: &BoomOptionsFor<M>,
@@ -63,6 +70,7 @@ fn assert_converged(s: &RunSummary, limits: [f64; 2]) {
 }
 
 #[test]
+#[cfg(model = "overhead")]
 fn overhead_tests_converge() {
     let model = find("overhead").unwrap();
     let tests = model.tests(&RunOptions::default()).unwrap();
@@ -81,6 +89,7 @@ fn overhead_tests_converge() {
 }
 
 #[test]
+#[cfg(model = "boom")]
 fn boom_tests_converge() {
     let model = find("boom").unwrap();
     let tests = model.tests(&RunOptions::default()).unwrap();
@@ -99,6 +108,7 @@ fn boom_tests_converge() {
 }
 
 /// Sample indices of the last 5 s of a run.
+#[cfg(model = "boom")]
 fn last_5_s(traj: &Trajectory<8, 2>) -> Vec<usize> {
     let end = *traj.t.last().unwrap();
     (0..traj.t.len())
@@ -107,6 +117,7 @@ fn last_5_s(traj: &Trajectory<8, 2>) -> Vec<usize> {
 }
 
 /// Mean and largest absolute luff error `beta - beta_d` over the last 5 s.
+#[cfg(model = "boom")]
 fn luff_error_tail(traj: &Trajectory<8, 2>) -> (f64, f64) {
     let tail = last_5_s(traj);
     let err: Vec<f64> = tail
@@ -122,6 +133,7 @@ fn luff_error_tail(traj: &Trajectory<8, 2>) -> (f64, f64) {
 /// static gravity torque `(mb lb / 2 + m lb) g cos beta` computed here from the parameters,
 /// independently of the generated model.
 #[test]
+#[cfg(model = "boom")]
 fn boom_holds_a_luff_angle_without_steady_state_error() {
     let options = BoomOptionsFor::<Boom>::default();
     let traj = run_boom_test::<Boom>(3, &options).unwrap();
@@ -154,6 +166,7 @@ fn boom_holds_a_luff_angle_without_steady_state_error() {
 /// study's input-disturbance estimate (cancelled by the controller) removes the offset, and so
 /// does integral action in its place.
 #[test]
+#[cfg(model = "boom")]
 fn a_heavier_payload_than_modelled_is_held_by_the_disturbance_estimate() {
     let options = BoomOptionsFor::<Boom> {
         delta_pct: 30.0,
@@ -195,6 +208,7 @@ fn a_heavier_payload_than_modelled_is_held_by_the_disturbance_estimate() {
 }
 
 #[test]
+#[cfg(all(model = "tower", model = "tower-geometry"))]
 fn tower_geometry_runs_the_tower_study() {
     let geometry = find("tower-geometry").unwrap();
     let o = RunOptions::default();

@@ -10,6 +10,9 @@
 //!
 //! then `x' = f + g u` and `linearize` against these, and energy conservation without friction.
 
+// These cranes are checked against their hand derivations where `model/` has all three.
+#![cfg(all(model = "double-pendulum", model = "tower-hoist", model = "tower"))]
+
 use crane::models::{DoublePendulum, Tower as TowerCrane, TowerHoist};
 use crane_runtime::simulate::{rk4_step, Xoshiro256StarStar};
 use crane_runtime::{CraneModel, Parameters};
@@ -616,7 +619,7 @@ fn tower_hoist_matches_the_dynamics_of_its_body_positions() {
 }
 
 /// With `l` frozen at `L` (and `l' = 0`), rows and columns `phi, eta, delta1, delta2` of the
-/// hoisting model are the 4-DOF tower crane of `model/tower.ron`, whose entries were written
+/// hoisting model are the 4-DOF tower crane of `model/tower_crane.ron`, whose entries were written
 /// out by hand: `M`, `C q'`, `G` and `d`.
 #[test]
 fn tower_hoist_with_frozen_rope_is_the_tower_crane() {

@@ -1,12 +1,10 @@
-//! Every evaluation of every built-in generated model is total: at random states and inputs
+//! Every evaluation of every generated model of `model/` is total: at random states and inputs
 //! with huge (1e150..1e308), tiny (down to subnormal), infinite and NaN entries mixed into
 //! ordinary ones, each function returns `Ok` with finite values only, or a typed
 //! `DynamicsError`; never a non-finite value inside `Ok`, never a panic.
 
-use crane::models::{
-    Boom as BoomCrane, DoublePendulum, Overhead as OverheadCrane, Tower as TowerCrane,
-    TowerGeometry as TowerCraneGeometry, TowerHoist,
-};
+#[cfg(model = "tower")]
+use crane::models::Tower as TowerCrane;
 use crane_runtime::{CraneModel, DynamicsError};
 use crane_testkit::{random_state, SplitMix64};
 use nalgebra::{SMatrix, SVector};
@@ -109,20 +107,16 @@ where
 #[test]
 fn every_generated_function_is_finite_or_a_typed_error() {
     let n = 3000;
-    let results = [
-        ("tower", check_model::<TowerCrane, 4, 8, 2>(n, 1)),
-        (
-            "tower_geometry",
-            check_model::<TowerCraneGeometry, 4, 8, 2>(n, 2),
-        ),
-        ("overhead", check_model::<OverheadCrane, 4, 8, 2>(n, 3)),
-        ("boom", check_model::<BoomCrane, 4, 8, 2>(n, 4)),
-        ("tower-hoist", check_model::<TowerHoist, 5, 10, 3>(n, 5)),
-        (
-            "double-pendulum",
-            check_model::<DoublePendulum, 3, 6, 1>(n, 6),
-        ),
-    ];
+    let mut results = Vec::new();
+    macro_rules! each {
+        ($key:literal, $ty:ty) => {
+            let seed = results.len() as u64 + 1;
+            let checked = check_model::<$ty, { <$ty>::NQ }, { <$ty>::NX }, { <$ty>::NU }>(n, seed);
+            results.push(($key, checked));
+        };
+    }
+    crane::for_each_model!(each);
+    assert!(!results.is_empty(), "model/ has models");
     for (name, (ok, err)) in results {
         // Both outcomes occur: the sample is not all-finite nor all-broken.
         assert!(ok > n / 4 && err > n / 4, "{name}: {ok} Ok, {err} errors");
@@ -133,6 +127,7 @@ fn every_generated_function_is_finite_or_a_typed_error() {
 /// in `A` and `f`, an overflowing trolley position an infinite `M[0][0]` (and an infinite
 /// LDL' pivot that passed the `> 0` test).
 #[test]
+#[cfg(model = "tower")]
 fn overflowing_states_are_typed_errors() {
     let p = <TowerCrane as CraneModel<4, 8, 2>>::Params::default();
     let u = SVector::<f64, 2>::zeros();

@@ -1,8 +1,11 @@
 //! Parameters of the generated models: checked against the sets the model files declare.
 
-use crane::models::{
-    Boom as BoomCrane, DoublePendulum, Overhead as OverheadCrane, Tower as TowerCrane, TowerHoist,
-};
+//!
+//! The tests that name a crane's parameters run where `model/` has that crane (by key).
+
+#![cfg(model = "tower")]
+
+use crane::models::Tower as TowerCrane;
 use crane_runtime::{Admissible, CraneModel, ParamError, Parameters};
 
 type Tower = <TowerCrane as CraneModel<4, 8, 2>>::Params;
@@ -87,13 +90,17 @@ fn built_in_models_declare_their_sets() {
             .map(|p| (p.name, p.admissible))
             .collect::<Vec<_>>()
     };
-    for (model, params) in [
-        ("tower", sets(TowerCrane::info())),
-        ("overhead", sets(OverheadCrane::info())),
-        ("boom", sets(BoomCrane::info())),
-        ("tower-hoist", sets(TowerHoist::info())),
-        ("double-pendulum", sets(DoublePendulum::info())),
-    ] {
+    // The shipped cranes (a user's own model may declare other sets).
+    let shipped = [
+        "tower",
+        "overhead",
+        "boom",
+        "tower-hoist",
+        "double-pendulum",
+    ];
+    let models = crane::registry::models();
+    for m in models.iter().filter(|m| shipped.contains(&m.key())) {
+        let (model, params) = (m.key(), sets(m.info()));
         for (name, set) in params {
             let friction = name.starts_with('w');
             let want = if friction {

@@ -1,5 +1,5 @@
 //! Editing a model file and running `cargo build` regenerates the code: a scratch crate
-//! derives a model from a copy of `model/tower.ron`, is built and run, the copy is edited
+//! derives a model from a copy of `model/tower_crane.ron`, is built and run, the copy is edited
 //! (one line: a parameter default and one inertia entry), and the rebuilt binary must see it.
 //!
 //! The scratch crate lives in `target/regen-probe` and keeps its own target directory, so
@@ -65,7 +65,7 @@ fn editing_the_model_file_regenerates_the_code() {
     std::fs::copy(root.join("Cargo.lock"), dir.join("Cargo.lock")).unwrap();
     std::fs::write(dir.join("src/main.rs"), MAIN).unwrap();
 
-    let original = std::fs::read_to_string(root.join("model/tower.ron")).unwrap();
+    let original = std::fs::read_to_string(root.join("model/tower_crane.ron")).unwrap();
     std::fs::write(dir.join("model.ron"), &original).unwrap();
     assert_eq!(build_and_run(&dir), "2 3", "m22 = m + M at the defaults");
 
@@ -76,7 +76,10 @@ fn editing_the_model_file_regenerates_the_code() {
             "(name: \"M\",  default: 3.5,",
         )
         .replace("\"m22\": \"m + M\"", "\"m22\": \"m + M + 1\"");
-    assert_ne!(edited, original, "the edits must apply to model/tower.ron");
+    assert_ne!(
+        edited, original,
+        "the edits must apply to model/tower_crane.ron"
+    );
     std::fs::write(dir.join("model.ron"), &edited).unwrap();
     assert_eq!(build_and_run(&dir), "3.5 5.5");
 }

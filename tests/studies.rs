@@ -7,7 +7,7 @@ use crane::study::{parse, ControllerSpec, UniqueMap};
 fn tower_study_text() -> String {
     std::fs::read_to_string(concat!(
         env!("CARGO_MANIFEST_DIR"),
-        "/model/tower.study.ron"
+        "/model/tower_crane.study.ron"
     ))
     .unwrap()
 }
@@ -199,6 +199,7 @@ fn the_bare_law_of_the_paper_runs_and_its_divergence_is_reported() {
 }
 
 #[test]
+#[cfg(model = "tower")]
 fn a_heavy_crane_gets_a_current_gain_at_every_step() {
     use crane::models::Tower;
     use crane::study::{tower_study, StudyOptions};
@@ -298,12 +299,23 @@ fn monte_carlo_runs_are_reproducible_and_summarized() {
         seed: 3,
         ..RunOptions::default()
     };
-    let (a, runs) = m.montecarlo(1, 6, 10.0, 2, &o).unwrap();
-    let (b, _) = m.montecarlo(1, 6, 10.0, 1, &o).unwrap();
+    let first = m.montecarlo(1, 6, 10.0, 2, &o).unwrap();
+    let (a, runs) = (first.summary, first.runs);
+    let b = m.montecarlo(1, 6, 10.0, 1, &o).unwrap().summary;
     assert_eq!(a.runs, 6);
     assert_eq!(a.converged + a.diverged + a.other, 6);
     assert_eq!(a.converged, b.converged);
     assert_eq!(a.settle_quantiles, b.settle_quantiles);
+    let q = a.settle_quantiles.expect("some runs converge");
+    assert!(
+        q.min <= q.p5 && q.p5 <= q.p50 && q.p50 <= q.p95 && q.p95 <= q.max,
+        "{q:?}"
+    );
+    let json = serde_json::to_value(&a).unwrap();
+    for key in ["min", "p5", "p50", "p95", "max"] {
+        assert!(json["settle_quantiles"][key].is_number(), "{key}: {json}");
+    }
+    assert!(first.header.contains("- controller:"), "{}", first.header);
     // The plants really differ, within the spread.
     let nominal = 2.0; // the trolley mass M
     assert!(runs.iter().any(|r| (r.params[0] - nominal).abs() > 1e-3));

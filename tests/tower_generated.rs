@@ -1,5 +1,8 @@
 //! The generated tower crane against the independent references: the 250 ground-truth cases,
 //! central finite differences, the hand-written model with dual numbers, and the identities.
+//! Compiled where `model/` has the model `tower`.
+
+#![cfg(model = "tower")]
 
 use crane::models::Tower as TowerCrane;
 use crane_runtime::{CraneModel, DynamicsError};

@@ -4,7 +4,7 @@
 //! use crane_derive::CraneModel;
 //!
 //! #[derive(CraneModel)]
-//! #[crane(model = "model/tower.ron")]
+//! #[crane(model = "model/tower_crane.ron")]
 //! pub struct TowerCrane;
 //! ```
 //!
@@ -54,9 +54,33 @@ use syn::{parse_macro_input, DeriveInput, LitStr};
 #[proc_macro_derive(CraneModel, attributes(crane))]
 pub fn derive_crane_model(input: TokenStream) -> TokenStream {
     let input = parse_macro_input!(input as DeriveInput);
-    match expand(&input) {
-        Ok(ts) => ts.into(),
-        Err(e) => e.to_compile_error().into(),
+    let outcome = expand(&input);
+    let generated = outcome.is_ok();
+    let mut out = match outcome {
+        Ok(ts) => ts,
+        Err(e) => e.to_compile_error(),
+    };
+    out.extend(generated_marker(&input.ident, generated));
+    out.into()
+}
+
+/// `macro_rules! crane_generated_X { ($ok:expr, $failed:expr) => ... }`: `$ok` if `X` was
+/// generated, `$failed` if the model file was refused. Code that lists models (a registry)
+/// writes its entry for `X` inside it, so that a refused model file is one error, its own,
+/// and not also every use of the type it did not get.
+fn generated_marker(ident: &syn::Ident, generated: bool) -> proc_macro2::TokenStream {
+    let name = quote::format_ident!("crane_generated_{}", ident);
+    let chosen = if generated {
+        quote::quote!($ok)
+    } else {
+        quote::quote!($failed)
+    };
+    quote::quote! {
+        #[doc(hidden)]
+        #[allow(unused_macros)]
+        macro_rules! #name {
+            ($ok:expr, $failed:expr) => { #chosen };
+        }
     }
 }
 
@@ -73,10 +97,11 @@ fn expand(input: &DeriveInput) -> syn::Result<proc_macro2::TokenStream> {
     let abs = resolve(&written).ok_or_else(|| {
         syn::Error::new(
             lit.span(),
+            // The directory itself is left out: where it lies depends on the build (a
+            // generated crate under the target directory, for instance), the rule does not.
             format!(
-                "model file `{written}` not found relative to CARGO_MANIFEST_DIR ({}) or its \
-                 ancestors (or CRANE_MODEL_DIR, if set)",
-                manifest_dir().display()
+                "model file `{written}` not found in CRANE_MODEL_DIR (if set), the directory of \
+                 the crate that uses the derive, or any of its ancestors"
             ),
         )
     })?;

@@ -1,5 +1,5 @@
 //! The control core as firmware links it: `#![no_std]`, no allocator, the model generated from
-//! `model/tower.ron`, and one control period (filter update, linearization, Riccati solve,
+//! `model/tower_crane.ron`, and one control period (filter update, linearization, Riccati solve,
 //! gain, filter prediction) on caller-owned state. CI builds this crate on its own, so that
 //! neither the generated code nor the library can pick up `std` or `alloc` unnoticed.
 
@@ -9,9 +9,9 @@ use crane_runtime::control::{ControlError, ControllerParams, NonlinearHinfContro
 use crane_runtime::estimate::{FilterError, HinfFilterParams, HinfKalmanFilter};
 use crane_runtime::nalgebra::SVector;
 
-/// The tower crane of `model/tower.ron`.
+/// The tower crane of `model/tower_crane.ron`.
 #[derive(crane_derive::CraneModel)]
-#[crane(model = "model/tower.ron")]
+#[crane(model = "model/tower_crane.ron")]
 pub struct Tower;
 
 type Params = <Tower as crane_runtime::CraneModel<4, 8, 2>>::Params;

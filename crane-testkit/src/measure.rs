@@ -26,7 +26,12 @@ impl Worst {
 
 impl fmt::Display for Worst {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{:.3e} (at {})", self.value, self.at)
+        // A check that never saw an error above zero has no place to name.
+        if self.at.is_empty() {
+            write!(f, "{:.3e}", self.value)
+        } else {
+            write!(f, "{:.3e} (at {})", self.value, self.at)
+        }
     }
 }
 

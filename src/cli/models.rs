@@ -4,7 +4,7 @@ use super::CliError;
 use crane::report::stdout::emit;
 use std::io::{self, Write};
 
-/// Prints every built-in model with its states, inputs and parameters (a closed standard
+/// Prints every built-in model: its key, file and study, its states, inputs and parameters (a closed standard
 /// output ends the listing quietly).
 pub fn run() -> Result<(), CliError> {
     emit(write_all).map(drop)
@@ -13,14 +13,12 @@ pub fn run() -> Result<(), CliError> {
 fn write_all(out: &mut dyn Write) -> io::Result<()> {
     for m in crane::registry::models() {
         let info = m.info();
-        let study = m.study_path().unwrap_or("none (the default study)");
-        writeln!(
-            out,
-            "{}  ({}, {}; study: {study})",
-            m.key(),
-            info.name,
-            info.source_path
-        )?;
+        let study = m
+            .study_path()
+            .unwrap_or_else(|| "none (the default study)".to_string());
+        writeln!(out, "{}", m.key())?;
+        writeln!(out, "  file:  {}  (name {})", m.file(), info.name)?;
+        writeln!(out, "  study: {study}")?;
         writeln!(out, "  {}", info.doc.trim())?;
         writeln!(out, "  states:  {}", info.states.join(", "))?;
         let coords: Vec<String> = info

@@ -50,7 +50,9 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("results").join(m.key()));
-    let (summary, runs) = m.montecarlo(args.test, args.runs, args.spread, threads, &options)?;
+    let outcome = m.montecarlo(args.test, args.runs, args.spread, threads, &options)?;
+    note(&outcome.header);
+    let (summary, runs) = (outcome.summary, outcome.runs);
     let names: Vec<&str> = m.info().params.iter().map(|p| p.name).collect();
     let files = crane::montecarlo::write(&dir, &names, &summary, &runs)?;
     let json = serde_json::to_string_pretty(&summary).map_err(|e| {

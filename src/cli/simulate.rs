@@ -38,9 +38,13 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     let mut options = args.run.options()?;
     let tests = m.tests(&options)?;
     if args.list {
+        // Columns as wide as the longest number and name.
+        let number = tests.len().to_string().len();
+        let widest = tests.iter().map(|(name, _)| name.chars().count()).max();
+        let width = widest.unwrap_or(0);
         return emit(|out| {
             for (n, (name, doc)) in tests.iter().enumerate() {
-                writeln!(out, "{:>2}  {name:<8} {doc}", n + 1)?;
+                writeln!(out, "{:>number$}  {name:<width$}  {doc}", n + 1)?;
             }
             Ok(())
         })

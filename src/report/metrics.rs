@@ -180,7 +180,13 @@ pub fn settle_time(
     if first_in > 0 && t_end - t_in < min_hold {
         return (band, None);
     }
-    (band, Some(t_in - t0))
+    (band, Some(on_grid(t_in - t0)))
+}
+
+/// `t` on a nanosecond grid: `k ts` with `ts = 0.01` is `3.5300000000000002` for `k = 353`;
+/// the nearest nanosecond, divided exactly rounded, is the double printed as `3.53`.
+pub fn on_grid(t: f64) -> f64 {
+    (t * 1e9).round() / 1e9
 }
 
 fn rms(values: impl Iterator<Item = f64>, n: usize) -> f64 {

@@ -177,7 +177,7 @@ impl RunSummary {
                 .divergence
                 .as_ref()
                 .map(|d| divergence_sentence(d, state_names)),
-            diverged_at: m.divergence.map(|d| d.t),
+            diverged_at: m.divergence.map(|d| super::metrics::on_grid(d.t)),
         }
     }
 

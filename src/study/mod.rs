@@ -30,6 +30,7 @@ pub use tower::{
     tower_filter_params, TowerOptions,
 };
 pub use typed::{
-    boom_study, overhead_study, tower_study, BuiltinStudy, RunSetup, StudyOptions, SweepPoint,
+    boom_study, model_study, overhead_study, tower_study, BuiltinStudy, RunSetup, StudyOptions,
+    SweepPoint,
 };
 pub use unique::UniqueMap;

@@ -1,4 +1,4 @@
-//! The paper's crane: the tower crane study (`model/tower.study.ron`) on the hand-written
+//! The paper's crane: the tower crane study (the study of the model `tower`) on the hand-written
 //! tower crane, the benchmarks' baseline, as plain functions for tests and benches.
 
 use super::error::StudyError;

@@ -323,29 +323,49 @@ impl<const NQ: usize, const NX: usize, const NU: usize, const NY: usize>
     }
 }
 
-/// The tower crane study (`model/tower.study.ron`) for a 4-DOF tower model `M`.
+/// The study of the model with command-line key `key` (its own study file, or the one its
+/// model file names), read now, for model `M`.
+pub fn model_study<M, const NQ: usize, const NX: usize, const NU: usize, const NY: usize>(
+    key: &str,
+) -> Result<BuiltinStudy<NQ, NX, NU, NY>, StudyError>
+where
+    M: CraneModel<NQ, NX, NU>,
+{
+    let invalid = |message: String| StudyError::Invalid {
+        at: format!("model `{key}`"),
+        message,
+    };
+    let model = crate::registry::find(key).map_err(|e| invalid(e.to_string()))?;
+    let path = model
+        .study_path()
+        .ok_or_else(|| invalid("the model has no study file.".to_string()))?;
+    let source = crate::registry::read_study(&path).map_err(|e| invalid(e.to_string()))?;
+    BuiltinStudy::new::<M>(&source.path, &source.text)
+}
+
+/// The tower crane's study (the study of the model `tower`) for a 4-DOF tower model `M`.
+///
+/// # Panics
+///
+/// If `model/` has no model `tower` or its study does not resolve (the tests check both).
 pub fn tower_study<M: CraneModel<4, 8, 2>>() -> BuiltinStudy<4, 8, 2, 4> {
-    BuiltinStudy::new::<M>(
-        "model/tower.study.ron",
-        include_str!("../../model/tower.study.ron"),
-    )
-    .expect("the embedded tower study is valid (checked by the tests)")
+    model_study::<M, 4, 8, 2, 4>("tower").unwrap_or_else(|e| panic!("{e}"))
 }
 
-/// The overhead crane study (`model/overhead.study.ron`) for model `M`.
+/// The overhead crane's study (of the model `overhead`) for model `M`.
+///
+/// # Panics
+///
+/// If `model/` has no model `overhead` or its study does not resolve.
 pub fn overhead_study<M: CraneModel<4, 8, 2>>() -> BuiltinStudy<4, 8, 2, 4> {
-    BuiltinStudy::new::<M>(
-        "model/overhead.study.ron",
-        include_str!("../../model/overhead.study.ron"),
-    )
-    .expect("the embedded overhead study is valid (checked by the tests)")
+    model_study::<M, 4, 8, 2, 4>("overhead").unwrap_or_else(|e| panic!("{e}"))
 }
 
-/// The boom crane study (`model/boom.study.ron`) for model `M`.
+/// The boom crane's study (of the model `boom`) for model `M`.
+///
+/// # Panics
+///
+/// If `model/` has no model `boom` or its study does not resolve.
 pub fn boom_study<M: CraneModel<4, 8, 2>>() -> BuiltinStudy<4, 8, 2, 4> {
-    BuiltinStudy::new::<M>(
-        "model/boom.study.ron",
-        include_str!("../../model/boom.study.ron"),
-    )
-    .expect("the embedded boom study is valid (checked by the tests)")
+    model_study::<M, 4, 8, 2, 4>("boom").unwrap_or_else(|e| panic!("{e}"))
 }

@@ -15,8 +15,8 @@ fn errors(path: &str, src: &str) -> Vec<String> {
 
 #[test]
 fn the_corrected_tower_crane_passes_every_check() {
-    let src = include_str!("../../../model/tower.ron");
-    assert!(errors("model/tower.ron", src).is_empty());
+    let src = include_str!("../../../model/tower_crane.ron");
+    assert!(errors("model/tower_crane.ron", src).is_empty());
 }
 
 #[test]

@@ -2,7 +2,7 @@ use super::*;
 use crate::ir::{eval, Graph, Point};
 use crate::parse::load_model;
 
-const TOWER: &str = include_str!("../../../model/tower.ron");
+const TOWER: &str = include_str!("../../../model/tower_crane.ron");
 
 fn values(ctx: &Ctx, syms: &[Sym], p: &Point) -> Vec<f64> {
     let roots: Vec<_> = syms.iter().map(|s| s.id(ctx)).collect();
@@ -148,7 +148,7 @@ fn tower_crane_matches_the_reference_cases() {
 }
 
 fn reference_cases(form: CoriolisForm) {
-    let model = load_model("model/tower.ron", TOWER).expect("tower crane loads");
+    let model = load_model("model/tower_crane.ron", TOWER).expect("tower crane loads");
     let ctx = Ctx::new(Graph::new());
     let dy = derive_with(&ctx, &model, form).expect("derives");
     let text = std::fs::read_to_string(concat!(
@@ -202,7 +202,7 @@ fn reference_cases(form: CoriolisForm) {
 fn solve_rule_equals_duals_through_the_whole_factorization() {
     // The Jacobian uses dq'' = M^-1 (dr - dM q''); propagating duals naively through every
     // operation of the LDL' solve must give the same numbers.
-    let model = load_model("model/tower.ron", TOWER).unwrap();
+    let model = load_model("model/tower_crane.ron", TOWER).unwrap();
     let ctx = Ctx::new(Graph::new());
     let dy = derive(&ctx, &model).unwrap();
     let roots: Vec<_> = dy.xdot.iter().map(|s| s.id(&ctx)).collect();
@@ -233,7 +233,7 @@ fn solve_rule_equals_duals_through_the_whole_factorization() {
 
 #[test]
 fn jacobian_matches_central_differences_of_xdot() {
-    let model = load_model("model/tower.ron", TOWER).unwrap();
+    let model = load_model("model/tower_crane.ron", TOWER).unwrap();
     let ctx = Ctx::new(Graph::new());
     let dy = derive(&ctx, &model).unwrap();
     let mut rng = Lcg(5);
@@ -305,7 +305,7 @@ fn geometry_form_gives_the_same_dynamics_as_the_entries() {
     let geo_src = tower_geometry();
     let geo = load_model("tower_geometry.ron", &geo_src).expect("geometry model loads");
     assert!(geo.energy.is_some());
-    let ent = load_model("model/tower.ron", TOWER).unwrap();
+    let ent = load_model("model/tower_crane.ron", TOWER).unwrap();
     let (c1, c2) = (Ctx::new(Graph::new()), Ctx::new(Graph::new()));
     let (dg, de) = (derive(&c1, &geo).unwrap(), derive(&c2, &ent).unwrap());
     assert!(crate::check::run(&geo, &dg).is_empty());

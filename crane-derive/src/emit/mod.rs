@@ -106,6 +106,16 @@ pub fn generate(
     source: &str,
 ) -> Result<Emitted, Vec<ModelError>> {
     let model = crate::parse::load_model(written, source)?;
+    if let Some((file, pos)) = &model.study {
+        let beside = std::path::Path::new(abs).with_file_name(file);
+        if !beside.is_file() {
+            return Err(vec![ModelError {
+                path: written.to_string(),
+                pos: *pos,
+                message: format!("study: there is no file `{file}` beside the model file"),
+            }]);
+        }
+    }
     let ctx = crate::ir::Ctx::new(crate::ir::Graph::new());
     let dy = crate::derive::derive(&ctx, &model)?;
     let problems = crate::check::run(&model, &dy);

@@ -1,12 +1,12 @@
 use super::*;
 
-const TOWER: &str = include_str!("../../../model/tower.ron");
+const TOWER: &str = include_str!("../../../model/tower_crane.ron");
 
 fn tower() -> Emitted {
     generate(
         "TowerCrane",
-        "model/tower.ron",
-        "/abs/model/tower.ron",
+        "model/tower_crane.ron",
+        "/abs/model/tower_crane.ron",
         TOWER,
     )
     .expect("the tower crane generates")

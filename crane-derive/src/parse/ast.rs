@@ -237,6 +237,9 @@ pub struct Model {
     /// Text of the file.
     pub source: String,
     pub name: String,
+    /// The study file named by `study:` (a file name beside the model file), with the place
+    /// of its value; the generator checks that it exists.
+    pub study: Option<(String, Pos)>,
     pub doc: String,
     pub params: Vec<Param>,
     pub coordinates: Vec<Coordinate>,

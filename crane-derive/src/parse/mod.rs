@@ -321,10 +321,27 @@ impl<'a> Loader<'a> {
             potential_gradient: f.checks.potential_gradient,
             samples: f.checks.samples,
         };
+        if let Some(key) = &f.key {
+            if !valid_key(key) {
+                let p = self.pos(&[Field("key")]);
+                self.error(p, format!("key: `{key}` is not a valid command-line key (lower-case letters, digits and single hyphens, starting with a letter)"));
+            }
+        }
+        let study = f.study.as_ref().and_then(|file| {
+            let p = self.pos(&[Field("study")]);
+            let plain = !file.contains(['/', '\\']) && file.ends_with(".study.ron");
+            if plain {
+                Some((file.clone(), p))
+            } else {
+                self.error(p, format!("study: `{file}` must be the name of a study file beside the model file, ending in `.study.ron`"));
+                None
+            }
+        });
         Model {
             path: self.path.to_string(),
             source: source.to_string(),
             name: f.name,
+            study,
             doc: f.doc,
             params,
             coordinates,
@@ -339,6 +356,16 @@ impl<'a> Loader<'a> {
             checks,
         }
     }
+}
+
+/// A command-line key: lower-case letters, digits and single hyphens, starting with a letter.
+fn valid_key(key: &str) -> bool {
+    key.starts_with(|c: char| c.is_ascii_lowercase())
+        && key
+            .chars()
+            .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '-')
+        && !key.ends_with('-')
+        && !key.contains("--")
 }
 
 /// The first velocity an expression refers to, with its position.

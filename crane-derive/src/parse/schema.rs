@@ -12,6 +12,13 @@ use serde::Deserialize;
 #[serde(deny_unknown_fields)]
 pub struct Crane {
     pub name: String,
+    /// The command-line key (default: the file name, underscores as hyphens); read by the
+    /// build script, checked here.
+    #[serde(default)]
+    pub key: Option<String>,
+    /// The study file this model uses, beside the model file (default: `NAME.study.ron`).
+    #[serde(default)]
+    pub study: Option<String>,
     #[serde(default)]
     pub doc: String,
     #[serde(default)]

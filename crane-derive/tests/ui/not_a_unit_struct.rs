@@ -2,7 +2,7 @@
 use crane_derive::CraneModel;
 
 #[derive(CraneModel)]
-#[crane(model = "model/tower.ron")]
+#[crane(model = "model/tower_crane.ron")]
 pub struct Model {
     pub x: f64,
 }

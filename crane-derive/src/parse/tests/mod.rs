@@ -13,7 +13,7 @@ use super::load_model;
 use super::resolve::Scope;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
-const TOWER: &str = include_str!("../../../../model/tower.ron");
+const TOWER: &str = include_str!("../../../../model/tower_crane.ron");
 const PAPER: &str = include_str!("../../../tests/fixtures/paper_as_printed.ron");
 
 /// `a b c x y`: parameters; `q`: coordinate 0 with velocity `dq`.

@@ -4,7 +4,7 @@ use super::*;
 
 #[test]
 fn tower_crane_declarations() {
-    let m = load_model("model/tower.ron", TOWER).unwrap();
+    let m = load_model("model/tower_crane.ron", TOWER).unwrap();
     let names = |v: Vec<&str>| v.join(" ");
     assert_eq!(m.name, "tower_crane");
     assert_eq!(
@@ -43,7 +43,13 @@ fn tower_crane_declarations() {
         + 1;
     assert_eq!(m33.pos, Pos { line, col });
     assert_eq!(m33.expr.pos(), m33.pos);
-    assert_eq!(m.params[0].pos, Pos { line: 15, col: 17 });
+    // A parameter's position: its name's first character.
+    let line = TOWER
+        .lines()
+        .position(|l| l.contains("(name: \"M\","))
+        .unwrap()
+        + 1;
+    assert_eq!(m.params[0].pos, Pos { line, col: 17 });
 }
 
 #[test]
@@ -310,7 +316,7 @@ fn ron_level_messages() {
             "Crane(doc: \"é\", name: \"x\", coordinates: [(name: \"q\")], inertia: {}, x: 1)"
                 .into()
         ),
-        "test.ron:1:69: unknown field `x` in `Crane`; expected one of `name`, `doc`, `parameters`, `coordinates`, `inputs`, `outputs`, `inertia`, `coriolis`, `gravity`, `potential`, `dissipation`, `energy`, `checks`"
+        "test.ron:1:69: unknown field `x` in `Crane`; expected one of `name`, `key`, `study`, `doc`, `parameters`, `coordinates`, `inputs`, `outputs`, `inertia`, `coriolis`, `gravity`, `potential`, `dissipation`, `energy`, `checks`"
     );
 }
 

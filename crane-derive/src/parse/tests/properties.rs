@@ -188,7 +188,7 @@ fn printed_expressions_round_trip() {
 /// printed text never make the parser panic.
 #[test]
 fn real_expressions_round_trip_and_survive_mutation() {
-    let m = load_model("tower.ron", TOWER).unwrap();
+    let m = load_model("tower_crane.ron", TOWER).unwrap();
     let s = scope_of(&m);
     let Coriolis::Explicit(c) = &m.coriolis else {
         panic!()

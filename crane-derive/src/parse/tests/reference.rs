@@ -90,7 +90,7 @@ fn reference_errors(model: &Model) -> [f64; 4] {
 /// The loaded tower crane, evaluated, reproduces M, C q', G and d of all 250 reference cases.
 #[test]
 fn tower_crane_matches_reference_data() {
-    let model = load_model("model/tower.ron", TOWER).unwrap_or_else(|e| panic!("{e:?}"));
+    let model = load_model("model/tower_crane.ron", TOWER).unwrap_or_else(|e| panic!("{e:?}"));
     let worst = reference_errors(&model);
     assert!(
         worst.iter().all(|w| *w < 1e-12),

@@ -6,11 +6,7 @@
 pub use crane_math::rules::Func;
 
 /// A 1-based line and column (in characters) in the model file.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub struct Pos {
-    pub line: usize,
-    pub col: usize,
-}
+pub use crane_ron::Pos;
 
 /// A name the expression may refer to, resolved at parse time.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]

@@ -1,5 +1,6 @@
 //! Why a study could not be read, resolved or run.
 
+pub use crane_ron::Step;
 use crane_runtime::simulate::SimulationError;
 use std::fmt;
 
@@ -50,7 +51,7 @@ impl fmt::Display for StudyError {
 impl std::error::Error for StudyError {}
 
 /// Where a study's text came from, to point errors at `path:line:col`.
-#[derive(Clone, Debug)]
+#[derive(Clone, Copy, Debug)]
 pub struct Source<'a> {
     /// The path shown in messages.
     pub path: &'a str,
@@ -59,29 +60,18 @@ pub struct Source<'a> {
 }
 
 impl Source<'_> {
-    /// An [`StudyError::Invalid`] at the first occurrence of `needle` (a quoted name, a field)
-    /// at or after the first occurrence of `section`, or at the file if neither is found.
-    pub fn error(&self, section: &str, needle: &str, message: String) -> StudyError {
-        let start = self.text.find(section).unwrap_or(0);
-        let at = self.text[start..]
-            .find(needle)
-            .map(|i| start + i)
-            .or_else(|| self.text.find(section));
-        let at = match at {
-            Some(offset) => {
-                let (line, col) = line_col(self.text, offset);
-                format!("{}:{line}:{col}", self.path)
+    /// An [`StudyError::Invalid`] at the value at `path` from the top of the study (a map
+    /// key itself with [`Step::Key`]). Where the path leads to something the file does not
+    /// write (a field left out), the error is at the struct or map that lacks it; if the text
+    /// cannot be scanned (the built-in default study has none), at the file.
+    pub fn error(&self, path: &[Step<'_>], message: String) -> StudyError {
+        let at = match crane_ron::scan(self.text) {
+            Some(root) => {
+                let pos = root.walk(path).0.at();
+                format!("{}:{}:{}", self.path, pos.line, pos.col)
             }
             None => self.path.to_string(),
         };
         StudyError::Invalid { at, message }
     }
-}
-
-/// 1-based line and column (in characters) of byte `offset`.
-pub fn line_col(text: &str, offset: usize) -> (usize, usize) {
-    let before = &text[..offset.min(text.len())];
-    let line = before.matches('\n').count() + 1;
-    let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
-    (line, col)
 }

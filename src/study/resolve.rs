@@ -4,7 +4,7 @@
 // `!(x > 0.0)` is deliberate: it also rejects NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
-use super::error::{Source, StudyError};
+use super::error::{Source, Step, StudyError};
 use super::file::{ControllerSpec, FilterSpec, InitialEstimateSpec, ReferenceSpec, StudyFile};
 use super::laws::{Law, LawSettings};
 use super::scenario::Scenario;
@@ -16,6 +16,7 @@ use crane_runtime::model::ModelInfo;
 use crane_runtime::simulate::{DisturbancePulse, InitialEstimate, Reference, Sinusoid};
 use crane_runtime::CraneModel;
 use nalgebra::{SMatrix, SVector};
+use std::fmt::Debug;
 
 /// A study resolved for one model: scenarios as fixed-size data, the controller and filter
 /// sections kept as specs (the command line may still overlay them).
@@ -41,9 +42,13 @@ pub fn parse(path: &str, text: &str) -> Result<StudyFile, StudyError> {
     ron::Options::default()
         .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
         .from_str::<StudyFile>(text)
-        .map_err(|e| StudyError::Invalid {
-            at: format!("{path}:{}:{}", e.position.line, e.position.col),
-            message: sentence(&e.code.to_string()),
+        .map_err(|e| {
+            // ron counts the column in bytes; messages count characters.
+            let at = crane_ron::char_column(text, e.position.line, e.position.col);
+            StudyError::Invalid {
+                at: format!("{path}:{}:{}", at.line, at.col),
+                message: sentence(&e.code.to_string()),
+            }
         })
 }
 
@@ -107,22 +112,103 @@ impl Names<'_> {
     }
 }
 
+/// A place in a map: an entry's key, an entry's value, or the map as a whole.
+#[derive(Clone, Copy, Debug)]
+enum InMap<'a> {
+    Key(&'a str),
+    Value(&'a str),
+    Whole,
+}
+
+/// The path of `place` in the map at `base`.
+fn map_path<'a>(base: &[Step<'a>], place: InMap<'a>) -> Vec<Step<'a>> {
+    let mut path = base.to_vec();
+    match place {
+        InMap::Key(k) => path.push(Step::Key(k)),
+        InMap::Value(k) => path.push(Step::Value(k)),
+        InMap::Whole => {}
+    }
+    path
+}
+
+/// True if `a` and `b` are the same value, NaN included (compared by their printed form,
+/// which is exact for floats).
+fn same<T: Debug>(a: &T, b: &T) -> bool {
+    format!("{a:?}") == format!("{b:?}")
+}
+
+/// Where the errors of the controller or filter section go: a value the study file gives, at
+/// its place in the file; a value from the command line (which replaces the file's), at the
+/// argument.
+struct Section<'a> {
+    src: Source<'a>,
+    /// The section's field in the study (`controller`).
+    name: &'static str,
+    /// The command-line argument laid over it (`--controller`).
+    arg: &'static str,
+}
+
+impl Section<'_> {
+    /// An error at `path` inside the section if `from_file`, else at the argument.
+    fn error(&self, from_file: bool, path: &[Step<'_>], message: String) -> StudyError {
+        if from_file {
+            let mut p = vec![Step::Field(self.name)];
+            p.extend_from_slice(path);
+            self.src.error(&p, message)
+        } else {
+            StudyError::Invalid {
+                at: self.arg.to_string(),
+                message,
+            }
+        }
+    }
+
+    /// An error at the section itself (a setting it lacks).
+    fn whole(&self, message: String) -> StudyError {
+        self.error(true, &[], message)
+    }
+
+    /// An error at field `field`, whose value in the file is `file` and in force `now`.
+    fn field<T: Debug>(&self, field: &str, file: &T, now: &T, message: String) -> StudyError {
+        self.error(same(file, now), &[Step::Field(field)], message)
+    }
+
+    /// An error at `place` in map field `field`, whose entries in the file are `file` and in
+    /// force `now`.
+    fn entry<V: Debug>(
+        &self,
+        field: &str,
+        file: Option<&UniqueMap<V>>,
+        now: &UniqueMap<V>,
+        place: InMap<'_>,
+        message: String,
+    ) -> StudyError {
+        let from_file = match place {
+            InMap::Key(k) => file.is_some_and(|m| m.get(k).is_some()),
+            InMap::Value(k) => file.is_some_and(|m| match (m.get(k), now.get(k)) {
+                (Some(a), Some(b)) => same(a, b),
+                _ => false,
+            }),
+            InMap::Whole => file.is_some(),
+        };
+        self.error(from_file, &map_path(&[Step::Field(field)], place), message)
+    }
+}
+
 /// Resolves `map` (state name -> value) into a state-sized array; `missing` fills states left
-/// out, or (`None`) makes a missing state an error.
+/// out, or (`None`) makes a missing state an error. `at` makes the error at a place in `map`.
 fn states_array<const NX: usize>(
-    src: &Source,
     names: &Names,
-    section: &str,
     what: &str,
     map: &UniqueMap<f64>,
     missing: Option<f64>,
+    at: &dyn Fn(InMap<'_>, String) -> StudyError,
 ) -> Result<[f64; NX], StudyError> {
     let mut out = [f64::NAN; NX];
     for (k, v) in map.iter() {
         let i = names.state(k).ok_or_else(|| {
-            src.error(
-                section,
-                &format!("\"{k}\""),
+            at(
+                InMap::Key(k),
                 format!(
                     "{what} names an unknown state `{k}` (the model's states: {}).",
                     names.states()
@@ -130,9 +216,8 @@ fn states_array<const NX: usize>(
             )
         })?;
         if !v.is_finite() {
-            return Err(src.error(
-                section,
-                &format!("\"{k}\""),
+            return Err(at(
+                InMap::Value(k),
                 format!("{what}: `{k}` must be a finite number, got {v}."),
             ));
         }
@@ -141,9 +226,8 @@ fn states_array<const NX: usize>(
     for (i, slot) in out.iter_mut().enumerate() {
         if slot.is_nan() {
             *slot = missing.ok_or_else(|| {
-                src.error(
-                    section,
-                    section,
+                at(
+                    InMap::Whole,
                     format!(
                         "{what} has no value for state `{}`; every state needs one.",
                         names.info.states[i]
@@ -164,13 +248,17 @@ pub fn resolve<M, const NQ: usize, const NX: usize, const NU: usize, const NY: u
 where
     M: CraneModel<NQ, NX, NU>,
 {
+    use Step::{Field, Item};
     let src = Source { path, text };
     let names = Names { info: M::info() };
-    let bad = |section: &str, needle: &str, message: String| src.error(section, needle, message);
+    let bad = |path: &[Step<'_>], message: String| src.error(path, message);
+    // The errors at a place in the map at `base`.
+    let in_map = |base: &[Step<'_>], place: InMap<'_>, message: String| {
+        src.error(&map_path(base, place), message)
+    };
     if !(file.ts.is_finite() && file.ts > 0.0) {
         return Err(bad(
-            "ts",
-            "ts",
+            &[Field("ts")],
             format!(
                 "`ts` must be a positive number of seconds, got {}.",
                 file.ts
@@ -179,20 +267,20 @@ where
     }
     if !(1..=1000).contains(&file.plant_substeps) {
         return Err(bad(
-            "plant_substeps",
-            "plant_substeps",
+            &[Field("plant_substeps")],
             format!(
                 "`plant_substeps` must be 1 to 1000, got {}.",
                 file.plant_substeps
             ),
         ));
     }
+    let noise_at = [Field("noise")];
     let mut noise = [f64::NAN; NY];
     for (k, v) in file.noise.iter() {
         let i = names.output(k).ok_or_else(|| {
-            bad(
-                "noise",
-                &format!("\"{k}\""),
+            in_map(
+                &noise_at,
+                InMap::Key(k),
                 format!(
                     "`noise` names `{k}`, which is not a measured output (the model measures: {}).",
                     names.outputs()
@@ -200,9 +288,9 @@ where
             )
         })?;
         if !(v.is_finite() && *v >= 0.0) {
-            return Err(bad(
-                "noise",
-                &format!("\"{k}\""),
+            return Err(in_map(
+                &noise_at,
+                InMap::Value(k),
                 format!("the noise of `{k}` must be a finite standard deviation >= 0, got {v}."),
             ));
         }
@@ -210,8 +298,7 @@ where
     }
     if let Some(i) = noise.iter().position(|v| v.is_nan()) {
         return Err(bad(
-            "noise",
-            "noise",
+            &noise_at,
             format!(
                 "`noise` has no value for the measured output `{}`.",
                 names.info.states[names.info.outputs[i]]
@@ -219,26 +306,37 @@ where
         ));
     }
     if file.tests.is_empty() {
-        return Err(bad("tests", "tests", "the study has no tests.".into()));
+        return Err(bad(&[Field("tests")], "the study has no tests.".into()));
     }
     let mut scenarios = Vec::new();
     for (n, t) in file.tests.iter().enumerate() {
-        let section = format!("\"{}\"", t.name);
-        let here = |needle: &str, message: String| src.error(&section, needle, message);
+        let test = [Field("tests"), Item(n)];
+        // The errors at `path` inside this test.
+        let here = |path: &[Step<'_>], message: String| {
+            let mut p = test.to_vec();
+            p.extend_from_slice(path);
+            src.error(&p, message)
+        };
+        let in_test_map = |path: &[Step<'_>], place: InMap<'_>, message: String| {
+            here(&map_path(path, place), message)
+        };
         if t.name.is_empty()
             || !t
                 .name
                 .chars()
                 .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
         {
-            return Err(here(&section, format!("test {}: the name `{}` must be letters, digits, `_` or `-` (it names output files).", n + 1, t.name)));
+            return Err(here(&[Field("name")], format!("test {}: the name `{}` must be letters, digits, `_` or `-` (it names output files).", n + 1, t.name)));
         }
         if file.tests[..n].iter().any(|o| o.name == t.name) {
-            return Err(here(&section, format!("two tests are named `{}`.", t.name)));
+            return Err(here(
+                &[Field("name")],
+                format!("two tests are named `{}`.", t.name),
+            ));
         }
         if !(t.duration.is_finite() && t.duration > 0.0 && t.duration <= 1e5) {
             return Err(here(
-                "duration",
+                &[Field("duration")],
                 format!(
                     "test `{}`: `duration` must be in (0, 1e5] seconds, got {}.",
                     t.name, t.duration
@@ -246,69 +344,83 @@ where
             ));
         }
         let what = format!("test `{}`", t.name);
-        let x0 = states_array::<NX>(
-            &src,
-            &names,
-            &section,
-            &format!("{what} x0"),
-            &t.x0,
-            Some(0.0),
-        )?;
+        let x0 = states_array::<NX>(&names, &format!("{what} x0"), &t.x0, Some(0.0), &|p, m| {
+            in_test_map(&[Field("x0")], p, m)
+        })?;
+        let setpoint = format!("{what} setpoint");
         let reference = match &t.reference {
             ReferenceSpec::Constant(m) => Reference::Constant(states_array::<NX>(
-                &src,
                 &names,
-                &section,
-                &format!("{what} setpoint"),
+                &setpoint,
                 m,
                 Some(0.0),
+                &|p, m| in_test_map(&[Field("reference"), Item(0)], p, m),
             )?),
             ReferenceSpec::Steps(steps) => {
                 if steps.is_empty() {
                     return Err(here(
-                        "Steps",
+                        &[Field("reference"), Item(0)],
                         format!("{what}: `Steps` needs at least one setpoint."),
                     ));
                 }
                 let mut out = Vec::new();
                 for (i, (start, m)) in steps.iter().enumerate() {
+                    let step = [Field("reference"), Item(0), Item(i)];
                     if !start.is_finite() || (i > 0 && *start < steps[i - 1].0) {
-                        return Err(here("Steps", format!("{what}: step start times must be finite and increasing, got {start}.")));
+                        return Err(here(
+                            &[step[0], step[1], step[2], Item(0)],
+                            format!("{what}: step start times must be finite and increasing, got {start}."),
+                        ));
                     }
-                    out.push((
-                        *start,
-                        states_array::<NX>(
-                            &src,
-                            &names,
-                            &section,
-                            &format!("{what} setpoint"),
-                            m,
-                            Some(0.0),
-                        )?,
-                    ));
+                    let x = states_array::<NX>(&names, &setpoint, m, Some(0.0), &|p, m| {
+                        in_test_map(&[step[0], step[1], step[2], Item(1)], p, m)
+                    })?;
+                    out.push((*start, x));
                 }
                 Reference::Steps(out)
             }
             ReferenceSpec::Sinusoids { base, waves } => {
                 let base = states_array::<NX>(
-                    &src,
                     &names,
-                    &section,
                     &format!("{what} base"),
                     base,
                     Some(0.0),
+                    &|p, m| in_test_map(&[Field("reference"), Field("base")], p, m),
                 )?;
                 let mut out = Vec::new();
-                for w in waves {
+                for (i, w) in waves.iter().enumerate() {
+                    let at = |field: &str, message: String| {
+                        here(
+                            &[Field("reference"), Field("waves"), Item(i), Field(field)],
+                            message,
+                        )
+                    };
                     let coordinate = names.coordinate(&w.coordinate).ok_or_else(|| {
-                        here(&format!("\"{}\"", w.coordinate), format!("{what}: a wave names an unknown coordinate `{}` (the model's coordinates: {}).", w.coordinate, names.coordinates()))
+                        at("coordinate", format!("{what}: a wave names an unknown coordinate `{}` (the model's coordinates: {}).", w.coordinate, names.coordinates()))
                     })?;
-                    if !(w.amplitude.is_finite()
-                        && w.period.is_finite()
-                        && w.period > 0.0
-                        && w.phase.is_finite())
-                    {
-                        return Err(here("period", format!("{what}: a wave needs a finite amplitude and phase and a positive period.")));
+                    if !w.amplitude.is_finite() {
+                        return Err(at(
+                            "amplitude",
+                            format!(
+                                "{what}: a wave's amplitude must be finite, got {}.",
+                                w.amplitude
+                            ),
+                        ));
+                    }
+                    if !(w.period.is_finite() && w.period > 0.0) {
+                        return Err(at(
+                            "period",
+                            format!(
+                                "{what}: a wave's period must be a finite number of seconds > 0, got {}.",
+                                w.period
+                            ),
+                        ));
+                    }
+                    if !w.phase.is_finite() {
+                        return Err(at(
+                            "phase",
+                            format!("{what}: a wave's phase must be finite, got {}.", w.phase),
+                        ));
                     }
                     out.push(Sinusoid {
                         coordinate,
@@ -321,24 +433,41 @@ where
             }
         };
         let mut disturbances = Vec::new();
-        for p in &t.disturbances {
+        for (i, p) in t.disturbances.iter().enumerate() {
+            let pulse = [Field("disturbances"), Item(i)];
+            let at =
+                |field: &str, message: String| here(&[pulse[0], pulse[1], Field(field)], message);
+            let force_at = [pulse[0], pulse[1], Field("force")];
             let mut force = [0.0; NQ];
             for (k, v) in p.force.iter() {
                 let i = names.coordinate(k).ok_or_else(|| {
-                    here(&format!("\"{k}\""), format!("{what}: a disturbance names an unknown coordinate `{k}` (the model's coordinates: {}).", names.coordinates()))
+                    in_test_map(&force_at, InMap::Key(k), format!("{what}: a disturbance names an unknown coordinate `{k}` (the model's coordinates: {}).", names.coordinates()))
                 })?;
                 if !v.is_finite() {
-                    return Err(here(
-                        &format!("\"{k}\""),
+                    return Err(in_test_map(
+                        &force_at,
+                        InMap::Value(k),
                         format!("{what}: the disturbance on `{k}` must be finite, got {v}."),
                     ));
                 }
                 force[i] = *v;
             }
-            if !(p.start.is_finite() && p.duration.is_finite() && p.duration >= 0.0) {
-                return Err(here(
+            if !p.start.is_finite() {
+                return Err(at(
                     "start",
-                    format!("{what}: a disturbance needs a finite start and a duration >= 0."),
+                    format!(
+                        "{what}: a disturbance's start must be finite, got {}.",
+                        p.start
+                    ),
+                ));
+            }
+            if !(p.duration.is_finite() && p.duration >= 0.0) {
+                return Err(at(
+                    "duration",
+                    format!(
+                        "{what}: a disturbance's duration must be a finite number of seconds >= 0, got {}.",
+                        p.duration
+                    ),
                 ));
             }
             disturbances.push(DisturbancePulse {
@@ -360,8 +489,7 @@ where
         if !names.info.params.iter().any(|p| p.name == s.parameter) {
             let known: Vec<_> = names.info.params.iter().map(|p| p.name).collect();
             return Err(bad(
-                "sweep",
-                &format!("\"{}\"", s.parameter),
+                &[Field("sweep"), Field("parameter")],
                 format!(
                     "the sweep changes `{}`, which is not a parameter of the model (it has: {}).",
                     s.parameter,
@@ -371,8 +499,7 @@ where
         }
         if s.test == 0 || s.test > scenarios.len() {
             return Err(bad(
-                "sweep",
-                "test",
+                &[Field("sweep"), Field("test")],
                 format!(
                     "the sweep runs test {}, but the study has tests 1 to {}.",
                     s.test,
@@ -380,10 +507,14 @@ where
                 ),
             ));
         }
-        if let Some(d) = s.deltas.iter().find(|d| !(d.is_finite() && **d > -100.0)) {
+        if let Some((i, d)) = s
+            .deltas
+            .iter()
+            .enumerate()
+            .find(|(_, d)| !(d.is_finite() && **d > -100.0))
+        {
             return Err(bad(
-                "sweep",
-                "deltas",
+                &[Field("sweep"), Field("deltas"), Item(i)],
                 format!("sweep changes must be finite and above -100 %, got {d}."),
             ));
         }
@@ -434,13 +565,19 @@ pub fn resolve_controller<M, const NQ: usize, const NX: usize, const NU: usize, 
 where
     M: CraneModel<NQ, NX, NU>,
 {
-    let src = study.source();
     let names = Names { info: M::info() };
-    let bad = |needle: &str, message: String| src.error("controller", needle, message);
+    let file = &study.file.controller;
+    let sec = Section {
+        src: study.source(),
+        name: "controller",
+        arg: "--controller",
+    };
     let law_name = spec.law.as_deref().unwrap_or("hinf");
     let law = Law::from_name(law_name).ok_or_else(|| {
-        bad(
-            &format!("\"{law_name}\""),
+        sec.field(
+            "law",
+            &file.law,
+            &spec.law,
             format!(
                 "unknown control law `{law_name}` (known: {}).",
                 Law::names()
@@ -448,27 +585,25 @@ where
         )
     })?;
     let q_map = spec.q.as_ref().ok_or_else(|| {
-        bad(
-            "controller",
-            "the controller needs `q`, the diagonal of the state weight.".into(),
-        )
+        sec.whole("the controller needs `q`, the diagonal of the state weight.".into())
     })?;
-    let q = states_array::<NX>(&src, &names, "controller", "`q`", q_map, None)?;
-    if let Some(v) = q.iter().find(|v| **v < 0.0) {
-        return Err(bad(
-            "q",
+    let q_at =
+        |place: InMap<'_>, message: String| sec.entry("q", file.q.as_ref(), q_map, place, message);
+    let q = states_array::<NX>(&names, "`q`", q_map, None, &q_at)?;
+    if let Some((k, v)) = q_map.iter().find(|(_, v)| **v < 0.0) {
+        return Err(q_at(
+            InMap::Value(k),
             format!("the weights in `q` must be >= 0, got {v}."),
         ));
     }
-    let r = spec.r.ok_or_else(|| {
-        bad(
-            "controller",
-            "the controller needs `r`, the input weight.".into(),
-        )
-    })?;
+    let r = spec
+        .r
+        .ok_or_else(|| sec.whole("the controller needs `r`, the input weight.".into()))?;
     if !(r.is_finite() && r > 0.0) {
-        return Err(bad(
-            "r:",
+        return Err(sec.field(
+            "r",
+            &file.r,
+            &spec.r,
             format!("`r` must be a finite number > 0, got {r}."),
         ));
     }
@@ -477,35 +612,36 @@ where
     let rho = match (spec.rho, spec.rho_factor) {
         _ if law.is_lqr() => f64::INFINITY,
         (Some(_), Some(_)) => {
-            return Err(bad(
-                "rho",
+            return Err(sec.field(
+                "rho_factor",
+                &file.rho_factor,
+                &spec.rho_factor,
                 "give either `rho` or `rho_factor`, not both.".into(),
             ))
         }
         (None, None) => {
-            return Err(bad(
-                "controller",
-                "the controller needs `rho` (or `rho_factor`).".into(),
-            ))
+            return Err(sec.whole("the controller needs `rho` (or `rho_factor`).".into()))
         }
         (Some(rho), None) => {
             if !(rho.is_finite() && rho > 0.0) {
-                return Err(bad(
+                return Err(sec.field(
                     "rho",
+                    &file.rho,
+                    &spec.rho,
                     format!("`rho` must be a finite number > 0, got {rho}."),
                 ));
             }
             rho
         }
         (None, Some(k)) => {
+            let at = |message| sec.field("rho_factor", &file.rho_factor, &spec.rho_factor, message);
             if !(k.is_finite() && k > 1.0) {
-                return Err(bad(
-                    "rho_factor",
-                    format!("`rho_factor` must be a finite number > 1, got {k}."),
-                ));
+                return Err(at(format!(
+                    "`rho_factor` must be a finite number > 1, got {k}."
+                )));
             }
-            let rho0 = rho_min_at_setpoint::<M, NQ, NX, NU, NY>(study, params, &q, r)
-                .map_err(|m| bad("rho_factor", m))?;
+            let rho0 =
+                rho_min_at_setpoint::<M, NQ, NX, NU, NY>(study, params, &q, r).map_err(at)?;
             k * rho0
         }
     };
@@ -518,10 +654,13 @@ where
             .unwrap_or((f64::NEG_INFINITY, f64::INFINITY))
     });
     if let Some(map) = &spec.limits {
+        let at = |place: InMap<'_>, message: String| {
+            sec.entry("limits", file.limits.as_ref(), map, place, message)
+        };
         for (k, (lo, hi)) in map.iter() {
             let i = names.input(k).ok_or_else(|| {
-                bad(
-                    &format!("\"{k}\""),
+                at(
+                    InMap::Key(k),
                     format!(
                         "`limits` names an unknown input `{k}` (the model's inputs: {}).",
                         names.inputs()
@@ -529,8 +668,8 @@ where
                 )
             })?;
             if lo.is_nan() || hi.is_nan() || lo >= hi {
-                return Err(bad(
-                    &format!("\"{k}\""),
+                return Err(at(
+                    InMap::Value(k),
                     format!("the limits of `{k}` must satisfy lo < hi, got ({lo}, {hi})."),
                 ));
             }
@@ -539,17 +678,19 @@ where
     }
     let error_limits = match &spec.error_limits {
         Some(map) => {
-            let e = states_array::<NX>(
-                &src,
-                &names,
-                "controller",
-                "`error_limits`",
-                map,
-                Some(f64::INFINITY),
-            )?;
-            if let Some(v) = e.iter().find(|v| !(**v > 0.0)) {
-                return Err(bad(
+            let at = |place: InMap<'_>, message: String| {
+                sec.entry(
                     "error_limits",
+                    file.error_limits.as_ref(),
+                    map,
+                    place,
+                    message,
+                )
+            };
+            let e = states_array::<NX>(&names, "`error_limits`", map, Some(f64::INFINITY), &at)?;
+            if let Some((k, v)) = map.iter().find(|(_, v)| !(**v > 0.0)) {
+                return Err(at(
+                    InMap::Value(k),
                     format!("error limits must be > 0, got {v}."),
                 ));
             }
@@ -569,8 +710,10 @@ where
         integral_time: match spec.integral_time {
             Some(0.0) => None,
             Some(t) if !(t.is_finite() && t > 0.0) => {
-                return Err(bad(
+                return Err(sec.field(
                     "integral_time",
+                    &file.integral_time,
+                    &spec.integral_time,
                     format!(
                         "`integral_time` must be a number of seconds > 0 (or 0 for none), got {t}."
                     ),
@@ -583,8 +726,10 @@ where
             None | Some("last_input") => LinearizationInput::LastInput,
             Some("reference") => LinearizationInput::Reference,
             Some(other) => {
-                return Err(bad(
+                return Err(sec.field(
                     "linearize_at",
+                    &file.linearize_at,
+                    &spec.linearize_at,
                     format!(
                         "`linearize_at` must be \"last_input\" or \"reference\", got \"{other}\"."
                     ),
@@ -662,25 +807,36 @@ pub fn resolve_disturbance_model<
 where
     M: CraneModel<NQ, NX, NU>,
 {
+    let file = &study.file.filter;
+    let sec = Section {
+        src: study.source(),
+        name: "filter",
+        arg: "--filter",
+    };
     let Some(rates) = &spec.disturbance else {
         if spec.disturbance_initial.is_some() {
-            return Err(study.source().error(
-                "filter",
+            return Err(sec.field(
                 "disturbance_initial",
+                &file.disturbance_initial,
+                &spec.disturbance_initial,
                 "`disturbance_initial` needs `disturbance` (the rates).".into(),
             ));
         }
         return Ok(None);
     };
-    let src = study.source();
     let inputs = M::info().inputs;
-    let by_input = |what: &str, m: &UniqueMap<f64>| -> Result<[Option<f64>; NU], StudyError> {
+    let by_input = |what: &str,
+                    in_file: Option<&UniqueMap<f64>>,
+                    m: &UniqueMap<f64>|
+     -> Result<[Option<f64>; NU], StudyError> {
         let mut out = [None; NU];
         for (k, v) in m.iter() {
             let j = inputs.iter().position(|u| u.name == k).ok_or_else(|| {
-                src.error(
-                    "filter",
-                    &format!("\"{k}\""),
+                sec.entry(
+                    what,
+                    in_file,
+                    m,
+                    InMap::Key(k),
                     format!(
                         "`{what}` names `{k}`, which is not an input (the model's inputs: {}).",
                         inputs.iter().map(|u| u.name).collect::<Vec<_>>().join(", ")
@@ -688,9 +844,11 @@ where
                 )
             })?;
             if !(v.is_finite() && *v >= 0.0) {
-                return Err(src.error(
-                    "filter",
-                    &format!("\"{k}\""),
+                return Err(sec.entry(
+                    what,
+                    in_file,
+                    m,
+                    InMap::Value(k),
                     format!("`{what}` of `{k}` must be a finite number >= 0, got {v}."),
                 ));
             }
@@ -698,9 +856,9 @@ where
         }
         Ok(out)
     };
-    let rate = by_input("disturbance", rates)?;
+    let rate = by_input("disturbance", file.disturbance.as_ref(), rates)?;
     let initial = match &spec.disturbance_initial {
-        Some(m) => by_input("disturbance_initial", m)?,
+        Some(m) => by_input("disturbance_initial", file.disturbance_initial.as_ref(), m)?,
         None => [None; NU],
     };
     let rate_j = |j: usize| rate[j].unwrap_or(0.0);
@@ -730,29 +888,47 @@ pub fn resolve_filter<M, const NQ: usize, const NX: usize, const NU: usize, cons
 where
     M: CraneModel<NQ, NX, NU>,
 {
-    let src = study.source();
     let names = Names { info: M::info() };
-    let bad = |needle: &str, message: String| src.error("filter", needle, message);
+    let file = &study.file.filter;
+    let sec = Section {
+        src: study.source(),
+        name: "filter",
+        arg: "--filter",
+    };
+    let diagonal = |field: &str,
+                    in_file: &Option<UniqueMap<f64>>,
+                    map: &UniqueMap<f64>,
+                    ok: fn(f64) -> bool,
+                    rule: &str|
+     -> Result<[f64; NX], StudyError> {
+        let at = |place: InMap<'_>, message: String| {
+            sec.entry(field, in_file.as_ref(), map, place, message)
+        };
+        let d = states_array::<NX>(&names, &format!("`{field}`"), map, None, &at)?;
+        if let Some((k, v)) = map.iter().find(|(_, v)| !ok(**v)) {
+            return Err(at(
+                InMap::Value(k),
+                format!("`{field}` must be {rule}, got {v}."),
+            ));
+        }
+        Ok(d)
+    };
     let q_f = match &spec.q_f {
-        Some(m) => states_array::<NX>(&src, &names, "filter", "`q_f`", m, None)?,
+        Some(m) => diagonal("q_f", &file.q_f, m, |v| v >= 0.0, ">= 0")?,
         None => core::array::from_fn(|k| if k % 2 == 0 { 1e-10 } else { 1e-7 }),
     };
     let p0 = match &spec.p0 {
-        Some(m) => states_array::<NX>(&src, &names, "filter", "`p0`", m, None)?,
+        Some(m) => diagonal("p0", &file.p0, m, |v| v > 0.0, "> 0")?,
         None => core::array::from_fn(|k| if k % 2 == 0 { 1e-6 } else { 0.1 }),
     };
-    if let Some(v) = q_f.iter().find(|v| **v < 0.0) {
-        return Err(bad("q_f", format!("`q_f` must be >= 0, got {v}.")));
-    }
-    if let Some(v) = p0.iter().find(|v| !(**v > 0.0)) {
-        return Err(bad("p0", format!("`p0` must be > 0, got {v}.")));
-    }
     let mut f = HinfFilterParams::diagonal(q_f, study.noise, p0);
     if let Some(m) = &spec.r {
+        let at =
+            |place: InMap<'_>, message: String| sec.entry("r", file.r.as_ref(), m, place, message);
         for (k, v) in m.iter() {
             let i = names.output(k).ok_or_else(|| {
-                bad(
-                    &format!("\"{k}\""),
+                at(
+                    InMap::Key(k),
                     format!(
                         "`r` names `{k}`, which is not a measured output (the model measures: {}).",
                         names.outputs()
@@ -760,21 +936,28 @@ where
                 )
             })?;
             if !(v.is_finite() && *v > 0.0) {
-                return Err(bad(
-                    &format!("\"{k}\""),
+                return Err(at(
+                    InMap::Value(k),
                     format!("`r` of `{k}` must be > 0, got {v}."),
                 ));
             }
             f.r[(i, i)] = *v;
         }
     }
-    if (0..NY).any(|i| !(f.r[(i, i)] > 0.0)) {
-        return Err(bad("filter", "the measurement noise covariance R must be positive: give a noise > 0 for every output, or `filter.r`.".into()));
+    if let Some(i) = (0..NY).find(|&i| !(f.r[(i, i)] > 0.0)) {
+        // Only a zero noise leaves R without a positive entry: the error is at that noise.
+        let output = names.info.states[names.info.outputs[i]];
+        return Err(sec.src.error(
+            &[Step::Field("noise"), Step::Value(output)],
+            format!("the measurement noise covariance R must be positive: give a noise > 0 for `{output}`, or `filter.r`."),
+        ));
     }
     if let Some(t) = spec.theta {
         if !(t.is_finite() && t >= 0.0) {
-            return Err(bad(
+            return Err(sec.field(
                 "theta",
+                &file.theta,
+                &spec.theta,
                 format!("`theta` must be a finite number >= 0, got {t}."),
             ));
         }
@@ -782,8 +965,10 @@ where
     }
     if let Some(m) = spec.existence_margin {
         if !(0.0..1.0).contains(&m) {
-            return Err(bad(
+            return Err(sec.field(
                 "existence_margin",
+                &file.existence_margin,
+                &spec.existence_margin,
                 format!("`existence_margin` must lie in [0, 1), got {m}."),
             ));
         }
@@ -791,8 +976,10 @@ where
     }
     if let Some(b) = spec.theta_backoff {
         if !(b > 0.0 && b < 1.0) {
-            return Err(bad(
+            return Err(sec.field(
                 "theta_backoff",
+                &file.theta_backoff,
+                &spec.theta_backoff,
                 format!("`theta_backoff` must lie in (0, 1), got {b}."),
             ));
         }
@@ -800,8 +987,10 @@ where
     }
     if let Some(n) = spec.max_backoffs {
         if n > 1000 {
-            return Err(bad(
+            return Err(sec.field(
                 "max_backoffs",
+                &file.max_backoffs,
+                &spec.max_backoffs,
                 format!("`max_backoffs` must be at most 1000, got {n}."),
             ));
         }
@@ -813,22 +1002,28 @@ where
         .unwrap_or(DEFAULT_INNOVATION_THRESHOLD);
     let periods = spec.innovation_periods.unwrap_or(gate.periods);
     if !(threshold.is_finite() && threshold >= 0.0) {
-        return Err(bad(
+        return Err(sec.field(
             "innovation_threshold",
+            &file.innovation_threshold,
+            &spec.innovation_threshold,
             format!("`innovation_threshold` must be a number >= 0 (0: off), got {threshold}."),
         ));
     }
     if !(1..=100_000).contains(&periods) {
-        return Err(bad(
+        return Err(sec.field(
             "innovation_periods",
+            &file.innovation_periods,
+            &spec.innovation_periods,
             format!("`innovation_periods` must be 1 to 100000, got {periods}."),
         ));
     }
     f.innovation_gate = (threshold > 0.0).then_some(InnovationGate { threshold, periods });
     if let Some(n) = spec.substeps {
         if !(1..=1000).contains(&n) {
-            return Err(bad(
+            return Err(sec.field(
                 "substeps",
+                &file.substeps,
+                &spec.substeps,
                 format!("`substeps` must be 1 to 1000, got {n}."),
             ));
         }

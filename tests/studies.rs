@@ -550,3 +550,6 @@ fn linearizing_at_the_reference_input_keeps_a_long_rope_from_diverging() {
         .fold(0.0, |a: f64, b| a.max(*b));
     assert!(swing < 0.5, "peak swing {swing} rad");
 }
+
+#[path = "studies/locations.rs"]
+mod locations;

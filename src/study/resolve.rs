@@ -44,12 +44,57 @@ pub fn parse(path: &str, text: &str) -> Result<StudyFile, StudyError> {
         .from_str::<StudyFile>(text)
         .map_err(|e| {
             // ron counts the column in bytes; messages count characters.
-            let at = crane_ron::char_column(text, e.position.line, e.position.col);
+            let mut at = crane_ron::char_column(text, e.position.line, e.position.col);
+            // ron reports an unknown field or variant just past its name: the error is at
+            // the name.
+            if matches!(
+                e.code,
+                ron::Error::NoSuchStructField { .. } | ron::Error::NoSuchEnumVariant { .. }
+            ) {
+                let line: Vec<char> = text
+                    .lines()
+                    .nth(at.line - 1)
+                    .unwrap_or("")
+                    .chars()
+                    .collect();
+                while at.col > 1
+                    && line
+                        .get(at.col - 2)
+                        .is_some_and(|c| c.is_alphanumeric() || *c == '_')
+                {
+                    at.col -= 1;
+                }
+            }
+            // A map's own error (a key given twice) comes just past the key: it is at the key.
+            if matches!(e.code, ron::Error::Message(_)) {
+                if let Some(key) = crane_ron::scan(text).and_then(|root| key_ending_at(&root, at)) {
+                    at = key;
+                }
+            }
             StudyError::Invalid {
                 at: format!("{path}:{}:{}", at.line, at.col),
                 message: sentence(&e.code.to_string()),
             }
         })
+}
+
+/// The start of the map key whose closing quote stands just before `after`.
+fn key_ending_at(node: &crane_ron::Node, after: crane_ron::Pos) -> Option<crane_ron::Pos> {
+    use crane_ron::Node;
+    let ends_before = |n: &Node| match n {
+        Node::Str { at, end, .. } => {
+            (end.line == after.line && end.col + 1 == after.col).then_some(*at)
+        }
+        _ => None,
+    };
+    match node {
+        Node::Str { .. } | Node::Atom { .. } => None,
+        Node::Seq { items, .. } => items.iter().find_map(|n| key_ending_at(n, after)),
+        Node::Fields { fields, .. } => fields.iter().find_map(|(_, _, n)| key_ending_at(n, after)),
+        Node::Map { entries, .. } => entries
+            .iter()
+            .find_map(|(k, v)| ends_before(k).or_else(|| key_ending_at(v, after))),
+    }
 }
 
 /// A message as a sentence: a capital first letter is left alone, a final period added.

@@ -72,6 +72,39 @@ fn unknown_names_are_located_at_their_line_and_column() {
 }
 
 #[test]
+fn type_duplicate_and_unknown_field_errors_are_at_the_offending_text() {
+    // A string where a number belongs, after a non-ASCII comment (columns count characters);
+    // a key given twice; an unknown field.
+    for (from, to, needle, what) in [
+        (
+            "r: 0.02,",
+            "/* é */ r: \"small\",",
+            "\"small\"",
+            "Expected float",
+        ),
+        (
+            "\"phi\": 20.0,",
+            "\"phi\": 20.0, \"phi\": 21.0,",
+            "\"phi\": 21.0",
+            "given twice",
+        ),
+        ("r: 0.02,", "r: 0.02, gain: 3.0,", "gain", "gain"),
+    ] {
+        let text = tower_study_text().replacen(from, to, 1);
+        assert_ne!(text, tower_study_text(), "{from}");
+        let err = parse("bad.study.ron", &text).unwrap_err().to_string();
+        let offset = text.find(needle).unwrap();
+        let line = text[..offset].matches('\n').count() + 1;
+        let col = text[..offset].rsplit('\n').next().unwrap().chars().count() + 1;
+        assert!(
+            err.starts_with(&format!("bad.study.ron:{line}:{col}: ")),
+            "{to}: {err}"
+        );
+        assert!(err.contains(what), "{err}");
+    }
+}
+
+#[test]
 fn syntax_type_and_duplicate_errors_carry_a_position() {
     // A missing comma, a string where a number belongs, a key given twice, an unknown field.
     for (from, to, what) in [

@@ -266,7 +266,7 @@ fn with_every_field(text: &str, model: &dyn AnyModel) -> String {
             (offset(text, node.at()) + 1, missing)
         })
         .collect();
-    inserts.sort_by(|a, b| b.0.cmp(&a.0));
+    inserts.sort_by_key(|(at, _)| std::cmp::Reverse(*at));
     let mut out = text.to_string();
     for (at, s) in inserts {
         out.insert_str(at, &s);

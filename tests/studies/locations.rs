@@ -167,7 +167,7 @@ fn shipped_studies() -> Vec<(String, String, &'static dyn AnyModel)> {
             let path = format!("model/{f}");
             let model = *models()
                 .iter()
-                .find(|m| m.study_path() == Some(path.as_str()))
+                .find(|m| m.study_path().as_deref() == Some(path.as_str()))
                 .unwrap_or_else(|| panic!("no model has the study {path}"));
             let text = std::fs::read_to_string(dir.join(&f)).unwrap();
             (path, text, model)

@@ -336,11 +336,20 @@ fn summary_json_of_a_run_has_the_documented_keys_and_no_null() {
     assert_eq!(got, want);
     assert!(no_null(&file));
     assert_eq!(file["diverged"], false);
+    // The file's text: settle times on the 0.01 s grid are printed as such (`3.53`, never
+    // `3.5300000000000002`).
+    let text = std::fs::read_to_string(&json).unwrap();
     for t in file["settle_time"].as_array().unwrap() {
         assert!(
             t.as_f64().is_some_and(f64::is_finite) || t == "never",
             "{t}"
         );
+        if let Some(v) = t.as_f64() {
+            let printed = serde_json::to_string(t).unwrap();
+            let decimals = printed.split('.').nth(1).map_or(0, str::len);
+            assert!(decimals <= 2, "{printed} in {text}");
+            assert!(((v * 100.0).round() - v * 100.0).abs() < 1e-9, "{v}");
+        }
     }
     std::fs::remove_dir_all(&root).ok();
 }

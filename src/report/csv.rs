@@ -62,7 +62,7 @@ pub fn csv_string<const NX: usize, const NU: usize>(
     out.push_str(&cols.join(","));
     out.push('\n');
     for k in 0..traj.t.len() {
-        push_number(&mut out, super::metrics::on_grid(traj.t[k]));
+        push_number(&mut out, traj.t[k]);
         let values = traj.x[k]
             .iter()
             .chain(&traj.x_hat[k])

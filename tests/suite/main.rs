@@ -1,0 +1,19 @@
+//! Every integration test in one binary: each module was its own test binary, and each of those
+//! linked the application with every generated model again. The allocation test stays apart
+//! (`tests/alloc.rs`): it installs a counting global allocator for its whole process.
+
+mod battery;
+mod bryson;
+mod cli_input;
+mod cli_outputs;
+mod closed_loop;
+mod controller;
+mod determinism;
+mod model_studies;
+mod new_models;
+mod non_finite;
+mod parameters;
+mod regenerate;
+mod report;
+mod studies;
+mod tower_generated;

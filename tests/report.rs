@@ -310,6 +310,7 @@ fn swing_indices_are_the_unactuated_coordinates() {
         inputs: &INPUTS,
         params: &[],
         outputs: &[0, 2, 4, 6],
+        points: &[],
         source_path: "",
         source: "",
         generated: "",

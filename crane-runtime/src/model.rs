@@ -124,6 +124,9 @@ pub struct ModelInfo {
     pub params: &'static [ParamInfo],
     /// Indices into the state of the measured outputs (`y = C x` selects them).
     pub outputs: &'static [usize],
+    /// Names of the crane's named points (trolley, hook, payload, ...), in the order of
+    /// [`CraneModel::points`]; empty for a model that declares none.
+    pub points: &'static [&'static str],
     /// Path of the model file, relative to the crate that generated the model.
     pub source_path: &'static str,
     /// Text of the model file.
@@ -346,8 +349,17 @@ pub enum DynamicsError {
     /// The inputs were finite but the result was not (overflow, or a parameter that is not
     /// finite): `what` names the quantity, e.g. `"M"`, `"f"`, `"A"`.
     NonFiniteOutput {
-        /// The quantity: `M`, `C q'`, `G`, `d`, `f`, `g`, `x'`, `A` or `B`.
+        /// The quantity: `M`, `C q'`, `G`, `d`, `f`, `g`, `x'`, `A`, `B`, `points` or
+        /// `point Jacobian`.
         what: &'static str,
+    },
+    /// A caller-owned output slice has the wrong length (e.g. the buffer handed to
+    /// [`CraneModel::points`] does not hold one entry per named point).
+    OutputLength {
+        /// The length the model writes.
+        expected: usize,
+        /// The length given.
+        got: usize,
     },
 }
 
@@ -362,6 +374,10 @@ impl fmt::Display for DynamicsError {
             DynamicsError::NonFiniteOutput { what } => write!(
                 f,
                 "the state and input are finite but the computed {what} is not"
+            ),
+            DynamicsError::OutputLength { expected, got } => write!(
+                f,
+                "the output buffer has {got} entries, but the model writes {expected}"
             ),
         }
     }
@@ -433,6 +449,44 @@ pub trait CraneModel<const NQ: usize, const NX: usize, const NU: usize>:
         x: &SVector<f64, NX>,
         u: &SVector<f64, NU>,
     ) -> Result<Linearization<NX, NU>, DynamicsError>;
+
+    /// The named points [`ModelInfo::points`] at `q`, in the world frame (z up):
+    /// `out[i] = r_i(q) = [x, y, z]`. `out` must hold exactly one entry per named point, else
+    /// [`DynamicsError::OutputLength`].
+    ///
+    /// The provided method is that of a model without named points: it accepts only an empty
+    /// `out`. A model that lists points in its [`ModelInfo`] implements this and
+    /// [`CraneModel::point_jacobian`].
+    fn points(
+        p: &Self::Params,
+        q: &SVector<f64, NQ>,
+        out: &mut [[f64; 3]],
+    ) -> Result<(), DynamicsError> {
+        let _ = (p, q);
+        no_points(out.len())
+    }
+
+    /// The position Jacobians of the named points at `q`: `out[i][a][j] = d r_{i,a} / d q_j`,
+    /// so that the point's velocity is `r_i' = J_i(q) q'` and its kinetic energy, for a mass
+    /// `m_i`, is `1/2 m_i |J_i q'|^2`. Same length rule and provided method as
+    /// [`CraneModel::points`].
+    fn point_jacobian(
+        p: &Self::Params,
+        q: &SVector<f64, NQ>,
+        out: &mut [[[f64; NQ]; 3]],
+    ) -> Result<(), DynamicsError> {
+        let _ = (p, q);
+        no_points(out.len())
+    }
+}
+
+/// The outcome of [`CraneModel::points`] for a model without named points.
+fn no_points(got: usize) -> Result<(), DynamicsError> {
+    if got == 0 {
+        Ok(())
+    } else {
+        Err(DynamicsError::OutputLength { expected: 0, got })
+    }
 }
 
 /// The Lagrangian terms of a [`CraneModel`] as functions generic over the scalar: an

@@ -340,6 +340,7 @@ static INFO: ModelInfo = ModelInfo {
     inputs: &INPUTS,
     params: &PARAMS,
     outputs: &[0, 2, 4, 6],
+    points: &["trolley", "payload"],
     source_path: file!(),
     source: "",
     generated: "",
@@ -406,9 +407,9 @@ impl CraneModel<4, 8, 2> for TowerCrane {
         let m = mass_matrix(p, &q);
         let mut g = SMatrix::<f64, 8, 2>::zeros();
         for j in 0..2 {
-            let col = cholesky_solve(&m, &Self::input_map().column(j).into_owned())?;
+            let col = cholesky_solve(&m, &Self::input_map().world(j).into_owned())?;
             let zero = Vector4::zeros();
-            g.set_column(j, &join_state::<4, 8>(&zero, &col));
+            g.set_world(j, &join_state::<4, 8>(&zero, &col));
         }
         finite_output("g", g)
     }
@@ -440,6 +441,86 @@ impl CraneModel<4, 8, 2> for TowerCrane {
             b: finite_output("B", b)?,
         })
     }
+
+    fn points(
+        p: &Self::Params,
+        q: &Vector4<f64>,
+        out: &mut [[f64; 3]],
+    ) -> Result<(), DynamicsError> {
+        check_inputs(q.as_slice())?;
+        let (r, _) = points(p, q);
+        write_points(&r, out, "points", |v| v.iter().all(|x| x.is_finite()))
+    }
+
+    fn point_jacobian(
+        p: &Self::Params,
+        q: &Vector4<f64>,
+        out: &mut [[[f64; 4]; 3]],
+    ) -> Result<(), DynamicsError> {
+        check_inputs(q.as_slice())?;
+        let (_, j) = points(p, q);
+        write_points(&j, out, "point Jacobian", |v| {
+            v.iter().flatten().all(|x| x.is_finite())
+        })
+    }
+}
+
+/// The trolley and the payload in the world frame (z up) and their Jacobians w.r.t.
+/// `q = [phi, eta, delta1, delta2]`, written out from the geometry: in the jib frame the
+/// trolley is at `(eta, 0, 0)` and the payload at `(a, b, z) = (eta + L s1 c2, L s2, -L c1 c2)`;
+/// the jib frame turns by `phi` about z, so a point `(a, b, z)` is at
+/// `(a cos phi - b sin phi, a sin phi + b cos phi, z)`.
+#[allow(clippy::type_complexity)]
+fn points(p: &TowerCraneParams, q: &Vector4<f64>) -> ([[f64; 3]; 2], [[[f64; 4]; 3]; 2]) {
+    let (sp, cp) = q[0].sin_cos();
+    let eta = q[1];
+    let (s1, c1) = q[2].sin_cos();
+    let (s2, c2) = q[3].sin_cos();
+    let l = p.L;
+    let (a, b, z) = (eta + l * s1 * c2, l * s2, -l * c1 * c2);
+    let world = |a: f64, b: f64, z: f64| [a * cp - b * sp, a * sp + b * cp, z];
+    // d(world)/d(phi) of a point fixed in the jib frame.
+    let turn = |a: f64, b: f64| [-a * sp - b * cp, a * cp - b * sp, 0.0];
+    // The turn is linear, so for the other coordinates the world-frame partials are the
+    // jib-frame partials (da, db, dz) turned: `world(da, db, dz)`.
+    let transpose = |cols: [[f64; 3]; 4]| -> [[f64; 4]; 3] {
+        core::array::from_fn(|r| core::array::from_fn(|j| cols[j][r]))
+    };
+    let trolley = world(eta, 0.0, 0.0);
+    let payload = world(a, b, z);
+    let j_trolley = transpose([
+        turn(eta, 0.0),
+        world(1.0, 0.0, 0.0),
+        [0.0; 3],
+        [0.0; 3],
+    ]);
+    let j_payload = transpose([
+        turn(a, b),
+        world(1.0, 0.0, 0.0),
+        world(l * c1 * c2, 0.0, l * s1 * c2),
+        world(-l * s1 * s2, l * c2, l * c1 * s2),
+    ]);
+    ([trolley, payload], [j_trolley, j_payload])
+}
+
+/// Copies `values` into `out`, which must have the same length, checking them finite.
+fn write_points<T: Copy>(
+    values: &[T],
+    out: &mut [T],
+    what: &'static str,
+    finite: impl Fn(&T) -> bool,
+) -> Result<(), DynamicsError> {
+    if out.len() != values.len() {
+        return Err(DynamicsError::OutputLength {
+            expected: values.len(),
+            got: out.len(),
+        });
+    }
+    if !values.iter().all(finite) {
+        return Err(DynamicsError::NonFiniteOutput { what });
+    }
+    out.copy_from_slice(values);
+    Ok(())
 }
 
 /// The generic functions above on arrays (what the battery's dual path evaluates).

@@ -13,10 +13,12 @@
 //!   `crane_runtime::Parameters`;
 //! - `Clone`, `Copy`, `Default` and `Debug` for `X` (do not derive them yourself);
 //! - inherent functions on plain arrays (matrices row-major, `m[i][j]`) and `X::NQ`, `X::NX`,
-//!   `X::NU`: `mass_matrix_array(p, q)`, `coriolis_qd_array(p, q, qd)`, `gravity_array(p, q)`,
-//!   `dissipation_array(p, q, qd)`, `potential_value(p, q)`, `input_map_array()`,
-//!   `f_array(p, x)`, `g_array(p, x)`, `xdot_array(p, x, u)` and
-//!   `linearize_array(p, x, u) -> Result<(xdot, A, B), DynamicsError>`;
+//!   `X::NU`, `X::NP`: `mass_matrix_array(p, q)`, `coriolis_qd_array(p, q, qd)`,
+//!   `gravity_array(p, q)`, `dissipation_array(p, q, qd)`, `potential_value(p, q)`,
+//!   `input_map_array()`, `f_array(p, x)`, `g_array(p, x)`, `xdot_array(p, x, u)`,
+//!   `linearize_array(p, x, u) -> Result<(xdot, A, B), DynamicsError>`, and for the `NP`
+//!   named points (the bodies, or the `points` section) `points_array(p, q)` (world frame)
+//!   and `point_jacobian_array(p, q)` (`d r_i / d q`);
 //! - `impl crane_runtime::CraneModel<NQ, NX, NU> for X`, whose `info()` also holds the model
 //!   file's text and the generated Rust as text;
 //! - `impl crane_runtime::model::GenericLagrangian<NQ, NX, NU> for X`: M, C q', G and d as
@@ -37,7 +39,8 @@
 //! Every problem in the model file (syntax, names, arity, a parameter default outside its
 //! declared admissible set, and the model checks: positive
 //! definite inertia, Christoffel-consistent Coriolis terms, skew-symmetry of `M' - 2C`,
-//! gravity = gradient of the potential) is a compile error `path:line:col: message`.
+//! gravity = gradient of the potential, inertia = that of the declared point masses, every
+//! undriven coordinate held by gravity) is a compile error `path:line:col: message`.
 //! The generated code needs the `crane-runtime` crate as a dependency.
 
 mod check;

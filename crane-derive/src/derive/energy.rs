@@ -20,7 +20,11 @@ pub fn energies<'g>(ctx: &'g Ctx, energy: &Energy, nq: usize) -> (Sym<'g>, Sym<'
         .map_or(Sym::Const(0.0), |k| lower(k, leaf));
     let mut v = Sym::Const(0.0);
     for body in &energy.bodies {
-        let mass = lower(&body.mass, leaf);
+        // A point without a mass carries no energy.
+        let Some(mass) = &body.mass else {
+            continue;
+        };
+        let mass = lower(mass, leaf);
         let p: Vec<Sym> = body.position.iter().map(|e| lower(e, leaf)).collect();
         let roots: Vec<_> = p.iter().map(|s| s.id(ctx)).collect();
         let duals = map(ctx, &roots, |v| match v {

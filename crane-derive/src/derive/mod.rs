@@ -10,6 +10,7 @@ pub mod energy;
 pub mod jacobian;
 pub mod ldl;
 pub mod lower;
+pub mod points;
 
 #[cfg(test)]
 mod tests;
@@ -61,6 +62,10 @@ pub struct Dynamics<'g> {
     pub xdot: Vec<Sym<'g>>,
     /// `A = d(f + g u)/dx`.
     pub a: Vec<Vec<Sym<'g>>>,
+    /// The named points `r_i(q)` ([`Model::points`]), world frame.
+    pub points: Vec<[Sym<'g>; 3]>,
+    /// Their Jacobians: `point_jacobian[i][a][j] = d r_{i,a} / d q_j`.
+    pub point_jacobian: Vec<[Vec<Sym<'g>>; 3]>,
 }
 
 fn error(model: &Model, pos: Pos, message: String) -> ModelError {
@@ -268,12 +273,22 @@ pub fn derive_with<'g>(
         }
     }
     let a = jacobian::state_jacobian(ctx, &mass, &h, &ldl, &qdd);
+    let points: Vec<[Sym; 3]> = model
+        .points
+        .iter()
+        .map(|p| points::world_position(ctx, p))
+        .collect();
+    let point_jacobian = points
+        .iter()
+        .map(|r| points::position_jacobian(ctx, r, nq))
+        .collect();
 
     let outputs: Vec<_> = xdot
         .iter()
         .chain(a.iter().flatten())
         .chain(g.iter().flatten())
         .chain(mass.iter().flatten())
+        .chain(points.iter().flatten())
         .filter_map(Sym::as_const)
         .collect();
     if outputs.iter().any(|c| !c.is_finite()) {
@@ -306,5 +321,7 @@ pub fn derive_with<'g>(
         g,
         xdot,
         a,
+        points,
+        point_jacobian,
     })
 }

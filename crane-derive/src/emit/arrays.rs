@@ -38,6 +38,17 @@ pub fn emit(w: &mut String, dy: &Dynamics, ty: &str, params: &str) {
     } else {
         "Ok(None)"
     };
+    let np = dy.points.len();
+    let points_body = if np == 0 {
+        "Ok([])".to_string()
+    } else {
+        format!("let mut r = [[0.0; 3]; {np}];\nSelf::core_points(p, q, |i, a, v| r[i][a] = v)?;\nOk(r)")
+    };
+    let jacobian_body = if np == 0 {
+        "Ok([])".to_string()
+    } else {
+        format!("let mut j = [[[0.0; {nq}]; 3]; {np}];\nSelf::core_point_jacobian(p, q, |i, a, k, v| j[i][a][k] = v)?;\nOk(j)")
+    };
     let functions = [
         Function {
             doc: "`M(q)`, row-major.",
@@ -98,6 +109,18 @@ pub fn emit(w: &mut String, dy: &Dynamics, ty: &str, params: &str) {
             sig: format!("linearize_array(p: &{params}, {xu})"),
             ret: res(format!("({}, {}, {})", arr(nx), mat(nx, nx), mat(nx, nu))),
             body: format!("let mut xd = [0.0; {nx}];\nlet mut a = [[0.0; {nx}]; {nx}];\nlet mut b = [[0.0; {nu}]; {nx}];\nSelf::core_linearize(p, x, u, |i, v| xd[i] = v, |i, j, v| a[i][j] = v, |i, j, v| b[i][j] = v)?;\nOk((xd, a, b))"),
+        },
+        Function {
+            doc: "The named points `r_i(q) = [x, y, z]`, world frame, z up (`ModelInfo::points` names them).",
+            sig: format!("points_array(p: &{params}, {qa})"),
+            ret: res(format!("[[f64; 3]; {np}]")),
+            body: points_body,
+        },
+        Function {
+            doc: "The points' position Jacobians, `j[i][a][k] = d r_{i,a} / d q_k`.",
+            sig: format!("point_jacobian_array(p: &{params}, {qa})"),
+            ret: res(format!("[[[f64; {nq}]; 3]; {np}]")),
+            body: jacobian_body,
         },
     ];
 

@@ -78,5 +78,32 @@ pub fn emit(w: &mut String, dy: &Dynamics, ty: &str, params: &str, info_static: 
         }
         let _ = writeln!(w, "    }}");
     }
+    if !dy.points.is_empty() {
+        let np = dy.points.len();
+        // Written into a local array first: on an error `out` is left as it was.
+        let copy = |what: &str, ty: String| {
+            format!(
+                "if out.len() != {np} {{\n    return Err({err}::OutputLength {{ expected: {np}, got: out.len() }});\n}}\nlet v: {ty} = Self::{what}(p, &q.data.0[0])?;\nout.copy_from_slice(&v);\nOk(())"
+            )
+        };
+        let point_methods = [
+            (
+                format!("points(p: &{params}, {q}, out: &mut [[f64; 3]]) -> {}", res("()".into())),
+                copy("points_array", format!("[[f64; 3]; {np}]")),
+            ),
+            (
+                format!("point_jacobian(p: &{params}, {q}, out: &mut [[[f64; {nq}]; 3]]) -> {}", res("()".into())),
+                copy("point_jacobian_array", format!("[[[f64; {nq}]; 3]; {np}]")),
+            ),
+        ];
+        for (sig, body) in &point_methods {
+            let _ = writeln!(w, "\n    #[inline]");
+            let _ = writeln!(w, "    fn {sig} {{");
+            for l in body.lines() {
+                let _ = writeln!(w, "        {l}");
+            }
+            let _ = writeln!(w, "    }}");
+        }
+    }
     let _ = writeln!(w, "}}\n");
 }

@@ -66,7 +66,12 @@ pub fn emit(w: &mut String, c: &Ctx, lin: &Ctx, ty: &str, params: &str) {
     );
     let _ = writeln!(
         w,
-        "    /// Number of measured outputs.\n    pub const NY: usize = {ny};\n"
+        "    /// Number of measured outputs.\n    pub const NY: usize = {ny};"
+    );
+    let _ = writeln!(
+        w,
+        "    /// Number of named points.\n    pub const NP: usize = {};\n",
+        dy.points.len()
     );
 
     let core = |w: &mut String, sig: Core, body: String| {
@@ -190,5 +195,50 @@ pub fn emit(w: &mut String, c: &Ctx, lin: &Ctx, ty: &str, params: &str) {
         ),
         lin.body(on_state(&[X, U]), lin_out),
     );
+    if !dy.points.is_empty() {
+        let p4 = "mut out: impl FnMut(usize, usize, usize, f64)";
+        core(
+            w,
+            sig(
+                "core_points",
+                "The named points `r_i(q)`, world frame: writes the non-zero `r_{i,a}`.",
+                &qa,
+                msink("out"),
+            ),
+            c.body(
+                on_coordinates(&[Q]),
+                c.entries(
+                    dy.points.iter().enumerate().flat_map(|(i, r)| {
+                        r.iter()
+                            .enumerate()
+                            .map(move |(a, s)| (format!("out({i}, {a}, {{}});"), s))
+                    }),
+                    "points",
+                ),
+            ),
+        );
+        core(
+            w,
+            sig(
+                "core_point_jacobian",
+                "`d r_{i,a} / d q_j`: writes the non-zero entries as `out(i, a, j, v)`.",
+                &qa,
+                p4.to_string(),
+            ),
+            c.body(
+                on_coordinates(&[Q]),
+                c.entries(
+                    dy.point_jacobian.iter().enumerate().flat_map(|(i, jac)| {
+                        jac.iter().enumerate().flat_map(move |(a, row)| {
+                            row.iter()
+                                .enumerate()
+                                .map(move |(j, s)| (format!("out({i}, {a}, {j}, {{}});"), s))
+                        })
+                    }),
+                    "point Jacobian",
+                ),
+            ),
+        );
+    }
     let _ = writeln!(w, "}}\n");
 }

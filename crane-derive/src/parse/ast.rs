@@ -179,6 +179,11 @@ pub struct Checks {
     pub skew_symmetry: bool,
     /// Explicit gravity equals the gradient of the potential.
     pub potential_gradient: bool,
+    /// The inertia entries equal the inertia of the `points` section's masses and kinetic
+    /// energy.
+    pub point_inertia: bool,
+    /// Every coordinate no input drives is held at rest by the potential forces.
+    pub undriven_held: bool,
     /// Number of sample points.
     pub samples: usize,
 }
@@ -190,6 +195,8 @@ impl Default for Checks {
             christoffel: true,
             skew_symmetry: true,
             potential_gradient: true,
+            point_inertia: true,
+            undriven_held: true,
             samples: 64,
         }
     }
@@ -204,11 +211,14 @@ pub enum Frame {
     RotatingZ(usize),
 }
 
-/// A point mass of a geometry-declared model.
+/// A named point of the crane, a point mass if it has a mass: a body of a geometry-declared
+/// model, or a point of the `points` section of a model declared by its inertia entries.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PointMass {
     pub name: String,
-    pub mass: Expr,
+    /// `None` for a point that carries no mass (e.g. a trolley whose mass is given as
+    /// kinetic energy, or a boom tip).
+    pub mass: Option<Expr>,
     /// Position `(x, y, z)` in `frame`, z up.
     pub position: [Expr; 3],
     pub frame: Frame,
@@ -255,7 +265,22 @@ pub struct Model {
     pub potential: Option<Expr>,
     /// Dissipative force per coordinate (`None` = 0), on the left-hand side.
     pub dissipation: Vec<Option<Expr>>,
+    /// The named points, in declaration order: the bodies of [`Model::energy`], or those of
+    /// [`Model::point_section`].
+    pub points: Vec<PointMass>,
+    /// The `points` section of a model declared by its inertia entries.
+    pub point_section: Option<PointSection>,
     pub checks: Checks,
+}
+
+/// The `points` section of a model declared by its inertia entries (its points are in
+/// [`Model::points`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct PointSection {
+    /// Kinetic energy not carried by the points' masses (a rigid body's rotation), if any.
+    pub kinetic: Option<Expr>,
+    /// Where the section starts.
+    pub pos: Pos,
 }
 
 /// An error located in the model file; becomes a `compile_error!` naming `path:line:col`.

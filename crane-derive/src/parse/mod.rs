@@ -265,6 +265,10 @@ impl<'a> Loader<'a> {
                 let p = self.pos(&[Field("gravity")]);
                 self.error(p, "gravity: explicit entries cannot be combined with an `energy` block, which derives G (remove them or write `gravity: FromPotential`)".into());
             }
+            if f.points.is_some() {
+                let p = self.pos(&[Field("points")]);
+                self.error(p, "points: the named points of a model declared by its geometry are its `energy` bodies (a point without a mass is a body without `mass`); remove the `points` section".into());
+            }
             energy = self.energy(e, &coordinates);
             gravity = Gravity::FromPotential;
         } else {
@@ -306,6 +310,14 @@ impl<'a> Loader<'a> {
             .as_ref()
             .and_then(|v| self.static_expr("potential", v, &[Field("potential")]));
         let dissipation = self.dissipation(&f.dissipation, &coordinates);
+        let (points, point_section) = match (&energy, &f.points) {
+            (Some(e), _) => (e.bodies.clone(), None),
+            (None, Some(d)) if f.energy.is_none() => match self.point_section(d, &coordinates) {
+                Some((points, section)) => (points, Some(section)),
+                None => (Vec::new(), None),
+            },
+            (None, _) => (Vec::new(), None),
+        };
         if f.checks.samples == 0 {
             let p = self.pos(&[Field("checks"), Field("samples")]);
             self.error(
@@ -319,6 +331,8 @@ impl<'a> Loader<'a> {
             christoffel: f.checks.christoffel,
             skew_symmetry: f.checks.skew_symmetry,
             potential_gradient: f.checks.potential_gradient,
+            point_inertia: f.checks.point_inertia,
+            undriven_held: f.checks.undriven_held,
             samples: f.checks.samples,
         };
         Model {
@@ -336,6 +350,8 @@ impl<'a> Loader<'a> {
             gravity,
             potential,
             dissipation,
+            points,
+            point_section,
             checks,
         }
     }

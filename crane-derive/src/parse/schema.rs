@@ -34,6 +34,8 @@ pub struct Crane {
     #[serde(default)]
     pub energy: Option<EnergyDecl>,
     #[serde(default)]
+    pub points: Option<PointsDecl>,
+    #[serde(default)]
     pub checks: ChecksDecl,
 }
 
@@ -121,13 +123,27 @@ pub struct EnergyDecl {
     pub gravity: Option<String>,
 }
 
-/// `(name: "payload", mass: "m", position: ("x", "y", "z"), frame: RotatingZ("phi"))`.
+/// `points: (bodies: [...], kinetic: "...")`: the named points of a model declared by its
+/// inertia entries, with the kinetic energy not carried by their masses.
+#[derive(Debug, Deserialize)]
+#[serde(rename = "Points")]
+#[serde(deny_unknown_fields)]
+pub struct PointsDecl {
+    #[serde(default)]
+    pub bodies: Vec<BodyDecl>,
+    #[serde(default)]
+    pub kinetic: Option<String>,
+}
+
+/// `(name: "payload", mass: "m", position: ("x", "y", "z"), frame: RotatingZ("phi"))`;
+/// without `mass` a named point only.
 #[derive(Debug, Deserialize)]
 #[serde(rename = "Body")]
 #[serde(deny_unknown_fields)]
 pub struct BodyDecl {
     pub name: String,
-    pub mass: String,
+    #[serde(default)]
+    pub mass: Option<String>,
     pub position: (String, String, String),
     #[serde(default)]
     pub frame: FrameDecl,
@@ -155,6 +171,10 @@ pub struct ChecksDecl {
     pub skew_symmetry: bool,
     #[serde(default = "yes")]
     pub potential_gradient: bool,
+    #[serde(default = "yes")]
+    pub point_inertia: bool,
+    #[serde(default = "yes")]
+    pub undriven_held: bool,
     #[serde(default = "default_samples")]
     pub samples: usize,
 }
@@ -175,6 +195,8 @@ impl Default for ChecksDecl {
             christoffel: c.christoffel,
             skew_symmetry: c.skew_symmetry,
             potential_gradient: c.potential_gradient,
+            point_inertia: c.point_inertia,
+            undriven_held: c.undriven_held,
             samples: c.samples,
         }
     }

@@ -1,5 +1,6 @@
 //! Generation-time model checks, each a build error naming the entry, its `file:line:col`
 //! and a sample point where it fails; each can be switched off in the model file's `checks`.
+//! The undriven-coordinate check ([`held`]) looks at one operating point instead.
 //!
 //! Samples are deterministic (a fixed-seed PRNG), at the default parameters, coordinates in
 //! their declared ranges and velocities in `[-1, 1]`; comparisons are relative to the size of
@@ -7,8 +8,10 @@
 
 mod coriolis;
 mod gravity;
+mod held;
 mod inertia;
 mod locate;
+mod points;
 mod sample;
 
 #[cfg(test)]
@@ -28,6 +31,12 @@ pub fn run(model: &Model, dy: &Dynamics) -> Vec<ModelError> {
     errors.extend(coriolis::check(model, dy, &points));
     if model.checks.potential_gradient {
         errors.extend(gravity::check(model, dy, &points));
+    }
+    if model.checks.point_inertia {
+        errors.extend(points::check(model, dy, &points));
+    }
+    if model.checks.undriven_held {
+        errors.extend(held::check(model, dy, &points));
     }
     errors
 }

@@ -79,5 +79,121 @@ fn each_check_can_be_switched_off() {
     assert_eq!(count(&model, "skew-symmetric"), 0);
     assert!(count(&model, "gradient of the potential") > 0);
     model.checks.potential_gradient = false;
+    // The printed G3 = m g L sin(delta1) sin(delta2) has no restoring force on delta1 at rest.
+    assert!(count(&model, "has no input and nothing holds it") > 0);
+    model.checks.undriven_held = false;
     assert!(super::run(&model, &dy).is_empty());
+}
+
+/// `model/tower_hoist.ron` with the lines of `input` deleted.
+fn hoist_without(input: &str) -> String {
+    let src = include_str!("../../../model/tower_hoist.ron");
+    assert!(src.contains(input), "{input} is declared in tower_hoist.ron");
+    src.lines()
+        .filter(|l| !l.contains(&format!("(name: \"{input}\"")))
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+/// Line and column (1-based) of the first `needle` in `src`.
+fn position_of(src: &str, needle: &str) -> (usize, usize) {
+    let (n, line) = src
+        .lines()
+        .enumerate()
+        .find(|(_, l)| l.contains(needle))
+        .expect("needle in source");
+    (n + 1, line[..line.find(needle).unwrap()].chars().count() + 1)
+}
+
+#[test]
+fn an_undriven_rope_length_is_refused_with_its_weight() {
+    let path = "model/tower_hoist.ron";
+    let src = hoist_without("F3");
+    let errs = errors(path, &src);
+    assert_eq!(errs.len(), 1, "{errs:#?}");
+    // The coordinate's name string, after `(name: "`.
+    let (line, col) = position_of(&src, "(name: \"l\"");
+    let at = format!("{path}:{line}:{}: coordinate `l` has no input", col + 8);
+    assert!(errs[0].starts_with(&at), "{} does not start with {at}", errs[0]);
+    // At rest with both swing angles 0 the rope carries the payload's weight: G_l = -m g.
+    let (m, g) = (1.0, 9.81);
+    assert!(
+        errs[0].contains(&format!("G_l = {} N", -m * g)),
+        "{}",
+        errs[0]
+    );
+    // The same file with the check switched off generates.
+    let off = src.replacen("Crane(", "Crane(\n    checks: (undriven_held: false),", 1);
+    assert!(errors(path, &off).is_empty());
+}
+
+#[test]
+fn an_undriven_coordinate_without_restoring_force_is_refused() {
+    // The tower crane with the slewing input deleted: phi feels no gravity at all.
+    let src = include_str!("../../../model/tower_geometry.ron")
+        .lines()
+        .filter(|l| !l.contains("(name: \"tau1\""))
+        .collect::<Vec<_>>()
+        .join("\n");
+    let errs = errors("t.ron", &src);
+    assert_eq!(errs.len(), 1, "{errs:#?}");
+    assert!(
+        errs[0].contains("coordinate `phi` has no input")
+            && errs[0].contains("no restoring force")
+            && errs[0].contains("dG_phi/dphi = 0"),
+        "{}",
+        errs[0]
+    );
+}
+
+#[test]
+fn every_shipped_model_passes_every_check() {
+    let models = [
+        ("tower", include_str!("../../../model/tower.ron")),
+        ("tower_geometry", include_str!("../../../model/tower_geometry.ron")),
+        ("tower_hoist", include_str!("../../../model/tower_hoist.ron")),
+        ("overhead", include_str!("../../../model/overhead.ron")),
+        ("boom", include_str!("../../../model/boom.ron")),
+        ("double_pendulum", include_str!("../../../model/double_pendulum.ron")),
+    ];
+    for (name, src) in models {
+        let errs = errors(&format!("model/{name}.ron"), src);
+        assert!(errs.is_empty(), "{name}: {errs:#?}");
+    }
+}
+
+#[test]
+fn point_masses_that_disagree_with_the_inertia_are_refused() {
+    let path = "model/tower.ron";
+    let src = include_str!("../../../model/tower.ron");
+    // The tower crane's inertia is that of its two point masses and the jib.
+    assert!(errors(path, src).is_empty());
+    // Without the jib's rotation, m11 lacks J = 5 everywhere, and only m11.
+    let no_jib = src.replace("kinetic: \"1/2*J*dphi^2\",", "");
+    let errs = errors(path, &no_jib);
+    assert_eq!(errs.len(), 1, "{errs:#?}");
+    let (line, col) = position_of(src, "\"m11\": \"");
+    assert!(
+        errs[0].starts_with(&format!("{path}:{line}:{}: inertia entry m11 is", col + 8)),
+        "{}",
+        errs[0]
+    );
+    let number = |after: &str| -> f64 {
+        let rest = &errs[0][errs[0].find(after).unwrap() + after.len()..];
+        rest.split([' ', ',']).next().unwrap().parse().unwrap()
+    };
+    let (declared, points) = (number("m11 is "), number(" give "));
+    assert!((declared - points - 5.0).abs() < 1e-9, "{}", errs[0]);
+    // A payload mass of 2 m changes every entry the payload enters, reported at each.
+    let heavy = src.replace("(name: \"payload\", mass: \"m\"", "(name: \"payload\", mass: \"2*m\"");
+    let errs = errors(path, &heavy);
+    for label in ["m11", "m12", "m13", "m14", "m22", "m23", "m24", "m33", "m44"] {
+        assert!(
+            errs.iter().any(|e| e.contains(&format!("inertia entry {label} is"))),
+            "{label}: {errs:#?}"
+        );
+    }
+    // Masses on points that are not the crane's: switched off, the file generates.
+    let off = heavy.replace("checks: (samples: 64)", "checks: (samples: 64, point_inertia: false)");
+    assert!(errors(path, &off).is_empty());
 }

@@ -310,7 +310,7 @@ fn ron_level_messages() {
             "Crane(doc: \"é\", name: \"x\", coordinates: [(name: \"q\")], inertia: {}, x: 1)"
                 .into()
         ),
-        "test.ron:1:69: unknown field `x` in `Crane`; expected one of `name`, `doc`, `parameters`, `coordinates`, `inputs`, `outputs`, `inertia`, `coriolis`, `gravity`, `potential`, `dissipation`, `energy`, `checks`"
+        "test.ron:1:69: unknown field `x` in `Crane`; expected one of `name`, `doc`, `parameters`, `coordinates`, `inputs`, `outputs`, `inertia`, `coriolis`, `gravity`, `potential`, `dissipation`, `energy`, `points`, `checks`"
     );
 }
 

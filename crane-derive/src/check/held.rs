@@ -95,10 +95,15 @@ pub fn check(model: &Model, dy: &Dynamics, samples: &[Point]) -> Option<ModelErr
     let kv = eval(dy.ctx, &stiffness, &q0);
     let u = undriven.len();
     let sym: Vec<Vec<f64>> = (0..u)
-        .map(|a| (0..u).map(|b| 0.5 * (kv[a * u + b] + kv[b * u + a])).collect())
+        .map(|a| {
+            (0..u)
+                .map(|b| 0.5 * (kv[a * u + b] + kv[b * u + a]))
+                .collect()
+        })
         .collect();
     let name = |k: usize| model.coordinates[k].name.as_str();
-    if let Some(a) = (0..u).find(|&a| sym[a][a].partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater))
+    if let Some(a) =
+        (0..u).find(|&a| sym[a][a].partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater))
     {
         let k = undriven[a];
         return Some(error(
@@ -113,10 +118,9 @@ pub fn check(model: &Model, dy: &Dynamics, samples: &[Point]) -> Option<ModelErr
         ));
     }
     let f = ldl::factor(&sym);
-    let bad = f
-        .d
-        .iter()
-        .position(|d| d.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater))?;
+    let bad =
+        f.d.iter()
+            .position(|d| d.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater))?;
     let names: Vec<&str> = undriven.iter().map(|&k| name(k)).collect();
     Some(error(
         undriven[bad],

@@ -88,7 +88,10 @@ fn each_check_can_be_switched_off() {
 /// `model/tower_hoist.ron` with the lines of `input` deleted.
 fn hoist_without(input: &str) -> String {
     let src = include_str!("../../../model/tower_hoist.ron");
-    assert!(src.contains(input), "{input} is declared in tower_hoist.ron");
+    assert!(
+        src.contains(input),
+        "{input} is declared in tower_hoist.ron"
+    );
     src.lines()
         .filter(|l| !l.contains(&format!("(name: \"{input}\"")))
         .collect::<Vec<_>>()
@@ -102,7 +105,10 @@ fn position_of(src: &str, needle: &str) -> (usize, usize) {
         .enumerate()
         .find(|(_, l)| l.contains(needle))
         .expect("needle in source");
-    (n + 1, line[..line.find(needle).unwrap()].chars().count() + 1)
+    (
+        n + 1,
+        line[..line.find(needle).unwrap()].chars().count() + 1,
+    )
 }
 
 #[test]
@@ -114,7 +120,11 @@ fn an_undriven_rope_length_is_refused_with_its_weight() {
     // The coordinate's name string, after `(name: "`.
     let (line, col) = position_of(&src, "(name: \"l\"");
     let at = format!("{path}:{line}:{}: coordinate `l` has no input", col + 8);
-    assert!(errs[0].starts_with(&at), "{} does not start with {at}", errs[0]);
+    assert!(
+        errs[0].starts_with(&at),
+        "{} does not start with {at}",
+        errs[0]
+    );
     // At rest with both swing angles 0 the rope carries the payload's weight: G_l = -m g.
     let (m, g) = (1.0, 9.81);
     assert!(
@@ -150,11 +160,20 @@ fn an_undriven_coordinate_without_restoring_force_is_refused() {
 fn every_shipped_model_passes_every_check() {
     let models = [
         ("tower", include_str!("../../../model/tower.ron")),
-        ("tower_geometry", include_str!("../../../model/tower_geometry.ron")),
-        ("tower_hoist", include_str!("../../../model/tower_hoist.ron")),
+        (
+            "tower_geometry",
+            include_str!("../../../model/tower_geometry.ron"),
+        ),
+        (
+            "tower_hoist",
+            include_str!("../../../model/tower_hoist.ron"),
+        ),
         ("overhead", include_str!("../../../model/overhead.ron")),
         ("boom", include_str!("../../../model/boom.ron")),
-        ("double_pendulum", include_str!("../../../model/double_pendulum.ron")),
+        (
+            "double_pendulum",
+            include_str!("../../../model/double_pendulum.ron"),
+        ),
     ];
     for (name, src) in models {
         let errs = errors(&format!("model/{name}.ron"), src);
@@ -185,15 +204,24 @@ fn point_masses_that_disagree_with_the_inertia_are_refused() {
     let (declared, points) = (number("m11 is "), number(" give "));
     assert!((declared - points - 5.0).abs() < 1e-9, "{}", errs[0]);
     // A payload mass of 2 m changes every entry the payload enters, reported at each.
-    let heavy = src.replace("(name: \"payload\", mass: \"m\"", "(name: \"payload\", mass: \"2*m\"");
+    let heavy = src.replace(
+        "(name: \"payload\", mass: \"m\"",
+        "(name: \"payload\", mass: \"2*m\"",
+    );
     let errs = errors(path, &heavy);
-    for label in ["m11", "m12", "m13", "m14", "m22", "m23", "m24", "m33", "m44"] {
+    for label in [
+        "m11", "m12", "m13", "m14", "m22", "m23", "m24", "m33", "m44",
+    ] {
         assert!(
-            errs.iter().any(|e| e.contains(&format!("inertia entry {label} is"))),
+            errs.iter()
+                .any(|e| e.contains(&format!("inertia entry {label} is"))),
             "{label}: {errs:#?}"
         );
     }
     // Masses on points that are not the crane's: switched off, the file generates.
-    let off = heavy.replace("checks: (samples: 64)", "checks: (samples: 64, point_inertia: false)");
+    let off = heavy.replace(
+        "checks: (samples: 64)",
+        "checks: (samples: 64, point_inertia: false)",
+    );
     assert!(errors(path, &off).is_empty());
 }

@@ -88,11 +88,17 @@ pub fn emit(w: &mut String, dy: &Dynamics, ty: &str, params: &str, info_static: 
         };
         let point_methods = [
             (
-                format!("points(p: &{params}, {q}, out: &mut [[f64; 3]]) -> {}", res("()".into())),
+                format!(
+                    "points(p: &{params}, {q}, out: &mut [[f64; 3]]) -> {}",
+                    res("()".into())
+                ),
                 copy("points_array", format!("[[f64; 3]; {np}]")),
             ),
             (
-                format!("point_jacobian(p: &{params}, {q}, out: &mut [[[f64; {nq}]; 3]]) -> {}", res("()".into())),
+                format!(
+                    "point_jacobian(p: &{params}, {q}, out: &mut [[[f64; {nq}]; 3]]) -> {}",
+                    res("()".into())
+                ),
                 copy("point_jacobian_array", format!("[[[f64; {nq}]; 3]; {np}]")),
             ),
         ];

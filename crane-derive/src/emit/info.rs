@@ -71,7 +71,11 @@ pub fn emit(model: &Model, ty: &str, code: &str, source_abs: &str, source_path: 
     let _ = writeln!(w, "    ],");
     let outputs: Vec<String> = model.outputs.iter().map(|o| o.to_string()).collect();
     let _ = writeln!(w, "    outputs: &[{}],", outputs.join(", "));
-    let points: Vec<String> = model.points.iter().map(|p| format!("{:?}", p.name)).collect();
+    let points: Vec<String> = model
+        .points
+        .iter()
+        .map(|p| format!("{:?}", p.name))
+        .collect();
     let _ = writeln!(w, "    points: &[{}],", points.join(", "));
     let _ = writeln!(w, "    source_path: {source_path:?},");
     let _ = writeln!(w, "    source: include_str!({source_abs:?}),");

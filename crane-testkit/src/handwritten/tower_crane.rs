@@ -488,12 +488,7 @@ fn points(p: &TowerCraneParams, q: &Vector4<f64>) -> ([[f64; 3]; 2], [[[f64; 4];
     };
     let trolley = world(eta, 0.0, 0.0);
     let payload = world(a, b, z);
-    let j_trolley = transpose([
-        turn(eta, 0.0),
-        world(1.0, 0.0, 0.0),
-        [0.0; 3],
-        [0.0; 3],
-    ]);
+    let j_trolley = transpose([turn(eta, 0.0), world(1.0, 0.0, 0.0), [0.0; 3], [0.0; 3]]);
     let j_payload = transpose([
         turn(a, b),
         world(1.0, 0.0, 0.0),

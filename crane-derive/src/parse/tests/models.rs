@@ -398,3 +398,114 @@ fn every_shipped_model_loads() {
     }
     assert!(n >= 1);
 }
+
+/// `model/tower.ron` with `from` replaced by `to` (which must occur).
+fn tower_with(from: &str, to: &str) -> String {
+    let src = include_str!("../../../../model/tower.ron");
+    assert!(src.contains(from), "{from}");
+    src.replacen(from, to, 1)
+}
+
+/// Line and column (1-based) where `needle` starts in `src`, plus `offset` characters.
+fn at(src: &str, needle: &str, offset: usize) -> String {
+    let (n, line) = src
+        .lines()
+        .enumerate()
+        .find(|(_, l)| l.contains(needle))
+        .unwrap();
+    format!(
+        "{}:{}",
+        n + 1,
+        line[..line.find(needle).unwrap()].chars().count() + 1 + offset
+    )
+}
+
+#[test]
+fn points_section_loads() {
+    let src = include_str!("../../../../model/tower.ron");
+    let m = load_model("tower.ron", src).unwrap_or_else(|e| panic!("{e:?}"));
+    let names: Vec<&str> = m.points.iter().map(|p| p.name.as_str()).collect();
+    assert_eq!(names, ["trolley", "payload"]);
+    assert!(m.points.iter().all(|p| p.mass.is_some()));
+    assert!(m.points.iter().all(|p| p.frame == Frame::RotatingZ(0)));
+    let section = m.point_section.as_ref().unwrap();
+    assert!(section.kinetic.is_some());
+    assert_eq!(
+        format!("{}:{}", section.pos.line, section.pos.col),
+        at(src, "points: (", 8)
+    );
+    // Geometry models: the points are the bodies, massless ones included.
+    let overhead = load_model("o.ron", include_str!("../../../../model/overhead.ron")).unwrap();
+    let names: Vec<(&str, bool)> = overhead
+        .points
+        .iter()
+        .map(|p| (p.name.as_str(), p.mass.is_some()))
+        .collect();
+    assert_eq!(names, [("trolley", false), ("payload", true)]);
+    assert!(overhead.point_section.is_none());
+}
+
+#[test]
+fn points_section_errors_are_located() {
+    let msgs = |src: &str| -> Vec<String> {
+        match load_model("t.ron", src) {
+            Ok(_) => Vec::new(),
+            Err(e) => e.iter().map(ToString::to_string).collect(),
+        }
+    };
+    let unknown = tower_with("position: (\"eta\", \"0\"", "position: (\"etta\", \"0\"");
+    assert_eq!(
+        msgs(&unknown),
+        [format!(
+            "t.ron:{}: point trolley position x: unknown identifier `etta`; did you mean `eta`?",
+            at(&unknown, "\"etta\"", 1)
+        )]
+    );
+    let arity = tower_with("\"L*sin(delta2)\", \"-L", "\"L*sin(delta2, phi)\", \"-L");
+    let m = msgs(&arity);
+    assert_eq!(m.len(), 1, "{m:?}");
+    assert!(
+        m[0].starts_with(&format!(
+            "t.ron:{}: point payload position y: `sin` takes 1 argument, got 2",
+            at(&arity, "sin(delta2, phi)", 0)
+        )),
+        "{m:?}"
+    );
+    let twice = tower_with(
+        "(name: \"payload\", mass: \"m\", frame",
+        "(name: \"trolley\", mass: \"m\", frame",
+    );
+    assert_eq!(
+        msgs(&twice),
+        [format!(
+            "t.ron:{}: point trolley: two points have this name",
+            at(&twice, "(name: \"trolley\", mass: \"m\", frame", 8)
+        )]
+    );
+    let frame = tower_with(
+        "mass: \"M\", position: (\"eta\", \"0\", \"0\"), frame: RotatingZ(\"phi\")",
+        "mass: \"M\", position: (\"eta\", \"0\", \"0\"), frame: RotatingZ(\"psi\")",
+    );
+    let m = msgs(&frame);
+    assert_eq!(m.len(), 1, "{m:?}");
+    assert!(
+        m[0].contains("point trolley frame: unknown coordinate `psi`"),
+        "{m:?}"
+    );
+    let velocity = tower_with("mass: \"M\"", "mass: \"M*dphi\"");
+    assert!(msgs(&velocity)[0].contains("point trolley mass: depends on the velocity `dphi`"));
+    // A geometry model's points are its bodies.
+    let geometry = include_str!("../../../../model/tower_geometry.ron").replacen(
+        "energy: (",
+        "points: (bodies: [(name: \"tip\", position: (\"1\", \"0\", \"0\"))]),\n    energy: (",
+        1,
+    );
+    let m = msgs(&geometry);
+    assert_eq!(m.len(), 1, "{m:?}");
+    assert!(
+        m[0].contains(
+            "points: the named points of a model declared by its geometry are its `energy` bodies"
+        ),
+        "{m:?}"
+    );
+}

@@ -32,6 +32,13 @@ fn every_registered_model_passes_the_battery() {
             "{key}: B vs FD {}",
             r.jacobian_b_fd
         );
+        // Every crane names at least its trolley (or boom tip) and its payload.
+        assert!(m.info().points.len() >= 2, "{key}: {:?}", m.info().points);
+        assert!(
+            r.point_jacobian_fd.value < 1e-7,
+            "{key}: point Jacobian vs FD {}",
+            r.point_jacobian_fd
+        );
         assert!(
             r.jacobian_vs_dual.value <= 1e-12 && r.xdot_vs_dual.value <= 1e-12,
             "{key}: vs the dual generic path: A, B {}, x' {}",

@@ -215,6 +215,67 @@ where
     Ok((wa, wb))
 }
 
+/// The point Jacobian ([`CraneModel::point_jacobian`]) against central differences of the
+/// points ([`CraneModel::points`]) at random states, steps as for `A`. Also checks that both
+/// fill exactly one entry per name of [`ModelInfo::points`](crane_runtime::ModelInfo::points)
+/// (a buffer one longer is refused). A model without named points has nothing to compare:
+/// the result is then 0.
+pub fn point_jacobian_vs_finite_differences<
+    Mdl,
+    const NQ: usize,
+    const NX: usize,
+    const NU: usize,
+>(
+    p: &Mdl::Params,
+    points: usize,
+    seed: u64,
+) -> Result<Worst, String>
+where
+    Mdl: CraneModel<NQ, NX, NU>,
+{
+    let np = Mdl::info().points.len();
+    let mut rng = SplitMix64(seed);
+    let mut worst = Worst::default();
+    let position = |q: &SVector<f64, NQ>| -> Result<Vec<[f64; 3]>, DynamicsError> {
+        let mut r = vec![[0.0; 3]; np];
+        Mdl::points(p, q, &mut r)?;
+        Ok(r)
+    };
+    let longer = Mdl::points(p, &SVector::zeros(), &mut vec![[0.0; 3]; np + 1]);
+    if longer.is_ok() {
+        return Err(format!(
+            "points: a buffer of {} entries was accepted for {np} named points",
+            np + 1
+        ));
+    }
+    for k in 0..points {
+        let x: SVector<f64, NX> = random_state(Mdl::info(), &mut rng);
+        let (q, _) = split_state::<NQ, NX>(&x);
+        let err = |e: DynamicsError| format!("point {k}: {e}");
+        let mut jac = vec![[[0.0; NQ]; 3]; np];
+        Mdl::point_jacobian(p, &q, &mut jac).map_err(err)?;
+        let mut fd = vec![[[0.0; NQ]; 3]; np];
+        for j in 0..NQ {
+            let h = 1e-5 * q[j].abs().max(1.0);
+            let (mut qp, mut qm) = (q, q);
+            qp[j] += h;
+            qm[j] -= h;
+            let (rp, rm) = (position(&qp).map_err(err)?, position(&qm).map_err(err)?);
+            for i in 0..np {
+                for a in 0..3 {
+                    fd[i][a][j] = (rp[i][a] - rm[i][a]) / (2.0 * h);
+                }
+            }
+        }
+        let flat =
+            |j: &[[[f64; NQ]; 3]]| -> Vec<f64> { j.iter().flatten().flatten().copied().collect() };
+        worst.update(rel_err(&flat(&jac), &flat(&fd)), || {
+            format!("point {k}, q = {:?}", q.as_slice())
+        });
+    }
+    Ok(worst)
+}
+
 /// `M(q)` symmetric and positive definite at random states: returns the worst asymmetry
 /// (relative) and the smallest `lambda_min / lambda_max` seen.
 pub fn mass_matrix_spd<Mdl, const NQ: usize, const NX: usize, const NU: usize>(
@@ -357,6 +418,8 @@ pub struct BatteryReport {
     pub jacobian_a_fd: Worst,
     /// `B` against central differences.
     pub jacobian_b_fd: Worst,
+    /// The named points' Jacobian against central differences of the points.
+    pub point_jacobian_fd: Worst,
     /// `A` and `B` against the dual-number Jacobian of the generic path
     /// ([`dual_linearize`](super::dual_linearize)).
     pub jacobian_vs_dual: Worst,
@@ -391,6 +454,7 @@ where
     Ok(BatteryReport {
         jacobian_a_fd,
         jacobian_b_fd,
+        point_jacobian_fd: point_jacobian_vs_finite_differences::<Mdl, NQ, NX, NU>(p, points, 5)?,
         jacobian_vs_dual,
         xdot_vs_dual,
         mass_asymmetry,
@@ -398,4 +462,126 @@ where
         skew_symmetry: skew_symmetry::<Mdl, NQ, NX, NU>(p, points, 3),
         energy_drift: energy_drift::<Mdl, NQ, NX, NU>(p, energy_start, 10.0, 1e-4)?,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::handwritten::{TowerCrane, TowerCraneParams};
+    use crane_runtime::model::Linearization;
+
+    /// The hand-written tower crane with its points' Jacobian slipped (payload `dz/ddelta1`
+    /// scaled by `1 + 1e-6`) when `SLIP`, and its points refused as the trait's provided
+    /// methods refuse them (its info lists two) when `!POINTS`.
+    struct Slipped<const SLIP: bool, const POINTS: bool>;
+
+    impl<const SLIP: bool, const POINTS: bool> CraneModel<4, 8, 2> for Slipped<SLIP, POINTS> {
+        type Params = TowerCraneParams;
+        fn info() -> &'static crane_runtime::ModelInfo {
+            TowerCrane::info()
+        }
+        fn mass_matrix(
+            p: &Self::Params,
+            q: &SVector<f64, 4>,
+        ) -> Result<SMatrix<f64, 4, 4>, DynamicsError> {
+            TowerCrane::mass_matrix(p, q)
+        }
+        fn coriolis_qd(
+            p: &Self::Params,
+            q: &SVector<f64, 4>,
+            qd: &SVector<f64, 4>,
+        ) -> Result<SVector<f64, 4>, DynamicsError> {
+            TowerCrane::coriolis_qd(p, q, qd)
+        }
+        fn gravity(
+            p: &Self::Params,
+            q: &SVector<f64, 4>,
+        ) -> Result<SVector<f64, 4>, DynamicsError> {
+            TowerCrane::gravity(p, q)
+        }
+        fn dissipation(
+            p: &Self::Params,
+            q: &SVector<f64, 4>,
+            qd: &SVector<f64, 4>,
+        ) -> Result<SVector<f64, 4>, DynamicsError> {
+            TowerCrane::dissipation(p, q, qd)
+        }
+        fn potential(p: &Self::Params, q: &SVector<f64, 4>) -> Result<Option<f64>, DynamicsError> {
+            TowerCrane::potential(p, q)
+        }
+        fn input_map() -> SMatrix<f64, 4, 2> {
+            TowerCrane::input_map()
+        }
+        fn f(p: &Self::Params, x: &SVector<f64, 8>) -> Result<SVector<f64, 8>, DynamicsError> {
+            TowerCrane::f(p, x)
+        }
+        fn g(p: &Self::Params, x: &SVector<f64, 8>) -> Result<SMatrix<f64, 8, 2>, DynamicsError> {
+            TowerCrane::g(p, x)
+        }
+        fn xdot(
+            p: &Self::Params,
+            x: &SVector<f64, 8>,
+            u: &SVector<f64, 2>,
+        ) -> Result<SVector<f64, 8>, DynamicsError> {
+            TowerCrane::xdot(p, x, u)
+        }
+        fn linearize(
+            p: &Self::Params,
+            x: &SVector<f64, 8>,
+            u: &SVector<f64, 2>,
+        ) -> Result<Linearization<8, 2>, DynamicsError> {
+            TowerCrane::linearize(p, x, u)
+        }
+        fn points(
+            p: &Self::Params,
+            q: &SVector<f64, 4>,
+            out: &mut [[f64; 3]],
+        ) -> Result<(), DynamicsError> {
+            match POINTS {
+                true => TowerCrane::points(p, q, out),
+                false => Err(DynamicsError::OutputLength {
+                    expected: 0,
+                    got: out.len(),
+                }),
+            }
+        }
+        fn point_jacobian(
+            p: &Self::Params,
+            q: &SVector<f64, 4>,
+            out: &mut [[[f64; 4]; 3]],
+        ) -> Result<(), DynamicsError> {
+            TowerCrane::point_jacobian(p, q, out)?;
+            if SLIP {
+                out[1][2][2] *= 1.0 + 1e-6;
+            }
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn the_point_jacobian_check_passes_the_hand_written_crane_and_sees_a_slip() {
+        let p = TowerCraneParams::default();
+        let w = point_jacobian_vs_finite_differences::<TowerCrane, 4, 8, 2>(&p, 100, 5).unwrap();
+        assert!(w.value < 1e-8, "{w}");
+        let w = point_jacobian_vs_finite_differences::<Slipped<true, true>, 4, 8, 2>(&p, 100, 5)
+            .unwrap();
+        assert!(w.value > 1e-7, "{w}");
+        // A model that lists points but does not compute them fails the check.
+        let e = point_jacobian_vs_finite_differences::<Slipped<false, false>, 4, 8, 2>(&p, 1, 5);
+        assert!(e.is_err(), "{e:?}");
+    }
+
+    #[test]
+    fn the_provided_point_methods_accept_only_an_empty_buffer() {
+        let p = crate::fixtures::OscParams::default();
+        let q = SVector::<f64, 1>::zeros();
+        assert_eq!(crate::fixtures::Oscillator::points(&p, &q, &mut []), Ok(()));
+        assert_eq!(
+            crate::fixtures::Oscillator::point_jacobian(&p, &q, &mut [[[0.0; 1]; 3]]),
+            Err(DynamicsError::OutputLength {
+                expected: 0,
+                got: 1
+            })
+        );
+    }
 }

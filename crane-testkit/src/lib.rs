@@ -18,7 +18,8 @@ mod rng;
 pub use cases::{load_cases, Case, CaseError};
 pub use checks::{
     battery, compare_models, compare_with_cases, energy_drift, jacobian_vs_finite_differences,
-    mass_matrix_spd, skew_symmetry, BatteryReport, CaseComparison, Worst,
+    mass_matrix_spd, point_jacobian_vs_finite_differences, skew_symmetry, BatteryReport,
+    CaseComparison, Worst,
 };
 pub use dual_path::{dual_linearize, jacobian_vs_dual};
 pub use rng::{random_state, SplitMix64};

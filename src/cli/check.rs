@@ -40,6 +40,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         .map_err(CliError::Failed)?;
     let mut ok = r.jacobian_a_fd.value <= FD_TOL
         && r.jacobian_b_fd.value <= FD_TOL
+        && r.point_jacobian_fd.value <= FD_TOL
         && r.jacobian_vs_dual.value <= REFERENCE_TOL
         && r.xdot_vs_dual.value <= REFERENCE_TOL
         && r.mass_min_eigen_ratio > 0.0
@@ -56,6 +57,11 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         )?;
         writeln!(out, "  A vs central differences        {}", r.jacobian_a_fd)?;
         writeln!(out, "  B vs central differences        {}", r.jacobian_b_fd)?;
+        writeln!(
+            out,
+            "  point Jacobian vs differences   {}",
+            r.point_jacobian_fd
+        )?;
         writeln!(
             out,
             "  A, B vs dual generic path       {}",

@@ -407,9 +407,9 @@ impl CraneModel<4, 8, 2> for TowerCrane {
         let m = mass_matrix(p, &q);
         let mut g = SMatrix::<f64, 8, 2>::zeros();
         for j in 0..2 {
-            let col = cholesky_solve(&m, &Self::input_map().world(j).into_owned())?;
+            let col = cholesky_solve(&m, &Self::input_map().column(j).into_owned())?;
             let zero = Vector4::zeros();
-            g.set_world(j, &join_state::<4, 8>(&zero, &col));
+            g.set_column(j, &join_state::<4, 8>(&zero, &col));
         }
         finite_output("g", g)
     }

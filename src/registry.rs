@@ -658,6 +658,15 @@ where
             .iter()
             .map(|d| (d.name.to_string(), json!(p.get(d.name))))
             .collect();
+        // The named points by name, world frame (an object keeps the names with the values).
+        let names = M::info().points;
+        let mut at = vec![[0.0; 3]; names.len()];
+        M::points(&p, &q, &mut at).map_err(err)?;
+        let points: Map<String, Value> = names
+            .iter()
+            .zip(&at)
+            .map(|(name, r)| (name.to_string(), json!(r)))
+            .collect();
         Ok(json!({
             "model": self.key,
             "params": params,
@@ -671,6 +680,7 @@ where
             "xdot": vector_json(&lin.xdot),
             "A": matrix_json(&lin.a),
             "B": matrix_json(&lin.b),
+            "points": points,
         }))
     }
 

@@ -383,3 +383,43 @@ fn eval_cases_answers_before_the_input_ends() {
     assert_eq!(v.as_array().unwrap().len(), 201);
     std::fs::remove_file(&fifo).ok();
 }
+
+/// `crane eval` prints the named points by name, at the trolley and payload positions of the
+/// tower crane's geometry: `(eta, 0, 0)` and `(eta + L s1 c2, L s2, -L c1 c2)` in the jib frame,
+/// turned by `phi`.
+#[test]
+fn eval_prints_the_named_points() {
+    let (phi, eta, d1, d2): (f64, f64, f64, f64) = (0.3, 1.5, 0.2, -0.1);
+    let x = format!("[{phi},0.1,{eta},0,{d1},0,{d2},0]");
+    let o = crane(&["eval", "--model", "tower", "--x", &x, "--u", "[0,0]"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let points = out["points"].as_object().expect("points object");
+    let names: Vec<&str> = points.keys().map(String::as_str).collect();
+    assert_eq!(names, ["payload", "trolley"]);
+    let (s, c) = phi.sin_cos();
+    let turned = |a: f64, b: f64, z: f64| [c * a - s * b, s * a + c * b, z];
+    let l = 1.0;
+    for (name, want) in [
+        ("trolley", turned(eta, 0.0, 0.0)),
+        (
+            "payload",
+            turned(
+                eta + l * d1.sin() * d2.cos(),
+                l * d2.sin(),
+                -l * d1.cos() * d2.cos(),
+            ),
+        ),
+    ] {
+        let got: Vec<f64> = points[name]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect();
+        assert_eq!(got.len(), 3, "{name}");
+        for (g, w) in got.iter().zip(want) {
+            assert!((g - w).abs() < 1e-14, "{name}: {got:?} vs {want:?}");
+        }
+    }
+}

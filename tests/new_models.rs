@@ -9,8 +9,15 @@
 //!   Christoffel `C q'` from central differences of that `M`;
 //!
 //! then `x' = f + g u` and `linearize` against these, and energy conservation without friction.
+//!
+//! And every shipped crane's named points against their positions written out here from the
+//! geometry in the model files' comments: the points themselves, their Jacobian against
+//! differences of these positions, and the kinetic energy `1/2 q' M q'` against
+//! `sum 1/2 m_i |J_i q'|^2` plus the rigid bodies' energy written out here.
 
-use crane::models::{DoublePendulum, Tower as TowerCrane, TowerHoist};
+use crane::models::{
+    Boom, DoublePendulum, Overhead, Tower as TowerCrane, TowerGeometry, TowerHoist,
+};
 use crane_runtime::simulate::{rk4_step, Xoshiro256StarStar};
 use crane_runtime::{CraneModel, Parameters};
 use nalgebra::{DMatrix, SMatrix, SVector, Vector3};
@@ -703,4 +710,224 @@ fn tower_hoist_conserves_energy_without_friction() {
         x[4]
     );
     assert!(drift < 1e-8, "relative energy drift {drift:e}");
+}
+
+// ----------------------------------------------------------------------------------------------
+// Named points
+
+/// One named point written out by hand: name, mass (0 for a point without one) and position
+/// in the fixed frame, z up.
+type HandPoint = (&'static str, f64, Vector3<f64>);
+
+/// The point `(a, b, z)` of a frame turned by `phi` about the vertical, in the fixed frame.
+fn turned(phi: f64, a: f64, b: f64, z: f64) -> Vector3<f64> {
+    let (s, c) = phi.sin_cos();
+    Vector3::new(c * a - s * b, s * a + c * b, z)
+}
+
+/// Worst errors of a model's named points at random states (default parameters).
+#[derive(Debug)]
+struct PointErrors {
+    /// `points` against the hand-written positions, relative to the largest coordinate.
+    position: f64,
+    /// `point_jacobian` against fourth-order differences of the hand-written positions.
+    jacobian: f64,
+    /// `1/2 q' M q'` against `sum 1/2 m_i |J_i q'|^2 + extra`, with the model's `J_i`.
+    kinetic: f64,
+}
+
+/// Compares `Md`'s named points with `hand(q)` and its inertia with the points' masses and
+/// the extra kinetic energy `extra(q, q')`.
+fn point_errors<Md, const NQ: usize, const NX: usize, const NU: usize>(
+    hand: impl Fn(&SVector<f64, NQ>) -> Vec<HandPoint>,
+    extra: impl Fn(&SVector<f64, NQ>, &SVector<f64, NQ>) -> f64,
+    states: usize,
+) -> PointErrors
+where
+    Md: CraneModel<NQ, NX, NU>,
+{
+    let p = Md::Params::default();
+    let mut rng = Xoshiro256StarStar::seed_from_u64(17);
+    let names: Vec<&str> = hand(&SVector::zeros()).iter().map(|h| h.0).collect();
+    assert_eq!(Md::info().points, &names[..], "{}", Md::info().name);
+    let n = names.len();
+    let mut e = PointErrors {
+        position: 0.0,
+        jacobian: 0.0,
+        kinetic: 0.0,
+    };
+    for _ in 0..states {
+        let (q, qd) = random_state::<Md, NQ, NX, NU>(&mut rng);
+        let expected = hand(&q);
+        let mut r = vec![[0.0; 3]; n];
+        Md::points(&p, &q, &mut r).unwrap();
+        let mut j = vec![[[0.0; NQ]; 3]; n];
+        Md::point_jacobian(&p, &q, &mut j).unwrap();
+        let scale = expected.iter().fold(1e-300f64, |s, h| s.max(h.2.amax()));
+        let mut kinetic = extra(&q, &qd);
+        for (i, (_, mass, at)) in expected.iter().enumerate() {
+            let got = Vector3::from(r[i]);
+            e.position = e.position.max((got - at).amax() / scale);
+            let jac = SMatrix::<f64, 3, NQ>::from_fn(|a, k| j[i][a][k]);
+            let fd = SMatrix::<f64, 3, NQ>::from_fn(|a, k| {
+                diff4(|y| hand(y)[i].2[a], &q, k, H_POSITION)
+            });
+            e.jacobian = e.jacobian.max(rel(&jac, &fd));
+            kinetic += 0.5 * mass * (jac * qd).norm_squared();
+        }
+        let m = Md::mass_matrix(&p, &q).unwrap();
+        let t = 0.5 * qd.dot(&(m * qd));
+        e.kinetic = e.kinetic.max((t - kinetic).abs() / t.abs().max(1e-300));
+    }
+    e
+}
+
+fn assert_points_match(e: PointErrors, name: &str) {
+    // Positions: rounding only. The Jacobian: the error of the fourth-order differences.
+    assert!(
+        e.position < 1e-14 && e.jacobian < 1e-9 && e.kinetic < 1e-12,
+        "{name}: {e:?}"
+    );
+}
+
+/// The tower crane (defaults of `model/tower.ron`): trolley at `(eta, 0, 0)` and payload at
+/// `(eta + L s1 c2, L s2, -L c1 c2)` in the jib frame turned by `phi`; the jib `1/2 J phi'^2`.
+fn tower_points(q: &SVector<f64, 4>) -> Vec<HandPoint> {
+    let (m_trolley, m, l) = (2.0, 1.0, 1.0);
+    let (phi, eta, d1, d2) = (q[0], q[1], q[2], q[3]);
+    vec![
+        ("trolley", m_trolley, turned(phi, eta, 0.0, 0.0)),
+        (
+            "payload",
+            m,
+            turned(
+                phi,
+                eta + l * d1.sin() * d2.cos(),
+                l * d2.sin(),
+                -l * d1.cos() * d2.cos(),
+            ),
+        ),
+    ]
+}
+
+fn tower_jib(_: &SVector<f64, 4>, qd: &SVector<f64, 4>) -> f64 {
+    0.5 * 5.0 * qd[0] * qd[0]
+}
+
+#[test]
+fn tower_crane_points_are_its_geometry() {
+    assert_points_match(
+        point_errors::<TowerCrane, 4, 8, 2>(tower_points, tower_jib, 200),
+        "tower",
+    );
+    assert_points_match(
+        point_errors::<TowerGeometry, 4, 8, 2>(tower_points, tower_jib, 200),
+        "tower_geometry",
+    );
+    // The hand-written model's hand-written points and Jacobian.
+    assert_points_match(
+        point_errors::<crane_testkit::handwritten::TowerCrane, 4, 8, 2>(
+            tower_points,
+            tower_jib,
+            200,
+        ),
+        "tower (hand-written)",
+    );
+}
+
+#[test]
+fn tower_hoist_points_are_its_geometry() {
+    let hand = HoistHand::DEFAULT;
+    let points = |q: &SVector<f64, 5>| -> Vec<HandPoint> {
+        let [(mt, trolley), (m, payload)] = hand.bodies(q);
+        vec![("trolley", mt, trolley), ("payload", m, payload)]
+    };
+    let extra = |_: &SVector<f64, 5>, qd: &SVector<f64, 5>| {
+        0.5 * hand.j * qd[0] * qd[0] + 0.5 * hand.mh * qd[2] * qd[2]
+    };
+    assert_points_match(
+        point_errors::<TowerHoist, 5, 10, 3>(points, extra, 200),
+        "tower_hoist",
+    );
+}
+
+#[test]
+fn overhead_crane_points_are_its_geometry() {
+    // Fixed frame: trolley at (x, y, 0), the payload on a rope of length L below it with the
+    // swing angles theta1 (in the x-z plane) and theta2 (out of it); bridge and trolley as
+    // translating masses Mx (along x) and My (along y).
+    let (mx, my, m, l) = (5.0, 2.0, 1.0, 1.0);
+    let points = |q: &SVector<f64, 4>| -> Vec<HandPoint> {
+        let (x, y, t1, t2) = (q[0], q[1], q[2], q[3]);
+        vec![
+            ("trolley", 0.0, Vector3::new(x, y, 0.0)),
+            (
+                "payload",
+                m,
+                Vector3::new(
+                    x + l * t1.sin() * t2.cos(),
+                    y + l * t2.sin(),
+                    -l * t1.cos() * t2.cos(),
+                ),
+            ),
+        ]
+    };
+    let extra = |_: &SVector<f64, 4>, qd: &SVector<f64, 4>| {
+        0.5 * mx * qd[0] * qd[0] + 0.5 * my * qd[1] * qd[1]
+    };
+    assert_points_match(
+        point_errors::<Overhead, 4, 8, 2>(points, extra, 200),
+        "overhead",
+    );
+}
+
+#[test]
+fn boom_crane_points_are_its_geometry() {
+    // The structure turned by phi; in its frame the boom tip at (lb cos beta, 0, lb sin beta)
+    // and the payload on a rope of length L below the tip, swing angles delta1 (in the boom
+    // plane) and delta2 (across it). The structure J0 phi'^2 / 2 and the boom as a slender rod
+    // about its pivot, Jb (beta'^2 + cos^2 beta phi'^2) / 2.
+    let (j0, jb, m, lb, l) = (2.0, 2.6666666666666665, 1.0, 2.0, 1.0);
+    let points = |q: &SVector<f64, 4>| -> Vec<HandPoint> {
+        let (phi, beta, d1, d2) = (q[0], q[1], q[2], q[3]);
+        let (a, z) = (lb * beta.cos(), lb * beta.sin());
+        vec![
+            ("boom_tip", 0.0, turned(phi, a, 0.0, z)),
+            (
+                "payload",
+                m,
+                turned(
+                    phi,
+                    a + l * d1.sin() * d2.cos(),
+                    l * d2.sin(),
+                    z - l * d1.cos() * d2.cos(),
+                ),
+            ),
+        ]
+    };
+    let extra = |q: &SVector<f64, 4>, qd: &SVector<f64, 4>| {
+        let cb = q[1].cos();
+        0.5 * j0 * qd[0] * qd[0] + 0.5 * jb * (qd[1] * qd[1] + cb * cb * qd[0] * qd[0])
+    };
+    assert_points_match(point_errors::<Boom, 4, 8, 2>(points, extra, 200), "boom");
+}
+
+#[test]
+fn double_pendulum_points_are_its_geometry() {
+    let hand = CartDoublePendulum::DEFAULT;
+    let points = |q: &SVector<f64, 3>| -> Vec<HandPoint> {
+        let (x, t1, t2) = (q[0], q[1], q[2]);
+        let hook = Vector3::new(x + hand.l1 * t1.sin(), 0.0, -hand.l1 * t1.cos());
+        let payload = hook + Vector3::new(hand.l2 * t2.sin(), 0.0, -hand.l2 * t2.cos());
+        vec![
+            ("trolley", 0.0, Vector3::new(x, 0.0, 0.0)),
+            ("hook", hand.m1, hook),
+            ("payload", hand.m2, payload),
+        ]
+    };
+    let extra = |_: &SVector<f64, 3>, qd: &SVector<f64, 3>| 0.5 * hand.m_cart * qd[0] * qd[0];
+    assert_points_match(
+        point_errors::<DoublePendulum, 3, 6, 1>(points, extra, 200),
+        "double_pendulum",
+    );
 }

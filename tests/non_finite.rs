@@ -55,7 +55,20 @@ fn finite<const R: usize, const C: usize>(
             assert!(!q.is_empty());
             false
         }
+        // Every buffer here is sized from the model's own `ModelInfo`.
+        Err(e @ DynamicsError::OutputLength { .. }) => panic!("{what}: {e}"),
     }
+}
+
+/// The largest magnitude among `values`, NaN if any is NaN.
+fn largest<'a>(values: impl Iterator<Item = &'a f64>) -> f64 {
+    values.fold(0.0, |m: f64, v| {
+        if m.is_nan() || v.is_nan() {
+            f64::NAN
+        } else {
+            m.max(v.abs())
+        }
+    })
 }
 
 /// Runs every function of `M` at `n` random points; returns how many `(ok, err)` results.
@@ -102,6 +115,16 @@ where
             }
             Err(e) => count(finite::<1, 1>("linearize", &xu, Err(e))),
         }
+        let np = M::info().points.len();
+        let mut r = vec![[0.0; 3]; np];
+        // Through `finite` as their largest magnitude (NaN if any is NaN).
+        let points = M::points(&p, &q, &mut r)
+            .map(|()| SMatrix::<f64, 1, 1>::new(largest(r.iter().flatten())));
+        count(finite("points", &qs, points));
+        let mut j = vec![[[0.0; NQ]; 3]; np];
+        let jac = M::point_jacobian(&p, &q, &mut j)
+            .map(|()| SMatrix::<f64, 1, 1>::new(largest(j.iter().flatten().flatten())));
+        count(finite("point Jacobian", &qs, jac));
     }
     (ok, err)
 }

@@ -1,6 +1,7 @@
 //! Editing a model file and running `cargo build` regenerates the code: a scratch crate
 //! derives a model from a copy of `model/tower.ron`, is built and run, the copy is edited
-//! (one line: a parameter default and one inertia entry), and the rebuilt binary must see it.
+//! (one line: a parameter default and one inertia entry, with the check of the inertia against
+//! the named points' masses switched off), and the rebuilt binary must see it.
 //!
 //! The scratch crate lives in `target/regen-probe` and keeps its own target directory, so
 //! only the first run compiles its dependencies.
@@ -75,7 +76,9 @@ fn editing_the_model_file_regenerates_the_code() {
             "(name: \"M\",  default: 2.0,",
             "(name: \"M\",  default: 3.5,",
         )
-        .replace("\"m22\": \"m + M\"", "\"m22\": \"m + M + 1\"");
+        .replace("\"m22\": \"m + M\"", "\"m22\": \"m + M + 1\"")
+        // The edited m22 is no longer the inertia of the named points' masses.
+        .replace("checks: (samples: 64)", "checks: (samples: 64, point_inertia: false)");
     assert_ne!(edited, original, "the edits must apply to model/tower.ron");
     std::fs::write(dir.join("model.ron"), &edited).unwrap();
     assert_eq!(build_and_run(&dir), "3.5 5.5");

@@ -78,7 +78,10 @@ fn editing_the_model_file_regenerates_the_code() {
         )
         .replace("\"m22\": \"m + M\"", "\"m22\": \"m + M + 1\"")
         // The edited m22 is no longer the inertia of the named points' masses.
-        .replace("checks: (samples: 64)", "checks: (samples: 64, point_inertia: false)");
+        .replace(
+            "checks: (samples: 64)",
+            "checks: (samples: 64, point_inertia: false)",
+        );
     assert_ne!(edited, original, "the edits must apply to model/tower.ron");
     std::fs::write(dir.join("model.ron"), &edited).unwrap();
     assert_eq!(build_and_run(&dir), "3.5 5.5");

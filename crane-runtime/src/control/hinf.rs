@@ -25,6 +25,7 @@ use super::feedback::{check_step_inputs, plant_reference_input, state_feedback, 
 use super::interface::{ControlError, Controller, StepInfo};
 use super::params::{ControllerParams, LinearizationInput};
 use super::stats::RiccatiStats;
+use crate::linalg::kernels::{mul, mul_tr};
 use crate::linalg::{solve_care, RiccatiError, RiccatiInfo, RiccatiParams, RiccatiWorkspace};
 use crate::model::CraneModel;
 use core::marker::PhantomData;
@@ -196,7 +197,7 @@ where
         let lin = M::linearize(model, x_hat, &u_lin)?;
         // The same expression as `hinf_quadratic_term` (bit for bit: B B' and L L' are exactly
         // symmetric), with the constant L L' / rho^2 formed once.
-        let bbt = lin.b * lin.b.transpose() * (2.0 / self.params.r);
+        let bbt = mul_tr(&lin.b, &lin.b) * (2.0 / self.params.r);
         #[cfg(feature = "std")]
         let start = std::time::Instant::now();
         let outcome = self.solve_step(&lin.a, &bbt);
@@ -209,7 +210,7 @@ where
         self.time_worst = self.time_worst.max(solve_time);
         let riccati = match outcome {
             Ok((info, rho)) => {
-                self.k = lin.b.transpose() * self.p / self.params.r;
+                self.k = mul(&lin.b.transpose(), &self.p) / self.params.r;
                 self.has_gain = true;
                 if info.warm_started {
                     self.warm_starts += 1;

@@ -33,6 +33,7 @@
 use super::disturbance::{DisturbanceState, InputDisturbanceModel};
 use super::params::HinfFilterParams;
 use crate::integrate::rk4_period;
+use crate::linalg::kernels::{mul, mul_tr};
 use crate::linalg::{expm, expm_integral_times, ExpmError};
 use crate::model::{CraneModel, DynamicsError};
 use core::fmt;
@@ -391,7 +392,7 @@ where
         // P^- D = M^-1 (see the module docs).
         let mut p_post = chol.inverse();
         symmetrize(&mut p_post);
-        let gain = p_post * self.ct_rinv;
+        let gain = mul(&p_post, &self.ct_rinv);
         let innovation = y - self.c * self.x;
         let x_new = self.x + gain * innovation;
         if !x_new.iter().chain(p_post.iter()).all(|v| v.is_finite()) {
@@ -399,15 +400,15 @@ where
         }
         if let Some(dist) = &mut self.disturbance {
             // H = Pdx Pxx^-1; see the `disturbance` module for the update.
-            let h = dist.pxd.transpose() * p_inv;
+            let h = mul(&dist.pxd.transpose(), &p_inv);
             let lambda = if theta > 0.0 {
                 self.ct_rinv_c - self.params.w * theta
             } else {
                 self.ct_rinv_c
             };
-            let h_post = h * p_post;
+            let h_post = mul(&h, &p_post);
             let d = dist.d + h * (x_new - self.x);
-            let mut pdd = dist.pdd - h_post * lambda * dist.pxd;
+            let mut pdd = dist.pdd - mul(&mul(&h_post, &lambda), &dist.pxd);
             symmetrize(&mut pdd);
             if !(d.iter().chain(pdd.iter()).all(|v| v.is_finite())
                 && pdd.diagonal().iter().all(|v| *v > 0.0))
@@ -460,17 +461,19 @@ where
             ts,
             self.params.substeps,
         )?;
-        let mut p_next = phi * self.p * phi.transpose() + self.params.q_f;
+        let mut p_next = mul_tr(&mul(&phi, &self.p), &phi) + self.params.q_f;
         let mut dist_next = None;
         if let Some(dist) = &self.disturbance {
             let gamma = expm_integral_times(&lin.a, &lin.b, ts)?;
-            let cross = phi * dist.pxd * gamma.transpose();
-            p_next += cross + cross.transpose() + gamma * dist.pdd * gamma.transpose();
+            let phi_pxd = mul(&phi, &dist.pxd);
+            let gamma_pdd = mul(&gamma, &dist.pdd);
+            let cross = mul_tr(&phi_pxd, &gamma);
+            p_next += cross + cross.transpose() + mul_tr(&gamma_pdd, &gamma);
             let mut pdd = dist.pdd;
             for j in 0..NU {
                 pdd[(j, j)] += dist.model.q_d[j];
             }
-            dist_next = Some((phi * dist.pxd + gamma * dist.pdd, pdd));
+            dist_next = Some((phi_pxd + gamma_pdd, pdd));
         }
         symmetrize(&mut p_next);
         // 1e12 is far beyond any physical variance, and still far from overflow.

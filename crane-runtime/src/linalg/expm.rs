@@ -6,10 +6,10 @@
 //! r_m = (V - U)^-1 (V + U) (U odd, V even part of the numerator) and square s times. The
 //! backward error is below the unit roundoff. Used for the filter's transition matrix
 //! Phi = exp(A Ts), where ||A Ts|| is usually well below 1, so a degree 5-9 approximant with
-//! no squaring is the common case. The Pade denominator is solved with the shared LU
-//! ([`Lu`]).
+//! no squaring is the common case. The Pade denominator is solved by LU with partial pivoting
+//! (the operations of the shared [`Lu`](super::Lu), in fixed-length loops).
 
-use super::lu::Lu;
+use super::kernels::{mul, mul_to};
 use core::fmt;
 use nalgebra::SMatrix;
 
@@ -55,14 +55,21 @@ fn pade_coefficients(m: usize, c: &mut [f64; 14]) {
 }
 
 fn norm1<const N: usize>(a: &SMatrix<f64, N, N>) -> f64 {
-    (0..N)
-        .map(|j| a.column(j).iter().map(|v| v.abs()).sum::<f64>())
+    // On the contiguous columns (nalgebra's column iterators cost several times the sums).
+    a.as_slice()
+        .chunks_exact(N.max(1))
+        .map(|col| col.iter().map(|v| v.abs()).sum::<f64>())
         .fold(0.0, f64::max)
+}
+
+/// Every entry finite, on the contiguous storage without early exit (a vectorized loop).
+fn all_finite<const N: usize>(a: &SMatrix<f64, N, N>) -> bool {
+    a.as_slice().iter().fold(true, |ok, v| ok & v.is_finite())
 }
 
 /// `exp(a)`, allocation-free.
 pub fn expm<const N: usize>(a: &SMatrix<f64, N, N>) -> Result<SMatrix<f64, N, N>, ExpmError> {
-    if !a.iter().all(|v| v.is_finite()) {
+    if !all_finite(a) {
         return Err(ExpmError::NonFinite);
     }
     let norm = norm1(a);
@@ -73,37 +80,132 @@ pub fn expm<const N: usize>(a: &SMatrix<f64, N, N>) -> Result<SMatrix<f64, N, N>
     let scaled = a * crane_math::powi(2.0, -s);
     let mut c = [0.0; 14];
     pade_coefficients(m, &mut c);
-
     // Even powers A^0, A^2, ..., A^(m-1) (m odd); U = A * sum c_{2k+1} A^{2k}, V = sum c_{2k} A^{2k}.
-    let id = SMatrix::<f64, N, N>::identity();
-    let a2 = scaled * scaled;
-    let mut power = id;
+    // Each sum adds `power * c_j` entrywise, in the order of the powers.
+    let a2 = mul(&scaled, &scaled);
+    let mut power = SMatrix::<f64, N, N>::identity();
     let mut u_inner = SMatrix::<f64, N, N>::zeros();
     let mut v = SMatrix::<f64, N, N>::zeros();
+    let mut next = SMatrix::<f64, N, N>::zeros();
     let mut k = 0;
     while 2 * k < m {
-        v += power * c[2 * k];
-        u_inner += power * c[2 * k + 1];
+        let (ce, co) = (c[2 * k], c[2 * k + 1]);
+        let terms = v.as_mut_slice().iter_mut().zip(u_inner.as_mut_slice());
+        for ((ve, ue), pw) in terms.zip(power.as_slice()) {
+            *ve += pw * ce;
+            *ue += pw * co;
+        }
         k += 1;
         if 2 * k < m {
-            power *= a2;
+            mul_to(&power, &a2, &mut next);
+            power = next;
         }
     }
-    let u = scaled * u_inner;
-    let den = v - u;
-    let num = v + u;
-    let mut r = num;
-    Lu::new(&den, 0.0)
-        .map_err(|_| ExpmError::SingularDenominator)?
-        .solve_in_place(&mut r);
-    for _ in 0..s {
-        r = r * r;
+    let u = mul(&scaled, &u_inner);
+    let mut den = v;
+    let mut r = v;
+    for ((d, n), uv) in den
+        .as_mut_slice()
+        .iter_mut()
+        .zip(r.as_mut_slice())
+        .zip(u.as_slice())
+    {
+        *d -= uv;
+        *n += uv;
     }
-    if r.iter().all(|x| x.is_finite()) {
+    solve_pade(den, &mut r)?;
+    for _ in 0..s {
+        mul_to(&r, &r, &mut next);
+        r = next;
+    }
+    if all_finite(&r) {
         Ok(r)
     } else {
         Err(ExpmError::NonFinite)
     }
+}
+
+/// Overwrites `b` with `den^-1 b`: LU with partial pivoting, the operations of [`Lu`]'s
+/// (`Lu::new(den, 0.0)`, then `solve_in_place`) in the same order, for finite `den` and `b`.
+///
+/// The updates run over whole columns of constant length `N`, with the multipliers of the
+/// rows a step leaves alone set to zero (`x - 0 * y = x` for finite `y`): fixed-length loops
+/// that vectorize, instead of the triangular ones of the generic kernel, whose short
+/// variable-length loops cost several times the arithmetic at these sizes.
+///
+/// [`Lu`]: super::Lu
+fn solve_pade<const N: usize>(
+    mut a: SMatrix<f64, N, N>,
+    b: &mut SMatrix<f64, N, N>,
+) -> Result<(), ExpmError> {
+    let scale = a.as_slice().iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    if !scale.is_finite() || scale == 0.0 {
+        return Err(ExpmError::SingularDenominator);
+    }
+    let mut perm = [0usize; N];
+    for k in 0..N {
+        let mut p = k;
+        let mut best = a[(k, k)].abs();
+        for i in k + 1..N {
+            let v = a[(i, k)].abs();
+            if v > best {
+                best = v;
+                p = i;
+            }
+        }
+        if !(best > 0.0) || !best.is_finite() {
+            return Err(ExpmError::SingularDenominator);
+        }
+        perm[k] = p;
+        if p != k {
+            a.swap_rows(k, p);
+        }
+        let inv = 1.0 / a[(k, k)];
+        let mut l = [0.0f64; N];
+        for i in k + 1..N {
+            a[(i, k)] *= inv;
+            l[i] = a[(i, k)];
+        }
+        for j in k + 1..N {
+            let ukj = a[(k, j)];
+            let col = &mut a.as_mut_slice()[j * N..(j + 1) * N];
+            for i in 0..N {
+                col[i] -= l[i] * ukj;
+            }
+        }
+    }
+    for k in 0..N {
+        if perm[k] != k {
+            b.swap_rows(k, perm[k]);
+        }
+    }
+    for k in 0..N {
+        let mut l = [0.0f64; N];
+        for i in k + 1..N {
+            l[i] = a[(i, k)];
+        }
+        for col in b.as_mut_slice().chunks_exact_mut(N) {
+            let bk = col[k];
+            for i in 0..N {
+                col[i] -= l[i] * bk;
+            }
+        }
+    }
+    for k in (0..N).rev() {
+        let inv = 1.0 / a[(k, k)];
+        let mut u = [0.0f64; N];
+        for i in 0..k {
+            u[i] = a[(i, k)];
+        }
+        for col in b.as_mut_slice().chunks_exact_mut(N) {
+            let bk = col[k] * inv;
+            col[k] = bk;
+            for i in 0..N {
+                col[i] -= u[i] * bk;
+            }
+        }
+    }
+    Ok(())
 }
 
 /// `max(0, ceil(log2 r))` without `f64::ceil` (not in `core`).
@@ -134,6 +236,22 @@ mod tests {
             sum += term;
         }
         sum
+    }
+
+    #[test]
+    fn pade_solve_gives_the_shared_lus_bits() {
+        let mut seed = 3u64;
+        for _ in 0..50 {
+            let den = SMatrix::<f64, 8, 8>::from_fn(|_, _| crate::linalg::test_uniform(&mut seed));
+            let b = SMatrix::<f64, 8, 8>::from_fn(|_, _| crate::linalg::test_uniform(&mut seed));
+            let mut x = b;
+            solve_pade(den, &mut x).unwrap();
+            let mut y = b;
+            crate::linalg::Lu::new(&den, 0.0)
+                .unwrap()
+                .solve_in_place(&mut y);
+            assert_eq!(x, y);
+        }
     }
 
     #[test]

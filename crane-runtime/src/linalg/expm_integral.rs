@@ -7,6 +7,7 @@
 //! the halvings are undone with `phi_1(2X) = phi_1(X) (exp(X) + I) / 2`, `exp(2X) = exp(X)^2`.
 
 use super::expm::ExpmError;
+use super::kernels::mul_to;
 use nalgebra::SMatrix;
 
 /// `int_0^t exp(A s) ds` for finite `a` and `t >= 0`.
@@ -73,8 +74,18 @@ pub fn expm_integral_times<const N: usize, const M: usize>(
     }
     // phi_1(X) B = B + X/2 (B + X/3 (B + ...)).
     let mut acc = *b;
+    let mut xacc = SMatrix::<f64, N, M>::zeros();
     for k in (2..=19).rev() {
-        acc = b + x * acc * (1.0 / k as f64);
+        mul_to(&x, &acc, &mut xacc);
+        let inv = 1.0 / k as f64;
+        for ((o, bv), t) in acc
+            .as_mut_slice()
+            .iter_mut()
+            .zip(b.as_slice())
+            .zip(xacc.as_slice())
+        {
+            *o = bv + t * inv;
+        }
     }
     let gamma = acc * t;
     if gamma.iter().all(|v| v.is_finite()) {

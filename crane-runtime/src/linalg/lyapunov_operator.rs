@@ -24,7 +24,9 @@ use nalgebra::SMatrix;
 /// `L^-1` for `L(Y) = Ac'Y + Y Ac` on packed symmetric matrices.
 #[derive(Clone)]
 pub struct LyapunovInverse<const N: usize> {
-    /// `L^-1`, column-major `m x m` (heap, allocated once).
+    /// `L^-1` (heap, allocated once), in blocks of [`APPLY_ROWS`] rows (the last block may
+    /// be shorter): block `b` holds rows `b * APPLY_ROWS..` of every column in turn, column
+    /// by column, so that [`LyapunovInverse::apply`] reads it in storage order.
     inv: Vec<f64>,
     /// LU factors of `L`, column-major `m x m` (heap, allocated once; scratch of `build`).
     lu: Vec<f64>,
@@ -122,6 +124,17 @@ impl<const N: usize> LyapunovInverse<N> {
         if inv.iter().any(|v| !v.is_finite()) {
             return Err(SingularLyapunov);
         }
+        // Repack the column-major inverse by row blocks (into the factors' storage, which is
+        // scratch from here on), then swap the two buffers.
+        let blocked = &mut self.lu[..m * m];
+        for start in (0..m).step_by(APPLY_ROWS) {
+            let rows = APPLY_ROWS.min(m - start);
+            let block = &mut blocked[start * m..(start + rows) * m];
+            for (c, dst) in block.chunks_exact_mut(rows).enumerate() {
+                dst.copy_from_slice(&inv[c * m + start..c * m + start + rows]);
+            }
+        }
+        core::mem::swap(&mut self.inv, &mut self.lu);
         self.valid = true;
         Ok(())
     }
@@ -146,21 +159,21 @@ impl<const N: usize> LyapunovInverse<N> {
         let mut buf = [[0.0f64; N]; N];
         let out = &mut buf.as_flattened_mut()[..m];
         // out = sum over packed columns c of r_c * (column c of L^-1), `APPLY_ROWS` rows at a
-        // time so that their partial sums stay in registers; every entry still adds its terms
-        // in column order.
+        // time so that their partial sums stay in registers, reading the blocked storage in
+        // order; every entry adds its terms in column order.
         for (block, start) in out.chunks_mut(APPLY_ROWS).zip((0..m).step_by(APPLY_ROWS)) {
+            let stored = &a[start * m..(start + block.len()) * m];
             if block.len() == APPLY_ROWS {
                 let mut acc = [0.0f64; APPLY_ROWS];
-                for (c, &v) in rp.iter().enumerate() {
-                    let col = &a[c * m + start..][..APPLY_ROWS];
+                for (col, &v) in stored.chunks_exact(APPLY_ROWS).zip(rp.iter()) {
                     for (o, x) in acc.iter_mut().zip(col) {
                         *o += v * x;
                     }
                 }
                 block.copy_from_slice(&acc);
             } else {
-                for (c, &v) in rp.iter().enumerate() {
-                    for (o, x) in block.iter_mut().zip(&a[c * m + start..]) {
+                for (col, &v) in stored.chunks_exact(block.len()).zip(rp.iter()) {
+                    for (o, x) in block.iter_mut().zip(col) {
                         *o += v * x;
                     }
                 }

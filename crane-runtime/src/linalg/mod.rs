@@ -51,6 +51,7 @@ mod cholesky;
 mod expm;
 mod expm_integral;
 mod hamiltonian;
+pub(crate) mod kernels;
 mod lu;
 mod lyapunov;
 #[cfg(feature = "alloc")]

@@ -7,6 +7,7 @@
 //! `||Ac - Ac0|| / sep(Ac0', -Ac0)`, which is tiny between consecutive linearizations and
 //! saves the Schur decomposition per step.
 
+use super::kernels::{mul, norms_squared3};
 use super::lyapunov::{solve_lyapunov_schur, SingularLyapunov};
 use nalgebra::SMatrix;
 
@@ -19,18 +20,7 @@ pub fn care_residual<const N: usize>(
     p: &SMatrix<f64, N, N>,
     out: &mut SMatrix<f64, N, N>,
 ) -> f64 {
-    care_residual_with_sp(a, q, p, &(s * p), out)
-}
-
-/// [`care_residual`] given `sp = S P` (which also gives the closed loop `A - SP` of `P`).
-pub(crate) fn care_residual_with_sp<const N: usize>(
-    a: &SMatrix<f64, N, N>,
-    q: &SMatrix<f64, N, N>,
-    p: &SMatrix<f64, N, N>,
-    sp: &SMatrix<f64, N, N>,
-    out: &mut SMatrix<f64, N, N>,
-) -> f64 {
-    // The products are written into uninitialized storage (no zero fill first).
+    let sp = s * p;
     let ap = a.tr_mul(p);
     let psp = p * sp;
     // out = ap + ap' + q - psp, entry by entry on the contiguous storage.
@@ -41,6 +31,38 @@ pub(crate) fn care_residual_with_sp<const N: usize>(
     }
     let den = 2.0 * ap.norm() + q.norm() + psp.norm();
     let num = out.norm();
+    if den > 0.0 {
+        num / den
+    } else if num == 0.0 {
+        0.0
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// [`care_residual`] given `sp = S P` (which also gives the closed loop `A - SP` of `P`), for
+/// an exactly symmetric `P` (the warm chord iterates): `A'P` is formed as `(PA)'`, and `F(P)`
+/// from its lower triangle, mirrored.
+pub(crate) fn care_residual_with_sp<const N: usize>(
+    a: &SMatrix<f64, N, N>,
+    q: &SMatrix<f64, N, N>,
+    p: &SMatrix<f64, N, N>,
+    sp: &SMatrix<f64, N, N>,
+    out: &mut SMatrix<f64, N, N>,
+) -> f64 {
+    let pa = mul(p, a);
+    let psp = mul(p, sp);
+    for j in 0..N {
+        for i in j..N {
+            // (A'P)_ij + (A'P)_ji + Q_ij - (PSP)_ij with A'P = (PA)'.
+            let v = pa[(j, i)] + pa[(i, j)] + q[(i, j)] - psp[(i, j)];
+            out[(i, j)] = v;
+            out[(j, i)] = v;
+        }
+    }
+    let (ap2, psp2, num2) = norms_squared3(&pa, &psp, out);
+    let den = 2.0 * crane_math::sqrt(ap2) + q.norm() + crane_math::sqrt(psp2);
+    let num = crane_math::sqrt(num2);
     if den > 0.0 {
         num / den
     } else if num == 0.0 {

@@ -14,6 +14,7 @@ use super::params::RiccatiParams;
 use super::workspace::{RiccatiWorkspace, SchurBasis};
 use crate::linalg::cholesky::is_positive_definite;
 use crate::linalg::hamiltonian::closest_to_imaginary_axis;
+use crate::linalg::kernels::mul;
 use crate::linalg::schur::{real_schur, schur_eigenvalues};
 use crate::linalg::sda::SdaFailure;
 use crate::linalg::symmetric::symmetric_eigenvalues;
@@ -74,7 +75,7 @@ pub(super) fn finalize<const N: usize>(
     ws: &mut RiccatiWorkspace<N>,
     p: &mut SMatrix<f64, N, N>,
 ) -> Result<RiccatiInfo, RiccatiError> {
-    finalize_with_sx(a, s, q, x, &(s * x), candidate, params, ws, p)
+    finalize_with_sx(a, s, q, x, &mul(s, x), candidate, params, ws, p)
 }
 
 /// [`finalize`] given `sx = S X` (as the residual of `x` computed it).
@@ -175,9 +176,14 @@ fn lyapunov_decay<const N: usize>(
     if !(*decay > 0.0) {
         return None;
     }
+    // W = -(Ac'X + X Ac) from X Ac alone (X is symmetric, so Ac'X = (X Ac)').
+    let xa = mul(x, ac);
     let mut w = SMatrix::<f64, N, N>::zeros();
-    ac.tr_mul_to(x, &mut w);
-    let w = -(w + w.transpose());
+    for j in 0..N {
+        for i in 0..N {
+            w[(i, j)] = -(xa[(j, i)] + xa[(i, j)]);
+        }
+    }
     for c in [1.2, 0.9, 0.5, 0.1].map(|f| f * *decay) {
         // The relative pivot margin 1e-10 dwarfs the rounding of W (~1e-15 relative).
         if 0.5 * c > margin && is_positive_definite(&(w - x * c), 1e-10) {

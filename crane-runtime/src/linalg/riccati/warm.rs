@@ -35,6 +35,8 @@ use super::workspace::{
 };
 #[cfg(feature = "alloc")]
 use crate::linalg::cholesky::is_positive_definite;
+#[cfg(feature = "alloc")]
+use crate::linalg::kernels::mul;
 use crate::linalg::lyapunov::solve_quasi_triangular_lyapunov;
 use crate::linalg::newton::care_residual;
 #[cfg(feature = "alloc")]
@@ -124,7 +126,7 @@ fn solve_with_operator<const N: usize>(
     if built_here {
         // First-order prediction of the new closed loop: new data, previous P.
         op.inverse
-            .build(&(a - s * x))
+            .build(&(a - mul(s, &x)))
             .map_err(|_| RiccatiError::NotConverged {
                 iterations: 0,
                 residual: f64::INFINITY,
@@ -156,8 +158,10 @@ fn solve_with_operator<const N: usize>(
     let mut prev = f64::INFINITY;
     let mut steps = 0;
     let mut worst_rate = 0.0f64;
+    // `x` stays exactly symmetric (the stored solution is, and every correction is), as the
+    // residual of the chord steps requires.
     let (converged, rel) = loop {
-        sx = s * x;
+        sx = mul(s, &x);
         let rel = care_residual_with_sp(a, q, &x, &sx, &mut r);
         if !rel.is_finite() {
             return Err(RiccatiError::NonFinite);

@@ -119,7 +119,7 @@ mod driver {
                     ("riccati P", 64),
                     ("gain K", 16),
                 ]);
-                l.extend(filter.map(|(n, k)| (n, k)));
+                l.extend(filter);
                 l
             }
             "filter" => filter.to_vec(),

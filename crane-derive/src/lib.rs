@@ -43,6 +43,25 @@
 //! undriven coordinate held by gravity) is a compile error `path:line:col: message`.
 //! The generated code needs the `crane-runtime` crate as a dependency.
 
+/// `model_file!("NAME.ron")`: in a unit test, the text of `model/NAME.ron` of the workspace,
+/// read when the test runs; the test returns early, saying so, where `model/` has no such file
+/// (a user may rename or remove any model but `tower_crane.ron`).
+#[cfg(test)]
+macro_rules! model_file {
+    ($name:literal) => {{
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../model/", $name);
+        match std::fs::read_to_string(path) {
+            Ok(text) => &*Box::leak(text.into_boxed_str()),
+            Err(_) => {
+                eprintln!("model/{} is absent: this test is skipped", $name);
+                return;
+            }
+        }
+    }};
+}
+#[cfg(test)]
+pub(crate) use model_file;
+
 mod check;
 mod derive;
 mod emit;

@@ -91,9 +91,8 @@ fn each_check_can_be_switched_off() {
     assert!(super::run(&model, &dy).is_empty());
 }
 
-/// `model/tower_hoist.ron` with the lines of `input` deleted.
-fn hoist_without(input: &str) -> String {
-    let src = include_str!("../../../model/tower_hoist.ron");
+/// `src` (`model/tower_hoist.ron`) with the lines of `input` deleted.
+fn hoist_without(src: &str, input: &str) -> String {
     assert!(
         src.contains(input),
         "{input} is declared in tower_hoist.ron"
@@ -120,7 +119,7 @@ fn position_of(src: &str, needle: &str) -> (usize, usize) {
 #[test]
 fn an_undriven_rope_length_is_refused_with_its_weight() {
     let path = "model/tower_hoist.ron";
-    let src = hoist_without("F3");
+    let src = hoist_without(crate::model_file!("tower_hoist.ron"), "F3");
     let errs = errors(path, &src);
     assert_eq!(errs.len(), 1, "{errs:#?}");
     // The coordinate's name string, after `(name: "`.
@@ -146,7 +145,7 @@ fn an_undriven_rope_length_is_refused_with_its_weight() {
 #[test]
 fn an_undriven_coordinate_without_restoring_force_is_refused() {
     // The tower crane with the slewing input deleted: phi feels no gravity at all.
-    let src = include_str!("../../../model/tower_geometry.ron")
+    let src = crate::model_file!("tower_geometry.ron")
         .lines()
         .filter(|l| !l.contains("(name: \"tau1\""))
         .collect::<Vec<_>>()
@@ -163,31 +162,21 @@ fn an_undriven_coordinate_without_restoring_force_is_refused() {
 }
 
 #[test]
-fn every_shipped_model_passes_every_check() {
-    let models = [
-        ("tower", include_str!("../../../model/tower_crane.ron")),
-        (
-            "tower_geometry",
-            include_str!("../../../model/tower_geometry.ron"),
-        ),
-        (
-            "tower_hoist",
-            include_str!("../../../model/tower_hoist.ron"),
-        ),
-        (
-            "overhead",
-            include_str!("../../../model/overhead_crane.ron"),
-        ),
-        ("boom", include_str!("../../../model/boom_crane.ron")),
-        (
-            "double_pendulum",
-            include_str!("../../../model/double_pendulum.ron"),
-        ),
-    ];
-    for (name, src) in models {
-        let errs = errors(&format!("model/{name}.ron"), src);
+fn every_model_in_the_model_folder_passes_every_check() {
+    // Listed now, so that an added, renamed or removed model file is covered as it is.
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../model");
+    let mut checked = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let name = entry.unwrap().file_name().to_string_lossy().into_owned();
+        if !name.ends_with(".ron") || name.ends_with(".study.ron") {
+            continue;
+        }
+        let src = std::fs::read_to_string(dir.join(&name)).unwrap();
+        let errs = errors(&format!("model/{name}"), &src);
         assert!(errs.is_empty(), "{name}: {errs:#?}");
+        checked += 1;
     }
+    assert!(checked > 0, "no model files in {}", dir.display());
 }
 
 #[test]
@@ -256,7 +245,7 @@ fn the_readme_examples_pass_every_check() {
 
 #[test]
 fn a_study_or_key_that_cannot_be_used_is_refused_at_its_value() {
-    let src = include_str!("../../../model/tower_geometry.ron");
+    let src = crate::model_file!("tower_geometry.ron");
     let at = |needle: &str, text: &str| {
         let line = text.lines().position(|l| l.contains(needle)).unwrap();
         // The first character inside the string's quotes.

@@ -4,6 +4,9 @@
 //! study of every registered model converges, and `crane tune`'s sections read back as study
 //! controller sections.
 
+// Measured on the overhead and boom cranes: compiled where `model/` has both.
+#![cfg(all(model = "overhead", model = "boom"))]
+
 use crane::models::{Boom, Overhead};
 use crane::registry::{find, models, RunOptions, StudySource};
 use crane::study::bryson::{self, Bryson, Frequency, InputScale, DEVIATION_FRACTION};

@@ -13,8 +13,11 @@ use crane::report::RunSummary;
 use crane::study::overhead_study;
 #[cfg(model = "boom")]
 use crane::study::{boom_study, StudyError, StudyOptions};
-use crane_runtime::simulate::Trajectory;
-use crane_runtime::{CraneModel, Parameters};
+#[cfg(model = "boom")]
+use {
+    crane_runtime::simulate::Trajectory,
+    crane_runtime::{CraneModel, Parameters},
+};
 
 /// Final-error tolerance per state (`[q1, q1', ...]`): 1e-3 m or rad on the coordinates and
 /// 5e-3 per s on the rates. The noise-driven residual at the end of every test (seed 1) is

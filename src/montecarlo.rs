@@ -1,17 +1,21 @@
 //! `crane montecarlo`: robustness by sampling. Every run draws the plant's parameters around
 //! nominal (each `p (1 + s u)`, `u` uniform in [-1, 1], `s` the spread; gravitational
 //! accelerations, unit `m/s^2`, stay nominal), keeps the controller's and filter's model
-//! nominal, and runs one test of the study with its own noise seed. Runs are independent and
-//! spread over all cores.
+//! nominal, and runs one test of the study with its own noise seed. Runs are independent: they
+//! are spread over a pool of worker threads and collected in run order (see [`run_parallel`]).
 
 use std::fmt::Write as _;
+use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
 
 use plotters::prelude::*;
+use rayon::prelude::*;
 use serde::Serialize;
 
+use crate::error::{clause, failed, Error};
+
 /// One Monte Carlo run.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct McRun {
     /// Run index (0-based).
     pub run: usize,
@@ -28,7 +32,7 @@ pub struct McRun {
 }
 
 /// The summary JSON.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct McSummary {
     /// Model key.
     pub model: String,
@@ -71,6 +75,57 @@ pub fn draw(nominal: &[f64], units: &[&str], spread_pct: f64, seed: u64, run: us
             }
         })
         .collect()
+}
+
+/// Runs `one` for every run index in `0..runs` on a pool of `threads` worker threads (at least
+/// one) built for this call alone, and returns the runs in run order.
+///
+/// A run depends on its index only (its parameters and noise seed are derived from it), so the
+/// result is the same for any number of threads. A run that fails is expected to come back as an
+/// [`McRun`] with its reason; a run that panics instead ends the study with an error naming the
+/// first such run by index, so no run is ever dropped.
+pub fn run_parallel<F>(runs: usize, threads: usize, one: F) -> Result<Vec<McRun>, Error>
+where
+    F: Fn(usize) -> McRun + Sync,
+{
+    let threads = threads.max(1);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .thread_name(|i| format!("montecarlo-{i}"))
+        .build()
+        .map_err(|e| {
+            failed(format!(
+                "cannot start {threads} worker threads: {}.",
+                clause(e)
+            ))
+        })?;
+    let results: Vec<Result<McRun, String>> = pool.install(|| {
+        (0..runs)
+            .into_par_iter()
+            .map(|run| catch_unwind(AssertUnwindSafe(|| one(run))).map_err(|p| panic_text(&*p)))
+            .collect()
+    });
+    results
+        .into_iter()
+        .enumerate()
+        .map(|(run, r)| {
+            r.map_err(|why| {
+                failed(format!(
+                    "Monte Carlo run {run} of {runs} panicked: {}.",
+                    clause(why)
+                ))
+            })
+        })
+        .collect()
+}
+
+/// The message of a panic's payload (a `&str` or a `String`, as `panic!` makes them).
+fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
+    payload
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "the panic carried no message".to_string())
 }
 
 /// Quantiles of the convergence times of the converged runs, seconds.

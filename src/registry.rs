@@ -892,8 +892,7 @@ where
         threads: usize,
         options: &RunOptions,
     ) -> Result<crate::montecarlo::McOutcome, Error> {
-        use crate::montecarlo::{draw, summarize, McOutcome, McRun};
-        use std::sync::atomic::{AtomicUsize, Ordering};
+        use crate::montecarlo::{draw, run_parallel, summarize, McOutcome, McRun};
         let study = self.load_study(options)?;
         let scenario = study.scenario(n)?;
         let base = self.settings(&study, options)?;
@@ -956,28 +955,7 @@ where
                 },
             }
         };
-        let next = AtomicUsize::new(0);
-        let mut all: Vec<McRun> = std::thread::scope(|scope| {
-            let workers: Vec<_> = (0..threads.max(1))
-                .map(|_| {
-                    scope.spawn(|| {
-                        let mut mine = Vec::new();
-                        loop {
-                            let i = next.fetch_add(1, Ordering::Relaxed);
-                            if i >= runs {
-                                break mine;
-                            }
-                            mine.push(one(i));
-                        }
-                    })
-                })
-                .collect();
-            workers
-                .into_iter()
-                .flat_map(|w| w.join().unwrap_or_default())
-                .collect()
-        });
-        all.sort_by_key(|r| r.run);
+        let all = run_parallel(runs, threads, one)?;
         let summary = summarize(self.key, &scenario.name, spread_pct, options.seed, &all);
         Ok(McOutcome {
             summary,

@@ -358,6 +358,47 @@ fn monte_carlo_runs_are_reproducible_and_summarized() {
 }
 
 #[test]
+fn monte_carlo_is_independent_of_the_thread_count() {
+    let m = find("double-pendulum").unwrap();
+    let o = RunOptions {
+        seed: 11,
+        ..RunOptions::default()
+    };
+    let one = m.montecarlo(1, 5, 15.0, 1, &o).unwrap();
+    let two = m.montecarlo(1, 5, 15.0, 2, &o).unwrap();
+    assert_eq!(one.summary, two.summary);
+    assert_eq!(one.runs, two.runs);
+    let order: Vec<usize> = two.runs.iter().map(|r| r.run).collect();
+    assert_eq!(order, [0, 1, 2, 3, 4]);
+}
+
+#[test]
+fn a_panicking_monte_carlo_run_is_an_error_not_a_lost_run() {
+    use crane::montecarlo::{run_parallel, McRun};
+    let run = |i: usize| {
+        assert!(i != 3 && i != 5, "run {i} cannot be simulated");
+        McRun {
+            run: i,
+            params: vec![i as f64],
+            converged: true,
+            diverged: false,
+            settle_time: Some(1.0),
+            reason: String::new(),
+        }
+    };
+    let all = run_parallel(3, 2, run).unwrap();
+    assert_eq!(all.iter().map(|r| r.run).collect::<Vec<_>>(), [0, 1, 2]);
+    for threads in [1, 2] {
+        let e = run_parallel(8, threads, run).unwrap_err();
+        assert_eq!(e.exit_code(), 1);
+        assert_eq!(
+            e.to_string(),
+            "Monte Carlo run 3 of 8 panicked: run 3 cannot be simulated."
+        );
+    }
+}
+
+#[test]
 fn tune_follows_the_parameters() {
     let m = find("tower").unwrap();
     let long: UniqueMap<f64> = [("L".to_string(), 5.0)].into_iter().collect();

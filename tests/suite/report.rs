@@ -843,21 +843,18 @@ fn generic_over_sizes() {
 #[test]
 fn progress_counts_items() {
     let mut p = Progress::hidden(3);
-    assert_eq!(p.done(), 0);
-    assert!(p
-        .bar_line("")
-        .starts_with(&format!("[{}] 0/3", "-".repeat(24))));
+    assert_eq!((p.done(), p.total()), (0, 3));
     p.start("test1");
+    assert_eq!(p.message(), "test1 running");
     p.finish("ok");
     p.start("test2");
+    assert_eq!(p.message(), "test2 running");
     p.finish("ok");
-    assert_eq!(p.done(), 2);
-    let line = p.bar_line("running");
-    assert!(line.starts_with(&format!(
-        "[{}{}] 2/3 test2 running",
-        "#".repeat(16),
-        "-".repeat(8)
-    )));
+    assert_eq!((p.done(), p.total()), (2, 3));
+    assert_eq!(p.message(), "test2");
+    p.start("test3");
+    p.finish("ok");
+    assert_eq!(p.done(), 3);
 }
 
 #[test]

@@ -1,5 +1,8 @@
 //! crane-derive: model file -> parse -> symbolic IR -> derive -> check -> emit.
 //!
+//! This file is the proc-macro entry only: it reads the attribute, finds the model file and
+//! turns the outcome into tokens or compile errors; [`generate`] runs the stages.
+//!
 //! ```ignore
 //! use crane_derive::CraneModel;
 //!
@@ -46,6 +49,7 @@
 mod check;
 mod derive;
 mod emit;
+mod generate;
 mod ir;
 mod parse;
 
@@ -114,13 +118,16 @@ fn expand(input: &DeriveInput) -> syn::Result<proc_macro2::TokenStream> {
     let ty = input.ident.to_string();
     let abs_text = abs.to_string_lossy().into_owned();
     // A bug in the generator must not take the compiler down with an opaque panic message.
-    let outcome = std::panic::catch_unwind(|| emit::generate(&ty, &written, &abs_text, &source))
-        .map_err(|_| {
-            syn::Error::new(
-                lit.span(),
-                format!("crane-derive failed internally on `{written}` (a bug; please report it)"),
-            )
-        })?;
+    let outcome =
+        std::panic::catch_unwind(|| generate::generate(&ty, &written, &abs_text, &source))
+            .map_err(|_| {
+                syn::Error::new(
+                    lit.span(),
+                    format!(
+                        "crane-derive failed internally on `{written}` (a bug; please report it)"
+                    ),
+                )
+            })?;
     let generated = outcome.map_err(|errors| {
         errors
             .iter()

@@ -1,6 +1,6 @@
 //! Where to point a message about an entry.
 
-use crate::parse::ast::{Coriolis, Entry, Gravity, Model, Pos};
+use crate::parse::ast::{Coriolis, Entry, Gravity, Model, ModelError, Pos};
 
 /// The entry at `(row, col)` of `entries`, either triangle for symmetric matrices.
 pub fn entry(entries: &[Entry], row: usize, col: usize, symmetric: bool) -> Option<&Entry> {
@@ -47,4 +47,21 @@ pub fn fallback(model: &Model) -> Pos {
 /// `m34` for 0-based `(2, 3)`, with the smaller index first as entries are stored.
 pub fn inertia_label(i: usize, j: usize) -> String {
     format!("m{}{}", i.min(j) + 1, i.max(j) + 1)
+}
+
+/// The first coordinate's declaration: where messages about the model as a whole point.
+pub fn first_coordinate(model: &Model) -> Pos {
+    model
+        .coordinates
+        .first()
+        .map_or(Pos { line: 1, col: 1 }, |c| c.pos)
+}
+
+/// An error at `pos` of the model file.
+pub fn error(model: &Model, pos: Pos, message: String) -> ModelError {
+    ModelError {
+        path: model.path.clone(),
+        pos,
+        message,
+    }
 }

@@ -1,4 +1,4 @@
-use crate::emit::generate;
+use crate::generate::generate;
 
 fn fixture(name: &str) -> (String, String) {
     let path = format!("tests/fixtures/{name}");
@@ -67,7 +67,7 @@ fn each_check_can_be_switched_off() {
     let (path, src) = fixture("paper_as_printed.ron");
     let mut model = crate::parse::load_model(&path, &src).expect("well-formed");
     let ctx = Ctx::new(Graph::new());
-    let dy = crate::derive::derive(&ctx, &model).unwrap();
+    let dy = crate::derive::derive(&ctx, &model);
     let count = |m: &crate::parse::ast::Model, what: &str| {
         super::run(m, &dy)
             .iter()
@@ -282,5 +282,24 @@ fn a_study_or_key_that_cannot_be_used_is_refused_at_its_value() {
     assert!(
         errs[0].starts_with(&at("key: ", &key)) && errs[0].contains("not a valid command-line key"),
         "{errs:?}"
+    );
+}
+
+/// What the derivation shows exactly is refused before any sample is drawn, at the first
+/// coordinate: here a constant inertia entry that is not finite.
+#[test]
+fn a_constant_that_is_not_finite_is_refused_at_the_first_coordinate() {
+    let path = "model/tower_crane.ron";
+    let src = include_str!("../../../model/tower_crane.ron")
+        .replace("\"m22\": \"m + M\"", "\"m22\": \"1/0\"");
+    let errs = errors(path, &src);
+    let (line, col) = position_of(&src, "(name: \"phi\"");
+    assert_eq!(
+        errs,
+        [format!(
+            "{path}:{line}:{}: the dynamics contain a constant that is not finite (a division \
+             by zero?)",
+            col + 8
+        )]
     );
 }

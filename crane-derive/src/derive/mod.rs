@@ -16,7 +16,7 @@ pub mod points;
 mod tests;
 
 use crate::ir::{map, Ctx, Sym, SymDual, Var};
-use crate::parse::ast::{Coriolis, Entry, Gravity, Model, ModelError, Pos};
+use crate::parse::ast::{Coriolis, Entry, Gravity, Model};
 use christoffel::MassDerivatives;
 use crane_math::rules::RuleScalar;
 use ldl::Ldl;
@@ -68,14 +68,6 @@ pub struct Dynamics<'g> {
     pub point_jacobian: Vec<[Vec<Sym<'g>>; 3]>,
 }
 
-fn error(model: &Model, pos: Pos, message: String) -> ModelError {
-    ModelError {
-        path: model.path.clone(),
-        pos,
-        message,
-    }
-}
-
 fn interleave<'g>(qd: &[Sym<'g>], qdd: &[Sym<'g>]) -> Vec<Sym<'g>> {
     qd.iter().zip(qdd).flat_map(|(v, a)| [*v, *a]).collect()
 }
@@ -91,7 +83,7 @@ pub enum CoriolisForm {
 }
 
 /// Builds the symbolic dynamics of `model` in `ctx`, with `C q'` as declared.
-pub fn derive<'g>(ctx: &'g Ctx, model: &Model) -> Result<Dynamics<'g>, Vec<ModelError>> {
+pub fn derive<'g>(ctx: &'g Ctx, model: &Model) -> Dynamics<'g> {
     derive_with(ctx, model, CoriolisForm::Declared)
 }
 
@@ -117,56 +109,26 @@ impl Dynamics<'_> {
 }
 
 /// Builds the symbolic dynamics of `model` in `ctx`, with `C q'` in the given form.
-pub fn derive_with<'g>(
-    ctx: &'g Ctx,
-    model: &Model,
-    form: CoriolisForm,
-) -> Result<Dynamics<'g>, Vec<ModelError>> {
+///
+/// The derivation never refuses a model: what it shows to be wrong (an inertia that depends
+/// on the velocities, a singular constant pivot, ...) is for [`crate::check::exact`] to
+/// report; gravity to be derived from a potential that is not declared is taken as zero.
+pub fn derive_with<'g>(ctx: &'g Ctx, model: &Model, form: CoriolisForm) -> Dynamics<'g> {
     let nq = model.coordinates.len();
     let nu = model.inputs.len();
-    let mut errors = Vec::new();
     let leaf = &mut |v: Var| Sym::var(ctx, v);
     let qd: Vec<Sym> = (0..nq).map(|i| Sym::var(ctx, Var::Vel(i))).collect();
-    let entry_pos = model
-        .coordinates
-        .first()
-        .map_or(Pos { line: 1, col: 1 }, |c| c.pos);
 
     // Inertia: explicit entries or d2T/dq'dq' of the bodies' kinetic energy.
     let mut body_potential = None;
     let mass = if let Some(energy) = &model.energy {
         let (t, v) = energy::energies(ctx, energy, nq);
         body_potential = Some(v);
-        let m = energy::hessian_in_velocities(ctx, t, nq);
-        let roots: Vec<_> = m.iter().flatten().map(|s| s.id(ctx)).collect();
-        if ctx
-            .borrow()
-            .depends_on(&roots, |v| matches!(v, Var::Vel(_)))
-        {
-            errors.push(error(
-                model,
-                energy.pos,
-                "the kinetic energy is not quadratic in the velocities, so M = d2T/dq'dq' \
-                 depends on them"
-                    .into(),
-            ));
-        }
-        m
+        energy::hessian_in_velocities(ctx, t, nq)
     } else {
         let mut m = vec![vec![Sym::Const(0.0); nq]; nq];
         for e in &model.inertia {
             let s = lower(&e.expr, leaf);
-            let roots = [s.id(ctx)];
-            if ctx
-                .borrow()
-                .depends_on(&roots, |v| matches!(v, Var::Vel(_)))
-            {
-                errors.push(error(
-                    model,
-                    e.pos,
-                    format!("inertia entry {} must not depend on velocities", e.label),
-                ));
-            }
             m[e.row][e.col] = s;
             m[e.col][e.row] = s;
         }
@@ -216,14 +178,7 @@ pub fn derive_with<'g>(
             matrix(entries, 1, leaf).into_iter().map(|r| r[0]).collect()
         }
         (Gravity::FromPotential, Some(g)) => g.clone(),
-        (Gravity::FromPotential, None) => {
-            errors.push(error(
-                model,
-                entry_pos,
-                "gravity is to be derived from the potential, but no potential is declared".into(),
-            ));
-            vec![Sym::Const(0.0); nq]
-        }
+        (Gravity::FromPotential, None) => vec![Sym::Const(0.0); nq],
     };
     let dissipation: Vec<Sym> = model
         .dissipation
@@ -240,20 +195,6 @@ pub fn derive_with<'g>(
         .collect();
 
     let ldl = ldl::factor(&mass);
-    for (j, d) in ldl.d.iter().enumerate() {
-        if let Some(c) = d.as_const() {
-            if c.is_nan() || c <= 0.0 {
-                errors.push(error(
-                    model,
-                    entry_pos,
-                    format!(
-                        "the inertia matrix is singular: LDL' pivot {} is {c}",
-                        j + 1
-                    ),
-                ));
-            }
-        }
-    }
     let u: Vec<Sym> = (0..nu).map(|j| Sym::var(ctx, Var::Input(j))).collect();
     let su = |i: usize| {
         (0..nu).fold(Sym::Const(0.0), |s, j| {
@@ -283,25 +224,7 @@ pub fn derive_with<'g>(
         .map(|r| points::position_jacobian(ctx, r, nq))
         .collect();
 
-    let outputs: Vec<_> = xdot
-        .iter()
-        .chain(a.iter().flatten())
-        .chain(g.iter().flatten())
-        .chain(mass.iter().flatten())
-        .chain(points.iter().flatten())
-        .filter_map(Sym::as_const)
-        .collect();
-    if outputs.iter().any(|c| !c.is_finite()) {
-        errors.push(error(
-            model,
-            entry_pos,
-            "the dynamics contain a constant that is not finite (a division by zero?)".into(),
-        ));
-    }
-    if !errors.is_empty() {
-        return Err(errors);
-    }
-    Ok(Dynamics {
+    Dynamics {
         ctx,
         nq,
         nu,
@@ -323,5 +246,5 @@ pub fn derive_with<'g>(
         a,
         points,
         point_jacobian,
-    })
+    }
 }

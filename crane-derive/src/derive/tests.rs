@@ -102,7 +102,7 @@ const CART_PENDULUM: &str = r#"Crane(
 fn christoffel_of_the_cart_pendulum_is_the_textbook_one() {
     let model = load_model("cart.ron", CART_PENDULUM).expect("loads");
     let ctx = Ctx::new(Graph::new());
-    let dy = derive(&ctx, &model).expect("derives");
+    let dy = derive(&ctx, &model);
     let c = christoffel::christoffel_matrix(&dy.dm, &dy.qd);
     let mut rng = Lcg(3);
     for _ in 0..20 {
@@ -150,7 +150,7 @@ fn tower_crane_matches_the_reference_cases() {
 fn reference_cases(form: CoriolisForm) {
     let model = load_model("model/tower_crane.ron", TOWER).expect("tower crane loads");
     let ctx = Ctx::new(Graph::new());
-    let dy = derive_with(&ctx, &model, form).expect("derives");
+    let dy = derive_with(&ctx, &model, form);
     let text = std::fs::read_to_string(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/../tests/data/tower_crane_cases.json"
@@ -204,7 +204,7 @@ fn solve_rule_equals_duals_through_the_whole_factorization() {
     // operation of the LDL' solve must give the same numbers.
     let model = load_model("model/tower_crane.ron", TOWER).unwrap();
     let ctx = Ctx::new(Graph::new());
-    let dy = derive(&ctx, &model).unwrap();
+    let dy = derive(&ctx, &model);
     let roots: Vec<_> = dy.xdot.iter().map(|s| s.id(&ctx)).collect();
     let naive = map(&ctx, &roots, |v| jacobian::state_dual(&ctx, v));
     let mut rng = Lcg(11);
@@ -235,7 +235,7 @@ fn solve_rule_equals_duals_through_the_whole_factorization() {
 fn jacobian_matches_central_differences_of_xdot() {
     let model = load_model("model/tower_crane.ron", TOWER).unwrap();
     let ctx = Ctx::new(Graph::new());
-    let dy = derive(&ctx, &model).unwrap();
+    let dy = derive(&ctx, &model);
     let mut rng = Lcg(5);
     for _ in 0..30 {
         let mut x: Vec<f64> = (0..8).map(|_| rng.range(-1.0, 1.0)).collect();
@@ -307,7 +307,7 @@ fn geometry_form_gives_the_same_dynamics_as_the_entries() {
     assert!(geo.energy.is_some());
     let ent = load_model("model/tower_crane.ron", TOWER).unwrap();
     let (c1, c2) = (Ctx::new(Graph::new()), Ctx::new(Graph::new()));
-    let (dg, de) = (derive(&c1, &geo).unwrap(), derive(&c2, &ent).unwrap());
+    let (dg, de) = (derive(&c1, &geo), derive(&c2, &ent));
     assert!(crate::check::run(&geo, &dg).is_empty());
     let mut rng = Lcg(17);
     for _ in 0..100 {

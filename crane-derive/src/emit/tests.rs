@@ -1,4 +1,5 @@
 use super::*;
+use crate::generate::generate;
 
 const TOWER: &str = include_str!("../../../model/tower_crane.ron");
 
@@ -267,7 +268,7 @@ fn every_model_file_gets_the_generic_lagrangian() {
         let e = generate("Model", &name, &name, &src).unwrap_or_else(|_| panic!("{name}"));
         let model = crate::parse::load_model(&name, &src).unwrap_or_else(|_| panic!("{name}"));
         let ctx = crate::ir::Ctx::new(crate::ir::Graph::new());
-        let dy = crate::derive::derive(&ctx, &model).unwrap_or_else(|_| panic!("{name}"));
+        let dy = crate::derive::derive(&ctx, &model);
         let (nq, nu) = (dy.nq, dy.nu);
         let head = format!(
             "impl ::crane_runtime::model::GenericLagrangian<{nq}, {}, {nu}> for Model {{",

@@ -4,8 +4,8 @@
 //! The per-entry identity is what attributes a failure to an inertia entry: a wrong `m_ij`
 //! breaks `M'_ij = c_ij + c_ji` for a correct `C`, whatever row of `C q'` it then spoils.
 
-use super::locate;
-use super::sample::{describe, differ, REL_TOL};
+use super::locate::{self, Shape};
+use super::sample::{describe, differ, Shown, REL_TOL};
 use crate::derive::christoffel::mass_dot;
 use crate::derive::Dynamics;
 use crate::ir::Point;
@@ -74,7 +74,7 @@ pub fn check(model: &Model, dy: &Dynamics, points: &[Point]) -> Vec<ModelError> 
     };
     let skew = skew_failures(dy, c, points);
     let label = |i: usize, j: usize| {
-        locate::entry(locate::inertia(model), i, j, true)
+        locate::entry(locate::inertia(model), i, j, Shape::Symmetric)
             .map_or_else(|| locate::inertia_label(i, j), |e| e.label.clone())
     };
     // The inconsistent inertia entries row k of the Christoffel C q' depends on: those in
@@ -133,7 +133,7 @@ pub fn check(model: &Model, dy: &Dynamics, points: &[Point]) -> Vec<ModelError> 
                         },
                         explicit[k],
                         derived[k],
-                        describe(model, p, true)
+                        describe(model, p, Shown::Velocities)
                     ),
                 ));
             }
@@ -142,11 +142,11 @@ pub fn check(model: &Model, dy: &Dynamics, points: &[Point]) -> Vec<ModelError> 
 
     if model.checks.skew_symmetry {
         for f in &skew {
-            let m_entry = locate::entry(locate::inertia(model), f.i, f.j, true);
+            let m_entry = locate::entry(locate::inertia(model), f.i, f.j, Shape::Symmetric);
             let m_label =
                 m_entry.map_or_else(|| locate::inertia_label(f.i, f.j), |e| e.label.clone());
             let c_lab = |a: usize, b: usize| {
-                locate::entry(locate::coriolis(model), a, b, false)
+                locate::entry(locate::coriolis(model), a, b, Shape::General)
                     .map_or_else(|| format!("c{}{}", a + 1, b + 1), |e| e.label.clone())
             };
             let (cij, cji) = (c_lab(f.i, f.j), c_lab(f.j, f.i));
@@ -157,7 +157,9 @@ pub fn check(model: &Model, dy: &Dynamics, points: &[Point]) -> Vec<ModelError> 
             };
             let pos = m_entry
                 .map(|e| e.pos)
-                .or_else(|| locate::entry(locate::coriolis(model), f.i, f.j, false).map(|e| e.pos))
+                .or_else(|| {
+                    locate::entry(locate::coriolis(model), f.i, f.j, Shape::General).map(|e| e.pos)
+                })
                 .unwrap_or_else(|| locate::fallback(model));
             errors.push(err(
                 pos,
@@ -169,7 +171,7 @@ pub fn check(model: &Model, dy: &Dynamics, points: &[Point]) -> Vec<ModelError> 
                     f.j + 1,
                     f.mdot,
                     f.sym,
-                    describe(model, &points[f.point], true),
+                    describe(model, &points[f.point], Shown::Velocities),
                     if f.i == f.j {
                         String::new()
                     } else {

@@ -1,7 +1,7 @@
 //! Explicit gravity entries against the gradient of the declared potential, per entry.
 
-use super::locate;
-use super::sample::{describe, differ, REL_TOL};
+use super::locate::{self, Shape};
+use super::sample::{describe, differ, Shown, REL_TOL};
 use crate::derive::Dynamics;
 use crate::ir::eval;
 use crate::ir::Point;
@@ -26,7 +26,7 @@ pub fn check(model: &Model, dy: &Dynamics, points: &[Point]) -> Vec<ModelError> 
                 continue;
             }
             reported[k] = true;
-            let e = locate::entry(locate::gravity(model), k, 0, false);
+            let e = locate::entry(locate::gravity(model), k, 0, Shape::General);
             let label = e.map_or_else(|| format!("G{}", k + 1), |e| e.label.clone());
             let pos = e
                 .map(|e| e.pos)
@@ -41,7 +41,7 @@ pub fn check(model: &Model, dy: &Dynamics, points: &[Point]) -> Vec<ModelError> 
                     g[k],
                     model.coordinates[k].name,
                     dv[k],
-                    describe(model, p, false)
+                    describe(model, p, Shown::Coordinates)
                 ),
             });
         }

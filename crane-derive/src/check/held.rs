@@ -8,7 +8,7 @@
 //! displacement). A coordinate failing either accelerates away or drifts, and no controller
 //! acting through the other inputs holds it there.
 
-use super::sample::{describe, differ, REL_TOL};
+use super::sample::{describe, differ, Shown, REL_TOL};
 use crate::derive::{ldl, Dynamics};
 use crate::ir::{eval, map, Point, Sym, SymDual, Var};
 use crate::parse::ast::{Model, ModelError};
@@ -58,7 +58,7 @@ pub fn check(model: &Model, dy: &Dynamics, samples: &[Point]) -> Option<ModelErr
         .chain(std::iter::once(&q0))
         .flat_map(|p| eval(dy.ctx, &roots, p))
         .fold(0.0f64, |s, x| s.max(x.abs()));
-    let at = describe(model, &q0, false);
+    let at = describe(model, &q0, Shown::Coordinates);
     let error = |k: usize, why: String| ModelError {
         path: model.path.clone(),
         pos: model.coordinates[k].pos,

@@ -4,8 +4,8 @@
 //! off-diagonal `m_ij` with `m_ij^2 >= m_ii m_jj` (which rules out definiteness on its own),
 //! else the failing LDL' pivot's diagonal entry.
 
-use super::locate;
-use super::sample::describe;
+use super::locate::{self, Shape};
+use super::sample::{describe, Shown};
 use crate::derive::{ldl, Dynamics};
 use crate::ir::eval;
 use crate::ir::Point;
@@ -66,7 +66,7 @@ pub fn check(model: &Model, dy: &Dynamics, points: &[Point]) -> Option<ModelErro
                 format!("LDL' pivot {} is {:.6e}", bad + 1, f.d[bad]),
             )
         };
-        let e = locate::entry(locate::inertia(model), i, j, true);
+        let e = locate::entry(locate::inertia(model), i, j, Shape::Symmetric);
         let label = e.map_or_else(|| locate::inertia_label(i, j), |e| e.label.clone());
         return Some(ModelError {
             path: model.path.clone(),
@@ -74,7 +74,7 @@ pub fn check(model: &Model, dy: &Dynamics, points: &[Point]) -> Option<ModelErro
             message: format!(
                 "inertia matrix not positive definite at {} (entry {label}: {why}); \
                  switch off with `checks: (positive_definite: false)`",
-                describe(model, p, false)
+                describe(model, p, Shown::Coordinates)
             ),
         });
     }

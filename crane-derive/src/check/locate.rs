@@ -2,11 +2,20 @@
 
 use crate::parse::ast::{Coriolis, Entry, Gravity, Model, ModelError, Pos};
 
-/// The entry at `(row, col)` of `entries`, either triangle for symmetric matrices.
-pub fn entry(entries: &[Entry], row: usize, col: usize, symmetric: bool) -> Option<&Entry> {
-    entries
-        .iter()
-        .find(|e| (e.row, e.col) == (row, col) || (symmetric && (e.col, e.row) == (row, col)))
+/// How a matrix's entries are declared.
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub enum Shape {
+    /// Every entry on its own: `(row, col)` is found at `(row, col)` only.
+    General,
+    /// One triangle of a symmetric matrix: `(row, col)` may be declared as `(col, row)`.
+    Symmetric,
+}
+
+/// The entry at `(row, col)` of `entries`, of a matrix of the given shape.
+pub fn entry(entries: &[Entry], row: usize, col: usize, shape: Shape) -> Option<&Entry> {
+    entries.iter().find(|e| {
+        (e.row, e.col) == (row, col) || (shape == Shape::Symmetric && (e.col, e.row) == (row, col))
+    })
 }
 
 /// Inertia entries (empty for geometry-declared models).

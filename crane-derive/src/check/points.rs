@@ -10,8 +10,8 @@
 //! `sum_i 1/2 m_i |r_i'|^2 + T_extra`. This is how a geometry-declared model's `M` is
 //! derived, so the check holds exactly (up to rounding) for a consistent file.
 
-use super::locate;
-use super::sample::{describe, differ, REL_TOL};
+use super::locate::{self, Shape};
+use super::sample::{describe, differ, Shown, REL_TOL};
 use crate::derive::energy::{energies, hessian_in_velocities};
 use crate::derive::Dynamics;
 use crate::ir::{eval, Point};
@@ -50,7 +50,7 @@ pub fn check(model: &Model, dy: &Dynamics, points: &[Point]) -> Vec<ModelError> 
                     continue;
                 }
                 reported[k] = true;
-                let entry = locate::entry(locate::inertia(model), i, j, true);
+                let entry = locate::entry(locate::inertia(model), i, j, Shape::Symmetric);
                 let (label, pos, given) = match entry {
                     Some(e) => (e.label.clone(), e.pos, "is"),
                     None => (locate::inertia_label(i, j), section.pos, "(not given) is"),
@@ -70,7 +70,15 @@ pub fn check(model: &Model, dy: &Dynamics, points: &[Point]) -> Vec<ModelError> 
                             ""
                         },
                         derived[k],
-                        describe(model, p, section.kinetic.is_some()),
+                        describe(
+                            model,
+                            p,
+                            if section.kinetic.is_some() {
+                                Shown::Velocities
+                            } else {
+                                Shown::Coordinates
+                            },
+                        ),
                         if section.kinetic.is_some() {
                             " + d2T_kinetic/dq'dq'"
                         } else {

@@ -26,8 +26,17 @@ pub fn points(model: &Model, n: usize) -> Vec<Point> {
         .collect()
 }
 
-/// `q = (phi = 0.1, ...), q' = (dphi = ..., ...)` for messages.
-pub fn describe(model: &Model, p: &Point, with_velocities: bool) -> String {
+/// What of a sample point a message shows.
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub enum Shown {
+    /// The coordinates: `q = (phi = 0.1, ...)`, for quantities of `q` alone.
+    Coordinates,
+    /// The coordinates and velocities: `q = (...), q' = (dphi = ..., ...)`.
+    Velocities,
+}
+
+/// `q = (phi = 0.1, ...)`, and `q' = (dphi = ..., ...)` if `shown` says so, for messages.
+pub fn describe(model: &Model, p: &Point, shown: Shown) -> String {
     let q: Vec<String> = model
         .coordinates
         .iter()
@@ -35,7 +44,7 @@ pub fn describe(model: &Model, p: &Point, with_velocities: bool) -> String {
         .map(|(c, v)| format!("{} = {v:.4}", c.name))
         .collect();
     let mut s = format!("q = ({})", q.join(", "));
-    if with_velocities {
+    if shown == Shown::Velocities {
         let qd: Vec<String> = model
             .coordinates
             .iter()

@@ -1,7 +1,7 @@
 //! The shared context of the emitters: one model, one derivation, and how a function body's
 //! leaves and checks are chosen.
 
-use super::function::{render, Body, Guard, Output};
+use super::function::{render, Body, Guard, Output, Scalar};
 use super::names;
 use crate::derive::Dynamics;
 use crate::ir::{NodeId, Sym, Var};
@@ -135,7 +135,10 @@ impl Ctx<'_> {
                 outputs,
                 guard,
                 tail: spec.tail.map(str::to_string),
-                generic: matches!(spec.leaves, Leaves::Generic),
+                scalar: match spec.leaves {
+                    Leaves::Generic => Scalar::Generic,
+                    Leaves::Coordinates | Leaves::State => Scalar::F64,
+                },
             },
             INDENT,
         )

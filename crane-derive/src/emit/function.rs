@@ -11,7 +11,7 @@
 //! all of them, and only if that fails (a non-finite output, or an overflow of the sum of
 //! finite ones) the outputs are checked one quantity at a time.
 //!
-//! With [`Body::generic`] the same nodes are rendered over a scalar type parameter `T:
+//! With [`Scalar::Generic`] the same nodes are rendered over a scalar type parameter `T:
 //! crane_runtime::dual::Real` instead of `f64` (constants `T::from(c)`, functions through
 //! `Real`/`RuleScalar`, no `sin_cos` fusion, never checked), for the independent dual-number
 //! path.
@@ -44,6 +44,15 @@ pub enum Guard {
     },
 }
 
+/// The scalar type a body computes in.
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub enum Scalar {
+    /// `f64`, with elementary functions through `::crane_runtime::math`.
+    F64,
+    /// The generic scalar `T: Real` (leaves must already be `T`).
+    Generic,
+}
+
 /// What to emit.
 pub struct Body<'a> {
     /// The source expression of each leaf (e.g. `p.M`, `x[2]`).
@@ -56,8 +65,8 @@ pub struct Body<'a> {
     pub guard: Guard,
     /// The final statement (e.g. `Ok(())`), if any.
     pub tail: Option<String>,
-    /// Render over the generic scalar `T: Real` instead of `f64` (leaves must already be `T`).
-    pub generic: bool,
+    /// The scalar type the body computes in.
+    pub scalar: Scalar,
 }
 
 /// The path of the `f64` elementary functions as the generated code names them.
@@ -76,8 +85,8 @@ struct Emitter<'a> {
     graph: &'a Graph,
     /// Local names of let-bound nodes.
     names: HashMap<NodeId, String>,
-    /// Rendering over `T: Real` (see [`Body::generic`]).
-    generic: bool,
+    /// The scalar type rendered in.
+    scalar: Scalar,
 }
 
 /// The path of the elementary-function enum as the generated code names it.
@@ -108,7 +117,7 @@ impl Emitter<'_> {
     /// literal is rendered `(-2.0)`, which rustc would flag as an argument).
     fn argument(&self, id: NodeId) -> String {
         match self.graph.node(id) {
-            Node::Const(bits) if !self.generic && !self.names.contains_key(&id) => {
+            Node::Const(bits) if self.scalar == Scalar::F64 && !self.names.contains_key(&id) => {
                 let (text, _) = literal(f64::from_bits(bits));
                 match text.strip_prefix('(').and_then(|t| t.strip_suffix(')')) {
                     Some(inner) => inner.to_string(),
@@ -134,7 +143,7 @@ impl Emitter<'_> {
             return (n.clone(), ATOM);
         }
         match self.graph.node(id) {
-            Node::Const(bits) if self.generic => {
+            Node::Const(bits) if self.scalar == Scalar::Generic => {
                 let c = f64::from_bits(bits);
                 let (text, _) = literal(c);
                 // `T::from((-2.0))` would be flagged by rustc's `unused_parens`.
@@ -160,9 +169,11 @@ impl Emitter<'_> {
                 PRODUCT,
             ),
             Node::Neg(a) => (format!("-{}", self.wrap(a, ATOM)), PREFIX),
-            Node::Powi(a, n) if self.generic => (format!("{}.powi({n})", self.wrap(a, ATOM)), ATOM),
+            Node::Powi(a, n) if self.scalar == Scalar::Generic => {
+                (format!("{}.powi({n})", self.wrap(a, ATOM)), ATOM)
+            }
             Node::Powi(a, n) => (format!("{MATH}::powi({}, {n})", self.argument(a)), ATOM),
-            Node::Func(f, a) if self.generic => {
+            Node::Func(f, a) if self.scalar == Scalar::Generic => {
                 let x = self.wrap(a, ATOM);
                 match f {
                     Func::Sin | Func::Cos | Func::Sqrt => (format!("{x}.{}()", f.name()), ATOM),
@@ -171,7 +182,9 @@ impl Emitter<'_> {
             }
             Node::Func(f, a) => (format!("{MATH}::{}({})", f.name(), self.argument(a)), ATOM),
             // `RuleScalar::signum` is already 0 at 0.
-            Node::Signum(a) if self.generic => (format!("{}.signum()", self.wrap(a, ATOM)), ATOM),
+            Node::Signum(a) if self.scalar == Scalar::Generic => {
+                (format!("{}.signum()", self.wrap(a, ATOM)), ATOM)
+            }
             // 0 at 0, NaN at NaN (without `f64::signum`, which `core` may lack).
             Node::Signum(a) => {
                 let x = self.wrap(a, ATOM);
@@ -212,10 +225,10 @@ pub fn render(graph: &Graph, body: &Body, indent: usize) -> String {
     for (id, &n) in needed.iter().enumerate() {
         match graph.node(id as NodeId) {
             // The generic scalar has no fused `sin_cos`.
-            Node::Func(Func::Sin, a) if n && !body.generic => {
+            Node::Func(Func::Sin, a) if n && body.scalar == Scalar::F64 => {
                 sin_of.insert(a, id as NodeId);
             }
-            Node::Func(Func::Cos, a) if n && !body.generic => {
+            Node::Func(Func::Cos, a) if n && body.scalar == Scalar::F64 => {
                 cos_of.insert(a, id as NodeId);
             }
             _ => {}
@@ -260,7 +273,7 @@ pub fn render(graph: &Graph, body: &Body, indent: usize) -> String {
     let mut em = Emitter {
         graph,
         names: HashMap::new(),
-        generic: body.generic,
+        scalar: body.scalar,
     };
     for id in 0..needed.len() as NodeId {
         if !needed[id as usize] || !must_bind(id) || em.names.contains_key(&id) {

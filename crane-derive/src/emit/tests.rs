@@ -135,7 +135,7 @@ fn checked_rendering_guards_inputs_pivots_and_outputs() {
                 pivots: vec![(0, pivot.id(&ctx))],
             },
             tail: Some("Ok(())".into()),
-            generic: false,
+            scalar: super::function::Scalar::F64,
         },
         0,
     );
@@ -231,7 +231,7 @@ fn rendering_keeps_precedence_and_binds_shared_nodes() {
             outputs,
             guard: Guard::Unchecked,
             tail: None,
-            generic: false,
+            scalar: super::function::Scalar::F64,
         },
         0,
     );
@@ -374,7 +374,7 @@ fn generic_rendering_uses_the_scalar_parameter() {
             outputs,
             guard: Guard::Unchecked,
             tail: Some("out".into()),
-            generic: true,
+            scalar: super::function::Scalar::Generic,
         },
         0,
     );

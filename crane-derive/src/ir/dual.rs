@@ -9,6 +9,13 @@ use super::sym::Sym;
 use crate::parse::ast::Func;
 use crane_math::rules::{self, RuleScalar};
 
+/// The sign the second operand's tangents enter a combination with.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Sign {
+    Plus,
+    Minus,
+}
+
 /// A dual number `value + sum tangent_k e_k` with symbolic parts.
 #[derive(Clone, Debug)]
 pub struct SymDual<'g> {
@@ -43,14 +50,14 @@ impl<'g> SymDual<'g> {
             .map_or(Sym::Const(0.0), |(_, t)| *t)
     }
 
-    /// `sum` of `a_k * ta + b_k * tb` over the union of the two sparsity patterns, pruning
+    /// `sum` of `a_k * ta +- b_k * tb` over the union of the two sparsity patterns, pruning
     /// zeros; `None` factors mean 1.
     fn combine(
         ta: &[(usize, Sym<'g>)],
         fa: Option<&Sym<'g>>,
         tb: &[(usize, Sym<'g>)],
         fb: Option<&Sym<'g>>,
-        negate_b: bool,
+        b_sign: Sign,
     ) -> Vec<(usize, Sym<'g>)> {
         let scale = |t: &Sym<'g>, f: Option<&Sym<'g>>| match f {
             Some(f) => t.mul(f),
@@ -67,13 +74,20 @@ impl<'g> SymDual<'g> {
             } else if kb < ka {
                 j += 1;
                 let t = scale(&tb[j - 1].1, fb);
-                (kb, if negate_b { t.neg() } else { t })
+                (kb, if b_sign == Sign::Minus { t.neg() } else { t })
             } else {
                 i += 1;
                 j += 1;
                 let a = scale(&ta[i - 1].1, fa);
                 let b = scale(&tb[j - 1].1, fb);
-                (ka, if negate_b { a.sub(&b) } else { a.add(&b) })
+                (
+                    ka,
+                    if b_sign == Sign::Minus {
+                        a.sub(&b)
+                    } else {
+                        a.add(&b)
+                    },
+                )
             };
             if !t.is_zero() {
                 out.push((k, t));
@@ -85,7 +99,7 @@ impl<'g> SymDual<'g> {
     fn scaled(&self, f: &Sym<'g>, value: Sym<'g>) -> Self {
         SymDual {
             value,
-            tangents: Self::combine(&self.tangents, Some(f), &[], None, false),
+            tangents: Self::combine(&self.tangents, Some(f), &[], None, Sign::Plus),
         }
     }
 }
@@ -97,13 +111,13 @@ impl RuleScalar for SymDual<'_> {
     fn add(&self, rhs: &Self) -> Self {
         SymDual {
             value: self.value.add(&rhs.value),
-            tangents: Self::combine(&self.tangents, None, &rhs.tangents, None, false),
+            tangents: Self::combine(&self.tangents, None, &rhs.tangents, None, Sign::Plus),
         }
     }
     fn sub(&self, rhs: &Self) -> Self {
         SymDual {
             value: self.value.sub(&rhs.value),
-            tangents: Self::combine(&self.tangents, None, &rhs.tangents, None, true),
+            tangents: Self::combine(&self.tangents, None, &rhs.tangents, None, Sign::Minus),
         }
     }
     fn mul(&self, rhs: &Self) -> Self {
@@ -114,7 +128,7 @@ impl RuleScalar for SymDual<'_> {
                 Some(&rhs.value),
                 &rhs.tangents,
                 Some(&self.value),
-                false,
+                Sign::Plus,
             ),
         }
     }
@@ -127,7 +141,13 @@ impl RuleScalar for SymDual<'_> {
         let (da, db) = rules::div_partials(&rhs.value, &q);
         SymDual {
             value: q,
-            tangents: Self::combine(&self.tangents, Some(&da), &rhs.tangents, Some(&db), false),
+            tangents: Self::combine(
+                &self.tangents,
+                Some(&da),
+                &rhs.tangents,
+                Some(&db),
+                Sign::Plus,
+            ),
         }
     }
     fn neg(&self) -> Self {

@@ -150,13 +150,7 @@ fn expand(input: &DeriveInput) -> syn::Result<proc_macro2::TokenStream> {
             })
             .unwrap_or_else(|| syn::Error::new(lit.span(), "model rejected"))
     })?;
-    let code = format!("{}\n{}", generated.code, generated.info);
-    syn::parse_str(&code).map_err(|e| {
-        syn::Error::new(
-            lit.span(),
-            format!("crane-derive emitted invalid Rust (a bug): {e}"),
-        )
-    })
+    Ok(generated.tokens)
 }
 
 /// The string literal of `#[crane(model = "...")]`.

@@ -1,11 +1,13 @@
 //! The shared context of the emitters: one model, one derivation, and how a function body's
 //! leaves and checks are chosen.
 
-use super::function::{render, Body, Guard, Output, Scalar};
-use super::names;
+use super::function::{render, Body, Guard, Output, Scalar, Write};
+use super::{lit, names};
 use crate::derive::Dynamics;
 use crate::ir::{NodeId, Sym, Var};
 use crate::parse::ast::Model;
+use proc_macro2::TokenStream;
+use quote::{format_ident, quote};
 
 /// Where the leaves of a function come from.
 #[derive(Clone, Copy)]
@@ -57,19 +59,25 @@ pub enum Pivots {
     Check,
 }
 
+/// What a body ends with.
+#[derive(Clone, Copy)]
+pub enum Tail {
+    /// `Ok(())`: the checked cores, which write through sinks.
+    Ok,
+    /// `out`: the generic functions, which return the array they filled.
+    Out,
+}
+
 /// How to render one body.
 #[derive(Clone, Copy)]
-pub struct Spec<'a> {
+pub struct Spec {
     /// Where the leaves come from.
     pub leaves: Leaves,
     /// What is checked.
     pub check: Check,
-    /// The final statement, if any.
-    pub tail: Option<&'a str>,
+    /// The final expression.
+    pub tail: Tail,
 }
-
-/// Indentation of a body inside `impl X { fn ... { } }`.
-const INDENT: usize = 8;
 
 /// One model and one of its derivations.
 pub struct Ctx<'a> {
@@ -83,21 +91,26 @@ impl Ctx<'_> {
     }
 
     /// The statements computing `outputs` as `spec` says.
-    pub fn body(&self, spec: Spec, outputs: Vec<Output>) -> String {
+    pub fn body(&self, spec: Spec, outputs: Vec<Output>) -> TokenStream {
         let model = self.model;
         let leaves = spec.leaves;
+        let field = |i: usize| format_ident!("{}", names::field(&model.params[i].name));
         let leaf = move |v: Var| match (v, leaves) {
             (Var::Param(i), Leaves::Generic) => {
-                format!("T::from(p.{})", names::field(&model.params[i].name))
+                let f = field(i);
+                quote!(T::from(p.#f))
             }
-            (Var::Param(i), _) => format!("p.{}", names::field(&model.params[i].name)),
-            (Var::Coord(i), Leaves::Coordinates | Leaves::Generic) => format!("q[{i}]"),
-            (Var::Vel(i), Leaves::Coordinates | Leaves::Generic) => format!("qd[{i}]"),
-            (Var::Coord(i), Leaves::State) => format!("x[{}]", 2 * i),
-            (Var::Vel(i), Leaves::State) => format!("x[{}]", 2 * i + 1),
-            (Var::Input(i), _) => format!("u[{i}]"),
+            (Var::Param(i), _) => {
+                let f = field(i);
+                quote!(p.#f)
+            }
+            (Var::Coord(i), Leaves::Coordinates | Leaves::Generic) => element("q", i),
+            (Var::Vel(i), Leaves::Coordinates | Leaves::Generic) => element("qd", i),
+            (Var::Coord(i), Leaves::State) => element("x", 2 * i),
+            (Var::Vel(i), Leaves::State) => element("x", 2 * i + 1),
+            (Var::Input(i), _) => element("u", i),
         };
-        let leaf_name = move |v: Var| names::leaf_name(model, v);
+        let leaf_name = move |v: Var| format_ident!("{}", names::leaf_name(model, v));
         let graph = self.dy.ctx.borrow();
         let guard = match spec.check {
             Check::Nothing => Guard::Unchecked,
@@ -121,7 +134,7 @@ impl Ctx<'_> {
                             Arg::X => ("x", 2 * nq),
                             Arg::U => ("u", nu),
                         };
-                        (0..n).map(move |i| format!("{name}[{i}]"))
+                        (0..n).map(move |i| element(name, i))
                     })
                     .collect();
                 Guard::Checked { finite, pivots }
@@ -134,13 +147,15 @@ impl Ctx<'_> {
                 leaf_name: &leaf_name,
                 outputs,
                 guard,
-                tail: spec.tail.map(str::to_string),
+                tail: Some(match spec.tail {
+                    Tail::Ok => quote!(Ok(())),
+                    Tail::Out => quote!(out),
+                }),
                 scalar: match spec.leaves {
                     Leaves::Generic => Scalar::Generic,
                     Leaves::Coordinates | Leaves::State => Scalar::F64,
                 },
             },
-            INDENT,
         )
     }
 
@@ -149,7 +164,7 @@ impl Ctx<'_> {
         self.entries(
             v.iter()
                 .enumerate()
-                .map(|(i, s)| (format!("{sink}({i}, {{}});"), s)),
+                .map(|(i, s)| (Write::call(sink, &[i]), s)),
             what,
         )
     }
@@ -159,24 +174,30 @@ impl Ctx<'_> {
         let cells = m.iter().enumerate().flat_map(|(i, row)| {
             row.iter()
                 .enumerate()
-                .map(move |(j, s)| (format!("{sink}({i}, {j}, {{}});"), s))
+                .map(move |(j, s)| (Write::call(sink, &[i, j]), s))
         });
         self.entries(cells, what)
     }
 
-    /// The non-zero entries of `m`, written with the statement templates given.
+    /// The non-zero entries of `m`, each written as given.
     pub fn entries<'s, 'g: 's>(
         &self,
-        cells: impl Iterator<Item = (String, &'s Sym<'g>)>,
+        cells: impl Iterator<Item = (Write, &'s Sym<'g>)>,
         what: &'static str,
     ) -> Vec<Output> {
         cells
             .filter(|(_, s)| !s.is_zero())
-            .map(|(stmt, s)| Output {
-                stmt,
+            .map(|(write, s)| Output {
+                write,
                 root: self.id(s),
                 what,
             })
             .collect()
     }
+}
+
+/// `name[i]`, an element of an argument array.
+pub fn element(name: &str, i: usize) -> TokenStream {
+    let (name, i) = (format_ident!("{}", name), lit::index(i));
+    quote!(#name[#i])
 }

@@ -15,16 +15,55 @@
 //! crane_runtime::dual::Real` instead of `f64` (constants `T::from(c)`, functions through
 //! `Real`/`RuleScalar`, no `sin_cos` fusion, never checked), for the independent dual-number
 //! path.
+//!
+//! Expressions are built as tokens; the parentheses a precedence needs are explicit
+//! parenthesized groups, so the tokens read back as the same expression tree.
 
+use super::lit;
 use crate::ir::{Graph, Node, NodeId, Var};
 use crate::parse::ast::Func;
+use proc_macro2::{Ident, TokenStream};
+use quote::{format_ident, quote};
 use std::collections::HashMap;
-use std::fmt::Write;
+
+/// How an output is written.
+pub enum Write {
+    /// `sink(index.., value);`, a call of a sink closure.
+    Call {
+        /// The closure (`out`, `out_a`).
+        sink: Ident,
+        /// Its leading index arguments.
+        index: Vec<usize>,
+    },
+    /// `place = value;` (e.g. `out[1][2]`).
+    Assign(TokenStream),
+}
+
+impl Write {
+    /// `sink(index.., value);` for the named sink.
+    pub fn call(sink: &str, index: &[usize]) -> Write {
+        Write::Call {
+            sink: format_ident!("{}", sink),
+            index: index.to_vec(),
+        }
+    }
+
+    /// The statement writing `value`.
+    fn statement(&self, value: &TokenStream) -> TokenStream {
+        match self {
+            Write::Call { sink, index } => {
+                let index = index.iter().map(|&i| lit::index(i));
+                quote!(#sink(#(#index,)* #value);)
+            }
+            Write::Assign(place) => quote!(#place = #value;),
+        }
+    }
+}
 
 /// One output of a body.
 pub struct Output {
-    /// The statement writing it, with one `{}` replaced by the root's expression.
-    pub stmt: String,
+    /// How it is written.
+    pub write: Write,
     /// The graph node.
     pub root: NodeId,
     /// The quantity it belongs to, as `DynamicsError::NonFiniteOutput` names it (`"A"`).
@@ -38,7 +77,7 @@ pub enum Guard {
     /// Inputs, pivots and outputs; the body ends with `Ok(..)`.
     Checked {
         /// Expressions (array elements) that must be finite, checked first.
-        finite: Vec<String>,
+        finite: Vec<TokenStream>,
         /// Pivot nodes (`(index, node)`) checked finite and positive when computed.
         pivots: Vec<(usize, NodeId)>,
     },
@@ -56,24 +95,18 @@ pub enum Scalar {
 /// What to emit.
 pub struct Body<'a> {
     /// The source expression of each leaf (e.g. `p.M`, `x[2]`).
-    pub leaf: &'a dyn Fn(Var) -> String,
+    pub leaf: &'a dyn Fn(Var) -> TokenStream,
     /// The local name a leaf gets (e.g. `phi`).
-    pub leaf_name: &'a dyn Fn(Var) -> String,
+    pub leaf_name: &'a dyn Fn(Var) -> Ident,
     /// The outputs, written in order after every check passed.
     pub outputs: Vec<Output>,
     /// What is checked.
     pub guard: Guard,
-    /// The final statement (e.g. `Ok(())`), if any.
-    pub tail: Option<String>,
+    /// The final expression (e.g. `Ok(())`), if any.
+    pub tail: Option<TokenStream>,
     /// The scalar type the body computes in.
     pub scalar: Scalar,
 }
-
-/// The path of the `f64` elementary functions as the generated code names them.
-const MATH: &str = "::crane_runtime::math";
-
-/// The error type as the generated code names it.
-const ERR: &str = "::crane_runtime::DynamicsError";
 
 /// Operator precedence of a rendered expression: higher binds tighter.
 const SUM: u8 = 1;
@@ -84,112 +117,127 @@ const ATOM: u8 = 4;
 struct Emitter<'a> {
     graph: &'a Graph,
     /// Local names of let-bound nodes.
-    names: HashMap<NodeId, String>,
+    names: HashMap<NodeId, Ident>,
     /// The scalar type rendered in.
     scalar: Scalar,
 }
 
-/// The path of the elementary-function enum as the generated code names it.
-const FUNC_PATH: &str = "::crane_runtime::dual::rules::Func";
+/// The path of the `f64` elementary functions as the generated code names it.
+fn math() -> TokenStream {
+    quote!(::crane_runtime::math)
+}
 
-fn literal(c: f64) -> (String, u8) {
-    if c.is_nan() {
-        ("f64::NAN".into(), ATOM)
-    } else if c.is_infinite() {
-        (
-            if c > 0.0 {
-                "f64::INFINITY"
-            } else {
-                "f64::NEG_INFINITY"
-            }
-            .into(),
-            ATOM,
-        )
-    } else if c < 0.0 {
-        (format!("({c:?})"), ATOM)
+/// The error type as the generated code names it.
+fn error_type() -> TokenStream {
+    quote!(::crane_runtime::DynamicsError)
+}
+
+/// A constant: bare (`-2.0`), and as an operand (`(-2.0)`: a negative literal is
+/// parenthesized wherever it stands).
+fn literal(c: f64) -> (TokenStream, TokenStream) {
+    let bare = lit::number(c);
+    let operand = if c < 0.0 && c.is_finite() {
+        quote!((#bare))
     } else {
-        (format!("{c:?}"), ATOM)
-    }
+        bare.clone()
+    };
+    (bare, operand)
 }
 
 impl Emitter<'_> {
     /// The expression of `id` as a function argument: no outer parentheses (a negative
-    /// literal is rendered `(-2.0)`, which rustc would flag as an argument).
-    fn argument(&self, id: NodeId) -> String {
+    /// literal is rendered `-2.0` there, as rustc would flag `(-2.0)` as an argument).
+    fn argument(&self, id: NodeId) -> TokenStream {
         match self.graph.node(id) {
             Node::Const(bits) if self.scalar == Scalar::F64 && !self.names.contains_key(&id) => {
-                let (text, _) = literal(f64::from_bits(bits));
-                match text.strip_prefix('(').and_then(|t| t.strip_suffix(')')) {
-                    Some(inner) => inner.to_string(),
-                    None => text,
-                }
+                literal(f64::from_bits(bits)).0
             }
             _ => self.expr(id).0,
         }
     }
 
-    fn wrap(&self, id: NodeId, min: u8) -> String {
+    fn wrap(&self, id: NodeId, min: u8) -> TokenStream {
         let (s, p) = self.expr(id);
         if p < min {
-            format!("({s})")
+            quote!((#s))
         } else {
             s
         }
     }
 
     /// The expression of `id` and its precedence.
-    fn expr(&self, id: NodeId) -> (String, u8) {
+    fn expr(&self, id: NodeId) -> (TokenStream, u8) {
         if let Some(n) = self.names.get(&id) {
-            return (n.clone(), ATOM);
+            return (quote!(#n), ATOM);
         }
+        let generic = self.scalar == Scalar::Generic;
+        let math = math();
         match self.graph.node(id) {
-            Node::Const(bits) if self.scalar == Scalar::Generic => {
-                let c = f64::from_bits(bits);
-                let (text, _) = literal(c);
+            Node::Const(bits) if generic => {
                 // `T::from((-2.0))` would be flagged by rustc's `unused_parens`.
-                let text = text.trim_start_matches('(').trim_end_matches(')');
-                (format!("T::from({text})"), ATOM)
+                let c = literal(f64::from_bits(bits)).0;
+                (quote!(T::from(#c)), ATOM)
             }
-            Node::Const(bits) => literal(f64::from_bits(bits)),
+            Node::Const(bits) => (literal(f64::from_bits(bits)).1, ATOM),
             Node::Var(_) => unreachable!("leaves are always named"),
-            Node::Add(a, b) => (
-                format!("{} + {}", self.wrap(a, SUM), self.wrap(b, SUM)),
-                SUM,
-            ),
-            Node::Sub(a, b) => (
-                format!("{} - {}", self.wrap(a, SUM), self.wrap(b, PRODUCT)),
-                SUM,
-            ),
-            Node::Mul(a, b) => (
-                format!("{} * {}", self.wrap(a, PRODUCT), self.wrap(b, PRODUCT)),
-                PRODUCT,
-            ),
-            Node::Div(a, b) => (
-                format!("{} / {}", self.wrap(a, PRODUCT), self.wrap(b, PREFIX)),
-                PRODUCT,
-            ),
-            Node::Neg(a) => (format!("-{}", self.wrap(a, ATOM)), PREFIX),
-            Node::Powi(a, n) if self.scalar == Scalar::Generic => {
-                (format!("{}.powi({n})", self.wrap(a, ATOM)), ATOM)
+            Node::Add(a, b) => {
+                let (a, b) = (self.wrap(a, SUM), self.wrap(b, SUM));
+                (quote!(#a + #b), SUM)
             }
-            Node::Powi(a, n) => (format!("{MATH}::powi({}, {n})", self.argument(a)), ATOM),
-            Node::Func(f, a) if self.scalar == Scalar::Generic => {
+            Node::Sub(a, b) => {
+                let (a, b) = (self.wrap(a, SUM), self.wrap(b, PRODUCT));
+                (quote!(#a - #b), SUM)
+            }
+            Node::Mul(a, b) => {
+                let (a, b) = (self.wrap(a, PRODUCT), self.wrap(b, PRODUCT));
+                (quote!(#a * #b), PRODUCT)
+            }
+            Node::Div(a, b) => {
+                let (a, b) = (self.wrap(a, PRODUCT), self.wrap(b, PREFIX));
+                (quote!(#a / #b), PRODUCT)
+            }
+            Node::Neg(a) => {
+                let a = self.wrap(a, ATOM);
+                (quote!(-#a), PREFIX)
+            }
+            Node::Powi(a, n) if generic => {
+                let (a, n) = (self.wrap(a, ATOM), lit::exponent(n));
+                (quote!(#a.powi(#n)), ATOM)
+            }
+            Node::Powi(a, n) => {
+                let (a, n) = (self.argument(a), lit::exponent(n));
+                (quote!(#math::powi(#a, #n)), ATOM)
+            }
+            Node::Func(f, a) if generic => {
                 let x = self.wrap(a, ATOM);
                 match f {
-                    Func::Sin | Func::Cos | Func::Sqrt => (format!("{x}.{}()", f.name()), ATOM),
-                    _ => (format!("{x}.apply({FUNC_PATH}::{f:?})"), ATOM),
+                    Func::Sin | Func::Cos | Func::Sqrt => {
+                        let name = format_ident!("{}", f.name());
+                        (quote!(#x.#name()), ATOM)
+                    }
+                    _ => {
+                        let variant = format_ident!("{}", format!("{f:?}"));
+                        (
+                            quote!(#x.apply(::crane_runtime::dual::rules::Func::#variant)),
+                            ATOM,
+                        )
+                    }
                 }
             }
-            Node::Func(f, a) => (format!("{MATH}::{}({})", f.name(), self.argument(a)), ATOM),
+            Node::Func(f, a) => {
+                let (name, a) = (format_ident!("{}", f.name()), self.argument(a));
+                (quote!(#math::#name(#a)), ATOM)
+            }
             // `RuleScalar::signum` is already 0 at 0.
-            Node::Signum(a) if self.scalar == Scalar::Generic => {
-                (format!("{}.signum()", self.wrap(a, ATOM)), ATOM)
+            Node::Signum(a) if generic => {
+                let x = self.wrap(a, ATOM);
+                (quote!(#x.signum()), ATOM)
             }
             // 0 at 0, NaN at NaN (without `f64::signum`, which `core` may lack).
             Node::Signum(a) => {
                 let x = self.wrap(a, ATOM);
                 (
-                    format!("(if {x} > 0.0 {{ 1.0 }} else if {x} < 0.0 {{ -1.0 }} else {{ {x} }})"),
+                    quote!((if #x > 0.0 { 1.0 } else if #x < 0.0 { -1.0 } else { #x })),
                     ATOM,
                 )
             }
@@ -197,14 +245,15 @@ impl Emitter<'_> {
     }
 }
 
-/// Renders `body` as indented statements (without the surrounding `fn`), `indent` spaces deep.
-pub fn render(graph: &Graph, body: &Body, indent: usize) -> String {
-    let pad = " ".repeat(indent);
+/// Renders `body` as statements (without the surrounding `fn`).
+pub fn render(graph: &Graph, body: &Body) -> TokenStream {
+    let err = error_type();
     let no_pivots = Vec::new();
     let (finite, pivots, checked) = match &body.guard {
         Guard::Unchecked => (&[][..], &no_pivots, false),
         Guard::Checked { finite, pivots } => (&finite[..], pivots, true),
     };
+    let fused = body.scalar == Scalar::F64;
     let mut roots: Vec<NodeId> = body.outputs.iter().map(|o| o.root).collect();
     roots.extend(pivots.iter().map(|p| p.1));
     let needed = graph.reachable(&roots);
@@ -225,10 +274,10 @@ pub fn render(graph: &Graph, body: &Body, indent: usize) -> String {
     for (id, &n) in needed.iter().enumerate() {
         match graph.node(id as NodeId) {
             // The generic scalar has no fused `sin_cos`.
-            Node::Func(Func::Sin, a) if n && body.scalar == Scalar::F64 => {
+            Node::Func(Func::Sin, a) if n && fused => {
                 sin_of.insert(a, id as NodeId);
             }
-            Node::Func(Func::Cos, a) if n && body.scalar == Scalar::F64 => {
+            Node::Func(Func::Cos, a) if n && fused => {
                 cos_of.insert(a, id as NodeId);
             }
             _ => {}
@@ -263,47 +312,51 @@ pub fn render(graph: &Graph, body: &Body, indent: usize) -> String {
         }
     };
 
-    let mut out = String::new();
+    let mut out = TokenStream::new();
     if !finite.is_empty() {
-        let all: Vec<String> = finite.iter().map(|e| format!("{e}.is_finite()")).collect();
-        let _ = writeln!(out, "{pad}if !({}) {{", all.join(" & "));
-        let _ = writeln!(out, "{pad}    return Err({ERR}::NonFiniteInput);");
-        let _ = writeln!(out, "{pad}}}");
+        out.extend(quote! {
+            if !(#(#finite.is_finite())&*) {
+                return Err(#err::NonFiniteInput);
+            }
+        });
     }
     let mut em = Emitter {
         graph,
         names: HashMap::new(),
         scalar: body.scalar,
     };
+    let math = math();
     for id in 0..needed.len() as NodeId {
         if !needed[id as usize] || !must_bind(id) || em.names.contains_key(&id) {
             continue;
         }
         if let Node::Var(v) = graph.node(id) {
-            let name = (body.leaf_name)(v);
-            let _ = writeln!(out, "{pad}let {name} = {};", (body.leaf)(v));
+            let (name, value) = ((body.leaf_name)(v), (body.leaf)(v));
+            out.extend(quote!(let #name = #value;));
             em.names.insert(id, name);
         } else if let Some(&(s, c)) = paired.get(&id) {
             let Node::Func(_, a) = graph.node(s) else {
                 unreachable!("paired nodes are sin/cos")
             };
             let arg = em.argument(a);
-            let _ = writeln!(out, "{pad}let (t{s}, t{c}) = {MATH}::sin_cos({arg});");
-            em.names.insert(s, format!("t{s}"));
-            em.names.insert(c, format!("t{c}"));
+            let (ts, tc) = (format_ident!("t{}", s), format_ident!("t{}", c));
+            out.extend(quote!(let (#ts, #tc) = #math::sin_cos(#arg);));
+            em.names.insert(s, ts);
+            em.names.insert(c, tc);
         } else {
             let (e, _) = em.expr(id);
-            let _ = writeln!(out, "{pad}let t{id} = {e};");
-            em.names.insert(id, format!("t{id}"));
+            let t = format_ident!("t{}", id);
+            out.extend(quote!(let #t = #e;));
+            em.names.insert(id, t);
         }
         if let Some(&j) = pivot_index.get(&id) {
             let name = &em.names[&id];
-            let _ = writeln!(out, "{pad}if !({name} > 0.0 && {name}.is_finite()) {{");
-            let _ = writeln!(
-                out,
-                "{pad}    return Err({ERR}::SingularInertia {{ index: {j}, pivot: {name} }});"
-            );
-            let _ = writeln!(out, "{pad}}}");
+            let j = lit::index(j);
+            out.extend(quote! {
+                if !(#name > 0.0 && #name.is_finite()) {
+                    return Err(#err::SingularInertia { index: #j, pivot: #name });
+                }
+            });
         }
     }
     // The outputs, as names (checked) or expressions (unchecked).
@@ -312,15 +365,16 @@ pub fn render(graph: &Graph, body: &Body, indent: usize) -> String {
         let constant = matches!(graph.node(o.root), Node::Const(_));
         if checked && !constant && !em.names.contains_key(&o.root) {
             let (e, _) = em.expr(o.root);
-            let _ = writeln!(out, "{pad}let o{k} = {e};");
-            values.push(format!("o{k}"));
+            let name = format_ident!("o{}", k);
+            out.extend(quote!(let #name = #e;));
+            values.push(quote!(#name));
         } else {
             values.push(em.expr(o.root).0);
         }
     }
     // Constants and the checked inputs are finite already; a node output twice is tested once.
     let mut tested = std::collections::HashSet::new();
-    let mut groups: Vec<(&'static str, Vec<&str>)> = Vec::new();
+    let mut groups: Vec<(&'static str, Vec<&TokenStream>)> = Vec::new();
     for (o, v) in body.outputs.iter().zip(&values) {
         let known_finite = match graph.node(o.root) {
             Node::Const(_) => true,
@@ -336,47 +390,47 @@ pub fn render(graph: &Graph, body: &Body, indent: usize) -> String {
         }
     }
     if !groups.is_empty() {
-        let all: Vec<String> = groups
-            .iter()
-            .flat_map(|g| g.1.iter().map(|v| v.to_string()))
-            .collect();
-        let _ = writeln!(out, "{pad}if !({}).is_finite() {{", balanced_sum(&all));
-        for (what, vs) in groups {
-            let all: Vec<String> = vs.iter().map(|v| format!("{v}.is_finite()")).collect();
-            let _ = writeln!(out, "{pad}    if !({}) {{", all.join(" & "));
-            let _ = writeln!(
-                out,
-                "{pad}        return Err({ERR}::NonFiniteOutput {{ what: {what:?} }});"
-            );
-            let _ = writeln!(out, "{pad}    }}");
-        }
-        let _ = writeln!(out, "{pad}}}");
+        let all: Vec<&TokenStream> = groups.iter().flat_map(|g| g.1.iter().copied()).collect();
+        let sum = balanced_sum(&all);
+        let tests = groups.iter().map(|(what, vs)| {
+            quote! {
+                if !(#(#vs.is_finite())&*) {
+                    return Err(#err::NonFiniteOutput { what: #what });
+                }
+            }
+        });
+        out.extend(quote! {
+            if !(#sum).is_finite() {
+                #(#tests)*
+            }
+        });
     }
     for (o, v) in body.outputs.iter().zip(&values) {
-        let _ = writeln!(out, "{pad}{}", o.stmt.replacen("{}", v, 1));
+        out.extend(o.write.statement(v));
     }
     if let Some(t) = &body.tail {
-        let _ = writeln!(out, "{pad}{t}");
+        out.extend(t.clone());
     }
     out
 }
 
 /// `a + b + ...` as a balanced tree: depth `log2 n` instead of a chain of `n - 1` additions.
-fn balanced_sum(terms: &[String]) -> String {
+fn balanced_sum(terms: &[&TokenStream]) -> TokenStream {
     match terms {
-        [] => "0.0".into(),
-        [one] => one.clone(),
+        [] => quote!(0.0),
+        [one] => (*one).clone(),
         _ => {
             let (l, r) = terms.split_at(terms.len() / 2);
-            let wrap = |t: &[String]| {
+            let wrap = |t: &[&TokenStream]| {
                 let s = balanced_sum(t);
                 if t.len() > 1 {
-                    format!("({s})")
+                    quote!((#s))
                 } else {
                     s
                 }
             };
-            format!("{} + {}", wrap(l), wrap(r))
+            let (l, r) = (wrap(l), wrap(r));
+            quote!(#l + #r)
         }
     }
 }

@@ -2,48 +2,44 @@
 //! scalar `T: Real`, from the same graph nodes as the `f64` cores but without any of the
 //! generator's derived quantities (no symbolic Jacobian, no LDL' solve) and unchecked.
 
-use super::body::{Check, Ctx, Leaves, Spec};
-use std::fmt::Write;
+use super::body::{Check, Ctx, Leaves, Spec, Tail};
+use super::function::Write;
+use super::lit::index;
+use proc_macro2::{Ident, TokenStream};
+use quote::{format_ident, quote};
 
 /// `impl GenericLagrangian for {ty}`, from `c`, the model with `C q'` as declared.
-pub fn emit(w: &mut String, c: &Ctx, ty: &str, params: &str) {
-    let (nq, nu) = (c.dy.nq, c.dy.nu);
-    let nx = 2 * nq;
-    let real = "::crane_runtime::dual::Real";
-    let _ = writeln!(
-        w,
-        "#[allow(non_snake_case, unused_variables, unused_mut, clippy::all, clippy::pedantic)]"
-    );
-    let _ = writeln!(
-        w,
-        "impl ::crane_runtime::model::GenericLagrangian<{nq}, {nx}, {nu}> for {ty} {{"
-    );
-    let qa = format!("q: &[T; {nq}]");
-    let qqd = format!("{qa}, qd: &[T; {nq}]");
+pub fn emit(c: &Ctx, ty: &Ident, params: &Ident) -> TokenStream {
+    let (nq, nu) = (index(c.dy.nq), index(c.dy.nu));
+    let nx = index(2 * c.dy.nq);
+    let qa = quote!(q: &[T; #nq]);
+    let qqd = quote!(#qa, qd: &[T; #nq]);
     let vector = |v: &[crate::ir::Sym]| {
         c.entries(
-            v.iter()
-                .enumerate()
-                .map(|(i, s)| (format!("out[{i}] = {{}};"), s)),
+            v.iter().enumerate().map(|(i, s)| {
+                let i = index(i);
+                (Write::Assign(quote!(out[#i])), s)
+            }),
             "",
         )
     };
     let mass = c.entries(
         c.dy.mass.iter().enumerate().flat_map(|(i, row)| {
-            row.iter()
-                .enumerate()
-                .map(move |(j, s)| (format!("out[{i}][{j}] = {{}};"), s))
+            row.iter().enumerate().map(move |(j, s)| {
+                let (i, j) = (index(i), index(j));
+                (Write::Assign(quote!(out[#i][#j])), s)
+            })
         }),
         "",
     );
-    let vec_t = format!("[T; {nq}]");
-    let vec_zero = format!("[T::from(0.0); {nq}]");
+    let vec_t = quote!([T; #nq]);
+    let vec_zero = quote!([T::from(0.0); #nq]);
     let functions = [
         (
             "mass_matrix_generic",
             &qa,
-            format!("[[T; {nq}]; {nq}]"),
-            format!("[[T::from(0.0); {nq}]; {nq}]"),
+            quote!([[T; #nq]; #nq]),
+            quote!([[T::from(0.0); #nq]; #nq]),
             mass,
         ),
         (
@@ -71,20 +67,25 @@ pub fn emit(w: &mut String, c: &Ctx, ty: &str, params: &str) {
     let spec = Spec {
         leaves: Leaves::Generic,
         check: Check::Nothing,
-        tail: Some("out"),
+        tail: Tail::Out,
     };
-    for (k, (name, args, ret, zero, outputs)) in functions.into_iter().enumerate() {
-        if k > 0 {
-            w.push('\n');
+    let functions = functions
+        .into_iter()
+        .map(|(name, args, ret, zero, outputs)| {
+            let name = format_ident!("{}", name);
+            let body = c.body(spec, outputs);
+            quote! {
+                #[inline]
+                fn #name<T: ::crane_runtime::dual::Real>(p: &#params, #args) -> #ret {
+                    let mut out = #zero;
+                    #body
+                }
+            }
+        });
+    quote! {
+        #[allow(non_snake_case, unused_variables, unused_mut, clippy::all, clippy::pedantic)]
+        impl ::crane_runtime::model::GenericLagrangian<#nq, #nx, #nu> for #ty {
+            #(#functions)*
         }
-        let _ = writeln!(w, "    #[inline]");
-        let _ = writeln!(
-            w,
-            "    fn {name}<T: {real}>(p: &{params}, {args}) -> {ret} {{"
-        );
-        let _ = writeln!(w, "        let mut out = {zero};");
-        w.push_str(&c.body(spec, outputs));
-        let _ = writeln!(w, "    }}");
     }
-    let _ = writeln!(w, "}}");
 }

@@ -1,5 +1,25 @@
+use super::body::element;
+use super::function::{render, Body, Guard, Output, Scalar, Write};
 use super::*;
 use crate::generate::generate;
+
+/// A rendered body as formatted text, whitespace runs (line breaks included) made single
+/// spaces and the trailing comma of a broken struct literal dropped, so that an expression
+/// reads the same wherever the formatter breaks it.
+fn body_text(body: TokenStream) -> String {
+    let text = pretty(&quote!(fn f() { #body }));
+    let inner = text
+        .trim()
+        .strip_prefix("fn f() {")
+        .unwrap()
+        .strip_suffix('}')
+        .unwrap();
+    inner
+        .split_whitespace()
+        .collect::<Vec<_>>()
+        .join(" ")
+        .replace(", }", " }")
+}
 
 const TOWER: &str = include_str!("../../../model/tower_crane.ron");
 
@@ -101,7 +121,6 @@ fn emitted_code_builds_without_std() {
 /// its outputs (one sum, then per quantity) before writing any of them.
 #[test]
 fn checked_rendering_guards_inputs_pivots_and_outputs() {
-    use super::function::{render, Body, Guard, Output};
     use crate::ir::{Ctx, Graph, Sym, Var};
     use crane_math::rules::RuleScalar;
     let ctx = Ctx::new(Graph::new());
@@ -113,32 +132,31 @@ fn checked_rendering_guards_inputs_pivots_and_outputs() {
         .iter()
         .enumerate()
         .map(|(i, (s, what))| Output {
-            stmt: format!("out({i}, {{}});"),
+            write: Write::call("out", &[i]),
             root: s.id(&ctx),
             what,
         })
         .collect();
-    let text = render(
+    let text = body_text(render(
         &ctx.borrow(),
         &Body {
             leaf: &|v| match v {
-                Var::Coord(i) => format!("x[{i}]"),
+                Var::Coord(i) => element("x", i),
                 _ => unreachable!(),
             },
             leaf_name: &|v| match v {
-                Var::Coord(i) => ["a", "b"][i].to_string(),
+                Var::Coord(i) => format_ident!("{}", ["a", "b"][i]),
                 _ => unreachable!(),
             },
             outputs,
             guard: Guard::Checked {
-                finite: vec!["x[0]".into(), "x[1]".into()],
+                finite: vec![element("x", 0), element("x", 1)],
                 pivots: vec![(0, pivot.id(&ctx))],
             },
-            tail: Some("Ok(())".into()),
-            scalar: super::function::Scalar::F64,
+            tail: Some(quote!(Ok(()))),
+            scalar: Scalar::F64,
         },
-        0,
-    );
+    ));
     let at = |needle: &str| {
         text.find(needle)
             .unwrap_or_else(|| panic!("no `{needle}` in\n{text}"))
@@ -188,7 +206,6 @@ fn every_model_file_generates_valid_rust() {
 
 #[test]
 fn rendering_keeps_precedence_and_binds_shared_nodes() {
-    use super::function::{render, Body, Guard, Output};
     use crate::ir::{Ctx, Graph, Sym, Var};
     use crate::parse::ast::Func;
     use crane_math::rules::RuleScalar;
@@ -206,35 +223,34 @@ fn rendering_keeps_precedence_and_binds_shared_nodes() {
         .iter()
         .enumerate()
         .map(|(i, s)| Output {
-            stmt: format!("out({i}, {{}});"),
+            write: Write::call("out", &[i]),
             root: s.id(&ctx),
             what: "y",
         })
         .collect();
     let names = |v: Var| match v {
-        Var::Coord(i) => ["a", "b", "c"][i].to_string(),
+        Var::Coord(i) => format_ident!("{}", ["a", "b", "c"][i]),
         _ => unreachable!(),
     };
-    let text = render(
+    let text = body_text(render(
         &ctx.borrow(),
         &Body {
             leaf: &|v| {
-                format!(
-                    "q[{}]",
+                element(
+                    "q",
                     match v {
                         Var::Coord(i) => i,
                         _ => 0,
-                    }
+                    },
                 )
             },
             leaf_name: &names,
             outputs,
             guard: Guard::Unchecked,
             tail: None,
-            scalar: super::function::Scalar::F64,
+            scalar: Scalar::F64,
         },
-        0,
-    );
+    ));
     assert!(text.contains("out(0, a - (b - c));"), "{text}");
     assert!(text.contains("out(1, a / (b * c));"), "{text}");
     assert!(text.contains("out(2, -(a + b));"), "{text}");
@@ -338,7 +354,6 @@ fn every_model_file_gets_the_generic_lagrangian() {
 
 #[test]
 fn generic_rendering_uses_the_scalar_parameter() {
-    use super::function::{render, Body, Guard, Output};
     use crate::ir::{Ctx, Graph, Sym, Var};
     use crate::parse::ast::Func;
     use crane_math::rules::RuleScalar;
@@ -355,29 +370,31 @@ fn generic_rendering_uses_the_scalar_parameter() {
         .iter()
         .enumerate()
         .map(|(i, s)| Output {
-            stmt: format!("out[{i}] = {{}};"),
+            write: Write::Assign({
+                let i = super::lit::index(i);
+                quote!(out[#i])
+            }),
             root: s.id(&ctx),
             what: "",
         })
         .collect();
-    let text = render(
+    let text = body_text(render(
         &ctx.borrow(),
         &Body {
             leaf: &|v| match v {
-                Var::Coord(_) => "q[0]".to_string(),
-                _ => "T::from(p.k)".to_string(),
+                Var::Coord(_) => element("q", 0),
+                _ => quote!(T::from(p.k)),
             },
             leaf_name: &|v| match v {
-                Var::Coord(_) => "a".to_string(),
-                _ => "k".to_string(),
+                Var::Coord(_) => format_ident!("a"),
+                _ => format_ident!("k"),
             },
             outputs,
             guard: Guard::Unchecked,
-            tail: Some("out".into()),
-            scalar: super::function::Scalar::Generic,
+            tail: Some(quote!(out)),
+            scalar: Scalar::Generic,
         },
-        0,
-    );
+    ));
     assert!(text.contains("let k = T::from(p.k);"), "{text}");
     assert!(text.contains("T::from(-3.5)"), "{text}");
     assert!(text.contains("out[1] = a.sin() * a.cos();"), "{text}");
@@ -387,4 +404,39 @@ fn generic_rendering_uses_the_scalar_parameter() {
     );
     assert!(text.contains("out[3] = k / a.powi(3);"), "{text}");
     assert!(!text.contains("sin_cos") && !text.contains("f64"), "{text}");
+}
+
+/// Every finite constant is written so that it reads back as the same `f64`, in the
+/// shortest form (`{:?}`), whatever its size; the rest by name.
+#[test]
+fn literals_round_trip_exactly() {
+    let values = [
+        0.0,
+        -0.0,
+        0.1,
+        1.0 / 3.0,
+        -2.5,
+        1e-7,
+        6.02214076e23,
+        1e300,
+        f64::MAX,
+        f64::MIN_POSITIVE,
+        5e-324,
+        -f64::MAX,
+    ];
+    for c in values {
+        let text: String = super::lit::number(c)
+            .to_string()
+            .chars()
+            .filter(|ch| !ch.is_whitespace())
+            .collect();
+        assert_eq!(text, format!("{c:?}"), "{c:e}");
+        let back: f64 = text.parse().unwrap();
+        assert_eq!(back.to_bits(), c.to_bits(), "{text}");
+    }
+    assert_eq!(super::lit::number(f64::NAN).to_string(), "f64 :: NAN");
+    assert_eq!(
+        super::lit::number(f64::NEG_INFINITY).to_string(),
+        "f64 :: NEG_INFINITY"
+    );
 }

@@ -1,7 +1,8 @@
 //! crane-derive: model file -> parse -> symbolic IR -> derive -> check -> emit.
 //!
-//! This file is the proc-macro entry only: it reads the attribute, finds the model file and
-//! turns the outcome into tokens or compile errors; [`generate`] runs the stages.
+//! This file is the proc-macro entry only: it reads the attribute, finds the model file (the
+//! `model_file` module) and turns the outcome of the `generate` module, which runs the
+//! stages, into tokens or compile errors.
 //!
 //! ```ignore
 //! use crane_derive::CraneModel;
@@ -51,11 +52,12 @@ mod derive;
 mod emit;
 mod generate;
 mod ir;
+mod model_file;
 mod parse;
 
+use model_file::{model_path, resolve};
 use proc_macro::TokenStream;
-use std::path::{Path, PathBuf};
-use syn::{parse_macro_input, DeriveInput, LitStr};
+use syn::{parse_macro_input, DeriveInput};
 
 /// Generates a crane model from a RON model file; see the crate documentation.
 #[proc_macro_derive(CraneModel, attributes(crane))]
@@ -151,46 +153,4 @@ fn expand(input: &DeriveInput) -> syn::Result<proc_macro2::TokenStream> {
             .unwrap_or_else(|| syn::Error::new(lit.span(), "model rejected"))
     })?;
     Ok(generated.tokens)
-}
-
-/// The string literal of `#[crane(model = "...")]`.
-fn model_path(input: &DeriveInput) -> syn::Result<LitStr> {
-    let mut path = None;
-    for attr in input.attrs.iter().filter(|a| a.path().is_ident("crane")) {
-        attr.parse_nested_meta(|meta| {
-            if meta.path.is_ident("model") {
-                path = Some(meta.value()?.parse::<LitStr>()?);
-                Ok(())
-            } else {
-                Err(meta.error("expected `model = \"path/to/model.ron\"`"))
-            }
-        })?;
-    }
-    path.ok_or_else(|| {
-        syn::Error::new_spanned(
-            &input.ident,
-            "missing `#[crane(model = \"path/to/model.ron\")]`",
-        )
-    })
-}
-
-fn manifest_dir() -> PathBuf {
-    std::env::var_os("CARGO_MANIFEST_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from("."))
-}
-
-/// `written` relative to `CRANE_MODEL_DIR` if set, else to `CARGO_MANIFEST_DIR` or its nearest
-/// ancestor holding it.
-fn resolve(written: &str) -> Option<PathBuf> {
-    let p = Path::new(written);
-    if p.is_absolute() {
-        return p.is_file().then(|| p.to_path_buf());
-    }
-    let base = std::env::var_os("CRANE_MODEL_DIR").map(PathBuf::from);
-    let manifest = manifest_dir();
-    base.iter()
-        .map(|d| d.join(p))
-        .chain(manifest.ancestors().map(|d| d.join(p)))
-        .find(|c| c.is_file())
 }

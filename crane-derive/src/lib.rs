@@ -1,5 +1,9 @@
 //! crane-derive: model file -> parse -> symbolic IR -> derive -> check -> emit.
 //!
+//! This file is the proc-macro entry only: it reads the attribute, finds the model file (the
+//! `model_file` module) and turns the outcome of the `generate` module, which runs the
+//! stages, into tokens or compile errors.
+//!
 //! ```ignore
 //! use crane_derive::CraneModel;
 //!
@@ -65,37 +69,51 @@ pub(crate) use model_file;
 mod check;
 mod derive;
 mod emit;
+mod generate;
 mod ir;
+mod model_file;
 mod parse;
 
+use model_file::{model_path, resolve};
 use proc_macro::TokenStream;
-use std::path::{Path, PathBuf};
-use syn::{parse_macro_input, DeriveInput, LitStr};
+use syn::{parse_macro_input, DeriveInput};
 
 /// Generates a crane model from a RON model file; see the crate documentation.
 #[proc_macro_derive(CraneModel, attributes(crane))]
 pub fn derive_crane_model(input: TokenStream) -> TokenStream {
     let input = parse_macro_input!(input as DeriveInput);
     let outcome = expand(&input);
-    let generated = outcome.is_ok();
+    let marked = if outcome.is_ok() {
+        Outcome::Generated
+    } else {
+        Outcome::Refused
+    };
     let mut out = match outcome {
         Ok(ts) => ts,
         Err(e) => e.to_compile_error(),
     };
-    out.extend(generated_marker(&input.ident, generated));
+    out.extend(generated_marker(&input.ident, marked));
     out.into()
+}
+
+/// What became of a model file.
+#[derive(Clone, Copy)]
+enum Outcome {
+    /// Its items were generated.
+    Generated,
+    /// It was refused with compile errors.
+    Refused,
 }
 
 /// `macro_rules! crane_generated_X { ($ok:expr, $failed:expr) => ... }`: `$ok` if `X` was
 /// generated, `$failed` if the model file was refused. Code that lists models (a registry)
 /// writes its entry for `X` inside it, so that a refused model file is one error, its own,
 /// and not also every use of the type it did not get.
-fn generated_marker(ident: &syn::Ident, generated: bool) -> proc_macro2::TokenStream {
+fn generated_marker(ident: &syn::Ident, outcome: Outcome) -> proc_macro2::TokenStream {
     let name = quote::format_ident!("crane_generated_{}", ident);
-    let chosen = if generated {
-        quote::quote!($ok)
-    } else {
-        quote::quote!($failed)
+    let chosen = match outcome {
+        Outcome::Generated => quote::quote!($ok),
+        Outcome::Refused => quote::quote!($failed),
     };
     quote::quote! {
         #[doc(hidden)]
@@ -133,13 +151,16 @@ fn expand(input: &DeriveInput) -> syn::Result<proc_macro2::TokenStream> {
     let ty = input.ident.to_string();
     let abs_text = abs.to_string_lossy().into_owned();
     // A bug in the generator must not take the compiler down with an opaque panic message.
-    let outcome = std::panic::catch_unwind(|| emit::generate(&ty, &written, &abs_text, &source))
-        .map_err(|_| {
-            syn::Error::new(
-                lit.span(),
-                format!("crane-derive failed internally on `{written}` (a bug; please report it)"),
-            )
-        })?;
+    let outcome =
+        std::panic::catch_unwind(|| generate::generate(&ty, &written, &abs_text, &source))
+            .map_err(|_| {
+                syn::Error::new(
+                    lit.span(),
+                    format!(
+                        "crane-derive failed internally on `{written}` (a bug; please report it)"
+                    ),
+                )
+            })?;
     let generated = outcome.map_err(|errors| {
         errors
             .iter()
@@ -150,53 +171,5 @@ fn expand(input: &DeriveInput) -> syn::Result<proc_macro2::TokenStream> {
             })
             .unwrap_or_else(|| syn::Error::new(lit.span(), "model rejected"))
     })?;
-    let code = format!("{}\n{}", generated.code, generated.info);
-    syn::parse_str(&code).map_err(|e| {
-        syn::Error::new(
-            lit.span(),
-            format!("crane-derive emitted invalid Rust (a bug): {e}"),
-        )
-    })
-}
-
-/// The string literal of `#[crane(model = "...")]`.
-fn model_path(input: &DeriveInput) -> syn::Result<LitStr> {
-    let mut path = None;
-    for attr in input.attrs.iter().filter(|a| a.path().is_ident("crane")) {
-        attr.parse_nested_meta(|meta| {
-            if meta.path.is_ident("model") {
-                path = Some(meta.value()?.parse::<LitStr>()?);
-                Ok(())
-            } else {
-                Err(meta.error("expected `model = \"path/to/model.ron\"`"))
-            }
-        })?;
-    }
-    path.ok_or_else(|| {
-        syn::Error::new_spanned(
-            &input.ident,
-            "missing `#[crane(model = \"path/to/model.ron\")]`",
-        )
-    })
-}
-
-fn manifest_dir() -> PathBuf {
-    std::env::var_os("CARGO_MANIFEST_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from("."))
-}
-
-/// `written` relative to `CRANE_MODEL_DIR` if set, else to `CARGO_MANIFEST_DIR` or its nearest
-/// ancestor holding it.
-fn resolve(written: &str) -> Option<PathBuf> {
-    let p = Path::new(written);
-    if p.is_absolute() {
-        return p.is_file().then(|| p.to_path_buf());
-    }
-    let base = std::env::var_os("CRANE_MODEL_DIR").map(PathBuf::from);
-    let manifest = manifest_dir();
-    base.iter()
-        .map(|d| d.join(p))
-        .chain(manifest.ancestors().map(|d| d.join(p)))
-        .find(|c| c.is_file())
+    Ok(generated.tokens)
 }

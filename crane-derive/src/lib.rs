@@ -47,11 +47,11 @@
 //! undriven coordinate held by gravity) is a compile error `path:line:col: message`.
 //! The generated code needs the `crane-runtime` crate as a dependency.
 
-/// `model_file!("NAME.ron")`: in a unit test, the text of `model/NAME.ron` of the workspace,
+/// `shipped_model!("NAME.ron")`: in a unit test, the text of `model/NAME.ron` of the workspace,
 /// read when the test runs; the test returns early, saying so, where `model/` has no such file
 /// (a user may rename or remove any model but `tower_crane.ron`).
 #[cfg(test)]
-macro_rules! model_file {
+macro_rules! shipped_model {
     ($name:literal) => {{
         let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../model/", $name);
         match std::fs::read_to_string(path) {
@@ -64,7 +64,7 @@ macro_rules! model_file {
     }};
 }
 #[cfg(test)]
-pub(crate) use model_file;
+pub(crate) use shipped_model;
 
 mod check;
 mod derive;

@@ -119,7 +119,7 @@ fn position_of(src: &str, needle: &str) -> (usize, usize) {
 #[test]
 fn an_undriven_rope_length_is_refused_with_its_weight() {
     let path = "model/tower_hoist.ron";
-    let src = hoist_without(crate::model_file!("tower_hoist.ron"), "F3");
+    let src = hoist_without(crate::shipped_model!("tower_hoist.ron"), "F3");
     let errs = errors(path, &src);
     assert_eq!(errs.len(), 1, "{errs:#?}");
     // The coordinate's name string, after `(name: "`.
@@ -145,7 +145,7 @@ fn an_undriven_rope_length_is_refused_with_its_weight() {
 #[test]
 fn an_undriven_coordinate_without_restoring_force_is_refused() {
     // The tower crane with the slewing input deleted: phi feels no gravity at all.
-    let src = crate::model_file!("tower_geometry.ron")
+    let src = crate::shipped_model!("tower_geometry.ron")
         .lines()
         .filter(|l| !l.contains("(name: \"tau1\""))
         .collect::<Vec<_>>()
@@ -245,7 +245,7 @@ fn the_readme_examples_pass_every_check() {
 
 #[test]
 fn a_study_or_key_that_cannot_be_used_is_refused_at_its_value() {
-    let src = crate::model_file!("tower_geometry.ron");
+    let src = crate::shipped_model!("tower_geometry.ron");
     let at = |needle: &str, text: &str| {
         let line = text.lines().position(|l| l.contains(needle)).unwrap();
         // The first character inside the string's quotes.

@@ -441,7 +441,7 @@ fn points_section_loads() {
         at(src, "points: (", 8)
     );
     // Geometry models: the points are the bodies, massless ones included.
-    let overhead = load_model("o.ron", crate::model_file!("overhead_crane.ron")).unwrap();
+    let overhead = load_model("o.ron", crate::shipped_model!("overhead_crane.ron")).unwrap();
     let names: Vec<(&str, bool)> = overhead
         .points
         .iter()
@@ -501,7 +501,7 @@ fn points_section_errors_are_located() {
     let velocity = tower_with("mass: \"M\"", "mass: \"M*dphi\"");
     assert!(msgs(&velocity)[0].contains("point trolley mass: depends on the velocity `dphi`"));
     // A geometry model's points are its bodies.
-    let geometry = crate::model_file!("tower_geometry.ron").replacen(
+    let geometry = crate::shipped_model!("tower_geometry.ron").replacen(
         "energy: (",
         "points: (bodies: [(name: \"tip\", position: (\"1\", \"0\", \"0\"))]),\n    energy: (",
         1,

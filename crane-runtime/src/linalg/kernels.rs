@@ -86,6 +86,7 @@ pub(crate) fn mul_tr<const N: usize, const K: usize, const M: usize>(
 /// The squared Frobenius norms of three matrices in one pass, each summed in storage order
 /// (three independent chains; nalgebra's `norm_squared` groups the terms by columns, so the
 /// two differ in rounding).
+#[cfg(any(feature = "alloc", test))]
 #[inline(always)]
 pub(crate) fn norms_squared3<const N: usize, const M: usize>(
     a: &SMatrix<f64, N, M>,

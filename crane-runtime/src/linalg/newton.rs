@@ -7,6 +7,7 @@
 //! `||Ac - Ac0|| / sep(Ac0', -Ac0)`, which is tiny between consecutive linearizations and
 //! saves the Schur decomposition per step.
 
+#[cfg(feature = "alloc")]
 use super::kernels::{mul, norms_squared3};
 use super::lyapunov::{solve_lyapunov_schur, SingularLyapunov};
 use nalgebra::SMatrix;
@@ -43,6 +44,7 @@ pub fn care_residual<const N: usize>(
 /// [`care_residual`] given `sp = S P` (which also gives the closed loop `A - SP` of `P`), for
 /// an exactly symmetric `P` (the warm chord iterates): `A'P` is formed as `(PA)'`, and `F(P)`
 /// from its lower triangle, mirrored.
+#[cfg(feature = "alloc")]
 pub(crate) fn care_residual_with_sp<const N: usize>(
     a: &SMatrix<f64, N, N>,
     q: &SMatrix<f64, N, N>,

@@ -8,4 +8,16 @@
 //! [`crate::registry::find`] at run time or `with_model!("tower", M => ..., else ...)` where it
 //! needs the type. `M::info().generated` holds the Rust that was emitted.
 
+#[cfg(not(test))]
 include!(concat!(env!("OUT_DIR"), "/models.rs"));
+
+// The library's own unit tests (reports, metrics, study maps) need no crane: their build
+// leaves the generated models out rather than compile them a second time.
+#[cfg(test)]
+pub static REGISTERED: &[Option<&dyn crate::registry::AnyModel>] = &[];
+#[cfg(test)]
+macro_rules! with_generated_model {
+    ($key:literal, $m:ident => $body:expr, else $absent:expr) => {{
+        $absent
+    }};
+}

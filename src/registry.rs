@@ -1116,6 +1116,7 @@ where
 
 /// The generated model of key `model` against the hand-written crane `H` at the same
 /// parameters (copied by name).
+#[cfg_attr(test, allow(dead_code))] // the library's unit tests build without the models
 fn against_handwritten<M, H>(points: usize, seed: u64) -> Result<CaseComparison, String>
 where
     M: CraneModel<4, 8, 2>,

@@ -66,6 +66,18 @@ macro_rules! shipped_model {
 #[cfg(test)]
 pub(crate) use shipped_model;
 
+/// In a unit test, the complete model files shown in `model/README.md` (the code blocks that
+/// start with `Crane(`; the `checks:` snippet is not a model).
+#[cfg(test)]
+fn readme_models() -> Vec<&'static str> {
+    include_str!("../../model/README.md")
+        .split("```ron\n")
+        .skip(1)
+        .filter_map(|b| b.split("```").next())
+        .filter(|b| b.starts_with("Crane("))
+        .collect()
+}
+
 mod check;
 mod derive;
 mod emit;

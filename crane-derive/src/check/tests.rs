@@ -226,13 +226,7 @@ fn point_masses_that_disagree_with_the_inertia_are_refused() {
 
 #[test]
 fn the_readme_examples_pass_every_check() {
-    let readme = include_str!("../../../model/README.md");
-    let blocks: Vec<&str> = readme
-        .split("```ron\n")
-        .skip(1)
-        .filter_map(|b| b.split("```").next())
-        .filter(|b| b.starts_with("Crane("))
-        .collect();
+    let blocks = crate::readme_models();
     assert_eq!(blocks.len(), 2);
     for b in blocks {
         assert!(

@@ -323,13 +323,7 @@ fn ron_level_messages() {
 /// The complete examples of `model/README.md` load (the `checks:` snippet is not a model).
 #[test]
 fn readme_examples_load() {
-    let readme = include_str!("../../../../model/README.md");
-    let blocks: Vec<&str> = readme
-        .split("```ron\n")
-        .skip(1)
-        .filter_map(|b| b.split("```").next())
-        .filter(|b| b.starts_with("Crane("))
-        .collect();
+    let blocks = crate::readme_models();
     assert_eq!(blocks.len(), 2);
     for b in blocks {
         let m = load_model("README.md", b).unwrap_or_else(|e| panic!("{e:?}\n{b}"));

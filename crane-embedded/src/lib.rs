@@ -1,6 +1,6 @@
 //! The control core as firmware links it: `#![no_std]`, no allocator, the model generated from
 //! `model/tower_crane.ron`, and one control period (filter update, linearization, Riccati solve,
-//! gain, filter prediction) on caller-owned state. CI builds this crate on its own, so that
+//! gain, filter prediction) on caller-owned state. CI checks this crate on its own, so that
 //! neither the generated code nor the library can pick up `std` or `alloc` unnoticed.
 
 #![no_std]

@@ -233,8 +233,8 @@ mod driver {
                     let step = controller.step(&p, &i.x_hat, &i.x_d, &zero);
                     if let Ok(s) = &step {
                         dump.put(s.u.as_slice());
-                        dump.put(&[s.rho]);
-                        if let Some(info) = s.riccati {
+                        dump.put(&[controller.rho_applied()]);
+                        if let Some(info) = controller.last_solve() {
                             dump.put(&[info.residual, info.spectral_abscissa]);
                         }
                     }

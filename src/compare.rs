@@ -29,12 +29,13 @@ pub struct LawResult {
     pub peak_input: f64,
     /// Integral of `u'u dt`.
     pub control_energy: f64,
-    /// Riccati solves that failed at the configured `rho`.
-    pub failed_solves: usize,
-    /// Steps solved at a raised `rho`.
-    pub backed_off: usize,
-    /// Steps with a stale gain.
-    pub stale: usize,
+    /// Riccati solves that failed at the configured `rho` (the law's `riccati_failures`;
+    /// `None` for a law that does not count them).
+    pub failed_solves: Option<usize>,
+    /// Steps solved at a raised `rho` (`rho_backoff_steps`).
+    pub backed_off: Option<usize>,
+    /// Steps with a stale gain (`stale_gain_steps`).
+    pub stale: Option<usize>,
     /// Why and when the run diverged, if it did.
     pub diverged: Option<String>,
     /// `(t, |position error|_inf)` for the overlay.
@@ -90,9 +91,9 @@ impl LawResult {
             peak_swing: m.max_abs_swing.iter().copied().fold(0.0, f64::max),
             peak_input: m.max_abs_input.iter().copied().fold(0.0, f64::max),
             control_energy: m.control_energy,
-            failed_solves: m.riccati.failures,
-            backed_off: m.riccati.rho_backoff_steps,
-            stale: m.riccati.stale_gain_steps,
+            failed_solves: m.law_stats.count("riccati_failures"),
+            backed_off: m.law_stats.count("rho_backoff_steps"),
+            stale: m.law_stats.count("stale_gain_steps"),
             diverged,
             error_curve,
             swing_curve,
@@ -113,6 +114,11 @@ pub struct TestComparison {
 
 fn fmt_opt(v: Option<f64>) -> String {
     v.map_or("never".into(), |v| format!("{v:.2}"))
+}
+
+/// A count the law keeps, or `-` for a law without it.
+fn fmt_count(v: Option<usize>) -> String {
+    v.map_or("-".into(), |v| v.to_string())
 }
 
 /// The markdown report.
@@ -149,9 +155,9 @@ pub fn markdown(model: &str, header: &str, tests: &[TestComparison]) -> String {
                         m.peak_swing,
                         m.peak_input,
                         m.control_energy,
-                        m.failed_solves,
-                        m.backed_off,
-                        m.stale,
+                        fmt_count(m.failed_solves),
+                        fmt_count(m.backed_off),
+                        fmt_count(m.stale),
                         m.diverged.as_deref().unwrap_or("no"),
                     );
                 }

@@ -12,7 +12,7 @@ use crate::study::{
     self, bryson, default_study, resolve_controller, resolve_disturbance_model, resolve_filter,
     run_test, ControllerSpec, FilterSpec, LawSettings, RunSettings, Study, UniqueMap,
 };
-use crane_runtime::control::{equilibrium_input, LinearizationInput};
+use crane_runtime::control::{equilibrium_input, ControllerParams, LinearizationInput};
 use crane_runtime::estimate::HinfFilterParams;
 use crane_runtime::linalg::{rho_min, RhoMinParams};
 use crane_runtime::model::{split_state, CraneModel, ModelInfo, Parameters};
@@ -505,6 +505,36 @@ where
     Ok(d)
 }
 
+/// The lines of [`describe`] for a law of the H-infinity family ([`ControllerParams`]).
+fn hinf_family_text<const NX: usize, const NU: usize>(
+    info: &ModelInfo,
+    c: &ControllerParams<NX, NU>,
+) -> String {
+    let limits = c.limits.map_or("the model's".to_string(), |l| {
+        info.inputs
+            .iter()
+            .zip(l.iter())
+            .map(|(i, (lo, hi))| format!("{} [{lo}, {hi}]", i.name))
+            .collect::<Vec<_>>()
+            .join(", ")
+    });
+    format!(
+        "- Q = diag({}), r = {}, rho = {}, L = I, Ts = {} s\n\
+         - input limits: {limits}; error bound: {}; reference feedforward: {}; integral action: {}; linearized at: {}\n",
+        diag(&c.q),
+        c.r,
+        c.rho,
+        c.ts,
+        c.error_limits.map_or("none".to_string(), |e| format!("{e:?}")),
+        if c.feedforward { "on" } else { "off" },
+        c.integral_time.map_or("off".to_string(), |t| format!("T_i = {t} s")),
+        match c.linearize_at {
+            LinearizationInput::LastInput => "the last input u(t_{k-1})",
+            LinearizationInput::Reference => "the setpoint's reference input",
+        },
+    )
+}
+
 /// The settings behind a run, as lines of text (for the terminal and `tables.md`).
 fn describe<M, const NQ: usize, const NX: usize, const NU: usize, const NY: usize>(
     study: &Study<NQ, NX, NU, NY>,
@@ -514,16 +544,12 @@ where
     M: CraneModel<NQ, NX, NU>,
 {
     let info = M::info();
-    let c = &settings.controller.params;
-    let law = settings.controller.law;
-    let limits = c.limits.map_or("the model's".to_string(), |l| {
-        info.inputs
-            .iter()
-            .zip(l.iter())
-            .map(|(i, (lo, hi))| format!("{} [{lo}, {hi}]", i.name))
-            .collect::<Vec<_>>()
-            .join(", ")
-    });
+    let law = settings.controller.law();
+    let (law_text, cancels) = match settings.controller.params() {
+        Some(c) => (hinf_family_text(info, c), c.disturbance_feedforward),
+        // A law with a parameter type of its own describes itself on the controller line.
+        None => (String::new(), false),
+    };
     let f = &settings.filter;
     let plant = if info
         .params
@@ -537,8 +563,7 @@ where
     format!(
         "- study: {} ({})\n\
          - controller: `{}`, {}\n\
-         - Q = diag({}), r = {}, rho = {}, L = I, Ts = {} s\n\
-         - input limits: {limits}; error bound: {}; reference feedforward: {}; integral action: {}; linearized at: {}\n\
+         {law_text}\
          - filter: H-infinity Kalman filter, theta = {}, W = I, existence margin {}, Q_f = diag({}), R = diag({}), P0 = diag({})\n\
          - input-disturbance estimate: {}; cancelled by the controller: {}; sensor-fault gate: {}\n\
          - model parameters (controller and filter): {}\n\
@@ -548,17 +573,6 @@ where
         study.file.doc,
         law.name(),
         law.description(),
-        diag(&c.q),
-        c.r,
-        c.rho,
-        c.ts,
-        c.error_limits.map_or("none".to_string(), |e| format!("{e:?}")),
-        if c.feedforward { "on" } else { "off" },
-        c.integral_time.map_or("off".to_string(), |t| format!("T_i = {t} s")),
-        match c.linearize_at {
-            LinearizationInput::LastInput => "the last input u(t_{k-1})",
-            LinearizationInput::Reference => "the setpoint's reference input",
-        },
         f.theta,
         f.existence_margin,
         diag(&f.q_f),
@@ -569,7 +583,7 @@ where
             d.q_d.map(|v| format!("{v:e}")).join(", "),
             d.p0_d.map(|v| format!("{v:e}")).join(", ")
         )),
-        if c.disturbance_feedforward { "yes" } else { "no" },
+        if cancels { "yes" } else { "no" },
         f.innovation_gate.map_or("off".to_string(), |g| format!(
             "normalized innovation above {} for {} periods",
             g.threshold, g.periods
@@ -1035,7 +1049,12 @@ where
         let study = self.load_study(options)?;
         let (model, _) = self.params(options)?;
         let settings = self.settings(&study, options)?;
-        let c = &settings.controller.params;
+        let c = settings.controller.params().ok_or_else(|| {
+            input(format!(
+                "`crane tune` tunes the laws of the H-infinity family (hinf, paper, lqr-step, lqr), not `{}`.",
+                settings.controller.law().name()
+            ))
+        })?;
         let first = study.scenario(1)?;
         let x = match x {
             Some(x) => vector::<NX>("x", x)?,

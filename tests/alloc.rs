@@ -77,7 +77,7 @@ fn control_and_filter_steps_do_not_allocate() {
             after_filter, after_control,
             "filter time update {k} allocated"
         );
-        match step.riccati {
+        match controller.last_solve() {
             Some(info) if info.warm_started => warm_seen = true,
             Some(_) => cold_seen = true,
             None => {}

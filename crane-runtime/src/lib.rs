@@ -11,13 +11,15 @@
 //! (float functions come from `libm`). The `alloc` feature adds the closed-loop simulator,
 //! whose trajectory records grow with the run, and stores the Riccati solver's inverse
 //! Lyapunov operator (large for big models) on the heap, allocated once per workspace; `std`
-//! adds wall-clock timing of the solves.
+//! selects `std`'s float functions (and implies `alloc`). No part reads a clock: the closed
+//! loop times each call through a [`clock::Clock`] its caller passes.
 
 #![cfg_attr(not(feature = "std"), no_std)]
 
 #[cfg(feature = "alloc")]
 extern crate alloc;
 
+pub mod clock;
 pub mod control;
 pub mod dual;
 pub mod estimate;
@@ -27,6 +29,7 @@ pub mod model;
 pub mod random;
 #[cfg(feature = "alloc")]
 pub mod simulate;
+pub mod stats;
 
 pub use model::{
     Admissible, CoordinateInfo, CraneModel, DynamicsError, InputInfo, Linearization, ModelInfo,

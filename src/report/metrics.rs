@@ -14,7 +14,7 @@
 use super::error::ReportError;
 use super::validate::validate;
 use crane_runtime::model::ModelInfo;
-use crane_runtime::simulate::{Divergence, RiccatiStats, Trajectory};
+use crane_runtime::simulate::{Divergence, StatsRecord, Trajectory};
 
 /// How convergence (settle) time is measured.
 ///
@@ -117,10 +117,10 @@ pub struct Metrics<const NX: usize, const NU: usize> {
     pub max_abs_swing: Vec<f64>,
     /// Integral of `u'u dt` under the zero-order hold.
     pub control_energy: f64,
-    /// Riccati statistics of the run, passed through.
-    pub riccati: RiccatiStats,
-    /// Measurements the filter's sensor-fault gate refused.
-    pub rejected_measurements: usize,
+    /// The controller's statistics, passed through (read by name: any law).
+    pub law_stats: StatsRecord,
+    /// The estimator's statistics, passed through.
+    pub estimator_stats: StatsRecord,
     /// Why and when the run was stopped early, passed through (`None`: it ran to the end).
     pub divergence: Option<Divergence>,
 }
@@ -311,8 +311,8 @@ impl<const NX: usize, const NU: usize> Metrics<NX, NU> {
             swing_indices: p.swing_indices.clone(),
             max_abs_swing,
             control_energy,
-            riccati: traj.riccati,
-            rejected_measurements: traj.rejected_measurements,
+            law_stats: traj.controller_stats.clone(),
+            estimator_stats: traj.estimator_stats.clone(),
             divergence: traj.divergence,
         })
     }

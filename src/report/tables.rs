@@ -293,37 +293,9 @@ impl<const NX: usize, const NU: usize> StudyReport<NX, NU> {
                 })
                 .collect(),
         });
-        out.push(Table {
-            caption: "Riccati statistics (one solve per sampling instant)".into(),
-            header: [
-                "",
-                "solves",
-                "failures",
-                "warm starts",
-                "rho backoff steps",
-                "stale gain steps",
-                "mean iterations",
-                "worst residual",
-            ]
-            .map(String::from)
-            .to_vec(),
-            rows: runs
-                .iter()
-                .map(|(label, m)| {
-                    let r = &m.riccati;
-                    vec![
-                        label.clone(),
-                        r.solves.to_string(),
-                        r.failures.to_string(),
-                        r.warm_starts.to_string(),
-                        r.rho_backoff_steps.to_string(),
-                        r.stale_gain_steps.to_string(),
-                        format!("{:.2}", r.mean_iterations),
-                        format!("{:.2e}", r.worst_residual),
-                    ]
-                })
-                .collect(),
-        });
+        if let Some(table) = law_stats_table(&runs) {
+            out.push(table);
+        }
         Ok(out)
     }
 
@@ -435,4 +407,46 @@ mod tests {
         assert_eq!(lines[4], "test10  -12.25        never");
         assert!(lines[2].chars().all(|c| c == '-'));
     }
+}
+
+/// The table of the laws' own statistics ([`Metrics::law_stats`]): the caption is the first
+/// run's title, the columns every value any run lists (in order of first appearance), `-`
+/// where a run's law has no such value; `None` if no run lists any.
+fn law_stats_table<const NX: usize, const NU: usize>(
+    runs: &[(String, &Metrics<NX, NU>)],
+) -> Option<Table> {
+    let mut columns: Vec<(&'static str, &'static str)> = Vec::new();
+    for (_, m) in runs {
+        for s in &m.law_stats.values {
+            if !columns.iter().any(|(key, _)| *key == s.key) {
+                columns.push((s.key, s.label));
+            }
+        }
+    }
+    if columns.is_empty() {
+        return None;
+    }
+    let caption = runs
+        .iter()
+        .map(|(_, m)| m.law_stats.title)
+        .find(|t| !t.is_empty())
+        .unwrap_or("Law statistics");
+    Some(Table {
+        caption: caption.into(),
+        header: std::iter::once(String::new())
+            .chain(columns.iter().map(|(_, label)| label.to_string()))
+            .collect(),
+        rows: runs
+            .iter()
+            .map(|(label, m)| {
+                std::iter::once(label.clone())
+                    .chain(columns.iter().map(|(key, _)| {
+                        m.law_stats
+                            .get(key)
+                            .map_or("-".to_string(), |v| v.to_string())
+                    }))
+                    .collect()
+            })
+            .collect(),
+    })
 }

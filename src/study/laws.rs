@@ -1,7 +1,14 @@
-//! The control laws a study can name (`controller.law`), and how each is built.
+//! The control laws a study can name (`controller.law`), and how each is built: the one
+//! place where a law is named.
 //!
-//! A new law is one file implementing [`crane_runtime::control::Controller`] plus one variant
-//! here: its name, and its construction in [`build_controller`].
+//! Each law owns its settings: a variant of [`LawSettings`] carries the law's own parameter
+//! type. A new law (the coming `nmpc` and `shaped`) is one folder or file in
+//! `crane-runtime/src/control/` implementing [`crane_runtime::control::Controller`], plus, here:
+//! a [`Law`] variant with its name and description (and its place in [`Law::ALL`]), a
+//! [`LawSettings`] variant carrying its params type, its arm in [`LawSettings::law`],
+//! [`LawSettings::ts`] and [`LawSettings::limits`], and its construction in
+//! [`build_controller`]; `resolve_controller` (in `resolve.rs`) reads its params from the
+//! study's controller section.
 
 use crane_runtime::control::{
     ControlError, Controller, ControllerParams, FixedGainLqr, NonlinearHinfController,
@@ -65,13 +72,91 @@ impl Law {
     }
 }
 
-/// A law with its resolved settings.
+/// A law with its resolved settings, each law with its own parameter type.
+///
+/// The four laws of the paper's family share [`ControllerParams`] (for [`Law::Paper`] already
+/// stripped of the options it does not have).
 #[derive(Clone, Debug)]
-pub struct LawSettings<const NX: usize, const NU: usize> {
+pub enum LawSettings<const NX: usize, const NU: usize> {
+    /// `hinf`.
+    Hinf(ControllerParams<NX, NU>),
+    /// `paper`.
+    Paper(ControllerParams<NX, NU>),
+    /// `lqr-step`: the H-infinity law at `rho = inf`.
+    LqrStep(ControllerParams<NX, NU>),
+    /// `lqr`: the fixed-gain LQR.
+    LqrFixed(ControllerParams<NX, NU>),
+}
+
+impl<const NX: usize, const NU: usize> LawSettings<NX, NU> {
+    /// The settings of one of the laws that take [`ControllerParams`].
+    ///
+    /// # Panics
+    ///
+    /// If `law` takes another parameter type (none does yet).
+    pub fn with_params(law: Law, params: ControllerParams<NX, NU>) -> Self {
+        match law {
+            Law::Hinf => LawSettings::Hinf(params),
+            Law::Paper => LawSettings::Paper(params),
+            Law::LqrStep => LawSettings::LqrStep(params),
+            Law::LqrFixed => LawSettings::LqrFixed(params),
+        }
+    }
+
     /// Which law.
-    pub law: Law,
-    /// Its parameters (for [`Law::Paper`] already stripped of the options it does not have).
-    pub params: ControllerParams<NX, NU>,
+    pub fn law(&self) -> Law {
+        match self {
+            LawSettings::Hinf(_) => Law::Hinf,
+            LawSettings::Paper(_) => Law::Paper,
+            LawSettings::LqrStep(_) => Law::LqrStep,
+            LawSettings::LqrFixed(_) => Law::LqrFixed,
+        }
+    }
+
+    /// The [`ControllerParams`] of a law that takes them, `None` for a law with a parameter
+    /// type of its own.
+    pub fn params(&self) -> Option<&ControllerParams<NX, NU>> {
+        match self {
+            LawSettings::Hinf(p)
+            | LawSettings::Paper(p)
+            | LawSettings::LqrStep(p)
+            | LawSettings::LqrFixed(p) => Some(p),
+        }
+    }
+
+    /// [`Self::params`], mutably.
+    pub fn params_mut(&mut self) -> Option<&mut ControllerParams<NX, NU>> {
+        match self {
+            LawSettings::Hinf(p)
+            | LawSettings::Paper(p)
+            | LawSettings::LqrStep(p)
+            | LawSettings::LqrFixed(p) => Some(p),
+        }
+    }
+
+    /// The sampling period, seconds.
+    pub fn ts(&self) -> f64 {
+        match self {
+            LawSettings::Hinf(p)
+            | LawSettings::Paper(p)
+            | LawSettings::LqrStep(p)
+            | LawSettings::LqrFixed(p) => p.ts,
+        }
+    }
+
+    /// The input limits the law enforces on model `M` (its own, else the model's), or why its
+    /// settings are unusable.
+    pub fn limits<M, const NQ: usize>(&self) -> Result<[Option<(f64, f64)>; NU], ControlError>
+    where
+        M: CraneModel<NQ, NX, NU>,
+    {
+        match self {
+            LawSettings::Hinf(p)
+            | LawSettings::Paper(p)
+            | LawSettings::LqrStep(p)
+            | LawSettings::LqrFixed(p) => p.validate::<M, NQ>(),
+        }
+    }
 }
 
 /// Builds the controller for model `M`.
@@ -81,14 +166,10 @@ pub fn build_controller<M, const NQ: usize, const NX: usize, const NU: usize>(
 where
     M: CraneModel<NQ, NX, NU>,
 {
-    match settings.law {
-        Law::Hinf | Law::Paper | Law::LqrStep => {
-            Ok(Box::new(NonlinearHinfController::<M, NQ, NX, NU>::new(
-                settings.params.clone(),
-            )?))
-        }
-        Law::LqrFixed => Ok(Box::new(FixedGainLqr::<M, NQ, NX, NU>::new(
-            settings.params.clone(),
-        )?)),
+    match settings {
+        LawSettings::Hinf(p) | LawSettings::Paper(p) | LawSettings::LqrStep(p) => Ok(Box::new(
+            NonlinearHinfController::<M, NQ, NX, NU>::new(p.clone())?,
+        )),
+        LawSettings::LqrFixed(p) => Ok(Box::new(FixedGainLqr::<M, NQ, NX, NU>::new(p.clone())?)),
     }
 }

@@ -4,6 +4,7 @@
 //! tuned by Bryson's rule ([`bryson`]).
 
 pub mod bryson;
+pub mod clock;
 pub mod default;
 pub mod error;
 pub mod file;
@@ -15,6 +16,7 @@ pub mod tower;
 pub mod typed;
 pub mod unique;
 
+pub use clock::WallClock;
 pub use default::default_study;
 pub use error::StudyError;
 pub use file::{ControllerSpec, FilterSpec, StudyFile};

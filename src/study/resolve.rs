@@ -792,7 +792,7 @@ where
         params.integral_time = None;
         params.limits = Some([(f64::NEG_INFINITY, f64::INFINITY); NU]);
     }
-    Ok(LawSettings { law, params })
+    Ok(LawSettings::with_params(law, params))
 }
 
 /// `rho_min` at the setpoint of test 1 with its equilibrium input.

@@ -27,7 +27,9 @@ pub fn tower_controller_params() -> ControllerParams<8, 2> {
     tower_study::<TowerCrane>()
         .controller::<TowerCrane>(&TowerCraneParams::default())
         .expect("the embedded tower study resolves (checked by the tests)")
-        .params
+        .params()
+        .expect("the tower study's law takes ControllerParams")
+        .clone()
 }
 
 /// The study's filter settings.

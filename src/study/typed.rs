@@ -2,18 +2,21 @@
 //! study directly rather than through the command line: [`BuiltinStudy`] reads a study file
 //! embedded at build time and runs its tests on any model with the matching states.
 
+use super::clock::WallClock;
 use super::error::StudyError;
 use super::file::StudyFile;
-use super::laws::{build_controller, Law, LawSettings};
+use super::laws::{build_controller, LawSettings};
 use super::resolve::{
     parse, resolve, resolve_controller, resolve_disturbance_model, resolve_filter, Study,
 };
 use super::scenario::Scenario;
 use crane_runtime::control::{equilibrium_input, ControllerParams};
-use crane_runtime::estimate::{HinfFilterParams, HinfKalmanFilter, InputDisturbanceModel};
+use crane_runtime::estimate::{
+    FilterError, HinfFilterParams, HinfKalmanFilter, InputDisturbanceModel,
+};
 use crane_runtime::model::{CraneModel, Parameters};
 use crane_runtime::simulate::{
-    simulate_closed_loop, ClosedLoopSetup, Reference, SimulationError, Trajectory,
+    simulate_closed_loop_timed, ClosedLoopSetup, Reference, SimulationError, Trajectory,
 };
 
 /// Options of one run; `Default` runs the study as written (seed 1, default parameters).
@@ -61,7 +64,7 @@ pub struct SweepPoint<const NX: usize, const NU: usize> {
     pub trajectory: Trajectory<NX, NU>,
 }
 
-/// A closed-loop run, fully specified: what [`simulate_closed_loop`] needs plus the parts.
+/// A closed-loop run, fully specified: what the closed loop needs plus the parts.
 #[derive(Clone, Debug)]
 pub struct RunSetup<M, const NQ: usize, const NX: usize, const NU: usize, const NY: usize>
 where
@@ -113,7 +116,7 @@ where
         }
         // The limits in force (the controller's own, else the model's); settings the
         // controller refuses are reported when it is built.
-        let Ok(limits) = self.controller.params.validate::<M, NQ>() else {
+        let Ok(limits) = self.controller.limits::<M, NQ>() else {
             return Ok(());
         };
         for (what, x_d) in points {
@@ -149,18 +152,22 @@ where
     pub fn run(&self) -> Result<Trajectory<NX, NU>, SimulationError> {
         let mut controller = build_controller::<M, NQ, NX, NU>(&self.controller)
             .map_err(|error| SimulationError::Control { t: 0.0, error })?;
-        let filter_error = |error| SimulationError::Filter { t: 0.0, error };
+        let filter_error = |error: FilterError| SimulationError::Estimate {
+            t: 0.0,
+            error: error.into(),
+        };
         let mut filter =
             HinfKalmanFilter::<M, NQ, NX, NU, NY>::new(self.filter, nalgebra::SVector::zeros())
                 .map_err(filter_error)?;
         if let Some(d) = self.disturbance_model {
             filter = filter.with_input_disturbance(d).map_err(filter_error)?;
         }
-        simulate_closed_loop(
+        simulate_closed_loop_timed(
             &self.setup,
             controller.as_mut(),
             &mut filter,
             &self.scenario.name,
+            &WallClock::new(),
         )
     }
 }
@@ -239,10 +246,7 @@ impl<const NQ: usize, const NX: usize, const NU: usize, const NY: usize>
                 })?;
         }
         let controller = match &options.controller {
-            Some(params) => LawSettings {
-                law: Law::Hinf,
-                params: params.clone(),
-            },
+            Some(params) => LawSettings::Hinf(params.clone()),
             None => self.controller::<M>(&model)?,
         };
         let filter = match options.filter {
@@ -253,7 +257,7 @@ impl<const NQ: usize, const NX: usize, const NU: usize, const NY: usize>
         let setup = ClosedLoopSetup {
             model,
             plant,
-            ts: controller.params.ts,
+            ts: controller.ts(),
             plant_substeps: options
                 .plant_substeps
                 .unwrap_or(self.study.file.plant_substeps),

@@ -101,7 +101,7 @@ fn every_registered_models_tests_converge() {
             if let Some(why) = &outcome.divergence {
                 panic!("{at}: {why}");
             }
-            assert!(outcome.summary.riccati_solves > 0, "{at}");
+            assert!(outcome.summary.count("riccati_solves").unwrap() > 0, "{at}");
         }
     }
 }

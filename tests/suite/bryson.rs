@@ -315,8 +315,8 @@ fn every_registered_models_default_study_converges() {
                 let tol = if i % 2 == 0 { 1e-3 } else { 5e-3 };
                 assert!(*e < tol, "{at}: final error of state {i} is {e:e}");
             }
-            assert_eq!(s.riccati_failures, 0, "{at}");
-            assert!(s.riccati_solves > 0, "{at}");
+            assert_eq!(s.count("riccati_failures").unwrap(), 0, "{at}");
+            assert!(s.count("riccati_solves").unwrap() > 0, "{at}");
         }
     }
 }
@@ -405,6 +405,6 @@ fn the_sections_crane_tune_prints_read_back_as_study_sections() {
         };
         let run = m.simulate(1, &o).unwrap();
         assert!(run.divergence.is_none(), "{key}: {:?}", run.divergence);
-        assert_eq!(run.summary.riccati_failures, 0, "{key}");
+        assert_eq!(run.summary.count("riccati_failures").unwrap(), 0, "{key}");
     }
 }

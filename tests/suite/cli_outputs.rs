@@ -9,7 +9,9 @@ use std::time::Duration;
 
 use crane::report::publish::{Staging, LOCK_NAME, TEMP_PREFIX};
 use crane::report::{Metrics, MetricsParams, ReportError, RunSummary};
-use crane_runtime::simulate::{Divergence, DivergenceReason, Trajectory};
+use crane_runtime::control::HinfStats;
+use crane_runtime::estimate::FilterStats;
+use crane_runtime::simulate::{Divergence, DivergenceReason, StatsRecord, Trajectory};
 
 fn crane(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_crane"))
@@ -381,8 +383,12 @@ fn short_run() -> Trajectory<8, 2> {
 #[test]
 fn a_diverged_run_has_reason_and_time_and_never_as_strings() {
     let mut run = short_run();
-    run.riccati.rho_backoff_steps = 11;
-    run.riccati.stale_gain_steps = 2;
+    run.controller_stats = StatsRecord::of(&HinfStats {
+        rho_backoff_steps: 11,
+        stale_gain_steps: 2,
+        ..HinfStats::default()
+    });
+    run.estimator_stats = StatsRecord::of(&FilterStats::default());
     run.divergence = Some(Divergence {
         t: 2.99,
         reason: DivergenceReason::ErrorBound {

@@ -3,7 +3,7 @@
 
 use crane::study::{tower_study, BuiltinStudy, Scenario, StudyError, StudyOptions, SweepPoint};
 use crane_runtime::control::ControlError;
-use crane_runtime::estimate::FilterError;
+use crane_runtime::estimate::EstimateError;
 use crane_runtime::simulate::{SimulationError, Trajectory};
 use crane_testkit::handwritten::{TowerCrane, TowerCraneParams};
 
@@ -30,7 +30,8 @@ fn limits() -> [(f64, f64); 2] {
     study()
         .controller::<TowerCrane>(&Default::default())
         .unwrap()
-        .params
+        .params()
+        .unwrap()
         .limits
         .unwrap()
 }
@@ -98,8 +99,16 @@ fn all_eight_tests_converge_without_riccati_failures() {
         assert_eq!(tr.t.len(), expected);
         assert_converged(&tr);
         assert_limits_respected(&tr);
-        assert_eq!(tr.riccati.failures, 0, "{}", tr.test);
-        assert_eq!(tr.riccati.solves, tr.t.len());
+        assert_eq!(
+            tr.controller_stats.count("riccati_failures").unwrap(),
+            0,
+            "{}",
+            tr.test
+        );
+        assert_eq!(
+            tr.controller_stats.count("riccati_solves").unwrap(),
+            tr.t.len()
+        );
         // The filter reconstructs the unmeasured rates: estimation error small at the end.
         let last = tr.t.len() - 1;
         for i in 0..8 {
@@ -155,7 +164,13 @@ fn trolley_mass_sweep_converges_to_sixty_percent() {
     assert_eq!(points.len(), 3);
     for p in &points {
         assert_converged(&p.trajectory);
-        assert_eq!(p.trajectory.riccati.failures, 0);
+        assert_eq!(
+            p.trajectory
+                .controller_stats
+                .count("riccati_failures")
+                .unwrap(),
+            0
+        );
     }
     // The mismatch is real: the +60 % plant moves differently from the nominal one.
     let a = &points[0].trajectory;
@@ -215,8 +230,8 @@ fn non_finite_values_end_the_run_with_typed_errors() {
     setup.setup.initial_estimate = crane_runtime::simulate::InitialEstimate::Given([f64::NAN; 8]);
     assert!(matches!(
         setup.run().err(),
-        Some(SimulationError::Filter {
-            error: FilterError::NonFiniteInput,
+        Some(SimulationError::Estimate {
+            error: EstimateError::NonFiniteInput,
             ..
         })
     ));
@@ -237,7 +252,7 @@ fn non_finite_values_end_the_run_with_typed_errors() {
     );
     // Invalid controller settings.
     let mut setup = study().setup::<TowerCrane>(1, &opts).unwrap();
-    setup.controller.params.r = 0.0;
+    setup.controller.params_mut().unwrap().r = 0.0;
     assert!(matches!(
         setup.run().err(),
         Some(SimulationError::Control {

@@ -4,7 +4,8 @@
 
 use crane::study::tower_controller_params;
 use crane_runtime::control::{
-    consistent_setpoint, equilibrium_input, ControlError, ControllerParams, NonlinearHinfController,
+    consistent_setpoint, equilibrium_input, ControlError, ControllerParams,
+    NonlinearHinfController, StepStatus,
 };
 use crane_runtime::model::CraneModel;
 use crane_testkit::fixtures::{ArmPendulum, LosesControl, OscParams};
@@ -91,13 +92,15 @@ fn riccati_failure_keeps_the_last_gain_and_is_counted() {
     let z = Vector2::zeros();
     // Controllable region: a valid gain.
     let s1 = ctl.step(&p, &Vector2::new(0.5, 0.0), &x_d, &z).unwrap();
-    assert!(s1.riccati.is_some());
+    assert_eq!(s1.status, StepStatus::Computed);
+    assert!(ctl.last_solve().is_some());
     let k_valid = *ctl.gain();
     assert!(k_valid.norm() > 0.0);
     // Beyond q = 1 the pair (A, B) is not stabilizable: the solve fails, the gain is kept.
     let x_bad = Vector2::new(1.5, 0.1);
     let s2 = ctl.step(&p, &x_bad, &x_d, &z).unwrap();
-    assert!(s2.riccati.is_none());
+    assert_eq!(s2.status, StepStatus::Kept);
+    assert!(ctl.last_solve().is_none());
     assert_eq!(*ctl.gain(), k_valid);
     let expected = -(k_valid * x_bad)[0];
     assert_eq!(s2.u[0], expected.clamp(-5.0, 5.0), "model limits apply");
@@ -105,7 +108,7 @@ fn riccati_failure_keeps_the_last_gain_and_is_counted() {
     assert_eq!((stats.solves, stats.failures), (2, 1));
     // Back in the controllable region the gain is updated again.
     let s3 = ctl.step(&p, &Vector2::new(0.2, 0.0), &x_d, &z).unwrap();
-    assert!(s3.riccati.is_some());
+    assert_eq!(s3.status, StepStatus::Computed);
     assert_eq!(ctl.riccati_stats().failures, 1);
 }
 

@@ -17,9 +17,18 @@ fn same_seed_gives_an_identical_trajectory() {
     assert_eq!(a.x_hat, b.x_hat);
     assert_eq!(a.x_d, b.x_d);
     assert_eq!(a.u, b.u);
-    assert_eq!(a.riccati.solves, b.riccati.solves);
-    assert_eq!(a.riccati.failures, b.riccati.failures);
-    assert_eq!(a.riccati.mean_iterations, b.riccati.mean_iterations);
+    assert_eq!(
+        a.controller_stats.count("riccati_solves").unwrap(),
+        b.controller_stats.count("riccati_solves").unwrap()
+    );
+    assert_eq!(
+        a.controller_stats.count("riccati_failures").unwrap(),
+        b.controller_stats.count("riccati_failures").unwrap()
+    );
+    assert_eq!(
+        a.controller_stats.get("mean_iterations").unwrap().as_f64(),
+        b.controller_stats.get("mean_iterations").unwrap().as_f64()
+    );
 
     let c = run_test(
         8,

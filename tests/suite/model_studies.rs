@@ -68,8 +68,8 @@ fn assert_converged(s: &RunSummary, limits: [f64; 2]) {
             "input {u} beyond the limit {lim}: {what}"
         );
     }
-    assert_eq!(s.riccati_failures, 0, "{what}");
-    assert!(s.riccati_solves > 0, "{what}");
+    assert_eq!(s.count("riccati_failures").unwrap(), 0, "{what}");
+    assert!(s.count("riccati_solves").unwrap() > 0, "{what}");
 }
 
 #[test]
@@ -83,7 +83,8 @@ fn overhead_tests_converge() {
         study
             .controller::<Overhead>(&Default::default())
             .unwrap()
-            .params
+            .params()
+            .unwrap()
             .limits,
     );
     for n in 1..=tests.len() {
@@ -102,7 +103,8 @@ fn boom_tests_converge() {
         study
             .controller::<Boom>(&Default::default())
             .unwrap()
-            .params
+            .params()
+            .unwrap()
             .limits,
     );
     for n in 1..=tests.len() {
@@ -185,7 +187,9 @@ fn a_heavier_payload_than_modelled_is_held_by_the_disturbance_estimate() {
     let study = boom_study::<Boom>()
         .controller::<Boom>(&Default::default())
         .unwrap()
-        .params;
+        .params()
+        .unwrap()
+        .clone();
     assert!(study.disturbance_feedforward && study.integral_time.is_none());
     let run = |disturbance_feedforward: bool, integral_time: Option<f64>| {
         let mut params = study.clone();

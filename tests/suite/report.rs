@@ -6,8 +6,9 @@ use crane::report::{
     FigureParams, Metrics, MetricsParams, Progress, ReportError, RunSummary, SettleParams,
     StudyReport,
 };
+use crane_runtime::control::HinfStats;
 use crane_runtime::model::{CoordinateInfo, InputInfo, ModelInfo};
-use crane_runtime::simulate::{RiccatiStats, Trajectory};
+use crane_runtime::simulate::{StatValue, StatsRecord, Trajectory};
 
 const NAMES: [&str; 8] = [
     "phi", "dphi", "eta", "deta", "delta1", "ddelta1", "delta2", "ddelta2",
@@ -25,10 +26,7 @@ fn zero_run(n: usize, dt: f64) -> Trajectory<8, 2> {
         x_hat: vec![[0.0; 8]; n],
         x_d: vec![[0.0; 8]; n],
         u: vec![[0.0; 2]; n],
-        rho: vec![],
-        riccati: RiccatiStats::default(),
-        rejected_measurements: 0,
-        divergence: None,
+        ..Trajectory::default()
     }
 }
 
@@ -201,18 +199,21 @@ fn control_energy_peaks_and_swing() {
 #[test]
 fn riccati_stats_pass_through() {
     let mut r = zero_run(11, 0.01);
-    r.riccati = RiccatiStats {
+    r.controller_stats = StatsRecord::of(&HinfStats {
         solves: 11,
         failures: 1,
         warm_starts: 9,
-        mean_time: 3e-6,
-        worst_time: 2e-5,
-        mean_iterations: 2.5,
+        iterations: 25,
         worst_residual: 1e-14,
-        ..RiccatiStats::default()
-    };
+        ..HinfStats::default()
+    });
     let m = Metrics::compute(&r, &MetricsParams::default()).unwrap();
-    assert_eq!(m.riccati, r.riccati);
+    assert_eq!(m.law_stats, r.controller_stats);
+    assert_eq!(
+        m.law_stats.get("mean_iterations"),
+        Some(StatValue::Real(2.5))
+    );
+    assert_eq!(m.law_stats.count("riccati_solves"), Some(11));
 }
 
 /// Steps of the setpoint at 10 s and 20 s, each followed by an exponential approach.
@@ -478,18 +479,16 @@ fn long_runs_are_thinned_but_keep_their_peaks() {
 fn study() -> StudyReport<8, 2> {
     let (stepped, ..) = stepped_run();
     let mut t1 = busy_run();
-    t1.riccati = RiccatiStats {
+    t1.controller_stats = StatsRecord::of(&HinfStats {
         solves: 257,
         failures: 2,
         warm_starts: 250,
-        mean_time: 4.25e-6,
-        worst_time: 3.1e-5,
-        mean_iterations: 3.0,
+        iterations: 3 * 255,
         worst_residual: 2.5e-13,
         rho_backoff_steps: 7,
         stale_gain_steps: 3,
-        ..RiccatiStats::default()
-    };
+        ..HinfStats::default()
+    });
     let m1 = Metrics::compute(&t1, &swing_params()).unwrap();
     let m6 = Metrics::compute(&stepped, &swing_params()).unwrap();
     StudyReport {
@@ -600,8 +599,12 @@ fn tables_reject_inconsistent_runs() {
 fn summary_json_has_exactly_the_required_keys() {
     let (r, ..) = stepped_run();
     let mut r = r;
-    r.riccati.solves = 3001;
-    r.riccati.failures = 4;
+    r.controller_stats = StatsRecord::of(&HinfStats {
+        solves: 3001,
+        failures: 4,
+        ..HinfStats::default()
+    });
+    r.estimator_stats = StatsRecord::of(&crane_runtime::estimate::FilterStats::default());
     // State 6 oscillates to the end: its settle time is "never".
     for k in 0..r.t.len() {
         r.x[k][6] = 0.1 * (3.0 * r.t[k]).sin();
@@ -671,8 +674,8 @@ fn summary_json_has_exactly_the_required_keys() {
             )
             && close(&a.max_abs_input, &b.max_abs_input)
             && close(&a.max_abs_swing, &b.max_abs_swing)
-            && a.riccati_solves == b.riccati_solves
-            && a.riccati_failures == b.riccati_failures
+            && a.count("riccati_solves").unwrap() == b.count("riccati_solves").unwrap()
+            && a.count("riccati_failures").unwrap() == b.count("riccati_failures").unwrap()
     };
     assert!(same(
         &serde_json::from_str::<RunSummary>(&json).unwrap(),
@@ -820,10 +823,7 @@ fn generic_over_sizes() {
         x_hat: vec![[0.0, 0.0, 1.0]; n],
         x_d: vec![[0.0, 0.0, 1.0]; n],
         u: vec![[1.0]; n],
-        rho: vec![],
-        riccati: RiccatiStats::default(),
-        rejected_measurements: 0,
-        divergence: None,
+        ..Trajectory::default()
     };
     let m = Metrics::compute(&r, &MetricsParams::default()).unwrap();
     assert_eq!(m.max_abs_swing.len(), 0);

@@ -256,17 +256,20 @@ fn a_heavy_crane_gets_a_current_gain_at_every_step() {
                 },
             )
             .unwrap();
-        let r = traj.riccati;
+        let r = &traj.controller_stats;
+        let failures = r.count("riccati_failures").unwrap();
         assert!(
-            r.failures > 0,
+            failures > 0,
             "test {n}: the test needs rho < rho_min somewhere"
         );
         assert!(
-            r.rho_backoff_steps >= r.failures,
+            r.count("rho_backoff_steps").unwrap() >= failures,
             "test {n}: every failed solve rescued"
         );
-        assert_eq!(r.stale_gain_steps, 0, "test {n}");
-        assert!(r.max_rho > 15.0, "test {n}");
+        assert_eq!(r.count("stale_gain_steps").unwrap(), 0, "test {n}");
+        assert_eq!(traj.trace_name, Some("rho"));
+        let max_rho = traj.trace.iter().copied().fold(0.0, f64::max);
+        assert!(max_rho > 15.0, "test {n}");
         assert!(traj.divergence.is_none(), "test {n}: {:?}", traj.divergence);
         // The level tracks margin * rho_min: at the final operating point (at rest at the
         // setpoint, so the level has settled) it lies in [margin, relax * margin] * rho_min
@@ -274,7 +277,7 @@ fn a_heavy_crane_gets_a_current_gain_at_every_step() {
         let b = RhoBackoff::default();
         let k = traj.t.len() - 1;
         let law = study.controller::<Tower>(&p).unwrap();
-        let c = &law.params;
+        let c = law.params().unwrap();
         let x_hat = nalgebra::SVector::<f64, 8>::from(traj.x_hat[k]);
         let u_prev = nalgebra::SVector::<f64, 2>::from(traj.u[k - 1]);
         let lin = <Tower as CraneModel<4, 8, 2>>::linearize(&p, &x_hat, &u_prev).unwrap();
@@ -283,7 +286,7 @@ fn a_heavy_crane_gets_a_current_gain_at_every_step() {
             ..RhoMinParams::default()
         };
         let rho_min = rho_min(&lin.a, &lin.b, &c.q, c.r, &c.l, &fine).unwrap();
-        let level = traj.rho[k];
+        let level = traj.trace[k];
         assert!(
             rho_min > c.rho / b.margin,
             "test {n}: the heavy crane needs a raised level at rest ({rho_min})"
@@ -569,11 +572,11 @@ fn stuck_and_dead_sensors_are_reported_and_a_spike_is_rejected() {
     assert!(spike.divergence.is_none(), "{:?}", spike.divergence);
     // ... and reported: the healthy run refused nothing.
     assert!(
-        spike.summary.rejected_measurements >= 1,
+        spike.summary.count("rejected_measurements").unwrap() >= 1,
         "{:?}",
         spike.summary
     );
-    assert_eq!(ok.summary.rejected_measurements, 0);
+    assert_eq!(ok.summary.count("rejected_measurements").unwrap(), 0);
 }
 
 #[test]

@@ -22,12 +22,13 @@
 //! [`RhoBackoff`]: super::RhoBackoff
 
 use super::feedback::{check_step_inputs, plant_reference_input, state_feedback, FeedbackState};
-use super::interface::{ControlError, Controller, StepInfo};
+use super::interface::{ControlError, Controller, StepInfo, StepStatus};
 use super::params::{ControllerParams, LinearizationInput};
-use super::stats::RiccatiStats;
+use super::stats::HinfStats;
 use crate::linalg::kernels::{mul, mul_tr};
 use crate::linalg::{solve_care, RiccatiError, RiccatiInfo, RiccatiParams, RiccatiWorkspace};
 use crate::model::CraneModel;
+use crate::stats::LawStats;
 use core::marker::PhantomData;
 use nalgebra::{SMatrix, SVector};
 
@@ -47,16 +48,9 @@ where
     k: SMatrix<f64, NU, NX>,
     has_gain: bool,
     u_prev: SVector<f64, NU>,
-    solves: usize,
-    failures: usize,
-    warm_starts: usize,
-    time_sum: f64,
-    time_worst: f64,
-    iterations_sum: usize,
-    worst_residual: f64,
-    rho_backoff_steps: usize,
-    stale_gain_steps: usize,
-    max_rho: f64,
+    stats: HinfStats,
+    /// This step's solver report (`None`: the solve failed and the last gain was kept).
+    last_solve: Option<RiccatiInfo>,
     /// The attenuation level of the gain in force.
     rho_used: f64,
     level: RhoLevel,
@@ -81,16 +75,8 @@ where
             k: SMatrix::zeros(),
             has_gain: false,
             u_prev: SVector::zeros(),
-            solves: 0,
-            failures: 0,
-            warm_starts: 0,
-            time_sum: 0.0,
-            time_worst: 0.0,
-            iterations_sum: 0,
-            worst_residual: 0.0,
-            rho_backoff_steps: 0,
-            stale_gain_steps: 0,
-            max_rho: 0.0,
+            stats: HinfStats::default(),
+            last_solve: None,
             rho_used: rho,
             level: RhoLevel::new(rho),
             feedback: FeedbackState::new(limits, drives::<M, NQ, NX, NU>()),
@@ -135,44 +121,29 @@ where
         self.k = SMatrix::zeros();
         self.has_gain = false;
         self.u_prev = u_prev;
-        self.solves = 0;
-        self.failures = 0;
-        self.warm_starts = 0;
-        self.time_sum = 0.0;
-        self.time_worst = 0.0;
-        self.iterations_sum = 0;
-        self.worst_residual = 0.0;
-        self.rho_backoff_steps = 0;
-        self.stale_gain_steps = 0;
-        self.max_rho = 0.0;
+        self.stats = HinfStats::default();
+        self.last_solve = None;
         self.rho_used = self.params.rho;
         self.level = RhoLevel::new(self.params.rho);
         self.feedback.reset();
     }
 
-    /// Statistics of the solves so far (in the run record's format).
-    pub fn riccati_stats(&self) -> RiccatiStats {
-        let ok = self.solves - self.failures;
-        RiccatiStats {
-            solves: self.solves,
-            failures: self.failures,
-            warm_starts: self.warm_starts,
-            mean_time: if self.solves > 0 {
-                self.time_sum / self.solves as f64
-            } else {
-                0.0
-            },
-            worst_time: self.time_worst,
-            mean_iterations: if ok > 0 {
-                self.iterations_sum as f64 / ok as f64
-            } else {
-                0.0
-            },
-            worst_residual: self.worst_residual,
-            rho_backoff_steps: self.rho_backoff_steps,
-            stale_gain_steps: self.stale_gain_steps,
-            max_rho: self.max_rho,
-        }
+    /// Statistics of the solves so far.
+    pub fn riccati_stats(&self) -> &HinfStats {
+        &self.stats
+    }
+
+    /// The last step's solver report (`None` before the first step, or if its solve failed
+    /// and the last valid gain was kept).
+    pub fn last_solve(&self) -> Option<&RiccatiInfo> {
+        self.last_solve.as_ref()
+    }
+
+    /// The attenuation level of the gain applied at the last step (raised above the
+    /// configured `rho` by the gamma-iteration, `inf` for the LQR limit; for a kept gain, the
+    /// level it was computed at).
+    pub fn rho_applied(&self) -> f64 {
+        self.rho_used
     }
 
     /// One sampling instant: linearize at `(x_hat, u(t_{k-1}))`, solve, and return the input.
@@ -198,38 +169,32 @@ where
         // The same expression as `hinf_quadratic_term` (bit for bit: B B' and L L' are exactly
         // symmetric), with the constant L L' / rho^2 formed once.
         let bbt = mul_tr(&lin.b, &lin.b) * (2.0 / self.params.r);
-        #[cfg(feature = "std")]
-        let start = std::time::Instant::now();
         let outcome = self.solve_step(&lin.a, &bbt);
-        #[cfg(feature = "std")]
-        let solve_time = start.elapsed().as_secs_f64();
-        #[cfg(not(feature = "std"))]
-        let solve_time = 0.0;
-        self.solves += 1;
-        self.time_sum += solve_time;
-        self.time_worst = self.time_worst.max(solve_time);
-        let riccati = match outcome {
+        self.stats.solves += 1;
+        let status = match outcome {
             Ok((info, rho)) => {
                 self.k = mul(&lin.b.transpose(), &self.p) / self.params.r;
                 self.has_gain = true;
                 if info.warm_started {
-                    self.warm_starts += 1;
+                    self.stats.warm_starts += 1;
                 }
                 if rho != self.params.rho {
-                    self.rho_backoff_steps += 1;
+                    self.stats.rho_backoff_steps += 1;
                 }
                 self.rho_used = rho;
-                self.max_rho = self.max_rho.max(rho);
-                self.iterations_sum += info.iterations;
-                self.worst_residual = self.worst_residual.max(info.residual);
-                Some(info)
+                self.stats.max_rho = self.stats.max_rho.max(rho);
+                self.stats.iterations += info.iterations;
+                self.stats.worst_residual = self.stats.worst_residual.max(info.residual);
+                self.last_solve = Some(info);
+                StepStatus::Computed
             }
             Err(e) => {
+                self.last_solve = None;
                 if !self.has_gain {
                     return Err(ControlError::NoValidGain(e));
                 }
-                self.stale_gain_steps += 1;
-                None
+                self.stats.stale_gain_steps += 1;
+                StepStatus::Kept
             }
         };
         let (u_ref, u_unclipped, u, saturated) = state_feedback(
@@ -246,9 +211,7 @@ where
             u_unclipped,
             u_ref,
             saturated,
-            riccati,
-            rho: self.rho_used,
-            solve_time,
+            status,
         })
     }
 
@@ -279,7 +242,7 @@ where
                 Ok((info, level))
             }
             Err(e) => {
-                self.failures += 1;
+                self.stats.failures += 1;
                 if !can_raise || is_fatal(&e) {
                     return Err(e);
                 }
@@ -454,8 +417,13 @@ where
         NonlinearHinfController::step(self, model, x_hat, x_d, xdot_d)
     }
 
-    fn stats(&self) -> RiccatiStats {
-        self.riccati_stats()
+    fn stats(&self) -> &dyn LawStats {
+        &self.stats
+    }
+
+    /// `("rho", level)`: the attenuation level of the gain applied ([`Self::rho_applied`]).
+    fn step_trace(&self) -> Option<(&'static str, f64)> {
+        Some(("rho", self.rho_used))
     }
 
     fn uses_reference_feedforward(&self) -> bool {

@@ -3,12 +3,18 @@
 //!
 //! A controller is called once per sampling instant `t_k` with the estimate `x_hat(t_k)`,
 //! the setpoint `x_d(t_k)` and its derivative, and returns the input held over
-//! `[t_k, t_k+1)`. It owns every workspace it needs (built once, in its constructor); a step
-//! allocates nothing.
+//! `[t_k, t_k+1)`. It owns its settings, its workspaces (built once, in its constructor) and
+//! its statistics (its own [`LawStats`] type); a step allocates nothing and reads no clock
+//! (the closed loop times the call).
+//!
+//! The interface is law-neutral: a step reports the input and a [`StepStatus`], nothing of
+//! how the law computed it. What is particular to a law (the H-infinity law's Riccati
+//! report, its attenuation level) is in its statistics, its optional per-step
+//! [`Controller::step_trace`], and its own inherent methods.
 
-use super::stats::RiccatiStats;
-use crate::linalg::{RiccatiError, RiccatiInfo};
+use crate::linalg::RiccatiError;
 use crate::model::{CraneModel, DynamicsError};
+use crate::stats::LawStats;
 use core::fmt;
 use nalgebra::SVector;
 
@@ -31,8 +37,15 @@ where
         xdot_d: &SVector<f64, NX>,
     ) -> Result<StepInfo<NU>, ControlError>;
 
-    /// Statistics since the last reset.
-    fn stats(&self) -> RiccatiStats;
+    /// Statistics since the last reset, as the law's own type.
+    fn stats(&self) -> &dyn LawStats;
+
+    /// One value per step worth recording along the trajectory, with its name, after
+    /// [`Self::step`] (the H-infinity law's attenuation level `rho`); `None` for a law
+    /// without one.
+    fn step_trace(&self) -> Option<(&'static str, f64)> {
+        None
+    }
 
     /// True if the law adds a reference-following feedforward; the closed loop then also
     /// makes a moving setpoint consistent (quasi-static swing, see
@@ -64,6 +77,8 @@ pub enum ControlError {
     NoValidGain(RiccatiError),
     /// The computed input is not finite.
     NonFiniteInput,
+    /// The law's computation failed with no earlier solution to keep (`what` says how).
+    Failed { what: &'static str },
 }
 
 impl fmt::Display for ControlError {
@@ -82,6 +97,7 @@ impl fmt::Display for ControlError {
                 )
             }
             ControlError::NonFiniteInput => write!(f, "computed control input is not finite"),
+            ControlError::Failed { what } => write!(f, "the control law failed: {what}"),
         }
     }
 }
@@ -94,6 +110,15 @@ impl From<DynamicsError> for ControlError {
     }
 }
 
+/// Whether a step computed its input or kept its last solution.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StepStatus {
+    /// The law computed this step's solution (a gain, an optimal input sequence).
+    Computed,
+    /// The law could not compute this step's solution and applied its last one.
+    Kept,
+}
+
 /// What one control step did.
 #[derive(Clone, Debug, PartialEq)]
 pub struct StepInfo<const NU: usize> {
@@ -101,15 +126,10 @@ pub struct StepInfo<const NU: usize> {
     pub u: SVector<f64, NU>,
     /// The input before clipping.
     pub u_unclipped: SVector<f64, NU>,
-    /// The feedforward part `u_eq(x_d)` (or `u_ref(x_d, x_d')`).
+    /// The reference part of the input (the feedforward `u_eq(x_d)` or `u_ref(x_d, x_d')`).
     pub u_ref: SVector<f64, NU>,
     /// True if any input was clipped.
     pub saturated: bool,
-    /// The solver's report, or `None` if this step's solve failed (the last gain was kept).
-    pub riccati: Option<RiccatiInfo>,
-    /// The attenuation level of the gain applied (raised above the configured `rho` by the
-    /// gamma-iteration, `inf` for the LQR limit; for a kept gain, the level it was computed at).
-    pub rho: f64,
-    /// Wall-clock time of this step's Riccati solve, seconds.
-    pub solve_time: f64,
+    /// Whether the law computed this step or kept its last solution.
+    pub status: StepStatus,
 }

@@ -14,11 +14,12 @@
 
 use super::equilibrium::equilibrium_input;
 use super::feedback::{check_step_inputs, plant_reference_input, state_feedback, FeedbackState};
-use super::interface::{ControlError, Controller, StepInfo};
+use super::interface::{ControlError, Controller, StepInfo, StepStatus};
 use super::params::ControllerParams;
-use super::stats::RiccatiStats;
+use super::stats::FixedGainStats;
 use crate::linalg::{solve_care, RiccatiWorkspace};
 use crate::model::CraneModel;
+use crate::stats::LawStats;
 use core::marker::PhantomData;
 use nalgebra::{SMatrix, SVector};
 
@@ -32,7 +33,7 @@ pub struct FixedGainLqr<M, const NQ: usize, const NX: usize, const NU: usize> {
     k: SMatrix<f64, NU, NX>,
     /// The setpoint the gain belongs to.
     gain_at: Option<SVector<f64, NX>>,
-    stats: RiccatiStats,
+    stats: FixedGainStats,
     _model: PhantomData<fn() -> M>,
 }
 
@@ -49,7 +50,7 @@ where
             p: SMatrix::zeros(),
             k: SMatrix::zeros(),
             gain_at: None,
-            stats: RiccatiStats::default(),
+            stats: FixedGainStats::default(),
             feedback: FeedbackState::new(limits, super::hinf::drives::<M, NQ, NX, NU>()),
             _model: PhantomData,
         })
@@ -69,7 +70,7 @@ where
     fn reset(&mut self, _u_prev: &SVector<f64, NU>) {
         self.workspace.reset();
         self.gain_at = None;
-        self.stats = RiccatiStats::default();
+        self.stats = FixedGainStats::default();
         self.feedback.reset();
     }
 
@@ -81,7 +82,7 @@ where
         xdot_d: &SVector<f64, NX>,
     ) -> Result<StepInfo<NU>, ControlError> {
         check_step_inputs(x_hat, x_d, xdot_d)?;
-        let mut riccati = None;
+        let mut status = StepStatus::Computed;
         if self.gain_at != Some(*x_d) {
             let u_eq = equilibrium_input::<M, NQ, NX, NU>(model, x_d)?;
             let lin = M::linearize(model, x_d, &u_eq)?;
@@ -105,8 +106,9 @@ where
                     self.stats.mean_iterations +=
                         (info.iterations as f64 - self.stats.mean_iterations) / ok;
                     self.stats.worst_residual = self.stats.worst_residual.max(info.residual);
-                    self.stats.max_rho = f64::INFINITY;
-                    riccati = Some(info);
+                    if info.warm_started {
+                        self.stats.warm_starts += 1;
+                    }
                 }
                 Err(e) => {
                     self.stats.failures += 1;
@@ -114,6 +116,7 @@ where
                         return Err(ControlError::NoValidGain(e));
                     }
                     self.stats.stale_gain_steps += 1;
+                    status = StepStatus::Kept;
                 }
             }
         }
@@ -131,14 +134,12 @@ where
             u_unclipped,
             u_ref,
             saturated,
-            riccati,
-            rho: f64::INFINITY,
-            solve_time: 0.0,
+            status,
         })
     }
 
-    fn stats(&self) -> RiccatiStats {
-        self.stats
+    fn stats(&self) -> &dyn LawStats {
+        &self.stats
     }
 
     fn uses_reference_feedforward(&self) -> bool {

@@ -31,11 +31,14 @@
 //! derived in [`super::disturbance`].
 
 use super::disturbance::{DisturbanceState, InputDisturbanceModel};
+use super::interface::EstimateError;
 use super::params::HinfFilterParams;
 use crate::integrate::rk4_period;
 use crate::linalg::kernels::{mul, mul_tr};
 use crate::linalg::{expm, expm_integral_times, ExpmError};
 use crate::model::{CraneModel, DynamicsError};
+use crate::stats::{LawStats, Stat, StatValue};
+use core::any::Any;
 use core::fmt;
 use core::marker::PhantomData;
 use nalgebra::{SMatrix, SVector};
@@ -113,6 +116,44 @@ impl From<DynamicsError> for FilterError {
     }
 }
 
+impl From<FilterError> for EstimateError {
+    /// The law-neutral form; the messages are the filter's own.
+    fn from(e: FilterError) -> Self {
+        match e {
+            FilterError::NonFiniteMeasurement { index } => {
+                EstimateError::NonFiniteMeasurement { index }
+            }
+            FilterError::NonFiniteInput => EstimateError::NonFiniteInput,
+            FilterError::SensorFault {
+                index,
+                periods,
+                nis,
+            } => EstimateError::SensorFault {
+                output: index,
+                periods,
+                nis,
+            },
+            FilterError::Dynamics(e) => EstimateError::Dynamics(e),
+            FilterError::Diverged => EstimateError::NonFiniteEstimate {
+                what: "filter diverged (try a smaller theta)",
+            },
+            FilterError::CovarianceNotPositive => EstimateError::Numerical {
+                what: "filter covariance is not positive definite",
+            },
+            FilterError::Discretization(_) => EstimateError::Numerical {
+                what: "filter discretization failed: the transition matrix exp(A Ts) could not be computed",
+            },
+            FilterError::OutputCount { .. } => EstimateError::Numerical {
+                what: "the filter's output count differs from the model's",
+            },
+            FilterError::OutputIndex { .. } => EstimateError::Numerical {
+                what: "the model's output list names a state that does not exist",
+            },
+            FilterError::InvalidParams { what } => EstimateError::Numerical { what },
+        }
+    }
+}
+
 impl From<ExpmError> for FilterError {
     fn from(e: ExpmError) -> Self {
         FilterError::Discretization(e)
@@ -143,6 +184,33 @@ pub struct FilterStats {
     pub min_theta: f64,
     /// Updates skipped because a measurement failed its innovation check.
     pub rejected_updates: usize,
+}
+
+impl LawStats for FilterStats {
+    fn title(&self) -> &'static str {
+        "Filter statistics"
+    }
+
+    /// `rejected_measurements` (the headline count: refused by the sensor-fault gate) and
+    /// `theta_backoff_updates` (updates in which `theta` had to be reduced).
+    fn visit(&self, f: &mut dyn FnMut(Stat)) {
+        f(Stat {
+            key: "rejected_measurements",
+            label: "rejected measurements",
+            value: StatValue::Count(self.rejected_updates),
+            headline: true,
+        });
+        f(Stat {
+            key: "theta_backoff_updates",
+            label: "theta back-offs",
+            value: StatValue::Count(self.backed_off_updates),
+            headline: false,
+        });
+    }
+
+    fn as_any(&self) -> &dyn Any {
+        self
+    }
 }
 
 /// H-infinity Kalman filter on model `M` measuring the states `M::info().outputs`.
@@ -517,8 +585,10 @@ where
         HinfKalmanFilter::reset(self, *x0);
     }
 
-    fn update(&mut self, y: &SVector<f64, NY>) -> Result<UpdateInfo<NY>, FilterError> {
+    fn update(&mut self, y: &SVector<f64, NY>) -> Result<(), EstimateError> {
         HinfKalmanFilter::update(self, y)
+            .map(drop)
+            .map_err(EstimateError::from)
     }
 
     fn predict(
@@ -526,8 +596,8 @@ where
         model: &M::Params,
         u: &SVector<f64, NU>,
         ts: f64,
-    ) -> Result<(), FilterError> {
-        HinfKalmanFilter::predict(self, model, u, ts)
+    ) -> Result<(), EstimateError> {
+        HinfKalmanFilter::predict(self, model, u, ts).map_err(EstimateError::from)
     }
 
     fn estimate(&self) -> &SVector<f64, NX> {
@@ -538,7 +608,7 @@ where
         self.disturbance.as_ref().map(|d| &d.d)
     }
 
-    fn rejected_measurements(&self) -> usize {
-        self.stats.rejected_updates
+    fn stats(&self) -> &dyn LawStats {
+        &self.stats
     }
 }

@@ -9,5 +9,5 @@ pub mod params;
 pub use crate::linalg::{expm, ExpmError};
 pub use disturbance::{DisturbanceState, InputDisturbanceModel};
 pub use hinf_filter::{FilterError, FilterStats, HinfKalmanFilter, UpdateInfo};
-pub use interface::Estimator;
+pub use interface::{EstimateError, Estimator};
 pub use params::{HinfFilterParams, InnovationGate};

@@ -17,10 +17,12 @@
 use super::plant::{Plant, PlantError};
 use super::reference::Reference;
 use super::trajectory::{Divergence, DivergenceReason, Trajectory};
+use crate::clock::{Clock, NoClock};
 use crate::control::{consistent_setpoint, reference_input, ControlError, Controller};
-use crate::estimate::{Estimator, FilterError};
+use crate::estimate::{EstimateError, Estimator};
 use crate::model::CraneModel;
 use crate::random::GaussianNoise;
+use crate::stats::StatsRecord;
 use alloc::string::ToString;
 use alloc::vec::Vec;
 use core::fmt;
@@ -119,8 +121,8 @@ pub enum SimulationError {
     NonFiniteState { t: f64 },
     /// The controller failed at time `t`.
     Control { t: f64, error: ControlError },
-    /// The filter failed at time `t`.
-    Filter { t: f64, error: FilterError },
+    /// The estimator failed at time `t`.
+    Estimate { t: f64, error: EstimateError },
     /// The plant integration failed at time `t`.
     Plant { t: f64, error: PlantError },
 }
@@ -133,7 +135,7 @@ impl fmt::Display for SimulationError {
                 write!(f, "plant state became non-finite at t = {t:.3} s")
             }
             SimulationError::Control { t, error } => write!(f, "at t = {t:.3} s: {error}"),
-            SimulationError::Filter { t, error } => write!(f, "at t = {t:.3} s: {error}"),
+            SimulationError::Estimate { t, error } => write!(f, "at t = {t:.3} s: {error}"),
             SimulationError::Plant { t, error } => write!(f, "at t = {t:.3} s: {error}"),
         }
     }
@@ -186,7 +188,8 @@ where
 }
 
 /// Runs the closed loop with `controller` and `estimator` (both reset here) and records it as
-/// a [`Trajectory`] named `model`/`test`.
+/// a [`Trajectory`] named `model`/`test`, without a clock (every recorded computation time
+/// is 0): [`simulate_closed_loop_timed`] with [`NoClock`].
 pub fn simulate_closed_loop<
     M,
     C,
@@ -200,6 +203,32 @@ pub fn simulate_closed_loop<
     controller: &mut C,
     estimator: &mut E,
     test: &str,
+) -> Result<Trajectory<NX, NU>, SimulationError>
+where
+    M: CraneModel<NQ, NX, NU>,
+    C: Controller<M, NQ, NX, NU> + ?Sized,
+    E: Estimator<M, NQ, NX, NU, NY> + ?Sized,
+{
+    simulate_closed_loop_timed(setup, controller, estimator, test, &NoClock)
+}
+
+/// Runs the closed loop as [`simulate_closed_loop`], reading `clock` around each call of the
+/// controller and the estimator: the trajectory's `control_time` and `estimate_time` hold the
+/// computation time of every step. The results do not depend on the clock.
+pub fn simulate_closed_loop_timed<
+    M,
+    C,
+    E,
+    const NQ: usize,
+    const NX: usize,
+    const NU: usize,
+    const NY: usize,
+>(
+    setup: &ClosedLoopSetup<M, NQ, NX, NU, NY>,
+    controller: &mut C,
+    estimator: &mut E,
+    test: &str,
+    clock: &dyn Clock,
 ) -> Result<Trajectory<NX, NU>, SimulationError>
 where
     M: CraneModel<NQ, NX, NU>,
@@ -244,9 +273,9 @@ where
         InitialEstimate::Given(x) => SVector::from(x),
     };
     if !x_hat0.iter().all(|v| v.is_finite()) {
-        return Err(SimulationError::Filter {
+        return Err(SimulationError::Estimate {
             t: 0.0,
-            error: FilterError::NonFiniteInput,
+            error: EstimateError::NonFiniteInput,
         });
     }
     estimator.reset(&x_hat0);
@@ -271,7 +300,9 @@ where
         x_hat: Vec::with_capacity(steps + 1),
         x_d: Vec::with_capacity(steps + 1),
         u: Vec::with_capacity(steps + 1),
-        rho: Vec::with_capacity(steps + 1),
+        status: Vec::with_capacity(steps + 1),
+        control_time: Vec::with_capacity(steps + 1),
+        estimate_time: Vec::with_capacity(steps + 1),
         ..Trajectory::default()
     };
 
@@ -322,9 +353,11 @@ where
                 }
             }
         }
+        let estimate_start = clock.now();
         estimator
             .update(&y)
-            .map_err(|error| SimulationError::Filter { t, error })?;
+            .map_err(|error| SimulationError::Estimate { t, error })?;
+        let mut estimate_time = clock.now() - estimate_start;
         let x_hat = *estimator.estimate();
         if let Some(d) = estimator.input_disturbance() {
             controller.set_input_disturbance(d);
@@ -364,16 +397,23 @@ where
                 break;
             }
         }
+        let control_start = clock.now();
         let step = controller
             .step(&setup.model, &x_hat, &x_d, &xdot_d)
             .map_err(|error| SimulationError::Control { t, error })?;
+        traj.control_time.push(clock.now() - control_start);
         traj.t.push(t);
         traj.x.push(x.into());
         traj.x_hat.push(x_hat.into());
         traj.x_d.push(x_d.into());
         traj.u.push(step.u.into());
-        traj.rho.push(step.rho);
+        traj.status.push(step.status);
+        if let Some((name, value)) = controller.step_trace() {
+            traj.trace_name = Some(name);
+            traj.trace.push(value);
+        }
         if k == steps {
+            traj.estimate_time.push(estimate_time);
             break;
         }
         let tau = disturbance_at(&setup.disturbances, t);
@@ -386,11 +426,14 @@ where
                 ) => SimulationError::NonFiniteState { t: t + ts },
                 error => SimulationError::Plant { t, error },
             })?;
+        let predict_start = clock.now();
         estimator
             .predict(&setup.model, &step.u, ts)
-            .map_err(|error| SimulationError::Filter { t, error })?;
+            .map_err(|error| SimulationError::Estimate { t, error })?;
+        estimate_time += clock.now() - predict_start;
+        traj.estimate_time.push(estimate_time);
     }
-    traj.riccati = controller.stats();
-    traj.rejected_measurements = estimator.rejected_measurements();
+    traj.controller_stats = StatsRecord::of(controller.stats());
+    traj.estimator_stats = StatsRecord::of(estimator.stats());
     Ok(traj)
 }

@@ -5,12 +5,14 @@ pub mod plant;
 pub mod reference;
 pub mod trajectory;
 
-pub use crate::control::RiccatiStats;
+pub use crate::clock::{Clock, NoClock};
 pub use crate::integrate::{rk4_period, rk4_step, xdot_disturbed};
 pub use crate::random::{splitmix64, GaussianNoise, SplitMix64, Xoshiro256StarStar};
+pub use crate::stats::{StatValue, StatsRecord};
 pub use closed_loop::{
-    consistent_reference, disturbance_at, simulate_closed_loop, ClosedLoopSetup, DisturbancePulse,
-    InitialEstimate, SensorFault, SensorFaultKind, SimulationError,
+    consistent_reference, disturbance_at, simulate_closed_loop, simulate_closed_loop_timed,
+    ClosedLoopSetup, DisturbancePulse, InitialEstimate, SensorFault, SensorFaultKind,
+    SimulationError,
 };
 pub use plant::{Plant, PlantError};
 pub use reference::{Reference, Sinusoid};

@@ -1,6 +1,7 @@
 //! The record of one closed-loop run: what the simulator produces and the reports consume.
 
-use crate::control::RiccatiStats;
+use crate::control::StepStatus;
+use crate::stats::StatsRecord;
 use alloc::string::String;
 use alloc::vec::Vec;
 
@@ -49,13 +50,38 @@ pub struct Trajectory<const NX: usize, const NU: usize> {
     pub x_d: Vec<[f64; NX]>,
     /// Applied (clipped) input, held over `[t[k], t[k+1])`.
     pub u: Vec<[f64; NU]>,
-    /// Attenuation level of the gain applied at each instant (infinite: the LQR limit; the
-    /// configured `rho` unless the gamma-iteration raised it; empty for a law without one).
-    pub rho: Vec<f64>,
-    /// Riccati statistics.
-    pub riccati: RiccatiStats,
-    /// Measurements the estimator refused (its sensor-fault gate rejected them).
-    pub rejected_measurements: usize,
+    /// Whether the law computed each step or kept its last solution.
+    pub status: Vec<StepStatus>,
+    /// The name of the controller's per-step value ([`Controller::step_trace`], e.g. `rho`),
+    /// `None` for a law without one.
+    ///
+    /// [`Controller::step_trace`]: crate::control::Controller::step_trace
+    pub trace_name: Option<&'static str>,
+    /// The controller's per-step value at each instant (empty without one): for the
+    /// H-infinity law the attenuation level of the gain applied (infinite: the LQR limit; the
+    /// configured `rho` unless the gamma-iteration raised it).
+    pub trace: Vec<f64>,
+    /// Computation time of each control step, seconds, read by the loop around the call
+    /// from the clock it was given (zeros with [`NoClock`](crate::clock::NoClock)). Not
+    /// reproducible, so no report that must be byte-identical between runs shows it.
+    pub control_time: Vec<f64>,
+    /// Computation time of the estimator at each instant (measurement update plus the time
+    /// update after it), seconds, as `control_time`.
+    pub estimate_time: Vec<f64>,
+    /// The controller's statistics at the end of the run.
+    pub controller_stats: StatsRecord,
+    /// The estimator's statistics at the end of the run.
+    pub estimator_stats: StatsRecord,
     /// Set if the run was stopped because it diverged; the samples end there.
     pub divergence: Option<Divergence>,
+}
+
+impl<const NX: usize, const NU: usize> Trajectory<NX, NU> {
+    /// Steps at which the law kept its last solution ([`StepStatus::Kept`]).
+    pub fn kept_steps(&self) -> usize {
+        self.status
+            .iter()
+            .filter(|s| **s == StepStatus::Kept)
+            .count()
+    }
 }

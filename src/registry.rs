@@ -10,9 +10,12 @@ use crate::report::{
 };
 use crate::study::{
     self, bryson, default_study, resolve_controller, resolve_disturbance_model, resolve_filter,
-    run_test, ControllerSpec, FilterSpec, LawSettings, RunSettings, Study, UniqueMap,
+    run_test, ControllerSpec, ExtraDisturbances, FilterSpec, LawSettings, RunSettings, Study,
+    UniqueMap,
 };
-use crane_runtime::control::{equilibrium_input, ControllerParams, LinearizationInput};
+use crane_runtime::control::{
+    equilibrium_input, ControllerParams, DisturbanceChannel, LinearizationInput,
+};
 use crane_runtime::estimate::HinfFilterParams;
 use crane_runtime::linalg::{rho_min, RhoMinParams};
 use crane_runtime::model::{split_state, CraneModel, ModelInfo, Parameters};
@@ -56,6 +59,10 @@ pub struct RunOptions {
     pub disturbance: UniqueMap<f64>,
     /// A sensor fault to inject.
     pub sensor_fault: Option<SensorFaultSpec>,
+    /// Wind on a named point, added to every test's own.
+    pub wind: Option<crate::study::file::WindSpec>,
+    /// Measurement delay in whole periods, added to every test's own.
+    pub delay: usize,
     /// Seed of the measurement noise.
     pub seed: u64,
     /// Where CSV and figures go (`None`: write nothing).
@@ -417,20 +424,7 @@ fn diag<const N: usize>(m: &SMatrix<f64, N, N>) -> String {
         .join(", ")
 }
 
-/// A sensor fault as given on the command line (`--sensor-fault`).
-#[derive(Clone, Debug, PartialEq, serde::Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SensorFaultSpec {
-    /// The measured output, by name (e.g. `eta`).
-    pub output: String,
-    /// `stuck`, `dead` or `spike`.
-    pub kind: String,
-    /// When the fault begins, seconds.
-    pub start: f64,
-    /// The spike's size (for `spike`).
-    #[serde(default)]
-    pub size: f64,
-}
+pub use crate::study::file::SensorFaultSpec;
 
 fn sensor_fault<M, const NQ: usize, const NX: usize, const NU: usize>(
     spec: &SensorFaultSpec,
@@ -471,11 +465,7 @@ where
             spec.start
         )));
     }
-    Ok(SensorFault {
-        output,
-        start: spec.start,
-        kind,
-    })
+    Ok(SensorFault::new(output, spec.start, kind))
 }
 
 /// The input disturbance of `--disturbance`, by input name.
@@ -519,11 +509,18 @@ fn hinf_family_text<const NX: usize, const NU: usize>(
             .join(", ")
     });
     format!(
-        "- Q = diag({}), r = {}, rho = {}, L = I, Ts = {} s\n\
+        "- Q = diag({}), r = {}, rho = {}, L = {}, Ts = {} s\n\
          - input limits: {limits}; error bound: {}; reference feedforward: {}; integral action: {}; linearized at: {}\n",
         diag(&c.q),
         c.r,
         c.rho,
+        match c.disturbance_channel {
+            DisturbanceChannel::Fixed => "I".to_string(),
+            DisturbanceChannel::PointForce { point } => format!(
+                "[0; M(q)^-1 J_p(q)'] of a force on `{}` (wind), at the estimate",
+                info.points.get(point).copied().unwrap_or("?")
+            ),
+        },
         c.ts,
         c.error_limits.map_or("none".to_string(), |e| format!("{e:?}")),
         if c.feedforward { "on" } else { "off" },
@@ -677,12 +674,35 @@ where
             disturbance_model,
             seed: options.seed,
             noise: true,
-            input_disturbance: input_disturbance::<M, NQ, NX, NU>(&options.disturbance)?,
-            sensor_fault: options
-                .sensor_fault
-                .as_ref()
-                .map(sensor_fault::<M, NQ, NX, NU>)
-                .transpose()?,
+            extra: ExtraDisturbances {
+                load: input_disturbance::<M, NQ, NX, NU>(&options.disturbance)?,
+                sensor_fault: options
+                    .sensor_fault
+                    .as_ref()
+                    .map(sensor_fault::<M, NQ, NX, NU>)
+                    .transpose()?,
+                wind: options
+                    .wind
+                    .as_ref()
+                    .map(|w| {
+                        study::resolve::resolve_wind(M::info(), w, &|_, message| {
+                            study::StudyError::Invalid {
+                                at: "--wind".into(),
+                                message,
+                            }
+                        })
+                    })
+                    .transpose()?,
+                delay: match options.delay {
+                    d if d > study::resolve::MAX_DELAY => {
+                        return Err(input(format!(
+                            "--delay: the measurement delay must be at most {} periods, got {d}.",
+                            study::resolve::MAX_DELAY
+                        )))
+                    }
+                    d => d,
+                },
+            },
         })
     }
 
@@ -1076,8 +1096,14 @@ where
                 crate::error::clause(e)
             ))
         })?;
+        let l = c.channel_at::<M, NQ>(&model, &x).map_err(|e| {
+            failed(format!(
+                "the disturbance channel cannot be formed there: {}.",
+                crate::error::clause(e)
+            ))
+        })?;
         let rho_min_with = |q: &SMatrix<f64, NX, NX>, r: f64, what: &str| {
-            rho_min(&lin.a, &lin.b, q, r, &c.l, &RhoMinParams::default()).map_err(|e| {
+            rho_min(&lin.a, &lin.b, q, r, &l, &RhoMinParams::default()).map_err(|e| {
                 failed(format!(
                     "rho_min could not be found with {what}: {}.",
                     crate::error::clause(e)

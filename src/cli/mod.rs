@@ -67,6 +67,15 @@ pub struct RunArgs {
     /// (kinds: stuck, dead, spike with "size").
     #[arg(long)]
     pub sensor_fault: Option<String>,
+    /// Wind on a named point, added to every test, e.g. '{"steady": [2, 0, 0], "gusts":
+    /// [{"start": 5, "duration": 2, "peak": [4, 0, 0]}], "turbulence": {"intensity": [0.5,
+    /// 0.5, 0], "time_constant": 2, "seed": 3}}' (world-frame forces in N; "point" defaults
+    /// to "payload").
+    #[arg(long)]
+    pub wind: Option<String>,
+    /// Measurements delivered this many whole sampling periods late.
+    #[arg(long, default_value_t = 0)]
+    pub delay: usize,
     /// Seed of the measurement noise.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -109,6 +118,12 @@ impl RunArgs {
                 .as_deref()
                 .map(|t| json_arg("sensor-fault", t))
                 .transpose()?,
+            wind: self
+                .wind
+                .as_deref()
+                .map(|t| json_arg("wind", t))
+                .transpose()?,
+            delay: self.delay,
             delta_pct: 0.0,
             seed: self.seed,
             out_dir: None,

@@ -142,6 +142,10 @@ where
                 x0: rest.clone(),
                 reference: ReferenceSpec::Constant(moved),
                 disturbances: vec![],
+                load: None,
+                sensor_fault: None,
+                wind: None,
+                delay: None,
             },
             TestSpec {
                 name: "test2".into(),
@@ -150,6 +154,10 @@ where
                 x0: swinging,
                 reference: ReferenceSpec::Constant(rest),
                 disturbances: vec![],
+                load: None,
+                sensor_fault: None,
+                wind: None,
+                delay: None,
             },
         ],
     })

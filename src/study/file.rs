@@ -93,6 +93,11 @@ pub struct ControllerSpec {
     /// The input each step linearizes at: `last_input` (default, the paper's `u(t_{k-1})`) or
     /// `reference` (the setpoint's reference input).
     pub linearize_at: Option<String>,
+    /// Where the disturbance of the H-infinity design enters: `identity` (default, the
+    /// paper's `L = I`) or `wind` (a force on `disturbance_point`).
+    pub disturbance_channel: Option<String>,
+    /// The named point of the `wind` channel (default `payload`).
+    pub disturbance_point: Option<String>,
 }
 
 /// The filter's settings; every field optional.
@@ -159,6 +164,85 @@ pub struct TestSpec {
     /// External force pulses on the plant.
     #[serde(default)]
     pub disturbances: Vec<PulseSpec>,
+    /// A constant load on the plant's inputs, by input name.
+    #[serde(default)]
+    pub load: Option<UniqueMap<f64>>,
+    /// A faulty sensor.
+    #[serde(default)]
+    pub sensor_fault: Option<SensorFaultSpec>,
+    /// Wind on a named point.
+    #[serde(default)]
+    pub wind: Option<WindSpec>,
+    /// The measurements delivered this many whole sampling periods late.
+    #[serde(default)]
+    pub delay: Option<usize>,
+}
+
+/// A sensor fault (a test's `sensor_fault`, the command line's `--sensor-fault`).
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SensorFaultSpec {
+    /// The measured output, by name (e.g. `eta`).
+    pub output: String,
+    /// `stuck`, `dead` or `spike`.
+    pub kind: String,
+    /// When the fault begins, seconds.
+    pub start: f64,
+    /// The spike's size (for `spike`).
+    #[serde(default)]
+    pub size: f64,
+}
+
+/// Wind on a named point (a test's `wind`, the command line's `--wind`): world-frame forces
+/// `[x, y, z]` in N, z up.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct WindSpec {
+    /// The named point the force acts on (default `payload`).
+    #[serde(default = "default_wind_point")]
+    pub point: String,
+    /// The steady force.
+    #[serde(default)]
+    pub steady: Option<Vec<f64>>,
+    /// 1-cosine gusts.
+    #[serde(default)]
+    pub gusts: Vec<GustSpec>,
+    /// Coloured turbulence.
+    #[serde(default)]
+    pub turbulence: Option<TurbulenceSpec>,
+}
+
+fn default_wind_point() -> String {
+    "payload".into()
+}
+
+/// A 1-cosine gust.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct GustSpec {
+    /// Start, seconds.
+    pub start: f64,
+    /// Duration, seconds.
+    pub duration: f64,
+    /// Peak force `[x, y, z]`, N.
+    pub peak: Vec<f64>,
+}
+
+/// First-order Gauss-Markov turbulence.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct TurbulenceSpec {
+    /// Standard deviation per world axis `[x, y, z]`, N.
+    pub intensity: Vec<f64>,
+    /// Correlation time, seconds.
+    pub time_constant: f64,
+    /// Seed of its random sequence (default 1).
+    #[serde(default = "default_turbulence_seed")]
+    pub seed: u64,
+}
+
+fn default_turbulence_seed() -> u64 {
+    1
 }
 
 /// A setpoint schedule; setpoints by state name (states left out are 0).
@@ -233,6 +317,14 @@ impl ControllerSpec {
                 .linearize_at
                 .clone()
                 .or_else(|| self.linearize_at.clone()),
+            disturbance_channel: over
+                .disturbance_channel
+                .clone()
+                .or_else(|| self.disturbance_channel.clone()),
+            disturbance_point: over
+                .disturbance_point
+                .clone()
+                .or_else(|| self.disturbance_point.clone()),
         }
     }
 }

@@ -6,6 +6,7 @@
 pub mod bryson;
 pub mod clock;
 pub mod default;
+pub mod disturbances;
 pub mod error;
 pub mod file;
 pub mod laws;
@@ -18,6 +19,7 @@ pub mod unique;
 
 pub use clock::WallClock;
 pub use default::default_study;
+pub use disturbances::{build_disturbances, ExtraDisturbances};
 pub use error::StudyError;
 pub use file::{ControllerSpec, FilterSpec, StudyFile};
 pub use laws::{build_controller, Law, LawSettings};
@@ -26,7 +28,7 @@ pub use resolve::{
     rho_min_at_setpoint, Study,
 };
 pub use runner::{run_test, RunSettings};
-pub use scenario::Scenario;
+pub use scenario::{Scenario, WindSettings};
 pub use tower::{
     run_test as run_tower_test, tower_controller_params, tower_disturbance_model,
     tower_filter_params, TowerOptions,

@@ -5,15 +5,23 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 use super::error::{Source, Step, StudyError};
-use super::file::{ControllerSpec, FilterSpec, InitialEstimateSpec, ReferenceSpec, StudyFile};
+use super::file::{
+    ControllerSpec, FilterSpec, InitialEstimateSpec, ReferenceSpec, SensorFaultSpec, StudyFile,
+    WindSpec,
+};
 use super::laws::{Law, LawSettings};
-use super::scenario::Scenario;
+use super::scenario::{Scenario, WindSettings};
 use super::unique::UniqueMap;
-use crane_runtime::control::{equilibrium_input, ControllerParams, LinearizationInput, RhoBackoff};
+use crane_runtime::control::{
+    equilibrium_input, ControllerParams, DisturbanceChannel, LinearizationInput, RhoBackoff,
+};
 use crane_runtime::estimate::{HinfFilterParams, InnovationGate, InputDisturbanceModel};
 use crane_runtime::linalg::{rho_min, RhoMinParams, RiccatiParams};
 use crane_runtime::model::ModelInfo;
-use crane_runtime::simulate::{DisturbancePulse, InitialEstimate, Reference, Sinusoid};
+use crane_runtime::simulate::{
+    DisturbancePulse, Gust, InitialEstimate, Reference, SensorFault, SensorFaultKind, Sinusoid,
+    Turbulence,
+};
 use crane_runtime::CraneModel;
 use nalgebra::{SMatrix, SVector};
 use std::fmt::Debug;
@@ -34,6 +42,163 @@ pub struct Study<const NQ: usize, const NX: usize, const NU: usize, const NY: us
     pub noise: [f64; NY],
     /// How the estimator starts.
     pub initial_estimate: InitialEstimate<NX>,
+}
+
+/// The longest measurement delay a study or the command line may ask for, periods.
+pub const MAX_DELAY: usize = 100_000;
+
+/// A sensor fault of a study or the command line, checked for model `info`; `at(field,
+/// message)` makes the error at one of its fields.
+pub fn resolve_sensor_fault(
+    info: &ModelInfo,
+    spec: &SensorFaultSpec,
+    at: &dyn Fn(&str, String) -> StudyError,
+) -> Result<SensorFault, StudyError> {
+    let names = Names { info };
+    let output = names.output(&spec.output).ok_or_else(|| {
+        at(
+            "output",
+            format!(
+                "the sensor fault names `{}`, which is not a measured output (the model measures: {}).",
+                spec.output,
+                names.outputs()
+            ),
+        )
+    })?;
+    let kind =
+        match spec.kind.as_str() {
+            "stuck" => SensorFaultKind::Stuck,
+            "dead" => SensorFaultKind::Dead,
+            "spike" if spec.size.is_finite() => SensorFaultKind::Spike { size: spec.size },
+            "spike" => {
+                return Err(at(
+                    "size",
+                    format!("a spike's `size` must be finite, got {}.", spec.size),
+                ))
+            }
+            other => return Err(at(
+                "kind",
+                format!(
+                    "a sensor fault's `kind` must be `stuck`, `dead` or `spike`, got `{other}`."
+                ),
+            )),
+        };
+    if !(spec.start.is_finite() && spec.start >= 0.0) {
+        return Err(at(
+            "start",
+            format!(
+                "a sensor fault's `start` must be a time >= 0, got {}.",
+                spec.start
+            ),
+        ));
+    }
+    Ok(SensorFault::new(output, spec.start, kind))
+}
+
+/// Wind of a study or the command line, checked for model `info` (a named point of the
+/// model; finite forces of three components; durations and intensities `>= 0`; a time
+/// constant `> 0`); `at(path, message)` makes the error at a place inside it.
+pub fn resolve_wind(
+    info: &ModelInfo,
+    spec: &WindSpec,
+    at: &dyn Fn(&[Step<'_>], String) -> StudyError,
+) -> Result<WindSettings, StudyError> {
+    use Step::{Field, Item};
+    if !info.points.contains(&spec.point.as_str()) {
+        return Err(at(
+            &[Field("point")],
+            format!(
+                "the wind acts on an unknown point `{}` (the model's named points: {}).",
+                spec.point,
+                if info.points.is_empty() {
+                    "none".to_string()
+                } else {
+                    info.points.join(", ")
+                }
+            ),
+        ));
+    }
+    let vector =
+        |v: &[f64], path: &[Step<'_>], what: &str, nonneg: bool| -> Result<[f64; 3], StudyError> {
+            if v.len() != 3 {
+                return Err(at(
+                    path,
+                    format!(
+                        "{what} must have three components [x, y, z], got {}.",
+                        v.len()
+                    ),
+                ));
+            }
+            for (i, c) in v.iter().enumerate() {
+                if !(c.is_finite() && (!nonneg || *c >= 0.0)) {
+                    let mut p = path.to_vec();
+                    p.push(Item(i));
+                    let need = if nonneg { "finite and >= 0" } else { "finite" };
+                    return Err(at(&p, format!("{what} must be {need}, got {c}.")));
+                }
+            }
+            Ok([v[0], v[1], v[2]])
+        };
+    let steady = match &spec.steady {
+        Some(v) => vector(v, &[Field("steady")], "the steady wind force", false)?,
+        None => [0.0; 3],
+    };
+    let mut gusts = Vec::new();
+    for (i, g) in spec.gusts.iter().enumerate() {
+        let here = |f: &'static str| [Field("gusts"), Item(i), Field(f)];
+        if !g.start.is_finite() {
+            return Err(at(
+                &here("start"),
+                format!("a gust's start must be finite, got {}.", g.start),
+            ));
+        }
+        if !(g.duration.is_finite() && g.duration >= 0.0) {
+            return Err(at(
+                &here("duration"),
+                format!(
+                    "a gust's duration must be a finite number of seconds >= 0, got {}.",
+                    g.duration
+                ),
+            ));
+        }
+        let peak = vector(&g.peak, &here("peak"), "a gust's peak force", false)?;
+        gusts.push(Gust {
+            start: g.start,
+            duration: g.duration,
+            peak,
+        });
+    }
+    let turbulence = match &spec.turbulence {
+        Some(t) => {
+            let intensity = vector(
+                &t.intensity,
+                &[Field("turbulence"), Field("intensity")],
+                "the turbulence intensity",
+                true,
+            )?;
+            if !(t.time_constant.is_finite() && t.time_constant > 0.0) {
+                return Err(at(
+                    &[Field("turbulence"), Field("time_constant")],
+                    format!(
+                        "the turbulence time constant must be a finite number of seconds > 0, got {}.",
+                        t.time_constant
+                    ),
+                ));
+            }
+            Some(Turbulence {
+                intensity,
+                time_constant: t.time_constant,
+                seed: t.seed,
+            })
+        }
+        None => None,
+    };
+    Ok(WindSettings {
+        point: spec.point.clone(),
+        steady,
+        gusts,
+        turbulence,
+    })
 }
 
 /// Reads a study file; RON and type errors at `path:line:col`.
@@ -521,6 +686,59 @@ where
                 force,
             });
         }
+        let mut load = Vec::new();
+        if let Some(map) = &t.load {
+            for (k, v) in map.iter() {
+                let i = names.input(k).ok_or_else(|| {
+                    in_test_map(
+                        &[Field("load")],
+                        InMap::Key(k),
+                        format!(
+                            "{what}: `load` names an unknown input `{k}` (the model's inputs: {}).",
+                            names.inputs()
+                        ),
+                    )
+                })?;
+                if !v.is_finite() {
+                    return Err(in_test_map(
+                        &[Field("load")],
+                        InMap::Value(k),
+                        format!("{what}: the load on `{k}` must be finite, got {v}."),
+                    ));
+                }
+                load.push((i, *v));
+            }
+        }
+        let sensor_fault = t
+            .sensor_fault
+            .as_ref()
+            .map(|f| {
+                resolve_sensor_fault(names.info, f, &|field, m| {
+                    here(
+                        &[Field("sensor_fault"), Field(field)],
+                        format!("{what}: {m}"),
+                    )
+                })
+            })
+            .transpose()?;
+        let wind = t
+            .wind
+            .as_ref()
+            .map(|w| {
+                resolve_wind(names.info, w, &|path, m| {
+                    let mut p = vec![Field("wind")];
+                    p.extend_from_slice(path);
+                    here(&p, format!("{what}: {m}"))
+                })
+            })
+            .transpose()?;
+        let delay = t.delay.unwrap_or(0);
+        if delay > MAX_DELAY {
+            return Err(here(
+                &[Field("delay")],
+                format!("{what}: the measurement delay must be at most {MAX_DELAY} periods, got {delay}."),
+            ));
+        }
         scenarios.push(Scenario {
             name: t.name.clone(),
             description: t.description.clone(),
@@ -528,6 +746,10 @@ where
             x0,
             reference,
             disturbances,
+            load,
+            sensor_fault,
+            wind,
+            delay,
         });
     }
     if let Some(s) = &file.sweep {
@@ -654,6 +876,70 @@ where
     }
     let q = SMatrix::from_diagonal(&SVector::<f64, NX>::from(q));
     let l = SMatrix::<f64, NX, NX>::identity();
+    let point = match &spec.disturbance_point {
+        Some(name) => Some(
+            names
+                .info
+                .points
+                .iter()
+                .position(|p| p == name)
+                .ok_or_else(|| {
+                    sec.field(
+                        "disturbance_point",
+                        &file.disturbance_point,
+                        &spec.disturbance_point,
+                        format!(
+                            "`disturbance_point` names an unknown point `{name}` (the model's named points: {}).",
+                            if names.info.points.is_empty() {
+                                "none".to_string()
+                            } else {
+                                names.info.points.join(", ")
+                            }
+                        ),
+                    )
+                })?,
+        ),
+        None => None,
+    };
+    let channel = match spec.disturbance_channel.as_deref() {
+        None | Some("identity") => DisturbanceChannel::Fixed,
+        Some("wind") => {
+            let at = |message| {
+                sec.field(
+                    "disturbance_channel",
+                    &file.disturbance_channel,
+                    &spec.disturbance_channel,
+                    message,
+                )
+            };
+            let point = match point {
+                Some(p) => p,
+                None => names
+                    .info
+                    .points
+                    .iter()
+                    .position(|p| *p == "payload")
+                    .ok_or_else(|| {
+                        at("the `wind` channel acts on the point `payload`, which the model does not name; give `disturbance_point`.".to_string())
+                    })?,
+            };
+            if names.info.points.len() > crane_runtime::control::channel::MAX_POINTS {
+                return Err(at(format!(
+                    "the `wind` channel supports models with at most {} named points.",
+                    crane_runtime::control::channel::MAX_POINTS
+                )));
+            }
+            DisturbanceChannel::PointForce { point }
+        }
+        Some(other) => {
+            return Err(sec.field(
+                "disturbance_channel",
+                &file.disturbance_channel,
+                &spec.disturbance_channel,
+                format!("`disturbance_channel` must be \"identity\" or \"wind\", got \"{other}\"."),
+            ))
+        }
+    };
     let rho = match (spec.rho, spec.rho_factor) {
         _ if law.is_lqr() => f64::INFINITY,
         (Some(_), Some(_)) => {
@@ -685,8 +971,8 @@ where
                     "`rho_factor` must be a finite number > 1, got {k}."
                 )));
             }
-            let rho0 =
-                rho_min_at_setpoint::<M, NQ, NX, NU, NY>(study, params, &q, r).map_err(at)?;
+            let rho0 = rho_min_at_setpoint::<M, NQ, NX, NU, NY>(study, params, &q, r, channel)
+                .map_err(at)?;
             k * rho0
         }
     };
@@ -783,7 +1069,9 @@ where
         },
         riccati: RiccatiParams::default(),
         rho_backoff: RhoBackoff::default(),
+        disturbance_channel: DisturbanceChannel::Fixed,
     };
+    params.disturbance_channel = channel;
     if law == Law::Paper {
         params.disturbance_feedforward = false;
         params.linearize_at = LinearizationInput::LastInput;
@@ -801,6 +1089,7 @@ pub fn rho_min_at_setpoint<M, const NQ: usize, const NX: usize, const NU: usize,
     params: &M::Params,
     q: &SMatrix<f64, NX, NX>,
     r: f64,
+    channel: DisturbanceChannel,
 ) -> Result<f64, String>
 where
     M: CraneModel<NQ, NX, NU>,
@@ -819,15 +1108,18 @@ where
             crate::error::clause(e)
         )
     })?;
-    rho_min(
-        &lin.a,
-        &lin.b,
-        q,
-        r,
-        &SMatrix::identity(),
-        &RhoMinParams::default(),
-    )
+    let l = ControllerParams::<NX, NU> {
+        disturbance_channel: channel,
+        ..ControllerParams::default()
+    }
+    .channel_at::<M, NQ>(params, &SVector::from(x))
     .map_err(|e| {
+        format!(
+            "the disturbance channel cannot be formed at the setpoint of test 1: {}.",
+            crate::error::clause(e)
+        )
+    })?;
+    rho_min(&lin.a, &lin.b, q, r, &l, &RhoMinParams::default()).map_err(|e| {
         format!(
             "rho_min could not be found at the setpoint of test 1: {}.",
             crate::error::clause(e)

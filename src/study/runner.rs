@@ -1,13 +1,14 @@
 //! Running a resolved study: one test, or the robustness sweep, with a named controller and
 //! the H-infinity Kalman filter on the nonlinear plant.
 
+use super::disturbances::{build_disturbances, ExtraDisturbances};
 use super::error::StudyError;
 use super::laws::LawSettings;
 use super::resolve::Study;
 use super::typed::RunSetup;
 use crane_runtime::estimate::{HinfFilterParams, InputDisturbanceModel};
 use crane_runtime::model::CraneModel;
-use crane_runtime::simulate::{ClosedLoopSetup, SensorFault, Trajectory};
+use crane_runtime::simulate::{ClosedLoopSetup, Trajectory};
 
 /// Everything a run takes besides the study's scenario.
 #[derive(Clone, Debug)]
@@ -26,10 +27,8 @@ pub struct RunSettings<P, const NX: usize, const NU: usize, const NY: usize> {
     pub seed: u64,
     /// Measurement noise on (`false`: exact measurements).
     pub noise: bool,
-    /// A constant disturbance on every input at the plant.
-    pub input_disturbance: [f64; NU],
-    /// A sensor fault injected into the measurements.
-    pub sensor_fault: Option<SensorFault>,
+    /// Disturbances added to the test's own.
+    pub extra: ExtraDisturbances<NU>,
 }
 
 /// The bounds past which a run counts as diverged: each coordinate may leave its declared
@@ -90,9 +89,7 @@ where
         x0: scenario.x0,
         initial_estimate: study.initial_estimate,
         reference: scenario.reference.clone(),
-        disturbances: scenario.disturbances.clone(),
-        input_disturbance: run.input_disturbance,
-        sensor_fault: run.sensor_fault,
+        disturbances: build_disturbances::<M, NQ, NX, NU, NY>(scenario, &run.extra)?,
         coordinate_bounds: Some(bounds),
         error_bound: Some(error_bound),
     };

@@ -3,6 +3,7 @@
 //! embedded at build time and runs its tests on any model with the matching states.
 
 use super::clock::WallClock;
+use super::disturbances::{build_disturbances, ExtraDisturbances};
 use super::error::StudyError;
 use super::file::StudyFile;
 use super::laws::{build_controller, LawSettings};
@@ -38,6 +39,8 @@ pub struct StudyOptions<P, const NX: usize, const NU: usize, const NY: usize> {
     pub duration: Option<f64>,
     /// Plant RK4 sub-steps per period replacing the study's.
     pub plant_substeps: Option<usize>,
+    /// Disturbances added to every test's own.
+    pub extra: ExtraDisturbances<NU>,
 }
 
 impl<P, const NX: usize, const NU: usize, const NY: usize> Default for StudyOptions<P, NX, NU, NY> {
@@ -51,6 +54,7 @@ impl<P, const NX: usize, const NU: usize, const NY: usize> Default for StudyOpti
             filter: None,
             duration: None,
             plant_substeps: None,
+            extra: ExtraDisturbances::default(),
         }
     }
 }
@@ -271,9 +275,7 @@ impl<const NQ: usize, const NX: usize, const NU: usize, const NY: usize>
             x0: scenario.x0,
             initial_estimate: self.study.initial_estimate,
             reference: scenario.reference.clone(),
-            disturbances: scenario.disturbances.clone(),
-            input_disturbance: [0.0; NU],
-            sensor_fault: None,
+            disturbances: build_disturbances::<M, NQ, NX, NU, NY>(&scenario, &options.extra)?,
             coordinate_bounds: Some(bounds),
             error_bound: Some(error_bound),
         };

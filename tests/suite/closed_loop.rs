@@ -237,11 +237,11 @@ fn non_finite_values_end_the_run_with_typed_errors() {
     ));
     // A plant that blows up (an absurd disturbance) is reported, not propagated as NaN.
     let mut setup = study().setup::<TowerCrane>(1, &opts).unwrap();
-    setup.setup.disturbances = vec![crane_runtime::simulate::DisturbancePulse {
+    setup.setup.disturbances = vec![Box::new(crane_runtime::simulate::DisturbancePulse {
         start: 0.2,
         duration: 0.1,
         force: [f64::INFINITY, 0.0, 0.0, 0.0],
-    }];
+    })];
     let err = setup.run().expect_err("must fail");
     assert!(
         matches!(
@@ -268,11 +268,11 @@ fn a_disturbance_pulse_is_rejected() {
     let mut setup = study()
         .setup::<TowerCrane>(5, &TowerOptions::default())
         .unwrap();
-    setup.setup.disturbances = vec![crane_runtime::simulate::DisturbancePulse {
+    setup.setup.disturbances = vec![Box::new(crane_runtime::simulate::DisturbancePulse {
         start: 15.0,
         duration: 0.5,
         force: [2.0, 2.0, 0.0, 0.0],
-    }];
+    })];
     let tr = setup.run().unwrap();
     let k15 = tr.t.iter().position(|t| *t >= 15.6).unwrap();
     let moved = (tr.x[k15][0] - tr.x_d[k15][0]).abs() + (tr.x[k15][2] - tr.x_d[k15][2]).abs();

@@ -8,6 +8,11 @@
 //! K = (1/r) B'P,   u = u_eq(x_d) - K (x_hat - x_d),  clipped to the limits (eq. 98/108)
 //! ```
 //!
+//! `L` is the fixed [`ControllerParams::l`] (the paper's `I`) or, with
+//! [`DisturbanceChannel::PointForce`], the generalized-force directions of a force on a named
+//! point at the estimate, rebuilt at each step ([`point_force_channel`]): `rho` is then the
+//! attenuation of that force (wind on the payload).
+//!
 //! Optionally the error is bounded componentwise before the gain
 //! ([`ControllerParams::error_limits`]); off by default. The linearization input may be the
 //! setpoint's reference input instead of `u(t_{k-1})` ([`ControllerParams::linearize_at`]).
@@ -21,9 +26,10 @@
 //!
 //! [`RhoBackoff`]: super::RhoBackoff
 
+use super::channel::point_force_channel;
 use super::feedback::{check_step_inputs, plant_reference_input, state_feedback, FeedbackState};
 use super::interface::{ControlError, Controller, StepInfo, StepStatus};
-use super::params::{ControllerParams, LinearizationInput};
+use super::params::{ControllerParams, DisturbanceChannel, LinearizationInput};
 use super::stats::HinfStats;
 use crate::linalg::kernels::{mul, mul_tr};
 use crate::linalg::{solve_care, RiccatiError, RiccatiInfo, RiccatiParams, RiccatiWorkspace};
@@ -166,6 +172,11 @@ where
             LinearizationInput::Reference => plant_ref,
         };
         let lin = M::linearize(model, x_hat, &u_lin)?;
+        if let DisturbanceChannel::PointForce { point } = self.params.disturbance_channel {
+            // L at the estimate; the same expression as in `new` for the fixed L.
+            let l = point_force_channel::<M, NQ, NX, NU>(model, x_hat, point)?;
+            self.disturbance_term = l * l.transpose() * (1.0 / (self.params.rho * self.params.rho));
+        }
         // The same expression as `hinf_quadratic_term` (bit for bit: B B' and L L' are exactly
         // symmetric), with the constant L L' / rho^2 formed once.
         let bbt = mul_tr(&lin.b, &lin.b) * (2.0 / self.params.r);

@@ -2,6 +2,7 @@
 //! (Sections 4.2-4.3, and its LQR limit), the fixed-gain LQR baseline, and the
 //! equilibrium/feedforward inputs they share.
 
+pub mod channel;
 pub mod equilibrium;
 mod feedback;
 pub mod hinf;
@@ -10,10 +11,11 @@ pub mod lqr;
 pub mod params;
 pub mod stats;
 
+pub use channel::point_force_channel;
 pub use equilibrium::{consistent_setpoint, equilibrium_input, reference_input};
 pub use feedback::IntegralState;
 pub use hinf::{NonlinearHinfController, RhoLevel};
 pub use interface::{ControlError, Controller, StepInfo, StepStatus};
 pub use lqr::FixedGainLqr;
-pub use params::{ControllerParams, LinearizationInput, RhoBackoff};
+pub use params::{ControllerParams, DisturbanceChannel, LinearizationInput, RhoBackoff};
 pub use stats::{FixedGainStats, HinfStats};

@@ -17,8 +17,12 @@ pub struct ControllerParams<const NX: usize, const NU: usize> {
     pub r: f64,
     /// Attenuation level `rho > 0`; must exceed the `rho_min` of the operating points met.
     pub rho: f64,
-    /// Disturbance input matrix `L` (paper: `I`).
+    /// Disturbance input matrix `L` (paper: `I`), used with
+    /// [`DisturbanceChannel::Fixed`].
     pub l: SMatrix<f64, NX, NX>,
+    /// Where the disturbance the design attenuates enters: the fixed `l`, or a force on a
+    /// named point (then `L` is rebuilt at each step, see [`super::point_force_channel`]).
+    pub disturbance_channel: DisturbanceChannel,
     /// Sampling period `Ts`, seconds.
     pub ts: f64,
     /// Input limits `(lo, hi)` per input; `None` uses the model's declared limits, if any.
@@ -49,6 +53,22 @@ pub struct ControllerParams<const NX: usize, const NU: usize> {
     pub riccati: RiccatiParams,
     /// What to do when the Riccati equation has no stabilizing solution at `rho`.
     pub rho_backoff: RhoBackoff,
+}
+
+/// Where the disturbance of the H-infinity design (`L` in `S = (2/r) B B' - (1/rho^2) L L'`,
+/// eq. 99) enters.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum DisturbanceChannel {
+    /// The constant [`ControllerParams::l`] (the paper's `L = I`: a disturbance on every
+    /// state).
+    #[default]
+    Fixed,
+    /// A world-frame force on named point `point` (its index in
+    /// [`ModelInfo::points`](crate::model::ModelInfo::points)), e.g. wind on the payload: at
+    /// each step `L = [0; M(q)^-1 J_p(q)']` at the estimate (its columns are the state
+    /// derivatives a unit force along x, y, z causes), so that `rho` bounds the gain from the
+    /// force in N to the weighted error.
+    PointForce { point: usize },
 }
 
 /// The input `u*` of the linearization `A = d(f + g u*)/dx` at each step.
@@ -163,6 +183,7 @@ impl<const NX: usize, const NU: usize> Default for ControllerParams<NX, NU> {
             r: 0.01,
             rho: 5.0,
             l: SMatrix::identity(),
+            disturbance_channel: DisturbanceChannel::Fixed,
             ts: 0.01,
             limits: None,
             feedforward: false,
@@ -177,6 +198,25 @@ impl<const NX: usize, const NU: usize> Default for ControllerParams<NX, NU> {
 }
 
 impl<const NX: usize, const NU: usize> ControllerParams<NX, NU> {
+    /// The disturbance matrix `L` of the design at state `x` of model `M`: [`Self::l`] for
+    /// [`DisturbanceChannel::Fixed`], else [`super::point_force_channel`] (`x` is where it
+    /// is formed: the estimate in the loop, an operating point for `rho_min`).
+    pub fn channel_at<M, const NQ: usize>(
+        &self,
+        p: &M::Params,
+        x: &nalgebra::SVector<f64, NX>,
+    ) -> Result<SMatrix<f64, NX, NX>, crate::model::DynamicsError>
+    where
+        M: CraneModel<NQ, NX, NU>,
+    {
+        match self.disturbance_channel {
+            DisturbanceChannel::Fixed => Ok(self.l),
+            DisturbanceChannel::PointForce { point } => {
+                super::point_force_channel::<M, NQ, NX, NU>(p, x, point)
+            }
+        }
+    }
+
     /// Checks the settings and returns the input limits in force for model `M` (these
     /// settings' own, else the model's declared ones).
     pub fn validate<M, const NQ: usize>(&self) -> Result<[Option<(f64, f64)>; NU], ControlError>
@@ -199,6 +239,21 @@ impl<const NX: usize, const NU: usize> ControllerParams<NX, NU> {
             "Q must be symmetric",
         )?;
         ok(self.l.iter().all(|v| v.is_finite()), "L must be finite")?;
+        if let DisturbanceChannel::PointForce { point } = self.disturbance_channel {
+            let points = M::info().points.len();
+            ok(
+                point < points,
+                "the disturbance channel names a point the model does not have",
+            )?;
+            ok(
+                points <= super::channel::MAX_POINTS,
+                "the disturbance channel supports models with at most 16 named points",
+            )?;
+            ok(
+                NX >= 3,
+                "a point-force disturbance channel needs at least 3 states",
+            )?;
+        }
         if let Some(el) = &self.error_limits {
             ok(el.iter().all(|v| *v > 0.0), "error limits must be > 0")?;
         }

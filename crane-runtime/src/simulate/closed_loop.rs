@@ -3,9 +3,10 @@
 //! H-infinity Kalman filter and the nonlinear H-infinity controller).
 //!
 //! At each sampling instant t_k = k Ts: measure `y_k = C x(t_k) + v_k` (seeded Gaussian `v`),
+//! pass it through the measurement hooks of the disturbances (a faulty sensor, a delay),
 //! update the filter, compute `u_k` from `x_hat(t_k)`, record the sample, then integrate the
-//! plant over `[t_k, t_k+1)` with `u_k` (and any external disturbance) held and run the
-//! filter's time update with the same `u_k`. Every failure, including a non-finite plant state,
+//! plant over `[t_k, t_k+1)` with `u_k` plus what the disturbances' plant hooks add (input
+//! offsets, generalized forces) held, and run the filter's time update with the same `u_k`. Every failure, including a non-finite plant state,
 //! is returned as a typed [`SimulationError`] stamped with its time.
 //!
 //! With a controller that uses reference feedforward
@@ -14,6 +15,7 @@
 //! quasi-static values its accelerations require; a reference at rest is unchanged), and that
 //! is the `x_d` recorded.
 
+use super::disturbance::{Disturbance, PlantLoad};
 use super::plant::{Plant, PlantError};
 use super::reference::Reference;
 use super::trajectory::{Divergence, DivergenceReason, Trajectory};
@@ -23,43 +25,11 @@ use crate::estimate::{EstimateError, Estimator};
 use crate::model::CraneModel;
 use crate::random::GaussianNoise;
 use crate::stats::StatsRecord;
+use alloc::boxed::Box;
 use alloc::string::ToString;
 use alloc::vec::Vec;
 use core::fmt;
 use nalgebra::SVector;
-
-/// An external generalized force `force` acting on `[start, start + duration)`.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct DisturbancePulse<const NQ: usize> {
-    /// Start time, seconds.
-    pub start: f64,
-    /// Duration, seconds.
-    pub duration: f64,
-    /// Generalized force per coordinate (N m for angles, N for lengths).
-    pub force: [f64; NQ],
-}
-
-/// A sensor fault injected into the measurements from `start` on.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct SensorFault {
-    /// Index of the measured output.
-    pub output: usize,
-    /// When the fault begins, seconds.
-    pub start: f64,
-    /// What the sensor does.
-    pub kind: SensorFaultKind,
-}
-
-/// What a faulty sensor does.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum SensorFaultKind {
-    /// Keeps reporting the value it had at the start of the fault.
-    Stuck,
-    /// Reports zero.
-    Dead,
-    /// Adds `size` to the one sample at the start of the fault.
-    Spike { size: f64 },
-}
 
 /// How the filter's initial estimate is chosen.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -99,13 +69,10 @@ where
     pub initial_estimate: InitialEstimate<NX>,
     /// Setpoint schedule.
     pub reference: Reference<NX>,
-    /// External disturbance forces on the plant.
-    pub disturbances: Vec<DisturbancePulse<NQ>>,
-    /// A constant disturbance added to every input at the plant (an unmodelled load or an
-    /// actuator bias the controller does not know about).
-    pub input_disturbance: [f64; NU],
-    /// A sensor fault injected into the measurements.
-    pub sensor_fault: Option<SensorFault>,
+    /// The disturbances of the run (force pulses, input loads, wind, sensor faults,
+    /// measurement delay), in the order their hooks run (see [`super::disturbance`]); each
+    /// is copied and reset at the start of a run.
+    pub disturbances: Vec<Box<dyn Disturbance<M, NQ, NX, NU, NY>>>,
     /// The run is stopped as diverged when a coordinate of the plant leaves these bounds.
     pub coordinate_bounds: Option<[(f64, f64); NQ]>,
     /// The run is stopped as diverged when `|x_i - x_d,i|` exceeds `error_bound[i]`.
@@ -142,20 +109,6 @@ impl fmt::Display for SimulationError {
 }
 
 impl core::error::Error for SimulationError {}
-
-/// The sum of the disturbance pulses active at `t`.
-pub fn disturbance_at<const NQ: usize>(
-    pulses: &[DisturbancePulse<NQ>],
-    t: f64,
-) -> SVector<f64, NQ> {
-    let mut tau = SVector::<f64, NQ>::zeros();
-    for p in pulses {
-        if t >= p.start && t < p.start + p.duration {
-            tau += SVector::from(p.force);
-        }
-    }
-    tau
-}
 
 /// The consistent setpoint at `t` ([`consistent_setpoint`]), with the velocities of the
 /// coordinates it moved set by a central difference over +-1 ms when the reference moves
@@ -307,13 +260,10 @@ where
     };
 
     let mut consistent_cache: Option<(SVector<f64, NX>, SVector<f64, NX>)> = None;
-    let input_disturbance = SVector::<f64, NU>::from(setup.input_disturbance);
-    if !input_disturbance.iter().all(|v| v.is_finite()) {
-        return Err(SimulationError::InvalidSetup {
-            what: "the input disturbance must be finite",
-        });
+    let mut disturbances = setup.disturbances.clone();
+    for d in &mut disturbances {
+        d.reset(ts);
     }
-    let mut stuck: Option<f64> = None;
     for k in 0..=steps {
         let t = k as f64 * ts;
         let x = *plant.state();
@@ -339,19 +289,8 @@ where
         if k > 0 {
             y = c * x + noise.normal_vector(&sigma);
         }
-        if let Some(fault) = &setup.sensor_fault {
-            if fault.output < NY && t >= fault.start {
-                let first = t - fault.start < 0.5 * ts;
-                match fault.kind {
-                    SensorFaultKind::Stuck => {
-                        let held = *stuck.get_or_insert(y[fault.output]);
-                        y[fault.output] = held;
-                    }
-                    SensorFaultKind::Dead => y[fault.output] = 0.0,
-                    SensorFaultKind::Spike { size } if first => y[fault.output] += size,
-                    SensorFaultKind::Spike { .. } => {}
-                }
-            }
+        for d in &mut disturbances {
+            d.measure(t, ts, &mut y);
         }
         let estimate_start = clock.now();
         estimator
@@ -416,9 +355,16 @@ where
             traj.estimate_time.push(estimate_time);
             break;
         }
-        let tau = disturbance_at(&setup.disturbances, t);
+        let mut load = PlantLoad::<NQ, NU>::zero();
+        for d in &mut disturbances {
+            d.plant(t, ts, &x, &setup.plant, &mut load)
+                .map_err(|error| SimulationError::Plant {
+                    t,
+                    error: PlantError::Dynamics(error),
+                })?;
+        }
         plant
-            .step(&(step.u + input_disturbance), &tau, ts)
+            .step(&(step.u + load.du), &load.tau, ts)
             .map_err(|error| match error {
                 PlantError::Dynamics(
                     crate::model::DynamicsError::NonFiniteInput

@@ -8,6 +8,7 @@ pub mod hinf;
 pub mod interface;
 pub mod lqr;
 pub mod params;
+pub mod shaping;
 pub mod stats;
 
 pub use equilibrium::{consistent_setpoint, equilibrium_input, reference_input};
@@ -16,4 +17,6 @@ pub use hinf::{NonlinearHinfController, RhoLevel};
 pub use interface::{ControlError, Controller, StepInfo};
 pub use lqr::FixedGainLqr;
 pub use params::{ControllerParams, LinearizationInput, RhoBackoff};
+#[cfg(feature = "alloc")]
+pub use shaping::{ShapedLqr, ShaperParams};
 pub use stats::RiccatiStats;

@@ -93,6 +93,8 @@ pub struct ControllerSpec {
     /// The input each step linearizes at: `last_input` (default, the paper's `u(t_{k-1})`) or
     /// `reference` (the setpoint's reference input).
     pub linearize_at: Option<String>,
+    /// The input shaper of the law `shaped`: `zv` or `zvd` (default).
+    pub shaper: Option<String>,
 }
 
 /// The filter's settings; every field optional.
@@ -233,6 +235,7 @@ impl ControllerSpec {
                 .linearize_at
                 .clone()
                 .or_else(|| self.linearize_at.clone()),
+            shaper: over.shaper.clone().or_else(|| self.shaper.clone()),
         }
     }
 }

@@ -3,8 +3,10 @@
 //! A new law is one file implementing [`crane_runtime::control::Controller`] plus one variant
 //! here: its name, and its construction in [`build_controller`].
 
+use crane_runtime::control::shaping::ShaperKind;
 use crane_runtime::control::{
-    ControlError, Controller, ControllerParams, FixedGainLqr, NonlinearHinfController,
+    ControlError, Controller, ControllerParams, FixedGainLqr, NonlinearHinfController, ShapedLqr,
+    ShaperParams,
 };
 use crane_runtime::CraneModel;
 
@@ -23,11 +25,20 @@ pub enum Law {
     /// LQR with the gain of the setpoint's linearization, kept while the setpoint stays, with
     /// the study's options: `lqr`.
     LqrFixed,
+    /// The fixed-gain LQR tracking the setpoint through a ZV or ZVD input shaper designed for
+    /// the pendulum modes at the setpoint (the study's `shaper`): `shaped`.
+    Shaped(ShaperKind),
 }
 
 impl Law {
     /// Every law, in the order `crane compare` lists them.
-    pub const ALL: [Law; 4] = [Law::Hinf, Law::Paper, Law::LqrStep, Law::LqrFixed];
+    pub const ALL: [Law; 5] = [
+        Law::Hinf,
+        Law::Paper,
+        Law::LqrStep,
+        Law::LqrFixed,
+        Law::Shaped(ShaperKind::Zvd),
+    ];
 
     /// The name used in study files and on the command line.
     pub fn name(self) -> &'static str {
@@ -36,12 +47,13 @@ impl Law {
             Law::Paper => "paper",
             Law::LqrStep => "lqr-step",
             Law::LqrFixed => "lqr",
+            Law::Shaped(_) => "shaped",
         }
     }
 
     /// True for the LQR laws, which have no attenuation level.
     pub fn is_lqr(self) -> bool {
-        matches!(self, Law::LqrStep | Law::LqrFixed)
+        matches!(self, Law::LqrStep | Law::LqrFixed | Law::Shaped(_))
     }
 
     /// One line for reports.
@@ -51,6 +63,8 @@ impl Law {
             Law::Paper => "the paper's bare nonlinear H-infinity law (no error bound, no feedforward, no input limits)",
             Law::LqrStep => "per-step LQR (linearized every step, rho -> infinity) with the study's error bound, feedforward and input limits",
             Law::LqrFixed => "LQR with the gain of the setpoint's linearization, with the study's error bound, feedforward and input limits",
+            Law::Shaped(ShaperKind::Zv) => "the fixed-gain LQR tracking the setpoint through a ZV input shaper for the pendulum modes at the setpoint",
+            Law::Shaped(ShaperKind::Zvd) => "the fixed-gain LQR tracking the setpoint through a ZVD input shaper for the pendulum modes at the setpoint",
         }
     }
 
@@ -89,6 +103,13 @@ where
         }
         Law::LqrFixed => Ok(Box::new(FixedGainLqr::<M, NQ, NX, NU>::new(
             settings.params.clone(),
+        )?)),
+        Law::Shaped(kind) => Ok(Box::new(ShapedLqr::<M, NQ, NX, NU>::new(
+            settings.params.clone(),
+            ShaperParams {
+                kind,
+                ..ShaperParams::default()
+            },
         )?)),
     }
 }

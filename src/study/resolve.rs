@@ -9,6 +9,7 @@ use super::file::{ControllerSpec, FilterSpec, InitialEstimateSpec, ReferenceSpec
 use super::laws::{Law, LawSettings};
 use super::scenario::Scenario;
 use super::unique::UniqueMap;
+use crane_runtime::control::shaping::ShaperKind;
 use crane_runtime::control::{equilibrium_input, ControllerParams, LinearizationInput, RhoBackoff};
 use crane_runtime::estimate::{HinfFilterParams, InnovationGate, InputDisturbanceModel};
 use crane_runtime::linalg::{rho_min, RhoMinParams, RiccatiParams};
@@ -618,7 +619,7 @@ where
         arg: "--controller",
     };
     let law_name = spec.law.as_deref().unwrap_or("hinf");
-    let law = Law::from_name(law_name).ok_or_else(|| {
+    let mut law = Law::from_name(law_name).ok_or_else(|| {
         sec.field(
             "law",
             &file.law,
@@ -629,6 +630,18 @@ where
             ),
         )
     })?;
+    if let Law::Shaped(kind) = &mut law {
+        if let Some(name) = spec.shaper.as_deref() {
+            *kind = ShaperKind::from_name(name).ok_or_else(|| {
+                sec.field(
+                    "shaper",
+                    &file.shaper,
+                    &spec.shaper,
+                    format!("`shaper` must be \"zv\" or \"zvd\", got \"{name}\"."),
+                )
+            })?;
+        }
+    }
     let q_map = spec.q.as_ref().ok_or_else(|| {
         sec.whole("the controller needs `q`, the diagonal of the state weight.".into())
     })?;

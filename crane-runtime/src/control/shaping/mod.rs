@@ -18,7 +18,10 @@ pub mod shaper;
 
 #[cfg(feature = "alloc")]
 pub use controller::{ShapedLqr, ShaperParams};
-pub use modes::{held_modes, oscillatory_modes, setpoint_modes, ModeSource, Modes, ModesError};
+pub use modes::{
+    closed_loop_modes, held_modes, oscillatory_modes, rest_linearization, setpoint_modes,
+    ModeSource, Modes, ModesError,
+};
 #[cfg(feature = "alloc")]
-pub use reference::{DelayLine, DelayTooLong};
+pub use reference::{DelayLine, DelayTooLong, ShapedReference};
 pub use shaper::{Mode, Shaper, ShaperError, ShaperKind, MAX_IMPULSES, MAX_MODES};

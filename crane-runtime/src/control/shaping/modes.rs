@@ -16,6 +16,10 @@
 //!   the roots of `det(M_uu s^2 + D_uu s + K_uu) = 0` on the unactuated block `u`: for a
 //!   cart-pendulum `omega = sqrt(g/L)`.
 //!
+//! - [`ModeSource::ClosedLoop`]: the eigenvalues of `A - B K` with the LQR gain `K` of the
+//!   setpoint, the modes the tracking loop actually has. Its step response to a setpoint
+//!   change rings at these modes, not at the free or held pendulum's.
+//!
 //! Real eigenvalues (the drives' friction and integrator modes) and pairs damped above
 //! `max_damping` are not modes to shape.
 
@@ -23,7 +27,7 @@ use super::shaper::{Mode, MAX_MODES};
 use crate::control::equilibrium::equilibrium_input;
 use crate::control::ControlError;
 use crate::linalg::{real_schur, schur_eigenvalues};
-use crate::model::CraneModel;
+use crate::model::{CraneModel, Linearization};
 use nalgebra::{SMatrix, SVector};
 
 /// Which linearization the shaped frequencies come from (see the module docs).
@@ -34,6 +38,19 @@ pub enum ModeSource {
     Free,
     /// The unactuated coordinates with the driven coordinates held at the setpoint.
     DrivenHeld,
+    /// The eigenvalues of `A - B K`, `K` the LQR gain at the setpoint.
+    ClosedLoop,
+}
+
+impl ModeSource {
+    /// The name in study files: `free`, `held` or `closed_loop`.
+    pub fn name(self) -> &'static str {
+        match self {
+            ModeSource::Free => "free",
+            ModeSource::DrivenHeld => "held",
+            ModeSource::ClosedLoop => "closed_loop",
+        }
+    }
 }
 
 /// Why the modes could not be found.
@@ -137,8 +154,36 @@ pub fn oscillatory_modes<const N: usize>(
     modes_of(h.as_mut_slice(), N, max_damping)
 }
 
-/// The modes of model `M` at the setpoint `x_d` (at rest, with its equilibrium input), from
-/// `source`, damped at most `max_damping`.
+/// The linearization of model `M` at the setpoint `x_d` brought to rest (its rates zeroed),
+/// with its equilibrium input.
+pub fn rest_linearization<M, const NQ: usize, const NX: usize, const NU: usize>(
+    p: &M::Params,
+    x_d: &SVector<f64, NX>,
+) -> Result<(SVector<f64, NX>, Linearization<NX, NU>), ControlError>
+where
+    M: CraneModel<NQ, NX, NU>,
+{
+    let mut rest = *x_d;
+    for c in 0..NQ {
+        rest[2 * c + 1] = 0.0;
+    }
+    let u_eq = equilibrium_input::<M, NQ, NX, NU>(p, &rest)?;
+    Ok((rest, M::linearize(p, &rest, &u_eq)?))
+}
+
+/// The modes of `A - B K`.
+pub fn closed_loop_modes<const NX: usize, const NU: usize>(
+    lin: &Linearization<NX, NU>,
+    k: &SMatrix<f64, NU, NX>,
+    max_damping: f64,
+) -> Result<Modes, ModesError> {
+    oscillatory_modes(&(lin.a - lin.b * k), max_damping)
+}
+
+/// The open-loop modes of model `M` at the setpoint `x_d` (at rest, with its equilibrium
+/// input): [`ModeSource::Free`] or [`ModeSource::DrivenHeld`] (for
+/// [`ModeSource::ClosedLoop`], which needs a gain, [`closed_loop_modes`]), damped at most
+/// `max_damping`.
 pub fn setpoint_modes<M, const NQ: usize, const NX: usize, const NU: usize>(
     p: &M::Params,
     x_d: &SVector<f64, NX>,
@@ -148,14 +193,12 @@ pub fn setpoint_modes<M, const NQ: usize, const NX: usize, const NU: usize>(
 where
     M: CraneModel<NQ, NX, NU>,
 {
-    let mut rest = *x_d;
-    for c in 0..NQ {
-        rest[2 * c + 1] = 0.0;
-    }
-    let u_eq = equilibrium_input::<M, NQ, NX, NU>(p, &rest)?;
-    let lin = M::linearize(p, &rest, &u_eq)?;
+    let (rest, lin) = rest_linearization::<M, NQ, NX, NU>(p, x_d)?;
     match source {
         ModeSource::Free => Ok(oscillatory_modes(&lin.a, max_damping)?),
+        ModeSource::ClosedLoop => Err(ControlError::InvalidParams {
+            what: "the closed-loop modes need the gain (closed_loop_modes)",
+        }),
         ModeSource::DrivenHeld => {
             let mut q = SVector::<f64, NQ>::zeros();
             for c in 0..NQ {

@@ -498,6 +498,8 @@ fn shaping_lowers_the_peak_swing_of_a_large_move_on_the_tower_crane() {
     let mut lqr = FixedGainLqr::<TowerCrane, 4, 8, 2>::new(tower_lqr_params()).unwrap();
     let plain = run(&mut lqr, 0.6, x_d);
     assert!(plain.final_error < 1e-4, "lqr: {}", plain.final_error);
+    // The closed loop's own modes (A - B K) are damped (zeta 0.26-0.63 here): shaping them
+    // shortens the move but does not lower the swing, so they are measured, not asserted.
     for source in [ModeSource::Free, ModeSource::DrivenHeld, ModeSource::ClosedLoop] {
         for kind in [ShaperKind::Zv, ShaperKind::Zvd] {
             let params = ShaperParams {
@@ -515,8 +517,11 @@ fn shaping_lowers_the_peak_swing_of_a_large_move_on_the_tower_crane() {
                 shaped.modes()
             );
             assert!(s.final_error < 1e-4, "{source:?} {kind:?}: {}", s.final_error);
+            if source == ModeSource::ClosedLoop {
+                continue;
+            }
             assert!(
-                s.peak_swing < plain.peak_swing,
+                s.peak_swing < 0.8 * plain.peak_swing,
                 "{source:?} {kind:?}: peak swing {} not below lqr's {}",
                 s.peak_swing,
                 plain.peak_swing

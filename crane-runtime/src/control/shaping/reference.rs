@@ -119,7 +119,10 @@ pub struct ShapedReference<const NX: usize> {
     ts: f64,
     line: DelayLine<NX>,
     jumps: SVector<f64, NX>,
+    /// The last instant's setpoint and derivative.
     last: Option<(SVector<f64, NX>, SVector<f64, NX>)>,
+    /// The setpoint held just before the next instant, after a restart.
+    before: Option<SVector<f64, NX>>,
 }
 
 impl<const NX: usize> ShapedReference<NX> {
@@ -130,6 +133,7 @@ impl<const NX: usize> ShapedReference<NX> {
             line: DelayLine::new(ts, max_delay),
             jumps: SVector::zeros(),
             last: None,
+            before: None,
         }
     }
 
@@ -138,12 +142,13 @@ impl<const NX: usize> ShapedReference<NX> {
         self.line.max_delay()
     }
 
-    /// Starts over with the setpoint `before` held, at rest, before the next instant (so that
-    /// the move from `before` to the next setpoint is a jump).
+    /// Starts over with the setpoint `before` held until just before the next instant: the
+    /// step from `before` to the next setpoint is a jump (`J = x_d - before` there).
     pub fn restart(&mut self, before: &SVector<f64, NX>) {
         self.jumps = SVector::zeros();
         self.line.fill(&self.jumps);
-        self.last = Some((*before, SVector::zeros()));
+        self.last = None;
+        self.before = Some(*before);
     }
 
     /// Takes the setpoint of a new instant and returns the shaped setpoint and its derivative;
@@ -156,8 +161,13 @@ impl<const NX: usize> ShapedReference<NX> {
         shaper: &Shaper,
         shaped: &[bool; NX],
     ) -> Result<(SVector<f64, NX>, SVector<f64, NX>), DelayTooLong> {
-        let (x_prev, v_prev) = self.last.unwrap_or((*x_d, *xdot_d));
-        self.jumps += x_d - x_prev - (xdot_d + v_prev) * (0.5 * self.ts);
+        match (self.before.take(), &self.last) {
+            (Some(before), _) => self.jumps += x_d - before,
+            (None, Some((x_prev, v_prev))) => {
+                self.jumps += x_d - x_prev - (xdot_d + v_prev) * (0.5 * self.ts)
+            }
+            (None, None) => {}
+        }
         self.line.push(&self.jumps);
         self.last = Some((*x_d, *xdot_d));
         let delayed = self.line.shaped(shaper)?;

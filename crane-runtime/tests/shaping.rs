@@ -4,8 +4,8 @@
 //! swing against the unshaped fixed-gain LQR, and no allocation in the control step).
 
 use crane_runtime::control::shaping::{
-    held_modes, oscillatory_modes, rest_linearization, setpoint_modes, DelayLine, Mode,
-    ModeSource, ShapedReference, Shaper, ShaperKind, ShaperParams,
+    held_modes, oscillatory_modes, rest_linearization, setpoint_modes, DelayLine, Mode, ModeSource,
+    ShapedReference, Shaper, ShaperKind, ShaperParams,
 };
 use crane_runtime::control::{
     Controller, ControllerParams, FixedGainLqr, LinearizationInput, ShapedLqr,
@@ -63,14 +63,20 @@ fn zv_and_zvd_have_the_closed_form_amplitudes_and_times() {
         let want = [(0.0, 1.0 / (1.0 + k)), (td / 2.0, k / (1.0 + k))];
         assert_eq!(zv.len(), 2);
         for ((t, a), (tw, aw)) in zv.iter().zip(want) {
-            assert!((t - tw).abs() < 1e-12 && (a - aw).abs() < 1e-14, "{zv:?} {want:?}");
+            assert!(
+                (t - tw).abs() < 1e-12 && (a - aw).abs() < 1e-14,
+                "{zv:?} {want:?}"
+            );
         }
         let zvd: Vec<_> = Shaper::zvd(mode).unwrap().impulses().collect();
         let d = (1.0 + k) * (1.0 + k);
         let want = [(0.0, 1.0 / d), (td / 2.0, 2.0 * k / d), (td, k * k / d)];
         assert_eq!(zvd.len(), 3);
         for ((t, a), (tw, aw)) in zvd.iter().zip(want) {
-            assert!((t - tw).abs() < 1e-12 && (a - aw).abs() < 1e-14, "{zvd:?} {want:?}");
+            assert!(
+                (t - tw).abs() < 1e-12 && (a - aw).abs() < 1e-14,
+                "{zvd:?} {want:?}"
+            );
         }
         for s in [&zv, &zvd] {
             let sum: f64 = s.iter().map(|(_, a)| a).sum();
@@ -81,7 +87,13 @@ fn zv_and_zvd_have_the_closed_form_amplitudes_and_times() {
 
 #[test]
 fn invalid_modes_are_typed_errors() {
-    for (omega, zeta) in [(0.0, 0.1), (-1.0, 0.1), (f64::NAN, 0.1), (1.0, 1.0), (1.0, -0.1)] {
+    for (omega, zeta) in [
+        (0.0, 0.1),
+        (-1.0, 0.1),
+        (f64::NAN, 0.1),
+        (1.0, 1.0),
+        (1.0, -0.1),
+    ] {
         assert!(Shaper::zv(Mode { omega, zeta }).is_err());
         assert!(Shaper::zvd(Mode { omega, zeta }).is_err());
     }
@@ -199,7 +211,10 @@ fn zvd_is_less_sensitive_to_a_frequency_error_than_zv() {
             v_zvd < v_zv,
             "ratio {ratio}: ZVD {v_zvd} not below ZV {v_zv}"
         );
-        assert!(v_zv < 1.0, "ratio {ratio}: ZV {v_zv} not below the unshaped step");
+        assert!(
+            v_zv < 1.0,
+            "ratio {ratio}: ZV {v_zv} not below the unshaped step"
+        );
     }
     // At +-20 % ZVD keeps the residual below 10 %, ZV does not (about 31 %).
     for ratio in [0.8, 1.2] {
@@ -285,8 +300,7 @@ fn free_modes_of_the_tower_crane_are_its_pendulum_frequencies() {
             ..frictionless()
         };
         let x_d = setpoint(0.3, eta);
-        let modes =
-            setpoint_modes::<TowerCrane, 4, 8, 2>(&p, &x_d, ModeSource::Free, 0.5).unwrap();
+        let modes = setpoint_modes::<TowerCrane, 4, 8, 2>(&p, &x_d, ModeSource::Free, 0.5).unwrap();
         let inertia = p.J + (p.m + p.M) * eta * eta;
         let mut want = [
             (p.g / l * (1.0 + p.m / p.M)).sqrt(),
@@ -306,7 +320,11 @@ fn free_modes_of_the_tower_crane_are_its_pendulum_frequencies() {
 fn held_modes_are_the_simple_pendulum() {
     // The drives held: each swing angle is a pendulum m L^2 d'' + w d' + m g L d = 0,
     // omega = sqrt(g/L), zeta = w / (2 m L^2 omega), whatever the trolley and jib.
-    for (l, eta, w3, w4) in [(1.0, 1.0, 0.1, 0.1), (4.0, 2.5, 0.3, 0.05), (0.6, 0.3, 0.0, 0.0)] {
+    for (l, eta, w3, w4) in [
+        (1.0, 1.0, 0.1, 0.1),
+        (4.0, 2.5, 0.3, 0.05),
+        (0.6, 0.3, 0.0, 0.0),
+    ] {
         let p = TowerCraneParams {
             L: l,
             w3,
@@ -343,19 +361,31 @@ fn modes_of_a_known_matrix_and_the_damping_bound() {
     a[(4, 4)] = -1.0;
     a[(5, 5)] = 0.0;
     // A similarity transform hides the structure.
-    let t = SMatrix::<f64, 6, 6>::from_fn(|i, j| if i == j { 2.0 } else { 0.1 * (i + 2 * j) as f64 });
+    let t = SMatrix::<f64, 6, 6>::from_fn(|i, j| {
+        if i == j {
+            2.0
+        } else {
+            0.1 * (i + 2 * j) as f64
+        }
+    });
     let a = t * a * t.try_inverse().unwrap();
     let modes = oscillatory_modes(&a, 0.5).unwrap();
     assert_eq!(modes.as_slice().len(), 1);
     let m = modes.as_slice()[0];
     let w = (0.09f64 + 4.0).sqrt();
-    assert!((m.omega - w).abs() < 1e-9 && (m.zeta - 0.3 / w).abs() < 1e-9, "{m:?}");
+    assert!(
+        (m.omega - w).abs() < 1e-9 && (m.zeta - 0.3 / w).abs() < 1e-9,
+        "{m:?}"
+    );
     let both = oscillatory_modes(&a, 0.99).unwrap();
     assert_eq!(both.as_slice().len(), 2);
     assert!(both.as_slice()[0].omega < both.as_slice()[1].omega);
     // held_modes with nothing free has no mode.
     let mass = SMatrix::<f64, 3, 3>::identity();
-    assert!(held_modes(&a, &mass, &[], 0.5).unwrap().as_slice().is_empty());
+    assert!(held_modes(&a, &mass, &[], 0.5)
+        .unwrap()
+        .as_slice()
+        .is_empty());
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -381,7 +411,12 @@ fn a_shaped_setpoint_step_is_the_shaper_staircase() {
         // Away from the impulses (the interpolated period), the staircase 2 sum_{t_i <= t} A_i.
         let near = imp.iter().any(|(ti, _)| (t - ti).abs() < ts);
         if !near {
-            let want: f64 = 2.0 * imp.iter().filter(|(ti, _)| *ti <= t).map(|(_, a)| a).sum::<f64>();
+            let want: f64 = 2.0
+                * imp
+                    .iter()
+                    .filter(|(ti, _)| *ti <= t)
+                    .map(|(_, a)| a)
+                    .sum::<f64>();
             assert!((x_s[0] - want).abs() < 1e-12, "t {t}: {} vs {want}", x_s[0]);
         }
         assert!(x_s[1].abs() < 1e-15);
@@ -500,7 +535,11 @@ fn shaping_lowers_the_peak_swing_of_a_large_move_on_the_tower_crane() {
     assert!(plain.final_error < 1e-4, "lqr: {}", plain.final_error);
     // The closed loop's own modes (A - B K) are damped (zeta 0.26-0.63 here): shaping them
     // shortens the move but does not lower the swing, so they are measured, not asserted.
-    for source in [ModeSource::Free, ModeSource::DrivenHeld, ModeSource::ClosedLoop] {
+    for source in [
+        ModeSource::Free,
+        ModeSource::DrivenHeld,
+        ModeSource::ClosedLoop,
+    ] {
         for kind in [ShaperKind::Zv, ShaperKind::Zvd] {
             let params = ShaperParams {
                 kind,
@@ -508,15 +547,19 @@ fn shaping_lowers_the_peak_swing_of_a_large_move_on_the_tower_crane() {
                 max_damping: 0.7,
                 ..ShaperParams::default()
             };
-            let mut shaped = ShapedLqr::<TowerCrane, 4, 8, 2>::new(tower_lqr_params(), params)
-                .unwrap();
+            let mut shaped =
+                ShapedLqr::<TowerCrane, 4, 8, 2>::new(tower_lqr_params(), params).unwrap();
             let s = run(&mut shaped, 0.6, x_d);
             eprintln!(
                 "{source:?} {kind:?}: peak swing {:.4} (lqr {:.4}), settle {:.2} s (lqr {:.2}), energy {:.2} (lqr {:.2}), modes {:?}",
                 s.peak_swing, plain.peak_swing, s.settle, plain.settle, s.energy, plain.energy,
                 shaped.modes()
             );
-            assert!(s.final_error < 1e-4, "{source:?} {kind:?}: {}", s.final_error);
+            assert!(
+                s.final_error < 1e-4,
+                "{source:?} {kind:?}: {}",
+                s.final_error
+            );
             if source == ModeSource::ClosedLoop {
                 continue;
             }
@@ -538,9 +581,16 @@ fn the_shaped_control_step_does_not_allocate() {
     let x0 = setpoint(0.0, 1.0);
     let before = allocations();
     let v = vec![1u8; 16];
-    assert!(allocations() > before, "the counting allocator does not count");
+    assert!(
+        allocations() > before,
+        "the counting allocator does not count"
+    );
     drop(v);
-    for source in [ModeSource::Free, ModeSource::DrivenHeld, ModeSource::ClosedLoop] {
+    for source in [
+        ModeSource::Free,
+        ModeSource::DrivenHeld,
+        ModeSource::ClosedLoop,
+    ] {
         let params = ShaperParams {
             source,
             ..ShaperParams::default()
@@ -572,7 +622,12 @@ fn a_shaper_longer_than_the_delay_line_is_a_typed_error() {
     };
     let mut c = ShapedLqr::<TowerCrane, 4, 8, 2>::new(tower_lqr_params(), params).unwrap();
     c.reset(&SVector::zeros());
-    let e = c.step(&p, &setpoint(0.0, 1.0), &setpoint(0.5, 1.5), &SVector::zeros());
+    let e = c.step(
+        &p,
+        &setpoint(0.0, 1.0),
+        &setpoint(0.5, 1.5),
+        &SVector::zeros(),
+    );
     assert!(e.is_err(), "{e:?}");
     let bad = ShaperParams {
         max_damping: 1.0,

@@ -14,7 +14,7 @@ mod new_models;
 mod non_finite;
 mod parameters;
 mod regenerate;
-mod shaping;
 mod report;
+mod shaping;
 mod studies;
 mod tower_generated;

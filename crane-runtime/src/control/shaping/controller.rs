@@ -55,7 +55,7 @@ impl Default for ShaperParams {
 impl ShaperParams {
     /// Checks the settings: `max_damping` in `[0, 1)`, `max_duration` finite and positive.
     pub fn validate(&self) -> Result<(), ControlError> {
-        if !(self.max_damping >= 0.0 && self.max_damping < 1.0) {
+        if !(0.0..1.0).contains(&self.max_damping) {
             return Err(ControlError::InvalidParams {
                 what: "the shaper's damping bound must be in [0, 1)",
             });

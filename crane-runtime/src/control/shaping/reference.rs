@@ -87,7 +87,7 @@ impl<const NX: usize> DelayLine<NX> {
     pub fn delayed(&self, delay: f64) -> Result<SVector<f64, NX>, DelayTooLong> {
         let steps = delay / self.ts;
         let j = steps.floor();
-        if !(delay >= 0.0) || j as usize + 1 >= self.samples.len() {
+        if delay.is_nan() || delay < 0.0 || j as usize + 1 >= self.samples.len() {
             return Err(DelayTooLong {
                 needed: delay,
                 capacity: self.max_delay(),

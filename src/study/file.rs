@@ -98,6 +98,8 @@ pub struct ControllerSpec {
     pub disturbance_channel: Option<String>,
     /// The named point of the `wind` channel (default `payload`).
     pub disturbance_point: Option<String>,
+    /// The input shaper of the law `shaped`: `zv` or `zvd` (default).
+    pub shaper: Option<String>,
 }
 
 /// The filter's settings; every field optional.
@@ -325,6 +327,7 @@ impl ControllerSpec {
                 .disturbance_point
                 .clone()
                 .or_else(|| self.disturbance_point.clone()),
+            shaper: over.shaper.clone().or_else(|| self.shaper.clone()),
         }
     }
 }

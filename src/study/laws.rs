@@ -2,7 +2,7 @@
 //! place where a law is named.
 //!
 //! Each law owns its settings: a variant of [`LawSettings`] carries the law's own parameter
-//! type. A new law (the coming `nmpc` and `shaped`) is one folder or file in
+//! type. A new law is one folder or file in
 //! `crane-runtime/src/control/` implementing [`crane_runtime::control::Controller`], plus, here:
 //! a [`Law`] variant with its name and description (and its place in [`Law::ALL`]), a
 //! [`LawSettings`] variant carrying its params type, its arm in [`LawSettings::law`],
@@ -11,7 +11,8 @@
 //! study's controller section.
 
 use crane_runtime::control::{
-    ControlError, Controller, ControllerParams, FixedGainLqr, NonlinearHinfController,
+    ControlError, Controller, ControllerParams, FixedGainLqr, NonlinearHinfController, ShapedLqr,
+    ShaperParams,
 };
 use crane_runtime::CraneModel;
 
@@ -30,11 +31,20 @@ pub enum Law {
     /// LQR with the gain of the setpoint's linearization, kept while the setpoint stays, with
     /// the study's options: `lqr`.
     LqrFixed,
+    /// The fixed-gain LQR tracking the setpoint through a ZV or ZVD input shaper designed for
+    /// the pendulum modes at the setpoint (the study's `shaper`): `shaped`.
+    Shaped,
 }
 
 impl Law {
     /// Every law, in the order `crane compare` lists them.
-    pub const ALL: [Law; 4] = [Law::Hinf, Law::Paper, Law::LqrStep, Law::LqrFixed];
+    pub const ALL: [Law; 5] = [
+        Law::Hinf,
+        Law::Paper,
+        Law::LqrStep,
+        Law::LqrFixed,
+        Law::Shaped,
+    ];
 
     /// The name used in study files and on the command line.
     pub fn name(self) -> &'static str {
@@ -43,12 +53,13 @@ impl Law {
             Law::Paper => "paper",
             Law::LqrStep => "lqr-step",
             Law::LqrFixed => "lqr",
+            Law::Shaped => "shaped",
         }
     }
 
     /// True for the LQR laws, which have no attenuation level.
     pub fn is_lqr(self) -> bool {
-        matches!(self, Law::LqrStep | Law::LqrFixed)
+        matches!(self, Law::LqrStep | Law::LqrFixed | Law::Shaped)
     }
 
     /// One line for reports.
@@ -58,6 +69,7 @@ impl Law {
             Law::Paper => "the paper's bare nonlinear H-infinity law (no error bound, no feedforward, no input limits)",
             Law::LqrStep => "per-step LQR (linearized every step, rho -> infinity) with the study's error bound, feedforward and input limits",
             Law::LqrFixed => "LQR with the gain of the setpoint's linearization, with the study's error bound, feedforward and input limits",
+            Law::Shaped => "the fixed-gain LQR tracking the setpoint through a ZV or ZVD input shaper for the pendulum modes at the setpoint",
         }
     }
 
@@ -86,20 +98,20 @@ pub enum LawSettings<const NX: usize, const NU: usize> {
     LqrStep(ControllerParams<NX, NU>),
     /// `lqr`: the fixed-gain LQR.
     LqrFixed(ControllerParams<NX, NU>),
+    /// `shaped`: the fixed-gain LQR's settings and the shaper's.
+    Shaped(ControllerParams<NX, NU>, ShaperParams),
 }
 
 impl<const NX: usize, const NU: usize> LawSettings<NX, NU> {
-    /// The settings of one of the laws that take [`ControllerParams`].
-    ///
-    /// # Panics
-    ///
-    /// If `law` takes another parameter type (none does yet).
+    /// The settings of one of the laws built on [`ControllerParams`] (`shaped` with the
+    /// default shaper).
     pub fn with_params(law: Law, params: ControllerParams<NX, NU>) -> Self {
         match law {
             Law::Hinf => LawSettings::Hinf(params),
             Law::Paper => LawSettings::Paper(params),
             Law::LqrStep => LawSettings::LqrStep(params),
             Law::LqrFixed => LawSettings::LqrFixed(params),
+            Law::Shaped => LawSettings::Shaped(params, ShaperParams::default()),
         }
     }
 
@@ -110,17 +122,19 @@ impl<const NX: usize, const NU: usize> LawSettings<NX, NU> {
             LawSettings::Paper(_) => Law::Paper,
             LawSettings::LqrStep(_) => Law::LqrStep,
             LawSettings::LqrFixed(_) => Law::LqrFixed,
+            LawSettings::Shaped(..) => Law::Shaped,
         }
     }
 
-    /// The [`ControllerParams`] of a law that takes them, `None` for a law with a parameter
-    /// type of its own.
+    /// The [`ControllerParams`] of a law built on them (for `shaped`, its LQR's), `None` for a
+    /// law with a parameter type of its own.
     pub fn params(&self) -> Option<&ControllerParams<NX, NU>> {
         match self {
             LawSettings::Hinf(p)
             | LawSettings::Paper(p)
             | LawSettings::LqrStep(p)
-            | LawSettings::LqrFixed(p) => Some(p),
+            | LawSettings::LqrFixed(p)
+            | LawSettings::Shaped(p, _) => Some(p),
         }
     }
 
@@ -130,7 +144,8 @@ impl<const NX: usize, const NU: usize> LawSettings<NX, NU> {
             LawSettings::Hinf(p)
             | LawSettings::Paper(p)
             | LawSettings::LqrStep(p)
-            | LawSettings::LqrFixed(p) => Some(p),
+            | LawSettings::LqrFixed(p)
+            | LawSettings::Shaped(p, _) => Some(p),
         }
     }
 
@@ -140,7 +155,8 @@ impl<const NX: usize, const NU: usize> LawSettings<NX, NU> {
             LawSettings::Hinf(p)
             | LawSettings::Paper(p)
             | LawSettings::LqrStep(p)
-            | LawSettings::LqrFixed(p) => p.ts,
+            | LawSettings::LqrFixed(p)
+            | LawSettings::Shaped(p, _) => p.ts,
         }
     }
 
@@ -154,7 +170,8 @@ impl<const NX: usize, const NU: usize> LawSettings<NX, NU> {
             LawSettings::Hinf(p)
             | LawSettings::Paper(p)
             | LawSettings::LqrStep(p)
-            | LawSettings::LqrFixed(p) => p.validate::<M, NQ>(),
+            | LawSettings::LqrFixed(p)
+            | LawSettings::Shaped(p, _) => p.validate::<M, NQ>(),
         }
     }
 }
@@ -171,5 +188,9 @@ where
             NonlinearHinfController::<M, NQ, NX, NU>::new(p.clone())?,
         )),
         LawSettings::LqrFixed(p) => Ok(Box::new(FixedGainLqr::<M, NQ, NX, NU>::new(p.clone())?)),
+        LawSettings::Shaped(p, shaper) => Ok(Box::new(ShapedLqr::<M, NQ, NX, NU>::new(
+            p.clone(),
+            *shaper,
+        )?)),
     }
 }

@@ -15,6 +15,7 @@ use super::unique::UniqueMap;
 use crane_runtime::control::{
     equilibrium_input, ControllerParams, DisturbanceChannel, LinearizationInput, RhoBackoff,
 };
+use crane_runtime::control::shaping::ShaperKind;
 use crane_runtime::estimate::{HinfFilterParams, InnovationGate, InputDisturbanceModel};
 use crane_runtime::linalg::{rho_min, RhoMinParams, RiccatiParams};
 use crane_runtime::model::ModelInfo;
@@ -851,6 +852,22 @@ where
             ),
         )
     })?;
+    // The shaper of the law `shaped`; read (and checked) whatever the law, so that a study
+    // naming a bad shaper fails for every law `crane compare` runs on it.
+    let shaper_kind = spec
+        .shaper
+        .as_deref()
+        .map(|name| {
+            ShaperKind::from_name(name).ok_or_else(|| {
+                sec.field(
+                    "shaper",
+                    &file.shaper,
+                    &spec.shaper,
+                    format!("`shaper` must be \"zv\" or \"zvd\", got \"{name}\"."),
+                )
+            })
+        })
+        .transpose()?;
     let q_map = spec.q.as_ref().ok_or_else(|| {
         sec.whole("the controller needs `q`, the diagonal of the state weight.".into())
     })?;
@@ -1080,7 +1097,11 @@ where
         params.integral_time = None;
         params.limits = Some([(f64::NEG_INFINITY, f64::INFINITY); NU]);
     }
-    Ok(LawSettings::with_params(law, params))
+    let mut settings = LawSettings::with_params(law, params);
+    if let (LawSettings::Shaped(_, shaper), Some(kind)) = (&mut settings, shaper_kind) {
+        shaper.kind = kind;
+    }
+    Ok(settings)
 }
 
 /// `rho_min` at the setpoint of test 1 with its equilibrium input.

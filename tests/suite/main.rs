@@ -15,5 +15,6 @@ mod non_finite;
 mod parameters;
 mod regenerate;
 mod report;
+mod shaping;
 mod studies;
 mod tower_generated;

@@ -9,6 +9,7 @@ pub mod hinf;
 pub mod interface;
 pub mod lqr;
 pub mod params;
+pub mod shaping;
 pub mod stats;
 
 pub use channel::point_force_channel;
@@ -19,3 +20,5 @@ pub use interface::{ControlError, Controller, StepInfo, StepStatus};
 pub use lqr::FixedGainLqr;
 pub use params::{ControllerParams, DisturbanceChannel, LinearizationInput, RhoBackoff};
 pub use stats::{FixedGainStats, HinfStats};
+#[cfg(feature = "alloc")]
+pub use shaping::{ShapedLqr, ShaperParams};

@@ -7,6 +7,8 @@ mod feedback;
 pub mod hinf;
 pub mod interface;
 pub mod lqr;
+#[cfg(feature = "alloc")]
+pub mod nmpc;
 pub mod params;
 pub mod stats;
 
@@ -15,5 +17,7 @@ pub use feedback::IntegralState;
 pub use hinf::{NonlinearHinfController, RhoLevel};
 pub use interface::{ControlError, Controller, StepInfo};
 pub use lqr::FixedGainLqr;
+#[cfg(feature = "alloc")]
+pub use nmpc::{NmpcController, NmpcParams};
 pub use params::{ControllerParams, LinearizationInput, RhoBackoff};
 pub use stats::RiccatiStats;

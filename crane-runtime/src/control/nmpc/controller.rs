@@ -1,0 +1,212 @@
+//! The NMPC behind the [`Controller`] interface: a thin adapter over [`OcpSolver`] that keeps
+//! the law's own statistics ([`NmpcStats`]).
+//!
+//! Each step: `u_d` is the setpoint's reference input ([`reference_input`], less the input
+//! disturbance estimate when that is cancelled), `P_f` is recomputed when the setpoint moves,
+//! and the problem from `x_0 = x_hat` is solved by one real-time iteration (or by full SQP);
+//! the first step after a reset iterates to convergence from a cold start. The applied input
+//! is `u_0`. When a step fails (QP or model), the shifted previous plan's `u_0` is applied
+//! (the reference input clipped, if there is none), the failure is counted, and the next step
+//! starts cold.
+
+use super::constraints::clip;
+use super::options::{NmpcMode, NmpcParams};
+use super::rti::rti_step;
+use super::sqp::{OcpError, OcpInfo, OcpProblem, OcpSolver};
+use crate::control::equilibrium::reference_input;
+use crate::control::feedback::check_step_inputs;
+use crate::control::interface::{ControlError, Controller, StepInfo};
+use crate::control::stats::RiccatiStats;
+use nalgebra::SVector;
+
+use crate::model::CraneModel;
+
+/// What the NMPC did since its last reset.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct NmpcStats {
+    /// Control steps.
+    pub steps: usize,
+    /// SQP iterations (QPs) over all steps.
+    pub sqp_iterations: usize,
+    /// Interior-point iterations over all QPs.
+    pub qp_iterations: usize,
+    /// The most interior-point iterations of one QP step.
+    pub max_qp_iterations: usize,
+    /// Steps that failed (the previous plan was applied).
+    pub failures: usize,
+    /// Steps whose full SQP stopped at `max_iterations` above the tolerance.
+    pub unconverged: usize,
+    /// The KKT residual at the last step's last linearization.
+    pub last_kkt: f64,
+    /// The largest such residual.
+    pub worst_kkt: f64,
+    /// Riccati solves of the terminal weight.
+    pub terminal_solves: usize,
+    /// The last failure, if any.
+    pub last_error: Option<OcpError>,
+}
+
+/// Nonlinear model predictive control of model `M` (module docs).
+#[derive(Clone, Debug)]
+pub struct NmpcController<M, const NQ: usize, const NX: usize, const NU: usize> {
+    solver: OcpSolver<M, NQ, NX, NU>,
+    disturbance: SVector<f64, NU>,
+    warm: bool,
+    stats: NmpcStats,
+    last: OcpInfo,
+}
+
+impl<M, const NQ: usize, const NX: usize, const NU: usize> NmpcController<M, NQ, NX, NU>
+where
+    M: CraneModel<NQ, NX, NU>,
+{
+    /// A controller for `params` (checked), its workspaces sized once.
+    pub fn new(params: NmpcParams<NX, NU>) -> Result<Self, ControlError> {
+        Ok(NmpcController {
+            solver: OcpSolver::new(params)?,
+            disturbance: SVector::zeros(),
+            warm: false,
+            stats: NmpcStats::default(),
+            last: OcpInfo::default(),
+        })
+    }
+
+    /// The law's statistics since the last reset.
+    pub fn nmpc_stats(&self) -> &NmpcStats {
+        &self.stats
+    }
+
+    /// What the last step's solve did.
+    pub fn last_info(&self) -> &OcpInfo {
+        &self.last
+    }
+
+    /// The solver (its plan: predicted states and inputs).
+    pub fn solver(&self) -> &OcpSolver<M, NQ, NX, NU> {
+        &self.solver
+    }
+
+    fn solve(
+        &mut self,
+        model: &M::Params,
+        prob: &OcpProblem<NX, NU>,
+    ) -> Result<OcpInfo, OcpError> {
+        let params = self.solver.params();
+        let (mode, max_it, ts) = (params.mode, params.max_iterations, params.ts);
+        if !self.warm {
+            self.solver.update_terminal(model, prob)?;
+            self.solver.initialize(model, prob)?;
+            return self.solver.solve(model, prob, max_it);
+        }
+        match mode {
+            NmpcMode::Rti => rti_step(&mut self.solver, model, prob, ts),
+            NmpcMode::Sqp => {
+                self.solver.update_terminal(model, prob)?;
+                self.solver.shift(ts);
+                self.solver.solve(model, prob, max_it)
+            }
+        }
+    }
+}
+
+impl<M, const NQ: usize, const NX: usize, const NU: usize> Controller<M, NQ, NX, NU>
+    for NmpcController<M, NQ, NX, NU>
+where
+    M: CraneModel<NQ, NX, NU>,
+{
+    fn reset(&mut self, _u_prev: &SVector<f64, NU>) {
+        self.solver.reset();
+        self.disturbance = SVector::zeros();
+        self.warm = false;
+        self.stats = NmpcStats::default();
+        self.last = OcpInfo::default();
+    }
+
+    fn step(
+        &mut self,
+        model: &M::Params,
+        x_hat: &SVector<f64, NX>,
+        x_d: &SVector<f64, NX>,
+        xdot_d: &SVector<f64, NX>,
+    ) -> Result<StepInfo<NU>, ControlError> {
+        check_step_inputs(x_hat, x_d, xdot_d)?;
+        #[cfg(feature = "std")]
+        let start = std::time::Instant::now();
+        let u_ref = reference_input::<M, NQ, NX, NU>(model, x_d, xdot_d)?;
+        let d = self.disturbance;
+        let prob = OcpProblem {
+            x0: *x_hat,
+            x_d: *x_d,
+            u_d: u_ref - d,
+            d,
+        };
+        self.stats.steps += 1;
+        let planned = match self.solve(model, &prob) {
+            Ok(info) => {
+                self.warm = true;
+                self.stats.sqp_iterations += info.iterations;
+                self.stats.qp_iterations += info.qp_iterations;
+                let per_qp = info.qp_iterations / info.iterations.max(1);
+                self.stats.max_qp_iterations = self.stats.max_qp_iterations.max(per_qp);
+                self.stats.last_kkt = info.kkt.max();
+                self.stats.worst_kkt = self.stats.worst_kkt.max(info.kkt.max());
+                self.stats.terminal_solves += usize::from(info.terminal.is_some());
+                if self.solver.full_sqp() && !info.converged {
+                    self.stats.unconverged += 1;
+                }
+                self.last = info;
+                self.solver.inputs()[0]
+            }
+            Err(e) => {
+                self.stats.failures += 1;
+                self.stats.last_error = Some(e);
+                let fallback = if self.warm {
+                    self.solver.inputs()[0]
+                } else {
+                    prob.u_d
+                };
+                self.warm = false;
+                fallback
+            }
+        };
+        if !planned.iter().all(|v| v.is_finite()) {
+            return Err(ControlError::NonFiniteInput);
+        }
+        let (u, saturated) = clip(self.solver.limits(), &planned);
+        #[cfg(feature = "std")]
+        let solve_time = start.elapsed().as_secs_f64();
+        #[cfg(not(feature = "std"))]
+        let solve_time = 0.0;
+        Ok(StepInfo {
+            u,
+            u_unclipped: planned,
+            u_ref: prob.u_d,
+            saturated,
+            riccati: self.last.terminal,
+            rho: f64::INFINITY,
+            solve_time,
+        })
+    }
+
+    /// The interface's statistics record, filled from [`NmpcStats`]: `solves` are the
+    /// terminal weight's Riccati solves, `failures` the failed steps, `mean_iterations` the
+    /// mean interior-point iterations per QP, `worst_residual` the worst KKT residual.
+    fn stats(&self) -> RiccatiStats {
+        let s = &self.stats;
+        RiccatiStats {
+            solves: s.terminal_solves,
+            failures: s.failures,
+            mean_iterations: s.qp_iterations as f64 / s.sqp_iterations.max(1) as f64,
+            worst_residual: s.worst_kkt,
+            stale_gain_steps: s.failures,
+            max_rho: f64::INFINITY,
+            ..RiccatiStats::default()
+        }
+    }
+
+    fn set_input_disturbance(&mut self, d: &SVector<f64, NU>) {
+        if self.solver.params().disturbance_feedforward {
+            self.disturbance = *d;
+        }
+    }
+}

@@ -13,6 +13,7 @@ pub mod models;
 pub mod compare;
 pub mod error;
 pub mod montecarlo;
+pub mod ocp;
 pub mod registry;
 pub mod report;
 pub mod study;

@@ -33,6 +33,8 @@ enum Command {
     Compare(cli::compare::Args),
     /// Success rate and settle times over plants drawn around nominal, in parallel.
     Montecarlo(cli::montecarlo::Args),
+    /// Solve the NMPC's optimal control problem once, to convergence, and print it as JSON.
+    Ocp(cli::ocp::Args),
 }
 
 fn main() -> ExitCode {
@@ -48,6 +50,7 @@ fn main() -> ExitCode {
         Some(Command::Run(args)) => cli::study::run(&args),
         Some(Command::Compare(args)) => cli::compare::run(&args),
         Some(Command::Montecarlo(args)) => cli::montecarlo::run(&args),
+        Some(Command::Ocp(args)) => cli::ocp::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

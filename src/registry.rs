@@ -260,6 +260,16 @@ pub trait AnyModel: Sync {
         x: Option<&[f64]>,
         u: Option<&[f64]>,
     ) -> Result<Tuning, Error>;
+    /// Solves the NMPC's optimal control problem once from `x0` to `setpoint` (by state
+    /// name) with the study's weights and limits under `spec` (`crane ocp`, [`crate::ocp`]):
+    /// the JSON it prints, and whether the SQP converged.
+    fn ocp(
+        &self,
+        options: &RunOptions,
+        x0: &UniqueMap<f64>,
+        setpoint: &UniqueMap<f64>,
+        spec: &crate::ocp::OcpSpec,
+    ) -> Result<(Value, bool), Error>;
 }
 
 /// Model `M` with its dimensions, key, file and study.
@@ -1024,6 +1034,24 @@ where
         staging.write("compare.md", text.as_bytes())?;
         staging.publish()?;
         Ok(text)
+    }
+
+    fn ocp(
+        &self,
+        options: &RunOptions,
+        x0: &UniqueMap<f64>,
+        setpoint: &UniqueMap<f64>,
+        spec: &crate::ocp::OcpSpec,
+    ) -> Result<(Value, bool), Error> {
+        let study = self.load_study(options)?;
+        let settings = self.settings(&study, options)?;
+        crate::ocp::run::<M, NQ, NX, NU>(
+            &settings.model,
+            &settings.controller.params,
+            x0,
+            setpoint,
+            spec,
+        )
     }
 
     fn tune(

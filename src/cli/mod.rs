@@ -6,6 +6,7 @@ pub mod compare;
 pub mod eval;
 pub mod models;
 pub mod montecarlo;
+pub mod ocp;
 pub mod simulate;
 pub mod study;
 pub mod tune;

@@ -11,6 +11,7 @@ mod controller;
 mod determinism;
 mod model_studies;
 mod new_models;
+mod nmpc;
 mod non_finite;
 mod parameters;
 mod regenerate;

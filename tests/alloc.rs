@@ -2,7 +2,8 @@
 //! perform no heap allocation: a counting global allocator proves it.
 
 use crane::study::{tower_controller_params, tower_filter_params};
-use crane_runtime::control::NonlinearHinfController;
+use crane_runtime::control::nmpc::{NmpcMode, NmpcParams};
+use crane_runtime::control::{Controller, NmpcController, NonlinearHinfController};
 use crane_runtime::estimate::HinfKalmanFilter;
 use crane_runtime::simulate::Plant;
 use crane_testkit::handwritten::{TowerCrane, TowerCraneParams};
@@ -87,4 +88,41 @@ fn control_and_filter_steps_do_not_allocate() {
     // Both solver paths were exercised allocation-free.
     assert!(cold_seen, "no cold solve happened");
     assert!(warm_seen, "no warm-started solve happened");
+}
+
+#[test]
+fn nmpc_steps_do_not_allocate() {
+    let model = TowerCraneParams::default();
+    let x0 = SVector::<f64, 8>::from([0.0, 0.1, 1.0, -0.1, 0.1, 0.0, -0.05, 0.0]);
+    let x_d = SVector::<f64, 8>::from([0.5, 0.0, 1.5, 0.0, 0.0, 0.0, 0.0, 0.0]);
+    let xdot_d = SVector::<f64, 8>::zeros();
+    let mut plant = Plant::<TowerCrane, 4, 8, 2>::new(model, x0, 5);
+    let c = tower_controller_params();
+    for mode in [NmpcMode::Rti, NmpcMode::Sqp] {
+        let params = NmpcParams {
+            q: c.q,
+            r: c.r,
+            limits: c.limits,
+            ts: c.ts,
+            mode,
+            ..NmpcParams::default()
+        };
+        let mut controller = NmpcController::<TowerCrane, 4, 8, 2>::new(params).unwrap();
+        controller.reset(&SVector::zeros());
+        let mut saturated = false;
+        for k in 0..100 {
+            let x = *plant.state();
+            let before = allocations();
+            // The first step solves cold (terminal Riccati solve and full SQP), the
+            // others warm; a setpoint change at k = 50 recomputes the terminal weight.
+            let target = if k < 50 { x_d } else { x_d * 0.5 };
+            let step = controller.step(&model, &x, &target, &xdot_d).unwrap();
+            assert_eq!(allocations(), before, "{mode:?} step {k} allocated");
+            saturated |= step.saturated;
+            plant.step(&step.u, &Vector4::zeros(), 0.01).unwrap();
+        }
+        assert!(saturated, "{mode:?}: the limits were never active");
+        assert_eq!(controller.nmpc_stats().failures, 0);
+        assert!(controller.nmpc_stats().terminal_solves >= 2);
+    }
 }

@@ -94,16 +94,18 @@ where
         let params = self.solver.params();
         let (mode, max_it, ts) = (params.mode, params.max_iterations, params.ts);
         if !self.warm {
-            self.solver.update_terminal(model, prob)?;
+            let terminal = self.solver.update_terminal(model, prob)?;
             self.solver.initialize(model, prob)?;
-            return self.solver.solve(model, prob, max_it);
+            let info = self.solver.solve(model, prob, max_it)?;
+            return Ok(OcpInfo { terminal, ..info });
         }
         match mode {
             NmpcMode::Rti => rti_step(&mut self.solver, model, prob, ts),
             NmpcMode::Sqp => {
-                self.solver.update_terminal(model, prob)?;
+                let terminal = self.solver.update_terminal(model, prob)?;
                 self.solver.shift(ts);
-                self.solver.solve(model, prob, max_it)
+                let info = self.solver.solve(model, prob, max_it)?;
+                Ok(OcpInfo { terminal, ..info })
             }
         }
     }

@@ -267,6 +267,16 @@ pub trait AnyModel: Sync {
         x: Option<&[f64]>,
         u: Option<&[f64]>,
     ) -> Result<Tuning, Error>;
+    /// Solves the NMPC's optimal control problem once from `x0` to `setpoint` (by state
+    /// name) with the study's weights and limits under `spec` (`crane ocp`, [`crate::ocp`]):
+    /// the JSON it prints, and whether the SQP converged.
+    fn ocp(
+        &self,
+        options: &RunOptions,
+        x0: &UniqueMap<f64>,
+        setpoint: &UniqueMap<f64>,
+        spec: &crate::ocp::OcpSpec,
+    ) -> Result<(Value, bool), Error>;
 }
 
 /// Model `M` with its dimensions, key, file and study.
@@ -1058,6 +1068,28 @@ where
         staging.write("compare.md", text.as_bytes())?;
         staging.publish()?;
         Ok(text)
+    }
+
+    fn ocp(
+        &self,
+        options: &RunOptions,
+        x0: &UniqueMap<f64>,
+        setpoint: &UniqueMap<f64>,
+        spec: &crate::ocp::OcpSpec,
+    ) -> Result<(Value, bool), Error> {
+        let study = self.load_study(options)?;
+        // The study's weights and limits, as every law of the section reads them; the NMPC
+        // settings of the section under those of `spec`.
+        let mut common = options.clone();
+        common.controller.law = Some(crate::study::Law::LqrStep.name().to_string());
+        let settings = self.settings(&study, &common)?;
+        let base = settings
+            .controller
+            .params()
+            .ok_or_else(|| failed("the study's controller section has no weights.".to_string()))?;
+        let section = study.file.controller.overlay(&options.controller);
+        let spec = spec.under(&section);
+        crate::ocp::run::<M, NQ, NX, NU>(&settings.model, base, x0, setpoint, &spec)
     }
 
     fn tune(

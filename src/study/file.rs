@@ -100,6 +100,22 @@ pub struct ControllerSpec {
     pub disturbance_point: Option<String>,
     /// The input shaper of the law `shaped`: `zv` or `zvd` (default).
     pub shaper: Option<String>,
+    /// The prediction horizon of the law `nmpc`, seconds.
+    pub horizon: Option<f64>,
+    /// The shooting intervals of the law `nmpc`.
+    pub intervals: Option<usize>,
+    /// How the law `nmpc` solves each period: `rti` (default, one QP) or `sqp` (to
+    /// convergence).
+    pub mode: Option<String>,
+    /// The SQP iterations of the law `nmpc` at most (per period with `sqp`, and for its first
+    /// period).
+    pub max_iterations: Option<usize>,
+    /// The KKT residual at which the law `nmpc`'s SQP stops.
+    pub tolerance: Option<f64>,
+    /// The declared coordinate ranges as soft constraints of the law `nmpc`.
+    pub soft_ranges: Option<bool>,
+    /// The QP solver of the law `nmpc`: `riccati` (default) or `clarabel`.
+    pub qp_solver: Option<String>,
 }
 
 /// The filter's settings; every field optional.
@@ -328,6 +344,13 @@ impl ControllerSpec {
                 .clone()
                 .or_else(|| self.disturbance_point.clone()),
             shaper: over.shaper.clone().or_else(|| self.shaper.clone()),
+            horizon: over.horizon.or(self.horizon),
+            intervals: over.intervals.or(self.intervals),
+            mode: over.mode.clone().or_else(|| self.mode.clone()),
+            max_iterations: over.max_iterations.or(self.max_iterations),
+            tolerance: over.tolerance.or(self.tolerance),
+            soft_ranges: over.soft_ranges.or(self.soft_ranges),
+            qp_solver: over.qp_solver.clone().or_else(|| self.qp_solver.clone()),
         }
     }
 }

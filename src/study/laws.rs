@@ -14,6 +14,7 @@ use crane_runtime::control::{
     ControlError, Controller, ControllerParams, FixedGainLqr, NonlinearHinfController, ShapedLqr,
     ShaperParams,
 };
+use crane_runtime::control::{NmpcController, NmpcParams};
 use crane_runtime::CraneModel;
 
 /// A control law by name.
@@ -34,16 +35,21 @@ pub enum Law {
     /// The fixed-gain LQR tracking the setpoint through a ZV or ZVD input shaper designed for
     /// the pendulum modes at the setpoint (the study's `shaper`): `shaped`.
     Shaped,
+    /// Nonlinear model predictive control: multiple shooting, Gauss-Newton SQP, one
+    /// real-time iteration per period by default (the study's `horizon`, `intervals`, `mode`):
+    /// `nmpc`.
+    Nmpc,
 }
 
 impl Law {
     /// Every law, in the order `crane compare` lists them.
-    pub const ALL: [Law; 5] = [
+    pub const ALL: [Law; 6] = [
         Law::Hinf,
         Law::Paper,
         Law::LqrStep,
         Law::LqrFixed,
         Law::Shaped,
+        Law::Nmpc,
     ];
 
     /// The name used in study files and on the command line.
@@ -54,6 +60,7 @@ impl Law {
             Law::LqrStep => "lqr-step",
             Law::LqrFixed => "lqr",
             Law::Shaped => "shaped",
+            Law::Nmpc => "nmpc",
         }
     }
 
@@ -70,6 +77,7 @@ impl Law {
             Law::LqrStep => "per-step LQR (linearized every step, rho -> infinity) with the study's error bound, feedforward and input limits",
             Law::LqrFixed => "LQR with the gain of the setpoint's linearization, with the study's error bound, feedforward and input limits",
             Law::Shaped => "the fixed-gain LQR tracking the setpoint through a ZV or ZVD input shaper for the pendulum modes at the setpoint",
+            Law::Nmpc => "nonlinear model predictive control (multiple shooting, Gauss-Newton SQP, real-time iteration) with the study's weights and input limits as hard bounds",
         }
     }
 
@@ -100,11 +108,17 @@ pub enum LawSettings<const NX: usize, const NU: usize> {
     LqrFixed(ControllerParams<NX, NU>),
     /// `shaped`: the fixed-gain LQR's settings and the shaper's.
     Shaped(ControllerParams<NX, NU>, ShaperParams),
+    /// `nmpc`: its own settings.
+    Nmpc(NmpcParams<NX, NU>),
 }
 
 impl<const NX: usize, const NU: usize> LawSettings<NX, NU> {
     /// The settings of one of the laws built on [`ControllerParams`] (`shaped` with the
     /// default shaper).
+    ///
+    /// # Panics
+    ///
+    /// For `nmpc`, whose settings are of its own type (built by the study's resolver).
     pub fn with_params(law: Law, params: ControllerParams<NX, NU>) -> Self {
         match law {
             Law::Hinf => LawSettings::Hinf(params),
@@ -112,6 +126,7 @@ impl<const NX: usize, const NU: usize> LawSettings<NX, NU> {
             Law::LqrStep => LawSettings::LqrStep(params),
             Law::LqrFixed => LawSettings::LqrFixed(params),
             Law::Shaped => LawSettings::Shaped(params, ShaperParams::default()),
+            Law::Nmpc => panic!("the settings of `nmpc` are NmpcParams"),
         }
     }
 
@@ -123,6 +138,7 @@ impl<const NX: usize, const NU: usize> LawSettings<NX, NU> {
             LawSettings::LqrStep(_) => Law::LqrStep,
             LawSettings::LqrFixed(_) => Law::LqrFixed,
             LawSettings::Shaped(..) => Law::Shaped,
+            LawSettings::Nmpc(_) => Law::Nmpc,
         }
     }
 
@@ -135,6 +151,7 @@ impl<const NX: usize, const NU: usize> LawSettings<NX, NU> {
             | LawSettings::LqrStep(p)
             | LawSettings::LqrFixed(p)
             | LawSettings::Shaped(p, _) => Some(p),
+            LawSettings::Nmpc(_) => None,
         }
     }
 
@@ -146,6 +163,7 @@ impl<const NX: usize, const NU: usize> LawSettings<NX, NU> {
             | LawSettings::LqrStep(p)
             | LawSettings::LqrFixed(p)
             | LawSettings::Shaped(p, _) => Some(p),
+            LawSettings::Nmpc(_) => None,
         }
     }
 
@@ -157,6 +175,7 @@ impl<const NX: usize, const NU: usize> LawSettings<NX, NU> {
             | LawSettings::LqrStep(p)
             | LawSettings::LqrFixed(p)
             | LawSettings::Shaped(p, _) => p.ts,
+            LawSettings::Nmpc(p) => p.ts,
         }
     }
 
@@ -172,6 +191,9 @@ impl<const NX: usize, const NU: usize> LawSettings<NX, NU> {
             | LawSettings::LqrStep(p)
             | LawSettings::LqrFixed(p)
             | LawSettings::Shaped(p, _) => p.validate::<M, NQ>(),
+            LawSettings::Nmpc(p) => p.validate::<M, NQ>().map(|limits| {
+                limits.map(|(lo, hi)| (lo.is_finite() || hi.is_finite()).then_some((lo, hi)))
+            }),
         }
     }
 }
@@ -192,5 +214,6 @@ where
             p.clone(),
             *shaper,
         )?)),
+        LawSettings::Nmpc(p) => Ok(Box::new(NmpcController::<M, NQ, NX, NU>::new(p.clone())?)),
     }
 }

@@ -15,6 +15,9 @@ use super::unique::UniqueMap;
 use crane_runtime::control::{
     equilibrium_input, ControllerParams, DisturbanceChannel, LinearizationInput, RhoBackoff,
 };
+use crane_runtime::control::nmpc::{
+    coordinate_ranges, NmpcMode, NmpcParams, QpSolverKind, MAX_INTERVALS,
+};
 use crane_runtime::control::shaping::ShaperKind;
 use crane_runtime::estimate::{HinfFilterParams, InnovationGate, InputDisturbanceModel};
 use crane_runtime::linalg::{rho_min, RhoMinParams, RiccatiParams};
@@ -1097,11 +1100,115 @@ where
         params.integral_time = None;
         params.limits = Some([(f64::NEG_INFINITY, f64::INFINITY); NU]);
     }
+    if law == Law::Nmpc {
+        return Ok(LawSettings::Nmpc(nmpc_params::<M, NQ, NX, NU>(
+            &params, spec, file, &sec,
+        )?));
+    }
     let mut settings = LawSettings::with_params(law, params);
     if let (LawSettings::Shaped(_, shaper), Some(kind)) = (&mut settings, shaper_kind) {
         shaper.kind = kind;
     }
     Ok(settings)
+}
+
+/// The settings of the law `nmpc`: the weights, limits, period and disturbance cancellation of
+/// `base` (the section's common settings), its own fields of `spec`, the defaults of
+/// [`NmpcParams`] for the rest.
+fn nmpc_params<M, const NQ: usize, const NX: usize, const NU: usize>(
+    base: &ControllerParams<NX, NU>,
+    spec: &ControllerSpec,
+    file: &ControllerSpec,
+    sec: &Section<'_>,
+) -> Result<NmpcParams<NX, NU>, StudyError>
+where
+    M: CraneModel<NQ, NX, NU>,
+{
+    let mut p = NmpcParams::<NX, NU> {
+        q: base.q,
+        r: base.r,
+        limits: base.limits,
+        ts: base.ts,
+        disturbance_feedforward: base.disturbance_feedforward,
+        ..NmpcParams::default()
+    };
+    if let Some(h) = spec.horizon {
+        if !(h.is_finite() && h > 0.0) {
+            return Err(sec.field(
+                "horizon",
+                &file.horizon,
+                &spec.horizon,
+                format!("`horizon` must be a number of seconds > 0, got {h}."),
+            ));
+        }
+        p.horizon = h;
+    }
+    if let Some(n) = spec.intervals {
+        if !(1..=MAX_INTERVALS).contains(&n) {
+            return Err(sec.field(
+                "intervals",
+                &file.intervals,
+                &spec.intervals,
+                format!("`intervals` must be 1 to {MAX_INTERVALS}, got {n}."),
+            ));
+        }
+        p.intervals = n;
+    }
+    if let Some(name) = spec.mode.as_deref() {
+        p.mode = NmpcMode::from_name(name).ok_or_else(|| {
+            sec.field(
+                "mode",
+                &file.mode,
+                &spec.mode,
+                format!("`mode` must be \"rti\" or \"sqp\", got \"{name}\"."),
+            )
+        })?;
+    }
+    if let Some(n) = spec.max_iterations {
+        if n == 0 {
+            return Err(sec.field(
+                "max_iterations",
+                &file.max_iterations,
+                &spec.max_iterations,
+                "`max_iterations` must be at least 1.".into(),
+            ));
+        }
+        p.max_iterations = n;
+    }
+    if let Some(t) = spec.tolerance {
+        if !(t.is_finite() && t > 0.0) {
+            return Err(sec.field(
+                "tolerance",
+                &file.tolerance,
+                &spec.tolerance,
+                format!("`tolerance` must be > 0, got {t}."),
+            ));
+        }
+        p.tolerance = t;
+    }
+    if spec.soft_ranges == Some(true) {
+        p.soft = Some(coordinate_ranges::<M, NQ, NX, NU>(
+            crate::ocp::SOFT_L1,
+            crate::ocp::SOFT_L2,
+        ));
+    }
+    if let Some(name) = spec.qp_solver.as_deref() {
+        p.qp_solver = QpSolverKind::from_name(name).ok_or_else(|| {
+            sec.field(
+                "qp_solver",
+                &file.qp_solver,
+                &spec.qp_solver,
+                format!("`qp_solver` must be \"riccati\" or \"clarabel\", got \"{name}\"."),
+            )
+        })?;
+    }
+    p.validate::<M, NQ>().map_err(|e| {
+        sec.whole(format!(
+            "the NMPC settings are unusable: {}.",
+            crate::error::clause(e)
+        ))
+    })?;
+    Ok(p)
 }
 
 /// `rho_min` at the setpoint of test 1 with its equilibrium input.

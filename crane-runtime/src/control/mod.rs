@@ -8,6 +8,8 @@ mod feedback;
 pub mod hinf;
 pub mod interface;
 pub mod lqr;
+#[cfg(feature = "alloc")]
+pub mod nmpc;
 pub mod params;
 pub mod shaping;
 pub mod stats;
@@ -22,3 +24,5 @@ pub use params::{ControllerParams, DisturbanceChannel, LinearizationInput, RhoBa
 pub use stats::{FixedGainStats, HinfStats};
 #[cfg(feature = "alloc")]
 pub use shaping::{ShapedLqr, ShaperParams};
+#[cfg(feature = "alloc")]
+pub use nmpc::{NmpcController, NmpcParams};

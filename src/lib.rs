@@ -10,6 +10,7 @@ pub use crane_runtime as runtime;
 #[macro_use]
 pub mod models;
 
+pub mod basin;
 pub mod compare;
 pub mod error;
 pub mod montecarlo;

@@ -33,6 +33,8 @@ enum Command {
     Compare(cli::compare::Args),
     /// Success rate and settle times over plants drawn around nominal, in parallel.
     Montecarlo(cli::montecarlo::Args),
+    /// Region of attraction: the share of starts over the declared ranges each law converges from.
+    Basin(cli::basin::Args),
 }
 
 fn main() -> ExitCode {
@@ -48,6 +50,7 @@ fn main() -> ExitCode {
         Some(Command::Run(args)) => cli::study::run(&args),
         Some(Command::Compare(args)) => cli::compare::run(&args),
         Some(Command::Montecarlo(args)) => cli::montecarlo::run(&args),
+        Some(Command::Basin(args)) => cli::basin::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -84,9 +84,10 @@ pub fn draw(nominal: &[f64], units: &[&str], spread_pct: f64, seed: u64, run: us
 /// result is the same for any number of threads. A run that fails is expected to come back as an
 /// [`McRun`] with its reason; a run that panics instead ends the study with an error naming the
 /// first such run by index, so no run is ever dropped.
-pub fn run_parallel<F>(runs: usize, threads: usize, one: F) -> Result<Vec<McRun>, Error>
+pub fn run_parallel<T, F>(runs: usize, threads: usize, one: F) -> Result<Vec<T>, Error>
 where
-    F: Fn(usize) -> McRun + Sync,
+    T: Send,
+    F: Fn(usize) -> T + Sync,
 {
     let threads = threads.max(1);
     let pool = rayon::ThreadPoolBuilder::new()
@@ -99,7 +100,7 @@ where
                 clause(e)
             ))
         })?;
-    let results: Vec<Result<McRun, String>> = pool.install(|| {
+    let results: Vec<Result<T, String>> = pool.install(|| {
         (0..runs)
             .into_par_iter()
             .map(|run| catch_unwind(AssertUnwindSafe(|| one(run))).map_err(|p| panic_text(&*p)))

@@ -254,6 +254,18 @@ pub trait AnyModel: Sync {
     /// `rho_min` at an operating point (default: the setpoint of test 1 and its equilibrium
     /// input), with the study's `Q`, `r` and the model parameters of `options`, and Bryson's
     /// weights at the same point with their `rho_min`.
+    /// `crane basin`: every law in `laws` from `samples` starts drawn over the declared
+    /// ranges (scaled by `scale`), towards the setpoint of test `n` (see [`crate::basin`]).
+    fn basin(
+        &self,
+        n: usize,
+        laws: &[crate::study::Law],
+        samples: usize,
+        scale: f64,
+        threads: usize,
+        options: &RunOptions,
+    ) -> Result<crate::basin::BasinOutcome, Error>;
+
     fn tune(
         &self,
         options: &RunOptions,
@@ -1024,6 +1036,95 @@ where
         staging.write("compare.md", text.as_bytes())?;
         staging.publish()?;
         Ok(text)
+    }
+
+    fn basin(
+        &self,
+        n: usize,
+        laws: &[crate::study::Law],
+        samples: usize,
+        scale: f64,
+        threads: usize,
+        options: &RunOptions,
+    ) -> Result<crate::basin::BasinOutcome, Error> {
+        use crate::basin::{draw_start, summarize, BasinBox, BasinOutcome, BasinRun};
+        let study = self.load_study(options)?;
+        let scenario = study.scenario(n)?.clone();
+        let (model, _) = self.params(options)?;
+        let (x_d, _) = scenario.reference.at(scenario.duration);
+        let omega = crate::study::bryson::at_operating_point::<M, NQ, NX, NU>(&model, &x_d, None)
+            .map_err(|e| {
+                failed(format!(
+                    "the pendulum frequency at the setpoint of {} is unknown: {e}.",
+                    scenario.name
+                ))
+            })?
+            .omega;
+        let bbox = BasinBox {
+            scale,
+            omega,
+            seed: options.seed,
+        };
+        let info = M::info();
+        let starts: Vec<Vec<f64>> = (0..samples)
+            .map(|i| draw_start(info, NX, &bbox, i))
+            .collect();
+        let mut per_law = Vec::with_capacity(laws.len());
+        for law in laws {
+            let mut opts = options.clone();
+            opts.controller.law = Some(law.name().to_string());
+            per_law.push(self.settings(&study, &opts)?);
+        }
+        let names: Vec<String> = laws.iter().map(|l| l.name().to_string()).collect();
+        let one = |job: usize| -> BasinRun {
+            let (sample, l) = (job / laws.len(), job % laws.len());
+            let mut st = study.clone();
+            st.scenarios[n - 1].x0 = core::array::from_fn(|i| starts[sample][i]);
+            let mut settings = per_law[l].clone();
+            settings.seed = options.seed.wrapping_add(sample as u64);
+            let outcome = self.run(&st, n, &settings).and_then(|traj| {
+                let m = Self::metrics(&traj)?;
+                Ok((traj, m))
+            });
+            let law = names[l].clone();
+            match outcome {
+                Ok((traj, m)) => {
+                    let settle = m.convergence_time();
+                    let diverged = traj
+                        .divergence
+                        .as_ref()
+                        .map(|d| divergence_message(info, d));
+                    let reason = diverged
+                        .clone()
+                        .or_else(|| unsettled_message(info, &m))
+                        .unwrap_or_default();
+                    BasinRun {
+                        sample,
+                        law,
+                        converged: diverged.is_none() && settle.is_some(),
+                        diverged: diverged.is_some(),
+                        settle_time: if diverged.is_none() { settle } else { None },
+                        reason,
+                    }
+                }
+                Err(e) => BasinRun {
+                    sample,
+                    law,
+                    converged: false,
+                    diverged: false,
+                    settle_time: None,
+                    reason: e.to_string(),
+                },
+            }
+        };
+        let runs = crate::montecarlo::run_parallel(samples * laws.len(), threads, one)?;
+        let summary = summarize(self.key, &scenario.name, &bbox, samples, &names, &runs);
+        Ok(BasinOutcome {
+            summary,
+            starts,
+            runs,
+            laws: names,
+        })
     }
 
     fn tune(

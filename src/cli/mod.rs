@@ -1,5 +1,6 @@
 //! The subcommands of `crane`, one file each, and the options they share.
 
+pub mod basin;
 pub mod check;
 pub mod codegen;
 pub mod compare;

@@ -2,6 +2,7 @@
 //! linked the application with every generated model again. The allocation test stays apart
 //! (`tests/alloc.rs`): it installs a counting global allocator for its whole process.
 
+mod basin;
 mod battery;
 mod bryson;
 mod cli_input;

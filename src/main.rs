@@ -29,12 +29,14 @@ enum Command {
     Tune(cli::tune::Args),
     /// Run a model's whole study (all tests and the robustness sweep); the default command.
     Run(cli::study::Args),
-    /// Run every control law (hinf, paper, lqr-step, lqr) on every test of a model's study.
+    /// Run every control law (hinf, paper, lqr-step, lqr, shaped, nmpc) on every test of a model's study.
     Compare(cli::compare::Args),
     /// Success rate and settle times over plants drawn around nominal, in parallel.
     Montecarlo(cli::montecarlo::Args),
     /// Solve the NMPC's optimal control problem once, to convergence, and print it as JSON.
     Ocp(cli::ocp::Args),
+    /// Region of attraction: the share of starts over the declared ranges each law converges from.
+    Basin(cli::basin::Args),
 }
 
 fn main() -> ExitCode {
@@ -51,6 +53,7 @@ fn main() -> ExitCode {
         Some(Command::Compare(args)) => cli::compare::run(&args),
         Some(Command::Montecarlo(args)) => cli::montecarlo::run(&args),
         Some(Command::Ocp(args)) => cli::ocp::run(&args),
+        Some(Command::Basin(args)) => cli::basin::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -6,7 +6,7 @@
 
 use crate::error::{failed, input, Error};
 use crate::report::{
-    write_run_outputs, FigureParams, Metrics, MetricsParams, Progress, RunSummary, StudyReport,
+    write_run_outputs_of, Metrics, MetricsParams, Progress, RunSummary, StudyReport,
 };
 use crate::study::{
     self, bryson, default_study, resolve_controller, resolve_disturbance_model, resolve_filter,
@@ -787,7 +787,9 @@ where
         let traj = self.run(&study, n, &settings)?;
         let metrics = Self::metrics(&traj)?;
         let files = match &options.out_dir {
-            Some(dir) => write_run_outputs(&traj, dir, &traj.test, &FigureParams::default())?,
+            Some(dir) => {
+                write_run_outputs_of::<M, NQ, NX, NU>(&settings.plant, &traj, dir, &traj.test)?
+            }
             None => Vec::new(),
         };
         Ok(RunOutcome {
@@ -831,7 +833,7 @@ where
                     divergence_message(M::info(), d)
                 )));
             }
-            staging.run_outputs(&traj, &traj.test, &FigureParams::default())?;
+            staging.run_outputs_of::<M, NQ, NX, NU>(&settings.plant, &traj, &traj.test)?;
             let m = Self::metrics(&traj)?;
             let worst = m.convergence_time();
             progress
@@ -970,10 +972,11 @@ where
         options: &RunOptions,
         progress: &mut Progress,
     ) -> Result<String, Error> {
-        use crate::compare::{markdown, overlay_svg, LawResult, LawRun, TestComparison};
+        use crate::compare::{markdown, LawResult, LawRun, TestComparison};
         let study = self.load_study(options)?;
         let header = describe::<M, NQ, NX, NU, NY>(&study, &self.settings(&study, options)?);
         let mut tests = Vec::new();
+        let mut kept = Vec::new(); // (test, plant, law, run) for the figures and replays
         for (i, scenario) in study.scenarios.iter().enumerate() {
             let mut runs = Vec::new();
             for law in crate::study::Law::ALL {
@@ -982,6 +985,7 @@ where
                 opts.controller.law = Some(law.name().to_string());
                 let outcome = self.settings(&study, &opts).and_then(|settings| {
                     let traj = self.run(&study, i + 1, &settings)?;
+                    kept.push((i, settings.plant.clone(), law, traj.clone()));
                     let m = Self::metrics(&traj)?;
                     let diverged = traj
                         .divergence
@@ -1016,10 +1020,17 @@ where
         }
         let mut staging = crate::report::publish::Staging::new(dir)?;
         let text = markdown(self.key, &header, &tests);
-        for t in &tests {
-            let svg = overlay_svg(t)
-                .map_err(|e| failed(format!("cannot draw the overlay of {}: {e}.", t.test)))?;
-            staging.write(&format!("compare_{}.svg", t.test), svg.as_bytes())?;
+        for (i, t) in tests.iter().enumerate() {
+            let runs: Vec<_> = kept.iter().filter(|r| r.0 == i).collect();
+            let trajs: Vec<_> = runs.iter().map(|r| (r.2.name(), &r.3)).collect();
+            if let Some(plant) = runs.first().map(|r| &r.1) {
+                crate::report::stage_comparison::<M, NQ, NX, NU>(
+                    &mut staging,
+                    plant,
+                    &t.test,
+                    &trajs,
+                )?;
+            }
         }
         staging.write("compare.md", text.as_bytes())?;
         staging.publish()?;

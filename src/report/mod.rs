@@ -1,5 +1,6 @@
-//! Reports of closed-loop runs (paper Section 6): metrics, CSV, SVG figures, the paper's
-//! Tables 1-4 in Markdown and plain text, the run summary JSON, and a terminal progress display.
+//! Reports of closed-loop runs (paper Section 6): metrics, CSV, SVG figures, HTML replays, the
+//! paper's Tables 1-4 in Markdown and plain text, the run summary JSON, and a terminal progress
+//! display.
 //!
 //! Every routine validates the [`Trajectory`](crane_runtime::simulate::Trajectory) first and returns
 //! a [`ReportError`] for malformed or non-finite data; nothing here panics on bad input.
@@ -39,6 +40,7 @@ pub mod metrics;
 pub mod outputs;
 pub mod progress;
 pub mod publish;
+pub mod replay;
 pub mod stdout;
 pub mod summary;
 pub mod tables;
@@ -46,13 +48,14 @@ pub mod validate;
 
 pub use csv::{csv_header, csv_string, write_csv};
 pub use error::ReportError;
-pub use figures::{errors_svg, inputs_svg, states_svg, write_figures, FigureParams};
+pub use figures::{compare_svg, errors_svg, inputs_svg, states_svg, write_figures, FigureParams};
 pub use metrics::{
     setpoint_segments, settle_time, swing_state_indices, Metrics, MetricsParams, SettleParams,
     SettleSegment,
 };
-pub use outputs::write_run_outputs;
+pub use outputs::{stage_comparison, write_run_outputs, write_run_outputs_of};
 pub use progress::Progress;
+pub use replay::{replay_html, replay_json, ReplayParams};
 pub use summary::RunSummary;
 pub use tables::{StudyReport, Table};
 pub use validate::{input_label, state_label, validate};

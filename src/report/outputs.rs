@@ -3,10 +3,12 @@
 use std::path::{Path, PathBuf};
 
 use super::error::ReportError;
-use super::figures::FigureParams;
+use super::figures::{compare_svg, FigureParams};
 use super::metrics::{Metrics, MetricsParams};
 use super::publish::Staging;
+use super::replay::{replay_html, ReplayParams};
 use super::tables::StudyReport;
+use crane_runtime::model::CraneModel;
 use crane_runtime::simulate::Trajectory;
 
 /// Writes `<dir>/<stem>.csv` and the four figures `<dir>/<stem>_{states_a,states_b,inputs,errors}.svg`
@@ -22,6 +24,47 @@ pub fn write_run_outputs<const NX: usize, const NU: usize>(
     let mut staging = Staging::new(dir)?;
     staging.run_outputs(traj, stem, figures)?;
     staging.publish()
+}
+
+/// Writes every file of a run of the model `M` into `dir`, published together
+/// ([`Staging::run_outputs_of`]): `<stem>.csv`, the figures with the model's units, and the
+/// replay `<stem>.html` with the named points at the plant parameters `params`.
+pub fn write_run_outputs_of<M, const NQ: usize, const NX: usize, const NU: usize>(
+    params: &M::Params,
+    traj: &Trajectory<NX, NU>,
+    dir: &Path,
+    stem: &str,
+) -> Result<Vec<PathBuf>, ReportError>
+where
+    M: CraneModel<NQ, NX, NU>,
+{
+    let mut staging = Staging::new(dir)?;
+    staging.run_outputs_of::<M, NQ, NX, NU>(params, traj, stem)?;
+    staging.publish()
+}
+
+/// Stages the comparison of one test, `runs` (label and trajectory, one per control law) of the
+/// model `M` with the plant parameters `params`: the figure `compare_<test>.svg`
+/// ([`compare_svg`]) and, for a model with named points, the replay `compare_<test>.html`
+/// with every run's crane and payload ([`replay_html`]).
+pub fn stage_comparison<M, const NQ: usize, const NX: usize, const NU: usize>(
+    staging: &mut Staging,
+    params: &M::Params,
+    test: &str,
+    runs: &[(&str, &Trajectory<NX, NU>)],
+) -> Result<(), ReportError>
+where
+    M: CraneModel<NQ, NX, NU>,
+{
+    let model = runs.first().map_or("", |r| r.1.model.as_str());
+    let title = format!("{model} {test}: control laws compared");
+    let svg = compare_svg(M::info(), &title, runs, &FigureParams::for_model(M::info()))?;
+    staging.write(&format!("compare_{test}.svg"), svg.as_bytes())?;
+    if !M::info().points.is_empty() {
+        let html = replay_html::<M, NQ, NX, NU>(params, &title, runs, &ReplayParams::default())?;
+        staging.write(&format!("compare_{test}.html"), html.as_bytes())?;
+    }
+    Ok(())
 }
 
 impl<const NX: usize, const NU: usize> StudyReport<NX, NU> {

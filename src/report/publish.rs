@@ -20,6 +20,8 @@ use std::time::{Duration, Instant};
 use super::csv::csv_string;
 use super::error::{io_error, ReportError};
 use super::figures::{figure_svgs, FigureParams};
+use super::replay::{replay_html, ReplayParams};
+use crane_runtime::model::CraneModel;
 use crane_runtime::simulate::Trajectory;
 
 /// Name of the lock file that a run holds in its output folder while publishing.
@@ -265,6 +267,50 @@ impl Staging {
             paths.push(self.dir.join(name));
         }
         Ok(paths)
+    }
+
+    /// Stages every file of a run of the model `M`: [`run_outputs`](Self::run_outputs) with the
+    /// model's units and a time axis fitted to the motion ([`FigureParams::for_model`]), then
+    /// the replay [`replay`](Self::replay); returns the final paths, CSV first, page last.
+    pub fn run_outputs_of<M, const NQ: usize, const NX: usize, const NU: usize>(
+        &mut self,
+        params: &M::Params,
+        traj: &Trajectory<NX, NU>,
+        stem: &str,
+    ) -> Result<Vec<PathBuf>, ReportError>
+    where
+        M: CraneModel<NQ, NX, NU>,
+    {
+        let mut paths = self.run_outputs(traj, stem, &FigureParams::for_model(M::info()))?;
+        paths.extend(self.replay::<M, NQ, NX, NU>(params, traj, stem)?);
+        Ok(paths)
+    }
+
+    /// Stages the replay page `<stem>.html` of a run of the model `M` (see
+    /// [`replay_html`]; the named points are evaluated with the plant parameters `params`) and
+    /// returns its final path; `None` for a model without named points.
+    pub fn replay<M, const NQ: usize, const NX: usize, const NU: usize>(
+        &mut self,
+        params: &M::Params,
+        traj: &Trajectory<NX, NU>,
+        stem: &str,
+    ) -> Result<Option<PathBuf>, ReportError>
+    where
+        M: CraneModel<NQ, NX, NU>,
+    {
+        if M::info().points.is_empty() {
+            return Ok(None);
+        }
+        let title = format!("{} {}: replay", traj.model, traj.test);
+        let html = replay_html::<M, NQ, NX, NU>(
+            params,
+            &title,
+            &[("run", traj)],
+            &ReplayParams::default(),
+        )?;
+        let name = format!("{stem}.html");
+        self.write(&name, html.as_bytes())?;
+        Ok(Some(self.dir.join(name)))
     }
 
     /// Publishes every staged file: takes the folder's lock, checks that no target is a

@@ -231,6 +231,8 @@ fn render(title: &str, panels: &[Panel], p: &FigureParams) -> Result<String, Rep
 
 /// Tick label with as many decimals as the axis span needs, and never `-0`.
 fn tick(v: f64, span: f64) -> String {
+    // A tick at rounding distance from zero is zero.
+    let v = if v.abs() < 1e-9 * span { 0.0 } else { v };
     if span > 0.0 && span < 1e-3 {
         return format!("{v:.2e}");
     }
@@ -723,7 +725,8 @@ pub fn compare_svg<const NX: usize, const NU: usize>(
     let cols = p.columns.min(coords.len()).max(1);
     let rows = coords.len().div_ceil(cols).max(1);
     let title_height = 30;
-    let legend_rows = lines.len().div_ceil(2) as u32;
+    // One entry per law and one for the setpoint, two to a row.
+    let legend_rows = (lines.len() + 1).div_ceil(2) as u32;
     let legend_height = 22 * legend_rows + 10;
     let height = title_height + legend_height + p.row_height * rows as u32;
     let mut svg = String::new();
@@ -964,7 +967,13 @@ fn draw_compare_panel<const NX: usize, const NU: usize>(
                 let c = px(tl, yl.clamp(lo, hi));
                 draw_marker(area, Marker::Cross, c, st.color)?;
                 let text = format!("{} {}", line.label, divergence_note_short(d));
-                let x = (c.0 - 7 * text.len() as i32).max(px(t0, hi).0 + 4);
+                // Left of the cross, or right of it where the text would leave the panel.
+                let width = 7 * text.len() as i32;
+                let x = if c.0 - width - 6 > px(t0, hi).0 {
+                    c.0 - width - 6
+                } else {
+                    c.0 + 8
+                };
                 let y = if yl >= hi { c.1 + 6 } else { c.1 - 18 };
                 area.draw(&Text::new(
                     text,

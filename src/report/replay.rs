@@ -12,7 +12,7 @@
 //! { "format": 1, "model", "test", "title",
 //!   "points": [names], "payload": index of the payload among them,
 //!   "coordinates": [{"name", "unit", "doc", "state"}], "states": [names],
-//!   "inputs": [{"name", "unit", "doc"}],
+//!   "inputs": [{"name", "unit", "doc"}], "t_fit": end of the time plots' first window,
 //!   "setpoint": {"t": [..], "x_d": [[..NX]], "points": [[[x, y, z] per point] per frame]},
 //!   "runs": [{"label", "t", "x", "u", "points", "settle": s | null, "divergence": text | null}] }
 //! ```
@@ -26,7 +26,7 @@ use nalgebra::SVector;
 use serde_json::{json, Value};
 
 use super::error::ReportError;
-use super::figures::divergence_note;
+use super::figures::{divergence_note, fitted_end, motion_end};
 use super::metrics::{Metrics, MetricsParams};
 use super::validate::{input_label, state_label, validate};
 use crane_runtime::model::{CraneModel, ModelInfo};
@@ -168,6 +168,20 @@ where
         "points": points_of::<M, NQ, NX, NU>(params, &longest.x_d, &longest.t, &keep, digits)?,
     });
     let metrics = MetricsParams::for_model(info);
+    // The time plots first show the motion: the fitted axis of the figures, over the runs
+    // that did not diverge (all if every run did).
+    let moving = runs
+        .iter()
+        .filter(|r| r.1.divergence.is_none())
+        .map(|r| motion_end(r.1))
+        .reduce(f64::max)
+        .unwrap_or_else(|| {
+            runs.iter()
+                .map(|r| motion_end(r.1))
+                .fold(f64::MIN, f64::max)
+        });
+    let (t0, t_last) = (longest.t[0], longest.t[longest.t.len() - 1]);
+    let t_fit = fitted_end(t0, t_last, moving.max(t0));
     let mut out = Vec::with_capacity(runs.len());
     for (label, traj) in runs {
         let keep = frames(&traj.t, p.max_fps);
@@ -204,6 +218,7 @@ where
         "coordinates": coordinates,
         "states": (0..NX).map(|i| state_label(first, i)).collect::<Vec<_>>(),
         "inputs": inputs,
+        "t_fit": round_sig(t_fit, digits),
         "setpoint": setpoint,
         "runs": out,
     }))

@@ -100,6 +100,7 @@ fn identical_runs_give_byte_identical_files() {
         names,
         [
             "test1.csv",
+            "test1.html",
             "test1_errors.svg",
             "test1_inputs.svg",
             "test1_states_a.svg",

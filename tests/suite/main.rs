@@ -14,6 +14,7 @@ mod new_models;
 mod non_finite;
 mod parameters;
 mod regenerate;
+mod replay;
 mod report;
 mod studies;
 mod tower_generated;

@@ -220,9 +220,13 @@
 
   // The crane of one frame: the structure from the origin to the first point, the segments
   // between consecutive points, and the points.
-  function drawCrane(ctx, P, pts, style, width, dashes, labels) {
+  function drawCrane(ctx, P, pts, style, width, dashes, labels, ghost) {
     var scr = pts.map(P);
-    line(ctx, [P([0, 0, 0]), scr[0]], "#a8aeb6", 2, dashes.length ? dashes : [4, 3]);
+    if (ghost) {
+      line(ctx, [P([0, 0, 0]), scr[0]], "#b9bec5", 1.2, [5, 4]);
+    } else {
+      line(ctx, [P([0, 0, 0]), scr[0]], "#9aa1aa", 3.5, []);
+    }
     line(ctx, scr, style, width, dashes);
     scr.forEach(function (p, i) {
       dot(ctx, p, i === PAY ? 6 : 3.5, i === PAY ? style : "#fff", style);
@@ -236,8 +240,8 @@
     // Payload paths: the whole run faint, up to now strong.
     runs.forEach(function (r, i) {
       var all = r.points.map(function (f) { return P(f[PAY]); });
+      ctx.globalAlpha = 0.3;
       line(ctx, all, pathColour(i), 1, []);
-      ctx.globalAlpha = 0.15;
       ctx.globalAlpha = 1;
     });
     runs.forEach(function (r, i) {
@@ -249,7 +253,7 @@
     // The setpoint: its payload's path (if it moves), the crane at the setpoint, the target.
     var sNow = pointsAt(sp.t, sp.points, state.t);
     line(ctx, sp.points.map(function (f) { return P(f[PAY]); }), GREY, 1, [2, 3]);
-    drawCrane(ctx, P, sNow, "#9aa1aa", 1.2, [5, 4], false);
+    drawCrane(ctx, P, sNow, "#9aa1aa", 1.2, [5, 4], false, true);
     target(ctx, P(sNow[PAY]), "#c0392b");
     if (is3d) {
       runs.forEach(function (r, i) {
@@ -264,7 +268,7 @@
     }
     runs.forEach(function (r, i) {
       var now = pointsAt(r.t, r.points, state.t);
-      var scr = drawCrane(ctx, P, now, colour(i), single ? 3 : 2.5, dash(i), is3d && single);
+      var scr = drawCrane(ctx, P, now, colour(i), single ? 3 : 2.5, dash(i), is3d && single, false);
       if (r.divergence && ended(r, state.t)) {
         cross(ctx, scr[PAY], 9, "#c0392b");
         text(ctx, (single ? "" : r.label + " ") + r.divergence, scr[PAY][0] + 12, scr[PAY][1] + 14, "#c0392b");
@@ -291,6 +295,9 @@
     var pad = 0.08 * (y1 - y0);
     p.y = [y0 - pad, y1 + pad];
   });
+  // The plots show the motion (up to t_fit) until the replay passes it, then the whole run.
+  var TF = D.t_fit > T0 && D.t_fit < T1 ? D.t_fit : T1;
+  var plotEnd = TF;
   var plotCache = null;
   function plotLayout(v) {
     var m = { l: 64, r: 14, t: 8, b: 30 };
@@ -298,10 +305,10 @@
     var h = (v.h - m.t - m.b - gap * (panels.length - 1)) / panels.length;
     return { m: m, gap: gap, h: h, W: v.w - m.l - m.r };
   }
-  function tx(L, t) { return L.m.l + (t - T0) / (T1 - T0) * L.W; }
+  function tx(L, t) { return L.m.l + (t - T0) / (plotEnd - T0) * L.W; }
   function drawPlots(v) {
     var ctx = v.ctx, L = plotLayout(v);
-    var st = niceStep(T1 - T0, 8);
+    var st = niceStep(plotEnd - T0, 8);
     panels.forEach(function (p, n) {
       var top = L.m.t + n * (L.h + L.gap);
       var ty = function (y) { return top + L.h - (y - p.y[0]) / (p.y[1] - p.y[0]) * L.h; };
@@ -310,7 +317,7 @@
       ctx.strokeStyle = "#d4d8dd";
       ctx.strokeRect(L.m.l, top, L.W, L.h);
       ctx.strokeStyle = "#eef0f2";
-      for (var t = Math.ceil(T0 / st) * st; t <= T1 + 1e-9; t += st) {
+      for (var t = Math.ceil(T0 / st) * st; t <= plotEnd + 1e-9; t += st) {
         var x = tx(L, t);
         ctx.beginPath(); ctx.moveTo(x, top); ctx.lineTo(x, top + L.h); ctx.stroke();
         if (n === panels.length - 1) { text(ctx, fmt(t, st), x, top + L.h + 10, "#5b6470", "center", "11px system-ui, sans-serif"); }
@@ -323,20 +330,30 @@
       }
       ctx.beginPath(); ctx.rect(L.m.l, top, L.W, L.h); ctx.clip();
       if (p.kind === "x") {
-        line(ctx, sp.t.map(function (t, k) { return [tx(L, t), ty(sp.x_d[k][p.state])]; }), GREY, 1.2, [5, 4]);
+        var sps = [];
+        for (var k = 0; k < sp.t.length && sp.t[k] <= plotEnd + 1e-9; k++) { sps.push([tx(L, sp.t[k]), ty(sp.x_d[k][p.state])]); }
+        line(ctx, sps, GREY, 1.2, [5, 4]);
       }
       runs.forEach(function (r, i) {
-        var pts = r.t.map(function (t, k) { return [tx(L, t), ty(p.kind === "x" ? r.x[k][p.state] : r.u[k][p.input])]; });
+        var pts = [];
+        for (var k = 0; k < r.t.length && r.t[k] <= plotEnd + 1e-9; k++) {
+          pts.push([tx(L, r.t[k]), ty(p.kind === "x" ? r.x[k][p.state] : r.u[k][p.input])]);
+        }
         line(ctx, pts, single ? PALETTE[0] : PALETTE[i % PALETTE.length], 1.5, dash(i));
       });
       ctx.restore();
+      ctx.font = "600 12px system-ui, sans-serif";
+      var tw = ctx.measureText(p.title).width;
+      ctx.fillStyle = "rgba(255,255,255,0.85)";
+      ctx.fillRect(L.m.l + 1, top + 1, tw + 10, 18);
       text(ctx, p.title, L.m.l + 6, top + 10, "#1b1f24", "left", "600 12px system-ui, sans-serif");
     });
-    text(ctx, "t [s]", L.m.l + L.W / 2, v.h - 8, "#1b1f24", "center");
+    var span = plotEnd < T1 ? "t [s] (the motion; the whole run once the replay passes " + plotEnd.toFixed(1) + " s)" : "t [s]";
+    text(ctx, span, L.m.l + L.W / 2, v.h - 8, "#1b1f24", "center");
   }
   function drawCursor(v) {
     var ctx = v.ctx, L = plotLayout(v);
-    var x = tx(L, state.t);
+    var x = tx(L, Math.min(state.t, plotEnd));
     panels.forEach(function (p) {
       line(ctx, [[x, p.top], [x, p.top + L.h]], "#c0392b", 1.2, []);
       var vals = [];
@@ -376,7 +393,9 @@
       drawScene(v, P, false);
       v.ctx.restore();
     });
-    // Time plots, drawn once and copied.
+    // Time plots, drawn once per window and copied.
+    var end = state.t <= TF + 1e-9 ? TF : T1;
+    if (end !== plotEnd) { plotEnd = end; plotCache = null; }
     if (!plotCache) {
       vp.ctx.clearRect(0, 0, vp.w, vp.h);
       drawPlots(vp);
@@ -413,15 +432,14 @@
 
   // Legend.
   function swatch(col, dashes, width) {
-    var ns = "http://www.w3.org/2000/svg";
-    var s = document.createElementNS(ns, "svg");
-    s.setAttribute("width", "34"); s.setAttribute("height", "10");
-    var l = document.createElementNS(ns, "line");
-    l.setAttribute("x1", "1"); l.setAttribute("y1", "5"); l.setAttribute("x2", "33"); l.setAttribute("y2", "5");
-    l.setAttribute("stroke", col); l.setAttribute("stroke-width", String(width));
-    if (dashes.length) { l.setAttribute("stroke-dasharray", dashes.join(" ")); }
-    s.appendChild(l);
-    return s;
+    var c = document.createElement("canvas");
+    var dpr = window.devicePixelRatio || 1;
+    c.width = Math.round(34 * dpr); c.height = Math.round(10 * dpr);
+    c.style.width = "34px"; c.style.height = "10px";
+    var ctx = c.getContext("2d");
+    ctx.setTransform(dpr, 0, 0, dpr, 0, 0);
+    line(ctx, [[1, 5], [33, 5]], col, width, dashes);
+    return c;
   }
   function legendItem(col, dashes, width, label) {
     var d = document.createElement("span");
@@ -467,7 +485,7 @@
   c3.addEventListener("pointerup", function () { drag = null; });
   document.getElementById("vplots").addEventListener("click", function (e) {
     var L = plotLayout(vp), r = vp.canvas.getBoundingClientRect();
-    seek(T0 + (e.clientX - r.left - L.m.l) / L.W * (T1 - T0));
+    seek(T0 + (e.clientX - r.left - L.m.l) / L.W * (plotEnd - T0));
   });
   window.addEventListener("resize", function () { layout(); render(); });
 
@@ -481,7 +499,10 @@
     });
     if ("az" in h) { view.az = h.az * Math.PI / 180; }
     if ("el" in h) { view.el = Math.max(-89, Math.min(89, h.el)) * Math.PI / 180; }
-    if ("speed" in h) { state.speed = h.speed; }
+    if ("speed" in h) {
+      state.speed = Math.max(0.25, Math.min(4, h.speed));
+      document.getElementById("speed").value = String(state.speed);
+    }
     return h;
   }
   window.addEventListener("hashchange", function () {

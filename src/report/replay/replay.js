@@ -284,13 +284,23 @@
   D.inputs.forEach(function (u, j) {
     panels.push({ title: u.name + " [" + u.unit + "]", doc: u.doc, input: j, kind: "u" });
   });
+  // The y-range of a panel: the runs that did not diverge, leaving out a run whose excursion
+  // is more than five times the median one (an unlimited input would flatten the others); the
+  // setpoint. What lies outside is clipped.
   panels.forEach(function (p) {
-    var y0 = Infinity, y1 = -Infinity;
-    var take = function (v) { if (isFinite(v)) { y0 = Math.min(y0, v); y1 = Math.max(y1, v); } };
-    ranged.forEach(function (r) {
-      if (p.kind === "x") { r.x.forEach(function (x) { take(x[p.state]); }); } else { r.u.forEach(function (u) { take(u[p.input]); }); }
+    var value = function (r, k) { return p.kind === "x" ? r.x[k][p.state] : r.u[k][p.input]; };
+    var ext = ranged.map(function (r) {
+      var a = Infinity, b = -Infinity;
+      for (var k = 0; k < r.t.length; k++) { var v = value(r, k); if (isFinite(v)) { a = Math.min(a, v); b = Math.max(b, v); } }
+      return [a, b];
     });
-    if (p.kind === "x") { sp.x_d.forEach(function (x) { take(x[p.state]); }); }
+    var spans = ext.map(function (e) { return e[1] - e[0]; }).sort(function (a, b) { return a - b; });
+    var median = spans[(spans.length - 1) >> 1];
+    var y0 = Infinity, y1 = -Infinity;
+    ext.forEach(function (e) {
+      if (e[1] - e[0] <= 5 * median + 1e-12) { y0 = Math.min(y0, e[0]); y1 = Math.max(y1, e[1]); }
+    });
+    if (p.kind === "x") { sp.x_d.forEach(function (x) { y0 = Math.min(y0, x[p.state]); y1 = Math.max(y1, x[p.state]); }); }
     if (!(y1 > y0)) { var c = isFinite(y0) ? y0 : 0; y0 = c - 1e-3 - 0.1 * Math.abs(c); y1 = c + 1e-3 + 0.1 * Math.abs(c); }
     var pad = 0.08 * (y1 - y0);
     p.y = [y0 - pad, y1 + pad];
@@ -300,17 +310,18 @@
   var plotEnd = TF;
   var plotCache = null;
   function plotLayout(v) {
-    var m = { l: 64, r: 14, t: 8, b: 30 };
-    var gap = 8;
-    var h = (v.h - m.t - m.b - gap * (panels.length - 1)) / panels.length;
-    return { m: m, gap: gap, h: h, W: v.w - m.l - m.r };
+    // Each panel: a title line, then its frame.
+    var m = { l: 64, r: 14, t: 4, b: 30 };
+    var gap = 6, head = 17;
+    var h = (v.h - m.t - m.b - gap * (panels.length - 1)) / panels.length - head;
+    return { m: m, gap: gap, head: head, h: h, W: v.w - m.l - m.r };
   }
   function tx(L, t) { return L.m.l + (t - T0) / (plotEnd - T0) * L.W; }
   function drawPlots(v) {
     var ctx = v.ctx, L = plotLayout(v);
     var st = niceStep(plotEnd - T0, 8);
     panels.forEach(function (p, n) {
-      var top = L.m.t + n * (L.h + L.gap);
+      var top = L.m.t + n * (L.h + L.head + L.gap) + L.head;
       var ty = function (y) { return top + L.h - (y - p.y[0]) / (p.y[1] - p.y[0]) * L.h; };
       p.top = top; p.ty = ty;
       ctx.save();
@@ -342,11 +353,10 @@
         line(ctx, pts, single ? PALETTE[0] : PALETTE[i % PALETTE.length], 1.5, dash(i));
       });
       ctx.restore();
-      ctx.font = "600 12px system-ui, sans-serif";
+      text(ctx, p.title, L.m.l, top - 8, "#1b1f24", "left", "600 12px system-ui, sans-serif");
+      ctx.font = "12px system-ui, sans-serif";
       var tw = ctx.measureText(p.title).width;
-      ctx.fillStyle = "rgba(255,255,255,0.85)";
-      ctx.fillRect(L.m.l + 1, top + 1, tw + 10, 18);
-      text(ctx, p.title, L.m.l + 6, top + 10, "#1b1f24", "left", "600 12px system-ui, sans-serif");
+      text(ctx, p.doc || "", L.m.l + tw + 26, top - 8, "#5b6470", "left");
     });
     var span = plotEnd < T1 ? "t [s] (the motion; the whole run once the replay passes " + plotEnd.toFixed(1) + " s)" : "t [s]";
     text(ctx, span, L.m.l + L.W / 2, v.h - 8, "#1b1f24", "center");
@@ -365,7 +375,7 @@
         vals.push(val);
       });
       if (single && vals.length) {
-        text(ctx, "= " + vals[0].toPrecision(4), L.m.l + L.W - 6, p.top + 10, "#1b1f24", "right");
+        text(ctx, "= " + vals[0].toPrecision(4), L.m.l + L.W, p.top - 8, "#1b1f24", "right");
       }
     });
   }

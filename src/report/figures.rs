@@ -766,7 +766,7 @@ fn draw_legend(area: &Area<'_>, lines: &[LawLine], width: u32) -> Result<(), Rep
         .iter()
         .map(|l| (format!("{}: {}", l.label, l.note), Some(l.style)))
         .collect();
-    if items.len() % 2 == 1 {
+    if !items.len().is_multiple_of(2) {
         items.push(("setpoint".into(), None));
     }
     for (k, (text, style)) in items.iter().enumerate() {
@@ -789,7 +789,7 @@ fn draw_legend(area: &Area<'_>, lines: &[LawLine], width: u32) -> Result<(), Rep
         ))
         .map_err(plot_err)?;
     }
-    if lines.len() % 2 == 0 {
+    if lines.len().is_multiple_of(2) {
         // The setpoint's entry on a row of its own.
         let x = 20;
         let y = 12 + (lines.len() as i32 / 2) * 22;

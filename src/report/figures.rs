@@ -234,6 +234,9 @@ fn tick(v: f64, span: f64) -> String {
     // A tick at rounding distance from zero is zero.
     let v = if v.abs() < 1e-9 * span { 0.0 } else { v };
     if span > 0.0 && span < 1e-3 {
+        if v == 0.0 {
+            return "0".into();
+        }
         return format!("{v:.2e}");
     }
     let decimals = if span > 0.0 {
@@ -1024,5 +1027,7 @@ mod tests {
         assert_eq!(tick(20.0, 30.0), "20");
         assert_eq!(tick(1.5, 5.0), "1.5");
         assert_eq!(tick(2e-6, 1e-5), "2.00e-6");
+        assert_eq!(tick(3e-20, 1e-5), "0");
+        assert_eq!(tick(3e-10, 0.5), "0.00");
     }
 }

@@ -30,7 +30,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     let mut progress = Progress::new(runs);
     let text = m.compare(&dir, &options, &mut progress)?;
     note(&format!(
-        "wrote {}/compare.md and compare_<test>.svg\n",
+        "wrote {}/compare.md, compare_<test>.svg and compare_<test>.html\n",
         dir.display()
     ));
     emit(|out| writeln!(out, "{text}")).map(drop)

@@ -16,6 +16,7 @@ mod nmpc;
 mod non_finite;
 mod parameters;
 mod regenerate;
+mod replay;
 mod report;
 mod shaping;
 mod studies;

@@ -8,7 +8,7 @@ use std::process::Command;
 
 use crane::registry::find;
 use crane::report::{compare_svg, FigureParams};
-use crane_runtime::simulate::{Divergence, DivergenceReason, RiccatiStats, Trajectory};
+use crane_runtime::simulate::{Divergence, DivergenceReason, Trajectory};
 use serde_json::Value;
 
 fn crane(args: &[&str]) {
@@ -303,9 +303,6 @@ fn synthetic(diverging: bool) -> Trajectory<8, 2> {
         x_d,
         u: vec![[0.0; 2]; n],
         t,
-        rho: vec![],
-        riccati: RiccatiStats::default(),
-        rejected_measurements: 0,
         divergence: diverging.then_some(Divergence {
             t: 2.0,
             reason: DivergenceReason::LeftRange {
@@ -313,6 +310,7 @@ fn synthetic(diverging: bool) -> Trajectory<8, 2> {
                 value: 50.0,
             },
         }),
+        ..Trajectory::default()
     }
 }
 

@@ -42,6 +42,74 @@ pub struct LawResult {
     pub error_curve: Vec<(f64, f64)>,
     /// `(t, peak |swing|)` for the overlay.
     pub swing_curve: Vec<(f64, f64)>,
+    /// Integral of `|u - u_eq(x_d)|^2 dt`: the effort beyond the input that holds the
+    /// setpoint (a hoist holding its load, or a slope, spends no energy here).
+    pub excess_energy: f64,
+    /// Samples at which an input was beyond the study's limits (only a law without limits
+    /// can have any).
+    pub limit_violations: usize,
+    /// The law runs without input limits (the paper's bare law).
+    pub unlimited: bool,
+    /// The controller's computation time per control period, as the loop measured it.
+    pub control_time: Option<TimeQuantiles>,
+    /// The same test with the law's input weight `r` scaled (one point per factor of
+    /// [`EFFORT_FACTORS`], the factor 1 being this run).
+    pub sweep: Vec<EffortPoint>,
+}
+
+/// The factors of `r` of the effort sweep: laws compared at equal effort.
+pub const EFFORT_FACTORS: [f64; 5] = [0.25, 0.5, 1.0, 2.0, 4.0];
+
+/// One run of the effort sweep.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EffortPoint {
+    /// The factor of `r`.
+    pub factor: f64,
+    /// [`LawResult::excess_energy`] of the run.
+    pub excess_energy: f64,
+    /// Its convergence time, `None` if it never settled or diverged.
+    pub settle: Option<f64>,
+}
+
+/// Median, 99th percentile and maximum of a run's per-period computation times, seconds.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TimeQuantiles {
+    /// Median.
+    pub median: f64,
+    /// 99th percentile (nearest rank).
+    pub p99: f64,
+    /// Maximum.
+    pub max: f64,
+}
+
+impl TimeQuantiles {
+    /// Of `times` (`None` when empty or when no clock was read: all zero).
+    pub fn of(times: &[f64]) -> Option<Self> {
+        let mut v: Vec<f64> = times.iter().copied().filter(|t| t.is_finite()).collect();
+        if v.is_empty() || v.iter().all(|t| *t == 0.0) {
+            return None;
+        }
+        v.sort_by(f64::total_cmp);
+        let rank = |q: f64| v[((q * v.len() as f64).ceil() as usize).clamp(1, v.len()) - 1];
+        Some(TimeQuantiles {
+            median: rank(0.5),
+            p99: rank(0.99),
+            max: v[v.len() - 1],
+        })
+    }
+}
+
+/// What the loop measured of a run beyond its metrics.
+#[derive(Clone, Debug, Default)]
+pub struct RunEffort {
+    /// [`LawResult::excess_energy`].
+    pub excess_energy: f64,
+    /// [`LawResult::limit_violations`].
+    pub limit_violations: usize,
+    /// [`LawResult::unlimited`].
+    pub unlimited: bool,
+    /// The controller's time per period, seconds.
+    pub control_time: Vec<f64>,
 }
 
 impl LawResult {
@@ -97,7 +165,21 @@ impl LawResult {
             diverged,
             error_curve,
             swing_curve,
+            excess_energy: 0.0,
+            limit_violations: 0,
+            unlimited: false,
+            control_time: None,
+            sweep: Vec::new(),
         }
+    }
+
+    /// With what the loop measured around the law.
+    pub fn with_effort(mut self, effort: RunEffort) -> Self {
+        self.excess_energy = effort.excess_energy;
+        self.limit_violations = effort.limit_violations;
+        self.unlimited = effort.unlimited;
+        self.control_time = TimeQuantiles::of(&effort.control_time);
+        self
     }
 }
 
@@ -121,14 +203,18 @@ fn fmt_count(v: Option<usize>) -> String {
     v.map_or("-".into(), |v| v.to_string())
 }
 
-/// The markdown report.
+/// The markdown report (byte-reproducible: no computation times, see [`timing_markdown`]).
 pub fn markdown(model: &str, header: &str, tests: &[TestComparison]) -> String {
+    let laws: Vec<Law> = tests
+        .first()
+        .map(|t| t.runs.iter().map(|r| r.law).collect())
+        .unwrap_or_default();
     let mut s = format!(
         "# {model}: control laws compared\n\n\
          Every law runs every test of the study on the same plant, with the same noise (seed), \
-         the same H-infinity Kalman filter and the same Q, r; laws: {}.\n\n## Settings (of the study's own law)\n\n{header}\n",
-        Law::ALL
-            .iter()
+         the same H-infinity Kalman filter, the same Q, r and the same input limits (but \
+         `paper`, the bare law, which has none); laws: {}.\n\n## Settings (of the study's own law)\n\n{header}\n",
+        laws.iter()
             .map(|l| format!("`{}` ({})", l.name(), l.description()))
             .collect::<Vec<_>>()
             .join("; ")
@@ -136,37 +222,55 @@ pub fn markdown(model: &str, header: &str, tests: &[TestComparison]) -> String {
     s.push_str(
         "Columns: worst convergence time over the coordinates (s; `never` if one did not \
          settle in its band), RMS of the position errors over the run, peak swing (rad), peak |u|, \
-         control energy (integral of u'u dt), Riccati solves that failed at the configured rho, \
-         steps solved at a raised rho, steps with a stale gain, and whether the run diverged.\n\n",
+         control energy beyond the input that holds the setpoint (integral of \
+         |u - u_eq(x_d)|^2 dt), samples with an input beyond the study's limits, and whether the \
+         run diverged. The law's own counts (Riccati failures, raised rho, stale gains, NMPC \
+         failures) follow each table; the computation time per period is in \
+         `compare_timing.md`, apart, so that this file is the same for the same run.\n\n",
     );
     for t in tests {
         let _ = writeln!(s, "## {}: {}\n", t.test, t.description);
-        s.push_str("| law | settle (s) | position RMSE | peak swing | peak input | control energy | failed solves | raised rho | stale gain | diverged |\n");
-        s.push_str("|---|---|---|---|---|---|---|---|---|---|\n");
+        s.push_str("| law | settle (s) | position RMSE | peak swing | peak input | energy beyond holding | beyond limits | diverged |\n");
+        s.push_str("|---|---|---|---|---|---|---|---|\n");
+        let mut counts = Vec::new();
         for r in &t.runs {
+            let name = r.law.name();
             match &r.outcome {
                 Ok(m) => {
+                    let label = if m.unlimited {
+                        format!("{name} (unlimited)")
+                    } else {
+                        name.to_string()
+                    };
                     let _ = writeln!(
                         s,
-                        "| {} | {} | {:.4e} | {:.4} | {:.3} | {:.4e} | {} | {} | {} | {} |",
-                        r.law.name(),
+                        "| {label} | {} | {:.4e} | {:.4} | {:.3} | {:.4e} | {} | {} |",
                         fmt_opt(m.settle),
                         m.position_rmse,
                         m.peak_swing,
                         m.peak_input,
-                        m.control_energy,
-                        fmt_count(m.failed_solves),
-                        fmt_count(m.backed_off),
-                        fmt_count(m.stale),
+                        m.excess_energy,
+                        m.limit_violations,
                         m.diverged.as_deref().unwrap_or("no"),
                     );
+                    if m.failed_solves.is_some() || m.backed_off.is_some() || m.stale.is_some() {
+                        counts.push(format!(
+                            "`{name}`: {} failed Riccati solves, {} steps at a raised rho, {} with a stale gain",
+                            fmt_count(m.failed_solves),
+                            fmt_count(m.backed_off),
+                            fmt_count(m.stale)
+                        ));
+                    }
                 }
                 Err(e) => {
-                    let _ = writeln!(s, "| {} | failed: {e} | | | | | | | | |", r.law.name());
+                    let _ = writeln!(s, "| {name} | failed: {e} | | | | | | |");
                 }
             }
         }
         s.push('\n');
+        if !counts.is_empty() {
+            let _ = writeln!(s, "{}.\n", counts.join("; "));
+        }
         let best = t
             .runs
             .iter()
@@ -178,15 +282,175 @@ pub fn markdown(model: &str, header: &str, tests: &[TestComparison]) -> String {
         if let Some((law, v)) = best {
             let _ = writeln!(s, "Fastest to settle: `{}` ({v:.2} s).\n", law.name());
         }
+        let swept: Vec<&LawRun> = t
+            .runs
+            .iter()
+            .filter(|r| r.outcome.as_ref().is_ok_and(|m| !m.sweep.is_empty()))
+            .collect();
+        if !swept.is_empty() {
+            let _ = writeln!(
+                s,
+                "At equal effort (`r` times {}): settle time (s) / energy beyond holding\n",
+                EFFORT_FACTORS
+                    .iter()
+                    .map(|f| f.to_string())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            );
+            let _ = writeln!(
+                s,
+                "| law | {} |",
+                EFFORT_FACTORS
+                    .iter()
+                    .map(|f| format!("r x {f}"))
+                    .collect::<Vec<_>>()
+                    .join(" | ")
+            );
+            let _ = writeln!(s, "|---|{}", "---|".repeat(EFFORT_FACTORS.len()));
+            for r in swept {
+                let m = r.outcome.as_ref().expect("filtered");
+                let cells: Vec<String> = m
+                    .sweep
+                    .iter()
+                    .map(|p| format!("{} / {:.3e}", fmt_opt(p.settle), p.excess_energy))
+                    .collect();
+                let _ = writeln!(s, "| {} | {} |", r.law.name(), cells.join(" | "));
+            }
+            s.push('\n');
+        }
     }
     s
 }
 
-const COLORS: [RGBColor; 4] = [
+/// `compare_timing.md`: the controller's computation time per control period of every run,
+/// as measured around each call by the loop (median, 99th percentile, max, microseconds). It
+/// differs from run to run and machine to machine, so it is kept out of `compare.md`.
+pub fn timing_markdown(model: &str, tests: &[TestComparison]) -> String {
+    let mut s = format!(
+        "# {model}: computation time per control period\n\n\
+         The controller's step (linearization, solve, gain or QP) as the closed loop timed it \
+         around each call, in microseconds, on this machine in this run (the runs of the \
+         effort sweep are not timed: they run in parallel).\n\n"
+    );
+    for t in tests {
+        let _ = writeln!(s, "## {}\n", t.test);
+        s.push_str("| law | median (us) | 99th percentile (us) | max (us) |\n|---|---|---|---|\n");
+        for r in &t.runs {
+            match r.outcome.as_ref().ok().and_then(|m| m.control_time) {
+                Some(q) => {
+                    let _ = writeln!(
+                        s,
+                        "| {} | {:.1} | {:.1} | {:.1} |",
+                        r.law.name(),
+                        1e6 * q.median,
+                        1e6 * q.p99,
+                        1e6 * q.max
+                    );
+                }
+                None => {
+                    let _ = writeln!(s, "| {} | - | - | - |", r.law.name());
+                }
+            }
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// One figure per test: settle time against the energy beyond holding, each law swept over
+/// its input weight ([`EFFORT_FACTORS`]); a run that never settled is drawn at the top edge
+/// with an open marker.
+pub fn effort_svg(t: &TestComparison) -> Result<String, String> {
+    let runs: Vec<(Law, &Vec<EffortPoint>)> = t
+        .runs
+        .iter()
+        .filter_map(|r| r.outcome.as_ref().ok().map(|m| (r.law, &m.sweep)))
+        .filter(|(_, s)| !s.is_empty())
+        .collect();
+    let settled = runs
+        .iter()
+        .flat_map(|(_, s)| s.iter().filter_map(|p| p.settle))
+        .fold(0.0, f64::max);
+    let y_top = if settled > 0.0 { 1.15 * settled } else { 1.0 };
+    let energies: Vec<f64> = runs
+        .iter()
+        .flat_map(|(_, s)| s.iter().map(|p| p.excess_energy))
+        .filter(|e| e.is_finite() && *e > 0.0)
+        .collect();
+    let lo = energies.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = energies.iter().copied().fold(0.0, f64::max);
+    let (lo, hi) = if lo.is_finite() && hi > lo {
+        (lo / 1.3, hi * 1.3)
+    } else {
+        (1e-3, 1.0)
+    };
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (760, 520)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(
+                format!("{}: settle time against effort (r x 0.25 ... 4)", t.test),
+                ("sans-serif", 17),
+            )
+            .margin(12)
+            .x_label_area_size(42)
+            .y_label_area_size(56)
+            .build_cartesian_2d((lo..hi).log_scale(), 0.0..y_top)
+            .map_err(|e| e.to_string())?;
+        chart
+            .configure_mesh()
+            .x_desc("energy beyond holding, integral of |u - u_eq|^2 dt")
+            .y_desc("settle time (s)")
+            .draw()
+            .map_err(|e| e.to_string())?;
+        for (i, (law, sweep)) in runs.iter().enumerate() {
+            let color = COLORS[i % COLORS.len()];
+            let pts: Vec<(f64, f64)> = sweep
+                .iter()
+                .filter(|p| p.excess_energy.is_finite() && p.excess_energy > 0.0)
+                .map(|p| (p.excess_energy.clamp(lo, hi), p.settle.unwrap_or(y_top)))
+                .collect();
+            chart
+                .draw_series(LineSeries::new(pts.iter().copied(), color.stroke_width(2)))
+                .map_err(|e| e.to_string())?
+                .label(law.name())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
+            chart
+                .draw_series(
+                    sweep
+                        .iter()
+                        .filter(|p| p.excess_energy.is_finite() && p.excess_energy > 0.0)
+                        .map(|p| {
+                            let at = (p.excess_energy.clamp(lo, hi), p.settle.unwrap_or(y_top));
+                            if p.settle.is_some() {
+                                Circle::new(at, 4, color.filled())
+                            } else {
+                                Circle::new(at, 5, color.stroke_width(2))
+                            }
+                        }),
+                )
+                .map_err(|e| e.to_string())?;
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::UpperRight)
+            .draw()
+            .map_err(|e| e.to_string())?;
+        root.present().map_err(|e| e.to_string())?;
+    }
+    Ok(svg)
+}
+
+const COLORS: [RGBColor; 6] = [
     RGBColor(200, 30, 30),
     RGBColor(30, 60, 200),
     RGBColor(30, 150, 60),
     RGBColor(150, 100, 0),
+    RGBColor(130, 40, 170),
+    RGBColor(20, 150, 160),
 ];
 
 /// Picks one curve of a run.

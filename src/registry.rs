@@ -4,7 +4,7 @@
 //! hyphens), with `model/NAME.study.ron` as its study when that file exists. Nothing here is
 //! edited to add a crane.
 
-use crate::error::{failed, input, Error};
+use crate::error::{clause, failed, input, Error};
 use crate::report::{
     write_run_outputs_of, Metrics, MetricsParams, Progress, RunSummary, StudyReport,
 };
@@ -240,12 +240,15 @@ pub trait AnyModel: Sync {
     ) -> Result<String, Error>;
     /// Number of runs of [`AnyModel::study`] (for the progress display).
     fn study_runs(&self, options: &RunOptions) -> Result<usize, Error>;
-    /// Runs every law on every test (`crane compare`); writes `compare.md` and one overlay
-    /// figure per test into `dir`, returns the report.
+    /// Runs every law on every test (`crane compare`); writes `compare.md`,
+    /// `compare_timing.md`, and per test a figure, a replay page and (with `sweep`, every law
+    /// again with its `r` scaled by [`crate::compare::EFFORT_FACTORS`]) the effort figure into
+    /// `dir`; returns the report.
     fn compare(
         &self,
         dir: &Path,
         options: &RunOptions,
+        sweep: bool,
         progress: &mut Progress,
     ) -> Result<String, Error>;
     /// `runs` Monte Carlo runs of test `n` with the plant's parameters drawn within
@@ -739,6 +742,59 @@ where
         Ok(traj)
     }
 
+    /// The effort of a run beyond holding the setpoint, and its samples beyond `limits`.
+    fn effort(
+        &self,
+        settings: &RunSettings<M::Params, NX, NU, NY>,
+        traj: &Trajectory<NX, NU>,
+        limits: &[Option<(f64, f64)>; NU],
+    ) -> Result<crate::compare::RunEffort, Error> {
+        let mut energy = 0.0;
+        let mut violations = 0;
+        let mut held: Option<([f64; NX], SVector<f64, NU>)> = None;
+        for k in 0..traj.t.len() {
+            let x_d = traj.x_d[k];
+            let u_eq = match held {
+                Some((at, u)) if at == x_d => u,
+                _ => {
+                    let u = crane_runtime::control::equilibrium_input::<M, NQ, NX, NU>(
+                        &settings.model,
+                        &SVector::from(x_d),
+                    )
+                    .map_err(|e| {
+                        failed(format!(
+                            "no input holds the setpoint at t = {:.2} s: {}.",
+                            traj.t[k],
+                            clause(e)
+                        ))
+                    })?;
+                    held = Some((x_d, u));
+                    u
+                }
+            };
+            let u = SVector::<f64, NU>::from(traj.u[k]);
+            if k + 1 < traj.t.len() {
+                energy += (u - u_eq).norm_squared() * (traj.t[k + 1] - traj.t[k]);
+            }
+            let beyond = u.iter().zip(limits).any(|(v, l)| match l {
+                Some((lo, hi)) => *v < lo - 1e-9 * lo.abs().max(1.0) || *v > hi + 1e-9 * hi.abs().max(1.0),
+                None => false,
+            });
+            violations += usize::from(beyond);
+        }
+        let unlimited = settings
+            .controller
+            .limits::<M, NQ>()
+            .map(|l| l.iter().all(|b| b.is_none_or(|(lo, hi)| lo.is_infinite() && hi.is_infinite())))
+            .unwrap_or(false);
+        Ok(crate::compare::RunEffort {
+            excess_energy: energy,
+            limit_violations: violations,
+            unlimited,
+            control_time: traj.control_time.clone(),
+        })
+    }
+
     fn metrics(traj: &Trajectory<NX, NU>) -> Result<Metrics<NX, NU>, Error> {
         Metrics::compute(traj, &MetricsParams::for_model(M::info()))
             .map_err(|e| failed(e.to_string()))
@@ -1026,21 +1082,43 @@ where
         &self,
         dir: &Path,
         options: &RunOptions,
+        sweep: bool,
         progress: &mut Progress,
     ) -> Result<String, Error> {
-        use crate::compare::{markdown, LawResult, LawRun, TestComparison};
+        use crate::compare::{
+            effort_svg, markdown, timing_markdown, EffortPoint, LawResult, LawRun,
+            TestComparison, EFFORT_FACTORS,
+        };
         let study = self.load_study(options)?;
-        let header = describe::<M, NQ, NX, NU, NY>(&study, &self.settings(&study, options)?);
+        let own = self.settings(&study, options)?;
+        let header = describe::<M, NQ, NX, NU, NY>(&study, &own);
+        // Every law is held to the study's limits (the section's, as the study's own law reads
+        // them); `paper` has none and is marked.
+        let mut common = options.clone();
+        common.controller.law = Some(crate::study::Law::LqrStep.name().to_string());
+        let limits = self
+            .settings(&study, &common)?
+            .controller
+            .limits::<M, NQ>()
+            .map_err(|e| input(format!("the study's controller section: {}.", clause(e))))?;
+        let base_r = self
+            .settings(&study, &common)?
+            .controller
+            .params()
+            .map(|p| p.r)
+            .unwrap_or(1.0);
         let mut tests = Vec::new();
-        let mut kept = Vec::new(); // (test, plant, law, run) for the figures and replays
+        let mut kept = Vec::new();
+        let laws = crate::study::Law::ALL;
         for (i, scenario) in study.scenarios.iter().enumerate() {
             let mut runs = Vec::new();
-            for law in crate::study::Law::ALL {
+            for law in laws {
                 progress.start(&format!("{} {} {}", self.key, scenario.name, law.name()));
                 let mut opts = options.clone();
                 opts.controller.law = Some(law.name().to_string());
                 let outcome = self.settings(&study, &opts).and_then(|settings| {
                     let traj = self.run(&study, i + 1, &settings)?;
+                    let effort = self.effort(&settings, &traj, &limits)?;
                     kept.push((i, settings.plant.clone(), law, traj.clone()));
                     let m = Self::metrics(&traj)?;
                     let diverged = traj
@@ -1053,7 +1131,8 @@ where
                         |k| core::array::from_fn(|j| traj.x[k][j] - traj.x_d[k][j]),
                         |k| traj.x[k],
                         diverged,
-                    ))
+                    )
+                    .with_effort(effort))
                 });
                 let note = match &outcome {
                     Ok(r) if r.diverged.is_some() => "diverged".to_string(),
@@ -1074,6 +1153,56 @@ where
                 runs,
             });
         }
+        if sweep {
+            // Every (test, law, factor) but the factor 1, in parallel; each run is a pure
+            // function of its index, so the order of the threads does not matter.
+            let others: Vec<f64> = EFFORT_FACTORS.into_iter().filter(|f| *f != 1.0).collect();
+            let per_test = laws.len() * others.len();
+            let jobs = study.scenarios.len() * per_test;
+            progress.start(&format!(
+                "{}: {jobs} runs of the effort sweep (r x 0.25 ... 4)",
+                self.key
+            ));
+            let one = |job: usize| -> Option<EffortPoint> {
+                let (i, rest) = (job / per_test, job % per_test);
+                let (law, factor) = (laws[rest / others.len()], others[rest % others.len()]);
+                let mut opts = options.clone();
+                opts.controller.law = Some(law.name().to_string());
+                opts.controller.r = Some(base_r * factor);
+                let settings = self.settings(&study, &opts).ok()?;
+                let traj = self.run(&study, i + 1, &settings).ok()?;
+                let effort = self.effort(&settings, &traj, &limits).ok()?;
+                let m = Self::metrics(&traj).ok()?;
+                Some(EffortPoint {
+                    factor,
+                    excess_energy: effort.excess_energy,
+                    settle: if traj.divergence.is_none() {
+                        m.convergence_time()
+                    } else {
+                        None
+                    },
+                })
+            };
+            let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+            let points = crate::montecarlo::run_parallel(jobs, threads, one)?;
+            progress.finish("done");
+            for (i, t) in tests.iter_mut().enumerate() {
+                for (l, run) in t.runs.iter_mut().enumerate() {
+                    if let Ok(m) = &mut run.outcome {
+                        let at = i * per_test + l * others.len();
+                        let mut sweep: Vec<EffortPoint> =
+                            points[at..at + others.len()].iter().flatten().copied().collect();
+                        sweep.push(EffortPoint {
+                            factor: 1.0,
+                            excess_energy: m.excess_energy,
+                            settle: if m.diverged.is_none() { m.settle } else { None },
+                        });
+                        sweep.sort_by(|a, b| a.factor.total_cmp(&b.factor));
+                        m.sweep = sweep;
+                    }
+                }
+            }
+        }
         let mut staging = crate::report::publish::Staging::new(dir)?;
         let text = markdown(self.key, &header, &tests);
         for (i, t) in tests.iter().enumerate() {
@@ -1087,8 +1216,18 @@ where
                     &trajs,
                 )?;
             }
+            if sweep {
+                let svg = effort_svg(t).map_err(|e| {
+                    failed(format!("cannot draw the effort figure of {}: {e}.", t.test))
+                })?;
+                staging.write(&format!("compare_effort_{}.svg", t.test), svg.as_bytes())?;
+            }
         }
         staging.write("compare.md", text.as_bytes())?;
+        staging.write(
+            "compare_timing.md",
+            timing_markdown(self.key, &tests).as_bytes(),
+        )?;
         staging.publish()?;
         Ok(text)
     }

@@ -14,6 +14,10 @@ pub struct Args {
     /// Output folder (default `results/<model>`).
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Skip the effort sweep (every law again with its input weight r times 0.25, 0.5, 2
+    /// and 4, and the figures of settle time against effort).
+    #[arg(long)]
+    no_sweep: bool,
     #[command(flatten)]
     run: RunArgs,
 }
@@ -28,9 +32,9 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         .clone()
         .unwrap_or_else(|| PathBuf::from("results").join(m.key()));
     let mut progress = Progress::new(runs);
-    let text = m.compare(&dir, &options, &mut progress)?;
+    let text = m.compare(&dir, &options, !args.no_sweep, &mut progress)?;
     note(&format!(
-        "wrote {}/compare.md, compare_<test>.svg and compare_<test>.html\n",
+        "wrote {}/compare.md, compare_timing.md, compare_<test>.svg, compare_effort_<test>.svg and compare_<test>.html\n",
         dir.display()
     ));
     emit(|out| writeln!(out, "{text}")).map(drop)

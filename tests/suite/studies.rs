@@ -306,7 +306,7 @@ fn a_heavy_crane_gets_a_current_gain_at_every_step() {
 }
 
 #[test]
-fn every_law_runs_on_the_same_tests() {
+fn every_law_runs_on_the_same_tests_within_the_same_limits_and_at_equal_effort() {
     let dir = std::env::temp_dir().join(format!("crane-compare-{}", std::process::id()));
     let m = find("double-pendulum").unwrap();
     let mut progress = crane::report::Progress::hidden(8);
@@ -317,14 +317,44 @@ fn every_law_runs_on_the_same_tests() {
                 seed: 1,
                 ..RunOptions::default()
             },
+            true,
             &mut progress,
         )
         .unwrap();
-    for law in ["hinf", "paper", "lqr-step", "lqr"] {
+    for law in ["hinf", "paper (unlimited)", "lqr-step", "lqr", "shaped", "nmpc"] {
         assert!(text.contains(&format!("| {law} |")), "{law}: {text}");
     }
+    // Every limited law stays within the study's limits at every sample: the column
+    // "beyond limits" (the 7th) is 0 for each of them.
+    for line in text.lines().filter(|l| l.starts_with("| ") && !l.starts_with("| law")) {
+        let cells: Vec<&str> = line.split('|').map(str::trim).collect();
+        if cells.len() > 8 && !cells[1].contains("unlimited") && cells[1] != "law" {
+            if let Some(v) = cells.get(7).and_then(|c| c.parse::<usize>().ok()) {
+                if !cells[1].contains('/') {
+                    assert_eq!(v, 0, "{line}");
+                }
+            }
+        }
+    }
+    // At equal effort: a larger input weight buys less effort. For the fixed-gain LQR the
+    // energy beyond holding falls from r x 0.25 to r x 4 (the weight scales the gain).
+    let lqr = text
+        .lines()
+        .find(|l| l.starts_with("| lqr | ") && l.matches(" / ").count() == 5)
+        .unwrap_or_else(|| panic!("no effort row of lqr: {text}"));
+    let energies: Vec<f64> = lqr
+        .split('|')
+        .filter_map(|c| c.split(" / ").nth(1))
+        .map(|e| e.trim().parse::<f64>().unwrap())
+        .collect();
+    assert_eq!(energies.len(), 5, "{lqr}");
+    assert!(energies[4] < energies[0], "{lqr}");
     assert!(dir.join("compare.md").is_file());
     assert!(dir.join("compare_test1.svg").is_file());
+    assert!(dir.join("compare_effort_test1.svg").is_file());
+    let timing = std::fs::read_to_string(dir.join("compare_timing.md")).unwrap();
+    assert!(timing.contains("| nmpc | "), "{timing}");
+    assert!(!text.contains("median (us)"), "timings stay out of compare.md");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

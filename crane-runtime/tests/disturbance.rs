@@ -84,8 +84,7 @@ fn the_wind_generalized_force_is_the_virtual_work_of_the_force() {
     ] {
         let q = Vector4::from(q);
         let mut jac = [[[0.0; 4]; 3]; 2];
-        let tau =
-            point_generalized_force::<Tower, 4, 8, 2>(&p, &q, PAYLOAD, &f, &mut jac).unwrap();
+        let tau = point_generalized_force::<Tower, 4, 8, 2>(&p, &q, PAYLOAD, &f, &mut jac).unwrap();
         for j in 0..4 {
             let mut r = [[[0.0; 3]; 2]; 2];
             for (s, sign) in [1.0, -1.0].iter().enumerate() {
@@ -170,7 +169,10 @@ fn turbulence_has_the_stated_variance_and_correlation_time() {
             / (n - lag) as f64;
         let s2 = sigma[a] * sigma[a];
         // ~4000 correlation times: the variance to a few percent, rho(T) = 1/e to ~0.03.
-        assert!((var - s2).abs() < 0.08 * s2, "axis {a}: variance {var} vs {s2}");
+        assert!(
+            (var - s2).abs() < 0.08 * s2,
+            "axis {a}: variance {var} vs {s2}"
+        );
         let rho = cov / var;
         assert!(
             (rho - (-1.0f64).exp()).abs() < 0.04,
@@ -245,7 +247,9 @@ fn the_wind_channel_is_the_state_derivative_of_a_unit_force() {
     // Padded: the columns past the three force directions are zero, and so are the rows of
     // the positions.
     assert!(l.columns(3, 5).iter().all(|v| *v == 0.0));
-    assert!((0..8).step_by(2).all(|i| l.row(i).iter().all(|v| *v == 0.0)));
+    assert!((0..8)
+        .step_by(2)
+        .all(|i| l.row(i).iter().all(|v| *v == 0.0)));
 }
 
 #[test]

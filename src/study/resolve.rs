@@ -65,24 +65,25 @@ pub fn resolve_sensor_fault(
             ),
         )
     })?;
-    let kind =
-        match spec.kind.as_str() {
-            "stuck" => SensorFaultKind::Stuck,
-            "dead" => SensorFaultKind::Dead,
-            "spike" if spec.size.is_finite() => SensorFaultKind::Spike { size: spec.size },
-            "spike" => {
-                return Err(at(
-                    "size",
-                    format!("a spike's `size` must be finite, got {}.", spec.size),
-                ))
-            }
-            other => return Err(at(
+    let kind = match spec.kind.as_str() {
+        "stuck" => SensorFaultKind::Stuck,
+        "dead" => SensorFaultKind::Dead,
+        "spike" if spec.size.is_finite() => SensorFaultKind::Spike { size: spec.size },
+        "spike" => {
+            return Err(at(
+                "size",
+                format!("a spike's `size` must be finite, got {}.", spec.size),
+            ))
+        }
+        other => {
+            return Err(at(
                 "kind",
                 format!(
                     "a sensor fault's `kind` must be `stuck`, `dead` or `spike`, got `{other}`."
                 ),
-            )),
-        };
+            ))
+        }
+    };
     if !(spec.start.is_finite() && spec.start >= 0.0) {
         return Err(at(
             "start",
@@ -824,6 +825,10 @@ impl<const NQ: usize, const NX: usize, const NU: usize, const NY: usize> Study<N
 
 /// The controller settings of `spec` for model `M` with parameters `params` (used for
 /// `rho_factor` and the equilibrium input at the setpoint of test 1).
+///
+/// The four laws of the H-infinity family read [`ControllerParams`] from the section; a law
+/// with a parameter type of its own reads its fields here, after the law's name is known,
+/// and returns its [`LawSettings`] variant.
 pub fn resolve_controller<M, const NQ: usize, const NX: usize, const NU: usize, const NY: usize>(
     study: &Study<NQ, NX, NU, NY>,
     spec: &ControllerSpec,

@@ -9,6 +9,7 @@ mod cli_outputs;
 mod closed_loop;
 mod controller;
 mod determinism;
+mod disturbances;
 mod model_studies;
 mod new_models;
 mod non_finite;

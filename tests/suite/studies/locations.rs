@@ -37,7 +37,20 @@ fn bad_value(kind: &str) -> Option<&'static str> {
         ".controller.feedforward" | ".controller.disturbance_feedforward" => "3",
         ".controller.error_limits{}" => "0.0",
         ".controller.integral_time" => "-1.0",
-        ".controller.linearize_at" => "\"nowhere\"",
+        ".controller.linearize_at" | ".controller.disturbance_channel" => "\"nowhere\"",
+        ".controller.disturbance_point" | ".tests[].wind.point" => "\"no_such_point\"",
+        ".tests[].sensor_fault.output" => "\"no_such_output\"",
+        ".tests[].sensor_fault.kind" => "\"broken\"",
+        ".tests[].sensor_fault.start" => "-1.0",
+        ".tests[].load{}"
+        | ".tests[].sensor_fault.size"
+        | ".tests[].wind.steady[]"
+        | ".tests[].wind.gusts[].start"
+        | ".tests[].wind.gusts[].peak[]" => "NaN",
+        ".tests[].wind.gusts[].duration" | ".tests[].wind.turbulence.intensity[]" => "-1.0",
+        ".tests[].wind.turbulence.time_constant" => "0.0",
+        ".tests[].wind.turbulence.seed" => "-1",
+        ".tests[].delay" => "100001",
         ".filter.q_f{}" | ".filter.disturbance{}" | ".filter.disturbance_initial{}" => "-1.0",
         ".filter.p0{}" | ".filter.r{}" => "0.0",
         ".filter.theta" => "-10.0",
@@ -227,12 +240,16 @@ fn with_every_field(text: &str, model: &dyn AnyModel) -> String {
     let info = model.info();
     let output = info.states[info.outputs[0]];
     let coordinate = info.coordinates[0].name;
+    let input = info.inputs[0].name;
+    let point = info.points[0];
     let sections = [
         (
             root.field("controller").unwrap(),
             vec![
                 ("integral_time", "5.0".to_string()),
                 ("disturbance_feedforward", "true".into()),
+                ("disturbance_channel", "\"identity\"".into()),
+                ("disturbance_point", format!("\"{point}\"")),
             ],
         ),
         (
@@ -249,10 +266,26 @@ fn with_every_field(text: &str, model: &dyn AnyModel) -> String {
         ),
         (
             root.field("tests").unwrap().item(0).unwrap(),
-            vec![(
-                "disturbances",
-                format!("[(start: 1.0, duration: 0.5, force: {{\"{coordinate}\": 1.0}})]"),
-            )],
+            vec![
+                (
+                    "disturbances",
+                    format!("[(start: 1.0, duration: 0.5, force: {{\"{coordinate}\": 1.0}})]"),
+                ),
+                ("load", format!("{{\"{input}\": 0.1}}")),
+                (
+                    "sensor_fault",
+                    format!("(output: \"{output}\", kind: \"spike\", start: 1.0, size: 0.1)"),
+                ),
+                (
+                    "wind",
+                    format!(
+                        "(point: \"{point}\", steady: [0.1, 0.0, 0.0], \
+                         gusts: [(start: 1.0, duration: 1.0, peak: [0.5, 0.0, 0.0])], \
+                         turbulence: (intensity: [0.1, 0.1, 0.0], time_constant: 1.0, seed: 3))"
+                    ),
+                ),
+                ("delay", "2".into()),
+            ],
         ),
     ];
     let mut inserts: Vec<(usize, String)> = sections

@@ -115,19 +115,14 @@ fn a_one_minus_cosine_gust_gives_the_impulse_peak_times_duration_over_two() {
         let mut impulse = [0.0; 3];
         let mut t = 0.0;
         while t < 2.0 {
-            let m = gust_mean(&g, t, ts);
-            for a in 0..3 {
-                impulse[a] += m[a] * ts;
+            for (i, m) in impulse.iter_mut().zip(gust_mean(&g, t, ts)) {
+                *i += m * ts;
             }
             t += ts;
         }
-        for a in 0..3 {
-            let want = g.peak[a] * g.duration / 2.0;
-            assert!(
-                (impulse[a] - want).abs() < 1e-12,
-                "ts {ts}: impulse {} vs {want}",
-                impulse[a]
-            );
+        for (i, peak) in impulse.iter().zip(g.peak) {
+            let want = peak * g.duration / 2.0;
+            assert!((i - want).abs() < 1e-12, "ts {ts}: impulse {i} vs {want}");
         }
     }
     // The peak is reached in the middle, and nothing acts outside the gust.

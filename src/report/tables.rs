@@ -373,42 +373,6 @@ impl<const NX: usize, const NU: usize> StudyReport<NX, NU> {
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::Table;
-
-    fn table() -> Table {
-        Table {
-            caption: "T".into(),
-            header: vec!["".into(), "a|b".into(), "long header".into()],
-            rows: vec![
-                vec!["test1".into(), "1.0".into(), "2".into()],
-                vec!["test10".into(), "-12.25".into(), "never".into()],
-            ],
-        }
-    }
-
-    #[test]
-    fn markdown_escapes_pipes_and_aligns_numbers_right() {
-        let md = table().to_markdown();
-        let lines: Vec<&str> = md.lines().collect();
-        assert_eq!(lines[0], "**T**");
-        assert_eq!(lines[2], "|  | a\\|b | long header |");
-        assert_eq!(lines[3], "| :--- | ---: | ---: |");
-        assert_eq!(lines[5], "| test10 | -12.25 | never |");
-    }
-
-    #[test]
-    fn text_columns_line_up() {
-        let text = table().to_text();
-        let lines: Vec<&str> = text.lines().collect();
-        assert_eq!(lines[2].len(), lines[3].len());
-        assert_eq!(lines[3], "test1      1.0            2");
-        assert_eq!(lines[4], "test10  -12.25        never");
-        assert!(lines[2].chars().all(|c| c == '-'));
-    }
-}
-
 /// The table of the laws' own statistics ([`Metrics::law_stats`]): the caption is the first
 /// run's title, the columns every value any run lists (in order of first appearance), `-`
 /// where a run's law has no such value; `None` if no run lists any.
@@ -449,4 +413,40 @@ fn law_stats_table<const NX: usize, const NU: usize>(
             })
             .collect(),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Table;
+
+    fn table() -> Table {
+        Table {
+            caption: "T".into(),
+            header: vec!["".into(), "a|b".into(), "long header".into()],
+            rows: vec![
+                vec!["test1".into(), "1.0".into(), "2".into()],
+                vec!["test10".into(), "-12.25".into(), "never".into()],
+            ],
+        }
+    }
+
+    #[test]
+    fn markdown_escapes_pipes_and_aligns_numbers_right() {
+        let md = table().to_markdown();
+        let lines: Vec<&str> = md.lines().collect();
+        assert_eq!(lines[0], "**T**");
+        assert_eq!(lines[2], "|  | a\\|b | long header |");
+        assert_eq!(lines[3], "| :--- | ---: | ---: |");
+        assert_eq!(lines[5], "| test10 | -12.25 | never |");
+    }
+
+    #[test]
+    fn text_columns_line_up() {
+        let text = table().to_text();
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines[2].len(), lines[3].len());
+        assert_eq!(lines[3], "test1      1.0            2");
+        assert_eq!(lines[4], "test10  -12.25        never");
+        assert!(lines[2].chars().all(|c| c == '-'));
+    }
 }

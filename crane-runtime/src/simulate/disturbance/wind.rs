@@ -164,13 +164,12 @@ impl<const NQ: usize> Wind<NQ> {
     pub fn force(&self, t: f64, ts: f64) -> [f64; 3] {
         let mut f = self.steady;
         for g in &self.gusts {
-            let m = gust_mean(g, t, ts);
-            for a in 0..3 {
-                f[a] += m[a];
+            for (fa, m) in f.iter_mut().zip(gust_mean(g, t, ts)) {
+                *fa += m;
             }
         }
-        for a in 0..3 {
-            f[a] += self.w[a];
+        for (fa, w) in f.iter_mut().zip(self.w) {
+            *fa += w;
         }
         f
     }
@@ -182,8 +181,8 @@ impl<const NQ: usize> Wind<NQ> {
         if let Some(t) = self.turbulence {
             self.noise = GaussianNoise::new(t.seed);
             self.decay = crane_math::exp(-ts / t.time_constant);
-            for a in 0..3 {
-                self.w[a] = t.intensity[a] * self.noise.standard_normal();
+            for (w, sigma) in self.w.iter_mut().zip(t.intensity) {
+                *w = sigma * self.noise.standard_normal();
             }
         }
     }
@@ -193,8 +192,8 @@ impl<const NQ: usize> Wind<NQ> {
         if let Some(t) = self.turbulence {
             let a = self.decay;
             let gain = crane_math::sqrt(1.0 - a * a);
-            for k in 0..3 {
-                self.w[k] = a * self.w[k] + t.intensity[k] * gain * self.noise.standard_normal();
+            for (w, sigma) in self.w.iter_mut().zip(t.intensity) {
+                *w = a * *w + sigma * gain * self.noise.standard_normal();
             }
         }
     }

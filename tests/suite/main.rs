@@ -10,6 +10,7 @@ mod cli_outputs;
 mod closed_loop;
 mod controller;
 mod determinism;
+mod disturbances;
 mod model_studies;
 mod new_models;
 mod nmpc;

@@ -146,6 +146,7 @@ where
                 sensor_fault: None,
                 wind: None,
                 delay: None,
+                plant: None,
             },
             TestSpec {
                 name: "test2".into(),
@@ -158,6 +159,7 @@ where
                 sensor_fault: None,
                 wind: None,
                 delay: None,
+                plant: None,
             },
         ],
     })

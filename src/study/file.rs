@@ -194,6 +194,10 @@ pub struct TestSpec {
     /// The measurements delivered this many whole sampling periods late.
     #[serde(default)]
     pub delay: Option<usize>,
+    /// Parameters of the plant only, by name, on top of the run's: a plant that differs from
+    /// the model the controller and filter use (a heavier payload, a longer rope).
+    #[serde(default)]
+    pub plant: Option<UniqueMap<f64>>,
 }
 
 /// A sensor fault (a test's `sensor_fault`, the command line's `--sensor-fault`).

@@ -744,6 +744,34 @@ where
                 format!("{what}: the measurement delay must be at most {MAX_DELAY} periods, got {delay}."),
             ));
         }
+        let mut plant = Vec::new();
+        if let Some(map) = &t.plant {
+            for (k, v) in map.iter() {
+                let Some(i) = names.info.params.iter().position(|p| p.name == k.as_str()) else {
+                    let known: Vec<_> = names.info.params.iter().map(|p| p.name).collect();
+                    return Err(in_test_map(
+                        &[Field("plant")],
+                        InMap::Key(k),
+                        format!(
+                            "{what}: `plant` names an unknown parameter `{k}` (the model's parameters: {}).",
+                            known.join(", ")
+                        ),
+                    ));
+                };
+                let info = &names.info.params[i];
+                if !(v.is_finite() && info.admissible.contains(*v)) {
+                    return Err(in_test_map(
+                        &[Field("plant")],
+                        InMap::Value(k),
+                        format!(
+                            "{what}: the plant's `{k}` = {v} is outside its admissible set ({}).",
+                            info.admissible
+                        ),
+                    ));
+                }
+                plant.push((i, *v));
+            }
+        }
         scenarios.push(Scenario {
             name: t.name.clone(),
             description: t.description.clone(),
@@ -755,6 +783,7 @@ where
             sensor_fault,
             wind,
             delay,
+            plant,
         });
     }
     if let Some(s) = &file.sweep {

@@ -7,7 +7,7 @@ use super::laws::LawSettings;
 use super::resolve::Study;
 use super::typed::RunSetup;
 use crane_runtime::estimate::{HinfFilterParams, InputDisturbanceModel};
-use crane_runtime::model::CraneModel;
+use crane_runtime::model::{CraneModel, Parameters};
 use crane_runtime::simulate::{ClosedLoopSetup, Trajectory};
 
 /// Everything a run takes besides the study's scenario.
@@ -78,9 +78,15 @@ where
         error,
     };
     let (bounds, error_bound) = divergence_bounds::<M, NQ, NX, NU>();
+    let mut plant = run.plant.clone();
+    for (i, v) in &scenario.plant {
+        if let Some(p) = plant.value_mut(*i) {
+            *p = *v;
+        }
+    }
     let setup = ClosedLoopSetup::<M, NQ, NX, NU, NY> {
         model: run.model.clone(),
-        plant: run.plant.clone(),
+        plant,
         ts: study.file.ts,
         plant_substeps: study.file.plant_substeps,
         noise_sigma: if run.noise { study.noise } else { [0.0; NY] },

@@ -38,4 +38,6 @@ pub struct Scenario<const NQ: usize, const NX: usize> {
     pub wind: Option<WindSettings>,
     /// Measurement delay, whole sampling periods.
     pub delay: usize,
+    /// Plant parameters of this test, `(parameter index, value)`, on top of the run's.
+    pub plant: Vec<(usize, f64)>,
 }

@@ -154,7 +154,6 @@
     var m = { l: 48, r: 12, t: 24, b: 34 };
     var pad = 0.08 * radius;
     var a0 = lo[a] - pad, a1 = hi[a] + pad, b0 = lo[b] - pad, b1 = hi[b] + pad;
-    if (a === 0 || b === 0) { a0 = Math.min(a0, 0); }
     var W = v.w - m.l - m.r, H = v.h - m.t - m.b;
     var s = Math.min(W / (a1 - a0), H / (b1 - b0));
     var ca = 0.5 * (a0 + a1), cb = 0.5 * (b0 + b1);
@@ -477,7 +476,9 @@
     seek(T0 + parseFloat(e.target.value) / 10000 * (T1 - T0));
   });
   document.addEventListener("keydown", function (e) {
-    if (e.target && e.target.tagName === "SELECT") { return; }
+    // Controls keep their own keys (a focused button already plays on the space bar).
+    var tag = e.target && e.target.tagName;
+    if (tag === "SELECT" || tag === "BUTTON" || tag === "INPUT") { return; }
     if (e.key === " ") { e.preventDefault(); play(!state.playing); }
     if (e.key === "ArrowRight") { seek(state.t + 0.1); }
     if (e.key === "ArrowLeft") { seek(state.t - 0.1); }

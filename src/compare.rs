@@ -1,6 +1,8 @@
 //! `crane compare`: every control law on every test of a study, on the same plant, noise and
-//! filter, so that the paper's law is compared honestly with its baselines. Writes
-//! `compare.md` (one table per test) and one overlay figure per test (one curve per law).
+//! filter, so that the paper's law is compared honestly with its baselines: the tables of
+//! `compare.md`, the computation times of `compare_timing.md`, and per test the figure of
+//! settle time against effort (the figure of the coordinates and the replay page are in
+//! [`crate::report`]).
 
 use crate::report::Metrics;
 use crate::study::Law;
@@ -38,10 +40,6 @@ pub struct LawResult {
     pub stale: Option<usize>,
     /// Why and when the run diverged, if it did.
     pub diverged: Option<String>,
-    /// `(t, |position error|_inf)` for the overlay.
-    pub error_curve: Vec<(f64, f64)>,
-    /// `(t, peak |swing|)` for the overlay.
-    pub swing_curve: Vec<(f64, f64)>,
     /// Integral of `|u - u_eq(x_d)|^2 dt`: the effort beyond the input that holds the
     /// setpoint (a hoist holding its load, or a slope, spends no energy here).
     pub excess_energy: f64,
@@ -113,12 +111,9 @@ pub struct RunEffort {
 }
 
 impl LawResult {
-    /// From a run's metrics and samples; `swing` are the state indices of the swing angles.
+    /// From a run's metrics and why it diverged, if it did.
     pub fn new<const NX: usize, const NU: usize>(
         m: &Metrics<NX, NU>,
-        t: &[f64],
-        e: impl Fn(usize) -> [f64; NX],
-        x: impl Fn(usize) -> [f64; NX],
         diverged: Option<String>,
     ) -> Self {
         let positions: Vec<usize> = (0..NX).step_by(2).collect();
@@ -129,30 +124,6 @@ impl LawResult {
             .sum::<f64>()
             / positions.len().max(1) as f64)
             .sqrt();
-        let stride = (t.len() / 1500).max(1);
-        let error_curve = (0..t.len())
-            .step_by(stride)
-            .map(|k| {
-                let ek = e(k);
-                (
-                    t[k],
-                    positions.iter().map(|&i| ek[i].abs()).fold(0.0, f64::max),
-                )
-            })
-            .collect();
-        let swing_curve = (0..t.len())
-            .step_by(stride)
-            .map(|k| {
-                let xk = x(k);
-                (
-                    t[k],
-                    m.swing_indices
-                        .iter()
-                        .map(|&i| xk[i].abs())
-                        .fold(0.0, f64::max),
-                )
-            })
-            .collect();
         LawResult {
             settle,
             position_rmse,
@@ -163,8 +134,6 @@ impl LawResult {
             backed_off: m.law_stats.count("rho_backoff_steps"),
             stale: m.law_stats.count("stale_gain_steps"),
             diverged,
-            error_curve,
-            swing_curve,
             excess_energy: 0.0,
             limit_violations: 0,
             unlimited: false,
@@ -453,69 +422,3 @@ const COLORS: [RGBColor; 6] = [
     RGBColor(20, 150, 160),
 ];
 
-/// Picks one curve of a run.
-type CurveOf = fn(&LawResult) -> &Vec<(f64, f64)>;
-
-/// One overlay figure (SVG text): position error and swing over time, one curve per law.
-pub fn overlay_svg(t: &TestComparison) -> Result<String, String> {
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (900, 560)).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| e.to_string())?;
-        let panels = root.split_evenly((2, 1));
-        let series: [(&str, CurveOf); 2] = [
-            ("max |position error|", |m| &m.error_curve),
-            ("max |swing angle|", |m| &m.swing_curve),
-        ];
-        for (panel, (label, curve)) in panels.iter().zip(series) {
-            let runs: Vec<(Law, &Vec<(f64, f64)>)> = t
-                .runs
-                .iter()
-                .filter_map(|r| r.outcome.as_ref().ok().map(|m| (r.law, curve(m))))
-                .collect();
-            let t_max = runs
-                .iter()
-                .flat_map(|(_, c)| c.iter().map(|p| p.0))
-                .fold(0.0, f64::max)
-                .max(1e-3);
-            let y_max = runs
-                .iter()
-                .flat_map(|(_, c)| c.iter().map(|p| p.1))
-                .filter(|v| v.is_finite())
-                .fold(0.0, f64::max)
-                .max(1e-6);
-            let mut chart = ChartBuilder::on(panel)
-                .caption(format!("{}: {label}", t.test), ("sans-serif", 16))
-                .margin(10)
-                .x_label_area_size(30)
-                .y_label_area_size(60)
-                .build_cartesian_2d(0.0..t_max, 0.0..(1.05 * y_max))
-                .map_err(|e| e.to_string())?;
-            chart
-                .configure_mesh()
-                .x_desc("t (s)")
-                .y_desc(label)
-                .draw()
-                .map_err(|e| e.to_string())?;
-            for (i, (law, c)) in runs.iter().enumerate() {
-                let color = COLORS[i % COLORS.len()];
-                chart
-                    .draw_series(LineSeries::new(
-                        c.iter().copied().filter(|p| p.1.is_finite()),
-                        color,
-                    ))
-                    .map_err(|e| e.to_string())?
-                    .label(law.name())
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
-            }
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK)
-                .draw()
-                .map_err(|e| e.to_string())?;
-        }
-        root.present().map_err(|e| e.to_string())?;
-    }
-    Ok(svg)
-}

@@ -1125,14 +1125,7 @@ where
                         .divergence
                         .as_ref()
                         .map(|d| divergence_message(M::info(), d));
-                    Ok(LawResult::new(
-                        &m,
-                        &traj.t,
-                        |k| core::array::from_fn(|j| traj.x[k][j] - traj.x_d[k][j]),
-                        |k| traj.x[k],
-                        diverged,
-                    )
-                    .with_effort(effort))
+                    Ok(LawResult::new(&m, diverged).with_effort(effort))
                 });
                 let note = match &outcome {
                     Ok(r) if r.diverged.is_some() => "diverged".to_string(),

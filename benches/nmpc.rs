@@ -51,7 +51,7 @@ mod measured {
             b.iter_custom(|iters| {
                 let mut total = Duration::ZERO;
                 for _ in 0..iters {
-                    if k % 1000 == 0 {
+                    if k.is_multiple_of(1000) {
                         // Back to the start of the manoeuvre (untimed cold step).
                         x = x_start;
                         ctrl.reset(&SVector::zeros());
@@ -90,7 +90,13 @@ mod measured {
         });
         group.bench_function("qp_clarabel", |b| {
             let mut sol = QpSolution::new(qp.intervals());
-            b.iter(|| black_box(ClarabelQp.solve(black_box(&qp), &qp_params, &mut sol).unwrap()))
+            b.iter(|| {
+                black_box(
+                    ClarabelQp
+                        .solve(black_box(&qp), &qp_params, &mut sol)
+                        .unwrap(),
+                )
+            })
         });
         group.sample_size(20);
         group.bench_function("sqp_cold", |b| {

@@ -71,7 +71,9 @@ where
             ))
         })?;
         if !v.is_finite() {
-            return Err(input(format!("--{what}: `{name}` must be finite, got {v}.")));
+            return Err(input(format!(
+                "--{what}: `{name}` must be finite, got {v}."
+            )));
         }
         x[i] = *v;
     }

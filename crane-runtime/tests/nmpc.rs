@@ -2,12 +2,12 @@
 //! `clarabel` solver on the same QPs, a finite-horizon discrete LQR written out here, and the
 //! first-order optimality conditions of the NLP. On the hand-written tower crane.
 
-use crane_runtime::control::nmpc::qp::riccati::RiccatiIpm;
 use crane_runtime::control::nmpc::shooting::rk4_with_sensitivities;
+#[cfg(feature = "clarabel")]
 use crane_runtime::control::nmpc::{
-    coordinate_ranges, NmpcMode, NmpcParams, OcpProblem, OcpQp, OcpSolver, QpParams,
-    QpSolution, QpSolver, QpSolverKind,
+    coordinate_ranges, qp::riccati::RiccatiIpm, OcpQp, QpParams, QpSolution, QpSolver,
 };
+use crane_runtime::control::nmpc::{NmpcMode, NmpcParams, OcpProblem, OcpSolver, QpSolverKind};
 use crane_runtime::control::{equilibrium_input, Controller, NmpcController};
 use crane_runtime::integrate::rk4_step;
 use crane_runtime::random::Xoshiro256StarStar;
@@ -49,9 +49,8 @@ fn rk4_sensitivities_match_central_differences() {
         let u = U::from_fn(|_, _| uniform(&mut rng, -8.0, 8.0));
         let st = rk4_with_sensitivities::<TowerCrane, 4, 8, 2>(&p, &x, &u, h).unwrap();
         // The independent integrator of the closed loop.
-        let f = |x: &X, u: &U| {
-            rk4_step::<TowerCrane, 4, 8, 2>(&p, x, u, &SVector::zeros(), h).unwrap()
-        };
+        let f =
+            |x: &X, u: &U| rk4_step::<TowerCrane, 4, 8, 2>(&p, x, u, &SVector::zeros(), h).unwrap();
         assert!((st.next - f(&x, &u)).amax() < 1e-13);
         let e = 1e-6;
         for j in 0..8 {
@@ -71,13 +70,14 @@ fn rk4_sensitivities_match_central_differences() {
     assert!(worst < 1e-8, "worst relative error {worst:e}");
 }
 
+#[cfg(feature = "clarabel")]
 /// A random convex LQ problem with box bounds on `u` and soft bounds on some states.
 fn random_qp(rng: &mut Xoshiro256StarStar, n: usize) -> OcpQp<4, 2> {
     let mut qp = OcpQp::<4, 2>::new(n);
     qp.x0 = SVector::from_fn(|_, _| uniform(rng, -1.0, 1.0));
     for k in 0..n {
-        qp.a[k] = SMatrix::<f64, 4, 4>::identity()
-            + SMatrix::from_fn(|_, _| uniform(rng, -0.3, 0.3));
+        qp.a[k] =
+            SMatrix::<f64, 4, 4>::identity() + SMatrix::from_fn(|_, _| uniform(rng, -0.3, 0.3));
         qp.b[k] = SMatrix::from_fn(|_, _| uniform(rng, -1.0, 1.0));
         qp.c[k] = SVector::from_fn(|_, _| uniform(rng, -0.1, 0.1));
         let m = SMatrix::<f64, 2, 2>::from_fn(|_, _| uniform(rng, -1.0, 1.0));
@@ -107,6 +107,7 @@ fn random_qp(rng: &mut Xoshiro256StarStar, n: usize) -> OcpQp<4, 2> {
     qp
 }
 
+#[cfg(feature = "clarabel")]
 fn solution_distance<const NX: usize, const NU: usize>(
     a: &QpSolution<NX, NU>,
     b: &QpSolution<NX, NU>,
@@ -126,6 +127,7 @@ fn solution_distance<const NX: usize, const NU: usize>(
     (primal, dual)
 }
 
+#[cfg(feature = "clarabel")]
 #[test]
 fn riccati_qp_equals_clarabel_on_random_box_constrained_lq_problems() {
     let mut rng = Xoshiro256StarStar::seed_from_u64(11);
@@ -144,10 +146,16 @@ fn riccati_qp_equals_clarabel_on_random_box_constrained_lq_problems() {
             .solve(&qp, &params, &mut theirs)
             .unwrap_or_else(|e| panic!("trial {trial}: clarabel: {e}"));
         let (primal, dual) = solution_distance(&ours, &theirs);
-        assert!(primal < 1e-6 && dual < 1e-6, "trial {trial}: primal {primal:e}, dual {dual:e}");
+        assert!(
+            primal < 1e-6 && dual < 1e-6,
+            "trial {trial}: primal {primal:e}, dual {dual:e}"
+        );
         assert!(info.residual < 1e-9, "trial {trial}: {info:?}");
         let obj = (qp.objective(&ours) - qp.objective(&theirs)).abs();
-        assert!(obj < 1e-7 * (1.0 + qp.objective(&theirs).abs()), "trial {trial}: {obj:e}");
+        assert!(
+            obj < 1e-7 * (1.0 + qp.objective(&theirs).abs()),
+            "trial {trial}: {obj:e}"
+        );
         active_seen += ours
             .lam_u_lo
             .iter()
@@ -157,9 +165,13 @@ fn riccati_qp_equals_clarabel_on_random_box_constrained_lq_problems() {
         soft_seen += ours.s_hi.iter().filter(|s| s.amax() > 1e-3).count();
     }
     // The problems do exercise the bounds and the slacks.
-    assert!(active_seen > 20 && soft_seen > 5, "{active_seen} {soft_seen}");
+    assert!(
+        active_seen > 20 && soft_seen > 5,
+        "{active_seen} {soft_seen}"
+    );
 }
 
+#[cfg(feature = "clarabel")]
 #[test]
 fn riccati_qp_equals_clarabel_on_crane_qps() {
     let p = TowerCraneParams::default();
@@ -198,7 +210,10 @@ fn riccati_qp_equals_clarabel_on_crane_qps() {
             .unwrap();
         let (primal, dual) = solution_distance(&ours, &theirs);
         let scale = 1.0 + ours.pi.iter().map(|v| v.amax()).fold(0.0, f64::max);
-        assert!(primal < 1e-6 && dual < 1e-6 * scale, "soft {soft}: primal {primal:e}, dual {dual:e}");
+        assert!(
+            primal < 1e-6 && dual < 1e-6 * scale,
+            "soft {soft}: primal {primal:e}, dual {dual:e}"
+        );
         let active = ours
             .lam_u_lo
             .iter()
@@ -219,9 +234,17 @@ fn sqp_converges_to_a_kkt_point_with_and_without_active_bounds() {
         (X::from([0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0]), true),
         (X::from([-1.0, 0.0, 2.5, 0.0, 0.3, 0.0, -0.2, 0.0]), true),
         // Close by: no bound is active.
-        (x_d + X::from([0.01, 0.0, -0.01, 0.0, 0.005, 0.0, 0.0, 0.0]), false),
+        (
+            x_d + X::from([0.01, 0.0, -0.01, 0.0, 0.005, 0.0, 0.0, 0.0]),
+            false,
+        ),
     ] {
-        let prob = OcpProblem { x0, x_d, u_d, d: U::zeros() };
+        let prob = OcpProblem {
+            x0,
+            x_d,
+            u_d,
+            d: U::zeros(),
+        };
         let params = tower_params(NmpcMode::Sqp);
         let tol = params.tolerance;
         let mut solver = OcpSolver::<TowerCrane, 4, 8, 2>::new(params).unwrap();
@@ -236,12 +259,23 @@ fn sqp_converges_to_a_kkt_point_with_and_without_active_bounds() {
         // Feasible: the dynamics hold along the returned trajectory.
         let x = solver.states();
         for k in 0..solver.inputs().len() {
-            let next =
-                rk4_step::<TowerCrane, 4, 8, 2>(&p, &x[k], &solver.inputs()[k], &SVector::zeros(), 0.1)
-                    .unwrap();
+            let next = rk4_step::<TowerCrane, 4, 8, 2>(
+                &p,
+                &x[k],
+                &solver.inputs()[k],
+                &SVector::zeros(),
+                0.1,
+            )
+            .unwrap();
             assert!((next - x[k + 1]).amax() < 1e-8);
         }
-        println!("x0 {:?}: iterations {}, KKT {:e}, cost {}", x0.as_slice(), info.iterations, info.kkt.max(), info.cost);
+        println!(
+            "x0 {:?}: iterations {}, KKT {:e}, cost {}",
+            x0.as_slice(),
+            info.iterations,
+            info.kkt.max(),
+            info.cost
+        );
     }
 }
 
@@ -258,7 +292,12 @@ fn lqr_gap(scale: f64) -> (f64, f64) {
     };
     let (h, n) = (params.interval(), params.intervals);
     let e0 = X::from([1.0, -2.0, 1.5, 1.0, -1.0, 2.0, 1.0, -1.0]) * scale;
-    let prob = OcpProblem { x0: x_d + e0, x_d, u_d, d: U::zeros() };
+    let prob = OcpProblem {
+        x0: x_d + e0,
+        x_d,
+        u_d,
+        d: U::zeros(),
+    };
     let mut solver = OcpSolver::<TowerCrane, 4, 8, 2>::new(params.clone()).unwrap();
     let info = solver.solve_cold(&p, &prob).unwrap();
     assert!(info.converged, "{info:?}");
@@ -311,7 +350,15 @@ fn closed_loop_rti_settles_on_the_handwritten_tower_crane() {
     for k in 0..1500 {
         let step = c.step(&p, &x, &x_d, &X::zeros()).unwrap();
         assert!(step.u.iter().all(|v| v.abs() <= 10.0));
-        x = crane_runtime::integrate::rk4_period::<TowerCrane, 4, 8, 2>(&p, &x, &step.u, &SVector::zeros(), 0.01, 2).unwrap();
+        x = crane_runtime::integrate::rk4_period::<TowerCrane, 4, 8, 2>(
+            &p,
+            &x,
+            &step.u,
+            &SVector::zeros(),
+            0.01,
+            2,
+        )
+        .unwrap();
         let err = (x - x_d).amax();
         if err < 1e-3 {
             settled_at.get_or_insert(k);
@@ -328,14 +375,38 @@ fn closed_loop_rti_settles_on_the_handwritten_tower_crane() {
 #[test]
 fn invalid_settings_are_refused() {
     let bad = [
-        NmpcParams { intervals: 0, ..tower_params(NmpcMode::Rti) },
-        NmpcParams { horizon: f64::NAN, ..tower_params(NmpcMode::Rti) },
-        NmpcParams { horizon: -1.0, ..tower_params(NmpcMode::Rti) },
-        NmpcParams { r: 0.0, ..tower_params(NmpcMode::Rti) },
-        NmpcParams { tolerance: 0.0, ..tower_params(NmpcMode::Rti) },
-        NmpcParams { max_iterations: 0, ..tower_params(NmpcMode::Rti) },
-        NmpcParams { limits: Some([(1.0, -1.0), (-1.0, 1.0)]), ..tower_params(NmpcMode::Rti) },
-        NmpcParams { q: -SMatrix::identity(), ..tower_params(NmpcMode::Rti) },
+        NmpcParams {
+            intervals: 0,
+            ..tower_params(NmpcMode::Rti)
+        },
+        NmpcParams {
+            horizon: f64::NAN,
+            ..tower_params(NmpcMode::Rti)
+        },
+        NmpcParams {
+            horizon: -1.0,
+            ..tower_params(NmpcMode::Rti)
+        },
+        NmpcParams {
+            r: 0.0,
+            ..tower_params(NmpcMode::Rti)
+        },
+        NmpcParams {
+            tolerance: 0.0,
+            ..tower_params(NmpcMode::Rti)
+        },
+        NmpcParams {
+            max_iterations: 0,
+            ..tower_params(NmpcMode::Rti)
+        },
+        NmpcParams {
+            limits: Some([(1.0, -1.0), (-1.0, 1.0)]),
+            ..tower_params(NmpcMode::Rti)
+        },
+        NmpcParams {
+            q: -SMatrix::identity(),
+            ..tower_params(NmpcMode::Rti)
+        },
     ];
     for params in bad {
         assert!(
@@ -343,5 +414,8 @@ fn invalid_settings_are_refused() {
             "{params:?}"
         );
     }
-    assert!(QpSolverKind::Clarabel.available());
+    assert_eq!(
+        QpSolverKind::Clarabel.available(),
+        cfg!(feature = "clarabel")
+    );
 }

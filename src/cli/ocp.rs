@@ -72,4 +72,3 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         )))
     }
 }
-

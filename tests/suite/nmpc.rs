@@ -113,9 +113,17 @@ fn crane_ocp_prints_a_converged_solution() {
     assert_eq!(x[0][4].as_f64(), Some(0.2));
     let peak = u
         .iter()
-        .flat_map(|r| r.as_array().unwrap().iter().map(|v| v.as_f64().unwrap().abs()))
+        .flat_map(|r| {
+            r.as_array()
+                .unwrap()
+                .iter()
+                .map(|v| v.as_f64().unwrap().abs())
+        })
         .fold(0.0, f64::max);
-    assert!(peak <= 10.0 + 1e-9 && peak > 9.99, "the slew saturates: {peak}");
+    assert!(
+        peak <= 10.0 + 1e-9 && peak > 9.99,
+        "the slew saturates: {peak}"
+    );
     // The same problem through clarabel: the same cost.
     let o2 = crane(&[
         "ocp",
@@ -126,7 +134,12 @@ fn crane_ocp_prints_a_converged_solution() {
         "--controller",
         r#"{"horizon": 2.0, "intervals": 20, "qp_solver": "clarabel"}"#,
     ]);
-    assert_eq!(o2.status.code(), Some(0), "{}", String::from_utf8_lossy(&o2.stderr));
+    assert_eq!(
+        o2.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o2.stderr)
+    );
     let v2: Value = serde_json::from_slice(&o2.stdout).unwrap();
     let (c1, c2) = (v["cost"].as_f64().unwrap(), v2["cost"].as_f64().unwrap());
     assert!((c1 - c2).abs() <= 1e-7 * c1, "{c1} vs {c2}");

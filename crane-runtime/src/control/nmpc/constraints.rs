@@ -48,13 +48,16 @@ pub fn soft_penalty<const NX: usize>(soft: Option<&SoftRanges<NX>>, x: &SVector<
 }
 
 /// `u` clipped to the limits, and whether any input is at (within `1e-9` relative of) a limit.
-pub fn clip<const NU: usize>(limits: &[(f64, f64); NU], u: &SVector<f64, NU>) -> (SVector<f64, NU>, bool) {
+pub fn clip<const NU: usize>(
+    limits: &[(f64, f64); NU],
+    u: &SVector<f64, NU>,
+) -> (SVector<f64, NU>, bool) {
     let mut out = *u;
     let mut at_limit = false;
     for i in 0..NU {
         let (lo, hi) = limits[i];
         out[i] = u[i].clamp(lo, hi);
-        let tol = 1e-9 * (hi - lo).min(1e12).max(1.0);
+        let tol = 1e-9 * (hi - lo).clamp(1.0, 1e12);
         at_limit |= out[i] - lo <= tol || hi - out[i] <= tol;
     }
     (out, at_limit)

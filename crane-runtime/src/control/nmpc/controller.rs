@@ -86,11 +86,7 @@ where
         &self.solver
     }
 
-    fn solve(
-        &mut self,
-        model: &M::Params,
-        prob: &OcpProblem<NX, NU>,
-    ) -> Result<OcpInfo, OcpError> {
+    fn solve(&mut self, model: &M::Params, prob: &OcpProblem<NX, NU>) -> Result<OcpInfo, OcpError> {
         let params = self.solver.params();
         let (mode, max_it, ts) = (params.mode, params.max_iterations, params.ts);
         if !self.warm {

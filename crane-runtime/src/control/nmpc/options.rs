@@ -155,13 +155,22 @@ impl<const NX: usize, const NU: usize> NmpcParams<NX, NU> {
             self.intervals >= 1 && self.intervals <= MAX_INTERVALS,
             "intervals must be in 1..=10000",
         )?;
-        ok(self.max_iterations >= 1, "max_iterations must be at least 1")?;
+        ok(
+            self.max_iterations >= 1,
+            "max_iterations must be at least 1",
+        )?;
         ok(
             self.tolerance.is_finite() && self.tolerance > 0.0,
             "the tolerance must be finite and > 0",
         )?;
-        ok(self.r.is_finite() && self.r > 0.0, "r must be finite and > 0")?;
-        ok(self.ts.is_finite() && self.ts > 0.0, "Ts must be finite and > 0")?;
+        ok(
+            self.r.is_finite() && self.r > 0.0,
+            "r must be finite and > 0",
+        )?;
+        ok(
+            self.ts.is_finite() && self.ts > 0.0,
+            "Ts must be finite and > 0",
+        )?;
         ok(self.q.iter().all(|v| v.is_finite()), "Q must be finite")?;
         ok(
             (self.q - self.q.transpose()).amax() <= 1e-12 * self.q.amax().max(1.0),
@@ -183,7 +192,9 @@ impl<const NX: usize, const NU: usize> NmpcParams<NX, NU> {
                 "the soft-constraint L2 weight must be finite and >= 0, and not both weights 0",
             )?;
             ok(
-                soft.bounds.iter().all(|(lo, hi)| !lo.is_nan() && !hi.is_nan() && lo <= hi),
+                soft.bounds
+                    .iter()
+                    .all(|(lo, hi)| !lo.is_nan() && !hi.is_nan() && lo <= hi),
                 "soft bounds must satisfy lo <= hi",
             )?;
         }

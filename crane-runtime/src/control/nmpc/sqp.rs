@@ -61,7 +61,9 @@ impl fmt::Display for OcpError {
                 f,
                 "the terminal weight (the Riccati equation at the setpoint) failed: {e}"
             ),
-            OcpError::NonFinite => f.write_str("the initial state, setpoint or reference input is not finite"),
+            OcpError::NonFinite => {
+                f.write_str("the initial state, setpoint or reference input is not finite")
+            }
         }
     }
 }
@@ -101,7 +103,8 @@ pub struct OcpInfo {
 /// The QP solver behind [`OcpSolver`].
 #[derive(Clone, Debug)]
 enum Backend<const NX: usize, const NU: usize> {
-    Riccati(RiccatiIpm<NX, NU>),
+    // Boxed: the workspace is large next to the stateless clarabel backend.
+    Riccati(alloc::boxed::Box<RiccatiIpm<NX, NU>>),
     #[cfg(feature = "clarabel")]
     Clarabel(super::qp::clarabel::ClarabelQp),
 }
@@ -109,7 +112,9 @@ enum Backend<const NX: usize, const NU: usize> {
 impl<const NX: usize, const NU: usize> Backend<NX, NU> {
     fn new(kind: QpSolverKind, n: usize) -> Result<Self, ControlError> {
         match kind {
-            QpSolverKind::Riccati => Ok(Backend::Riccati(RiccatiIpm::new(n))),
+            QpSolverKind::Riccati => {
+                Ok(Backend::Riccati(alloc::boxed::Box::new(RiccatiIpm::new(n))))
+            }
             #[cfg(feature = "clarabel")]
             QpSolverKind::Clarabel => Ok(Backend::Clarabel(super::qp::clarabel::ClarabelQp)),
             #[cfg(not(feature = "clarabel"))]
@@ -278,7 +283,11 @@ where
 
     /// A cold start: `u_k` = the reference input clipped to the limits, `x_k` simulated from
     /// `x_0`, multipliers zero.
-    pub fn initialize(&mut self, model: &M::Params, prob: &OcpProblem<NX, NU>) -> Result<(), OcpError> {
+    pub fn initialize(
+        &mut self,
+        model: &M::Params,
+        prob: &OcpProblem<NX, NU>,
+    ) -> Result<(), OcpError> {
         let (u, _) = clip(&self.limits, &prob.u_d);
         self.x[0] = prob.x0;
         for k in 0..self.params.intervals {
@@ -350,7 +359,12 @@ where
         let soft = self.params.soft.as_ref();
         self.qp.x0 = SVector::zeros();
         for k in 0..n {
-            let st = rk4_with_sensitivities::<M, NQ, NX, NU>(model, &self.x[k], &(self.u[k] + prob.d), h)?;
+            let st = rk4_with_sensitivities::<M, NQ, NX, NU>(
+                model,
+                &self.x[k],
+                &(self.u[k] + prob.d),
+                h,
+            )?;
             self.qp.a[k] = st.a;
             self.qp.b[k] = st.b;
             self.qp.c[k] = st.next - self.x[k + 1];
@@ -375,7 +389,15 @@ where
         let soft = self.params.soft.as_ref();
         let mut j = terminal_cost(&self.p_f, &self.x[n], &prob.x_d);
         for k in 0..n {
-            j += stage_cost(self.h, &self.params.q, self.params.r, &self.x[k], &prob.x_d, &self.u[k], &prob.u_d);
+            j += stage_cost(
+                self.h,
+                &self.params.q,
+                self.params.r,
+                &self.x[k],
+                &prob.x_d,
+                &self.u[k],
+                &prob.u_d,
+            );
             j += soft_penalty(soft, &self.x[k + 1]);
         }
         j
@@ -383,7 +405,11 @@ where
 
     /// The NLP's KKT residual at the iterate with the current multipliers (linearizes first
     /// if needed).
-    pub fn kkt_residual(&mut self, model: &M::Params, prob: &OcpProblem<NX, NU>) -> Result<KktResidual, OcpError> {
+    pub fn kkt_residual(
+        &mut self,
+        model: &M::Params,
+        prob: &OcpProblem<NX, NU>,
+    ) -> Result<KktResidual, OcpError> {
         if !self.linearized {
             self.linearize(model, prob)?;
         }
@@ -392,7 +418,11 @@ where
 
     /// One Gauss-Newton step from the current linearization (linearizes first if needed):
     /// solves the QP and takes its solution in full.
-    pub fn iterate(&mut self, model: &M::Params, prob: &OcpProblem<NX, NU>) -> Result<QpInfo, OcpError> {
+    pub fn iterate(
+        &mut self,
+        model: &M::Params,
+        prob: &OcpProblem<NX, NU>,
+    ) -> Result<QpInfo, OcpError> {
         if !self.linearized {
             self.linearize(model, prob)?;
         }
@@ -422,7 +452,12 @@ where
 
     /// Gauss-Newton SQP from the current iterate until the KKT residual is below the
     /// tolerance or `max_iterations` QPs were solved (`x_0` is set to `prob.x0` first).
-    pub fn solve(&mut self, model: &M::Params, prob: &OcpProblem<NX, NU>, max_iterations: usize) -> Result<OcpInfo, OcpError> {
+    pub fn solve(
+        &mut self,
+        model: &M::Params,
+        prob: &OcpProblem<NX, NU>,
+        max_iterations: usize,
+    ) -> Result<OcpInfo, OcpError> {
         check_problem(prob)?;
         let terminal = self.update_terminal(model, prob)?;
         if self.x[0] != prob.x0 {
@@ -448,7 +483,11 @@ where
 
     /// Solves the problem from a cold start ([`Self::initialize`]) with full SQP
     /// (`max_iterations` of the settings).
-    pub fn solve_cold(&mut self, model: &M::Params, prob: &OcpProblem<NX, NU>) -> Result<OcpInfo, OcpError> {
+    pub fn solve_cold(
+        &mut self,
+        model: &M::Params,
+        prob: &OcpProblem<NX, NU>,
+    ) -> Result<OcpInfo, OcpError> {
         check_problem(prob)?;
         self.initialize(model, prob)?;
         self.solve(model, prob, self.params.max_iterations)
@@ -460,9 +499,15 @@ where
     }
 }
 
-fn check_problem<const NX: usize, const NU: usize>(prob: &OcpProblem<NX, NU>) -> Result<(), OcpError> {
+fn check_problem<const NX: usize, const NU: usize>(
+    prob: &OcpProblem<NX, NU>,
+) -> Result<(), OcpError> {
     let fin = |v: &f64| v.is_finite();
-    if prob.x0.iter().all(fin) && prob.x_d.iter().all(fin) && prob.u_d.iter().all(fin) && prob.d.iter().all(fin) {
+    if prob.x0.iter().all(fin)
+        && prob.x_d.iter().all(fin)
+        && prob.u_d.iter().all(fin)
+        && prob.d.iter().all(fin)
+    {
         Ok(())
     } else {
         Err(OcpError::NonFinite)

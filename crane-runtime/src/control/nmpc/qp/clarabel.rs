@@ -88,7 +88,11 @@ impl<const NX: usize, const NU: usize> QpSolver<NX, NU> for ClarabelQp {
         let (mut ai, mut aj, mut av, mut b) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
         let mut row = 0;
         for k in 0..n {
-            let rhs = if k == 0 { qp.c[0] + qp.a[0] * qp.x0 } else { qp.c[k] };
+            let rhs = if k == 0 {
+                qp.c[0] + qp.a[0] * qp.x0
+            } else {
+                qp.c[k]
+            };
             for r in 0..NX {
                 ai.push(row);
                 aj.push(ix(k + 1, r));
@@ -138,7 +142,11 @@ impl<const NX: usize, const NU: usize> QpSolver<NX, NU> for ClarabelQp {
             aj.extend([ix(k, i), z]);
             av.extend([sign, -1.0]);
             b.push(if hi { qp.x_hi[k][i] } else { -qp.x_lo[k][i] });
-            slots.push(if hi { Slot::XHi(k, i, z) } else { Slot::XLo(k, i, z) });
+            slots.push(if hi {
+                Slot::XHi(k, i, z)
+            } else {
+                Slot::XLo(k, i, z)
+            });
             row += 1;
             ai.push(row);
             aj.push(z);
@@ -169,11 +177,12 @@ impl<const NX: usize, const NU: usize> QpSolver<NX, NU> for ClarabelQp {
             .map_err(|_| QpError::Backend {
                 status: "invalid settings",
             })?;
-        let mut solver = DefaultSolver::new(&p_mat, &q, &a_mat, &b, &cones, settings).map_err(
-            |_| QpError::Backend {
-                status: "invalid problem data",
-            },
-        )?;
+        let mut solver =
+            DefaultSolver::new(&p_mat, &q, &a_mat, &b, &cones, settings).map_err(|_| {
+                QpError::Backend {
+                    status: "invalid problem data",
+                }
+            })?;
         solver.solve();
         let s = &solver.solution;
         match s.status {

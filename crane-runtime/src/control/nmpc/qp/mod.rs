@@ -93,9 +93,8 @@ impl QpParams {
                 what: "the QP solver needs at least 1 iteration",
             });
         }
-        if !(self.tolerance > 0.0 && self.tolerance.is_finite())
-            || !(self.complementarity_tolerance > 0.0 && self.complementarity_tolerance.is_finite())
-        {
+        let fine = |t: f64| t > 0.0 && t.is_finite();
+        if !(fine(self.tolerance) && fine(self.complementarity_tolerance)) {
             return Err(ControlError::InvalidParams {
                 what: "the QP tolerances must be finite and > 0",
             });

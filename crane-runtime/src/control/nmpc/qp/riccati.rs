@@ -47,6 +47,8 @@ pub struct RiccatiIpm<const NX: usize, const NU: usize> {
     p: Vec<SMatrix<f64, NX, NX>>,
     pv: Vec<SVector<f64, NX>>,
     k: Vec<SMatrix<f64, NU, NX>>,
+    /// `B' P_{k+1} A` per stage.
+    se: Vec<SMatrix<f64, NU, NX>>,
     kff: Vec<SVector<f64, NU>>,
     chol: Vec<Cholesky<NU>>,
     // Directions.
@@ -147,6 +149,7 @@ impl<const NX: usize, const NU: usize> RiccatiIpm<NX, NU> {
             p: vec![SMatrix::zeros(); n + 1],
             pv: zx(),
             k: vec![SMatrix::zeros(); n],
+            se: vec![SMatrix::zeros(); n],
             kff: zu(),
             chol: vec![eye; n],
             d: QpSolution::new(n),
@@ -186,8 +189,18 @@ impl<const NX: usize, const NU: usize> RiccatiIpm<NX, NU> {
         for k in 0..n {
             for i in 0..NU {
                 let u = sol.u[k][i];
-                init_row(qp.u_lo[k][i], u - qp.u_lo[k][i], &mut self.t_u_lo[k][i], &mut sol.lam_u_lo[k][i]);
-                init_row(qp.u_hi[k][i], qp.u_hi[k][i] - u, &mut self.t_u_hi[k][i], &mut sol.lam_u_hi[k][i]);
+                init_row(
+                    qp.u_lo[k][i],
+                    u - qp.u_lo[k][i],
+                    &mut self.t_u_lo[k][i],
+                    &mut sol.lam_u_lo[k][i],
+                );
+                init_row(
+                    qp.u_hi[k][i],
+                    qp.u_hi[k][i] - u,
+                    &mut self.t_u_hi[k][i],
+                    &mut sol.lam_u_hi[k][i],
+                );
             }
         }
         for k in 0..=n {
@@ -256,8 +269,8 @@ impl<const NX: usize, const NU: usize> RiccatiIpm<NX, NU> {
         }
         self.r_x[0] = SVector::zeros();
         for k in 1..=n {
-            let mut g = qp.q[k] * sol.x[k] + qp.qv[k] - sol.pi[k - 1] - sol.lam_x_lo[k]
-                + sol.lam_x_hi[k];
+            let mut g =
+                qp.q[k] * sol.x[k] + qp.qv[k] - sol.pi[k - 1] - sol.lam_x_lo[k] + sol.lam_x_hi[k];
             if k < n {
                 g += qp.a[k].transpose() * sol.pi[k];
             }
@@ -298,7 +311,7 @@ impl<const NX: usize, const NU: usize> RiccatiIpm<NX, NU> {
     ) -> [Option<Row>; 2] {
         let u = sol.u[k][i];
         let row = |b: f64, sigma: f64, t: f64, lam: f64, cc: f64| {
-            b.is_finite().then(|| Row {
+            b.is_finite().then_some(Row {
                 sigma,
                 r_ineq: sigma * (u - b) - t,
                 t,
@@ -308,8 +321,20 @@ impl<const NX: usize, const NU: usize> RiccatiIpm<NX, NU> {
             })
         };
         [
-            row(qp.u_lo[k][i], 1.0, self.t_u_lo[k][i], sol.lam_u_lo[k][i], self.c_u_lo[k][i]),
-            row(qp.u_hi[k][i], -1.0, self.t_u_hi[k][i], sol.lam_u_hi[k][i], self.c_u_hi[k][i]),
+            row(
+                qp.u_lo[k][i],
+                1.0,
+                self.t_u_lo[k][i],
+                sol.lam_u_lo[k][i],
+                self.c_u_lo[k][i],
+            ),
+            row(
+                qp.u_hi[k][i],
+                -1.0,
+                self.t_u_hi[k][i],
+                sol.lam_u_hi[k][i],
+                self.c_u_hi[k][i],
+            ),
         ]
     }
 
@@ -325,7 +350,7 @@ impl<const NX: usize, const NU: usize> RiccatiIpm<NX, NU> {
     ) -> [Option<Row>; 2] {
         let x = sol.x[k][i];
         let row = |b: f64, sigma: f64, t: f64, lam: f64, s: f64, ls: f64, cc: f64, cs: f64| {
-            b.is_finite().then(|| Row {
+            b.is_finite().then_some(Row {
                 sigma,
                 r_ineq: sigma * (x - b) + s - t,
                 t,
@@ -371,7 +396,11 @@ impl<const NX: usize, const NU: usize> RiccatiIpm<NX, NU> {
             let mut h = SVector::<f64, NU>::zeros();
             let mut g = self.r_u[k];
             for i in 0..NU {
-                for row in self.u_rows(qp, sol, k, i, target, corr).into_iter().flatten() {
+                for row in self
+                    .u_rows(qp, sol, k, i, target, corr)
+                    .into_iter()
+                    .flatten()
+                {
                     let (dh, dg) = row.condense();
                     h[i] += dh;
                     g[i] += dg;
@@ -384,7 +413,11 @@ impl<const NX: usize, const NU: usize> RiccatiIpm<NX, NU> {
             let mut h = SVector::<f64, NX>::zeros();
             let mut g = self.r_x[k];
             for i in 0..NX {
-                for row in self.x_rows(qp, sol, k, i, target, corr).into_iter().flatten() {
+                for row in self
+                    .x_rows(qp, sol, k, i, target, corr)
+                    .into_iter()
+                    .flatten()
+                {
                     let (dh, dg) = row.condense();
                     h[i] += dh;
                     g[i] += dg;
@@ -415,6 +448,7 @@ impl<const NX: usize, const NU: usize> RiccatiIpm<NX, NU> {
             let mut kk = -se;
             ch.solve_in_place(&mut kk);
             self.k[k] = kk;
+            self.se[k] = se;
             self.chol[k] = ch;
             if k >= 1 {
                 let mut pk = qp.q[k] + qp.a[k].transpose() * pn * qp.a[k] + se.transpose() * kk;
@@ -437,8 +471,7 @@ impl<const NX: usize, const NU: usize> RiccatiIpm<NX, NU> {
             self.chol[k].solve_in_place(&mut kf);
             self.kff[k] = kf;
             if k >= 1 {
-                let se = qp.b[k].transpose() * self.p[k + 1] * qp.a[k];
-                self.pv[k] = self.g_x[k] + qp.a[k].transpose() * w + se.transpose() * kf;
+                self.pv[k] = self.g_x[k] + qp.a[k].transpose() * w + self.se[k].transpose() * kf;
             }
         }
         self.d.x[0] = SVector::zeros();
@@ -516,18 +549,34 @@ impl<const NX: usize, const NU: usize> RiccatiIpm<NX, NU> {
 
     /// Mean complementarity after a step `alpha` along the current directions, and the
     /// second-order terms for the corrector.
-    fn affine_mu(&mut self, qp: &OcpQp<NX, NU>, sol: &QpSolution<NX, NU>, alpha: f64, m: usize) -> f64 {
+    fn affine_mu(
+        &mut self,
+        qp: &OcpQp<NX, NU>,
+        sol: &QpSolution<NX, NU>,
+        alpha: f64,
+        m: usize,
+    ) -> f64 {
         let n = self.n;
         let mut comp = 0.0;
         for k in 0..n {
             for i in 0..NU {
                 if qp.u_lo[k][i].is_finite() {
-                    let (l, dl, t, dt) = (sol.lam_u_lo[k][i], self.d.lam_u_lo[k][i], self.t_u_lo[k][i], self.dt_u_lo[k][i]);
+                    let (l, dl, t, dt) = (
+                        sol.lam_u_lo[k][i],
+                        self.d.lam_u_lo[k][i],
+                        self.t_u_lo[k][i],
+                        self.dt_u_lo[k][i],
+                    );
                     comp += (l + alpha * dl) * (t + alpha * dt);
                     self.c_u_lo[k][i] = dl * dt;
                 }
                 if qp.u_hi[k][i].is_finite() {
-                    let (l, dl, t, dt) = (sol.lam_u_hi[k][i], self.d.lam_u_hi[k][i], self.t_u_hi[k][i], self.dt_u_hi[k][i]);
+                    let (l, dl, t, dt) = (
+                        sol.lam_u_hi[k][i],
+                        self.d.lam_u_hi[k][i],
+                        self.t_u_hi[k][i],
+                        self.dt_u_hi[k][i],
+                    );
                     comp += (l + alpha * dl) * (t + alpha * dt);
                     self.c_u_hi[k][i] = dl * dt;
                 }
@@ -536,16 +585,38 @@ impl<const NX: usize, const NU: usize> RiccatiIpm<NX, NU> {
         for k in 1..=n {
             for i in 0..NX {
                 if qp.x_lo[k][i].is_finite() {
-                    let (l, dl, t, dt) = (sol.lam_x_lo[k][i], self.d.lam_x_lo[k][i], self.t_x_lo[k][i], self.dt_x_lo[k][i]);
-                    let (s, ds, ls, dls) = (sol.s_lo[k][i], self.d.s_lo[k][i], sol.lam_s_lo[k][i], self.d.lam_s_lo[k][i]);
-                    comp += (l + alpha * dl) * (t + alpha * dt) + (ls + alpha * dls) * (s + alpha * ds);
+                    let (l, dl, t, dt) = (
+                        sol.lam_x_lo[k][i],
+                        self.d.lam_x_lo[k][i],
+                        self.t_x_lo[k][i],
+                        self.dt_x_lo[k][i],
+                    );
+                    let (s, ds, ls, dls) = (
+                        sol.s_lo[k][i],
+                        self.d.s_lo[k][i],
+                        sol.lam_s_lo[k][i],
+                        self.d.lam_s_lo[k][i],
+                    );
+                    comp +=
+                        (l + alpha * dl) * (t + alpha * dt) + (ls + alpha * dls) * (s + alpha * ds);
                     self.c_x_lo[k][i] = dl * dt;
                     self.c_s_lo[k][i] = dls * ds;
                 }
                 if qp.x_hi[k][i].is_finite() {
-                    let (l, dl, t, dt) = (sol.lam_x_hi[k][i], self.d.lam_x_hi[k][i], self.t_x_hi[k][i], self.dt_x_hi[k][i]);
-                    let (s, ds, ls, dls) = (sol.s_hi[k][i], self.d.s_hi[k][i], sol.lam_s_hi[k][i], self.d.lam_s_hi[k][i]);
-                    comp += (l + alpha * dl) * (t + alpha * dt) + (ls + alpha * dls) * (s + alpha * ds);
+                    let (l, dl, t, dt) = (
+                        sol.lam_x_hi[k][i],
+                        self.d.lam_x_hi[k][i],
+                        self.t_x_hi[k][i],
+                        self.dt_x_hi[k][i],
+                    );
+                    let (s, ds, ls, dls) = (
+                        sol.s_hi[k][i],
+                        self.d.s_hi[k][i],
+                        sol.lam_s_hi[k][i],
+                        self.d.lam_s_hi[k][i],
+                    );
+                    comp +=
+                        (l + alpha * dl) * (t + alpha * dt) + (ls + alpha * dls) * (s + alpha * ds);
                     self.c_x_hi[k][i] = dl * dt;
                     self.c_s_hi[k][i] = dls * ds;
                 }
@@ -664,7 +735,11 @@ impl<const NX: usize, const NU: usize> QpSolver<NX, NU> for RiccatiIpm<NX, NU> {
             }
             let alpha_aff = self.recover(qp, sol, 0.0, false, 1.0);
             let mu_aff = self.affine_mu(qp, sol, alpha_aff, m);
-            let ratio = if mu > 0.0 { (mu_aff / mu).clamp(0.0, 1.0) } else { 0.0 };
+            let ratio = if mu > 0.0 {
+                (mu_aff / mu).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
             let sigma = ratio * ratio * ratio;
             // Corrector, on the same factorization.
             self.condense(qp, sol, sigma * mu, true);

@@ -421,4 +421,3 @@ const COLORS: [RGBColor; 6] = [
     RGBColor(130, 40, 170),
     RGBColor(20, 150, 160),
 ];
-

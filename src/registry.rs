@@ -777,7 +777,9 @@ where
                 energy += (u - u_eq).norm_squared() * (traj.t[k + 1] - traj.t[k]);
             }
             let beyond = u.iter().zip(limits).any(|(v, l)| match l {
-                Some((lo, hi)) => *v < lo - 1e-9 * lo.abs().max(1.0) || *v > hi + 1e-9 * hi.abs().max(1.0),
+                Some((lo, hi)) => {
+                    *v < lo - 1e-9 * lo.abs().max(1.0) || *v > hi + 1e-9 * hi.abs().max(1.0)
+                }
                 None => false,
             });
             violations += usize::from(beyond);
@@ -785,7 +787,10 @@ where
         let unlimited = settings
             .controller
             .limits::<M, NQ>()
-            .map(|l| l.iter().all(|b| b.is_none_or(|(lo, hi)| lo.is_infinite() && hi.is_infinite())))
+            .map(|l| {
+                l.iter()
+                    .all(|b| b.is_none_or(|(lo, hi)| lo.is_infinite() && hi.is_infinite()))
+            })
             .unwrap_or(false);
         Ok(crate::compare::RunEffort {
             excess_energy: energy,
@@ -1086,8 +1091,8 @@ where
         progress: &mut Progress,
     ) -> Result<String, Error> {
         use crate::compare::{
-            effort_svg, markdown, timing_markdown, EffortPoint, LawResult, LawRun,
-            TestComparison, EFFORT_FACTORS,
+            effort_svg, markdown, timing_markdown, EffortPoint, LawResult, LawRun, TestComparison,
+            EFFORT_FACTORS,
         };
         let study = self.load_study(options)?;
         let own = self.settings(&study, options)?;
@@ -1183,8 +1188,11 @@ where
                 for (l, run) in t.runs.iter_mut().enumerate() {
                     if let Ok(m) = &mut run.outcome {
                         let at = i * per_test + l * others.len();
-                        let mut sweep: Vec<EffortPoint> =
-                            points[at..at + others.len()].iter().flatten().copied().collect();
+                        let mut sweep: Vec<EffortPoint> = points[at..at + others.len()]
+                            .iter()
+                            .flatten()
+                            .copied()
+                            .collect();
                         sweep.push(EffortPoint {
                             factor: 1.0,
                             excess_energy: m.excess_energy,

@@ -26,7 +26,9 @@ pub struct Args {
 pub fn run(args: &Args) -> Result<(), CliError> {
     let m = model(&args.model)?;
     let options = args.run.options()?;
-    let runs = m.tests(&options)?.len() * crane::study::Law::ALL.len();
+    // One step per run of a law on a test, and one for the whole effort sweep.
+    let runs =
+        m.tests(&options)?.len() * crane::study::Law::ALL.len() + usize::from(!args.no_sweep);
     let dir = args
         .out
         .clone()

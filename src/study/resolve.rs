@@ -12,13 +12,13 @@ use super::file::{
 use super::laws::{Law, LawSettings};
 use super::scenario::{Scenario, WindSettings};
 use super::unique::UniqueMap;
-use crane_runtime::control::{
-    equilibrium_input, ControllerParams, DisturbanceChannel, LinearizationInput, RhoBackoff,
-};
 use crane_runtime::control::nmpc::{
     coordinate_ranges, NmpcMode, NmpcParams, QpSolverKind, MAX_INTERVALS,
 };
 use crane_runtime::control::shaping::ShaperKind;
+use crane_runtime::control::{
+    equilibrium_input, ControllerParams, DisturbanceChannel, LinearizationInput, RhoBackoff,
+};
 use crane_runtime::estimate::{HinfFilterParams, InnovationGate, InputDisturbanceModel};
 use crane_runtime::linalg::{rho_min, RhoMinParams, RiccatiParams};
 use crane_runtime::model::ModelInfo;

@@ -22,7 +22,10 @@ fn run_both(n: usize) -> (Trajectory<8, 2>, Trajectory<8, 2>) {
     let study = tower_study::<Tower>();
     let s = study.setup::<Tower>(n, &Options::default()).unwrap();
     s.check_feasible().unwrap();
-    let c = s.controller.params().expect("the study's law has ControllerParams");
+    let c = s
+        .controller
+        .params()
+        .expect("the study's law has ControllerParams");
     let params = NmpcParams {
         q: c.q,
         r: c.r,

@@ -321,12 +321,22 @@ fn every_law_runs_on_the_same_tests_within_the_same_limits_and_at_equal_effort()
             &mut progress,
         )
         .unwrap();
-    for law in ["hinf", "paper (unlimited)", "lqr-step", "lqr", "shaped", "nmpc"] {
+    for law in [
+        "hinf",
+        "paper (unlimited)",
+        "lqr-step",
+        "lqr",
+        "shaped",
+        "nmpc",
+    ] {
         assert!(text.contains(&format!("| {law} |")), "{law}: {text}");
     }
     // Every limited law stays within the study's limits at every sample: the column
     // "beyond limits" (the 7th) is 0 for each of them.
-    for line in text.lines().filter(|l| l.starts_with("| ") && !l.starts_with("| law")) {
+    for line in text
+        .lines()
+        .filter(|l| l.starts_with("| ") && !l.starts_with("| law"))
+    {
         let cells: Vec<&str> = line.split('|').map(str::trim).collect();
         if cells.len() > 8 && !cells[1].contains("unlimited") && cells[1] != "law" {
             if let Some(v) = cells.get(7).and_then(|c| c.parse::<usize>().ok()) {
@@ -354,7 +364,10 @@ fn every_law_runs_on_the_same_tests_within_the_same_limits_and_at_equal_effort()
     assert!(dir.join("compare_effort_test1.svg").is_file());
     let timing = std::fs::read_to_string(dir.join("compare_timing.md")).unwrap();
     assert!(timing.contains("| nmpc | "), "{timing}");
-    assert!(!text.contains("median (us)"), "timings stay out of compare.md");
+    assert!(
+        !text.contains("median (us)"),
+        "timings stay out of compare.md"
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

@@ -20,9 +20,9 @@ pub use feedback::IntegralState;
 pub use hinf::{NonlinearHinfController, RhoLevel};
 pub use interface::{ControlError, Controller, StepInfo, StepStatus};
 pub use lqr::FixedGainLqr;
-pub use params::{ControllerParams, DisturbanceChannel, LinearizationInput, RhoBackoff};
-pub use stats::{FixedGainStats, HinfStats};
-#[cfg(feature = "alloc")]
-pub use shaping::{ShapedLqr, ShaperParams};
 #[cfg(feature = "alloc")]
 pub use nmpc::{NmpcController, NmpcParams};
+pub use params::{ControllerParams, DisturbanceChannel, LinearizationInput, RhoBackoff};
+#[cfg(feature = "alloc")]
+pub use shaping::{ShapedLqr, ShaperParams};
+pub use stats::{FixedGainStats, HinfStats};

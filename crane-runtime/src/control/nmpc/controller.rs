@@ -204,7 +204,12 @@ impl LawStats for NmpcStats {
             value,
             headline,
         };
-        f(stat("nmpc_steps", "steps", StatValue::Count(self.steps), false));
+        f(stat(
+            "nmpc_steps",
+            "steps",
+            StatValue::Count(self.steps),
+            false,
+        ));
         f(stat(
             "sqp_iterations",
             "SQP iterations",

@@ -79,17 +79,59 @@ pub fn log2(x: f64) -> f64 {
     }
 }
 
-/// `(sin x, cos x)` in one call.
+/// `(sin x, cos x)` in one call: one argument reduction for both (the pure-Rust `libm`
+/// crate's `sincos`, FreeBSD's kernels, error below one ulp), with and without `std`.
+/// `f64::sin_cos` calls the platform's `sin` and `cos` one after the other.
 #[inline(always)]
 pub fn sin_cos(x: f64) -> (f64, f64) {
-    #[cfg(feature = "std")]
-    {
-        f64::sin_cos(x)
+    libm::sincos(x)
+}
+
+/// Whether this x86-64 CPU and its operating system support AVX2, detected once (`cpuid`,
+/// `xgetbv`) and cached. The generated dynamics run a copy of their code compiled for AVX2
+/// when it holds: the same operations in the same order (Rust never fuses a multiply and
+/// an add on its own), so the same bits, with the three-operand VEX encoding and 32 bytes
+/// per register instead of SSE2's two operands and 16 bytes.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+pub fn has_avx2() -> bool {
+    use core::sync::atomic::{AtomicU8, Ordering};
+    // 0: not detected yet, 1: no, 2: yes.
+    static STATE: AtomicU8 = AtomicU8::new(0);
+    match STATE.load(Ordering::Relaxed) {
+        0 => {
+            let yes = detect_avx2();
+            STATE.store(if yes { 2 } else { 1 }, Ordering::Relaxed);
+            yes
+        }
+        s => s == 2,
     }
-    #[cfg(not(feature = "std"))]
-    {
-        libm::sincos(x)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[cold]
+fn detect_avx2() -> bool {
+    use core::arch::x86_64::{__cpuid, __cpuid_count};
+    #[allow(unused_unsafe)]
+    // SAFETY: `cpuid` exists on every x86-64 CPU.
+    let (max, l1) = unsafe { (__cpuid(0).eax, __cpuid(1)) };
+    // OSXSAVE (the OS saves the extended state, so `xgetbv` exists) and AVX.
+    if max < 7 || l1.ecx & (1 << 27) == 0 || l1.ecx & (1 << 28) == 0 {
+        return false;
     }
+    // SAFETY: OSXSAVE is set, so `xgetbv` is available.
+    let xcr0 = unsafe { xgetbv0() };
+    #[allow(unused_unsafe)]
+    // SAFETY: leaf 7 exists (max >= 7).
+    let l7 = unsafe { __cpuid_count(7, 0) };
+    // The OS saves the XMM and YMM registers, and the CPU has AVX2.
+    xcr0 & 0b110 == 0b110 && l7.ebx & (1 << 5) != 0
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "xsave")]
+unsafe fn xgetbv0() -> u64 {
+    core::arch::x86_64::_xgetbv(0)
 }
 
 /// `x^n` for an integer power.
@@ -160,6 +202,8 @@ mod tests {
             let close = |a: f64, b: f64| (a - b).abs() <= 4.0 * f64::EPSILON * a.abs().max(1.0);
             assert!(close(sin(x), libm::sin(x)));
             assert!(close(cos(x), libm::cos(x)));
+            let (s, c) = sin_cos(x);
+            assert!(close(s, sin(x)) && close(c, cos(x)));
             assert!(close(exp(x), libm::exp(x)));
             assert!(close(powi(x, 3), x * x * x));
             if x > 0.0 {

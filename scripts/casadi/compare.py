@@ -12,7 +12,6 @@ Run through `compare.sh`, which builds crane, runs the bench and calls this with
 
 import argparse
 import json
-import math
 import os
 import re
 import statistics
@@ -72,8 +71,10 @@ def crane_eval(crane, key, pts, work):
     out = subprocess.run([crane, "eval", "--model", key, "--cases", cases],
                          check=True, capture_output=True, text=True).stdout
     res = json.loads(out)
+    # serde_json's default float parsing may be one ulp off the shortest representation it
+    # is given, so the echo is compared to a few ulps, not bit for bit.
     for (x, u), r in zip(pts, res):
-        if r["x"] != x or r["u"] != u:
+        if any(abs(a - b) > 4e-16 * max(abs(b), 1e-300) for a, b in zip(r["x"] + r["u"], x + u)):
             raise SystemExit("crane eval echoed other points than the ones generated here")
     return res
 
@@ -177,9 +178,10 @@ def main():
     ap.add_argument("--work", default="target/casadi")
     ap.add_argument("--calls", type=int, default=200000)
     ap.add_argument("--rounds", type=int, default=21)
-    ap.add_argument("--callgrind", metavar="DRIVER",
-                    help="also count instructions per call with callgrind; DRIVER is crane's "
-                         "`examples/dynamics_loop` executable")
+    ap.add_argument("--driver", help="crane's `examples/dynamics_loop` executable: crane timed "
+                    "by the same loop as CasADi's code, alternately with CasADi's best")
+    ap.add_argument("--callgrind", action="store_true",
+                    help="also count instructions per call with callgrind (needs --driver)")
     ap.add_argument("--constant-params", action="store_true",
                     help="also build CasADi with the parameters folded in as constants "
                          "(a different function from crane's, shown for information)")
@@ -218,7 +220,7 @@ def main():
                     # valgrind does not decode AVX-512: counted on an AVX2 + FMA build.
                     cexe = build(fn, tag, work, npar, nx, nu, npts, cflags + ["-mno-avx512f"], "_avx2")
                     ins = per_call(lambda n: [cexe, points_bin, "count", str(n)], 20000)
-                rows.append(dict(variant=prefix + name, what=what, ns=med, ns_min=best,
+                rows.append(dict(variant=prefix + name, what=what, ns=med, ns_min=best, exe=exe,
                                  instructions=ins, rel_err=err, ops=fn.n_instructions()))
                 print("  %-28s %-9s %7.1f ns (min %6.1f)%s  max rel. diff %.1e" % (
                     prefix + name, what, med, best,
@@ -228,7 +230,20 @@ def main():
     crane_ins = {}
     if a.callgrind:
         for w in ("linearize", "xdot"):
-            crane_ins[w] = per_call(lambda n: [a.callgrind, w, str(n)], 20000)
+            crane_ins[w] = per_call(lambda n: [a.driver, w, str(n)], 20000)
+    same = {}
+    if a.driver:
+        # The same timing loop for both, alternating, three times: the smallest median of each.
+        for w in ("linearize", "xdot"):
+            best = min((r for r in rows if r["what"] == w and "/" in r["variant"]
+                        and not r["variant"].startswith("const-params/")), key=lambda r: r["ns"])
+            cr, cc = [], []
+            for _ in range(3):
+                out = subprocess.run([a.driver, w, str(a.calls), str(a.rounds)], check=True,
+                                     capture_output=True, text=True).stdout.split()
+                cr.append(float(out[0]))
+                cc.append(time_exe(best["exe"], points_bin, a.calls, a.rounds)[0])
+            same[w] = (min(cr), min(cc), best["variant"])
 
     print()
     print("| | crane (criterion median) | CasADi best (variant) | ratio | crane instr. | CasADi instr. (same variant) | ratio |")
@@ -257,11 +272,21 @@ def main():
         print("| %s | %s | %.1f | %.1f | %s | %d | %.1e |" % (
             r["variant"], r["what"], r["ns"], r["ns_min"],
             "%.0f" % r["instructions"] if r["instructions"] else "", r["ops"], r["rel_err"]))
+    if same:
+        print()
+        print("Timed by the same loop (%d rounds of %d calls, the smallest median of three "
+              "alternating runs):" % (a.rounds, a.calls))
+        print()
+        print("| | crane | CasADi best (variant) | ratio |")
+        print("|---|---|---|---|")
+        for w, (c, k, v) in same.items():
+            print("| `%s` | %.1f ns | %.1f ns (%s) | %.2f |" % (w, c, k, v, c / k))
+            summary[w]["same_loop"] = dict(crane_ns=c, casadi_ns=k, variant=v, ratio=c / k)
+    for r in rows:
+        r.pop("exe")
     if a.json:
         with open(a.json, "w") as f:
             json.dump(dict(rows=rows, summary=summary), f, indent=1)
-    if any(not math.isfinite(s["ratio"]) for s in summary.values()):
-        return 0
     return 0
 
 

@@ -17,7 +17,7 @@ VENV="$CARGO_TARGET_DIR/casadi-venv"
 callgrind=() quick=() extra=()
 for a in "$@"; do
   case "$a" in
-    --callgrind) callgrind=(--callgrind "$CARGO_TARGET_DIR/release/examples/dynamics_loop") ;;
+    --callgrind) callgrind=(--callgrind) ;;
     --quick) quick=(--warm-up-time 1 --measurement-time 3) ;;
     --constant-params) extra+=(--constant-params) ;;
     *) echo "unknown option $a" >&2; exit 2 ;;
@@ -34,4 +34,5 @@ cargo bench --bench dynamics -- generated/ "${quick[@]}"
   --criterion "$CARGO_TARGET_DIR/criterion" \
   --work "$CARGO_TARGET_DIR/casadi" \
   --json "$CARGO_TARGET_DIR/casadi/results.json" \
+  --driver "$CARGO_TARGET_DIR/release/examples/dynamics_loop" \
   "${callgrind[@]}" "${extra[@]}"

@@ -52,7 +52,8 @@ int main(int argc, char **argv) {
   static casadi_real out[8][1024];
   for (casadi_int i = 0; i < nout; i++) {
     const casadi_int *sp = F_SP_OUT(i);
-    nnz[i] = sp[2 + sp[1]];
+    /* CasADi's compact form: {nrow, ncol, 1} is a dense pattern, otherwise colind[0] = 0. */
+    nnz[i] = sp[2] == 1 ? sp[0] * sp[1] : sp[2 + sp[1]];
     res[i] = out[i];
   }
   if (!strcmp(argv[2], "check")) {

@@ -1,7 +1,8 @@
 //! The hash-consed expression DAG and its simplifying constructors.
 //!
 //! Every constructor first folds constants and applies local algebraic identities
-//! (`x*0 = 0`, `x*1 = x`, `x+0 = x`, `--x = x`, `x-x = 0`, `x*x = x^2`, `(x^m)^n = x^(mn)`, ...),
+//! (`x*0 = 0`, `x*1 = x`, `x+0 = x`, `--x = x`, `x-x = 0`, `(x+y)-y = x`, `(x-y)+y = x`,
+//! `x*x = x^2`, `(x^m)^n = x^(mn)`, ...),
 //! then orders commutative operands by id and looks the node up, so structurally equal
 //! expressions get the same id and are computed once in the emitted code.
 //!
@@ -82,6 +83,14 @@ impl Graph {
         if let Node::Neg(c) = self.node(a) {
             return self.sub(b, c);
         }
+        // Cancellation: (x - y) + y = x.
+        for (s, other) in [(a, b), (b, a)] {
+            if let Node::Sub(x, y) = self.node(s) {
+                if y == other {
+                    return x;
+                }
+            }
+        }
         let (a, b) = (a.min(b), a.max(b));
         self.intern(Node::Add(a, b))
     }
@@ -104,6 +113,20 @@ impl Graph {
             // -c - b = -(c + b)
             let s = self.add(c, b);
             return self.neg(s);
+        }
+        // Cancellation: (x + y) - y = x, (x + y) - x = y, x - (x - y) = y.
+        if let Node::Add(x, y) = self.node(a) {
+            if y == b {
+                return x;
+            }
+            if x == b {
+                return y;
+            }
+        }
+        if let Node::Sub(x, y) = self.node(b) {
+            if x == a {
+                return y;
+            }
         }
         self.intern(Node::Sub(a, b))
     }

@@ -233,25 +233,27 @@ def main():
             crane_ins[w] = per_call(lambda n: [a.driver, w, str(n)], 20000)
     same = {}
     if a.driver:
-        # The same timing loop for both, alternating, three times: the smallest median of each.
+        # The same timing loop for both, alternating, three times. On a machine shared with
+        # other work the smallest round is the steadiest figure (the medians follow the load).
         for w in ("linearize", "xdot"):
-            best = min((r for r in rows if r["what"] == w and "/" in r["variant"]
-                        and not r["variant"].startswith("const-params/")), key=lambda r: r["ns"])
+            best = min((r for r in rows if r["what"] == w
+                        and not r["variant"].startswith("const-params/")), key=lambda r: r["ns_min"])
             cr, cc = [], []
             for _ in range(3):
                 out = subprocess.run([a.driver, w, str(a.calls), str(a.rounds)], check=True,
                                      capture_output=True, text=True).stdout.split()
-                cr.append(float(out[0]))
-                cc.append(time_exe(best["exe"], points_bin, a.calls, a.rounds)[0])
-            same[w] = (min(cr), min(cc), best["variant"])
+                cr.append((float(out[0]), float(out[1])))
+                cc.append(time_exe(best["exe"], points_bin, a.calls, a.rounds))
+            same[w] = (min(c[0] for c in cr), min(c[1] for c in cr),
+                       min(c[0] for c in cc), min(c[1] for c in cc), best["variant"])
 
     print()
-    print("| | crane (criterion median) | CasADi best (variant) | ratio | crane instr. | CasADi instr. (same variant) | ratio |")
+    print("| | crane (criterion median) | CasADi best (variant; median of its rounds) | ratio | crane instr. | CasADi instr. (same variant) | ratio |")
     print("|---|---|---|---|---|---|---|")
     summary = {}
     for w in ("linearize", "xdot"):
         cand = [r for r in rows if r["what"] == w and not r["variant"].startswith("const-params/")]
-        best = min(cand, key=lambda r: r["ns"])
+        best = min(cand, key=lambda r: r["ns_min"])
         c = crane_ns[w]
         ratio = c / best["ns"] if c else float("nan")
         ci = crane_ins.get(w)
@@ -274,14 +276,16 @@ def main():
             "%.0f" % r["instructions"] if r["instructions"] else "", r["ops"], r["rel_err"]))
     if same:
         print()
-        print("Timed by the same loop (%d rounds of %d calls, the smallest median of three "
-              "alternating runs):" % (a.rounds, a.calls))
+        print("Timed by the same loop (%d rounds of %d calls, three alternating runs; the "
+              "smallest median and the smallest round):" % (a.rounds, a.calls))
         print()
-        print("| | crane | CasADi best (variant) | ratio |")
-        print("|---|---|---|---|")
-        for w, (c, k, v) in same.items():
-            print("| `%s` | %.1f ns | %.1f ns (%s) | %.2f |" % (w, c, k, v, c / k))
-            summary[w]["same_loop"] = dict(crane_ns=c, casadi_ns=k, variant=v, ratio=c / k)
+        print("| | crane median | CasADi best median (variant) | ratio | crane min | CasADi min | ratio |")
+        print("|---|---|---|---|---|---|---|")
+        for w, (c, cm, k, km, v) in same.items():
+            print("| `%s` | %.1f ns | %.1f ns (%s) | %.2f | %.1f ns | %.1f ns | %.2f |" % (
+                w, c, k, v, c / k, cm, km, cm / km))
+            summary[w]["same_loop"] = dict(crane_ns=c, casadi_ns=k, crane_min=cm, casadi_min=km,
+                                           variant=v, ratio=c / k, ratio_min=cm / km)
     for r in rows:
         r.pop("exe")
     if a.json:

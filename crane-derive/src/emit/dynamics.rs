@@ -2,9 +2,6 @@
 //! straight-line core per quantity, which checks its inputs, pivots and outputs and writes
 //! the non-zero outputs through sink closures (`out_a(i, j, value)`). The array functions and
 //! the nalgebra trait methods are thin wrappers, so the code exists once for both layouts.
-//! The cores of the hot path (`f`, `g`, `x'`, the linearization) dispatch at run time, on
-//! x86-64 built without AVX2, to a copy compiled for AVX2 when the CPU has it (same
-//! operations, same order, same bits; see `crane_math::has_avx2`).
 
 use super::body::{Arg, Check, Ctx, Leaves, Pivots, Spec, Tail};
 use super::function::Write;
@@ -37,36 +34,6 @@ const fn on_state(args: &'static [Arg]) -> Spec {
     }
 }
 
-/// The cores of the control loop's hot path, which get an AVX2 copy: the others are called
-/// once per run or by the checks, where a second copy would only lengthen the build.
-const DISPATCHED: [&str; 4] = ["core_f", "core_g", "core_xdot", "core_linearize"];
-
-/// The names of the sinks in a list of `mut name: impl FnMut(..)` parameters.
-fn sink_names(sinks: &TokenStream) -> Vec<Ident> {
-    let mut names = Vec::new();
-    let mut after_mut = false;
-    for t in sinks.clone() {
-        match t {
-            proc_macro2::TokenTree::Ident(i) if i == "mut" => after_mut = true,
-            proc_macro2::TokenTree::Ident(i) if after_mut => {
-                names.push(i);
-                after_mut = false;
-            }
-            _ => after_mut = false,
-        }
-    }
-    names
-}
-
-/// The sink parameters without `mut` (for the functions that only pass them on).
-fn strip_mut(sinks: &TokenStream) -> TokenStream {
-    sinks
-        .clone()
-        .into_iter()
-        .filter(|t| !matches!(t, proc_macro2::TokenTree::Ident(i) if i == "mut"))
-        .collect()
-}
-
 /// `mut {name}: impl FnMut(usize, .., f64)`, a sink taking `indices` indices.
 fn sink(name: &str, indices: usize) -> TokenStream {
     let name = format_ident!("{}", name);
@@ -85,61 +52,20 @@ pub fn emit(c: &Ctx, lin: &Ctx, ty: &Ident, params: &Ident) -> TokenStream {
     let np = dy.points.len();
     let (nq_, nx_, nu_, ny_, np_) = (index(nq), index(nx), index(nu), index(ny), index(np));
 
-    // Each core is a dispatcher, the body (inlined into both callers) and, on x86-64 built
-    // without AVX2, a copy of the body compiled for AVX2 that the dispatcher runs when the
-    // CPU has it: the same operations in the same order, so the same results.
-    let core = |name: &str, doc: &str, args: &(TokenStream, TokenStream), sinks: TokenStream, body| {
-        let (args, pass) = args;
-        let sink_names = sink_names(&sinks);
-        let doc = format!(" {doc}");
-        let body_doc = format!(" The body of `{name}`.");
-        let avx2_doc = format!(" The body of `{name}`, compiled for AVX2.");
-        let (name, body_name, avx2_name) = (
-            format_ident!("{}", name),
-            format_ident!("{}_body", name),
-            format_ident!("{}_avx2", name),
-        );
-        let result = quote!(::core::result::Result<(), ::crane_runtime::DynamicsError>);
-        let plain_sinks = strip_mut(&sinks);
-        if !DISPATCHED.contains(&name.to_string().as_str()) {
-            return quote! {
-                #[doc = #doc]
-                #[inline(always)]
-                fn #name(p: &#params, #args, #sinks) -> #result {
-                    #body
-                }
-            };
-        }
+    let core = |name: &str, doc: &str, args: &TokenStream, sinks: TokenStream, body| {
+        let (name, doc) = (format_ident!("{}", name), format!(" {doc}"));
         quote! {
             #[doc = #doc]
             #[inline(always)]
-            fn #name(p: &#params, #args, #plain_sinks) -> #result {
-                #[cfg(all(target_arch = "x86_64", not(target_feature = "avx2")))]
-                {
-                    if ::crane_runtime::math::has_avx2() {
-                        // SAFETY: the CPU supports AVX2 (detected at run time).
-                        return unsafe { Self::#avx2_name(p, #pass, #(#sink_names),*) };
-                    }
-                }
-                Self::#body_name(p, #pass, #(#sink_names),*)
-            }
-            #[doc = #avx2_doc]
-            #[cfg(all(target_arch = "x86_64", not(target_feature = "avx2")))]
-            #[target_feature(enable = "avx2")]
-            unsafe fn #avx2_name(p: &#params, #args, #plain_sinks) -> #result {
-                Self::#body_name(p, #pass, #(#sink_names),*)
-            }
-            #[doc = #body_doc]
-            #[inline(always)]
-            fn #body_name(p: &#params, #args, #sinks) -> #result {
+            fn #name(p: &#params, #args, #sinks) -> ::core::result::Result<(), ::crane_runtime::DynamicsError> {
                 #body
             }
         }
     };
-    let qa = (quote!(q: &[f64; #nq_]), quote!(q));
-    let qqd = (quote!(q: &[f64; #nq_], qd: &[f64; #nq_]), quote!(q, qd));
-    let xa = (quote!(x: &[f64; #nx_]), quote!(x));
-    let xu = (quote!(x: &[f64; #nx_], u: &[f64; #nu_]), quote!(x, u));
+    let qa = quote!(q: &[f64; #nq_]);
+    let qqd = quote!(#qa, qd: &[f64; #nq_]);
+    let xa = quote!(x: &[f64; #nx_]);
+    let xu = quote!(#xa, u: &[f64; #nu_]);
     use Arg::{Qd, Q, U, X};
 
     let mut cores = vec![

@@ -160,8 +160,10 @@ def per_call(cmd_for, n):
     return (instructions(cmd_for(n)) - instructions(cmd_for(0))) / n
 
 
-def criterion(dir_, bench_id):
-    path = os.path.join(dir_, *bench_id.split("/"), "new", "estimates.json")
+def criterion(dir_, group, function):
+    """The median of criterion's last run of `group/function` (criterion writes the function
+    id with `/` as `_`)."""
+    path = os.path.join(dir_, group, function.replace("/", "_"), "new", "estimates.json")
     try:
         with open(path) as f:
             return json.load(f)["median"]["point_estimate"]
@@ -226,7 +228,7 @@ def main():
                     prefix + name, what, med, best,
                     "  %6.0f instr" % ins if ins else "", err), file=sys.stderr)
 
-    crane_ns = {w: criterion(a.criterion, "dynamics/generated/" + w) for w in ("linearize", "xdot")}
+    crane_ns = {w: criterion(a.criterion, "dynamics", "generated/" + w) for w in ("linearize", "xdot")}
     crane_ins = {}
     if a.callgrind:
         for w in ("linearize", "xdot"):
@@ -248,7 +250,7 @@ def main():
                        min(c[0] for c in cc), min(c[1] for c in cc), best["variant"])
 
     print()
-    print("| | crane (criterion median) | CasADi best (variant; median of its rounds) | ratio | crane instr. | CasADi instr. (same variant) | ratio |")
+    print("| | crane (criterion median) | CasADi best by its smallest round (median, min, variant) | ratio of medians | crane instr. | CasADi instr. (same variant) | ratio |")
     print("|---|---|---|---|---|---|---|")
     summary = {}
     for w in ("linearize", "xdot"):
@@ -258,8 +260,8 @@ def main():
         ratio = c / best["ns"] if c else float("nan")
         ci = crane_ins.get(w)
         bi = best["instructions"]
-        print("| `%s` | %s | %.1f ns (%s) | %s | %s | %s | %s |" % (
-            w, "%.1f ns" % c if c else "n/a (run the bench)", best["ns"], best["variant"],
+        print("| `%s` | %s | %.1f ns, min %.1f (%s) | %s | %s | %s | %s |" % (
+            w, "%.1f ns" % c if c else "n/a (run the bench)", best["ns"], best["ns_min"], best["variant"],
             "%.2f" % ratio if c else "n/a",
             "%.0f" % ci if ci else "", "%.0f" % bi if bi else "",
             "%.2f" % (ci / bi) if ci and bi else ""))

@@ -20,7 +20,10 @@ fn main() {
     use std::hint::black_box;
 
     let args: Vec<String> = std::env::args().collect();
-    let (what, n) = match (args.get(1), args.get(2).and_then(|n| n.parse::<usize>().ok())) {
+    let (what, n) = match (
+        args.get(1),
+        args.get(2).and_then(|n| n.parse::<usize>().ok()),
+    ) {
         (Some(w), Some(n)) if w == "xdot" || w == "linearize" => (w.clone(), n),
         _ => {
             eprintln!("usage: dynamics_loop xdot|linearize N [ROUNDS]");

@@ -87,53 +87,6 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     libm::sincos(x)
 }
 
-/// Whether this x86-64 CPU and its operating system support AVX2, detected once (`cpuid`,
-/// `xgetbv`) and cached. The generated dynamics run a copy of their code compiled for AVX2
-/// when it holds: the same operations in the same order (Rust never fuses a multiply and
-/// an add on its own), so the same bits, with the three-operand VEX encoding and 32 bytes
-/// per register instead of SSE2's two operands and 16 bytes.
-#[cfg(target_arch = "x86_64")]
-#[inline(always)]
-pub fn has_avx2() -> bool {
-    use core::sync::atomic::{AtomicU8, Ordering};
-    // 0: not detected yet, 1: no, 2: yes.
-    static STATE: AtomicU8 = AtomicU8::new(0);
-    match STATE.load(Ordering::Relaxed) {
-        0 => {
-            let yes = detect_avx2();
-            STATE.store(if yes { 2 } else { 1 }, Ordering::Relaxed);
-            yes
-        }
-        s => s == 2,
-    }
-}
-
-#[cfg(target_arch = "x86_64")]
-#[cold]
-fn detect_avx2() -> bool {
-    use core::arch::x86_64::{__cpuid, __cpuid_count};
-    #[allow(unused_unsafe)]
-    // SAFETY: `cpuid` exists on every x86-64 CPU.
-    let (max, l1) = unsafe { (__cpuid(0).eax, __cpuid(1)) };
-    // OSXSAVE (the OS saves the extended state, so `xgetbv` exists) and AVX.
-    if max < 7 || l1.ecx & (1 << 27) == 0 || l1.ecx & (1 << 28) == 0 {
-        return false;
-    }
-    // SAFETY: OSXSAVE is set, so `xgetbv` is available.
-    let xcr0 = unsafe { xgetbv0() };
-    #[allow(unused_unsafe)]
-    // SAFETY: leaf 7 exists (max >= 7).
-    let l7 = unsafe { __cpuid_count(7, 0) };
-    // The OS saves the XMM and YMM registers, and the CPU has AVX2.
-    xcr0 & 0b110 == 0b110 && l7.ebx & (1 << 5) != 0
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "xsave")]
-unsafe fn xgetbv0() -> u64 {
-    core::arch::x86_64::_xgetbv(0)
-}
-
 /// `x^n` for an integer power.
 #[inline(always)]
 pub fn powi(x: f64, n: i32) -> f64 {

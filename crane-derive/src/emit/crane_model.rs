@@ -1,12 +1,10 @@
 //! `impl crane_runtime::CraneModel<NQ, NX, NU> for X`: the trait methods on nalgebra types,
 //! thin wrappers around the checked cores (`&q.data.0[0]` views a column vector as an array).
-//! `f`, `g`, `xdot` and `linearize` dispatch at run time, on x86-64 built without AVX2, to
-//! a copy compiled for AVX2 when the CPU has it (see `crane_math::has_avx2`).
 
 use super::lit::index;
 use crate::derive::Dynamics;
 use proc_macro2::{Ident, TokenStream};
-use quote::{format_ident, quote};
+use quote::quote;
 
 /// `impl CraneModel for {ty}`.
 pub fn emit(dy: &Dynamics, ty: &Ident, params: &Ident, info_static: &Ident) -> TokenStream {
@@ -174,79 +172,18 @@ pub fn emit(dy: &Dynamics, ty: &Ident, params: &Ident, info_static: &Ident) -> T
             ),
         ));
     }
-    // The methods of the control loop's hot path also exist compiled for AVX2, and on x86-64
-    // built without it they run that copy when the CPU has it (detected once at run time).
-    // The operations and their order are the same (Rust never fuses a multiply and an add on
-    // its own), so are the results; the three-operand VEX encoding saves the register copies
-    // that SSE2's two-operand form needs. The other methods are called once per run or by
-    // the checks, where a second copy would only lengthen the build.
-    let mut copies = Vec::new();
-    let methods: Vec<TokenStream> = methods
-        .into_iter()
-        .map(|(sig, body)| {
-            let name = method_name(&sig);
-            let call = match name.to_string().as_str() {
-                "f" | "g" => quote!(p, x),
-                "xdot" | "linearize" => quote!(p, x, u),
-                _ => {
-                    return quote! {
-                        #[inline]
-                        fn #sig {
-                            #body
-                        }
-                    }
-                }
-            };
-            let avx2 = format_ident!("{}_avx2", name);
-            let doc = format!(" `CraneModel::{name}` compiled for AVX2.");
-            let avx2_sig = renamed(&sig, &avx2);
-            copies.push(quote! {
-                #[doc = #doc]
-                #[cfg(all(target_arch = "x86_64", not(target_feature = "avx2")))]
-                #[target_feature(enable = "avx2")]
-                unsafe fn #avx2_sig {
-                    #body
-                }
-            });
-            quote! {
-                #[inline]
-                fn #sig {
-                    #[cfg(all(target_arch = "x86_64", not(target_feature = "avx2")))]
-                    {
-                        if ::crane_runtime::math::has_avx2() {
-                            // SAFETY: the CPU supports AVX2 (detected at run time).
-                            return unsafe { Self::#avx2(#call) };
-                        }
-                    }
-                    #body
-                }
+    let methods = methods.into_iter().map(|(sig, body)| {
+        quote! {
+            #[inline]
+            fn #sig {
+                #body
             }
-        })
-        .collect();
+        }
+    });
     quote! {
         impl ::crane_runtime::CraneModel<#nq, #nx, #nu> for #ty {
             type Params = #params;
             #(#methods)*
         }
-        #[allow(non_snake_case, unused_variables, clippy::all, clippy::pedantic)]
-        impl #ty {
-            #(#copies)*
-        }
     }
-}
-
-/// The method name a signature `name(args) -> R` starts with.
-fn method_name(sig: &TokenStream) -> Ident {
-    match sig.clone().into_iter().next() {
-        Some(proc_macro2::TokenTree::Ident(i)) => i,
-        _ => unreachable!("a signature starts with the method's name"),
-    }
-}
-
-/// `sig` with its leading name replaced by `name`.
-fn renamed(sig: &TokenStream, name: &Ident) -> TokenStream {
-    let mut tokens = sig.clone().into_iter();
-    tokens.next();
-    let rest: TokenStream = tokens.collect();
-    quote!(#name #rest)
 }

@@ -82,18 +82,6 @@ fn emitted_code_is_straight_line_and_checked() {
         lin.contains("SingularInertia"),
         "not the body of the linearization"
     );
-    // The hot methods dispatch to an AVX2 copy of the same body; the others have one body.
-    for method in ["f", "g", "xdot", "linearize"] {
-        assert!(
-            e.code.contains(&format!("unsafe fn {method}_avx2(")),
-            "{method}"
-        );
-        assert!(
-            e.code.contains(&format!("Self::{method}_avx2(")),
-            "{method}"
-        );
-    }
-    assert!(!e.code.contains("fn mass_matrix_avx2("));
 }
 
 /// The emitted code needs `core` only: no `std`, no allocation, no formatting, and every

@@ -1,7 +1,8 @@
-//! The shooting map: one classical RK4 step of length `h` of `x' = f(x) + g(x) (u + d)` with
-//! `u` held, and its sensitivities by the chain rule through the four stages.
+//! The shooting map: one classical RK4 step of length `h` of `x' = f(x) + g(x) u` with `u`
+//! held (the input the model sees: the caller adds any input disturbance), and its
+//! sensitivities by the chain rule through the four stages.
 //!
-//! With `phi(x) = f(x) + g(x) (u + d)`, `A(x) = d phi / dx` and `B(x) = g(x)` from
+//! With `phi(x) = f(x) + g(x) u`, `A(x) = d phi / dx` and `B(x) = g(x)` from
 //! [`CraneModel::linearize`]:
 //!
 //! ```text
@@ -29,7 +30,7 @@ pub struct ShootingStep<const NX: usize, const NU: usize> {
     pub b: SMatrix<f64, NX, NU>,
 }
 
-/// One RK4 step of length `h` from `x` with the input `u + d` held, without sensitivities.
+/// One RK4 step of length `h` from `x` with the input `u` held, without sensitivities.
 pub fn rk4<M, const NQ: usize, const NX: usize, const NU: usize>(
     p: &M::Params,
     x: &SVector<f64, NX>,

@@ -197,18 +197,8 @@ impl<const NX: usize, const NU: usize> OcpQp<NX, NU> {
             let d = self.a[k] * sol.x[k] + self.b[k] * sol.u[k] + self.c[k] - sol.x[k + 1];
             d.iter().for_each(|v| up(&mut res.equality, *v));
             for i in 0..NU {
-                bound_terms(
-                    &mut res,
-                    sol.u[k][i] - self.u_lo[k][i],
-                    sol.lam_u_lo[k][i],
-                    0.0,
-                );
-                bound_terms(
-                    &mut res,
-                    self.u_hi[k][i] - sol.u[k][i],
-                    sol.lam_u_hi[k][i],
-                    0.0,
-                );
+                bound_terms(&mut res, sol.u[k][i] - self.u_lo[k][i], sol.lam_u_lo[k][i]);
+                bound_terms(&mut res, self.u_hi[k][i] - sol.u[k][i], sol.lam_u_hi[k][i]);
             }
         }
         for k in 1..=n {
@@ -233,14 +223,14 @@ impl<const NX: usize, const NU: usize> OcpQp<NX, NU> {
                         sol.lam_s_hi[k][i],
                     ),
                 ] {
-                    bound_terms(&mut res, c, lam, 0.0);
+                    bound_terms(&mut res, c, lam);
                     if c.is_finite() {
                         // The slack's stationarity and its own bound s >= 0.
                         up(
                             &mut res.stationarity,
                             self.soft_l1 + self.soft_l2 * s - lam - ls,
                         );
-                        bound_terms(&mut res, s, ls, 0.0);
+                        bound_terms(&mut res, s, ls);
                     }
                 }
             }
@@ -251,7 +241,7 @@ impl<const NX: usize, const NU: usize> OcpQp<NX, NU> {
 
 /// Adds a one-sided bound `c >= 0` with multiplier `lam` to the residual (`c` infinite: no
 /// bound).
-fn bound_terms(res: &mut KktResidual, c: f64, lam: f64, _unused: f64) {
+fn bound_terms(res: &mut KktResidual, c: f64, lam: f64) {
     if !c.is_finite() {
         return;
     }

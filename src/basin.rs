@@ -38,7 +38,7 @@ pub struct BasinBox {
 /// The initial state of sample `index` (interleaved `[q1, q1', ...]`, `nx` entries).
 pub fn draw_start(info: &ModelInfo, nx: usize, bbox: &BasinBox, index: usize) -> Vec<f64> {
     let mut rng = crane_runtime::random::SplitMix64(
-        bbox.seed ^ (index as u64 ^ 0xB45_1A).wrapping_mul(0x9E37_79B9_7F4A_7C15),
+        bbox.seed ^ (index as u64 ^ 0x000B_451A).wrapping_mul(0x9E37_79B9_7F4A_7C15),
     );
     let mut x = vec![0.0; nx];
     for (i, c) in info.coordinates.iter().enumerate() {
@@ -282,7 +282,7 @@ pub fn scatter_svg(
     let name = |i: usize| info.states.get(i).copied().unwrap_or("?");
     let unit = |i: usize| {
         let c = &info.coordinates[i / 2];
-        if i % 2 == 0 {
+        if i.is_multiple_of(2) {
             c.unit.to_string()
         } else {
             format!("{}/s", c.unit)

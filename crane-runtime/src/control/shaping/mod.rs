@@ -6,7 +6,7 @@
 //!   vibration);
 //! - [`modes`]: the oscillatory modes at the setpoint (frequency and damping from the
 //!   eigenvalues of the linearization);
-//! - [`reference`]: the shaped setpoint as a delay line over the past setpoints;
+//! - [`reference`](mod@reference): the shaped setpoint as a delay line over the past setpoints;
 //! - [`controller`]: the law, a [`super::Controller`] wrapping [`super::FixedGainLqr`].
 
 #[cfg(feature = "alloc")]

@@ -50,7 +50,7 @@ impl<const NX: usize> DelayLine<NX> {
     /// and positive; checked by the caller), filled with zeros.
     pub fn new(ts: f64, max_delay: f64) -> Self {
         // One extra entry for the interpolation past the longest delay, one for rounding.
-        let n = (max_delay / ts).ceil() as usize + 2;
+        let n = crane_math::ceil(max_delay / ts) as usize + 2;
         DelayLine {
             ts,
             samples: vec![SVector::zeros(); n],
@@ -86,7 +86,7 @@ impl<const NX: usize> DelayLine<NX> {
     /// instants.
     pub fn delayed(&self, delay: f64) -> Result<SVector<f64, NX>, DelayTooLong> {
         let steps = delay / self.ts;
-        let j = steps.floor();
+        let j = crane_math::floor(steps);
         if delay.is_nan() || delay < 0.0 || j as usize + 1 >= self.samples.len() {
             return Err(DelayTooLong {
                 needed: delay,

@@ -235,6 +235,7 @@ fn the_comparison_page_holds_every_law_and_its_payload() {
         "compare",
         "--model",
         "double-pendulum",
+        "--no-sweep",
         "--out",
         dir.to_str().unwrap(),
     ]);
@@ -243,7 +244,8 @@ fn the_comparison_page_holds_every_law_and_its_payload() {
     let d = page_data(&html);
     let runs = d["runs"].as_array().unwrap();
     let labels: Vec<&str> = runs.iter().map(|r| r["label"].as_str().unwrap()).collect();
-    assert_eq!(labels, ["hinf", "paper", "lqr-step", "lqr"]);
+    let every: Vec<&str> = crane::study::Law::ALL.iter().map(|l| l.name()).collect();
+    assert_eq!(labels, every);
     let payload = d["payload"].as_u64().unwrap() as usize;
     assert_eq!(d["points"][payload], "payload");
     for r in runs {

@@ -178,9 +178,14 @@ fn shipped_studies() -> Vec<(String, String, &'static dyn AnyModel)> {
         .into_iter()
         .map(|f| {
             let path = format!("model/{f}");
+            // A model's own study, or a further study beside it (`NAME.hard.study.ron` for the
+            // model of `NAME.ron`).
+            let stem = f.split('.').next().unwrap_or_default();
+            let beside = format!("model/{stem}.ron");
             let model = *models()
                 .iter()
                 .find(|m| m.study_path().as_deref() == Some(path.as_str()))
+                .or_else(|| models().iter().find(|m| m.file() == beside))
                 .unwrap_or_else(|| panic!("no model has the study {path}"));
             let text = std::fs::read_to_string(dir.join(&f)).unwrap();
             (path, text, model)

@@ -51,6 +51,7 @@ fn bad_value(kind: &str) -> Option<&'static str> {
         ".tests[].wind.turbulence.time_constant" => "0.0",
         ".tests[].wind.turbulence.seed" => "-1",
         ".tests[].delay" => "100001",
+        ".tests[].plant{}" => "-1.0",
         ".filter.q_f{}" | ".filter.disturbance{}" | ".filter.disturbance_initial{}" => "-1.0",
         ".filter.p0{}" | ".filter.r{}" => "0.0",
         ".filter.theta" => "-10.0",

@@ -82,6 +82,40 @@ pub struct RunOutcome {
     pub divergence: Option<String>,
 }
 
+/// What a finished run came to, as Monte Carlo and the basin count it.
+struct Verdict {
+    /// Every coordinate settled and the run did not diverge.
+    converged: bool,
+    /// The run was stopped as diverged.
+    diverged: bool,
+    /// [`Metrics::convergence_time`].
+    settle: Option<f64>,
+    /// Why it did not converge (a sentence), empty when it did.
+    reason: String,
+}
+
+fn verdict<const NX: usize, const NU: usize>(
+    info: &ModelInfo,
+    traj: &Trajectory<NX, NU>,
+    m: &Metrics<NX, NU>,
+) -> Verdict {
+    let settle = m.convergence_time();
+    let diverged = traj
+        .divergence
+        .as_ref()
+        .map(|d| divergence_message(info, d));
+    let reason = diverged
+        .clone()
+        .or_else(|| unsettled_message(info, m))
+        .unwrap_or_default();
+    Verdict {
+        converged: diverged.is_none() && settle.is_some(),
+        diverged: diverged.is_some(),
+        settle,
+        reason,
+    }
+}
+
 /// A sentence naming the coordinates that never settled, if any did not (the verdict of
 /// [`Metrics::convergence_time`]).
 fn unsettled_message<const NX: usize, const NU: usize>(
@@ -1046,22 +1080,14 @@ where
             };
             match outcome {
                 Ok((traj, m)) => {
-                    let settle = m.convergence_time();
-                    let diverged = traj
-                        .divergence
-                        .as_ref()
-                        .map(|d| divergence_message(info, d));
-                    let reason = diverged
-                        .clone()
-                        .or_else(|| unsettled_message(info, &m))
-                        .unwrap_or_default();
+                    let v = verdict(info, &traj, &m);
                     McRun {
                         run,
                         params: values,
-                        converged: diverged.is_none() && settle.is_some(),
-                        diverged: diverged.is_some(),
-                        settle_time: settle,
-                        reason,
+                        converged: v.converged,
+                        diverged: v.diverged,
+                        settle_time: v.settle,
+                        reason: v.reason,
                     }
                 }
                 Err(e) => McRun {
@@ -1306,22 +1332,14 @@ where
             let law = names[l].clone();
             match outcome {
                 Ok((traj, m)) => {
-                    let settle = m.convergence_time();
-                    let diverged = traj
-                        .divergence
-                        .as_ref()
-                        .map(|d| divergence_message(info, d));
-                    let reason = diverged
-                        .clone()
-                        .or_else(|| unsettled_message(info, &m))
-                        .unwrap_or_default();
+                    let v = verdict(info, &traj, &m);
                     BasinRun {
                         sample,
                         law,
-                        converged: diverged.is_none() && settle.is_some(),
-                        diverged: diverged.is_some(),
-                        settle_time: if diverged.is_none() { settle } else { None },
-                        reason,
+                        converged: v.converged,
+                        diverged: v.diverged,
+                        settle_time: if v.diverged { None } else { v.settle },
+                        reason: v.reason,
                     }
                 }
                 Err(e) => BasinRun {

@@ -5,12 +5,17 @@
 #![cfg(model = "tower")]
 
 use crane::models::Tower;
+use crane::registry::{find, models, AnyModel, RunOptions, StudySource};
+use crane::report::RunSummary;
 use crane::report::{Metrics, MetricsParams};
 use crane::study::{tower_study, StudyOptions};
 use crane_runtime::control::nmpc::{NmpcController, NmpcMode, NmpcParams};
+use crane_runtime::control::{ControlError, Controller, StepInfo};
 use crane_runtime::estimate::HinfKalmanFilter;
 use crane_runtime::simulate::{simulate_closed_loop, Trajectory};
+use crane_runtime::stats::LawStats;
 use crane_runtime::CraneModel;
+use nalgebra::SVector;
 use serde_json::Value;
 use std::process::{Command, Output};
 
@@ -183,4 +188,287 @@ fn crane_ocp_refuses_bad_input_and_reports_non_convergence() {
     assert!(!text.contains("null") && !text.contains("NaN"), "{text}");
     let v: Value = serde_json::from_str(&text).unwrap();
     assert_eq!(v["converged"], Value::Bool(false));
+}
+
+/// A shipped study: a model and one of its study files (`model/NAME.study.ron` or a study
+/// beside it, `model/NAME.*.study.ron`).
+struct Shipped {
+    model: &'static dyn AnyModel,
+    path: String,
+    study: Option<StudySource>,
+}
+
+/// Every study file in `model/` with the model it belongs to (each model once: the
+/// hand-written tower crane shares the generated one's study).
+fn shipped_studies() -> Vec<Shipped> {
+    let mut out = Vec::new();
+    let mut seen = Vec::new();
+    for &model in models() {
+        let Some(own) = model.study_path() else {
+            continue;
+        };
+        if seen.contains(&own) {
+            continue;
+        }
+        seen.push(own.clone());
+        let stem = own.trim_end_matches(".study.ron").to_string();
+        let mut beside: Vec<String> = std::fs::read_dir("model")
+            .unwrap()
+            .map(|e| format!("model/{}", e.unwrap().file_name().to_string_lossy()))
+            .filter(|p| {
+                p.starts_with(&format!("{stem}.")) && p.ends_with(".study.ron") && *p != own
+            })
+            .collect();
+        beside.sort();
+        out.push(Shipped {
+            model,
+            path: own,
+            study: None,
+        });
+        for path in beside {
+            let text = std::fs::read_to_string(&path).unwrap();
+            out.push(Shipped {
+                model,
+                study: Some(StudySource {
+                    path: path.clone(),
+                    text,
+                }),
+                path,
+            });
+        }
+    }
+    out
+}
+
+/// Test `n` of `s` with `law` (the study's own settings otherwise; `intervals` for `nmpc`).
+fn run_law(s: &Shipped, n: usize, law: &str, intervals: Option<usize>) -> RunSummary {
+    let mut options = RunOptions {
+        seed: 1,
+        study: s.study.clone(),
+        ..RunOptions::default()
+    };
+    options.controller.law = Some(law.to_string());
+    options.controller.intervals = intervals;
+    s.model
+        .simulate(n, &options)
+        .unwrap_or_else(|e| panic!("{} test {n} with {law}: {e}", s.path))
+        .summary
+}
+
+/// The worst settle time over the coordinates, `None` if one never settles.
+fn settle_of(s: &RunSummary) -> Option<f64> {
+    s.settle_time
+        .iter()
+        .step_by(2)
+        .try_fold(0.0f64, |w, t| t.map(|t| w.max(t)))
+}
+
+/// The RMS over the coordinates of their tracking RMSE (`crane compare`'s position RMSE).
+fn position_rmse(s: &RunSummary) -> f64 {
+    let e: Vec<f64> = s.rmse.iter().step_by(2).copied().collect();
+    (e.iter().map(|v| v * v).sum::<f64>() / e.len() as f64).sqrt()
+}
+
+fn fmt_settle(t: Option<f64>) -> String {
+    t.map_or("never".into(), |t| format!("{t:.2}"))
+}
+
+/// Every test of every shipped study with `hinf` and `nmpc` (`intervals` for the NMPC, on
+/// two threads): wherever `hinf` converges, so does the NMPC, with no failed step and its
+/// inputs within the study's limits. Prints the table.
+fn nmpc_on_every_shipped_study(intervals: Option<usize>) {
+    let studies = shipped_studies();
+    assert!(studies.len() >= 6, "{} studies", studies.len());
+    let mut cases = Vec::new();
+    for s in &studies {
+        let tests = s
+            .model
+            .tests(&RunOptions {
+                study: s.study.clone(),
+                ..RunOptions::default()
+            })
+            .unwrap();
+        assert!(!tests.is_empty(), "{}", s.path);
+        for (i, (name, _)) in tests.into_iter().enumerate() {
+            cases.push((s, i + 1, name));
+        }
+    }
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let results = std::sync::Mutex::new(Vec::new());
+    std::thread::scope(|scope| {
+        for _ in 0..2 {
+            scope.spawn(|| loop {
+                let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                let Some((s, n, name)) = cases.get(i) else {
+                    break;
+                };
+                let hinf = run_law(s, *n, "hinf", None);
+                let nmpc = run_law(s, *n, "nmpc", intervals);
+                results
+                    .lock()
+                    .unwrap()
+                    .push((i, s.path.clone(), name.clone(), hinf, nmpc));
+            });
+        }
+    });
+    let mut results = results.into_inner().unwrap();
+    results.sort_by_key(|r| r.0);
+    println!("| study | test | hinf settle | nmpc settle | hinf RMSE | nmpc RMSE |");
+    let mut bad = Vec::new();
+    for (_, path, name, hinf, nmpc) in &results {
+        let (th, tn) = (settle_of(hinf), settle_of(nmpc));
+        println!(
+            "| {path} | {name} | {} | {} | {:.4} | {:.4} |",
+            fmt_settle(th),
+            fmt_settle(tn),
+            position_rmse(hinf),
+            position_rmse(nmpc)
+        );
+        assert!(!nmpc.diverged, "{path} {name}: {:?}", nmpc.reason);
+        assert_eq!(nmpc.count("nmpc_failures"), Some(0), "{path} {name}");
+        if th.is_some() && tn.is_none() {
+            bad.push(format!("{path} {name}"));
+        }
+    }
+    assert!(
+        bad.is_empty(),
+        "NMPC never settles where hinf does: {bad:?}"
+    );
+}
+
+#[test]
+fn nmpc_converges_on_every_shipped_study_with_ten_intervals() {
+    nmpc_on_every_shipped_study(Some(10));
+}
+
+#[test]
+#[ignore = "every shipped test with the NMPC's default 25 intervals: about a minute"]
+fn nmpc_converges_on_every_shipped_study_with_the_default_intervals() {
+    nmpc_on_every_shipped_study(None);
+}
+
+/// The law `inner` without its preview: every stage holds the step's setpoint.
+struct WithoutPreview<C>(C);
+
+impl<C: Controller<Tower, 4, 8, 2>> Controller<Tower, 4, 8, 2> for WithoutPreview<C> {
+    fn reset(&mut self, u_prev: &SVector<f64, 2>) {
+        self.0.reset(u_prev)
+    }
+    fn step(
+        &mut self,
+        model: &<Tower as CraneModel<4, 8, 2>>::Params,
+        x_hat: &SVector<f64, 8>,
+        x_d: &SVector<f64, 8>,
+        xdot_d: &SVector<f64, 8>,
+    ) -> Result<StepInfo<2>, ControlError> {
+        self.0.step(model, x_hat, x_d, xdot_d)
+    }
+    fn stats(&self) -> &dyn LawStats {
+        self.0.stats()
+    }
+    fn uses_reference_feedforward(&self) -> bool {
+        self.0.uses_reference_feedforward()
+    }
+    fn set_input_disturbance(&mut self, d: &SVector<f64, 2>) {
+        self.0.set_input_disturbance(d)
+    }
+}
+
+#[test]
+fn nmpc_previews_a_moving_reference_and_tracks_it_as_well_as_hinf() {
+    let tower = find("tower").unwrap();
+    let own = Shipped {
+        model: tower,
+        path: "model/tower_crane.study.ron".into(),
+        study: None,
+    };
+    let hard_path = "model/tower_crane.hard.study.ron";
+    let hard = Shipped {
+        model: tower,
+        path: hard_path.into(),
+        study: Some(StudySource {
+            path: hard_path.into(),
+            text: std::fs::read_to_string(hard_path).unwrap(),
+        }),
+    };
+    let fasttrack = 1 + hard
+        .model
+        .tests(&RunOptions {
+            study: hard.study.clone(),
+            ..RunOptions::default()
+        })
+        .unwrap()
+        .iter()
+        .position(|(name, _)| name == "fasttrack")
+        .expect("the hard study has `fasttrack`");
+    // Smooth tracking (test 7): the NMPC settles, no later than hinf.
+    let (hinf, nmpc) = (
+        run_law(&own, 7, "hinf", None),
+        run_law(&own, 7, "nmpc", None),
+    );
+    let (th, tn) = (settle_of(&hinf), settle_of(&nmpc));
+    println!(
+        "test7: settle hinf {} s, nmpc {} s; position RMSE hinf {:.4}, nmpc {:.4}",
+        fmt_settle(th),
+        fmt_settle(tn),
+        position_rmse(&hinf),
+        position_rmse(&nmpc)
+    );
+    let (th, tn) = (th.expect("hinf settles"), tn.expect("the NMPC settles"));
+    assert!(tn <= th, "nmpc {tn} s, hinf {th} s");
+    assert_eq!(nmpc.count("nmpc_failures"), Some(0));
+    // Fast tracking: nothing settles in the band; the NMPC's RMSE is at most hinf's.
+    let (hinf, nmpc) = (
+        run_law(&hard, fasttrack, "hinf", None),
+        run_law(&hard, fasttrack, "nmpc", None),
+    );
+    let (eh, en) = (position_rmse(&hinf), position_rmse(&nmpc));
+    println!(
+        "fasttrack: settle hinf {} s, nmpc {} s; position RMSE hinf {eh:.4}, nmpc {en:.4}",
+        fmt_settle(settle_of(&hinf)),
+        fmt_settle(settle_of(&nmpc))
+    );
+    assert!(en <= eh, "position RMSE nmpc {en}, hinf {eh}");
+    assert!(!nmpc.diverged && nmpc.count("nmpc_failures") == Some(0));
+}
+
+#[test]
+fn without_its_preview_the_nmpc_lags_a_moving_reference() {
+    // Test 7 through the same loop: the same NMPC, once handed the preview and once not.
+    let study = tower_study::<Tower>();
+    let s = study.setup::<Tower>(7, &Options::default()).unwrap();
+    let c = s.controller.params().unwrap();
+    let params = NmpcParams {
+        q: c.q,
+        r: c.r,
+        limits: c.limits,
+        ts: c.ts,
+        ..NmpcParams::default()
+    };
+    let run = |preview: bool| {
+        let nmpc = NmpcController::<Tower, 4, 8, 2>::new(params.clone()).unwrap();
+        let mut filter =
+            HinfKalmanFilter::<Tower, 4, 8, 2, 4>::new(s.filter, SVector::zeros()).unwrap();
+        if let Some(d) = s.disturbance_model {
+            filter = filter.with_input_disturbance(d).unwrap();
+        }
+        let traj = if preview {
+            let mut law = nmpc;
+            simulate_closed_loop(&s.setup, &mut law, &mut filter, "test7")
+        } else {
+            let mut law = WithoutPreview(nmpc);
+            simulate_closed_loop(&s.setup, &mut law, &mut filter, "test7")
+        }
+        .unwrap();
+        let m = Metrics::compute(&traj, &MetricsParams::for_model(Tower::info())).unwrap();
+        let e = (m.rmse[0] * m.rmse[0] + m.rmse[2] * m.rmse[2]).sqrt();
+        (m.convergence_time(), e)
+    };
+    let ((t_with, e_with), (t_without, e_without)) = (run(true), run(false));
+    println!(
+        "test7 slew and trolley RMSE: with preview {e_with:.5} (settle {t_with:?}), without \
+         {e_without:.5} (settle {t_without:?})"
+    );
+    assert!(t_with.is_some());
+    assert!(e_with < 0.5 * e_without, "{e_with} vs {e_without}");
 }

@@ -7,6 +7,9 @@
 //! its statistics (its own [`LawStats`] type); a step allocates nothing and reads no clock
 //! (the closed loop times the call).
 //!
+//! A law that plans over the future setpoint (the NMPC) asks for [`Controller::preview`]: the
+//! closed loop then hands it the schedule ([`SetpointPreview`]) before each step.
+//!
 //! The interface is law-neutral: a step reports the input and a [`StepStatus`], nothing of
 //! how the law computed it. What is particular to a law (the H-infinity law's Riccati
 //! report, its attenuation level) is in its statistics, its optional per-step
@@ -54,12 +57,40 @@ where
         false
     }
 
+    /// True if the law plans over the future setpoint; the closed loop then calls
+    /// [`Self::preview`] before every [`Self::step`].
+    fn uses_preview(&self) -> bool {
+        false
+    }
+
+    /// Hands the law, at the sampling instant `t` and before [`Self::step`], the setpoint
+    /// schedule as far as it is known at `t` (`reference.at(t + s)` for any `s >= 0`, made
+    /// consistent as the `x_d` of [`Self::step`] is). Called only if [`Self::uses_preview`];
+    /// the default ignores it.
+    fn preview(
+        &mut self,
+        model: &M::Params,
+        t: f64,
+        reference: &mut dyn SetpointPreview<NX>,
+    ) -> Result<(), ControlError> {
+        let _ = (model, t, reference);
+        Ok(())
+    }
+
     /// Hands the controller the estimator's estimate `d` of a constant disturbance on the
     /// inputs (the plant sees `u + d`), before [`Self::step`]. A law that cancels it subtracts
     /// it from its input; the default ignores it.
     fn set_input_disturbance(&mut self, d: &SVector<f64, NU>) {
         let _ = d;
     }
+}
+
+/// The setpoint schedule as a law may preview it ([`Controller::preview`]).
+pub trait SetpointPreview<const NX: usize> {
+    /// `(x_d(t), x_d'(t))` as the closed loop would hand them to [`Controller::step`] at `t`
+    /// (a future command not yet issued at the instant of the preview is not known: the
+    /// schedule holds the one in force).
+    fn at(&mut self, t: f64) -> Result<(SVector<f64, NX>, SVector<f64, NX>), ControlError>;
 }
 
 /// Why a control step failed.

@@ -18,7 +18,7 @@ pub use channel::point_force_channel;
 pub use equilibrium::{consistent_setpoint, equilibrium_input, reference_input};
 pub use feedback::IntegralState;
 pub use hinf::{NonlinearHinfController, RhoLevel};
-pub use interface::{ControlError, Controller, StepInfo, StepStatus};
+pub use interface::{ControlError, Controller, SetpointPreview, StepInfo, StepStatus};
 pub use lqr::FixedGainLqr;
 #[cfg(feature = "alloc")]
 pub use nmpc::{NmpcController, NmpcParams};

@@ -14,13 +14,19 @@
 //! ([`consistent_setpoint`]: the unactuated coordinates of a moving reference get the
 //! quasi-static values its accelerations require; a reference at rest is unchanged), and that
 //! is the `x_d` recorded.
+//!
+//! A controller that previews the reference ([`Controller::uses_preview`]) is handed, before
+//! each step, the schedule as known at `t_k` ([`Reference::known_at`]: a planned motion ahead,
+//! a step schedule's setpoint in force), made consistent in the same way.
 
 use super::disturbance::{Disturbance, PlantLoad};
 use super::plant::{Plant, PlantError};
 use super::reference::Reference;
 use super::trajectory::{Divergence, DivergenceReason, Trajectory};
 use crate::clock::{Clock, NoClock};
-use crate::control::{consistent_setpoint, reference_input, ControlError, Controller};
+use crate::control::{
+    consistent_setpoint, reference_input, ControlError, Controller, SetpointPreview,
+};
 use crate::estimate::{EstimateError, Estimator};
 use crate::model::CraneModel;
 use crate::random::GaussianNoise;
@@ -121,14 +127,26 @@ pub fn consistent_reference<M, const NQ: usize, const NX: usize, const NU: usize
 where
     M: CraneModel<NQ, NX, NU>,
 {
-    let (x_d, xdot_d) = reference.at(t);
+    consistent_schedule::<M, NQ, NX, NU>(p, &|s| reference.at(s), t)
+}
+
+/// [`consistent_reference`] of the schedule `at` (`s -> (x_d(s), x_d'(s))`).
+fn consistent_schedule<M, const NQ: usize, const NX: usize, const NU: usize>(
+    p: &M::Params,
+    at: &dyn Fn(f64) -> (SVector<f64, NX>, SVector<f64, NX>),
+    t: f64,
+) -> Result<SVector<f64, NX>, crate::model::DynamicsError>
+where
+    M: CraneModel<NQ, NX, NU>,
+{
+    let (x_d, xdot_d) = at(t);
     let (mut xc, _) = consistent_setpoint::<M, NQ, NX, NU>(p, &x_d, &xdot_d)?;
     if xdot_d.iter().all(|v| *v == 0.0) {
         return Ok(xc);
     }
     const H: f64 = 1e-3;
-    let (xp, xdp) = reference.at(t + H);
-    let (xm, xdm) = reference.at(t - H);
+    let (xp, xdp) = at(t + H);
+    let (xm, xdm) = at(t - H);
     let (cp, _) = consistent_setpoint::<M, NQ, NX, NU>(p, &xp, &xdp)?;
     let (cm, _) = consistent_setpoint::<M, NQ, NX, NU>(p, &xm, &xdm)?;
     for c in 0..NQ {
@@ -138,6 +156,46 @@ where
         }
     }
     Ok(xc)
+}
+
+/// The reference as a law previews it at the instant `now` ([`Reference::known_at`]), made
+/// consistent as the loop's `x_d` when `consistent`; a setpoint at rest shares the loop's
+/// cache of its consistent form.
+struct LoopPreview<'a, M, const NQ: usize, const NX: usize, const NU: usize>
+where
+    M: CraneModel<NQ, NX, NU>,
+{
+    model: &'a M::Params,
+    reference: &'a Reference<NX>,
+    now: f64,
+    consistent: bool,
+    cache: &'a mut Option<(SVector<f64, NX>, SVector<f64, NX>)>,
+}
+
+impl<M, const NQ: usize, const NX: usize, const NU: usize> SetpointPreview<NX>
+    for LoopPreview<'_, M, NQ, NX, NU>
+where
+    M: CraneModel<NQ, NX, NU>,
+{
+    fn at(&mut self, t: f64) -> Result<(SVector<f64, NX>, SVector<f64, NX>), ControlError> {
+        let (reference, now) = (self.reference, self.now);
+        let (x_d, xdot_d) = reference.known_at(now, t);
+        if !self.consistent {
+            return Ok((x_d, xdot_d));
+        }
+        let at_rest = xdot_d.iter().all(|v| *v == 0.0);
+        if let Some((raw, consistent)) = *self.cache {
+            if at_rest && raw == x_d {
+                return Ok((consistent, xdot_d));
+            }
+        }
+        let c =
+            consistent_schedule::<M, NQ, NX, NU>(self.model, &|s| reference.known_at(now, s), t)?;
+        if at_rest {
+            *self.cache = Some((x_d, c));
+        }
+        Ok((c, xdot_d))
+    }
 }
 
 /// Runs the closed loop with `controller` and `estimator` (both reset here) and records it as
@@ -218,6 +276,7 @@ where
     let mut noise = GaussianNoise::new(setup.seed);
     let mut plant = Plant::<M, NQ, NX, NU>::new(setup.plant.clone(), x0, setup.plant_substeps);
     let feedforward = controller.uses_reference_feedforward();
+    let preview = controller.uses_preview();
     let c = *estimator.output_matrix();
     let mut y = c * x0 + noise.normal_vector(&sigma);
     let x_hat0 = match setup.initial_estimate {
@@ -337,6 +396,18 @@ where
             }
         }
         let control_start = clock.now();
+        if preview {
+            let mut schedule = LoopPreview::<M, NQ, NX, NU> {
+                model: &setup.model,
+                reference: &setup.reference,
+                now: t,
+                consistent: feedforward,
+                cache: &mut consistent_cache,
+            };
+            controller
+                .preview(&setup.model, t, &mut schedule)
+                .map_err(|error| SimulationError::Control { t, error })?;
+        }
         let step = controller
             .step(&setup.model, &x_hat, &x_d, &xdot_d)
             .map_err(|error| SimulationError::Control { t, error })?;

@@ -77,6 +77,17 @@ impl<const NX: usize> Reference<NX> {
         (xd, xdd)
     }
 
+    /// `(x_d(t), x_d'(t))` as known at the instant `now`, for a law that previews the
+    /// reference: a planned motion (constant, sinusoids) is known ahead, so this is
+    /// [`Self::at`]`(t)`; a step schedule is a sequence of commands, each issued at its start
+    /// time, so the setpoint in force at `now` holds for every `t >= now`.
+    pub fn known_at(&self, now: f64, t: f64) -> (SVector<f64, NX>, SVector<f64, NX>) {
+        match self {
+            Reference::Steps(_) => self.at(now.min(t)),
+            Reference::Constant(_) | Reference::Sinusoids { .. } => self.at(t),
+        }
+    }
+
     /// True if every number in the schedule is finite.
     pub fn is_finite(&self) -> bool {
         match self {
@@ -129,6 +140,24 @@ mod tests {
             assert!((fd[0] - x0[1]).abs() < 1e-8);
             assert!((fd[2] - x0[3]).abs() < 1e-8);
         }
+    }
+
+    #[test]
+    fn a_preview_knows_a_planned_motion_but_no_step_before_its_start() {
+        let steps = Reference::<2>::Steps(vec![(0.0, [1.0, 0.0]), (10.0, [2.0, 0.0])]);
+        assert_eq!(steps.known_at(9.9, 10.5).0[0], 1.0);
+        assert_eq!(steps.known_at(10.0, 10.5).0[0], 2.0);
+        let wave = Reference::<2>::Sinusoids {
+            base: [0.0, 0.0],
+            waves: vec![Sinusoid {
+                coordinate: 0,
+                amplitude: 1.0,
+                period: 4.0,
+                phase: 0.0,
+            }],
+        };
+        assert_eq!(wave.known_at(0.0, 1.0), wave.at(1.0));
+        assert!((wave.known_at(0.0, 1.0).0[0] - 1.0).abs() < 1e-15);
     }
 
     #[test]

@@ -1,9 +1,13 @@
 //! The NMPC behind the [`Controller`] interface: a thin adapter over [`OcpSolver`] that keeps
 //! the law's own statistics ([`NmpcStats`]).
 //!
-//! Each step: `u_d` is the setpoint's reference input ([`reference_input`], less the input
-//! disturbance estimate when that is cancelled), `P_f` is recomputed when the setpoint moves,
-//! and the problem from `x_0 = x_hat` is solved by one real-time iteration (or by full SQP);
+//! Each step: the stage references are the previewed setpoint `x_d,k = x_d(t + k h)`
+//! ([`Controller::preview`], `k = 0..N`) and its reference input
+//! `u_d,k = u_ref(x_d,k, x_d'(t + k h))` ([`reference_input`]: the input whose actuated
+//! accelerations are those of the reference), less the input disturbance estimate when that
+//! is cancelled; without a preview every stage holds the step's `x_d` and its reference
+//! input. `P_f` is recomputed when the last stage's reference moves, and the problem from
+//! `x_0 = x_hat` is solved by one real-time iteration (or by full SQP);
 //! the first step after a reset iterates to convergence from a cold start. The applied input
 //! is `u_0`. When a step fails (QP or model), the shifted previous plan's `u_0` is applied
 //! (the reference input clipped, if there is none), the failure is counted, and the next step
@@ -15,7 +19,7 @@ use super::rti::rti_step;
 use super::sqp::{OcpError, OcpInfo, OcpProblem, OcpSolver};
 use crate::control::equilibrium::reference_input;
 use crate::control::feedback::check_step_inputs;
-use crate::control::interface::{ControlError, Controller, StepInfo, StepStatus};
+use crate::control::interface::{ControlError, Controller, SetpointPreview, StepInfo, StepStatus};
 use crate::stats::{LawStats, Stat, StatValue};
 use core::any::Any;
 use nalgebra::SVector;
@@ -55,6 +59,8 @@ pub struct NmpcController<M, const NQ: usize, const NX: usize, const NU: usize> 
     warm: bool,
     stats: NmpcStats,
     last: OcpInfo,
+    /// A preview was handed over for the next step.
+    previewed: bool,
 }
 
 impl<M, const NQ: usize, const NX: usize, const NU: usize> NmpcController<M, NQ, NX, NU>
@@ -69,6 +75,7 @@ where
             warm: false,
             stats: NmpcStats::default(),
             last: OcpInfo::default(),
+            previewed: false,
         })
     }
 
@@ -119,6 +126,38 @@ where
         self.warm = false;
         self.stats = NmpcStats::default();
         self.last = OcpInfo::default();
+        self.previewed = false;
+    }
+
+    fn uses_reference_feedforward(&self) -> bool {
+        true
+    }
+
+    fn uses_preview(&self) -> bool {
+        true
+    }
+
+    /// Fills the stage references `x_d(t + k h)` and `u_ref(x_d(t + k h), x_d'(t + k h))`,
+    /// `k = 0..N`, for the next step.
+    fn preview(
+        &mut self,
+        model: &M::Params,
+        t: f64,
+        reference: &mut dyn SetpointPreview<NX>,
+    ) -> Result<(), ControlError> {
+        self.previewed = false;
+        let h = self.solver.params().interval();
+        let (xs, us) = self.solver.track();
+        for (k, (x, u)) in xs.iter_mut().zip(us.iter_mut()).enumerate() {
+            let (x_d, xdot_d) = reference.at(t + k as f64 * h)?;
+            if !(x_d.iter().chain(xdot_d.iter()).all(|v| v.is_finite())) {
+                return Err(ControlError::NonFiniteSetpoint);
+            }
+            *u = reference_input::<M, NQ, NX, NU>(model, &x_d, &xdot_d)?;
+            *x = x_d;
+        }
+        self.previewed = true;
+        Ok(())
     }
 
     fn step(
@@ -130,6 +169,14 @@ where
     ) -> Result<StepInfo<NU>, ControlError> {
         check_step_inputs(x_hat, x_d, xdot_d)?;
         let u_ref = reference_input::<M, NQ, NX, NU>(model, x_d, xdot_d)?;
+        if core::mem::take(&mut self.previewed) {
+            // Stage 0 is this instant: the step's own setpoint.
+            let (xs, us) = self.solver.track();
+            xs[0] = *x_d;
+            us[0] = u_ref;
+        } else {
+            self.solver.hold();
+        }
         let d = self.disturbance;
         let prob = OcpProblem {
             x0: *x_hat,

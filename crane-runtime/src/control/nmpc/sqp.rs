@@ -27,6 +27,9 @@ use core::marker::PhantomData;
 use nalgebra::{SMatrix, SVector};
 
 /// The data of one optimal control problem.
+///
+/// `x_d` and `u_d` are the reference of every stage, unless the solver tracks stage
+/// references ([`OcpSolver::track`]); they are then those of stage 0 only.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct OcpProblem<const NX: usize, const NU: usize> {
     /// The initial state `x_0` (the estimate).
@@ -140,6 +143,11 @@ pub struct OcpSolver<M, const NQ: usize, const NX: usize, const NU: usize> {
     step: QpSolution<NX, NU>,
     qp: OcpQp<NX, NU>,
     backend: Backend<NX, NU>,
+    /// The stage references `x_d,k` (`k = 0..N`) and the inputs that follow them as the model
+    /// sees them (`u_d,k + d`), in force when `tracking`.
+    x_ref: Vec<SVector<f64, NX>>,
+    u_ref: Vec<SVector<f64, NU>>,
+    tracking: bool,
     /// The terminal weight and where it was computed.
     p_f: SMatrix<f64, NX, NX>,
     terminal_at: Option<(SVector<f64, NX>, SVector<f64, NU>)>,
@@ -176,6 +184,9 @@ where
             x: vec![SVector::zeros(); n + 1],
             u: vec![SVector::zeros(); n],
             mult: QpSolution::new(n),
+            x_ref: vec![SVector::zeros(); n + 1],
+            u_ref: vec![SVector::zeros(); n + 1],
+            tracking: false,
             step: QpSolution::new(n),
             qp,
             backend,
@@ -224,8 +235,46 @@ where
         &self.qp
     }
 
-    /// Forgets the iterate, the multipliers and the terminal weight.
+    /// Tracks stage references from now on: the returned `x_d,0..x_d,N` and the inputs that
+    /// follow them as the model sees them, `u_d,0 + d .. u_d,N + d` (`d` the problem's input
+    /// disturbance; `u_d,N` only places the terminal weight), for the caller to fill. Stage
+    /// `k` then costs `h [ (x_k - x_d,k)' Q (x_k - x_d,k) + r |u_k - u_d,k|^2 ]`, and `P_f` is
+    /// taken at `(x_d,N, u_d,N + d)`. The problem's `x_d`, `u_d` are not read.
+    pub fn track(&mut self) -> (&mut [SVector<f64, NX>], &mut [SVector<f64, NU>]) {
+        self.tracking = true;
+        self.linearized = false;
+        (&mut self.x_ref, &mut self.u_ref)
+    }
+
+    /// Holds the problem's `x_d`, `u_d` at every stage from now on (the default).
+    pub fn hold(&mut self) {
+        if self.tracking {
+            self.tracking = false;
+            self.linearized = false;
+        }
+    }
+
+    /// True while stage references are tracked ([`Self::track`]).
+    pub fn tracking(&self) -> bool {
+        self.tracking
+    }
+
+    /// The reference `(x_d,k, u_d,k)` of stage `k` (`0..=N`) for `prob`.
+    pub fn stage_reference(
+        &self,
+        prob: &OcpProblem<NX, NU>,
+        k: usize,
+    ) -> (SVector<f64, NX>, SVector<f64, NU>) {
+        if self.tracking {
+            (self.x_ref[k], self.u_ref[k] - prob.d)
+        } else {
+            (prob.x_d, prob.u_d)
+        }
+    }
+
+    /// Forgets the iterate, the multipliers, the terminal weight and the stage references.
     pub fn reset(&mut self) {
+        self.tracking = false;
         self.terminal_at = None;
         self.riccati.reset();
         self.linearized = false;
@@ -253,13 +302,14 @@ where
         }
     }
 
-    /// Computes `P_f` at `(x_d, u_d + d)` unless it is already in force there.
+    /// Computes `P_f` at `(x_d,N, u_d,N + d)` unless it is already in force there.
     pub fn update_terminal(
         &mut self,
         model: &M::Params,
         prob: &OcpProblem<NX, NU>,
     ) -> Result<Option<RiccatiInfo>, OcpError> {
-        let at = (prob.x_d, prob.u_d + prob.d);
+        let (x_n, u_n) = self.stage_reference(prob, self.params.intervals);
+        let at = (x_n, u_n + prob.d);
         if self.terminal_at == Some(at) {
             return Ok(None);
         }
@@ -281,16 +331,16 @@ where
         Ok(Some(info))
     }
 
-    /// A cold start: `u_k` = the reference input clipped to the limits, `x_k` simulated from
-    /// `x_0`, multipliers zero.
+    /// A cold start: `u_k` = the stage's reference input clipped to the limits, `x_k`
+    /// simulated from `x_0`, multipliers zero.
     pub fn initialize(
         &mut self,
         model: &M::Params,
         prob: &OcpProblem<NX, NU>,
     ) -> Result<(), OcpError> {
-        let (u, _) = clip(&self.limits, &prob.u_d);
         self.x[0] = prob.x0;
         for k in 0..self.params.intervals {
+            let (u, _) = clip(&self.limits, &self.stage_reference(prob, k).1);
             self.u[k] = u;
             self.x[k + 1] = rk4::<M, NQ, NX, NU>(model, &self.x[k], &(u + prob.d), self.h)?;
         }
@@ -368,13 +418,14 @@ where
             self.qp.a[k] = st.a;
             self.qp.b[k] = st.b;
             self.qp.c[k] = st.next - self.x[k + 1];
-            self.qp.qv[k] = q2 * (self.x[k] - prob.x_d);
-            self.qp.rv[k] = (self.u[k] - prob.u_d) * r2;
+            let (x_d, u_d) = self.stage_reference(prob, k);
+            self.qp.qv[k] = q2 * (self.x[k] - x_d);
+            self.qp.rv[k] = (self.u[k] - u_d) * r2;
             let (lo, hi) = (&mut self.qp.u_lo[k], &mut self.qp.u_hi[k]);
             input_step_bounds(&self.limits, &self.u[k], lo, hi);
         }
         self.qp.q[n] = self.p_f * 2.0;
-        self.qp.qv[n] = self.p_f * (self.x[n] - prob.x_d) * 2.0;
+        self.qp.qv[n] = self.p_f * (self.x[n] - self.stage_reference(prob, n).0) * 2.0;
         for k in 1..=n {
             let (lo, hi) = (&mut self.qp.x_lo[k], &mut self.qp.x_hi[k]);
             state_step_bounds(soft, &self.x[k], lo, hi);
@@ -387,16 +438,17 @@ where
     pub fn cost(&self, prob: &OcpProblem<NX, NU>) -> f64 {
         let n = self.params.intervals;
         let soft = self.params.soft.as_ref();
-        let mut j = terminal_cost(&self.p_f, &self.x[n], &prob.x_d);
+        let mut j = terminal_cost(&self.p_f, &self.x[n], &self.stage_reference(prob, n).0);
         for k in 0..n {
+            let (x_d, u_d) = self.stage_reference(prob, k);
             j += stage_cost(
                 self.h,
                 &self.params.q,
                 self.params.r,
                 &self.x[k],
-                &prob.x_d,
+                &x_d,
                 &self.u[k],
-                &prob.u_d,
+                &u_d,
             );
             j += soft_penalty(soft, &self.x[k + 1]);
         }
@@ -458,7 +510,7 @@ where
         prob: &OcpProblem<NX, NU>,
         max_iterations: usize,
     ) -> Result<OcpInfo, OcpError> {
-        check_problem(prob)?;
+        self.check(prob)?;
         let terminal = self.update_terminal(model, prob)?;
         if self.x[0] != prob.x0 {
             self.set_initial_state(&prob.x0);
@@ -488,9 +540,23 @@ where
         model: &M::Params,
         prob: &OcpProblem<NX, NU>,
     ) -> Result<OcpInfo, OcpError> {
-        check_problem(prob)?;
+        self.check(prob)?;
         self.initialize(model, prob)?;
         self.solve(model, prob, self.params.max_iterations)
+    }
+
+    /// `prob` and the stage references in force are finite.
+    fn check(&self, prob: &OcpProblem<NX, NU>) -> Result<(), OcpError> {
+        check_problem(prob)?;
+        let fin = |v: &f64| v.is_finite();
+        if !self.tracking
+            || (self.x_ref.iter().all(|x| x.iter().all(fin))
+                && self.u_ref.iter().all(|u| u.iter().all(fin)))
+        {
+            Ok(())
+        } else {
+            Err(OcpError::NonFinite)
+        }
     }
 
     /// True in full-SQP mode.

@@ -16,7 +16,7 @@ use super::cost::{stage_cost, terminal_cost, terminal_weight};
 use super::options::{NmpcMode, NmpcParams};
 use super::qp::riccati::RiccatiIpm;
 use super::qp::{KktResidual, OcpQp, QpError, QpInfo, QpSolution, QpSolver, QpSolverKind};
-use super::shooting::{rk4, rk4_with_sensitivities};
+use super::shooting::rk4_with_sensitivities;
 use crate::control::interface::ControlError;
 use crate::linalg::{RiccatiError, RiccatiInfo, RiccatiWorkspace};
 use crate::model::{CraneModel, DynamicsError};
@@ -331,18 +331,21 @@ where
         Ok(Some(info))
     }
 
-    /// A cold start: `u_k` = the stage's reference input clipped to the limits, `x_k`
-    /// simulated from `x_0`, multipliers zero.
+    /// A cold start: `x_0` the initial state, `x_k = x_d,k` for `k >= 1` (multiple shooting
+    /// lets the iterate start off the dynamics; the gaps close as it converges, and every
+    /// linearization of the first QP is at the reference, where the model is well
+    /// conditioned, rather than along a simulation that an unstable crane runs away on), `u_k`
+    /// the stage's reference input clipped to the limits, multipliers zero.
     pub fn initialize(
         &mut self,
-        model: &M::Params,
+        _model: &M::Params,
         prob: &OcpProblem<NX, NU>,
     ) -> Result<(), OcpError> {
         self.x[0] = prob.x0;
         for k in 0..self.params.intervals {
             let (u, _) = clip(&self.limits, &self.stage_reference(prob, k).1);
             self.u[k] = u;
-            self.x[k + 1] = rk4::<M, NQ, NX, NU>(model, &self.x[k], &(u + prob.d), self.h)?;
+            self.x[k + 1] = self.stage_reference(prob, k + 1).0;
         }
         for v in self.mult.pi.iter_mut() {
             *v = SVector::zeros();

@@ -3,7 +3,9 @@
 
 use crane::study::{tower_controller_params, tower_filter_params};
 use crane_runtime::control::nmpc::{NmpcMode, NmpcParams};
-use crane_runtime::control::{Controller, NmpcController, NonlinearHinfController};
+use crane_runtime::control::{
+    ControlError, Controller, NmpcController, NonlinearHinfController, SetpointPreview,
+};
 use crane_runtime::estimate::HinfKalmanFilter;
 use crane_runtime::simulate::Plant;
 use crane_testkit::handwritten::{TowerCrane, TowerCraneParams};
@@ -90,6 +92,18 @@ fn control_and_filter_steps_do_not_allocate() {
     assert!(warm_seen, "no warm-started solve happened");
 }
 
+/// A slew `phi = 0.5 sin t` as a previewed setpoint.
+struct Slew;
+
+impl SetpointPreview<8> for Slew {
+    fn at(&mut self, t: f64) -> Result<(SVector<f64, 8>, SVector<f64, 8>), ControlError> {
+        let (x, v, a) = (0.5 * t.sin(), 0.5 * t.cos(), -0.5 * t.sin());
+        let x_d = SVector::<f64, 8>::from([x, v, 1.5, 0.0, 0.0, 0.0, 0.0, 0.0]);
+        let xdot_d = SVector::<f64, 8>::from([v, a, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
+        Ok((x_d, xdot_d))
+    }
+}
+
 #[test]
 fn nmpc_steps_do_not_allocate() {
     let model = TowerCraneParams::default();
@@ -114,9 +128,17 @@ fn nmpc_steps_do_not_allocate() {
             let x = *plant.state();
             let before = allocations();
             // The first step solves cold (terminal Riccati solve and full SQP), the
-            // others warm; a setpoint change at k = 50 recomputes the terminal weight.
-            let target = if k < 50 { x_d } else { x_d * 0.5 };
-            let step = controller.step(&model, &x, &target, &xdot_d).unwrap();
+            // others warm; a setpoint change at k = 50 recomputes the terminal weight, and
+            // from k = 75 the law previews a moving setpoint.
+            let t = k as f64 * 0.01;
+            let step = if k < 75 {
+                let target = if k < 50 { x_d } else { x_d * 0.5 };
+                controller.step(&model, &x, &target, &xdot_d).unwrap()
+            } else {
+                controller.preview(&model, t, &mut Slew).unwrap();
+                let (target, rate) = Slew.at(t).unwrap();
+                controller.step(&model, &x, &target, &rate).unwrap()
+            };
             assert_eq!(allocations(), before, "{mode:?} step {k} allocated");
             saturated |= step.saturated;
             plant.step(&step.u, &Vector4::zeros(), 0.01).unwrap();

@@ -351,7 +351,8 @@ fn nmpc_converges_on_every_shipped_study_with_ten_intervals() {
 }
 
 #[test]
-#[ignore = "every shipped test with the NMPC's default 25 intervals: about a minute"]
+#[ignore = "every shipped test with the NMPC's default 25 intervals, about four minutes; boom \
+            test3 and the hard `limits` fail while the Riccati QP solver fails on them"]
 fn nmpc_converges_on_every_shipped_study_with_the_default_intervals() {
     nmpc_on_every_shipped_study(None);
 }

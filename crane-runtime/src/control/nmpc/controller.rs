@@ -6,7 +6,10 @@
 //! `u_d,k = u_ref(x_d,k, x_d'(t + k h))` ([`reference_input`]: the input whose actuated
 //! accelerations are those of the reference), less the input disturbance estimate when that
 //! is cancelled; without a preview every stage holds the step's `x_d` and its reference
-//! input. `P_f` is recomputed when the last stage's reference moves, and the problem from
+//! input. The law asks the closed loop for both the preview and the consistent setpoint
+//! ([`Controller::uses_reference_feedforward`]: the swing a moving reference requires), so its
+//! stage references are a motion the crane can follow. `P_f` is recomputed when the last
+//! stage's reference moves, and the problem from
 //! `x_0 = x_hat` is solved by one real-time iteration (or by full SQP);
 //! the first step after a reset iterates to convergence from a cold start. The applied input
 //! is `u_0`. When a step fails (QP or model), the shifted previous plan's `u_0` is applied

@@ -2,10 +2,11 @@
 //! Gauss-Newton (here exact: the cost is quadratic) QP terms.
 //!
 //! ```text
-//! J = sum_{k<N} h [ (x_k - x_d)' Q (x_k - x_d) + r |u_k - u_d|^2 ] + (x_N - x_d)' P_f (x_N - x_d)
+//! J = sum_{k<N} h [ (x_k - x_d,k)' Q (x_k - x_d,k) + r |u_k - u_d,k|^2 ] + (x_N - x_d,N)' P_f (x_N - x_d,N)
 //! ```
 //!
-//! `P_f` solves `A'P + PA + Q - P B (1/r) B' P = 0` (`A`, `B` at the setpoint): the
+//! (`x_d,k`, `u_d,k` the stage references; one setpoint at every stage without a preview).
+//! `P_f` solves `A'P + PA + Q - P B (1/r) B' P = 0` (`A`, `B` at the last stage's reference): the
 //! `rho -> infinity` form of [`crate::linalg::solve_care`]'s equation with `S = (1/r) B B'`
 //! (the H-infinity law's `S` has `2/r`: its cost weighs the input by `r/2`).
 

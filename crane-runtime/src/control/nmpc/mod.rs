@@ -2,9 +2,11 @@
 //! Gauss-Newton SQP, real-time iteration by default, and a structure-exploiting QP solver.
 //!
 //! The problem ([`NmpcParams`] states it in full): minimize
-//! `sum_{k<N} h [ (x_k - x_d)' Q (x_k - x_d) + r |u_k - u_d|^2 ] + (x_N - x_d)' P_f (x_N - x_d)`
+//! `sum_{k<N} h [ (x_k - x_d,k)' Q (x_k - x_d,k) + r |u_k - u_d,k|^2 ] + (x_N - x_d,N)' P_f (x_N - x_d,N)`
 //! over `x_{k+1} = RK4_h(x_k, u_k)` from `x_0 = x_hat`, with the input limits as hard bounds
-//! and, optionally, the coordinate ranges as soft bounds.
+//! and, optionally, the coordinate ranges as soft bounds; `x_d,k`, `u_d,k` are the reference
+//! previewed at `t + k h` and its reference input (one setpoint held over the horizon when
+//! there is no preview).
 //!
 //! One file per concern, in the manner of acados' `ocp_nlp`: [`options`] (settings),
 //! [`cost`] (objective and terminal weight), [`shooting`] (RK4 and its sensitivities),

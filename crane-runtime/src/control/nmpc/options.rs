@@ -55,15 +55,19 @@ pub struct SoftRanges<const NX: usize> {
 /// The problem (multiple shooting, `h = horizon / intervals`, `u_k` held over each interval):
 ///
 /// ```text
-/// minimize  sum_{k<N} h [ (x_k - x_d)' Q (x_k - x_d) + r |u_k - u_d|^2 ] + (x_N - x_d)' P_f (x_N - x_d)
+/// minimize  sum_{k<N} h [ (x_k - x_d,k)' Q (x_k - x_d,k) + r |u_k - u_d,k|^2 ]
+///           + (x_N - x_d,N)' P_f (x_N - x_d,N)
 ///           + sum_{k=1..N} sum_i (l1 s_ki + l2 s_ki^2)                   (with soft ranges only)
 /// subject to x_0 = x_hat,  x_{k+1} = RK4_h(x_k, u_k),  lo <= u_k <= hi,
 ///            lo_i - s_ki <= x_k,i <= hi_i + s_ki,  s_ki >= 0            (with soft ranges only)
 /// ```
 ///
-/// `P_f` is the stabilizing solution of `A'P + PA + Q - P B (1/r) B' P = 0` at the setpoint
-/// (`A`, `B` of the linearization at `(x_d, u_d)`), the value function of the continuous-time
-/// LQR with the same weights.
+/// `x_d,k` is the setpoint previewed at `t + k h` and `u_d,k` its reference input (in the
+/// closed loop, see [`super::NmpcController`]; without a preview, and in a single solve, every
+/// stage holds one setpoint `x_d` and its `u_d`). `P_f` is the stabilizing solution of
+/// `A'P + PA + Q - P B (1/r) B' P = 0` at the last stage's reference (`A`, `B` of the
+/// linearization at `(x_d,N, u_d,N)`), the value function of the continuous-time LQR with the
+/// same weights.
 #[derive(Clone, Debug)]
 pub struct NmpcParams<const NX: usize, const NU: usize> {
     /// Prediction horizon, seconds.

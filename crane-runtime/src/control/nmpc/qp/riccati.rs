@@ -1,23 +1,39 @@
 //! A primal-dual interior-point method for [`OcpQp`] whose Newton steps are Riccati
 //! recursions (the structure HPIPM exploits), allocation-free after construction.
 //!
-//! Every finite bound is a one-sided constraint `c = sigma (v - b) + s >= 0` on one variable
-//! `v` (`sigma = +1` for a lower bound, `-1` for an upper one; `s = 0` for the hard input
-//! bounds, the slack `s >= 0` of a soft state bound otherwise) with a slack `t` (`c - t = 0`,
-//! `t >= 0`) and a multiplier `lam >= 0`; `s >= 0` has its own multiplier `lam_s`. Per
-//! Newton step the bound rows are eliminated (scalar by scalar: with `w = lam / t`, a hard
-//! bound adds `w` to the diagonal of the Hessian of its variable; a soft one, after
-//! eliminating its slack, `w - w^2 / (l2 + w + lam_s / s)`), which leaves an equality-
-//! constrained LQ problem with the same dynamics, solved by the backward Riccati recursion
+//! Every finite bound is a *row*: a one-sided constraint `c = sigma (v - b) + s >= 0` on one
+//! variable `v` (`sigma = +1` for a lower bound, `-1` for an upper one; `s = 0` for the hard
+//! input bounds, the slack `s >= 0` of a soft state bound otherwise) with a slack `t`
+//! (`c - t = 0`, `t >= 0`) and a multiplier `lam >= 0`; `s >= 0` has its own multiplier
+//! `lam_s`. The rows are kept in one flat list (the variable, the side and the bound of each),
+//! so every operation on them is one loop. Per Newton step the rows are eliminated scalar by
+//! scalar: with `w = lam / t`, a hard row adds `w` to the diagonal of the Hessian of its
+//! variable; a soft one, after eliminating its slack, `w (l2 + lam_s / s) / (l2 + w + lam_s / s)`.
+//! What is left is an equality-constrained LQ problem with the same dynamics, solved by the
+//! backward Riccati recursion
 //!
 //! ```text
 //! P_N = Qt_N,  R_e = Rt_k + B' P_{k+1} B,  K_k = -R_e^-1 B' P_{k+1} A,
 //! P_k = Qt_k + A' P_{k+1} A + (B' P_{k+1} A)' K_k
 //! ```
 //!
-//! and a forward sweep. Mehrotra's predictor-corrector: the predictor aims at `mu = 0`, the
-//! centering `sigma = (mu_aff / mu)^3`, and the corrector reuses the factorization (one
-//! backward vector pass more). Steps stop 0.995 of the way to the boundary.
+//! and a forward sweep. `R_e` is factored after scaling it to a unit diagonal: at an active
+//! bound `w` grows like `1 / t` (to `1e12` and beyond near convergence) while the other
+//! diagonal entries stay at the size of `R`, and a pivot test relative to the largest entry
+//! would call such a matrix singular.
+//!
+//! Mehrotra's predictor-corrector: the predictor aims at `mu = 0`, the centering
+//! `sigma = (mu_aff / mu)^3`, and the corrector reuses the factorization (one backward vector
+//! pass more). Steps stop 0.995 of the way to the boundary. A step must decrease the mean
+//! complementarity, `mu(alpha) <= (1 - alpha / 100) mu` (the sufficient decrease of the
+//! long-step path-following method, Wright 1997, ch. 6). Mehrotra's second-order term can
+//! violate it: when the affine step is short (a variable whose optimal value lies between its
+//! bounds, such as the stage at which a bang-bang input switches, in a QP whose input weight
+//! is small next to the state weights), the term predicted from it is large and wrong, and
+//! the corrected step swings that variable from one bound to the other, period after period
+//! of iterations, with `mu` never falling. Such a step is replaced by the plain centering
+//! step (target `sigma mu`, no second-order term) with the step halved until the decrease
+//! holds; its derivative `d mu / d alpha = (sigma - 1) mu < 0` guarantees one.
 
 use super::{OcpQp, QpError, QpInfo, QpParams, QpSolution, QpSolver};
 use crate::linalg::Cholesky;
@@ -25,16 +41,163 @@ use alloc::vec;
 use alloc::vec::Vec;
 use nalgebra::{SMatrix, SVector};
 
+/// Which side of its box a row bounds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Side {
+    Lo,
+    Hi,
+}
+
+impl Side {
+    const BOTH: [Side; 2] = [Side::Lo, Side::Hi];
+
+    /// `sigma`: `+1` for a lower bound, `-1` for an upper one.
+    fn sign(self) -> f64 {
+        match self {
+            Side::Lo => 1.0,
+            Side::Hi => -1.0,
+        }
+    }
+}
+
+/// The variable of a row: input `u_k[i]` or state `x_k[i]` (`k >= 1`, soft).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Var {
+    U(usize, usize),
+    X(usize, usize),
+}
+
+/// The constant data of a row.
+#[derive(Clone, Copy, Debug)]
+struct Bound {
+    var: Var,
+    side: Side,
+    /// The bound `b`.
+    b: f64,
+}
+
+impl Bound {
+    fn sign(&self) -> f64 {
+        self.side.sign()
+    }
+
+    fn soft(&self) -> bool {
+        matches!(self.var, Var::X(..))
+    }
+}
+
+/// The iterate of a row, or its direction: `(lam, t)`, and `(s, lam_s)` of a soft row (zero
+/// for a hard one).
+#[derive(Clone, Copy, Debug, Default)]
+struct RowVars {
+    lam: f64,
+    t: f64,
+    s: f64,
+    lam_s: f64,
+}
+
+impl RowVars {
+    /// `self + a d`.
+    fn step(&self, d: &RowVars, a: f64) -> RowVars {
+        RowVars {
+            lam: self.lam + a * d.lam,
+            t: self.t + a * d.t,
+            s: self.s + a * d.s,
+            lam_s: self.lam_s + a * d.lam_s,
+        }
+    }
+
+    /// The sum of its complementarity products (`lam t`, and `lam_s s` if `soft`).
+    fn complementarity(&self, soft: bool) -> f64 {
+        self.lam * self.t + if soft { self.lam_s * self.s } else { 0.0 }
+    }
+
+    /// Largest `a <= amax` keeping the iterate `self + a d` non-negative.
+    fn max_step(&self, d: &RowVars, soft: bool, amax: f64) -> f64 {
+        let a = max_step(self.lam, d.lam, max_step(self.t, d.t, amax));
+        if soft {
+            max_step(self.s, d.s, max_step(self.lam_s, d.lam_s, a))
+        } else {
+            a
+        }
+    }
+}
+
+/// A row linearized at the iterate, for the condensation and the recovery.
+#[derive(Clone, Copy)]
+struct Linearized {
+    sigma: f64,
+    /// `w = lam / t`.
+    w: f64,
+    /// `w r_ineq + r_comp / t`, with `r_ineq = c - t` and `r_comp = lam t - target + corr`.
+    rho1: f64,
+    /// Soft rows: `(l2 + w + lam_s / s, lam_s / s, r_s + rho1 + rho2, rho2)` with the slack's
+    /// stationarity `r_s = l1 + l2 s - lam - lam_s` and `rho2 = (lam_s s - target + corr_s) / s`.
+    soft: Option<(f64, f64, f64, f64)>,
+}
+
+impl Linearized {
+    /// `(diagonal, gradient)` additions for the variable of the row.
+    fn condense(&self) -> (f64, f64) {
+        match self.soft {
+            None => (self.w, self.sigma * self.rho1),
+            Some((dd, ws, rr, _)) => {
+                // w - w^2 / dd, written without the cancellation.
+                let l2 = dd - self.w - ws;
+                (
+                    self.w * (l2 + ws) / dd,
+                    self.sigma * self.rho1 - self.sigma * self.w * rr / dd,
+                )
+            }
+        }
+    }
+
+    /// The row's direction given the variable's step `dv` (`r_ineq` its current residual).
+    fn recover(&self, dv: f64, r_ineq: f64) -> RowVars {
+        let (ds, dls) = match self.soft {
+            None => (0.0, 0.0),
+            Some((dd, ws, rr, rho2)) => {
+                let ds = (-rr - self.sigma * self.w * dv) / dd;
+                (ds, -ws * ds - rho2)
+            }
+        };
+        RowVars {
+            lam: -self.w * (self.sigma * dv + ds) - self.rho1,
+            t: self.sigma * dv + ds + r_ineq,
+            s: ds,
+            lam_s: dls,
+        }
+    }
+}
+
+/// Largest `a' <= a` with `v + a' dv >= 0` (`a` if `dv >= 0`).
+fn max_step(v: f64, dv: f64, a: f64) -> f64 {
+    if dv < 0.0 {
+        a.min(-v / dv)
+    } else {
+        a
+    }
+}
+
+/// Sufficient decrease of `mu` a step must give: `mu(alpha) <= (1 - DECREASE alpha) mu`.
+const DECREASE: f64 = 0.01;
+/// Halvings of a centering step at most.
+const MAX_HALVINGS: usize = 40;
+/// Fraction of the way to the boundary a step goes.
+const TO_BOUNDARY: f64 = 0.995;
+
 /// The solver's workspace for QPs of `n` intervals.
 #[derive(Clone, Debug)]
 pub struct RiccatiIpm<const NX: usize, const NU: usize> {
     n: usize,
-    // Slacks t of the bound rows.
-    t_u_lo: Vec<SVector<f64, NU>>,
-    t_u_hi: Vec<SVector<f64, NU>>,
-    t_x_lo: Vec<SVector<f64, NX>>,
-    t_x_hi: Vec<SVector<f64, NX>>,
-    // Residuals.
+    /// The finite bounds of the current QP (capacity: every bound of every stage).
+    rows: Vec<Bound>,
+    /// Their iterate, direction, and Mehrotra's second-order terms
+    /// `(dlam_aff dt_aff, dlam_s_aff ds_aff)`.
+    z: Vec<RowVars>,
+    dz: Vec<RowVars>,
+    corr: Vec<(f64, f64)>,
+    // Residuals of stationarity (u, x) and of the dynamics.
     r_u: Vec<SVector<f64, NU>>,
     r_x: Vec<SVector<f64, NX>>,
     r_dyn: Vec<SVector<f64, NX>>,
@@ -50,80 +213,21 @@ pub struct RiccatiIpm<const NX: usize, const NU: usize> {
     /// `B' P_{k+1} A` per stage.
     se: Vec<SMatrix<f64, NU, NX>>,
     kff: Vec<SVector<f64, NU>>,
+    /// The Cholesky factor of `D R_e D` and the scaling `D = diag(R_e)^-1/2` per stage.
     chol: Vec<Cholesky<NU>>,
-    // Directions.
-    d: QpSolution<NX, NU>,
-    dt_u_lo: Vec<SVector<f64, NU>>,
-    dt_u_hi: Vec<SVector<f64, NU>>,
-    dt_x_lo: Vec<SVector<f64, NX>>,
-    dt_x_hi: Vec<SVector<f64, NX>>,
-    // Mehrotra's second-order terms dlam_aff * dt_aff (and dlam_s_aff * ds_aff).
-    c_u_lo: Vec<SVector<f64, NU>>,
-    c_u_hi: Vec<SVector<f64, NU>>,
-    c_x_lo: Vec<SVector<f64, NX>>,
-    c_x_hi: Vec<SVector<f64, NX>>,
-    c_s_lo: Vec<SVector<f64, NX>>,
-    c_s_hi: Vec<SVector<f64, NX>>,
+    scale: Vec<SVector<f64, NU>>,
+    // Directions of the inputs, states and dynamics multipliers.
+    du: Vec<SVector<f64, NU>>,
+    dx: Vec<SVector<f64, NX>>,
+    dpi: Vec<SVector<f64, NX>>,
 }
 
-/// One one-sided bound row: its data for the condensation and the recovery.
+/// A Newton direction's target: the complementarity `target` and whether Mehrotra's
+/// second-order terms enter.
 #[derive(Clone, Copy)]
-struct Row {
-    sigma: f64,
-    /// `c - t`.
-    r_ineq: f64,
-    t: f64,
-    lam: f64,
-    /// `lam t - target + corr`.
-    r_comp: f64,
-    /// Soft rows: `(s, lam_s, r_s, lam_s s - target + corr_s, l2)`.
-    soft: Option<(f64, f64, f64, f64, f64)>,
-}
-
-impl Row {
-    /// `(diagonal, gradient)` additions for the variable of the row.
-    fn condense(&self) -> (f64, f64) {
-        let w = self.lam / self.t;
-        let rho1 = w * self.r_ineq + self.r_comp / self.t;
-        match self.soft {
-            None => (w, self.sigma * rho1),
-            Some((s, ls, r_s, rc_s, l2)) => {
-                let rho2 = rc_s / s;
-                let dd = l2 + w + ls / s;
-                (
-                    w - w * w / dd,
-                    self.sigma * rho1 - self.sigma * w * (r_s + rho1 + rho2) / dd,
-                )
-            }
-        }
-    }
-
-    /// `(dlam, dt, ds, dlam_s)` given the variable's step `dv`.
-    fn recover(&self, dv: f64) -> (f64, f64, f64, f64) {
-        let w = self.lam / self.t;
-        let rho1 = w * self.r_ineq + self.r_comp / self.t;
-        let (ds, dls) = match self.soft {
-            None => (0.0, 0.0),
-            Some((s, ls, r_s, rc_s, l2)) => {
-                let rho2 = rc_s / s;
-                let dd = l2 + w + ls / s;
-                let ds = (-r_s - rho1 - rho2 - self.sigma * w * dv) / dd;
-                (ds, -(ls / s) * ds - rho2)
-            }
-        };
-        let dl = -w * (self.sigma * dv + ds) - rho1;
-        let dt = self.sigma * dv + ds + self.r_ineq;
-        (dl, dt, ds, dls)
-    }
-}
-
-/// Largest `a <= 1` with `v + a dv >= 0` (1 if `dv >= 0`).
-fn max_step(v: f64, dv: f64, a: f64) -> f64 {
-    if dv < 0.0 {
-        a.min(-v / dv)
-    } else {
-        a
-    }
+struct Target {
+    mu: f64,
+    corrected: bool,
 }
 
 impl<const NX: usize, const NU: usize> RiccatiIpm<NX, NU> {
@@ -133,12 +237,13 @@ impl<const NX: usize, const NU: usize> RiccatiIpm<NX, NU> {
         let zx = || vec![SVector::<f64, NX>::zeros(); n + 1];
         let eye = Cholesky::new(&SMatrix::<f64, NU, NU>::identity(), 0.5)
             .unwrap_or_else(|_| unreachable!("the identity is positive definite"));
+        let rows = 2 * n * (NU + NX);
         RiccatiIpm {
             n,
-            t_u_lo: zu(),
-            t_u_hi: zu(),
-            t_x_lo: zx(),
-            t_x_hi: zx(),
+            rows: Vec::with_capacity(rows),
+            z: vec![RowVars::default(); rows],
+            dz: vec![RowVars::default(); rows],
+            corr: vec![(0.0, 0.0); rows],
             r_u: zu(),
             r_x: zx(),
             r_dyn: vec![SVector::zeros(); n],
@@ -152,23 +257,76 @@ impl<const NX: usize, const NU: usize> RiccatiIpm<NX, NU> {
             se: vec![SMatrix::zeros(); n],
             kff: zu(),
             chol: vec![eye; n],
-            d: QpSolution::new(n),
-            dt_u_lo: zu(),
-            dt_u_hi: zu(),
-            dt_x_lo: zx(),
-            dt_x_hi: zx(),
-            c_u_lo: zu(),
-            c_u_hi: zu(),
-            c_x_lo: zx(),
-            c_x_hi: zx(),
-            c_s_lo: zx(),
-            c_s_hi: zx(),
+            scale: zu(),
+            du: zu(),
+            dx: zx(),
+            dpi: vec![SVector::zeros(); n],
         }
     }
 
     /// Number of intervals of the workspace.
     pub fn intervals(&self) -> usize {
         self.n
+    }
+
+    /// The value of a row's variable in `sol`.
+    fn value(sol: &QpSolution<NX, NU>, var: Var) -> f64 {
+        match var {
+            Var::U(k, i) => sol.u[k][i],
+            Var::X(k, i) => sol.x[k][i],
+        }
+    }
+
+    /// The step of a row's variable in the current direction.
+    fn step_of(&self, var: Var) -> f64 {
+        match var {
+            Var::U(k, i) => self.du[k][i],
+            Var::X(k, i) => self.dx[k][i],
+        }
+    }
+
+    /// `r_ineq = sigma (v - b) + s - t` of row `j`.
+    fn r_ineq(&self, sol: &QpSolution<NX, NU>, j: usize) -> f64 {
+        let (row, z) = (&self.rows[j], &self.z[j]);
+        row.sign() * (Self::value(sol, row.var) - row.b) + z.s - z.t
+    }
+
+    /// Collects the finite bounds of `qp` as rows.
+    fn collect_rows(&mut self, qp: &OcpQp<NX, NU>) {
+        self.rows.clear();
+        for side in Side::BOTH {
+            let (lo, hi) = (&qp.u_lo, &qp.u_hi);
+            let bounds = if side == Side::Lo { lo } else { hi };
+            for (k, b) in bounds.iter().enumerate() {
+                for (i, b) in b.iter().enumerate() {
+                    if b.is_finite() {
+                        self.rows.push(Bound {
+                            var: Var::U(k, i),
+                            side,
+                            b: *b,
+                        });
+                    }
+                }
+            }
+            let (lo, hi) = (&qp.x_lo, &qp.x_hi);
+            let bounds = if side == Side::Lo { lo } else { hi };
+            for (k, b) in bounds.iter().enumerate().skip(1) {
+                for (i, b) in b.iter().enumerate() {
+                    if b.is_finite() {
+                        self.rows.push(Bound {
+                            var: Var::X(k, i),
+                            side,
+                            b: *b,
+                        });
+                    }
+                }
+            }
+        }
+    }
+
+    /// The number of complementarity pairs.
+    fn pairs(&self) -> usize {
+        self.rows.iter().map(|r| if r.soft() { 2 } else { 1 }).sum()
     }
 
     /// The starting point: inputs at zero (projected on their bounds), states by forward
@@ -186,245 +344,147 @@ impl<const NX: usize, const NU: usize> RiccatiIpm<NX, NU> {
             sol.x[k + 1] = qp.a[k] * sol.x[k] + qp.b[k] * sol.u[k] + qp.c[k];
             sol.pi[k] = SVector::zeros();
         }
-        for k in 0..n {
-            for i in 0..NU {
-                let u = sol.u[k][i];
-                init_row(
-                    qp.u_lo[k][i],
-                    u - qp.u_lo[k][i],
-                    &mut self.t_u_lo[k][i],
-                    &mut sol.lam_u_lo[k][i],
-                );
-                init_row(
-                    qp.u_hi[k][i],
-                    qp.u_hi[k][i] - u,
-                    &mut self.t_u_hi[k][i],
-                    &mut sol.lam_u_hi[k][i],
-                );
-            }
+        for j in 0..self.rows.len() {
+            let row = self.rows[j];
+            let soft = row.soft();
+            let s = if soft { 1.0 } else { 0.0 };
+            let c = row.sign() * (Self::value(sol, row.var) - row.b) + s;
+            self.z[j] = RowVars {
+                lam: 1.0,
+                t: c.max(1.0),
+                s,
+                lam_s: s,
+            };
         }
-        for k in 0..=n {
-            for i in 0..NX {
-                let x = sol.x[k][i];
-                for (b, c, t, lam, s, ls) in [
-                    (
-                        qp.x_lo[k][i],
-                        x - qp.x_lo[k][i] + 1.0,
-                        &mut self.t_x_lo[k][i],
-                        &mut sol.lam_x_lo[k][i],
-                        &mut sol.s_lo[k][i],
-                        &mut sol.lam_s_lo[k][i],
-                    ),
-                    (
-                        qp.x_hi[k][i],
-                        qp.x_hi[k][i] - x + 1.0,
-                        &mut self.t_x_hi[k][i],
-                        &mut sol.lam_x_hi[k][i],
-                        &mut sol.s_hi[k][i],
-                        &mut sol.lam_s_hi[k][i],
-                    ),
-                ] {
-                    if k >= 1 && b.is_finite() {
-                        *t = c.max(1.0);
-                        *lam = 1.0;
-                        *s = 1.0;
-                        *ls = 1.0;
-                    } else {
-                        *t = 1.0;
-                        *lam = 0.0;
-                        *s = 0.0;
-                        *ls = 0.0;
-                    }
+    }
+
+    /// Writes the rows' multipliers and slacks into `sol` (zero where a bound is absent).
+    fn store(&self, sol: &mut QpSolution<NX, NU>) {
+        for v in sol.lam_u_lo.iter_mut().chain(sol.lam_u_hi.iter_mut()) {
+            *v = SVector::zeros();
+        }
+        for v in sol
+            .lam_x_lo
+            .iter_mut()
+            .chain(sol.lam_x_hi.iter_mut())
+            .chain(sol.s_lo.iter_mut())
+            .chain(sol.s_hi.iter_mut())
+            .chain(sol.lam_s_lo.iter_mut())
+            .chain(sol.lam_s_hi.iter_mut())
+        {
+            *v = SVector::zeros();
+        }
+        for (row, z) in self.rows.iter().zip(&self.z) {
+            match (row.var, row.side) {
+                (Var::U(k, i), Side::Lo) => sol.lam_u_lo[k][i] = z.lam,
+                (Var::U(k, i), Side::Hi) => sol.lam_u_hi[k][i] = z.lam,
+                (Var::X(k, i), Side::Lo) => {
+                    sol.lam_x_lo[k][i] = z.lam;
+                    sol.s_lo[k][i] = z.s;
+                    sol.lam_s_lo[k][i] = z.lam_s;
+                }
+                (Var::X(k, i), Side::Hi) => {
+                    sol.lam_x_hi[k][i] = z.lam;
+                    sol.s_hi[k][i] = z.s;
+                    sol.lam_s_hi[k][i] = z.lam_s;
                 }
             }
         }
     }
 
-    /// The residuals at `sol`; returns `(max residual, mu, number of complementarity pairs)`.
-    fn residuals(&mut self, qp: &OcpQp<NX, NU>, sol: &QpSolution<NX, NU>) -> (f64, f64, usize) {
+    /// The residuals at the iterate; returns `(max residual, mu)`.
+    fn residuals(&mut self, qp: &OcpQp<NX, NU>, sol: &QpSolution<NX, NU>) -> (f64, f64) {
         let n = self.n;
-        let mut worst = 0.0f64;
-        let mut comp = 0.0;
-        let mut m = 0usize;
         for k in 0..n {
-            self.r_u[k] = qp.r[k] * sol.u[k] + qp.rv[k] + qp.b[k].transpose() * sol.pi[k]
-                - sol.lam_u_lo[k]
-                + sol.lam_u_hi[k];
+            self.r_u[k] = qp.r[k] * sol.u[k] + qp.rv[k] + qp.b[k].transpose() * sol.pi[k];
             self.r_dyn[k] = qp.a[k] * sol.x[k] + qp.b[k] * sol.u[k] + qp.c[k] - sol.x[k + 1];
-            worst = worst.max(self.r_u[k].amax()).max(self.r_dyn[k].amax());
-            for i in 0..NU {
-                if qp.u_lo[k][i].is_finite() {
-                    let r = sol.u[k][i] - qp.u_lo[k][i] - self.t_u_lo[k][i];
-                    worst = worst.max(r.abs());
-                    comp += sol.lam_u_lo[k][i] * self.t_u_lo[k][i];
-                    m += 1;
-                }
-                if qp.u_hi[k][i].is_finite() {
-                    let r = qp.u_hi[k][i] - sol.u[k][i] - self.t_u_hi[k][i];
-                    worst = worst.max(r.abs());
-                    comp += sol.lam_u_hi[k][i] * self.t_u_hi[k][i];
-                    m += 1;
-                }
-            }
         }
         self.r_x[0] = SVector::zeros();
         for k in 1..=n {
-            let mut g =
-                qp.q[k] * sol.x[k] + qp.qv[k] - sol.pi[k - 1] - sol.lam_x_lo[k] + sol.lam_x_hi[k];
+            let mut g = qp.q[k] * sol.x[k] + qp.qv[k] - sol.pi[k - 1];
             if k < n {
                 g += qp.a[k].transpose() * sol.pi[k];
             }
             self.r_x[k] = g;
-            worst = worst.max(g.amax());
-            for i in 0..NX {
-                if qp.x_lo[k][i].is_finite() {
-                    let s = sol.s_lo[k][i];
-                    let r = sol.x[k][i] - qp.x_lo[k][i] + s - self.t_x_lo[k][i];
-                    let rs = qp.soft_l1 + qp.soft_l2 * s - sol.lam_x_lo[k][i] - sol.lam_s_lo[k][i];
-                    worst = worst.max(r.abs()).max(rs.abs());
-                    comp += sol.lam_x_lo[k][i] * self.t_x_lo[k][i] + sol.lam_s_lo[k][i] * s;
-                    m += 2;
-                }
-                if qp.x_hi[k][i].is_finite() {
-                    let s = sol.s_hi[k][i];
-                    let r = qp.x_hi[k][i] - sol.x[k][i] + s - self.t_x_hi[k][i];
-                    let rs = qp.soft_l1 + qp.soft_l2 * s - sol.lam_x_hi[k][i] - sol.lam_s_hi[k][i];
-                    worst = worst.max(r.abs()).max(rs.abs());
-                    comp += sol.lam_x_hi[k][i] * self.t_x_hi[k][i] + sol.lam_s_hi[k][i] * s;
-                    m += 2;
-                }
-            }
         }
-        let mu = if m > 0 { comp / m as f64 } else { 0.0 };
-        (worst, mu, m)
-    }
-
-    /// The rows of input `i` at stage `k`: `(lower, upper)`, `None` where the bound is absent.
-    fn u_rows(
-        &self,
-        qp: &OcpQp<NX, NU>,
-        sol: &QpSolution<NX, NU>,
-        k: usize,
-        i: usize,
-        target: f64,
-        corr: bool,
-    ) -> [Option<Row>; 2] {
-        let u = sol.u[k][i];
-        let row = |b: f64, sigma: f64, t: f64, lam: f64, cc: f64| {
-            b.is_finite().then_some(Row {
-                sigma,
-                r_ineq: sigma * (u - b) - t,
-                t,
-                lam,
-                r_comp: lam * t - target + if corr { cc } else { 0.0 },
-                soft: None,
-            })
-        };
-        [
-            row(
-                qp.u_lo[k][i],
-                1.0,
-                self.t_u_lo[k][i],
-                sol.lam_u_lo[k][i],
-                self.c_u_lo[k][i],
-            ),
-            row(
-                qp.u_hi[k][i],
-                -1.0,
-                self.t_u_hi[k][i],
-                sol.lam_u_hi[k][i],
-                self.c_u_hi[k][i],
-            ),
-        ]
-    }
-
-    /// The rows of state `i` at stage `k >= 1`: `(lower, upper)`.
-    fn x_rows(
-        &self,
-        qp: &OcpQp<NX, NU>,
-        sol: &QpSolution<NX, NU>,
-        k: usize,
-        i: usize,
-        target: f64,
-        corr: bool,
-    ) -> [Option<Row>; 2] {
-        let x = sol.x[k][i];
-        let row = |b: f64, sigma: f64, t: f64, lam: f64, s: f64, ls: f64, cc: f64, cs: f64| {
-            b.is_finite().then_some(Row {
-                sigma,
-                r_ineq: sigma * (x - b) + s - t,
-                t,
-                lam,
-                r_comp: lam * t - target + if corr { cc } else { 0.0 },
-                soft: Some((
-                    s,
-                    ls,
-                    qp.soft_l1 + qp.soft_l2 * s - lam - ls,
-                    ls * s - target + if corr { cs } else { 0.0 },
-                    qp.soft_l2,
-                )),
-            })
-        };
-        [
-            row(
-                qp.x_lo[k][i],
-                1.0,
-                self.t_x_lo[k][i],
-                sol.lam_x_lo[k][i],
-                sol.s_lo[k][i],
-                sol.lam_s_lo[k][i],
-                self.c_x_lo[k][i],
-                self.c_s_lo[k][i],
-            ),
-            row(
-                qp.x_hi[k][i],
-                -1.0,
-                self.t_x_hi[k][i],
-                sol.lam_x_hi[k][i],
-                sol.s_hi[k][i],
-                sol.lam_s_hi[k][i],
-                self.c_x_hi[k][i],
-                self.c_s_hi[k][i],
-            ),
-        ]
-    }
-
-    /// Eliminates the bound rows: Hessian diagonals `h_*` and gradients `g_*`.
-    fn condense(&mut self, qp: &OcpQp<NX, NU>, sol: &QpSolution<NX, NU>, target: f64, corr: bool) {
-        let n = self.n;
+        let mut worst = 0.0f64;
+        let mut comp = 0.0;
+        for j in 0..self.rows.len() {
+            let (row, z) = (self.rows[j], self.z[j]);
+            // The row's term `-sigma lam` in its variable's stationarity.
+            match row.var {
+                Var::U(k, i) => self.r_u[k][i] -= row.sign() * z.lam,
+                Var::X(k, i) => self.r_x[k][i] -= row.sign() * z.lam,
+            }
+            worst = worst.max(self.r_ineq(sol, j).abs());
+            if row.soft() {
+                let r_s = qp.soft_l1 + qp.soft_l2 * z.s - z.lam - z.lam_s;
+                worst = worst.max(r_s.abs());
+            }
+            comp += z.complementarity(row.soft());
+        }
         for k in 0..n {
-            let mut h = SVector::<f64, NU>::zeros();
-            let mut g = self.r_u[k];
-            for i in 0..NU {
-                for row in self
-                    .u_rows(qp, sol, k, i, target, corr)
-                    .into_iter()
-                    .flatten()
-                {
-                    let (dh, dg) = row.condense();
-                    h[i] += dh;
-                    g[i] += dg;
-                }
-            }
-            self.h_u[k] = h;
-            self.g_u[k] = g;
+            worst = worst
+                .max(self.r_u[k].amax())
+                .max(self.r_dyn[k].amax())
+                .max(self.r_x[k + 1].amax());
         }
-        for k in 1..=n {
-            let mut h = SVector::<f64, NX>::zeros();
-            let mut g = self.r_x[k];
-            for i in 0..NX {
-                for row in self
-                    .x_rows(qp, sol, k, i, target, corr)
-                    .into_iter()
-                    .flatten()
-                {
-                    let (dh, dg) = row.condense();
-                    h[i] += dh;
-                    g[i] += dg;
+        let m = self.pairs();
+        let mu = if m > 0 { comp / m as f64 } else { 0.0 };
+        (worst, mu)
+    }
+
+    /// Row `j` linearized at the iterate for the direction's target.
+    fn linearize(
+        &self,
+        qp: &OcpQp<NX, NU>,
+        sol: &QpSolution<NX, NU>,
+        j: usize,
+        target: Target,
+    ) -> Linearized {
+        let (row, z) = (&self.rows[j], &self.z[j]);
+        let (cc, cs) = if target.corrected {
+            self.corr[j]
+        } else {
+            (0.0, 0.0)
+        };
+        let w = z.lam / z.t;
+        let r_comp = z.lam * z.t - target.mu + cc;
+        let rho1 = w * self.r_ineq(sol, j) + r_comp / z.t;
+        let soft = row.soft().then(|| {
+            let ws = z.lam_s / z.s;
+            let rho2 = (z.lam_s * z.s - target.mu + cs) / z.s;
+            let r_s = qp.soft_l1 + qp.soft_l2 * z.s - z.lam - z.lam_s;
+            (qp.soft_l2 + w + ws, ws, r_s + rho1 + rho2, rho2)
+        });
+        Linearized {
+            sigma: row.sign(),
+            w,
+            rho1,
+            soft,
+        }
+    }
+
+    /// Eliminates the rows: Hessian diagonals `h_*` and gradients `g_*`.
+    fn condense(&mut self, qp: &OcpQp<NX, NU>, sol: &QpSolution<NX, NU>, target: Target) {
+        for k in 0..self.n {
+            self.h_u[k] = SVector::zeros();
+            self.g_u[k] = self.r_u[k];
+            self.h_x[k + 1] = SVector::zeros();
+            self.g_x[k + 1] = self.r_x[k + 1];
+        }
+        for j in 0..self.rows.len() {
+            let (dh, dg) = self.linearize(qp, sol, j, target).condense();
+            match self.rows[j].var {
+                Var::U(k, i) => {
+                    self.h_u[k][i] += dh;
+                    self.g_u[k][i] += dg;
+                }
+                Var::X(k, i) => {
+                    self.h_x[k][i] += dh;
+                    self.g_x[k][i] += dg;
                 }
             }
-            self.h_x[k] = h;
-            self.g_x[k] = g;
         }
     }
 
@@ -443,13 +503,24 @@ impl<const NX: usize, const NU: usize> RiccatiIpm<NX, NU> {
             for i in 0..NU {
                 re[(i, i)] += self.h_u[k][i];
             }
+            // Scale to a unit diagonal before the factorization (module docs).
+            let mut d = SVector::<f64, NU>::zeros();
+            for i in 0..NU {
+                let rii = re[(i, i)];
+                if !(rii > 0.0 && rii.is_finite()) {
+                    return Err(QpError::NotConvex { stage: k });
+                }
+                d[i] = 1.0 / rii.sqrt();
+            }
+            let scaled = SMatrix::<f64, NU, NU>::from_fn(|i, j| d[i] * re[(i, j)] * d[j]);
+            let ch = Cholesky::new(&scaled, 1e-14).map_err(|_| QpError::NotConvex { stage: k })?;
+            self.chol[k] = ch;
+            self.scale[k] = d;
             let se = bp * qp.a[k];
-            let ch = Cholesky::new(&re, 1e-14).map_err(|_| QpError::NotConvex { stage: k })?;
             let mut kk = -se;
-            ch.solve_in_place(&mut kk);
+            self.solve_re(k, &mut kk);
             self.k[k] = kk;
             self.se[k] = se;
-            self.chol[k] = ch;
             if k >= 1 {
                 let mut pk = qp.q[k] + qp.a[k].transpose() * pn * qp.a[k] + se.transpose() * kk;
                 for i in 0..NX {
@@ -461,218 +532,108 @@ impl<const NX: usize, const NU: usize> RiccatiIpm<NX, NU> {
         Ok(())
     }
 
-    /// The backward vector pass and forward sweep: `d.x`, `d.u`, `d.pi`.
+    /// Overwrites `b` with `R_e^-1 b` at stage `k` (`R_e^-1 = D (D R_e D)^-1 D`).
+    fn solve_re<const C: usize>(&self, k: usize, b: &mut SMatrix<f64, NU, C>) {
+        let d = &self.scale[k];
+        for c in 0..C {
+            for i in 0..NU {
+                b[(i, c)] *= d[i];
+            }
+        }
+        self.chol[k].solve_in_place(b);
+        for c in 0..C {
+            for i in 0..NU {
+                b[(i, c)] *= d[i];
+            }
+        }
+    }
+
+    /// The backward vector pass and forward sweep: `du`, `dx`, `dpi`.
     fn backsolve(&mut self, qp: &OcpQp<NX, NU>) {
         let n = self.n;
         self.pv[n] = self.g_x[n];
         for k in (0..n).rev() {
             let w = self.p[k + 1] * self.r_dyn[k] + self.pv[k + 1];
             let mut kf = -(self.g_u[k] + qp.b[k].transpose() * w);
-            self.chol[k].solve_in_place(&mut kf);
+            self.solve_re(k, &mut kf);
             self.kff[k] = kf;
             if k >= 1 {
                 self.pv[k] = self.g_x[k] + qp.a[k].transpose() * w + self.se[k].transpose() * kf;
             }
         }
-        self.d.x[0] = SVector::zeros();
+        self.dx[0] = SVector::zeros();
         for k in 0..n {
-            let du = self.k[k] * self.d.x[k] + self.kff[k];
-            self.d.u[k] = du;
-            let dx = qp.a[k] * self.d.x[k] + qp.b[k] * du + self.r_dyn[k];
-            self.d.x[k + 1] = dx;
-            self.d.pi[k] = self.p[k + 1] * dx + self.pv[k + 1];
+            let du = self.k[k] * self.dx[k] + self.kff[k];
+            self.du[k] = du;
+            let dx = qp.a[k] * self.dx[k] + qp.b[k] * du + self.r_dyn[k];
+            self.dx[k + 1] = dx;
+            self.dpi[k] = self.p[k + 1] * dx + self.pv[k + 1];
         }
     }
 
-    /// The bound rows' directions from `d.x`, `d.u`, and the largest step to the boundary
-    /// (times `tau`, at most 1).
-    fn recover(
+    /// One Newton direction for `target` (the factorization in place): condensation, then
+    /// [`Self::solve_condensed`].
+    fn direction(&mut self, qp: &OcpQp<NX, NU>, sol: &QpSolution<NX, NU>, target: Target) -> f64 {
+        self.condense(qp, sol, target);
+        self.solve_condensed(qp, sol, target)
+    }
+
+    /// The direction of the condensed system: backward pass and forward sweep, the rows'
+    /// directions; returns the step `TO_BOUNDARY` of the way to the boundary (at most 1).
+    fn solve_condensed(
         &mut self,
         qp: &OcpQp<NX, NU>,
         sol: &QpSolution<NX, NU>,
-        target: f64,
-        corr: bool,
-        tau: f64,
+        target: Target,
     ) -> f64 {
-        let n = self.n;
+        self.backsolve(qp);
         let mut alpha = 1.0f64;
-        for k in 0..n {
-            for i in 0..NU {
-                let rows = self.u_rows(qp, sol, k, i, target, corr);
-                let dv = self.d.u[k][i];
-                if let Some(row) = rows[0] {
-                    let (dl, dt, _, _) = row.recover(dv);
-                    self.d.lam_u_lo[k][i] = dl;
-                    self.dt_u_lo[k][i] = dt;
-                    alpha = max_step(row.t, dt, max_step(row.lam, dl, alpha));
-                }
-                if let Some(row) = rows[1] {
-                    let (dl, dt, _, _) = row.recover(dv);
-                    self.d.lam_u_hi[k][i] = dl;
-                    self.dt_u_hi[k][i] = dt;
-                    alpha = max_step(row.t, dt, max_step(row.lam, dl, alpha));
-                }
-            }
-        }
-        for k in 1..=n {
-            for i in 0..NX {
-                let rows = self.x_rows(qp, sol, k, i, target, corr);
-                let dv = self.d.x[k][i];
-                if let Some(row) = rows[0] {
-                    let (dl, dt, ds, dls) = row.recover(dv);
-                    self.d.lam_x_lo[k][i] = dl;
-                    self.dt_x_lo[k][i] = dt;
-                    self.d.s_lo[k][i] = ds;
-                    self.d.lam_s_lo[k][i] = dls;
-                    let (s, ls) = (sol.s_lo[k][i], sol.lam_s_lo[k][i]);
-                    alpha = max_step(row.t, dt, max_step(row.lam, dl, alpha));
-                    alpha = max_step(s, ds, max_step(ls, dls, alpha));
-                }
-                if let Some(row) = rows[1] {
-                    let (dl, dt, ds, dls) = row.recover(dv);
-                    self.d.lam_x_hi[k][i] = dl;
-                    self.dt_x_hi[k][i] = dt;
-                    self.d.s_hi[k][i] = ds;
-                    self.d.lam_s_hi[k][i] = dls;
-                    let (s, ls) = (sol.s_hi[k][i], sol.lam_s_hi[k][i]);
-                    alpha = max_step(row.t, dt, max_step(row.lam, dl, alpha));
-                    alpha = max_step(s, ds, max_step(ls, dls, alpha));
-                }
-            }
+        for j in 0..self.rows.len() {
+            let lin = self.linearize(qp, sol, j, target);
+            let dv = self.step_of(self.rows[j].var);
+            let d = lin.recover(dv, self.r_ineq(sol, j));
+            self.dz[j] = d;
+            alpha = self.z[j].max_step(&d, self.rows[j].soft(), alpha);
         }
         if alpha < 1.0 {
-            (tau * alpha).min(1.0)
+            TO_BOUNDARY * alpha
         } else {
             1.0
         }
     }
 
-    /// Mean complementarity after a step `alpha` along the current directions, and the
-    /// second-order terms for the corrector.
-    fn affine_mu(
-        &mut self,
-        qp: &OcpQp<NX, NU>,
-        sol: &QpSolution<NX, NU>,
-        alpha: f64,
-        m: usize,
-    ) -> f64 {
-        let n = self.n;
-        let mut comp = 0.0;
-        for k in 0..n {
-            for i in 0..NU {
-                if qp.u_lo[k][i].is_finite() {
-                    let (l, dl, t, dt) = (
-                        sol.lam_u_lo[k][i],
-                        self.d.lam_u_lo[k][i],
-                        self.t_u_lo[k][i],
-                        self.dt_u_lo[k][i],
-                    );
-                    comp += (l + alpha * dl) * (t + alpha * dt);
-                    self.c_u_lo[k][i] = dl * dt;
-                }
-                if qp.u_hi[k][i].is_finite() {
-                    let (l, dl, t, dt) = (
-                        sol.lam_u_hi[k][i],
-                        self.d.lam_u_hi[k][i],
-                        self.t_u_hi[k][i],
-                        self.dt_u_hi[k][i],
-                    );
-                    comp += (l + alpha * dl) * (t + alpha * dt);
-                    self.c_u_hi[k][i] = dl * dt;
-                }
-            }
+    /// Mean complementarity after a step `alpha` along the current direction.
+    fn mu_at(&self, alpha: f64) -> f64 {
+        let m = self.pairs();
+        if m == 0 {
+            return 0.0;
         }
-        for k in 1..=n {
-            for i in 0..NX {
-                if qp.x_lo[k][i].is_finite() {
-                    let (l, dl, t, dt) = (
-                        sol.lam_x_lo[k][i],
-                        self.d.lam_x_lo[k][i],
-                        self.t_x_lo[k][i],
-                        self.dt_x_lo[k][i],
-                    );
-                    let (s, ds, ls, dls) = (
-                        sol.s_lo[k][i],
-                        self.d.s_lo[k][i],
-                        sol.lam_s_lo[k][i],
-                        self.d.lam_s_lo[k][i],
-                    );
-                    comp +=
-                        (l + alpha * dl) * (t + alpha * dt) + (ls + alpha * dls) * (s + alpha * ds);
-                    self.c_x_lo[k][i] = dl * dt;
-                    self.c_s_lo[k][i] = dls * ds;
-                }
-                if qp.x_hi[k][i].is_finite() {
-                    let (l, dl, t, dt) = (
-                        sol.lam_x_hi[k][i],
-                        self.d.lam_x_hi[k][i],
-                        self.t_x_hi[k][i],
-                        self.dt_x_hi[k][i],
-                    );
-                    let (s, ds, ls, dls) = (
-                        sol.s_hi[k][i],
-                        self.d.s_hi[k][i],
-                        sol.lam_s_hi[k][i],
-                        self.d.lam_s_hi[k][i],
-                    );
-                    comp +=
-                        (l + alpha * dl) * (t + alpha * dt) + (ls + alpha * dls) * (s + alpha * ds);
-                    self.c_x_hi[k][i] = dl * dt;
-                    self.c_s_hi[k][i] = dls * ds;
-                }
-            }
-        }
-        if m > 0 {
-            comp / m as f64
-        } else {
-            0.0
+        let comp: f64 = self
+            .rows
+            .iter()
+            .zip(self.z.iter().zip(&self.dz))
+            .map(|(row, (z, d))| z.step(d, alpha).complementarity(row.soft()))
+            .sum();
+        comp / m as f64
+    }
+
+    /// Keeps the current direction's second-order terms for the corrector.
+    fn keep_second_order(&mut self) {
+        for (c, d) in self.corr.iter_mut().zip(&self.dz) {
+            *c = (d.lam * d.t, d.lam_s * d.s);
         }
     }
 
-    /// `sol += alpha d` (and the row slacks).
-    fn take_step(&mut self, qp: &OcpQp<NX, NU>, sol: &mut QpSolution<NX, NU>, alpha: f64) {
-        let n = self.n;
-        for k in 0..n {
-            sol.u[k] += self.d.u[k] * alpha;
-            sol.x[k + 1] += self.d.x[k + 1] * alpha;
-            sol.pi[k] += self.d.pi[k] * alpha;
-            for i in 0..NU {
-                if qp.u_lo[k][i].is_finite() {
-                    sol.lam_u_lo[k][i] += alpha * self.d.lam_u_lo[k][i];
-                    self.t_u_lo[k][i] += alpha * self.dt_u_lo[k][i];
-                }
-                if qp.u_hi[k][i].is_finite() {
-                    sol.lam_u_hi[k][i] += alpha * self.d.lam_u_hi[k][i];
-                    self.t_u_hi[k][i] += alpha * self.dt_u_hi[k][i];
-                }
-            }
+    /// `iterate += alpha direction`.
+    fn take_step(&mut self, sol: &mut QpSolution<NX, NU>, alpha: f64) {
+        for k in 0..self.n {
+            sol.u[k] += self.du[k] * alpha;
+            sol.x[k + 1] += self.dx[k + 1] * alpha;
+            sol.pi[k] += self.dpi[k] * alpha;
         }
-        for k in 1..=n {
-            for i in 0..NX {
-                if qp.x_lo[k][i].is_finite() {
-                    sol.lam_x_lo[k][i] += alpha * self.d.lam_x_lo[k][i];
-                    self.t_x_lo[k][i] += alpha * self.dt_x_lo[k][i];
-                    sol.s_lo[k][i] += alpha * self.d.s_lo[k][i];
-                    sol.lam_s_lo[k][i] += alpha * self.d.lam_s_lo[k][i];
-                }
-                if qp.x_hi[k][i].is_finite() {
-                    sol.lam_x_hi[k][i] += alpha * self.d.lam_x_hi[k][i];
-                    self.t_x_hi[k][i] += alpha * self.dt_x_hi[k][i];
-                    sol.s_hi[k][i] += alpha * self.d.s_hi[k][i];
-                    sol.lam_s_hi[k][i] += alpha * self.d.lam_s_hi[k][i];
-                }
-            }
+        for (z, d) in self.z.iter_mut().zip(&self.dz) {
+            *z = z.step(d, alpha);
         }
-    }
-}
-
-fn init_row(b: f64, c: f64, t: &mut f64, lam: &mut f64) {
-    if b.is_finite() {
-        *t = c.max(1.0);
-        *lam = 1.0;
-    } else {
-        *t = 1.0;
-        *lam = 0.0;
     }
 }
 
@@ -708,45 +669,85 @@ impl<const NX: usize, const NU: usize> QpSolver<NX, NU> for RiccatiIpm<NX, NU> {
         if !qp_is_finite(qp) {
             return Err(QpError::NonFinite);
         }
+        self.collect_rows(qp);
         self.initialize(qp, sol);
         let mut last = f64::INFINITY;
+        let mut result = Err(QpError::MaxIterations { residual: last });
         for it in 0..=params.max_iterations {
-            let (worst, mu, m) = self.residuals(qp, sol);
+            let (worst, mu) = self.residuals(qp, sol);
             last = worst.max(mu);
             if !last.is_finite() {
-                return Err(QpError::NonFinite);
+                result = Err(QpError::NonFinite);
+                break;
             }
             if worst <= params.tolerance && mu <= params.complementarity_tolerance {
-                return Ok(QpInfo {
-                    iterations: it,
-                    residual: qp.kkt_residual(sol).max(),
-                });
+                result = Ok(it);
+                break;
             }
             if it == params.max_iterations {
+                result = Err(QpError::MaxIterations { residual: last });
                 break;
             }
             // Predictor (affine scaling).
-            self.condense(qp, sol, 0.0, false);
-            self.factor(qp)?;
-            self.backsolve(qp);
-            if m == 0 {
-                self.take_step(qp, sol, 1.0);
+            let affine = Target {
+                mu: 0.0,
+                corrected: false,
+            };
+            self.condense(qp, sol, affine);
+            if let Err(e) = self.factor(qp) {
+                result = Err(e);
+                break;
+            }
+            let alpha_aff = self.solve_condensed(qp, sol, affine);
+            if self.rows.is_empty() {
+                self.take_step(sol, 1.0);
                 continue;
             }
-            let alpha_aff = self.recover(qp, sol, 0.0, false, 1.0);
-            let mu_aff = self.affine_mu(qp, sol, alpha_aff, m);
+            let mu_aff = self.mu_at(alpha_aff);
             let ratio = if mu > 0.0 {
                 (mu_aff / mu).clamp(0.0, 1.0)
             } else {
                 0.0
             };
             let sigma = ratio * ratio * ratio;
+            self.keep_second_order();
             // Corrector, on the same factorization.
-            self.condense(qp, sol, sigma * mu, true);
-            self.backsolve(qp);
-            let alpha = self.recover(qp, sol, sigma * mu, true, 0.995);
-            self.take_step(qp, sol, alpha);
+            let target = sigma * mu;
+            let mut alpha = self.direction(
+                qp,
+                sol,
+                Target {
+                    mu: target,
+                    corrected: true,
+                },
+            );
+            if self.mu_at(alpha) > (1.0 - DECREASE * alpha) * mu {
+                // The safeguard (module docs): the centering step, shortened until `mu`
+                // decreases enough.
+                alpha = self.direction(
+                    qp,
+                    sol,
+                    Target {
+                        mu: target,
+                        corrected: false,
+                    },
+                );
+                for _ in 0..MAX_HALVINGS {
+                    if self.mu_at(alpha) <= (1.0 - DECREASE * alpha) * mu {
+                        break;
+                    }
+                    alpha *= 0.5;
+                }
+            }
+            self.take_step(sol, alpha);
         }
-        Err(QpError::MaxIterations { residual: last })
+        self.store(sol);
+        match result {
+            Ok(iterations) => Ok(QpInfo {
+                iterations,
+                residual: qp.kkt_residual(sol).max(),
+            }),
+            Err(e) => Err(e),
+        }
     }
 }

@@ -419,3 +419,137 @@ fn invalid_settings_are_refused() {
         cfg!(feature = "clarabel")
     );
 }
+
+#[cfg(feature = "clarabel")]
+/// The tower study's NMPC from the hard test `limits` (a 3 rad slew with the trolley at
+/// 2.5 m): the SQP iterated with clarabel, so that the QPs do not depend on our solver.
+fn saturated_slew_solver(
+    qp_solver: QpSolverKind,
+) -> (OcpSolver<TowerCrane, 4, 8, 2>, OcpProblem<8, 2>) {
+    let p = TowerCraneParams::default();
+    let x_d = X::from([3.0, 0.0, 2.5, 0.0, 0.0, 0.0, 0.0, 0.0]);
+    let prob = OcpProblem {
+        x0: X::from([0.0, 0.0, 2.5, 0.0, 0.0, 0.0, 0.0, 0.0]),
+        x_d,
+        u_d: equilibrium_input::<TowerCrane, 4, 8, 2>(&p, &x_d).unwrap(),
+        d: U::zeros(),
+    };
+    let params = NmpcParams {
+        qp_solver,
+        ..tower_params(NmpcMode::Sqp)
+    };
+    let mut solver = OcpSolver::<TowerCrane, 4, 8, 2>::new(params).unwrap();
+    solver.update_terminal(&p, &prob).unwrap();
+    solver.initialize(&p, &prob).unwrap();
+    (solver, prob)
+}
+
+#[cfg(feature = "clarabel")]
+#[test]
+fn riccati_qp_equals_clarabel_on_the_saturated_slew() {
+    // The QPs of the first SQP iterations of the 3 rad slew: the slew torque saturated over
+    // (nearly) the whole horizon, a bang-bang switch of the trolley force in between, and an
+    // input weight small next to the state weights. Our solver used to stall on the second
+    // (Mehrotra's corrector cycling, KKT 3e-2 after 100 iterations) and to call the sixth
+    // not convex (a badly scaled Cholesky pivot).
+    let p = TowerCraneParams::default();
+    let (mut solver, prob) = saturated_slew_solver(QpSolverKind::Clarabel);
+    let qp_params = QpParams::default();
+    for it in 0..8 {
+        solver.kkt_residual(&p, &prob).unwrap();
+        let qp = solver.qp().clone();
+        let n = qp.intervals();
+        let mut ours = QpSolution::new(n);
+        let info = RiccatiIpm::<8, 2>::new(n)
+            .solve(&qp, &qp_params, &mut ours)
+            .unwrap_or_else(|e| panic!("QP of SQP iteration {it}: {e}"));
+        let mut theirs = QpSolution::new(n);
+        crane_runtime::control::nmpc::qp::clarabel::ClarabelQp
+            .solve(&qp, &qp_params, &mut theirs)
+            .unwrap();
+        let kkt = qp.kkt_residual(&ours).max();
+        assert!(kkt < 1e-9, "iteration {it}: our KKT residual {kkt:e}");
+        assert!(info.iterations <= 30, "iteration {it}: {info:?}");
+        let (primal, dual) = solution_distance(&ours, &theirs);
+        let scale = 1.0 + ours.pi.iter().map(|v| v.amax()).fold(0.0, f64::max);
+        assert!(
+            primal < 1e-5 && dual < 1e-5 * scale,
+            "iteration {it}: primal {primal:e}, dual {dual:e}"
+        );
+        let (jo, jt) = (qp.objective(&ours), qp.objective(&theirs));
+        assert!(
+            (jo - jt).abs() < 1e-8 * (1.0 + jt.abs()),
+            "iteration {it}: {jo} vs {jt}"
+        );
+        // Saturated: an input bound active at most stages.
+        let active = (0..n)
+            .filter(|&k| ours.lam_u_lo[k].amax().max(ours.lam_u_hi[k].amax()) > 1e-4)
+            .count();
+        assert!(
+            active >= n / 2,
+            "iteration {it}: {active} of {n} stages at a bound"
+        );
+        solver.iterate(&p, &prob).unwrap();
+    }
+}
+
+#[cfg(feature = "clarabel")]
+#[test]
+fn full_sqp_on_the_saturated_slew_agrees_with_clarabel() {
+    // The whole problem to convergence (what `crane ocp` does) with each QP solver.
+    let p = TowerCraneParams::default();
+    let mut costs = [0.0; 2];
+    for (j, kind) in [QpSolverKind::Riccati, QpSolverKind::Clarabel]
+        .into_iter()
+        .enumerate()
+    {
+        let (mut solver, prob) = saturated_slew_solver(kind);
+        let info = solver.solve(&p, &prob, 100).unwrap();
+        assert!(info.converged, "{kind:?}: {info:?}");
+        assert!(info.kkt.max() <= 1e-8, "{kind:?}: {info:?}");
+        // The slew torque at its upper limit at the start of the horizon.
+        assert!((solver.inputs()[0][0] - 10.0).abs() < 1e-6, "{kind:?}");
+        costs[j] = info.cost;
+    }
+    assert!(
+        (costs[0] - costs[1]).abs() < 1e-7 * costs[1],
+        "riccati {} clarabel {}",
+        costs[0],
+        costs[1]
+    );
+}
+
+#[test]
+fn closed_loop_rti_settles_on_the_saturated_slew() {
+    // The hard test `limits` without noise or filter: a slew of 3 rad at the torque limit
+    // with the trolley far out. Every period's QP must solve (a failed one leaves the
+    // previous plan in force) and the crane must settle.
+    let p = TowerCraneParams::default();
+    let x_d = X::from([3.0, 0.0, 2.5, 0.0, 0.0, 0.0, 0.0, 0.0]);
+    let mut x = X::from([0.0, 0.0, 2.5, 0.0, 0.0, 0.0, 0.0, 0.0]);
+    let mut c = NmpcController::<TowerCrane, 4, 8, 2>::new(tower_params(NmpcMode::Rti)).unwrap();
+    c.reset(&U::zeros());
+    let mut settled_at = None;
+    for k in 0..2000 {
+        let step = c.step(&p, &x, &x_d, &X::zeros()).unwrap();
+        assert!(step.u.iter().all(|v| v.abs() <= 10.0));
+        x = crane_runtime::integrate::rk4_period::<TowerCrane, 4, 8, 2>(
+            &p,
+            &x,
+            &step.u,
+            &SVector::zeros(),
+            0.01,
+            2,
+        )
+        .unwrap();
+        if (x - x_d).amax() < 1e-3 {
+            settled_at.get_or_insert(k);
+        } else {
+            settled_at = None;
+        }
+    }
+    let s = c.nmpc_stats();
+    println!("settled at step {settled_at:?}; {s:?}");
+    assert_eq!(s.failures, 0, "{:?}", s.last_error);
+    assert!(settled_at.is_some(), "{:?}", (x - x_d).as_slice());
+}

@@ -68,7 +68,9 @@ impl QpSolverKind {
 pub struct QpParams {
     /// Interior-point iterations at most.
     pub max_iterations: usize,
-    /// Tolerance on the stationarity, equality and bound residuals (infinity norms).
+    /// Tolerance on the stationarity, equality and bound residuals (infinity norms); where
+    /// round-off keeps the residual above it, the Riccati solver accepts it relative to
+    /// `1 +` the size of the QP's linear terms ([`riccati`]).
     pub tolerance: f64,
     /// Tolerance on the mean complementarity `mu`.
     pub complementarity_tolerance: f64,

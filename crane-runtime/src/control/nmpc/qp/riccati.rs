@@ -14,26 +14,35 @@
 //!
 //! ```text
 //! P_N = Qt_N,  R_e = Rt_k + B' P_{k+1} B,  K_k = -R_e^-1 B' P_{k+1} A,
-//! P_k = Qt_k + A' P_{k+1} A + (B' P_{k+1} A)' K_k
+//! P_k = Qt_k + K_k' Rt_k K_k + (A + B K_k)' P_{k+1} (A + B K_k)
 //! ```
 //!
-//! and a forward sweep. `R_e` is factored after scaling it to a unit diagonal: at an active
-//! bound `w` grows like `1 / t` (to `1e12` and beyond near convergence) while the other
-//! diagonal entries stay at the size of `R`, and a pivot test relative to the largest entry
-//! would call such a matrix singular.
+//! and a forward sweep. `P_k` is written as a sum of positive semidefinite terms (equal to
+//! `Qt_k + A' P_{k+1} A + (B' P_{k+1} A)' K_k` at this `K_k`): at an active bound `w` grows
+//! like `1 / t`, and in the difference form the cancellation of such large terms can leave
+//! `P_k` indefinite. For the same reason `R_e` is factored after scaling it to a unit
+//! diagonal: next to a `w` of `1e12` the other diagonal entries stay at the size of `R`, and
+//! a pivot test relative to the largest entry would call the matrix singular.
 //!
 //! Mehrotra's predictor-corrector: the predictor aims at `mu = 0`, the centering
 //! `sigma = (mu_aff / mu)^3`, and the corrector reuses the factorization (one backward vector
 //! pass more). Steps stop 0.995 of the way to the boundary. A step must decrease the mean
-//! complementarity, `mu(alpha) <= (1 - alpha / 100) mu` (the sufficient decrease of the
-//! long-step path-following method, Wright 1997, ch. 6). Mehrotra's second-order term can
-//! violate it: when the affine step is short (a variable whose optimal value lies between its
-//! bounds, such as the stage at which a bang-bang input switches, in a QP whose input weight
-//! is small next to the state weights), the term predicted from it is large and wrong, and
-//! the corrected step swings that variable from one bound to the other, period after period
-//! of iterations, with `mu` never falling. Such a step is replaced by the plain centering
-//! step (target `sigma mu`, no second-order term) with the step halved until the decrease
-//! holds; its derivative `d mu / d alpha = (sigma - 1) mu < 0` guarantees one.
+//! complementarity, `mu(alpha) <= (1 - alpha / 100) mu`, and keep every product `lam t`,
+//! `lam_s s` above `1e-3` times the new mean (the sufficient decrease and the neighbourhood
+//! of the long-step path-following method, Wright 1997, ch. 5-6). Mehrotra's second-order
+//! term can violate them: when the affine step is short (a variable whose optimal value lies
+//! between its bounds, such as the stage at which a bang-bang input switches, in a QP whose
+//! input weight is small next to the state weights), the term predicted from it is large and
+//! wrong, and the corrected step swings that variable from one bound to the other, iteration
+//! after iteration, with `mu` never falling. Such a step is replaced by the plain centering
+//! step (target `max(sigma, 0.1) mu`, no second-order term), halved until both conditions
+//! hold; its derivative `d mu / d alpha = (sigma - 1) mu < 0` guarantees a step.
+//!
+//! Once `mu` is below its tolerance the target stays at a tenth of it (only the residuals
+//! must still fall; a smaller `mu` would only make the Newton systems worse conditioned). The
+//! solve stops when `mu` and the residuals are below their tolerances, or, once the residual
+//! has stopped falling (round-off), when it is below the tolerance times `1 +` the size of the
+//! QP's linear terms (`q_k`, `r_k`, `c_k`, `x_0`, `l1`).
 
 use super::{OcpQp, QpError, QpInfo, QpParams, QpSolution, QpSolver};
 use crate::linalg::Cholesky;
@@ -181,6 +190,13 @@ fn max_step(v: f64, dv: f64, a: f64) -> f64 {
 
 /// Sufficient decrease of `mu` a step must give: `mu(alpha) <= (1 - DECREASE alpha) mu`.
 const DECREASE: f64 = 0.01;
+/// The neighbourhood of the central path the iterates stay in: every complementarity product
+/// at least this fraction of their mean.
+const NEIGHBOURHOOD: f64 = 1e-3;
+/// The least centering target, as a fraction of the complementarity tolerance.
+const MU_FLOOR: f64 = 0.1;
+/// The least centering `sigma` of a safeguard step.
+const MIN_CENTERING: f64 = 0.1;
 /// Halvings of a centering step at most.
 const MAX_HALVINGS: usize = 40;
 /// Fraction of the way to the boundary a step goes.
@@ -522,7 +538,15 @@ impl<const NX: usize, const NU: usize> RiccatiIpm<NX, NU> {
             self.k[k] = kk;
             self.se[k] = se;
             if k >= 1 {
-                let mut pk = qp.q[k] + qp.a[k].transpose() * pn * qp.a[k] + se.transpose() * kk;
+                // P_k = Qt + K' Rt K + (A + B K)' P (A + B K): the same as
+                // Qt + A'PA + (B'PA)' K at the optimal K, but a sum of positive semidefinite
+                // terms, so the cancellation of large terms cannot make it indefinite.
+                let mut rt = qp.r[k];
+                for i in 0..NU {
+                    rt[(i, i)] += self.h_u[k][i];
+                }
+                let acl = qp.a[k] + qp.b[k] * kk;
+                let mut pk = qp.q[k] + kk.transpose() * rt * kk + acl.transpose() * pn * acl;
                 for i in 0..NX {
                     pk[(i, i)] += self.h_x[k][i];
                 }
@@ -602,19 +626,36 @@ impl<const NX: usize, const NU: usize> RiccatiIpm<NX, NU> {
         }
     }
 
-    /// Mean complementarity after a step `alpha` along the current direction.
-    fn mu_at(&self, alpha: f64) -> f64 {
+    /// `(mean, smallest)` complementarity product after a step `alpha` along the current
+    /// direction.
+    fn products_at(&self, alpha: f64) -> (f64, f64) {
         let m = self.pairs();
         if m == 0 {
-            return 0.0;
+            return (0.0, 0.0);
         }
-        let comp: f64 = self
-            .rows
-            .iter()
-            .zip(self.z.iter().zip(&self.dz))
-            .map(|(row, (z, d))| z.step(d, alpha).complementarity(row.soft()))
-            .sum();
-        comp / m as f64
+        let mut comp = 0.0;
+        let mut least = f64::INFINITY;
+        for (row, (z, d)) in self.rows.iter().zip(self.z.iter().zip(&self.dz)) {
+            let v = z.step(d, alpha);
+            comp += v.complementarity(row.soft());
+            least = least.min(v.lam * v.t);
+            if row.soft() {
+                least = least.min(v.lam_s * v.s);
+            }
+        }
+        (comp / m as f64, least)
+    }
+
+    /// Mean complementarity after a step `alpha` along the current direction.
+    fn mu_at(&self, alpha: f64) -> f64 {
+        self.products_at(alpha).0
+    }
+
+    /// True if a step `alpha` along the current direction decreases `mu` enough and keeps
+    /// every product above `gamma` times the new mean.
+    fn acceptable(&self, alpha: f64, mu: f64, gamma: f64, mu_tolerance: f64) -> bool {
+        let (mean, least) = self.products_at(alpha);
+        (mean <= (1.0 - DECREASE * alpha) * mu || mean <= mu_tolerance) && least >= gamma * mean
     }
 
     /// Keeps the current direction's second-order terms for the corrector.
@@ -635,6 +676,16 @@ impl<const NX: usize, const NU: usize> RiccatiIpm<NX, NU> {
             *z = z.step(d, alpha);
         }
     }
+}
+
+/// The size of the QP's linear terms, `max(|q_k|, |r_k|, |c_k|, |x_0|, l1)`: the residual
+/// tolerance is relative to `1 +` it (round-off in the residuals grows with it).
+fn data_scale<const NX: usize, const NU: usize>(qp: &OcpQp<NX, NU>) -> f64 {
+    let amax = |v: f64, m: f64| v.max(m);
+    let mut s = qp.x0.amax().max(qp.soft_l1);
+    s = qp.qv.iter().map(|v| v.amax()).fold(s, amax);
+    s = qp.rv.iter().map(|v| v.amax()).fold(s, amax);
+    qp.c.iter().map(|v| v.amax()).fold(s, amax)
 }
 
 fn qp_is_finite<const NX: usize, const NU: usize>(qp: &OcpQp<NX, NU>) -> bool {
@@ -671,7 +722,10 @@ impl<const NX: usize, const NU: usize> QpSolver<NX, NU> for RiccatiIpm<NX, NU> {
         }
         self.collect_rows(qp);
         self.initialize(qp, sol);
+        let relative_tolerance = params.tolerance * (1.0 + data_scale(qp));
+        let mu_tolerance = params.complementarity_tolerance;
         let mut last = f64::INFINITY;
+        let mut previous = f64::INFINITY;
         let mut result = Err(QpError::MaxIterations { residual: last });
         for it in 0..=params.max_iterations {
             let (worst, mu) = self.residuals(qp, sol);
@@ -680,10 +734,16 @@ impl<const NX: usize, const NU: usize> QpSolver<NX, NU> for RiccatiIpm<NX, NU> {
                 result = Err(QpError::NonFinite);
                 break;
             }
-            if worst <= params.tolerance && mu <= params.complementarity_tolerance {
+            // Converged at the tolerance, or, once the residual has stopped falling (at the
+            // round-off of large data), at the tolerance relative to the data's size.
+            let stalled = worst > 0.5 * previous;
+            if mu <= mu_tolerance
+                && (worst <= params.tolerance || (stalled && worst <= relative_tolerance))
+            {
                 result = Ok(it);
                 break;
             }
+            previous = worst;
             if it == params.max_iterations {
                 result = Err(QpError::MaxIterations { residual: last });
                 break;
@@ -711,29 +771,36 @@ impl<const NX: usize, const NU: usize> QpSolver<NX, NU> for RiccatiIpm<NX, NU> {
             };
             let sigma = ratio * ratio * ratio;
             self.keep_second_order();
+            // The neighbourhood: no product below `gamma` times the mean (or, if one is
+            // already, below half its current share).
+            let gamma = NEIGHBOURHOOD.min(0.5 * self.products_at(0.0).1 / mu);
+            // Below the tolerance `mu` need not fall further (only the residuals must):
+            // driving it to zero would only make `w = lam / t` and the Newton systems
+            // needlessly ill-conditioned.
+            let floor = MU_FLOOR * mu_tolerance;
+            let sigma = sigma.max(floor / mu).min(1.0);
             // Corrector, on the same factorization.
-            let target = sigma * mu;
             let mut alpha = self.direction(
                 qp,
                 sol,
                 Target {
-                    mu: target,
+                    mu: sigma * mu,
                     corrected: true,
                 },
             );
-            if self.mu_at(alpha) > (1.0 - DECREASE * alpha) * mu {
+            if !self.acceptable(alpha, mu, gamma, mu_tolerance) {
                 // The safeguard (module docs): the centering step, shortened until `mu`
-                // decreases enough.
+                // decreases enough and the products stay in the neighbourhood.
                 alpha = self.direction(
                     qp,
                     sol,
                     Target {
-                        mu: target,
+                        mu: sigma.max(MIN_CENTERING) * mu,
                         corrected: false,
                     },
                 );
                 for _ in 0..MAX_HALVINGS {
-                    if self.mu_at(alpha) <= (1.0 - DECREASE * alpha) * mu {
+                    if self.acceptable(alpha, mu, gamma, mu_tolerance) {
                         break;
                     }
                     alpha *= 0.5;

@@ -179,6 +179,28 @@ impl Linearized {
     }
 }
 
+/// Appends a row for every finite bound of `bounds[first..]` (stage `k`, entry `i`: the
+/// variable `var(k, i)`).
+fn push_finite<const N: usize>(
+    rows: &mut Vec<Bound>,
+    side: Side,
+    bounds: &[SVector<f64, N>],
+    first: usize,
+    var: fn(usize, usize) -> Var,
+) {
+    for (k, b) in bounds.iter().enumerate().skip(first) {
+        for (i, b) in b.iter().enumerate() {
+            if b.is_finite() {
+                rows.push(Bound {
+                    var: var(k, i),
+                    side,
+                    b: *b,
+                });
+            }
+        }
+    }
+}
+
 /// Largest `a' <= a` with `v + a' dv >= 0` (`a` if `dv >= 0`).
 fn max_step(v: f64, dv: f64, a: f64) -> f64 {
     if dv < 0.0 {
@@ -208,6 +230,8 @@ pub struct RiccatiIpm<const NX: usize, const NU: usize> {
     n: usize,
     /// The finite bounds of the current QP (capacity: every bound of every stage).
     rows: Vec<Bound>,
+    /// The number of complementarity pairs among them (two per soft row).
+    pairs: usize,
     /// Their iterate, direction, and Mehrotra's second-order terms
     /// `(dlam_aff dt_aff, dlam_s_aff ds_aff)`.
     z: Vec<RowVars>,
@@ -257,6 +281,7 @@ impl<const NX: usize, const NU: usize> RiccatiIpm<NX, NU> {
         RiccatiIpm {
             n,
             rows: Vec::with_capacity(rows),
+            pairs: 0,
             z: vec![RowVars::default(); rows],
             dz: vec![RowVars::default(); rows],
             corr: vec![(0.0, 0.0); rows],
@@ -311,38 +336,15 @@ impl<const NX: usize, const NU: usize> RiccatiIpm<NX, NU> {
     fn collect_rows(&mut self, qp: &OcpQp<NX, NU>) {
         self.rows.clear();
         for side in Side::BOTH {
-            let (lo, hi) = (&qp.u_lo, &qp.u_hi);
-            let bounds = if side == Side::Lo { lo } else { hi };
-            for (k, b) in bounds.iter().enumerate() {
-                for (i, b) in b.iter().enumerate() {
-                    if b.is_finite() {
-                        self.rows.push(Bound {
-                            var: Var::U(k, i),
-                            side,
-                            b: *b,
-                        });
-                    }
-                }
-            }
-            let (lo, hi) = (&qp.x_lo, &qp.x_hi);
-            let bounds = if side == Side::Lo { lo } else { hi };
-            for (k, b) in bounds.iter().enumerate().skip(1) {
-                for (i, b) in b.iter().enumerate() {
-                    if b.is_finite() {
-                        self.rows.push(Bound {
-                            var: Var::X(k, i),
-                            side,
-                            b: *b,
-                        });
-                    }
-                }
-            }
+            let (u, x) = match side {
+                Side::Lo => (&qp.u_lo, &qp.x_lo),
+                Side::Hi => (&qp.u_hi, &qp.x_hi),
+            };
+            push_finite(&mut self.rows, side, u, 0, Var::U);
+            // `x_0` is given: its bounds do not count.
+            push_finite(&mut self.rows, side, x, 1, Var::X);
         }
-    }
-
-    /// The number of complementarity pairs.
-    fn pairs(&self) -> usize {
-        self.rows.iter().map(|r| if r.soft() { 2 } else { 1 }).sum()
+        self.pairs = self.rows.iter().map(|r| if r.soft() { 2 } else { 1 }).sum();
     }
 
     /// The starting point: inputs at zero (projected on their bounds), states by forward
@@ -445,7 +447,7 @@ impl<const NX: usize, const NU: usize> RiccatiIpm<NX, NU> {
                 .max(self.r_dyn[k].amax())
                 .max(self.r_x[k + 1].amax());
         }
-        let m = self.pairs();
+        let m = self.pairs;
         let mu = if m > 0 { comp / m as f64 } else { 0.0 };
         (worst, mu)
     }
@@ -629,7 +631,7 @@ impl<const NX: usize, const NU: usize> RiccatiIpm<NX, NU> {
     /// `(mean, smallest)` complementarity product after a step `alpha` along the current
     /// direction.
     fn products_at(&self, alpha: f64) -> (f64, f64) {
-        let m = self.pairs();
+        let m = self.pairs;
         if m == 0 {
             return (0.0, 0.0);
         }

@@ -20,7 +20,11 @@
 
 use std::fmt::Write as _;
 
-use crane_runtime::model::ModelInfo;
+use crate::error::{failed, Error};
+use crate::montecarlo::run_parallel;
+use crate::run::{load_study, metrics, params, run, settings, verdict, ModelRef, RunOptions};
+use crate::study::Law;
+use crane_runtime::model::{CraneModel, ModelInfo};
 use plotters::prelude::*;
 use serde::Serialize;
 
@@ -408,4 +412,89 @@ pub fn write(
         .map_err(|e| failed(format!("cannot draw the starts: {}.", clause(e))))?;
     staging.write(&format!("{stem}.svg"), svg.as_bytes())?;
     Ok(staging.publish()?)
+}
+
+/// `crane basin`: every law in `laws` from `samples` starts drawn over the declared ranges
+/// (scaled by `scale`), towards the setpoint of test `n`, on `threads` threads.
+pub fn basin<M, const NQ: usize, const NX: usize, const NU: usize, const NY: usize>(
+    model: &ModelRef,
+    n: usize,
+    laws: &[Law],
+    samples: usize,
+    scale: f64,
+    threads: usize,
+    options: &RunOptions,
+) -> Result<BasinOutcome, Error>
+where
+    M: CraneModel<NQ, NX, NU>,
+{
+    let study = load_study::<M, NQ, NX, NU, NY>(model, options)?;
+    let scenario = study.scenario(n)?.clone();
+    let (p, _) = params::<M, NQ, NX, NU>(options)?;
+    let (x_d, _) = scenario.reference.at(scenario.duration);
+    let omega = crate::study::bryson::at_operating_point::<M, NQ, NX, NU>(&p, &x_d, None)
+        .map_err(|e| {
+            failed(format!(
+                "the pendulum frequency at the setpoint of {} is unknown: {e}.",
+                scenario.name
+            ))
+        })?
+        .omega;
+    let bbox = BasinBox {
+        scale,
+        omega,
+        seed: options.seed,
+    };
+    let info = M::info();
+    let starts: Vec<Vec<f64>> = (0..samples)
+        .map(|i| draw_start(info, NX, &bbox, i))
+        .collect();
+    let mut per_law = Vec::with_capacity(laws.len());
+    for law in laws {
+        let mut opts = options.clone();
+        opts.controller.law = Some(law.name().to_string());
+        per_law.push(settings::<M, NQ, NX, NU, NY>(&study, &opts)?);
+    }
+    let names: Vec<String> = laws.iter().map(|l| l.name().to_string()).collect();
+    let one = |job: usize| -> BasinRun {
+        let (sample, l) = (job / laws.len(), job % laws.len());
+        let mut st = study.clone();
+        st.scenarios[n - 1].x0 = core::array::from_fn(|i| starts[sample][i]);
+        let mut settings = per_law[l].clone();
+        settings.seed = options.seed.wrapping_add(sample as u64);
+        let outcome = run::<M, NQ, NX, NU, NY>(model.key, &st, n, &settings).and_then(|traj| {
+            let m = metrics::<M, NQ, NX, NU>(&traj)?;
+            Ok((traj, m))
+        });
+        let law = names[l].clone();
+        match outcome {
+            Ok((traj, m)) => {
+                let v = verdict(info, &traj, &m);
+                BasinRun {
+                    sample,
+                    law,
+                    converged: v.converged,
+                    diverged: v.diverged,
+                    settle_time: if v.diverged { None } else { v.settle },
+                    reason: v.reason,
+                }
+            }
+            Err(e) => BasinRun {
+                sample,
+                law,
+                converged: false,
+                diverged: false,
+                settle_time: None,
+                reason: e.to_string(),
+            },
+        }
+    };
+    let runs = run_parallel(samples * laws.len(), threads, one)?;
+    let summary = summarize(model.key, &scenario.name, &bbox, samples, &names, &runs);
+    Ok(BasinOutcome {
+        summary,
+        starts,
+        runs,
+        laws: names,
+    })
 }

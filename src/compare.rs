@@ -4,8 +4,15 @@
 //! settle time against effort (the figure of the coordinates and the replay page are in
 //! [`crate::report`]).
 
-use crate::report::Metrics;
-use crate::study::Law;
+use crate::error::{clause, failed, input, Error};
+use crate::report::{Metrics, Progress};
+use crate::run::{
+    describe, divergence_message, load_study, metrics, run, settings, ModelRef, RunOptions,
+};
+use crate::study::{Law, RunSettings};
+use crane_runtime::model::CraneModel;
+use crane_runtime::simulate::Trajectory;
+use nalgebra::SVector;
 use plotters::prelude::*;
 use std::fmt::Write as _;
 
@@ -421,3 +428,223 @@ const COLORS: [RGBColor; 6] = [
     RGBColor(130, 40, 170),
     RGBColor(20, 150, 160),
 ];
+
+/// Every law on every test, run: what `crane compare` writes.
+#[derive(Clone, Debug)]
+pub struct Comparison<P, const NX: usize, const NU: usize> {
+    /// The settings behind the runs (of the study's own law), as text.
+    pub header: String,
+    /// Per test, every law's outcome.
+    pub tests: Vec<TestComparison>,
+    /// Every run that finished, with its plant (the figures and replays draw them).
+    pub runs: Vec<ComparedRun<P, NX, NU>>,
+    /// The effort sweep was run.
+    pub sweep: bool,
+}
+
+/// One finished run of a law on a test.
+#[derive(Clone, Debug)]
+pub struct ComparedRun<P, const NX: usize, const NU: usize> {
+    /// The test, 0-based.
+    pub test: usize,
+    /// The plant's parameters.
+    pub plant: P,
+    /// The law.
+    pub law: Law,
+    /// The run.
+    pub trajectory: Trajectory<NX, NU>,
+}
+
+/// Runs every law on every test of the study in force (and, with `sweep`, every law again
+/// with its `r` scaled by [`EFFORT_FACTORS`], in parallel). Every law is held to the study's
+/// limits (the section's, as the study's own law reads them); `paper` has none and is marked.
+pub fn compare<M, const NQ: usize, const NX: usize, const NU: usize, const NY: usize>(
+    model: &ModelRef,
+    options: &RunOptions,
+    sweep: bool,
+    progress: &mut Progress,
+) -> Result<Comparison<M::Params, NX, NU>, Error>
+where
+    M: CraneModel<NQ, NX, NU>,
+{
+    let key = model.key;
+    let study = load_study::<M, NQ, NX, NU, NY>(model, options)?;
+    let own = settings::<M, NQ, NX, NU, NY>(&study, options)?;
+    let header = describe::<M, NQ, NX, NU, NY>(&study, &own);
+    // Every law is held to the study's limits (the section's, as the study's own law reads
+    // them); `paper` has none and is marked.
+    let mut common = options.clone();
+    common.controller.law = Some(Law::LqrStep.name().to_string());
+    let limits = settings::<M, NQ, NX, NU, NY>(&study, &common)?
+        .controller
+        .limits::<M, NQ>()
+        .map_err(|e| input(format!("the study's controller section: {}.", clause(e))))?;
+    let base_r = settings::<M, NQ, NX, NU, NY>(&study, &common)?
+        .controller
+        .params()
+        .map(|p| p.r)
+        .unwrap_or(1.0);
+    let mut tests = Vec::new();
+    let mut kept = Vec::new();
+    let laws = Law::ALL;
+    for (i, scenario) in study.scenarios.iter().enumerate() {
+        let mut runs = Vec::new();
+        for law in laws {
+            progress.start(&format!("{} {} {}", key, scenario.name, law.name()));
+            let mut opts = options.clone();
+            opts.controller.law = Some(law.name().to_string());
+            let outcome = settings::<M, NQ, NX, NU, NY>(&study, &opts).and_then(|settings| {
+                let traj = run::<M, NQ, NX, NU, NY>(key, &study, i + 1, &settings)?;
+                let effort = effort::<M, NQ, NX, NU, NY>(&settings, &traj, &limits)?;
+                kept.push(ComparedRun {
+                    test: i,
+                    plant: settings.plant.clone(),
+                    law,
+                    trajectory: traj.clone(),
+                });
+                let m = metrics::<M, NQ, NX, NU>(&traj)?;
+                let diverged = traj
+                    .divergence
+                    .as_ref()
+                    .map(|d| divergence_message(M::info(), d));
+                Ok(LawResult::new(&m, diverged).with_effort(effort))
+            });
+            let note = match &outcome {
+                Ok(r) if r.diverged.is_some() => "diverged".to_string(),
+                Ok(r) => r
+                    .settle
+                    .map_or("did not settle".into(), |t| format!("settled in {t:.1} s")),
+                Err(_) => "failed".into(),
+            };
+            progress.finish(&note);
+            runs.push(LawRun {
+                law,
+                outcome: outcome.map_err(|e| e.to_string()),
+            });
+        }
+        tests.push(TestComparison {
+            test: scenario.name.clone(),
+            description: scenario.description.clone(),
+            runs,
+        });
+    }
+    if sweep {
+        // Every (test, law, factor) but the factor 1, in parallel; each run is a pure
+        // function of its index, so the order of the threads does not matter.
+        let others: Vec<f64> = EFFORT_FACTORS.into_iter().filter(|f| *f != 1.0).collect();
+        let per_test = laws.len() * others.len();
+        let jobs = study.scenarios.len() * per_test;
+        progress.start(&format!(
+            "{}: {jobs} runs of the effort sweep (r x 0.25 ... 4)",
+            key
+        ));
+        let one = |job: usize| -> Option<EffortPoint> {
+            let (i, rest) = (job / per_test, job % per_test);
+            let (law, factor) = (laws[rest / others.len()], others[rest % others.len()]);
+            let mut opts = options.clone();
+            opts.controller.law = Some(law.name().to_string());
+            opts.controller.r = Some(base_r * factor);
+            let settings = settings::<M, NQ, NX, NU, NY>(&study, &opts).ok()?;
+            let traj = run::<M, NQ, NX, NU, NY>(key, &study, i + 1, &settings).ok()?;
+            let effort = effort::<M, NQ, NX, NU, NY>(&settings, &traj, &limits).ok()?;
+            let m = metrics::<M, NQ, NX, NU>(&traj).ok()?;
+            Some(EffortPoint {
+                factor,
+                excess_energy: effort.excess_energy,
+                settle: if traj.divergence.is_none() {
+                    m.convergence_time()
+                } else {
+                    None
+                },
+            })
+        };
+        let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+        let points = crate::montecarlo::run_parallel(jobs, threads, one)?;
+        progress.finish("done");
+        for (i, t) in tests.iter_mut().enumerate() {
+            for (l, run) in t.runs.iter_mut().enumerate() {
+                if let Ok(m) = &mut run.outcome {
+                    let at = i * per_test + l * others.len();
+                    let mut sweep: Vec<EffortPoint> = points[at..at + others.len()]
+                        .iter()
+                        .flatten()
+                        .copied()
+                        .collect();
+                    sweep.push(EffortPoint {
+                        factor: 1.0,
+                        excess_energy: m.excess_energy,
+                        settle: if m.diverged.is_none() { m.settle } else { None },
+                    });
+                    sweep.sort_by(|a, b| a.factor.total_cmp(&b.factor));
+                    m.sweep = sweep;
+                }
+            }
+        }
+    }
+    Ok(Comparison {
+        header,
+        tests,
+        runs: kept,
+        sweep,
+    })
+}
+
+/// The effort of a run beyond holding the setpoint, and its samples beyond `limits`.
+pub fn effort<M, const NQ: usize, const NX: usize, const NU: usize, const NY: usize>(
+    settings: &RunSettings<M::Params, NX, NU, NY>,
+    traj: &Trajectory<NX, NU>,
+    limits: &[Option<(f64, f64)>; NU],
+) -> Result<RunEffort, Error>
+where
+    M: CraneModel<NQ, NX, NU>,
+{
+    let mut energy = 0.0;
+    let mut violations = 0;
+    let mut held: Option<([f64; NX], SVector<f64, NU>)> = None;
+    for k in 0..traj.t.len() {
+        let x_d = traj.x_d[k];
+        let u_eq = match held {
+            Some((at, u)) if at == x_d => u,
+            _ => {
+                let u = crane_runtime::control::equilibrium_input::<M, NQ, NX, NU>(
+                    &settings.model,
+                    &SVector::from(x_d),
+                )
+                .map_err(|e| {
+                    failed(format!(
+                        "no input holds the setpoint at t = {:.2} s: {}.",
+                        traj.t[k],
+                        clause(e)
+                    ))
+                })?;
+                held = Some((x_d, u));
+                u
+            }
+        };
+        let u = SVector::<f64, NU>::from(traj.u[k]);
+        if k + 1 < traj.t.len() {
+            energy += (u - u_eq).norm_squared() * (traj.t[k + 1] - traj.t[k]);
+        }
+        let beyond = u.iter().zip(limits).any(|(v, l)| match l {
+            Some((lo, hi)) => {
+                *v < lo - 1e-9 * lo.abs().max(1.0) || *v > hi + 1e-9 * hi.abs().max(1.0)
+            }
+            None => false,
+        });
+        violations += usize::from(beyond);
+    }
+    let unlimited = settings
+        .controller
+        .limits::<M, NQ>()
+        .map(|l| {
+            l.iter()
+                .all(|b| b.is_none_or(|(lo, hi)| lo.is_infinite() && hi.is_infinite()))
+        })
+        .unwrap_or(false);
+    Ok(RunEffort {
+        excess_energy: energy,
+        limit_violations: violations,
+        unlimited,
+        control_time: traj.control_time.clone(),
+    })
+}

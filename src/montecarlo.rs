@@ -13,6 +13,9 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::error::{clause, failed, Error};
+use crate::run::{describe, load_study, metrics, settings, verdict, ModelRef, RunOptions};
+use crate::study::{RunSettings, Study};
+use crane_runtime::model::{CraneModel, Parameters};
 
 /// One Monte Carlo run.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -319,4 +322,146 @@ fn histogram(summary: &McSummary, runs: &[McRun]) -> Result<String, String> {
         root.present().map_err(|e| e.to_string())?;
     }
     Ok(svg)
+}
+
+/// The command line's checks of `--runs` and `--spread`.
+pub fn check(runs: usize, spread_pct: f64) -> Result<(), Error> {
+    if !(1..=1_000_000).contains(&runs) {
+        return Err(crate::error::input("--runs must be 1 to 1000000."));
+    }
+    if !(spread_pct.is_finite() && (0.0..=90.0).contains(&spread_pct)) {
+        return Err(crate::error::input(
+            "--spread must be a percentage from 0 to 90.",
+        ));
+    }
+    Ok(())
+}
+
+/// A Monte Carlo study of test `n` set up once: the study, the nominal settings and the
+/// nominal plant. Each run ([`MonteCarlo::run`]) is a pure function of its index and the
+/// seed, so runs can be made anywhere, in any order, and gathered with [`summarize`].
+pub struct MonteCarlo<M, const NQ: usize, const NX: usize, const NU: usize, const NY: usize>
+where
+    M: CraneModel<NQ, NX, NU>,
+{
+    key: &'static str,
+    study: Study<NQ, NX, NU, NY>,
+    n: usize,
+    spread_pct: f64,
+    seed: u64,
+    base: RunSettings<M::Params, NX, NU, NY>,
+    nominal: Vec<f64>,
+    /// The settings behind the runs, as text.
+    pub header: String,
+    /// The test's name.
+    pub test: String,
+}
+
+impl<M, const NQ: usize, const NX: usize, const NU: usize, const NY: usize>
+    MonteCarlo<M, NQ, NX, NU, NY>
+where
+    M: CraneModel<NQ, NX, NU>,
+{
+    /// Sets up Monte Carlo runs of test `n` (1-based) of the study in force, the plant's
+    /// parameters drawn within `spread_pct` % of nominal.
+    pub fn new(
+        model: &ModelRef,
+        n: usize,
+        spread_pct: f64,
+        options: &RunOptions,
+    ) -> Result<Self, Error> {
+        let study = load_study::<M, NQ, NX, NU, NY>(model, options)?;
+        let test = study.scenario(n)?.name.clone();
+        let base = settings::<M, NQ, NX, NU, NY>(&study, options)?;
+        let header = describe::<M, NQ, NX, NU, NY>(&study, &base);
+        let nominal: Vec<f64> = M::info()
+            .params
+            .iter()
+            .map(|d| base.plant.get(d.name).unwrap_or(f64::NAN))
+            .collect();
+        Ok(MonteCarlo {
+            key: model.key,
+            study,
+            n,
+            spread_pct,
+            seed: options.seed,
+            base,
+            nominal,
+            header,
+            test,
+        })
+    }
+
+    /// Run `run` (0-based): its plant drawn by [`draw`], its noise seeded with `seed + run`.
+    pub fn run(&self, run: usize) -> McRun {
+        let info = M::info();
+        let units: Vec<&str> = info.params.iter().map(|d| d.unit).collect();
+        let values = draw(&self.nominal, &units, self.spread_pct, self.seed, run);
+        let mut settings = self.base.clone();
+        settings.seed = self.seed.wrapping_add(run as u64);
+        let mut bad = None;
+        for (d, v) in info.params.iter().zip(&values) {
+            if let Err(e) = settings.plant.set(d.name, *v) {
+                bad = Some(e.to_string());
+            }
+        }
+        let outcome = match bad {
+            Some(e) => Err(e),
+            None => crate::run::run::<M, NQ, NX, NU, NY>(self.key, &self.study, self.n, &settings)
+                .map_err(|e| e.to_string())
+                .and_then(|traj| {
+                    metrics::<M, NQ, NX, NU>(&traj)
+                        .map(|m| (traj, m))
+                        .map_err(|e| e.to_string())
+                }),
+        };
+        match outcome {
+            Ok((traj, m)) => {
+                let v = verdict(info, &traj, &m);
+                McRun {
+                    run,
+                    params: values,
+                    converged: v.converged,
+                    diverged: v.diverged,
+                    settle_time: v.settle,
+                    reason: v.reason,
+                }
+            }
+            Err(e) => McRun {
+                run,
+                params: values,
+                converged: false,
+                diverged: false,
+                settle_time: None,
+                reason: e,
+            },
+        }
+    }
+
+    /// The summary of `runs` (gathered from anywhere, in run order).
+    pub fn summarize(&self, runs: &[McRun]) -> McSummary {
+        summarize(self.key, &self.test, self.spread_pct, self.seed, runs)
+    }
+}
+
+/// `runs` Monte Carlo runs of test `n` with the plant's parameters drawn within
+/// `spread_pct` % of nominal, on `threads` threads.
+pub fn montecarlo<M, const NQ: usize, const NX: usize, const NU: usize, const NY: usize>(
+    model: &ModelRef,
+    n: usize,
+    runs: usize,
+    spread_pct: f64,
+    threads: usize,
+    options: &RunOptions,
+) -> Result<McOutcome, Error>
+where
+    M: CraneModel<NQ, NX, NU>,
+{
+    let mc = MonteCarlo::<M, NQ, NX, NU, NY>::new(model, n, spread_pct, options)?;
+    let all = run_parallel(runs, threads, |run| mc.run(run))?;
+    Ok(McOutcome {
+        summary: mc.summarize(&all),
+        runs: all,
+        header: mc.header,
+    })
 }

@@ -5,6 +5,7 @@
 //! any field of [`OcpSpec`].
 
 use crate::error::{failed, input, Error};
+use crate::run::{load_study, settings, ModelRef, RunOptions};
 use crate::study::UniqueMap;
 use crane_runtime::control::nmpc::{
     coordinate_ranges, NmpcMode, NmpcParams, OcpInfo, OcpProblem, OcpSolver, QpSolverKind,
@@ -269,4 +270,32 @@ where
     let params = params_from_spec::<M, NQ, NX, NU>(study, spec)?;
     let (out, info) = solve_once::<M, NQ, NX, NU>(model, params, &x0, &x_d)?;
     Ok((out, info.converged))
+}
+
+/// Solves the NMPC's optimal control problem once from `x0` to `setpoint` (by state name)
+/// with the study's weights and limits under `spec`: the JSON `crane ocp` prints, and
+/// whether the SQP converged.
+pub fn ocp<M, const NQ: usize, const NX: usize, const NU: usize, const NY: usize>(
+    model: &ModelRef,
+    options: &RunOptions,
+    x0: &UniqueMap<f64>,
+    setpoint: &UniqueMap<f64>,
+    spec: &OcpSpec,
+) -> Result<(Value, bool), Error>
+where
+    M: CraneModel<NQ, NX, NU>,
+{
+    let study = load_study::<M, NQ, NX, NU, NY>(model, options)?;
+    // The study's weights and limits, as every law of the section reads them; the NMPC
+    // settings of the section under those of `spec`.
+    let mut common = options.clone();
+    common.controller.law = Some(crate::study::Law::LqrStep.name().to_string());
+    let settings = settings::<M, NQ, NX, NU, NY>(&study, &common)?;
+    let base = settings
+        .controller
+        .params()
+        .ok_or_else(|| failed("the study's controller section has no weights.".to_string()))?;
+    let section = study.file.controller.overlay(&options.controller);
+    let spec = spec.under(&section);
+    run::<M, NQ, NX, NU>(&settings.model, base, x0, setpoint, &spec)
 }

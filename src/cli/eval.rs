@@ -6,10 +6,11 @@
 //! a complete result) and the exit code tells the class of the failure.
 
 use super::{json_arg, model, usage, CliError};
+use crane::eval::Evaluation;
 use crane::report::stdout::{classify, emit};
 use crane::study::UniqueMap;
 use serde::Deserialize;
-use serde_json::Value;
+use serde_json::{json, Map, Value};
 use std::io::{self, BufRead, BufReader, BufWriter, Write};
 
 /// Arguments of `crane eval`.
@@ -83,6 +84,35 @@ fn finite(v: Value) -> Result<Value, CliError> {
     }
 }
 
+/// The JSON object `crane eval` prints for one point (`points` by name).
+fn to_json(e: &Evaluation) -> Value {
+    let params: Map<String, Value> = e
+        .params
+        .iter()
+        .map(|(name, v)| (name.clone(), json!(v)))
+        .collect();
+    let points: Map<String, Value> = e
+        .points
+        .iter()
+        .map(|(name, r)| (name.clone(), json!(r)))
+        .collect();
+    json!({
+        "model": e.model,
+        "params": params,
+        "x": Value::from(e.x.clone()),
+        "u": Value::from(e.u.clone()),
+        "M": Value::from(e.mass.clone()),
+        "Cqd": Value::from(e.cqd.clone()),
+        "G": Value::from(e.gravity.clone()),
+        "f": Value::from(e.f.clone()),
+        "g": Value::from(e.g.clone()),
+        "xdot": Value::from(e.xdot.clone()),
+        "A": Value::from(e.a.clone()),
+        "B": Value::from(e.b.clone()),
+        "points": points,
+    })
+}
+
 /// Runs `crane eval`.
 pub fn run(args: &Args) -> Result<(), CliError> {
     let m = model(&args.model)?;
@@ -95,7 +125,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         for (k, v) in params.iter() {
             all.insert(k.clone(), *v);
         }
-        m.eval(&all, x, u).and_then(finite)
+        m.eval(&all, x, u).map(|e| to_json(&e)).and_then(finite)
     };
     if let Some(path) = &args.cases {
         return stream_cases(path, eval);

@@ -37,6 +37,7 @@ pub mod csv;
 pub mod error;
 pub mod figures;
 pub mod metrics;
+pub mod operations;
 pub mod outputs;
 pub mod progress;
 pub mod publish;
@@ -53,6 +54,7 @@ pub use metrics::{
     setpoint_segments, settle_time, swing_state_indices, Metrics, MetricsParams, SettleParams,
     SettleSegment,
 };
+pub use operations::{write_comparison, write_study};
 pub use outputs::{stage_comparison, write_run_outputs, write_run_outputs_of};
 pub use progress::Progress;
 pub use replay::{replay_html, replay_json, ReplayParams};

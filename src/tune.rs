@@ -1,0 +1,194 @@
+//! `crane tune`: the smallest attenuation `rho_min` at an operating point, with the study's
+//! weights and with Bryson's rule ([`crate::study::bryson`]), and a controller section for a
+//! study file with each.
+
+use crate::error::{failed, input, Error};
+use crate::run::{load_study, params, settings, vector, ModelRef, RunOptions};
+use crate::study::bryson;
+use crane_runtime::control::equilibrium_input;
+use crane_runtime::linalg::{rho_min, RhoMinParams};
+use crane_runtime::model::CraneModel;
+use nalgebra::{SMatrix, SVector};
+
+/// The result of `crane tune`.
+#[derive(Clone, Debug)]
+pub struct Tuning {
+    /// The study in force (a path, or `default study`).
+    pub study: String,
+    /// Smallest attenuation with a stabilizing positive definite solution.
+    pub rho_min: f64,
+    /// The study's rho.
+    pub rho: f64,
+    /// The study's r.
+    pub r: f64,
+    /// The operating point.
+    pub x: Vec<f64>,
+    /// The input at the operating point.
+    pub u: Vec<f64>,
+    /// The diagonal of `Q` by state name.
+    pub q: Vec<(String, f64)>,
+    /// The input limits in force by input name.
+    pub limits: Vec<(String, f64, f64)>,
+    /// Bryson's rule at the same point, with the same limits.
+    pub bryson: BrysonTuning,
+}
+
+/// Bryson's weights at the operating point of `crane tune` (see [`crate::study::bryson`]).
+#[derive(Clone, Debug)]
+pub struct BrysonTuning {
+    /// The diagonal of `Q` by state name.
+    pub q: Vec<(String, f64)>,
+    /// The input weight.
+    pub r: f64,
+    /// `rho_min` with these weights.
+    pub rho_min: f64,
+    /// The scales behind the weights, as comment lines of a study file.
+    pub notes: String,
+}
+
+impl Tuning {
+    /// A controller section for a study file with the study's weights and
+    /// `rho = factor * rho_min` at this point.
+    pub fn controller_section(&self, factor: f64) -> String {
+        self.section(&self.q, self.r, self.rho_min, factor, "")
+    }
+
+    /// A controller section for a study file with Bryson's weights and
+    /// `rho = factor * rho_min` (with those weights) at this point; the scales are comments.
+    pub fn bryson_section(&self, factor: f64) -> String {
+        let b = &self.bryson;
+        self.section(&b.q, b.r, b.rho_min, factor, &b.notes)
+    }
+
+    fn section(
+        &self,
+        q: &[(String, f64)],
+        r: f64,
+        rho_min: f64,
+        factor: f64,
+        notes: &str,
+    ) -> String {
+        let q: Vec<String> = q.iter().map(|(k, v)| format!("\"{k}\": {v:?}")).collect();
+        let limits: Vec<String> = self
+            .limits
+            .iter()
+            .filter(|(_, lo, hi)| lo.is_finite() && hi.is_finite())
+            .map(|(k, lo, hi)| format!("\"{k}\": ({lo:?}, {hi:?})"))
+            .collect();
+        let mut s = format!(
+            "    controller: (\n{notes}        law: \"hinf\",\n        q: {{{}}},\n        r: {r:?},\n        // {factor} rho_min ({rho_min:.4}) at x = {:?}\n        rho: {:.4},\n",
+            q.join(", "),
+            self.x,
+            factor * rho_min
+        );
+        if !limits.is_empty() {
+            s.push_str(&format!("        limits: {{{}}},\n", limits.join(", ")));
+        }
+        s.push_str("        feedforward: true,\n    ),\n");
+        s
+    }
+}
+
+/// `rho_min` at an operating point (default: the setpoint of test 1 and its equilibrium
+/// input), with the study's `Q`, `r` and the model parameters of `options`, and Bryson's
+/// weights at the same point with their `rho_min`.
+pub fn tune<M, const NQ: usize, const NX: usize, const NU: usize, const NY: usize>(
+    model: &ModelRef,
+    options: &RunOptions,
+    x: Option<&[f64]>,
+    u: Option<&[f64]>,
+) -> Result<Tuning, Error>
+where
+    M: CraneModel<NQ, NX, NU>,
+{
+    let study = load_study::<M, NQ, NX, NU, NY>(model, options)?;
+    let (p, _) = params::<M, NQ, NX, NU>(options)?;
+    let settings = settings::<M, NQ, NX, NU, NY>(&study, options)?;
+    let c = settings.controller.params().ok_or_else(|| {
+        input(format!(
+            "`crane tune` tunes the laws of the H-infinity family (hinf, paper, lqr-step, lqr), not `{}`.",
+            settings.controller.law().name()
+        ))
+    })?;
+    let first = study.scenario(1)?;
+    let x = match x {
+        Some(x) => vector::<NX>("x", x)?,
+        None => first.reference.at(0.0).0,
+    };
+    let u = match u {
+        Some(u) => vector::<NU>("u", u)?,
+        // The input that holds x (for a gravity-loaded joint it is not zero).
+        None => equilibrium_input::<M, NQ, NX, NU>(&p, &x).map_err(|e| {
+            failed(format!(
+                "no input holds the operating point: {}.",
+                crate::error::clause(e)
+            ))
+        })?,
+    };
+    let lin = M::linearize(&p, &x, &u).map_err(|e| {
+        failed(format!(
+            "the model cannot be linearized there: {}.",
+            crate::error::clause(e)
+        ))
+    })?;
+    let l = c.channel_at::<M, NQ>(&p, &x).map_err(|e| {
+        failed(format!(
+            "the disturbance channel cannot be formed there: {}.",
+            crate::error::clause(e)
+        ))
+    })?;
+    let rho_min_with = |q: &SMatrix<f64, NX, NX>, r: f64, what: &str| {
+        rho_min(&lin.a, &lin.b, q, r, &l, &RhoMinParams::default()).map_err(|e| {
+            failed(format!(
+                "rho_min could not be found with {what}: {}.",
+                crate::error::clause(e)
+            ))
+        })
+    };
+    let rho = rho_min_with(&c.q, c.r, "the study's weights")?;
+    let info = M::info();
+    // Bryson's rule with the limits in force (the study's, else the model file's).
+    let limits: [Option<(f64, f64)>; NU] = match c.limits {
+        Some(l) => l.map(Some),
+        None => bryson::declared_limits(info),
+    };
+    let weights = bryson::from_linearization(info, &lin.a, &lin.b, &u, &limits)
+        .map_err(|m| failed(format!("Bryson's rule has no weights here: {m}.")))?;
+    let bryson_q = SMatrix::from_diagonal(&SVector::<f64, NX>::from(weights.q));
+    let named = |q: &SMatrix<f64, NX, NX>| -> Vec<(String, f64)> {
+        (0..NX)
+            .map(|i| {
+                (
+                    info.states.get(i).copied().unwrap_or("?").to_string(),
+                    q[(i, i)],
+                )
+            })
+            .collect()
+    };
+    let bryson = BrysonTuning {
+        q: named(&bryson_q)
+            .into_iter()
+            .map(|(k, v)| (k, bryson::significant(v)))
+            .collect(),
+        r: bryson::significant(weights.r),
+        rho_min: rho_min_with(&bryson_q, weights.r, "Bryson's weights")?,
+        notes: weights.describe(info, "        "),
+    };
+    Ok(Tuning {
+        study: study.path.clone(),
+        rho_min: rho,
+        rho: c.rho,
+        r: c.r,
+        x: x.as_slice().to_vec(),
+        u: u.as_slice().to_vec(),
+        q: named(&c.q),
+        limits: c.limits.map_or(Vec::new(), |l| {
+            info.inputs
+                .iter()
+                .zip(l.iter())
+                .map(|(u, (lo, hi))| (u.name.to_string(), *lo, *hi))
+                .collect()
+        }),
+        bryson,
+    })
+}

@@ -27,7 +27,7 @@ pub use resolve::{
     parse, resolve, resolve_controller, resolve_disturbance_model, resolve_filter,
     rho_min_at_setpoint, Study,
 };
-pub use runner::{run_test, RunSettings};
+pub use runner::{run_setup, run_test, LoopOverrides, RunSettings};
 pub use scenario::{Scenario, WindSettings};
 pub use tower::{
     run_test as run_tower_test, tower_controller_params, tower_disturbance_model,

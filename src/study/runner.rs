@@ -63,20 +63,29 @@ where
     (bounds, error)
 }
 
-/// Runs test `n` (1-based) of `study` on model `M`.
-pub fn run_test<M, const NQ: usize, const NX: usize, const NU: usize, const NY: usize>(
+/// Changes of a test's loop for programs that drive a study directly (benches, tests).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct LoopOverrides {
+    /// Duration replacing the scenario's, seconds.
+    pub duration: Option<f64>,
+    /// Plant RK4 sub-steps per period replacing the study's.
+    pub plant_substeps: Option<usize>,
+}
+
+/// The full setup of test `n` (1-based) of `study` on model `M` under `run`: the one place
+/// where a [`ClosedLoopSetup`] is filled. The plant is `run.plant` with the test's own plant
+/// parameters over it; the sampling period is the law's; the disturbances are the test's own
+/// and `run.extra`.
+pub fn run_setup<M, const NQ: usize, const NX: usize, const NU: usize, const NY: usize>(
     study: &Study<NQ, NX, NU, NY>,
     n: usize,
     run: &RunSettings<M::Params, NX, NU, NY>,
-) -> Result<Trajectory<NX, NU>, StudyError>
+    overrides: LoopOverrides,
+) -> Result<RunSetup<M, NQ, NX, NU, NY>, StudyError>
 where
     M: CraneModel<NQ, NX, NU>,
 {
     let scenario = study.scenario(n)?;
-    let fail = |error| StudyError::Simulation {
-        test: scenario.name.clone(),
-        error,
-    };
     let (bounds, error_bound) = divergence_bounds::<M, NQ, NX, NU>();
     let mut plant = run.plant.clone();
     for (i, v) in &scenario.plant {
@@ -87,11 +96,13 @@ where
     let setup = ClosedLoopSetup::<M, NQ, NX, NU, NY> {
         model: run.model.clone(),
         plant,
-        ts: study.file.ts,
-        plant_substeps: study.file.plant_substeps,
+        ts: run.controller.ts(),
+        plant_substeps: overrides
+            .plant_substeps
+            .unwrap_or(study.file.plant_substeps),
         noise_sigma: if run.noise { study.noise } else { [0.0; NY] },
         seed: run.seed,
-        duration: scenario.duration,
+        duration: overrides.duration.unwrap_or(scenario.duration),
         x0: scenario.x0,
         initial_estimate: study.initial_estimate,
         reference: scenario.reference.clone(),
@@ -99,13 +110,28 @@ where
         coordinate_bounds: Some(bounds),
         error_bound: Some(error_bound),
     };
-    let run_setup = RunSetup {
+    Ok(RunSetup {
         scenario: scenario.clone(),
         setup,
         controller: run.controller.clone(),
         filter: run.filter,
         disturbance_model: run.disturbance_model,
-    };
+    })
+}
+
+/// Runs test `n` (1-based) of `study` on model `M`.
+pub fn run_test<M, const NQ: usize, const NX: usize, const NU: usize, const NY: usize>(
+    study: &Study<NQ, NX, NU, NY>,
+    n: usize,
+    run: &RunSettings<M::Params, NX, NU, NY>,
+) -> Result<Trajectory<NX, NU>, StudyError>
+where
+    M: CraneModel<NQ, NX, NU>,
+{
+    let run_setup = run_setup::<M, NQ, NX, NU, NY>(study, n, run, LoopOverrides::default())?;
     run_setup.check_feasible()?;
-    run_setup.run().map_err(fail)
+    run_setup.run().map_err(|error| StudyError::Simulation {
+        test: run_setup.scenario.name.clone(),
+        error,
+    })
 }

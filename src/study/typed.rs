@@ -3,13 +3,14 @@
 //! embedded at build time and runs its tests on any model with the matching states.
 
 use super::clock::WallClock;
-use super::disturbances::{build_disturbances, ExtraDisturbances};
+use super::disturbances::ExtraDisturbances;
 use super::error::StudyError;
 use super::file::StudyFile;
 use super::laws::{build_controller, LawSettings};
 use super::resolve::{
     parse, resolve, resolve_controller, resolve_disturbance_model, resolve_filter, Study,
 };
+use super::runner::{run_setup, LoopOverrides, RunSettings};
 use super::scenario::Scenario;
 use crane_runtime::control::{equilibrium_input, ControllerParams};
 use crane_runtime::estimate::{
@@ -223,7 +224,6 @@ impl<const NQ: usize, const NX: usize, const NU: usize, const NY: usize>
         n: usize,
         options: &StudyOptions<M::Params, NX, NU, NY>,
     ) -> Result<RunSetup<M, NQ, NX, NU, NY>, StudyError> {
-        let scenario = self.study.scenario(n)?.clone();
         let model = options.params.clone().unwrap_or_default();
         let mut plant = model.clone();
         if options.delta_pct != 0.0 {
@@ -257,37 +257,27 @@ impl<const NQ: usize, const NX: usize, const NU: usize, const NY: usize>
             Some(f) => f,
             None => self.filter::<M>()?,
         };
-        let (bounds, error_bound) = super::runner::divergence_bounds::<M, NQ, NX, NU>();
-        let setup = ClosedLoopSetup {
-            model,
-            plant,
-            ts: controller.ts(),
-            plant_substeps: options
-                .plant_substeps
-                .unwrap_or(self.study.file.plant_substeps),
-            noise_sigma: if options.noise {
-                self.study.noise
-            } else {
-                [0.0; NY]
-            },
-            seed: options.seed,
-            duration: options.duration.unwrap_or(scenario.duration),
-            x0: scenario.x0,
-            initial_estimate: self.study.initial_estimate,
-            reference: scenario.reference.clone(),
-            disturbances: build_disturbances::<M, NQ, NX, NU, NY>(&scenario, &options.extra)?,
-            coordinate_bounds: Some(bounds),
-            error_bound: Some(error_bound),
-        };
         let disturbance_model =
             resolve_disturbance_model::<M, NQ, NX, NU, NY>(&self.study, &self.study.file.filter)?;
-        Ok(RunSetup {
-            scenario,
-            setup,
+        let run = RunSettings {
+            model,
+            plant,
             controller,
             filter,
             disturbance_model,
-        })
+            seed: options.seed,
+            noise: options.noise,
+            extra: options.extra.clone(),
+        };
+        run_setup::<M, NQ, NX, NU, NY>(
+            &self.study,
+            n,
+            &run,
+            LoopOverrides {
+                duration: options.duration,
+                plant_substeps: options.plant_substeps,
+            },
+        )
     }
 
     /// Runs test `n` (1-based) on model `M`.

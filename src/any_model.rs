@@ -74,12 +74,14 @@ pub trait AnyModel: Sync {
         sweep: bool,
         progress: &mut Progress,
     ) -> Result<String, Error>;
-    /// Every law on every test, as [`AnyModel::compare`] runs them, without writing files:
-    /// the settings header and each test's outcomes.
+    /// Every law on every test, as [`AnyModel::compare`] runs them: the settings header and
+    /// each test's outcomes; the files of [`AnyModel::compare`] are written into `dir` if
+    /// one is given.
     fn compare_tests(
         &self,
         options: &RunOptions,
         sweep: bool,
+        dir: Option<&Path>,
         progress: &mut Progress,
     ) -> Result<(String, Vec<TestComparison>), Error>;
     /// `runs` Monte Carlo runs of test `n` with the plant's parameters drawn within
@@ -277,6 +279,7 @@ where
         &self,
         options: &RunOptions,
         sweep: bool,
+        dir: Option<&Path>,
         progress: &mut Progress,
     ) -> Result<(String, Vec<TestComparison>), Error> {
         let c = crate::compare::compare::<M, NQ, NX, NU, NY>(
@@ -285,6 +288,9 @@ where
             sweep,
             progress,
         )?;
+        if let Some(dir) = dir {
+            write_comparison::<M, NQ, NX, NU>(dir, self.key, &c)?;
+        }
         Ok((c.header, c.tests))
     }
 

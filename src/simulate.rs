@@ -38,7 +38,7 @@ where
     M: CraneModel<NQ, NX, NU>,
 {
     let study = load_study::<M, NQ, NX, NU, NY>(model, options)?;
-    study.scenario(n)?;
+    run::check_test(model.key, &study, n)?;
     let settings = run::settings::<M, NQ, NX, NU, NY>(&study, options)?;
     let header = describe::<M, NQ, NX, NU, NY>(&study, &settings);
     let trajectory = run::run::<M, NQ, NX, NU, NY>(model.key, &study, n, &settings)?;

@@ -1,7 +1,7 @@
 //! What can be done with a model picked by key ([`crate::registry::find`]): every operation
 //! of the library behind one object-safe interface, implemented for every registered model by
-//! calling the generic functions ([`crate::eval`], [`crate::simulate`], [`crate::compare`],
-//! [`crate::montecarlo`], [`crate::basin`], [`crate::tune`], [`crate::ocp`],
+//! calling the generic functions ([`mod@crate::eval`], [`mod@crate::simulate`], [`mod@crate::compare`],
+//! [`mod@crate::montecarlo`], [`mod@crate::basin`], [`mod@crate::tune`], [`mod@crate::ocp`],
 //! [`crate::control_loop`]) with the model's type. The command line and the Python package
 //! are both front ends over this.
 
@@ -85,7 +85,7 @@ pub trait AnyModel: Sync {
         progress: &mut Progress,
     ) -> Result<(String, Vec<TestComparison>), Error>;
     /// `runs` Monte Carlo runs of test `n` with the plant's parameters drawn within
-    /// `spread_pct` % of nominal (see [`crate::montecarlo`]), on `threads` threads.
+    /// `spread_pct` % of nominal (see [`mod@crate::montecarlo`]), on `threads` threads.
     fn montecarlo(
         &self,
         n: usize,
@@ -112,7 +112,7 @@ pub trait AnyModel: Sync {
         runs: &[McRun],
     ) -> Result<McSummary, Error>;
     /// `crane basin`: every law in `laws` from `samples` starts drawn over the declared
-    /// ranges (scaled by `scale`), towards the setpoint of test `n` (see [`crate::basin`]).
+    /// ranges (scaled by `scale`), towards the setpoint of test `n` (see [`mod@crate::basin`]).
     fn basin(
         &self,
         n: usize,
@@ -122,14 +122,14 @@ pub trait AnyModel: Sync {
         threads: usize,
         options: &RunOptions,
     ) -> Result<BasinOutcome, Error>;
-    /// `rho_min` at an operating point (see [`crate::tune`]).
+    /// `rho_min` at an operating point (see [`mod@crate::tune`]).
     fn tune(
         &self,
         options: &RunOptions,
         x: Option<&[f64]>,
         u: Option<&[f64]>,
     ) -> Result<Tuning, Error>;
-    /// Solves the NMPC's optimal control problem once (`crane ocp`, [`crate::ocp`]): the JSON
+    /// Solves the NMPC's optimal control problem once (`crane ocp`, [`mod@crate::ocp`]): the JSON
     /// it prints, and whether the SQP converged.
     fn ocp(
         &self,

@@ -2,8 +2,8 @@
 //! options of a run ([`RunOptions`]), the study in force, the model and plant parameters, the
 //! controller and filter sections overlaid by the options, the disturbances added to every
 //! test ([`settings`]), one run ([`run`]) and what it came to ([`verdict`]). The operations
-//! ([`crate::simulate`], [`crate::compare`], [`crate::montecarlo`], [`crate::tune`],
-//! [`crate::basin`], [`crate::ocp`]) are built from these.
+//! ([`mod@crate::simulate`], [`mod@crate::compare`], [`mod@crate::montecarlo`], [`mod@crate::tune`],
+//! [`mod@crate::basin`], [`mod@crate::ocp`]) are built from these.
 
 use crate::error::{failed, input, Error};
 use crate::report::{Metrics, MetricsParams};

@@ -87,11 +87,7 @@ pub fn run_options(o: &OptionText) -> Result<RunOptions, Error> {
             .as_deref()
             .map(|t| json_arg::<SensorFaultSpec>("sensor-fault", t))
             .transpose()?,
-        wind: o
-            .wind
-            .as_deref()
-            .map(|t| json_arg("wind", t))
-            .transpose()?,
+        wind: o.wind.as_deref().map(|t| json_arg("wind", t)).transpose()?,
         delay: o.delay,
         delta_pct: o.delta_pct,
         seed: o.seed,
@@ -127,7 +123,6 @@ pub fn tune(
     })
     .to_string())
 }
-
 
 pub const HINF_MAX_N: usize = 12;
 

@@ -15,9 +15,9 @@ mod bridge;
 mod convert;
 
 use bridge::OptionText;
+use convert::{array, doubles, finite, guard, to_py_err};
 use crane::control_loop::DrivenLoop;
 use crane::registry::AnyModel;
-use convert::{array, doubles, finite, guard, to_py_err};
 use pyo3::create_exception;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
@@ -214,7 +214,10 @@ fn _linearize<'py>(
     let (xs, us) = (doubles(x, "x", n, nx)?, doubles(u, "u", n, nu)?);
     let (a, b) = py.detach(|| {
         guard(|| {
-            let (mut a, mut b) = (Vec::with_capacity(n * nx * nx), Vec::with_capacity(n * nx * nu));
+            let (mut a, mut b) = (
+                Vec::with_capacity(n * nx * nx),
+                Vec::with_capacity(n * nx * nu),
+            );
             for k in 0..n {
                 let (ak, bk) = m
                     .linearize(&p, &xs[k * nx..(k + 1) * nx], &us[k * nu..(k + 1) * nu])
@@ -335,7 +338,10 @@ fn _simulate<'py>(
             d.set_item("trace", py.None())?;
         }
     }
-    d.set_item("summary", out.summary.to_json().map_err(|e| to_py_err(e.into()))?)?;
+    d.set_item(
+        "summary",
+        out.summary.to_json().map_err(|e| to_py_err(e.into()))?,
+    )?;
     d.set_item("failure", out.divergence.clone())?;
     d.set_item("test", &r.test)?;
     d.set_item("header", &out.header)?;
@@ -381,7 +387,8 @@ fn _montecarlo_summary<'py>(
     crane::montecarlo::check(runs.len(), spread).map_err(to_py_err)?;
     runs.sort_by_key(|r| r.run);
     let summary = py.detach(|| guard(|| m.montecarlo_summary(test, spread, &o, &runs)))?;
-    let summary = serde_json::to_string(&summary).map_err(|e| ComputationError::new_err(e.to_string()))?;
+    let summary =
+        serde_json::to_string(&summary).map_err(|e| ComputationError::new_err(e.to_string()))?;
     Ok((summary, convert::mc_runs_to_py(py, &runs)?))
 }
 
@@ -400,7 +407,8 @@ fn _montecarlo<'py>(
     let o = options(opts)?;
     crane::montecarlo::check(runs, spread).map_err(to_py_err)?;
     let out = py.detach(|| guard(|| m.montecarlo(test, runs, spread, threads, &o)))?;
-    let summary = serde_json::to_string(&out.summary).map_err(|e| ComputationError::new_err(e.to_string()))?;
+    let summary = serde_json::to_string(&out.summary)
+        .map_err(|e| ComputationError::new_err(e.to_string()))?;
     Ok((summary, convert::mc_runs_to_py(py, &out.runs)?))
 }
 

@@ -19,12 +19,31 @@ def run():
     return crane.simulate(MODEL, test=TEST, **OPTIONS)
 
 
-def test_simulation_equals_the_command_lines_csv(cli, run, tmp_path):
+# Other laws and the disturbances of the command line: wind on the payload and delayed
+# measurements, a constant load, a faulty sensor.
+OTHER_RUNS = [
+    dict(controller={"law": "shaped", "shaper": "zvd"}, seed=2),
+    dict(controller={"law": "lqr"}, wind={"steady": [0.5, 0.2, 0]}, delay=2, seed=4),
+    dict(disturbance={"Fx": 1.0}, sensor_fault={"output": "x", "kind": "spike", "start": 1.0, "size": 0.05}),
+]
+
+
+def cli_args(options):
+    """The command line's arguments of a run's keyword arguments."""
+    args = []
+    for k, v in options.items():
+        flag = "--" + k.replace("_", "-")
+        args += [flag, v if isinstance(v, int) else json.dumps(v)]
+    return args
+
+
+@pytest.mark.parametrize("options", [OPTIONS] + OTHER_RUNS)
+def test_simulation_equals_the_command_lines_csv(cli, options, tmp_path):
+    run = crane.simulate(MODEL, test=TEST, **options)
     out = tmp_path / "out"
     summary = tmp_path / "summary.json"
     p = cli.run(
-        "simulate", "--model", MODEL, "--test", TEST, "--params", json.dumps(OPTIONS["params"]),
-        "--controller", json.dumps(OPTIONS["controller"]), "--seed", OPTIONS["seed"],
+        "simulate", "--model", MODEL, "--test", TEST, *cli_args(options),
         "--out", out, "--summary-json", summary, check=False,
     )
     assert p.returncode == (0 if run.ok else 1), p.stderr
@@ -42,6 +61,11 @@ def test_simulation_equals_the_command_lines_csv(cli, run, tmp_path):
     assert np.array_equal(data[:, 1 : 1 + nx], run.x)
     assert json.loads(summary.read_text()) == run.summary
     assert json.loads(p.stdout) == run.summary
+    # The settings the command line prints are the package's.
+    assert run.header in p.stderr
+    # The replay page is the command line's, byte for byte.
+    [page] = list(out.glob("*.html"))
+    assert run.replay_html() == page.read_text()
 
 
 def test_result_arrays(run):
@@ -52,7 +76,8 @@ def test_result_arrays(run):
     assert np.allclose(np.diff(run.t), 0.01)
     assert set(run.summary) >= {"model", "test", "final_error", "rmse", "settle_time", "diverged"}
     html = run._repr_html_()
-    assert "final_error" in html and "<table>" in html
+    assert "final_error" in html and "<table>" in html and "<iframe" in html
+    assert run.trace_name == "rho" and run.rho.shape == (n,) and np.all(run.rho >= 30)
     assert run.ok and run.failure is None
 
 
@@ -133,3 +158,22 @@ def test_controller_closes_the_loop_on_a_plant_integrated_in_python():
         c.step(np.zeros(3))
     with pytest.raises(crane.InputError):
         c.step(np.full(m.ny, np.nan))
+
+
+def test_compare_is_the_command_lines(cli, tmp_path):
+    """Every law on every test: the package's comparison writes the command line's report,
+    and its table holds the numbers of that report."""
+    key = "double-pendulum"
+    ours = tmp_path / "py"
+    result = crane.compare(key, out=ours)
+    p = cli.run("compare", "--model", key, "--no-sweep", "--out", tmp_path / "cli", check=False)
+    assert p.returncode == 0, p.stderr
+    text = (tmp_path / "cli" / "compare.md").read_text()
+    assert (ours / "compare.md").read_text() == text
+    laws = [r["law"] for r in result.tests[0]["runs"]]
+    assert laws == list(crane.LAWS)
+    for t in result.tests:
+        for r in t["runs"]:
+            if r.get("error") is None and r["settle_time"] is not None:
+                assert f"{r['settle_time']:.2f}" in text
+    assert {row["law"] for row in result.table()} == set(crane.LAWS)

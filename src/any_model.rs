@@ -9,7 +9,7 @@ use crate::basin::BasinOutcome;
 use crate::compare::TestComparison;
 use crate::control_loop::{ControlLoop, DrivenLoop};
 use crate::error::Error;
-use crate::eval::Evaluation;
+use crate::eval::{Evaluation, Jacobians};
 use crate::montecarlo::{McOutcome, McRun, McSummary, MonteCarlo};
 use crate::ocp::OcpSpec;
 use crate::registry::{reference_check, Origin, Registered};
@@ -45,7 +45,7 @@ pub trait AnyModel: Sync {
         params: &UniqueMap<f64>,
         x: &[f64],
         u: &[f64],
-    ) -> Result<(Vec<Vec<f64>>, Vec<Vec<f64>>), Error>;
+    ) -> Result<Jacobians, Error>;
     /// Runs the battery (finite differences, identities, energy) at `points` random states.
     fn battery(&self, points: usize) -> Result<BatteryReport, String>;
     /// Compares with an independent implementation of the same crane, if there is one.
@@ -193,7 +193,7 @@ where
         params: &UniqueMap<f64>,
         x: &[f64],
         u: &[f64],
-    ) -> Result<(Vec<Vec<f64>>, Vec<Vec<f64>>), Error> {
+    ) -> Result<Jacobians, Error> {
         crate::eval::linearize::<M, NQ, NX, NU>(params, x, u)
     }
 

@@ -94,12 +94,15 @@ where
     })
 }
 
+/// The Jacobians `A` and `B` of the model at a point, row by row.
+pub type Jacobians = (Vec<Vec<f64>>, Vec<Vec<f64>>);
+
 /// The Jacobians `(A, B)` of model `M` at `x`, `u`, row by row.
 pub fn linearize<M, const NQ: usize, const NX: usize, const NU: usize>(
     params: &UniqueMap<f64>,
     x: &[f64],
     u: &[f64],
-) -> Result<(Vec<Vec<f64>>, Vec<Vec<f64>>), Error>
+) -> Result<Jacobians, Error>
 where
     M: CraneModel<NQ, NX, NU>,
 {

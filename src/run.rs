@@ -517,8 +517,6 @@ where
     Ok(traj)
 }
 
-/// The effort of a run beyond holding the setpoint, and its samples beyond `limits`.
-
 /// The metrics of a run, with the model's settle bands.
 pub fn metrics<M, const NQ: usize, const NX: usize, const NU: usize>(
     traj: &Trajectory<NX, NU>,

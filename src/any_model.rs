@@ -40,12 +40,7 @@ pub trait AnyModel: Sync {
     /// Evaluates everything at one point (`crane eval`).
     fn eval(&self, params: &UniqueMap<f64>, x: &[f64], u: &[f64]) -> Result<Evaluation, Error>;
     /// The Jacobians `(A, B)` at one point, row by row.
-    fn linearize(
-        &self,
-        params: &UniqueMap<f64>,
-        x: &[f64],
-        u: &[f64],
-    ) -> Result<Jacobians, Error>;
+    fn linearize(&self, params: &UniqueMap<f64>, x: &[f64], u: &[f64]) -> Result<Jacobians, Error>;
     /// Runs the battery (finite differences, identities, energy) at `points` random states.
     fn battery(&self, points: usize) -> Result<BatteryReport, String>;
     /// Compares with an independent implementation of the same crane, if there is one.
@@ -188,12 +183,7 @@ where
         crate::eval::eval::<M, NQ, NX, NU>(self.key, params, x, u)
     }
 
-    fn linearize(
-        &self,
-        params: &UniqueMap<f64>,
-        x: &[f64],
-        u: &[f64],
-    ) -> Result<Jacobians, Error> {
+    fn linearize(&self, params: &UniqueMap<f64>, x: &[f64], u: &[f64]) -> Result<Jacobians, Error> {
         crate::eval::linearize::<M, NQ, NX, NU>(params, x, u)
     }
 

@@ -4,7 +4,7 @@
 
 use crate::error::{failed, input, Error};
 use crate::run::{load_study, params, settings, vector, ModelRef, RunOptions};
-use crate::study::bryson;
+use crate::study::{bryson, retune};
 use crane_runtime::control::equilibrium_input;
 use crane_runtime::linalg::{rho_min, RhoMinParams};
 use crane_runtime::model::CraneModel;
@@ -31,6 +31,30 @@ pub struct Tuning {
     pub limits: Vec<(String, f64, f64)>,
     /// Bryson's rule at the same point, with the same limits.
     pub bryson: BrysonTuning,
+    /// The study's weights refit to this crane ([`crate::study::retune`]).
+    pub refit: RefitTuning,
+}
+
+/// The study's weights refit at the operating point of `crane tune` (see
+/// [`crate::study::retune`]).
+#[derive(Clone, Debug)]
+pub struct RefitTuning {
+    /// The diagonal of `Q` by state name.
+    pub q: Vec<(String, f64)>,
+    /// The input weight.
+    pub r: f64,
+    /// `rho_min` with these weights.
+    pub rho_min: f64,
+    /// The factor on the swing coordinates' weights.
+    pub swing_scale: f64,
+    /// The factor on `r`.
+    pub input_scale: f64,
+    /// The linearized closed loop with these weights.
+    pub decay: retune::Decay,
+    /// The linearized closed loop with the study's weights.
+    pub study: retune::Decay,
+    /// The decay rate the study's weights give with the model file's parameters, 1/s.
+    pub target: f64,
 }
 
 /// Bryson's weights at the operating point of `crane tune` (see [`crate::study::bryson`]).
@@ -58,6 +82,17 @@ impl Tuning {
     pub fn bryson_section(&self, factor: f64) -> String {
         let b = &self.bryson;
         self.section(&b.q, b.r, b.rho_min, factor, &b.notes)
+    }
+
+    /// A controller section for a study file with the refit weights and
+    /// `rho = factor * rho_min` (with those weights) at this point.
+    pub fn refit_section(&self, factor: f64) -> String {
+        let f = &self.refit;
+        let notes = format!(
+            "        // The study's weights with the swing coordinates' times {} and r times {}: the\n        // linearized closed loop decays at {:.3} 1/s (the study's weights: {:.3} 1/s here,\n        // {:.3} 1/s with the model file's parameters).\n",
+            f.swing_scale, f.input_scale, f.decay.rate, f.study.rate, f.target
+        );
+        self.section(&f.q, f.r, f.rho_min, factor, &notes)
     }
 
     fn section(
@@ -174,6 +209,44 @@ where
         rho_min: rho_min_with(&bryson_q, weights.r, "Bryson's weights")?,
         notes: weights.describe(info, "        "),
     };
+    // The decay the study's weights give on the crane they were tuned for: the model file's
+    // parameters, at the same operating point.
+    let nominal = M::Params::default();
+    let target = equilibrium_input::<M, NQ, NX, NU>(&nominal, &x)
+        .and_then(|u0| M::linearize(&nominal, &x, &u0))
+        .map_err(|e| {
+            failed(format!(
+                "the model with its file's parameters cannot be linearized there: {}.",
+                crate::error::clause(e)
+            ))
+        })
+        .and_then(|lin0| {
+            retune::decay(&lin0.a, &lin0.b, &c.q, c.r).map_err(|m| {
+                failed(format!(
+                    "the study's weights do not stabilize the model with its file's parameters: {m}."
+                ))
+            })
+        })?;
+    let fit = retune::refit(
+        &retune::swing_coordinates(info),
+        &lin.a,
+        &lin.b,
+        &c.q,
+        c.r,
+        target.rate,
+    )
+    .map_err(|m| failed(format!("the study's weights cannot be refit here: {m}.")))?;
+    let fit_q = SMatrix::from_diagonal(&SVector::<f64, NX>::from(fit.q));
+    let refit = RefitTuning {
+        q: named(&fit_q),
+        r: fit.r,
+        rho_min: rho_min_with(&fit_q, fit.r, "the refit weights")?,
+        swing_scale: fit.swing_scale,
+        input_scale: fit.input_scale,
+        decay: fit.decay,
+        study: fit.study,
+        target: target.rate,
+    };
     Ok(Tuning {
         study: study.path.clone(),
         rho_min: rho,
@@ -190,5 +263,6 @@ where
                 .collect()
         }),
         bryson,
+        refit,
     })
 }

@@ -57,7 +57,13 @@ pub fn run(args: &Args) -> Result<(), CliError> {
             "\n// Bryson's rule at the same point (rho_min = {:.6} with its weights; rho = {RHO_FACTOR} rho_min):",
             t.bryson.rho_min
         )?;
-        write!(out, "{}", t.bryson_section(RHO_FACTOR))
+        write!(out, "{}", t.bryson_section(RHO_FACTOR))?;
+        writeln!(
+            out,
+            "\n// The study's weights refit to this crane: the swing weighed against the drives and the\n// input so that the linearized closed loop decays as with the model file's parameters (rho_min = {:.6} with them; rho = {RHO_FACTOR} rho_min):",
+            t.refit.rho_min
+        )?;
+        write!(out, "{}", t.refit_section(RHO_FACTOR))
     })
     .map(drop)
 }

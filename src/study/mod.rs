@@ -11,6 +11,7 @@ pub mod error;
 pub mod file;
 pub mod laws;
 pub mod resolve;
+pub mod retune;
 pub mod runner;
 pub mod scenario;
 pub mod tower;

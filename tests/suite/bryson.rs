@@ -373,6 +373,12 @@ fn the_sections_crane_tune_prints_read_back_as_study_sections() {
                 t.bryson.r,
                 t.bryson.rho_min,
             ),
+            (
+                "// The study's weights refit to this crane",
+                &t.refit.q,
+                t.refit.r,
+                t.refit.rho_min,
+            ),
         ] {
             let section = section_after(&text, marker);
             let study = replace_controller(&own, section);
@@ -407,4 +413,72 @@ fn the_sections_crane_tune_prints_read_back_as_study_sections() {
         assert!(run.divergence.is_none(), "{key}: {:?}", run.divergence);
         assert_eq!(run.summary.count("riccati_failures").unwrap(), 0, "{key}");
     }
+}
+
+/// The tower crane five times heavier (trolley, payload, jib), without drive friction.
+const HEAVY_TOWER: &str = r#"{"M": 10, "m": 2.5, "L": 3, "J": 6, "w1": 0, "w2": 0}"#;
+
+#[test]
+fn the_refit_weights_bring_back_the_speed_a_heavier_crane_lost() {
+    // On the crane the study was tuned for, the refit keeps the study's weights.
+    let m = find("tower").unwrap();
+    let nominal = m.tune(&RunOptions::default(), None, None).unwrap();
+    assert_eq!(
+        (nominal.refit.swing_scale, nominal.refit.input_scale),
+        (1.0, 1.0)
+    );
+    assert_eq!(nominal.refit.q, nominal.q);
+    assert!(relative(nominal.refit.target, nominal.refit.study.rate) < 1e-12);
+    // Five times the masses: the study's weights decay at a quarter of the rate, the refit
+    // weights recover most of it.
+    let heavy = RunOptions {
+        params: crane::run::params_from_json("--params", HEAVY_TOWER).unwrap(),
+        seed: 1,
+        ..RunOptions::default()
+    };
+    let t = m.tune(&heavy, None, None).unwrap();
+    assert!(t.refit.study.rate < 0.4 * t.refit.target, "{:?}", t.refit);
+    assert!(
+        t.refit.decay.rate > 2.0 * t.refit.study.rate,
+        "{:?}",
+        t.refit
+    );
+    // And in closed loop on the nonlinear plant with its limits: the setpoint jumps of test
+    // 6 come every 10 s; with the study's weights the heavy crane's swing does not settle
+    // between them, with the refit weights laid over the study's controller it does.
+    let q: Vec<String> = t
+        .refit
+        .q
+        .iter()
+        .map(|(k, v)| format!("\"{k}\": {v:?}"))
+        .collect();
+    let refit = format!(
+        r#"{{"q": {{{}}}, "r": {:?}, "rho_factor": 3}}"#,
+        q.join(", "),
+        t.refit.r
+    );
+    let out_dir = std::env::temp_dir().join(format!("crane-refit-{}", std::process::id()));
+    let run = |controller: Option<&str>| {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_crane"));
+        c.args([
+            "simulate",
+            "--model",
+            "tower",
+            "--test",
+            "6",
+            "--params",
+            HEAVY_TOWER,
+        ]);
+        c.arg("--out").arg(&out_dir);
+        if let Some(json) = controller {
+            c.args(["--controller", json]);
+        }
+        c.output().unwrap()
+    };
+    let study = run(None);
+    assert_eq!(study.status.code(), Some(1), "{study:?}");
+    assert!(String::from_utf8_lossy(&study.stderr).contains("never settled"));
+    let fit = run(Some(&refit));
+    assert!(fit.status.success(), "{refit}: {fit:?}");
+    let _ = std::fs::remove_dir_all(&out_dir);
 }

@@ -1,18 +1,195 @@
 //! Small dense kernels on fixed-size matrices for the per-period hot paths (the warm Riccati
-//! residual, the matrix exponential, the filter's covariance propagation).
+//! residual, the matrix exponential, the filter's covariance propagation, the doubling steps
+//! of the cold solve).
 //!
-//! Written as flat loops over the column-major storage with constant trip counts, which the
-//! compiler unrolls and vectorizes (SSE2 on the baseline x86-64 target, wider where the
-//! target allows), instead of nalgebra's generic `gemm`, whose column-by-column `gemv`
-//! calls leave most of the time in loads, stores and loop control at these sizes.
-//!
+//! Two versions of each: a portable one (flat loops over the column-major storage with
+//! constant trip counts, which the compiler unrolls and vectorizes with SSE2 on the baseline
+//! x86-64 target) and, on x86-64 processors with AVX2 and FMA, one written with 4-wide fused
+//! multiply-adds, chosen at run time ([`simd_in_use`]; with `std` by the processor's feature
+//! flags, without `std` only when the build itself targets AVX2 and FMA). The portable
 //! [`mul_to`] adds the terms of every entry in the same order as nalgebra's product
-//! (`c_ij = ((a_i0 b_0j + a_i1 b_1j) + a_i2 b_2j) + ...`), so it gives the same bits.
+//! (`c_ij = ((a_i0 b_0j + a_i1 b_1j) + a_i2 b_2j) + ...`), so it gives the same bits; the
+//! fused version adds them in the same order, each multiply-add rounded once (a relative
+//! difference of a few units in the last place per entry).
 use nalgebra::SMatrix;
+
+#[cfg(all(target_arch = "x86_64", feature = "std"))]
+static SIMD_ALLOWED: core::sync::atomic::AtomicBool = core::sync::atomic::AtomicBool::new(true);
+
+/// Whether the fused 4-wide kernels run (x86-64 with AVX2 and FMA, unless turned off by
+/// [`set_simd`]).
+#[inline(always)]
+pub fn simd_in_use() -> bool {
+    #[cfg(all(
+        target_arch = "x86_64",
+        target_feature = "avx2",
+        target_feature = "fma"
+    ))]
+    {
+        #[cfg(feature = "std")]
+        {
+            SIMD_ALLOWED.load(core::sync::atomic::Ordering::Relaxed)
+        }
+        #[cfg(not(feature = "std"))]
+        {
+            true
+        }
+    }
+    #[cfg(all(
+        target_arch = "x86_64",
+        feature = "std",
+        not(all(target_feature = "avx2", target_feature = "fma"))
+    ))]
+    {
+        SIMD_ALLOWED.load(core::sync::atomic::Ordering::Relaxed)
+            && std::is_x86_feature_detected!("avx2")
+            && std::is_x86_feature_detected!("fma")
+    }
+    #[cfg(not(any(
+        all(
+            target_arch = "x86_64",
+            target_feature = "avx2",
+            target_feature = "fma"
+        ),
+        all(target_arch = "x86_64", feature = "std")
+    )))]
+    {
+        false
+    }
+}
+
+/// Allows (the default) or forbids the fused kernels for the whole process (with `std`; a
+/// no-op without it). For comparing the two versions' results; not needed otherwise.
+pub fn set_simd(allowed: bool) {
+    #[cfg(all(target_arch = "x86_64", feature = "std"))]
+    SIMD_ALLOWED.store(allowed, core::sync::atomic::Ordering::Relaxed);
+    #[cfg(not(all(target_arch = "x86_64", feature = "std")))]
+    let _ = allowed;
+}
+
+/// The fused 4-wide kernels (AVX2 and FMA). Every function here is `unsafe` only because the
+/// processor must have those features ([`simd_in_use`] checked by the caller); the slices'
+/// lengths are checked by the callers' fixed sizes.
+#[cfg(target_arch = "x86_64")]
+pub(crate) mod x86 {
+    use core::arch::x86_64::*;
+
+    #[inline(always)]
+    unsafe fn fma1(a: f64, b: f64, c: f64) -> f64 {
+        _mm_cvtsd_f64(_mm_fmadd_sd(_mm_set_sd(a), _mm_set_sd(b), _mm_set_sd(c)))
+    }
+
+    /// `c = a op(b)` for column-major `a` (`N x K`), `c` (`N x M`); `op(b) = b` (`K x M`,
+    /// entry `(k, j)` at `k + j K`) or, with `TB`, `b'` (`b` is `M x K`, entry at `j + k M`).
+    /// Each column of `c` is accumulated over `k` in order, 8 (then 4, then 1) rows at a time.
+    #[target_feature(enable = "avx2,fma")]
+    pub(crate) unsafe fn gemm<const N: usize, const K: usize, const M: usize, const TB: bool>(
+        a: &[f64],
+        b: &[f64],
+        c: &mut [f64],
+    ) {
+        debug_assert!(K > 0 && a.len() >= N * K && b.len() >= K * M && c.len() >= N * M);
+        let a = a.as_ptr();
+        let bp = b.as_ptr();
+        let cp = c.as_mut_ptr();
+        let bat = |k: usize, j: usize| -> f64 {
+            if TB {
+                *bp.add(j + k * M)
+            } else {
+                *bp.add(k + j * K)
+            }
+        };
+        for j in 0..M {
+            let mut r = 0;
+            while r + 8 <= N {
+                let b0 = _mm256_set1_pd(bat(0, j));
+                let mut x0 = _mm256_mul_pd(_mm256_loadu_pd(a.add(r)), b0);
+                let mut x1 = _mm256_mul_pd(_mm256_loadu_pd(a.add(r + 4)), b0);
+                for k in 1..K {
+                    let bk = _mm256_set1_pd(bat(k, j));
+                    x0 = _mm256_fmadd_pd(_mm256_loadu_pd(a.add(k * N + r)), bk, x0);
+                    x1 = _mm256_fmadd_pd(_mm256_loadu_pd(a.add(k * N + r + 4)), bk, x1);
+                }
+                _mm256_storeu_pd(cp.add(j * N + r), x0);
+                _mm256_storeu_pd(cp.add(j * N + r + 4), x1);
+                r += 8;
+            }
+            if r + 4 <= N {
+                let mut x0 = _mm256_mul_pd(_mm256_loadu_pd(a.add(r)), _mm256_set1_pd(bat(0, j)));
+                for k in 1..K {
+                    let bk = _mm256_set1_pd(bat(k, j));
+                    x0 = _mm256_fmadd_pd(_mm256_loadu_pd(a.add(k * N + r)), bk, x0);
+                }
+                _mm256_storeu_pd(cp.add(j * N + r), x0);
+                r += 4;
+            }
+            while r < N {
+                let mut s = *a.add(r) * bat(0, j);
+                for k in 1..K {
+                    s = fma1(*a.add(k * N + r), bat(k, j), s);
+                }
+                *cp.add(j * N + r) = s;
+                r += 1;
+            }
+        }
+    }
+
+    /// `out = sum_c v_c col_c` over the `v.len()` columns of the column-major block `stored`
+    /// (`out.len()` rows), accumulated in order; `out.len() <= 12`.
+    #[target_feature(enable = "avx2,fma")]
+    pub(crate) unsafe fn gemv_block(stored: &[f64], v: &[f64], out: &mut [f64]) {
+        let rows = out.len();
+        debug_assert!(stored.len() >= rows * v.len());
+        let p = stored.as_ptr();
+        if rows == 12 {
+            let mut x0 = _mm256_setzero_pd();
+            let mut x1 = _mm256_setzero_pd();
+            let mut x2 = _mm256_setzero_pd();
+            for (c, &vc) in v.iter().enumerate() {
+                let b = _mm256_set1_pd(vc);
+                let col = p.add(12 * c);
+                x0 = _mm256_fmadd_pd(_mm256_loadu_pd(col), b, x0);
+                x1 = _mm256_fmadd_pd(_mm256_loadu_pd(col.add(4)), b, x1);
+                x2 = _mm256_fmadd_pd(_mm256_loadu_pd(col.add(8)), b, x2);
+            }
+            let o = out.as_mut_ptr();
+            _mm256_storeu_pd(o, x0);
+            _mm256_storeu_pd(o.add(4), x1);
+            _mm256_storeu_pd(o.add(8), x2);
+        } else {
+            out.fill(0.0);
+            for (c, &vc) in v.iter().enumerate() {
+                for (i, o) in out.iter_mut().enumerate() {
+                    *o = fma1(*p.add(rows * c + i), vc, *o);
+                }
+            }
+        }
+    }
+}
 
 /// `c = a b`, each column of `c` accumulated in registers over the columns of `a` in order.
 #[inline(always)]
 pub(crate) fn mul_to<const N: usize, const K: usize, const M: usize>(
+    a: &SMatrix<f64, N, K>,
+    b: &SMatrix<f64, K, M>,
+    c: &mut SMatrix<f64, N, M>,
+) {
+    if K == 0 {
+        c.fill(0.0);
+        return;
+    }
+    #[cfg(target_arch = "x86_64")]
+    if simd_in_use() {
+        // SAFETY: AVX2 and FMA are present; the slices have the matrices' fixed sizes.
+        unsafe { x86::gemm::<N, K, M, false>(a.as_slice(), b.as_slice(), c.as_mut_slice()) };
+        return;
+    }
+    mul_to_portable(a, b, c);
+}
+
+/// The portable [`mul_to`] (nalgebra's bits).
+#[inline(always)]
+pub(crate) fn mul_to_portable<const N: usize, const K: usize, const M: usize>(
     a: &SMatrix<f64, N, K>,
     b: &SMatrix<f64, K, M>,
     c: &mut SMatrix<f64, N, M>,
@@ -63,6 +240,27 @@ pub(crate) fn mul_tr<const N: usize, const K: usize, const M: usize>(
     if K == 0 {
         return c;
     }
+    #[cfg(target_arch = "x86_64")]
+    if simd_in_use() {
+        // SAFETY: AVX2 and FMA are present; the slices have the matrices' fixed sizes.
+        unsafe { x86::gemm::<N, K, M, true>(a.as_slice(), b.as_slice(), c.as_mut_slice()) };
+        return c;
+    }
+    mul_tr_portable_to(a, b, &mut c);
+    c
+}
+
+/// The portable [`mul_tr`].
+#[inline(always)]
+fn mul_tr_portable_to<const N: usize, const K: usize, const M: usize>(
+    a: &SMatrix<f64, N, K>,
+    b: &SMatrix<f64, M, K>,
+    c: &mut SMatrix<f64, N, M>,
+) {
+    if K == 0 {
+        c.fill(0.0);
+        return;
+    }
     let a = a.as_slice();
     let bs = b.as_slice();
     let cs = c.as_mut_slice();
@@ -80,7 +278,6 @@ pub(crate) fn mul_tr<const N: usize, const K: usize, const M: usize>(
         }
         cs[j * N..(j + 1) * N].copy_from_slice(&acc);
     }
-    c
 }
 
 /// The squared Frobenius norms of three matrices in one pass, each summed in storage order
@@ -107,6 +304,35 @@ mod tests {
     use super::*;
     use crate::linalg::test_uniform as uniform;
 
+    fn portable_mul<const N: usize, const K: usize, const M: usize>(
+        a: &SMatrix<f64, N, K>,
+        b: &SMatrix<f64, K, M>,
+    ) -> SMatrix<f64, N, M> {
+        let mut c = SMatrix::zeros();
+        mul_to_portable(a, b, &mut c);
+        c
+    }
+
+    fn portable_mul_tr<const N: usize, const K: usize, const M: usize>(
+        a: &SMatrix<f64, N, K>,
+        b: &SMatrix<f64, M, K>,
+    ) -> SMatrix<f64, N, M> {
+        let mut c = SMatrix::zeros();
+        mul_tr_portable_to(a, b, &mut c);
+        c
+    }
+
+    /// `|x - y| <= tol * (|a| |b|)_ij` entrywise: the rounding bound of a product.
+    fn close_to_product<const N: usize, const M: usize>(
+        x: &SMatrix<f64, N, M>,
+        y: &SMatrix<f64, N, M>,
+        bound: &SMatrix<f64, N, M>,
+    ) {
+        for ((u, v), w) in x.iter().zip(y.iter()).zip(bound.iter()) {
+            assert!((u - v).abs() <= 16.0 * f64::EPSILON * w, "{u} {v}");
+        }
+    }
+
     #[test]
     fn products_give_nalgebras_bits() {
         let mut seed = 5u64;
@@ -114,14 +340,32 @@ mod tests {
             let a = SMatrix::<f64, 8, 8>::from_fn(|_, _| uniform(&mut seed));
             let b = SMatrix::<f64, 8, 8>::from_fn(|_, _| uniform(&mut seed));
             let g = SMatrix::<f64, 8, 2>::from_fn(|_, _| uniform(&mut seed));
-            assert_eq!(mul(&a, &b), a * b);
-            assert_eq!(mul(&a, &g), a * g);
-            assert_eq!(mul_tr(&a, &b), a * b.transpose());
-            assert_eq!(mul_tr(&g, &g), g * g.transpose());
+            assert_eq!(portable_mul(&a, &b), a * b);
+            assert_eq!(portable_mul(&a, &g), a * g);
+            assert_eq!(portable_mul_tr(&a, &b), a * b.transpose());
+            assert_eq!(portable_mul_tr(&g, &g), g * g.transpose());
             let (x, y, z) = norms_squared3(&a, &b, &(a + b));
             for (v, m) in [(x, a), (y, b), (z, a + b)] {
                 assert!((v - m.norm_squared()).abs() <= 1e-14 * v);
             }
+        }
+    }
+
+    #[test]
+    fn dispatched_products_are_within_rounding_of_nalgebras() {
+        // Odd sizes too: the 8-, 4- and 1-row paths of the fused kernel.
+        let mut seed = 9u64;
+        for _ in 0..20 {
+            let a = SMatrix::<f64, 11, 7>::from_fn(|_, _| uniform(&mut seed));
+            let b = SMatrix::<f64, 7, 5>::from_fn(|_, _| uniform(&mut seed));
+            let bt = SMatrix::<f64, 5, 7>::from_fn(|_, _| uniform(&mut seed));
+            let bound = a.abs() * b.abs();
+            close_to_product(&mul(&a, &b), &(a * b), &bound);
+            let bound = a.abs() * bt.abs().transpose();
+            close_to_product(&mul_tr(&a, &bt), &(a * bt.transpose()), &bound);
+            let s = SMatrix::<f64, 8, 8>::from_fn(|_, _| uniform(&mut seed));
+            let t = SMatrix::<f64, 8, 8>::from_fn(|_, _| uniform(&mut seed));
+            close_to_product(&mul(&s, &t), &(s * t), &(s.abs() * t.abs()));
         }
     }
 }

@@ -161,6 +161,17 @@ impl<const N: usize> LyapunovInverse<N> {
         // out = sum over packed columns c of r_c * (column c of L^-1), `APPLY_ROWS` rows at a
         // time so that their partial sums stay in registers, reading the blocked storage in
         // order; every entry adds its terms in column order.
+        #[cfg(target_arch = "x86_64")]
+        if super::kernels::simd_in_use() {
+            for (block, start) in out.chunks_mut(APPLY_ROWS).zip((0..m).step_by(APPLY_ROWS)) {
+                let stored = &a[start * m..(start + block.len()) * m];
+                // SAFETY: AVX2 and FMA are present; `stored` holds `block.len()` rows of all
+                // `m` columns.
+                unsafe { super::kernels::x86::gemv_block(stored, rp, block) };
+            }
+            unpack(out, y);
+            return;
+        }
         for (block, start) in out.chunks_mut(APPLY_ROWS).zip((0..m).step_by(APPLY_ROWS)) {
             let stored = &a[start * m..(start + block.len()) * m];
             if block.len() == APPLY_ROWS {
@@ -179,13 +190,19 @@ impl<const N: usize> LyapunovInverse<N> {
                 }
             }
         }
-        let mut c = 0;
-        for l in 0..N {
-            for k in l..N {
-                y[(k, l)] = out[c];
-                y[(l, k)] = out[c];
-                c += 1;
-            }
+        unpack(out, y);
+    }
+}
+
+/// The symmetric `y` from its packed lower triangle.
+#[inline(always)]
+fn unpack<const N: usize>(out: &[f64], y: &mut SMatrix<f64, N, N>) {
+    let mut c = 0;
+    for l in 0..N {
+        for k in l..N {
+            y[(k, l)] = out[c];
+            y[(l, k)] = out[c];
+            c += 1;
         }
     }
 }

@@ -52,6 +52,7 @@ mod expm;
 mod expm_integral;
 mod hamiltonian;
 pub(crate) mod kernels;
+pub use kernels::{set_simd, simd_in_use};
 mod lu;
 mod lyapunov;
 #[cfg(feature = "alloc")]

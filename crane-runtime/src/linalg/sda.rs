@@ -16,6 +16,7 @@
 //! step, no `2N` matrices. `G` may be indefinite (H-infinity); the step then needs
 //! `I + Gk Hk` invertible, which is checked.
 
+use super::kernels::{mul_to, mul_tr};
 use super::lu::Lu;
 use nalgebra::SMatrix;
 
@@ -83,7 +84,7 @@ pub fn sda<const N: usize>(
     let mut tmp2 = id;
     for it in 1..=max_iterations {
         // M = I + Gk Hk.
-        gk.mul_to(&hk, &mut m);
+        mul_to(&gk, &hk, &mut m);
         for i in 0..N {
             m[(i, i)] += 1.0;
         }
@@ -93,19 +94,19 @@ pub fn sda<const N: usize>(
         let mut g1 = gk;
         lu.solve_in_place(&mut g1);
         // H+ = Hk + E' (Hk E1).
-        hk.mul_to(&e1, &mut tmp);
-        ek.tr_mul_to(&tmp, &mut tmp2);
+        mul_to(&hk, &e1, &mut tmp);
+        mul_to(&ek.transpose(), &tmp, &mut tmp2);
         let h_norm = hk.norm();
         let dh = tmp2.norm();
         hk += tmp2;
         symmetrize(&mut hk);
         // G+ = Gk + (E G1) E'.
-        ek.mul_to(&g1, &mut tmp);
-        tmp.mul_to(&ek.transpose(), &mut tmp2);
+        mul_to(&ek, &g1, &mut tmp);
+        tmp2 = mul_tr(&tmp, &ek);
         gk += tmp2;
         symmetrize(&mut gk);
         // E+ = E E1.
-        ek.mul_to(&e1, &mut tmp);
+        mul_to(&ek, &e1, &mut tmp);
         ek = tmp;
         let hn = hk.norm();
         if !hn.is_finite() || !gk.norm().is_finite() {

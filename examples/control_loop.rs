@@ -255,6 +255,27 @@ mod driver {
                     black_box((upd.is_ok(), pred.is_ok()));
                 }
             }
+            "warmstats" => {
+                // How the warm solves went: iterations and how stability was shown.
+                let mut out = M8::zeros();
+                let mut ws = RiccatiWorkspace::<8>::new();
+                let mut hist = std::collections::BTreeMap::new();
+                for k in 0..n {
+                    if k % run.len() == 0 {
+                        ws.reset();
+                    }
+                    let i = &run[k % run.len()];
+                    let r = solve_care(&i.a, &i.s, &ctrl.q, &ctrl.riccati, &mut ws, &mut out);
+                    let key = match &r {
+                        Ok(info) => (info.warm_started, info.abscissa_is_bound, info.iterations),
+                        Err(_) => (false, false, usize::MAX),
+                    };
+                    *hist.entry(key).or_insert(0usize) += 1;
+                }
+                for ((warm, bound, it), count) in hist {
+                    println!("warm {warm} bound {bound} iterations {it}: {count}");
+                }
+            }
             "warm" | "cold" => {
                 let mut out = M8::zeros();
                 let mut ws = RiccatiWorkspace::<8>::new();

@@ -35,7 +35,7 @@ use super::interface::EstimateError;
 use super::params::HinfFilterParams;
 use crate::integrate::rk4_period;
 use crate::linalg::kernels::{mul, mul_tr};
-use crate::linalg::{expm, expm_integral_times, ExpmError};
+use crate::linalg::{expm, expm_integral_times, is_positive_definite, spd_inverse, ExpmError};
 use crate::model::{CraneModel, DynamicsError};
 use crate::stats::{LawStats, Stat, StatValue};
 use core::any::Any;
@@ -415,16 +415,12 @@ where
                 });
             }
         }
-        let p_inv = self
-            .p
-            .cholesky()
-            .ok_or(FilterError::CovarianceNotPositive)?
-            .inverse();
+        let p_inv = spd_inverse(&self.p, 0.0).map_err(|_| FilterError::CovarianceNotPositive)?;
         let base = p_inv + self.ct_rinv_c;
         let mut theta = self.params.theta;
         let mut backoffs = 0;
         let margin = self.params.existence_margin;
-        let chol = loop {
+        let m_inv = loop {
             // A diagonal entry that is not positive (or NaN) makes the Cholesky factorization
             // of the existence test fail: its pivot only decreases. Checking the diagonal
             // first (the same values the factorization would read) gives the same decision
@@ -440,10 +436,10 @@ where
                 } else {
                     base
                 };
-                let exists = theta == 0.0 || (m - base * margin).cholesky().is_some();
+                let exists = theta == 0.0 || is_positive_definite(&(m - base * margin), 0.0);
                 if exists {
-                    if let Some(ch) = m.cholesky() {
-                        break ch;
+                    if let Ok(inverse) = spd_inverse(&m, 0.0) {
+                        break inverse;
                     }
                 }
             }
@@ -457,9 +453,8 @@ where
                 theta * self.params.theta_backoff
             };
         };
-        // P^- D = M^-1 (see the module docs).
-        let mut p_post = chol.inverse();
-        symmetrize(&mut p_post);
+        // P^- D = M^-1 (see the module docs), exactly symmetric.
+        let p_post = m_inv;
         let gain = mul(&p_post, &self.ct_rinv);
         let innovation = y - self.c * self.x;
         let x_new = self.x + gain * innovation;

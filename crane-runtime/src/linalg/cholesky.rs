@@ -110,6 +110,43 @@ fn factor_lower_in_place<const N: usize>(
     Ok(())
 }
 
+/// `M^-1` of the symmetric `m` (lower triangle read) from its Cholesky factor, if every pivot
+/// `l_jj^2` is above `rel_tol * max_i m_ii` (as [`Cholesky::new`]): `W = L^-1` by forward
+/// substitution, then `M^-1 = W'W` (its lower triangle, mirrored: exactly symmetric). About
+/// `N^3` flops in all, with every loop over the triangles only.
+pub fn spd_inverse<const N: usize>(
+    m: &SMatrix<f64, N, N>,
+    rel_tol: f64,
+) -> Result<SMatrix<f64, N, N>, NotPositiveDefinite> {
+    let mut l = *m;
+    factor_lower_in_place(&mut l, rel_tol)?;
+    // W = L^-1, lower triangular, column by column.
+    let mut w = SMatrix::<f64, N, N>::zeros();
+    for j in 0..N {
+        w[(j, j)] = 1.0 / l[(j, j)];
+        for i in j + 1..N {
+            let mut s = 0.0;
+            for k in j..i {
+                s += l[(i, k)] * w[(k, j)];
+            }
+            w[(i, j)] = -s / l[(i, i)];
+        }
+    }
+    // (W'W)_ij = sum_{k >= max(i, j)} w_ki w_kj.
+    let mut inv = SMatrix::<f64, N, N>::zeros();
+    for j in 0..N {
+        for i in j..N {
+            let mut s = 0.0;
+            for k in i..N {
+                s += w[(k, i)] * w[(k, j)];
+            }
+            inv[(i, j)] = s;
+            inv[(j, i)] = s;
+        }
+    }
+    Ok(inv)
+}
+
 /// True if the symmetric `m` has a Cholesky factor with all pivots above
 /// `rel_tol * max_i m_ii` (so `m` is numerically positive definite).
 pub fn is_positive_definite<const N: usize>(m: &SMatrix<f64, N, N>, rel_tol: f64) -> bool {
@@ -139,7 +176,12 @@ mod tests {
             ch.solve_in_place(&mut x);
             assert!((m * x - b).norm() <= 1e-10 * b.norm());
             assert!(is_positive_definite(&m, 1e-14));
+            let inv = spd_inverse(&m, 1e-14).unwrap();
+            assert_eq!(inv, inv.transpose());
+            let id = SMatrix::<f64, 6, 6>::identity();
+            assert!((inv * m - id).norm() <= 1e-10, "{}", (inv * m - id).norm());
         }
+        assert!(spd_inverse(&Matrix2::new(1.0, 2.0, 2.0, 1.0), 0.0).is_err());
     }
 
     #[test]

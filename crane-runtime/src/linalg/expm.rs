@@ -1,5 +1,8 @@
 //! The matrix exponential by scaling and squaring with a diagonal Pade approximant.
 //!
+//! Small arguments (`||A||_1 <= 0.3`, the filter's `A Ts`) take the degree-12 Taylor
+//! polynomial by Paterson-Stockmeyer (five products, no solve), whose truncation error is
+//! below half the unit roundoff there. Larger ones:
 //! Higham, "The scaling and squaring method for the matrix exponential revisited", SIAM J.
 //! Matrix Anal. Appl. 26 (2005): pick the smallest degree m in {3, 5, 7, 9, 13} whose
 //! bound theta_m covers ||A||_1, else scale A by 2^-s so that ||A 2^-s||_1 <= theta_13, form
@@ -67,12 +70,59 @@ fn all_finite<const N: usize>(a: &SMatrix<f64, N, N>) -> bool {
     a.as_slice().iter().fold(true, |ok, v| ok & v.is_finite())
 }
 
+/// Largest `||A||_1` of the Taylor branch: the remainder of the degree-12 Taylor polynomial
+/// is below `||A||^13 / 13! e^||A|| <= 3.5e-17`, relative to `||exp(A)|| >= e^-||A||` below
+/// `5e-17`, under half the unit roundoff (the same bound as Higham's Pade degrees).
+const TAYLOR_NORM: f64 = 0.3;
+
+/// `sum_{k <= 12} a^k / k!` by Paterson-Stockmeyer: `A^2, A^3, A^4` and two Horner steps in
+/// `A^4`, five products instead of the Pade branch's three products and a solve with `N`
+/// right-hand sides.
+fn taylor12<const N: usize>(a: &SMatrix<f64, N, N>) -> SMatrix<f64, N, N> {
+    let mut c = [1.0f64; 13];
+    for k in 1..13 {
+        c[k] = c[k - 1] / k as f64;
+    }
+    let a2 = mul(a, a);
+    let a3 = mul(&a2, a);
+    let a4 = mul(&a2, &a2);
+    // B_i = c_4i I + c_4i+1 A + c_4i+2 A^2 + c_4i+3 A^3 (B_2 also + c_12 A^4).
+    let block = |i: usize| {
+        let mut b = SMatrix::<f64, N, N>::zeros();
+        let terms = b.as_mut_slice().iter_mut().zip(a.as_slice());
+        for ((o, x1), (x2, x3)) in terms.zip(a2.as_slice().iter().zip(a3.as_slice())) {
+            *o = c[4 * i + 1] * x1 + c[4 * i + 2] * x2 + c[4 * i + 3] * x3;
+        }
+        for d in 0..N {
+            b[(d, d)] += c[4 * i];
+        }
+        b
+    };
+    let mut b2 = block(2);
+    for (o, x4) in b2.as_mut_slice().iter_mut().zip(a4.as_slice()) {
+        *o += c[12] * x4;
+    }
+    let mut t = mul(&a4, &b2);
+    t += block(1);
+    let mut r = mul(&a4, &t);
+    r += block(0);
+    r
+}
+
 /// `exp(a)`, allocation-free.
 pub fn expm<const N: usize>(a: &SMatrix<f64, N, N>) -> Result<SMatrix<f64, N, N>, ExpmError> {
     if !all_finite(a) {
         return Err(ExpmError::NonFinite);
     }
     let norm = norm1(a);
+    if norm <= TAYLOR_NORM {
+        let r = taylor12(a);
+        return if all_finite(&r) {
+            Ok(r)
+        } else {
+            Err(ExpmError::NonFinite)
+        };
+    }
     let (m, s) = match THETA.iter().find(|(_, th)| norm <= *th) {
         Some((m, _)) => (*m, 0i32),
         None => (13, ceil_log2(norm / THETA[4].1)),

@@ -134,6 +134,128 @@ pub(crate) mod x86 {
         }
     }
 
+    /// `y -= a x` over `y.len()` entries (`x` at least as long), each entry rounded once.
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    pub(crate) unsafe fn axpy_sub(y: &mut [f64], x: &[f64], a: f64) {
+        let n = y.len();
+        debug_assert!(x.len() >= n);
+        let (yp, xp) = (y.as_mut_ptr(), x.as_ptr());
+        let av = _mm256_set1_pd(a);
+        let mut i = 0;
+        while i + 4 <= n {
+            let v = _mm256_fnmadd_pd(_mm256_loadu_pd(xp.add(i)), av, _mm256_loadu_pd(yp.add(i)));
+            _mm256_storeu_pd(yp.add(i), v);
+            i += 4;
+        }
+        while i < n {
+            *yp.add(i) = fma1(-*xp.add(i), a, *yp.add(i));
+            i += 1;
+        }
+    }
+
+    /// [`factor_in_place`](crate::linalg::lu::factor_in_place) with fused updates (the same
+    /// pivots and operations, each update rounded once).
+    #[target_feature(enable = "avx2,fma")]
+    pub(crate) unsafe fn lu_factor(a: &mut [f64], n: usize, perm: &mut [usize], tiny: f64) -> bool {
+        let a = &mut a[..n * n];
+        for k in 0..n {
+            let mut p = k;
+            let mut best = a[k + k * n].abs();
+            for i in k + 1..n {
+                let v = a[i + k * n].abs();
+                if v > best {
+                    best = v;
+                    p = i;
+                }
+            }
+            if !(best > tiny) || !best.is_finite() {
+                return false;
+            }
+            perm[k] = p;
+            if p != k {
+                for j in 0..n {
+                    a.swap(k + j * n, p + j * n);
+                }
+            }
+            let inv = 1.0 / a[k + k * n];
+            for v in &mut a[k * n + k + 1..(k + 1) * n] {
+                *v *= inv;
+            }
+            let (head, tail) = a.split_at_mut((k + 1) * n);
+            let lk = &head[k * n + k + 1..(k + 1) * n];
+            for col in tail.chunks_exact_mut(n) {
+                let ukj = col[k];
+                if ukj != 0.0 {
+                    axpy_sub(&mut col[k + 1..], lk, ukj);
+                }
+            }
+        }
+        true
+    }
+
+    /// [`solve_factored_in_place`](crate::linalg::lu::solve_factored_in_place) with fused
+    /// updates.
+    #[target_feature(enable = "avx2,fma")]
+    pub(crate) unsafe fn lu_solve(lu: &[f64], n: usize, perm: &[usize], b: &mut [f64]) {
+        for col in b.chunks_exact_mut(n) {
+            for k in 0..n {
+                if perm[k] != k {
+                    col.swap(k, perm[k]);
+                }
+            }
+        }
+        for k in 0..n {
+            let lk = &lu[k * n + k + 1..(k + 1) * n];
+            for col in b.chunks_exact_mut(n) {
+                let (head, tail) = col.split_at_mut(k + 1);
+                axpy_sub(tail, lk, head[k]);
+            }
+        }
+        for k in (0..n).rev() {
+            let inv = 1.0 / lu[k * n + k];
+            let uk = &lu[k * n..k * n + k];
+            for col in b.chunks_exact_mut(n) {
+                let (head, tail) = col.split_at_mut(k);
+                let bk = tail[0] * inv;
+                tail[0] = bk;
+                axpy_sub(head, uk, bk);
+            }
+        }
+    }
+
+    /// The two sweeps of [`invert_factored`](crate::linalg::lu::invert_factored) with fused
+    /// updates (`inv` holds the permuted identity on entry: `pos[j]` is the row of column
+    /// `j`'s one).
+    #[cfg(feature = "alloc")]
+    #[target_feature(enable = "avx2,fma")]
+    pub(crate) unsafe fn lu_invert_sweeps(
+        lu: &[f64],
+        n: usize,
+        pos: impl Fn(usize) -> usize,
+        inv: &mut [f64],
+    ) {
+        for (j, col) in inv.chunks_exact_mut(n).enumerate() {
+            for k in pos(j)..n {
+                let bk = col[k];
+                if bk != 0.0 {
+                    let lk = &lu[k * n + k + 1..(k + 1) * n];
+                    axpy_sub(&mut col[k + 1..], lk, bk);
+                }
+            }
+        }
+        for k in (0..n).rev() {
+            let ukk = lu[k * n + k];
+            let uk = &lu[k * n..k * n + k];
+            for col in inv.chunks_exact_mut(n) {
+                let (head, tail) = col.split_at_mut(k);
+                let bk = tail[0] / ukk;
+                tail[0] = bk;
+                axpy_sub(head, uk, bk);
+            }
+        }
+    }
+
     /// `out = sum_c v_c col_c` over the `v.len()` columns of the column-major block `stored`
     /// (`out.len()` rows), accumulated in order; `out.len() <= 12`.
     #[target_feature(enable = "avx2,fma")]

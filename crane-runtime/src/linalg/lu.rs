@@ -25,6 +25,11 @@ impl fmt::Display for SingularMatrix {
 
 impl core::error::Error for SingularMatrix {}
 
+/// From this size on the kernels take the fused 4-wide path when the processor has it (the
+/// `m x m` Lyapunov operator); below it the portable loops, inlined with a constant `n`, are
+/// faster than the run-time-length fused ones.
+const LARGE: usize = 24;
+
 /// Factors the column-major `n x n` matrix `a` (`a[i + j n]`) in place into `P A = L U`:
 /// unit lower `L` below the diagonal, `U` on and above it, `perm[k]` the row swapped with row
 /// `k` at step `k` (LAPACK's `ipiv`; `perm` has at least `n` entries). Fails if a pivot is not
@@ -36,6 +41,15 @@ pub(crate) fn factor_in_place(
     perm: &mut [usize],
     tiny: f64,
 ) -> Result<(), SingularMatrix> {
+    #[cfg(target_arch = "x86_64")]
+    if n >= LARGE && super::kernels::simd_in_use() {
+        // SAFETY: AVX2 and FMA are present.
+        return if unsafe { super::kernels::x86::lu_factor(a, n, perm, tiny) } {
+            Ok(())
+        } else {
+            Err(SingularMatrix)
+        };
+    }
     let a = &mut a[..n * n];
     for k in 0..n {
         let mut p = k;
@@ -81,6 +95,12 @@ pub(crate) fn factor_in_place(
 #[inline(always)]
 pub(crate) fn solve_factored_in_place(lu: &[f64], n: usize, perm: &[usize], b: &mut [f64]) {
     if n == 0 {
+        return;
+    }
+    #[cfg(target_arch = "x86_64")]
+    if n >= LARGE && super::kernels::simd_in_use() {
+        // SAFETY: AVX2 and FMA are present.
+        unsafe { super::kernels::x86::lu_solve(lu, n, perm, b) };
         return;
     }
     for col in b.chunks_exact_mut(n) {
@@ -157,8 +177,8 @@ pub(crate) fn solve_transpose_factored_in_place(
 pub(crate) fn invert_factored(lu: &[f64], n: usize, perm: &[usize], inv: &mut [f64]) {
     let inv = &mut inv[..n * n];
     inv.fill(0.0);
-    for (j, col) in inv.chunks_exact_mut(n).enumerate() {
-        // Where the interchanges k <-> perm[k], in order, move the one of e_j.
+    // Where the interchanges k <-> perm[k], in order, move the one of e_j.
+    let one_at = |j: usize| {
         let mut pos = j;
         for (k, &pk) in perm[..n].iter().enumerate() {
             if pos == k {
@@ -167,6 +187,19 @@ pub(crate) fn invert_factored(lu: &[f64], n: usize, perm: &[usize], inv: &mut [f
                 pos = k;
             }
         }
+        pos
+    };
+    #[cfg(target_arch = "x86_64")]
+    if n >= LARGE && super::kernels::simd_in_use() {
+        for j in 0..n {
+            inv[j * n + one_at(j)] = 1.0;
+        }
+        // SAFETY: AVX2 and FMA are present.
+        unsafe { super::kernels::x86::lu_invert_sweeps(lu, n, one_at, inv) };
+        return;
+    }
+    for (j, col) in inv.chunks_exact_mut(n).enumerate() {
+        let pos = one_at(j);
         col[pos] = 1.0;
         for k in pos..n {
             let bk = col[k];

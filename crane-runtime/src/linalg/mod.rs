@@ -64,7 +64,7 @@ mod schur;
 mod sda;
 mod symmetric;
 
-pub use cholesky::{is_positive_definite, Cholesky, NotPositiveDefinite};
+pub use cholesky::{is_positive_definite, spd_inverse, Cholesky, NotPositiveDefinite};
 pub use expm::{expm, ExpmError};
 pub use expm_integral::{expm_integral, expm_integral_times};
 pub use hamiltonian::closest_to_imaginary_axis;

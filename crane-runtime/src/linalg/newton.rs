@@ -41,7 +41,8 @@ pub fn care_residual<const N: usize>(
     }
 }
 
-/// [`care_residual`] given `sp = S P` (which also gives the closed loop `A - SP` of `P`), for
+/// [`care_residual`] given `sp = S P` (which also gives the closed loop `A - SP` of `P`) and
+/// `q_norm = ||Q||_F`, for
 /// an exactly symmetric `P` (the warm chord iterates): `A'P` is formed as `(PA)'`, and `F(P)`
 /// from its lower triangle, mirrored.
 #[cfg(feature = "alloc")]
@@ -50,6 +51,7 @@ pub(crate) fn care_residual_with_sp<const N: usize>(
     q: &SMatrix<f64, N, N>,
     p: &SMatrix<f64, N, N>,
     sp: &SMatrix<f64, N, N>,
+    q_norm: f64,
     out: &mut SMatrix<f64, N, N>,
 ) -> f64 {
     let pa = mul(p, a);
@@ -63,7 +65,7 @@ pub(crate) fn care_residual_with_sp<const N: usize>(
         }
     }
     let (ap2, psp2, num2) = norms_squared3(&pa, &psp, out);
-    let den = 2.0 * crane_math::sqrt(ap2) + q.norm() + crane_math::sqrt(psp2);
+    let den = 2.0 * crane_math::sqrt(ap2) + q_norm + crane_math::sqrt(psp2);
     let num = crane_math::sqrt(num2);
     if den > 0.0 {
         num / den

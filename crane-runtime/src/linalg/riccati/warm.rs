@@ -121,7 +121,8 @@ fn solve_with_operator<const N: usize>(
     let Some(op) = ws.chord.as_mut() else {
         return fresh_basis(a, s, q, &mut x, 0, params, ws, p);
     };
-    // A freshly built operator means the closed loop moved: report the exact abscissa then.
+    // A freshly built operator comes with a fresh certificate `X0` for this very closed loop
+    // (up to the prediction), so its solve is certified like the others.
     let built_here = matches!(op.state, OperatorState::Stale);
     if built_here {
         // First-order prediction of the new closed loop: new data, previous P.
@@ -151,6 +152,78 @@ fn solve_with_operator<const N: usize>(
         }
         OperatorState::Stale => 0,
     };
+    let ChordRun {
+        converged,
+        residual: rel,
+        steps,
+        worst_rate,
+        sx,
+    } = operator_chord(a, s, q, params, &op.inverse, &mut x)?;
+    if !converged {
+        // A jump the operator cannot follow: exact Newton steps (fresh Schur forms) from this
+        // guess. The operator is rebuilt only once it has served a while: if the data keep
+        // jumping (alternating operating points), a new one would not do better.
+        op.start = WarmStart::SchurBasis;
+        if built_here {
+            op.build_rate = 1.0;
+            op.patience = (2 * op.patience).min(OP_MAX_PATIENCE);
+        } else if age >= op.patience {
+            op.discard();
+        }
+        return fresh_basis(a, s, q, &mut x, steps, params, ws, p);
+    }
+    let candidate = Candidate {
+        residual: rel,
+        iterations: steps,
+        warm_started: true,
+        certify: true,
+    };
+    let info = finalize_with_sx(a, s, q, &x, &sx, candidate, params, ws, p)?;
+    // A slowly contracting operator costs more chord steps than a rebuild at the next solve,
+    // unless a fresh one contracted no better (the data jump, not the drift, sets the rate).
+    if let Some(op) = ws.chord.as_mut() {
+        if built_here {
+            op.build_rate = worst_rate;
+            // A fresh operator that contracts poorly (close to rho_min, where P reacts
+            // strongly to the data) is not worth rebuilding often: back off.
+            op.patience = if worst_rate > 0.05 {
+                (2 * op.patience).min(OP_MAX_PATIENCE)
+            } else {
+                OP_MIN_AGE
+            };
+        } else if worst_rate > STALE_RATE.max(3.0 * op.build_rate) {
+            op.discard();
+        }
+    }
+    Ok(info)
+}
+
+/// The outcome of [`operator_chord`].
+#[cfg(feature = "alloc")]
+struct ChordRun<const N: usize> {
+    /// Below a tenth of the tolerance, or stagnating below the tolerance.
+    converged: bool,
+    /// The relative residual of the last iterate.
+    residual: f64,
+    /// Chord steps taken.
+    steps: usize,
+    /// The worst contraction per step seen above the tolerance.
+    worst_rate: f64,
+    /// `S X` of the last iterate.
+    sx: SMatrix<f64, N, N>,
+}
+
+/// Chord steps `x += L0^-1(-F(x))` with the explicit operator until the residual is below a
+/// tenth of the tolerance, contracts by less than 0.25 per step, or the budget is spent.
+#[cfg(feature = "alloc")]
+fn operator_chord<const N: usize>(
+    a: &SMatrix<f64, N, N>,
+    s: &SMatrix<f64, N, N>,
+    q: &SMatrix<f64, N, N>,
+    params: &RiccatiParams,
+    inverse: &crate::linalg::LyapunovInverse<N>,
+    x: &mut SMatrix<f64, N, N>,
+) -> Result<ChordRun<N>, RiccatiError> {
     let mut r = SMatrix::<f64, N, N>::zeros();
     let mut y = SMatrix::<f64, N, N>::zeros();
     // `S X` of the current `x`: its residual and, once accepted, its closed loop.
@@ -158,11 +231,12 @@ fn solve_with_operator<const N: usize>(
     let mut prev = f64::INFINITY;
     let mut steps = 0;
     let mut worst_rate = 0.0f64;
+    let q_norm = q.norm();
     // `x` stays exactly symmetric (the stored solution is, and every correction is), as the
     // residual of the chord steps requires.
-    let (converged, rel) = loop {
-        sx = mul(s, &x);
-        let rel = care_residual_with_sp(a, q, &x, &sx, &mut r);
+    let (converged, residual) = loop {
+        sx = mul(s, x);
+        let rel = care_residual_with_sp(a, q, x, &sx, q_norm, &mut r);
         if !rel.is_finite() {
             return Err(RiccatiError::NonFinite);
         }
@@ -186,47 +260,17 @@ fn solve_with_operator<const N: usize>(
         for v in r.as_mut_slice() {
             *v = -*v;
         }
-        op.inverse.apply(&r, &mut y);
-        x += y;
+        inverse.apply(&r, &mut y);
+        *x += y;
         steps += 1;
     };
-    if !converged {
-        // A jump the operator cannot follow: exact Newton steps (fresh Schur forms) from this
-        // guess. The operator is rebuilt only once it has served a while: if the data keep
-        // jumping (alternating operating points), a new one would not do better.
-        op.start = WarmStart::SchurBasis;
-        if built_here {
-            op.build_rate = 1.0;
-            op.patience = (2 * op.patience).min(OP_MAX_PATIENCE);
-        } else if age >= op.patience {
-            op.discard();
-        }
-        return fresh_basis(a, s, q, &mut x, steps, params, ws, p);
-    }
-    let candidate = Candidate {
-        residual: rel,
-        iterations: steps,
-        warm_started: true,
-        certify: !built_here,
-    };
-    let info = finalize_with_sx(a, s, q, &x, &sx, candidate, params, ws, p)?;
-    // A slowly contracting operator costs more chord steps than a rebuild at the next solve,
-    // unless a fresh one contracted no better (the data jump, not the drift, sets the rate).
-    if let Some(op) = ws.chord.as_mut() {
-        if built_here {
-            op.build_rate = worst_rate;
-            // A fresh operator that contracts poorly (close to rho_min, where P reacts
-            // strongly to the data) is not worth rebuilding often: back off.
-            op.patience = if worst_rate > 0.05 {
-                (2 * op.patience).min(OP_MAX_PATIENCE)
-            } else {
-                OP_MIN_AGE
-            };
-        } else if worst_rate > STALE_RATE.max(3.0 * op.build_rate) {
-            op.discard();
-        }
-    }
-    Ok(info)
+    Ok(ChordRun {
+        converged,
+        residual,
+        steps,
+        worst_rate,
+        sx,
+    })
 }
 
 /// From `x`: chord steps in a fresh Schur basis of `A - SX`, else Newton steps; `steps`

@@ -332,7 +332,8 @@ mod tests {
 
     #[test]
     fn matches_long_taylor_series_for_every_degree() {
-        // Norms spanning every Pade degree and the squaring branch.
+        // Norms spanning the Taylor branch (0.01, 0.2), every Pade degree and the squaring
+        // branch.
         let base = SMatrix::<f64, 4, 4>::from_fn(|i, j| {
             ((i * 7 + j * 3) % 5) as f64 - 2.0 + 0.1 * i as f64
         });

@@ -36,8 +36,9 @@
 //!   the fallback and the method without `alloc`, and over a Schur form per solve.
 //! - **Acceptance**: `P > 0` (Cholesky) and `A - SP` stable, which certifies that the
 //!   Hamiltonian, with eigenvalues `+-eig(A - SP)`, is off the imaginary axis. Stability comes
-//!   from the real Schur form (exact spectral abscissa) on cold and refreshed solves, and on
-//!   other warm solves from a cheap Lyapunov certificate that proves an upper bound on the
+//!   from the real Schur form (exact spectral abscissa) on cold solves and those of the
+//!   Schur-basis fallback, and on warm solves with the explicit operator (freshly built or
+//!   not) from a cheap Lyapunov certificate that proves an upper bound on the
 //!   abscissa, reported as such ([`RiccatiInfo::abscissa_is_bound`]); the Schur form is the
 //!   fallback when no certificate is found. Failures are diagnosed into
 //!   [`NoSolutionReason`] (imaginary-axis Hamiltonian eigenvalue via

@@ -3,7 +3,7 @@
 //! `+-eig(Ac)`), then the commit to the caller's `p` and the workspace.
 //!
 //! Stability is shown either exactly, by the spectral abscissa of the real Schur form of `Ac`
-//! (cold solves, warm solves that built the chord operator, Newton-refined ones), or by a
+//! (cold solves, warm solves in a Schur basis, Newton-refined ones), or by a
 //! Lyapunov certificate: `X > 0` and `W = -(Ac'X + X Ac) - cX > 0` give, for every
 //! eigenvector `v` of `Ac`, `2 Re(l) v*Xv = -v*(W + cX)v < -c v*Xv`, so `Re eig(Ac) < -c/2`.
 //! Failures are diagnosed into the most specific [`RiccatiError`].

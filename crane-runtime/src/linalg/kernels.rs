@@ -258,6 +258,7 @@ pub(crate) mod x86 {
 
     /// `out = sum_c v_c col_c` over the `v.len()` columns of the column-major block `stored`
     /// (`out.len()` rows), accumulated in order; `out.len() <= 12`.
+    #[cfg(feature = "alloc")]
     #[target_feature(enable = "avx2,fma")]
     pub(crate) unsafe fn gemv_block(stored: &[f64], v: &[f64], out: &mut [f64]) {
         let rows = out.len();

@@ -12,9 +12,19 @@
 //! stage's reference moves, and the problem from
 //! `x_0 = x_hat` is solved by one real-time iteration (or by full SQP);
 //! the first step after a reset iterates to convergence from a cold start. The applied input
-//! is `u_0`. When a step fails (QP or model), the shifted previous plan's `u_0` is applied
-//! (the reference input clipped, if there is none), the failure is counted, and the next step
-//! starts cold.
+//! is `u_0`.
+//!
+//! When a step fails (QP, model or terminal weight), the law degrades in three stages, each
+//! counted in [`NmpcStats`] and reported as [`StepStatus::Kept`]:
+//!
+//! 1. while a plan exists and fewer failures in a row than the periods it covers
+//!    ([`NmpcParams::plan_periods`]) have occurred, the previous plan shifted by one period is
+//!    kept and its `u_0` applied; the next step iterates from it again;
+//! 2. after that, or with no plan (a failed cold start), the terminal LQR
+//!    `u = u_d - (1/r) B(x_d)' P_f (x - x_d)` ([`OcpSolver::terminal_lqr`]) is applied,
+//!    clipped to the limits, and the next step starts cold;
+//! 3. at [`NmpcParams::max_consecutive_failures`] failures in a row (or with neither a plan
+//!    nor a terminal weight) the step returns [`ControlError::Failed`].
 
 use super::constraints::clip;
 use super::options::{NmpcMode, NmpcParams};
@@ -40,8 +50,14 @@ pub struct NmpcStats {
     pub qp_iterations: usize,
     /// The most interior-point iterations of one QP step.
     pub max_qp_iterations: usize,
-    /// Steps that failed (the previous plan was applied).
+    /// Steps that failed (a kept plan or the terminal LQR was applied).
     pub failures: usize,
+    /// Failed steps that applied the shifted previous plan.
+    pub kept_plans: usize,
+    /// Failed steps that applied the terminal LQR.
+    pub lqr_fallbacks: usize,
+    /// The most failed steps in a row.
+    pub max_consecutive_failures: usize,
     /// Steps whose full SQP stopped at `max_iterations` above the tolerance.
     pub unconverged: usize,
     /// The KKT residual at the last step's last linearization.
@@ -60,6 +76,8 @@ pub struct NmpcController<M, const NQ: usize, const NX: usize, const NU: usize> 
     solver: OcpSolver<M, NQ, NX, NU>,
     disturbance: SVector<f64, NU>,
     warm: bool,
+    /// Failed steps in a row.
+    consecutive: usize,
     stats: NmpcStats,
     last: OcpInfo,
     /// A preview was handed over for the next step.
@@ -76,6 +94,7 @@ where
             solver: OcpSolver::new(params)?,
             disturbance: SVector::zeros(),
             warm: false,
+            consecutive: 0,
             stats: NmpcStats::default(),
             last: OcpInfo::default(),
             previewed: false,
@@ -97,6 +116,42 @@ where
         &self.solver
     }
 
+    /// The input of a failed step (module docs: a kept plan, the terminal LQR, or an error).
+    fn fallback(
+        &mut self,
+        model: &M::Params,
+        prob: &OcpProblem<NX, NU>,
+        e: OcpError,
+    ) -> Result<SVector<f64, NU>, ControlError> {
+        self.stats.failures += 1;
+        self.stats.last_error = Some(e);
+        self.consecutive += 1;
+        self.stats.max_consecutive_failures =
+            self.stats.max_consecutive_failures.max(self.consecutive);
+        let params = self.solver.params();
+        if self.consecutive >= params.max_consecutive_failures {
+            self.warm = false;
+            return Err(ControlError::Failed {
+                what: "the NMPC failed max_consecutive_failures steps in a row",
+            });
+        }
+        if self.warm && self.consecutive <= params.plan_periods() {
+            // The failed solve shifted the plan first: its `u_0` is this period's.
+            self.stats.kept_plans += 1;
+            return Ok(self.solver.inputs()[0]);
+        }
+        self.warm = false;
+        match self.solver.terminal_lqr(model, prob) {
+            Some(u) => {
+                self.stats.lqr_fallbacks += 1;
+                Ok(u)
+            }
+            None => Err(ControlError::Failed {
+                what: "the NMPC failed with neither a plan nor a terminal weight to fall back on",
+            }),
+        }
+    }
+
     fn solve(&mut self, model: &M::Params, prob: &OcpProblem<NX, NU>) -> Result<OcpInfo, OcpError> {
         let params = self.solver.params();
         let (mode, max_it, ts) = (params.mode, params.max_iterations, params.ts);
@@ -109,8 +164,8 @@ where
         match mode {
             NmpcMode::Rti => rti_step(&mut self.solver, model, prob, ts),
             NmpcMode::Sqp => {
-                let terminal = self.solver.update_terminal(model, prob)?;
                 self.solver.shift(ts);
+                let terminal = self.solver.update_terminal(model, prob)?;
                 let info = self.solver.solve(model, prob, max_it)?;
                 Ok(OcpInfo { terminal, ..info })
             }
@@ -127,6 +182,7 @@ where
         self.solver.reset();
         self.disturbance = SVector::zeros();
         self.warm = false;
+        self.consecutive = 0;
         self.stats = NmpcStats::default();
         self.last = OcpInfo::default();
         self.previewed = false;
@@ -203,19 +259,12 @@ where
                     self.stats.unconverged += 1;
                 }
                 self.last = info;
+                self.consecutive = 0;
                 self.solver.inputs()[0]
             }
             Err(e) => {
-                self.stats.failures += 1;
-                self.stats.last_error = Some(e);
                 status = StepStatus::Kept;
-                let fallback = if self.warm {
-                    self.solver.inputs()[0]
-                } else {
-                    prob.u_d
-                };
-                self.warm = false;
-                fallback
+                self.fallback(model, &prob, e)?
             }
         };
         if !planned.iter().all(|v| v.is_finite()) {
@@ -283,6 +332,24 @@ impl LawStats for NmpcStats {
             "failed steps",
             StatValue::Count(self.failures),
             true,
+        ));
+        f(stat(
+            "kept_plans",
+            "failed steps that kept the plan",
+            StatValue::Count(self.kept_plans),
+            false,
+        ));
+        f(stat(
+            "lqr_fallbacks",
+            "failed steps on the terminal LQR",
+            StatValue::Count(self.lqr_fallbacks),
+            true,
+        ));
+        f(stat(
+            "max_consecutive_failures",
+            "most failed steps in a row",
+            StatValue::Count(self.max_consecutive_failures),
+            false,
         ));
         f(stat(
             "unconverged_steps",

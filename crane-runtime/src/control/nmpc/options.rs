@@ -101,12 +101,16 @@ pub struct NmpcParams<const NX: usize, const NU: usize> {
     pub qp: QpParams,
     /// Settings of the Riccati solver of the terminal weight.
     pub riccati: RiccatiParams,
+    /// Consecutive failed steps after which the law gives up with an error (the shifted plan
+    /// and the terminal LQR carry the steps before).
+    pub max_consecutive_failures: usize,
 }
 
 impl<const NX: usize, const NU: usize> Default for NmpcParams<NX, NU> {
     /// A 2.5 s horizon in 25 intervals (0.1 s each), RTI, 20 SQP iterations to `1e-8`,
     /// `Q = I`, `r = 0.01`, the model's limits, no soft bounds, `Ts = 0.01 s`, the
-    /// disturbance estimate cancelled, the Riccati QP solver.
+    /// disturbance estimate cancelled, the Riccati QP solver, 200 consecutive failures (2 s
+    /// at that `Ts`) at most.
     fn default() -> Self {
         NmpcParams {
             horizon: 2.5,
@@ -123,6 +127,7 @@ impl<const NX: usize, const NU: usize> Default for NmpcParams<NX, NU> {
             qp_solver: QpSolverKind::Riccati,
             qp: QpParams::default(),
             riccati: RiccatiParams::default(),
+            max_consecutive_failures: 200,
         }
     }
 }
@@ -145,6 +150,17 @@ impl<const NX: usize, const NU: usize> NmpcParams<NX, NU> {
         self.horizon / self.intervals as f64
     }
 
+    /// The sampling periods a plan covers, `ceil(horizon / Ts)`: the failed steps in a row
+    /// that may apply the shifted plan.
+    pub fn plan_periods(&self) -> usize {
+        let p = (self.horizon / self.ts).ceil();
+        if p.is_finite() && p >= 1.0 {
+            p as usize
+        } else {
+            1
+        }
+    }
+
     /// Checks every setting and returns the input limits in force for model `M` (these
     /// settings' own, else the model's; `(-inf, inf)` for an unlimited input).
     pub fn validate<M, const NQ: usize>(&self) -> Result<[(f64, f64); NU], ControlError>
@@ -162,6 +178,10 @@ impl<const NX: usize, const NU: usize> NmpcParams<NX, NU> {
         ok(
             self.max_iterations >= 1,
             "max_iterations must be at least 1",
+        )?;
+        ok(
+            self.max_consecutive_failures >= 1,
+            "max_consecutive_failures must be at least 1",
         )?;
         ok(
             self.tolerance.is_finite() && self.tolerance > 0.0,

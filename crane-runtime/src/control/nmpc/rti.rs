@@ -19,8 +19,8 @@ pub fn rti_step<M, const NQ: usize, const NX: usize, const NU: usize>(
 where
     M: CraneModel<NQ, NX, NU>,
 {
-    let terminal = solver.update_terminal(model, prob)?;
     solver.shift(ts);
+    let terminal = solver.update_terminal(model, prob)?;
     solver.set_initial_state(&prob.x0);
     let kkt = solver.kkt_residual(model, prob)?;
     let QpInfo { iterations, .. } = solver.iterate(model, prob)?;

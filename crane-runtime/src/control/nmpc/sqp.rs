@@ -562,6 +562,23 @@ where
         }
     }
 
+    /// The terminal LQR at stage 0, the law's fallback when no plan is left:
+    /// `u = u_d,0 - (1/r) B(x_d,0)' P_f (x_0 - x_d,0)` (`B` of the linearization at
+    /// `(x_d,0, u_d,0 + d)`, `P_f` the terminal weight in force), unclipped. `None` if no
+    /// terminal weight has been computed since the last reset or the result is not finite.
+    pub fn terminal_lqr(
+        &self,
+        model: &M::Params,
+        prob: &OcpProblem<NX, NU>,
+    ) -> Option<SVector<f64, NU>> {
+        self.terminal_at?;
+        check_problem(prob).ok()?;
+        let (x_d, u_d) = self.stage_reference(prob, 0);
+        let lin = M::linearize(model, &x_d, &(u_d + prob.d)).ok()?;
+        let u = u_d - lin.b.transpose() * (self.p_f * (prob.x0 - x_d)) * (1.0 / self.params.r);
+        u.iter().all(|v| v.is_finite()).then_some(u)
+    }
+
     /// True in full-SQP mode.
     pub fn full_sqp(&self) -> bool {
         self.params.mode == NmpcMode::Sqp

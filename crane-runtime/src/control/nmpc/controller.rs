@@ -17,14 +17,17 @@
 //! When a step fails (QP, model or terminal weight), the law degrades in three stages, each
 //! counted in [`NmpcStats`] and reported as [`StepStatus::Kept`]:
 //!
-//! 1. while a plan exists and fewer failures in a row than the periods it covers
-//!    ([`NmpcParams::plan_periods`]) have occurred, the previous plan shifted by one period is
-//!    kept and its `u_0` applied; the next step iterates from it again;
-//! 2. after that, or with no plan (a failed cold start), the terminal LQR
+//! 1. while fewer steps in a row than the periods a plan covers
+//!    ([`NmpcParams::plan_periods`]) have failed, the last solved step's plan is kept and its
+//!    input at the present instant applied (the plan shifted by the failed periods);
+//! 2. after that, or with no plan since the last reset, the terminal LQR
 //!    `u = u_d - (1/r) B(x_d)' P_f (x - x_d)` ([`OcpSolver::terminal_lqr`]) is applied,
-//!    clipped to the limits, and the next step starts cold;
+//!    clipped to the limits;
 //! 3. at [`NmpcParams::max_consecutive_failures`] failures in a row (or with neither a plan
 //!    nor a terminal weight) the step returns [`ControlError::Failed`].
+//!
+//! After a failure the next step starts cold (from the reference, not along the iterate the
+//! failed QP was linearized at).
 
 use super::constraints::clip;
 use super::options::{NmpcMode, NmpcParams};
@@ -35,6 +38,8 @@ use crate::control::feedback::check_step_inputs;
 use crate::control::interface::{ControlError, Controller, SetpointPreview, StepInfo, StepStatus};
 use crate::stats::{LawStats, Stat, StatValue};
 use core::any::Any;
+use alloc::vec;
+use alloc::vec::Vec;
 use nalgebra::SVector;
 
 use crate::model::CraneModel;
@@ -78,6 +83,9 @@ pub struct NmpcController<M, const NQ: usize, const NX: usize, const NU: usize> 
     warm: bool,
     /// Failed steps in a row.
     consecutive: usize,
+    /// The inputs `u_0..u_{N-1}` of the last solved step (valid when `has_plan`).
+    plan: Vec<SVector<f64, NU>>,
+    has_plan: bool,
     stats: NmpcStats,
     last: OcpInfo,
     /// A preview was handed over for the next step.
@@ -90,14 +98,18 @@ where
 {
     /// A controller for `params` (checked), its workspaces sized once.
     pub fn new(params: NmpcParams<NX, NU>) -> Result<Self, ControlError> {
+        let solver = OcpSolver::new(params)?;
+        let n = solver.params().intervals;
         Ok(NmpcController {
-            solver: OcpSolver::new(params)?,
             disturbance: SVector::zeros(),
             warm: false,
             consecutive: 0,
+            plan: vec![SVector::zeros(); n],
+            has_plan: false,
             stats: NmpcStats::default(),
             last: OcpInfo::default(),
             previewed: false,
+            solver,
         })
     }
 
@@ -135,12 +147,16 @@ where
                 what: "the NMPC failed max_consecutive_failures steps in a row",
             });
         }
-        if self.warm && self.consecutive <= params.plan_periods() {
-            // The failed solve shifted the plan first: its `u_0` is this period's.
-            self.stats.kept_plans += 1;
-            return Ok(self.solver.inputs()[0]);
-        }
+        // The next step starts cold: an iterate the failed QP was linearized along (often a
+        // prediction through the model's singular swing angles) rarely yields a better one.
         self.warm = false;
+        if self.has_plan && self.consecutive <= params.plan_periods() {
+            // The plan of the last solved step, `consecutive` periods on.
+            let age = self.consecutive as f64 * params.ts / params.interval();
+            let k = (age as usize).min(self.plan.len() - 1);
+            self.stats.kept_plans += 1;
+            return Ok(self.plan[k]);
+        }
         match self.solver.terminal_lqr(model, prob) {
             Some(u) => {
                 self.stats.lqr_fallbacks += 1;
@@ -183,6 +199,7 @@ where
         self.disturbance = SVector::zeros();
         self.warm = false;
         self.consecutive = 0;
+        self.has_plan = false;
         self.stats = NmpcStats::default();
         self.last = OcpInfo::default();
         self.previewed = false;
@@ -260,6 +277,8 @@ where
                 }
                 self.last = info;
                 self.consecutive = 0;
+                self.plan.copy_from_slice(self.solver.inputs());
+                self.has_plan = true;
                 self.solver.inputs()[0]
             }
             Err(e) => {

@@ -553,3 +553,108 @@ fn closed_loop_rti_settles_on_the_saturated_slew() {
     assert_eq!(s.failures, 0, "{:?}", s.last_error);
     assert!(settled_at.is_some(), "{:?}", (x - x_d).as_slice());
 }
+
+/// `u_d - (1/r) B(x_d)' P (x - x_d)` clipped to the lab limits, with `P` checked against the
+/// continuous-time Riccati equation at the setpoint (residual relative to `|Q|`).
+fn terminal_lqr_input(
+    p: &TowerCraneParams,
+    params: &NmpcParams<8, 2>,
+    pf: &SMatrix<f64, 8, 8>,
+    x: &X,
+    x_d: &X,
+) -> U {
+    use crane_runtime::CraneModel;
+    let u_d = equilibrium_input::<TowerCrane, 4, 8, 2>(p, x_d).unwrap();
+    let lin = TowerCrane::linearize(p, x_d, &u_d).unwrap();
+    let care = lin.a.transpose() * pf + pf * lin.a + params.q
+        - pf * lin.b * lin.b.transpose() * pf / params.r;
+    assert!(care.amax() <= 1e-6 * params.q.amax(), "CARE residual {care}");
+    let u = u_d - lin.b.transpose() * pf * (x - x_d) / params.r;
+    U::from([u[0].clamp(-10.0, 10.0), u[1].clamp(-10.0, 10.0)])
+}
+
+#[test]
+fn with_every_qp_failing_the_terminal_lqr_steers_the_crane_then_the_law_gives_up() {
+    use crane_runtime::control::{ControlError, StepStatus};
+    let p = TowerCraneParams::default();
+    let x_d = X::from([0.5, 0.0, 1.5, 0.0, 0.0, 0.0, 0.0, 0.0]);
+    let mut params = tower_params(NmpcMode::Rti);
+    // One interior-point iteration never reaches the tolerance: every solve fails.
+    params.qp.max_iterations = 1;
+    params.max_consecutive_failures = 1_000_000;
+    let mut c = NmpcController::<TowerCrane, 4, 8, 2>::new(params.clone()).unwrap();
+    c.reset(&U::zeros());
+    let mut x = X::from([0.0, 0.0, 1.0, 0.0, 0.1, 0.0, -0.1, 0.0]);
+    let steps = 1500;
+    for _ in 0..steps {
+        let step = c.step(&p, &x, &x_d, &X::zeros()).unwrap();
+        assert_eq!(step.status, StepStatus::Kept);
+        let expected = terminal_lqr_input(&p, &params, c.solver().terminal_weight(), &x, &x_d);
+        assert!((step.u - expected).amax() <= 1e-9, "{step:?} vs {expected}");
+        x = crane_runtime::integrate::rk4_period::<TowerCrane, 4, 8, 2>(
+            &p,
+            &x,
+            &step.u,
+            &SVector::zeros(),
+            0.01,
+            2,
+        )
+        .unwrap();
+    }
+    let s = c.nmpc_stats();
+    assert_eq!((s.failures, s.lqr_fallbacks, s.kept_plans), (steps, steps, 0));
+    assert_eq!(s.max_consecutive_failures, steps);
+    assert!((x - x_d).amax() < 1e-3, "{:?}", (x - x_d).as_slice());
+
+    // With a bound on the failures in a row the law fails loudly at the bound.
+    params.max_consecutive_failures = 50;
+    let mut c = NmpcController::<TowerCrane, 4, 8, 2>::new(params).unwrap();
+    c.reset(&U::zeros());
+    let x0 = X::from([0.0, 0.0, 1.0, 0.0, 0.1, 0.0, -0.1, 0.0]);
+    for k in 1..=50 {
+        let r = c.step(&p, &x0, &x_d, &X::zeros());
+        if k < 50 {
+            assert_eq!(r.unwrap().status, StepStatus::Kept);
+        } else {
+            assert!(matches!(r, Err(ControlError::Failed { .. })), "{r:?}");
+        }
+    }
+}
+
+#[test]
+fn a_failed_step_keeps_the_last_plan_for_a_horizon_then_takes_the_terminal_lqr() {
+    use crane_runtime::control::StepStatus;
+    let p = TowerCraneParams::default();
+    let x_d = X::from([0.5, 0.0, 1.5, 0.0, 0.0, 0.0, 0.0, 0.0]);
+    let mut params = tower_params(NmpcMode::Rti);
+    params.max_consecutive_failures = 1000;
+    let (ts, h, periods) = (params.ts, params.interval(), params.plan_periods());
+    assert_eq!(periods, 250);
+    let mut c = NmpcController::<TowerCrane, 4, 8, 2>::new(params.clone()).unwrap();
+    c.reset(&U::zeros());
+    let x = X::from([0.0, 0.0, 1.0, 0.0, 0.1, 0.0, -0.1, 0.0]);
+    let step = c.step(&p, &x, &x_d, &X::zeros()).unwrap();
+    assert_eq!(step.status, StepStatus::Computed);
+    let plan: Vec<U> = c.solver().inputs().to_vec();
+    // A swing rate no RK4 step survives: every prediction from it overflows.
+    let poisoned = X::from([0.0, 0.0, 1.0, 0.0, 0.1, 1e200, -0.1, 1e200]);
+    for k in 1..=periods {
+        let step = c.step(&p, &poisoned, &x_d, &X::zeros()).unwrap();
+        assert_eq!(step.status, StepStatus::Kept);
+        let j = ((k as f64 * ts / h) as usize).min(plan.len() - 1);
+        assert_eq!(step.u_unclipped, plan[j], "period {k}");
+    }
+    let s = *c.nmpc_stats();
+    assert_eq!((s.failures, s.kept_plans, s.lqr_fallbacks), (periods, periods, 0));
+    // The plan is used up: the terminal LQR, which here pushes the inputs to their limits.
+    let step = c.step(&p, &poisoned, &x_d, &X::zeros()).unwrap();
+    assert_eq!(step.status, StepStatus::Kept);
+    let expected = terminal_lqr_input(&p, &params, c.solver().terminal_weight(), &poisoned, &x_d);
+    assert_eq!(step.u, expected);
+    assert!(step.u.iter().all(|v| v.abs() == 10.0), "{step:?}");
+    assert_eq!(c.nmpc_stats().lqr_fallbacks, 1);
+    // A good estimate again: a cold start solves, and the failure count starts over.
+    let step = c.step(&p, &x, &x_d, &X::zeros()).unwrap();
+    assert_eq!(step.status, StepStatus::Computed);
+    assert_eq!(c.nmpc_stats().max_consecutive_failures, periods + 1);
+}

@@ -70,3 +70,18 @@ fn a_stabilizing_law_converges_from_every_start_near_the_centre() {
     let text = crane::basin::markdown(&out.summary, m.info());
     assert!(text.contains("| hinf | 8 | 100.0 % | 0 | 0 |"), "{text}");
 }
+
+/// Sample 10 of the tower's basin (seed 1, as `crane basin --model tower --seed 1`): the
+/// payload swings at about 4 rad/s and passes `|delta2| = pi/2`, where the NMPC's predictions
+/// through it fail; the failed steps keep the last plan or take the terminal LQR, each next
+/// step starts cold, and the NMPC converges (as the H-infinity law does from there).
+#[cfg(model = "tower")]
+#[test]
+fn nmpc_converges_from_a_start_whose_predictions_pass_the_singular_swing() {
+    let m = find("tower").unwrap();
+    let out = m.basin(1, &[Law::Nmpc], 11, 1.0, 2, &options(1)).unwrap();
+    let start = &out.starts[10];
+    assert!(start[7].abs() > 4.0, "{start:?}");
+    let run = out.runs.iter().find(|r| r.sample == 10).unwrap();
+    assert!(run.converged, "{run:?}");
+}

@@ -568,7 +568,10 @@ fn terminal_lqr_input(
     let lin = TowerCrane::linearize(p, x_d, &u_d).unwrap();
     let care = lin.a.transpose() * pf + pf * lin.a + params.q
         - pf * lin.b * lin.b.transpose() * pf / params.r;
-    assert!(care.amax() <= 1e-6 * params.q.amax(), "CARE residual {care}");
+    assert!(
+        care.amax() <= 1e-6 * params.q.amax(),
+        "CARE residual {care}"
+    );
     let u = u_d - lin.b.transpose() * pf * (x - x_d) / params.r;
     U::from([u[0].clamp(-10.0, 10.0), u[1].clamp(-10.0, 10.0)])
 }
@@ -602,7 +605,10 @@ fn with_every_qp_failing_the_terminal_lqr_steers_the_crane_then_the_law_gives_up
         .unwrap();
     }
     let s = c.nmpc_stats();
-    assert_eq!((s.failures, s.lqr_fallbacks, s.kept_plans), (steps, steps, 0));
+    assert_eq!(
+        (s.failures, s.lqr_fallbacks, s.kept_plans),
+        (steps, steps, 0)
+    );
     assert_eq!(s.max_consecutive_failures, steps);
     assert!((x - x_d).amax() < 1e-3, "{:?}", (x - x_d).as_slice());
 
@@ -645,7 +651,10 @@ fn a_failed_step_keeps_the_last_plan_for_a_horizon_then_takes_the_terminal_lqr()
         assert_eq!(step.u_unclipped, plan[j], "period {k}");
     }
     let s = *c.nmpc_stats();
-    assert_eq!((s.failures, s.kept_plans, s.lqr_fallbacks), (periods, periods, 0));
+    assert_eq!(
+        (s.failures, s.kept_plans, s.lqr_fallbacks),
+        (periods, periods, 0)
+    );
     // The plan is used up: the terminal LQR, which here pushes the inputs to their limits.
     let step = c.step(&p, &poisoned, &x_d, &X::zeros()).unwrap();
     assert_eq!(step.status, StepStatus::Kept);

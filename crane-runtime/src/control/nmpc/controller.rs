@@ -37,9 +37,9 @@ use crate::control::equilibrium::reference_input;
 use crate::control::feedback::check_step_inputs;
 use crate::control::interface::{ControlError, Controller, SetpointPreview, StepInfo, StepStatus};
 use crate::stats::{LawStats, Stat, StatValue};
-use core::any::Any;
 use alloc::vec;
 use alloc::vec::Vec;
+use core::any::Any;
 use nalgebra::SVector;
 
 use crate::model::CraneModel;

@@ -12,9 +12,22 @@
 //! stage's reference moves, and the problem from
 //! `x_0 = x_hat` is solved by one real-time iteration (or by full SQP);
 //! the first step after a reset iterates to convergence from a cold start. The applied input
-//! is `u_0`. When a step fails (QP or model), the shifted previous plan's `u_0` is applied
-//! (the reference input clipped, if there is none), the failure is counted, and the next step
-//! starts cold.
+//! is `u_0`.
+//!
+//! When a step fails (QP, model or terminal weight), the law degrades in three stages, each
+//! counted in [`NmpcStats`] and reported as [`StepStatus::Kept`]:
+//!
+//! 1. while fewer steps in a row than the periods a plan covers
+//!    ([`NmpcParams::plan_periods`]) have failed, the last solved step's plan is kept and its
+//!    input at the present instant applied (the plan shifted by the failed periods);
+//! 2. after that, or with no plan since the last reset, the terminal LQR
+//!    `u = u_d - (1/r) B(x_d)' P_f (x - x_d)` ([`OcpSolver::terminal_lqr`]) is applied,
+//!    clipped to the limits;
+//! 3. at [`NmpcParams::max_consecutive_failures`] failures in a row (or with neither a plan
+//!    nor a terminal weight) the step returns [`ControlError::Failed`].
+//!
+//! After a failure the next step starts cold (from the reference, not along the iterate the
+//! failed QP was linearized at).
 
 use super::constraints::clip;
 use super::options::{NmpcMode, NmpcParams};
@@ -24,6 +37,8 @@ use crate::control::equilibrium::reference_input;
 use crate::control::feedback::check_step_inputs;
 use crate::control::interface::{ControlError, Controller, SetpointPreview, StepInfo, StepStatus};
 use crate::stats::{LawStats, Stat, StatValue};
+use alloc::vec;
+use alloc::vec::Vec;
 use core::any::Any;
 use nalgebra::SVector;
 
@@ -40,8 +55,14 @@ pub struct NmpcStats {
     pub qp_iterations: usize,
     /// The most interior-point iterations of one QP step.
     pub max_qp_iterations: usize,
-    /// Steps that failed (the previous plan was applied).
+    /// Steps that failed (a kept plan or the terminal LQR was applied).
     pub failures: usize,
+    /// Failed steps that applied the shifted previous plan.
+    pub kept_plans: usize,
+    /// Failed steps that applied the terminal LQR.
+    pub lqr_fallbacks: usize,
+    /// The most failed steps in a row.
+    pub max_consecutive_failures: usize,
     /// Steps whose full SQP stopped at `max_iterations` above the tolerance.
     pub unconverged: usize,
     /// The KKT residual at the last step's last linearization.
@@ -60,6 +81,11 @@ pub struct NmpcController<M, const NQ: usize, const NX: usize, const NU: usize> 
     solver: OcpSolver<M, NQ, NX, NU>,
     disturbance: SVector<f64, NU>,
     warm: bool,
+    /// Failed steps in a row.
+    consecutive: usize,
+    /// The inputs `u_0..u_{N-1}` of the last solved step (valid when `has_plan`).
+    plan: Vec<SVector<f64, NU>>,
+    has_plan: bool,
     stats: NmpcStats,
     last: OcpInfo,
     /// A preview was handed over for the next step.
@@ -72,13 +98,18 @@ where
 {
     /// A controller for `params` (checked), its workspaces sized once.
     pub fn new(params: NmpcParams<NX, NU>) -> Result<Self, ControlError> {
+        let solver = OcpSolver::new(params)?;
+        let n = solver.params().intervals;
         Ok(NmpcController {
-            solver: OcpSolver::new(params)?,
             disturbance: SVector::zeros(),
             warm: false,
+            consecutive: 0,
+            plan: vec![SVector::zeros(); n],
+            has_plan: false,
             stats: NmpcStats::default(),
             last: OcpInfo::default(),
             previewed: false,
+            solver,
         })
     }
 
@@ -97,6 +128,46 @@ where
         &self.solver
     }
 
+    /// The input of a failed step (module docs: a kept plan, the terminal LQR, or an error).
+    fn fallback(
+        &mut self,
+        model: &M::Params,
+        prob: &OcpProblem<NX, NU>,
+        e: OcpError,
+    ) -> Result<SVector<f64, NU>, ControlError> {
+        self.stats.failures += 1;
+        self.stats.last_error = Some(e);
+        self.consecutive += 1;
+        self.stats.max_consecutive_failures =
+            self.stats.max_consecutive_failures.max(self.consecutive);
+        let params = self.solver.params();
+        if self.consecutive >= params.max_consecutive_failures {
+            self.warm = false;
+            return Err(ControlError::Failed {
+                what: "the NMPC failed max_consecutive_failures steps in a row",
+            });
+        }
+        // The next step starts cold: an iterate the failed QP was linearized along (often a
+        // prediction through the model's singular swing angles) rarely yields a better one.
+        self.warm = false;
+        if self.has_plan && self.consecutive <= params.plan_periods() {
+            // The plan of the last solved step, `consecutive` periods on.
+            let age = self.consecutive as f64 * params.ts / params.interval();
+            let k = (age as usize).min(self.plan.len() - 1);
+            self.stats.kept_plans += 1;
+            return Ok(self.plan[k]);
+        }
+        match self.solver.terminal_lqr(model, prob) {
+            Some(u) => {
+                self.stats.lqr_fallbacks += 1;
+                Ok(u)
+            }
+            None => Err(ControlError::Failed {
+                what: "the NMPC failed with neither a plan nor a terminal weight to fall back on",
+            }),
+        }
+    }
+
     fn solve(&mut self, model: &M::Params, prob: &OcpProblem<NX, NU>) -> Result<OcpInfo, OcpError> {
         let params = self.solver.params();
         let (mode, max_it, ts) = (params.mode, params.max_iterations, params.ts);
@@ -109,8 +180,8 @@ where
         match mode {
             NmpcMode::Rti => rti_step(&mut self.solver, model, prob, ts),
             NmpcMode::Sqp => {
-                let terminal = self.solver.update_terminal(model, prob)?;
                 self.solver.shift(ts);
+                let terminal = self.solver.update_terminal(model, prob)?;
                 let info = self.solver.solve(model, prob, max_it)?;
                 Ok(OcpInfo { terminal, ..info })
             }
@@ -127,6 +198,8 @@ where
         self.solver.reset();
         self.disturbance = SVector::zeros();
         self.warm = false;
+        self.consecutive = 0;
+        self.has_plan = false;
         self.stats = NmpcStats::default();
         self.last = OcpInfo::default();
         self.previewed = false;
@@ -203,19 +276,14 @@ where
                     self.stats.unconverged += 1;
                 }
                 self.last = info;
+                self.consecutive = 0;
+                self.plan.copy_from_slice(self.solver.inputs());
+                self.has_plan = true;
                 self.solver.inputs()[0]
             }
             Err(e) => {
-                self.stats.failures += 1;
-                self.stats.last_error = Some(e);
                 status = StepStatus::Kept;
-                let fallback = if self.warm {
-                    self.solver.inputs()[0]
-                } else {
-                    prob.u_d
-                };
-                self.warm = false;
-                fallback
+                self.fallback(model, &prob, e)?
             }
         };
         if !planned.iter().all(|v| v.is_finite()) {
@@ -283,6 +351,24 @@ impl LawStats for NmpcStats {
             "failed steps",
             StatValue::Count(self.failures),
             true,
+        ));
+        f(stat(
+            "kept_plans",
+            "failed steps that kept the plan",
+            StatValue::Count(self.kept_plans),
+            false,
+        ));
+        f(stat(
+            "lqr_fallbacks",
+            "failed steps on the terminal LQR",
+            StatValue::Count(self.lqr_fallbacks),
+            true,
+        ));
+        f(stat(
+            "max_consecutive_failures",
+            "most failed steps in a row",
+            StatValue::Count(self.max_consecutive_failures),
+            false,
         ));
         f(stat(
             "unconverged_steps",

@@ -153,9 +153,16 @@ impl<const NX: usize, const NU: usize> NmpcParams<NX, NU> {
     /// The sampling periods a plan covers, `ceil(horizon / Ts)`: the failed steps in a row
     /// that may apply the shifted plan.
     pub fn plan_periods(&self) -> usize {
-        let p = (self.horizon / self.ts).ceil();
+        let p = self.horizon / self.ts;
         if p.is_finite() && p >= 1.0 {
-            p as usize
+            // `ceil` without the float library (core has none): the truncation, plus one if
+            // it fell short.
+            let t = p as usize;
+            if (t as f64) < p {
+                t + 1
+            } else {
+                t
+            }
         } else {
             1
         }

@@ -528,7 +528,7 @@ impl<const NX: usize, const NU: usize> RiccatiIpm<NX, NU> {
                 if !(rii > 0.0 && rii.is_finite()) {
                     return Err(QpError::NotConvex { stage: k });
                 }
-                d[i] = 1.0 / rii.sqrt();
+                d[i] = 1.0 / crane_math::sqrt(rii);
             }
             let scaled = SMatrix::<f64, NU, NU>::from_fn(|i, j| d[i] * re[(i, j)] * d[j]);
             let ch = Cholesky::new(&scaled, 1e-14).map_err(|_| QpError::NotConvex { stage: k })?;

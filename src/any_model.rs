@@ -106,13 +106,14 @@ pub trait AnyModel: Sync {
         options: &RunOptions,
         runs: &[McRun],
     ) -> Result<McSummary, Error>;
-    /// `crane basin`: every law in `laws` from `samples` starts drawn over the declared
-    /// ranges (scaled by `scale`), towards the setpoint of test `n` (see [`mod@crate::basin`]).
+    /// `crane basin`: every law in `laws` from the starts of index `samples` (`0..N`: the
+    /// first `N`) drawn over the declared ranges (scaled by `scale`), towards the setpoint of
+    /// test `n` (see [`mod@crate::basin`]).
     fn basin(
         &self,
         n: usize,
         laws: &[Law],
-        samples: usize,
+        samples: std::ops::Range<usize>,
         scale: f64,
         threads: usize,
         options: &RunOptions,
@@ -328,7 +329,7 @@ where
         &self,
         n: usize,
         laws: &[Law],
-        samples: usize,
+        samples: std::ops::Range<usize>,
         scale: f64,
         threads: usize,
         options: &RunOptions,

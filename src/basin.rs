@@ -19,6 +19,7 @@
 //! of threads, and a law added later meets the same starts.
 
 use std::fmt::Write as _;
+use std::ops::Range;
 
 use crate::error::{failed, Error};
 use crate::montecarlo::run_parallel;
@@ -118,12 +119,12 @@ pub struct BasinSummary {
     pub all_converged: usize,
 }
 
-/// Counts per law; `runs` holds every (sample, law) pair.
+/// Counts per law; `runs` holds every (sample, law) pair of the starts `samples`.
 pub fn summarize(
     model: &str,
     test: &str,
     bbox: &BasinBox,
-    samples: usize,
+    samples: Range<usize>,
     laws: &[String],
     runs: &[BasinRun],
 ) -> BasinSummary {
@@ -140,16 +141,17 @@ pub fn summarize(
                 converged,
                 diverged,
                 other: mine.len() - converged - diverged,
-                share: if samples == 0 {
+                share: if samples.is_empty() {
                     0.0
                 } else {
-                    converged as f64 / samples as f64
+                    converged as f64 / samples.len() as f64
                 },
                 median_settle_time: (!times.is_empty()).then(|| times[times.len() / 2]),
             }
         })
         .collect();
-    let all_converged = (0..samples)
+    let all_converged = samples
+        .clone()
         .filter(|s| {
             laws.iter().all(|law| {
                 runs.iter()
@@ -160,7 +162,7 @@ pub fn summarize(
     BasinSummary {
         model: model.to_string(),
         test: test.to_string(),
-        samples,
+        samples: samples.len(),
         seed: bbox.seed,
         scale: bbox.scale,
         omega: bbox.omega,
@@ -235,8 +237,9 @@ pub fn markdown(summary: &BasinSummary, info: &ModelInfo) -> String {
     s
 }
 
-/// `basin_<test>.csv`: one row per start and law: the start, then the outcome.
-pub fn csv(info: &ModelInfo, starts: &[Vec<f64>], runs: &[BasinRun]) -> String {
+/// `basin_<test>.csv`: one row per start and law: the start (`starts[k]` is the start of
+/// index `first + k`), then the outcome.
+pub fn csv(info: &ModelInfo, first: usize, starts: &[Vec<f64>], runs: &[BasinRun]) -> String {
     let mut s = String::from("sample,law");
     for name in info.states {
         let _ = write!(s, ",{name}");
@@ -244,7 +247,7 @@ pub fn csv(info: &ModelInfo, starts: &[Vec<f64>], runs: &[BasinRun]) -> String {
     s.push_str(",converged,diverged,settle_time\n");
     for r in runs {
         let _ = write!(s, "{},{}", r.sample, r.law);
-        for v in &starts[r.sample] {
+        for v in &starts[r.sample - first] {
             let _ = write!(s, ",{v:e}");
         }
         let _ = writeln!(
@@ -275,9 +278,10 @@ pub fn figure_axes(info: &ModelInfo) -> (usize, usize) {
 
 /// `basin_<test>.svg`: one panel per law, every start at its two figure coordinates
 /// ([`figure_axes`]), a filled dot where the law converged, a cross where it diverged, a ring
-/// where it never settled.
+/// where it never settled (`starts[k]` is the start of index `first + k`).
 pub fn scatter_svg(
     info: &ModelInfo,
+    first: usize,
     starts: &[Vec<f64>],
     laws: &[String],
     runs: &[BasinRun],
@@ -348,13 +352,13 @@ pub fn scatter_svg(
             let orange = RGBColor(255, 127, 14);
             chart
                 .draw_series(mine.iter().filter(|r| r.converged).map(|r| {
-                    let s = &starts[r.sample];
+                    let s = &starts[r.sample - first];
                     Circle::new((s[ia], s[ib]), 3, blue.filled())
                 }))
                 .map_err(|e| e.to_string())?;
             chart
                 .draw_series(mine.iter().filter(|r| r.diverged).map(|r| {
-                    let s = &starts[r.sample];
+                    let s = &starts[r.sample - first];
                     Cross::new((s[ia], s[ib]), 4, red.stroke_width(2))
                 }))
                 .map_err(|e| e.to_string())?;
@@ -363,7 +367,7 @@ pub fn scatter_svg(
                     mine.iter()
                         .filter(|r| !r.converged && !r.diverged)
                         .map(|r| {
-                            let s = &starts[r.sample];
+                            let s = &starts[r.sample - first];
                             Circle::new((s[ia], s[ib]), 4, orange.stroke_width(2))
                         }),
                 )
@@ -379,7 +383,9 @@ pub fn scatter_svg(
 pub struct BasinOutcome {
     /// Shares per law.
     pub summary: BasinSummary,
-    /// The starts, by sample index.
+    /// The index of the first start.
+    pub first: usize,
+    /// The starts: `starts[k]` is the start of index `first + k`.
     pub starts: Vec<Vec<f64>>,
     /// Every (sample, law) run, sample-major.
     pub runs: Vec<BasinRun>,
@@ -403,24 +409,32 @@ pub fn write(
     )?;
     staging.write(
         &format!("{stem}.csv"),
-        csv(info, &outcome.starts, &outcome.runs).as_bytes(),
+        csv(info, outcome.first, &outcome.starts, &outcome.runs).as_bytes(),
     )?;
     let json = serde_json::to_string_pretty(&outcome.summary)
         .map_err(|e| failed(format!("cannot write the summary: {}.", clause(e))))?;
     staging.write(&format!("{stem}.json"), (json + "\n").as_bytes())?;
-    let svg = scatter_svg(info, &outcome.starts, &outcome.laws, &outcome.runs)
-        .map_err(|e| failed(format!("cannot draw the starts: {}.", clause(e))))?;
+    let svg = scatter_svg(
+        info,
+        outcome.first,
+        &outcome.starts,
+        &outcome.laws,
+        &outcome.runs,
+    )
+    .map_err(|e| failed(format!("cannot draw the starts: {}.", clause(e))))?;
     staging.write(&format!("{stem}.svg"), svg.as_bytes())?;
     Ok(staging.publish()?)
 }
 
-/// `crane basin`: every law in `laws` from `samples` starts drawn over the declared ranges
-/// (scaled by `scale`), towards the setpoint of test `n`, on `threads` threads.
+/// `crane basin`: every law in `laws` from the starts of index `samples` (`0..N` for the
+/// first `N`; a start is a function of its index and the seed only, so any sub-range runs the
+/// same starts as the whole) drawn over the declared ranges (scaled by `scale`), towards the
+/// setpoint of test `n`, on `threads` threads.
 pub fn basin<M, const NQ: usize, const NX: usize, const NU: usize, const NY: usize>(
     model: &ModelRef,
     n: usize,
     laws: &[Law],
-    samples: usize,
+    samples: Range<usize>,
     scale: f64,
     threads: usize,
     options: &RunOptions,
@@ -446,7 +460,8 @@ where
         seed: options.seed,
     };
     let info = M::info();
-    let starts: Vec<Vec<f64>> = (0..samples)
+    let starts: Vec<Vec<f64>> = samples
+        .clone()
         .map(|i| draw_start(info, NX, &bbox, i))
         .collect();
     let mut per_law = Vec::with_capacity(laws.len());
@@ -457,9 +472,10 @@ where
     }
     let names: Vec<String> = laws.iter().map(|l| l.name().to_string()).collect();
     let one = |job: usize| -> BasinRun {
-        let (sample, l) = (job / laws.len(), job % laws.len());
+        let (k, l) = (job / laws.len(), job % laws.len());
+        let sample = samples.start + k;
         let mut st = study.clone();
-        st.scenarios[n - 1].x0 = core::array::from_fn(|i| starts[sample][i]);
+        st.scenarios[n - 1].x0 = core::array::from_fn(|i| starts[k][i]);
         let mut settings = per_law[l].clone();
         settings.seed = options.seed.wrapping_add(sample as u64);
         let outcome = run::<M, NQ, NX, NU, NY>(model.key, &st, n, &settings).and_then(|traj| {
@@ -489,10 +505,12 @@ where
             },
         }
     };
-    let runs = run_parallel(samples * laws.len(), threads, one)?;
+    let runs = run_parallel(samples.len() * laws.len(), threads, one)?;
+    let first = samples.start;
     let summary = summarize(model.key, &scenario.name, &bbox, samples, &names, &runs);
     Ok(BasinOutcome {
         summary,
+        first,
         starts,
         runs,
         laws: names,

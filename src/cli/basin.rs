@@ -76,7 +76,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     let outcome = m.basin(
         args.test,
         &laws,
-        args.samples,
+        0..args.samples,
         args.scale,
         threads,
         &options,

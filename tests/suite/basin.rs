@@ -17,8 +17,8 @@ fn options(seed: u64) -> RunOptions {
 fn starts_stay_in_the_box_and_the_outcome_does_not_depend_on_threads() {
     let m = find("overhead").unwrap();
     let laws = [Law::Hinf, Law::LqrFixed];
-    let one = m.basin(1, &laws, 6, 0.5, 1, &options(7)).unwrap();
-    let two = m.basin(1, &laws, 6, 0.5, 2, &options(7)).unwrap();
+    let one = m.basin(1, &laws, 0..6, 0.5, 1, &options(7)).unwrap();
+    let two = m.basin(1, &laws, 0..6, 0.5, 2, &options(7)).unwrap();
     assert_eq!(one.starts, two.starts);
     assert_eq!(one.runs, two.runs);
     assert_eq!(one.summary, two.summary);
@@ -44,8 +44,14 @@ fn starts_stay_in_the_box_and_the_outcome_does_not_depend_on_threads() {
             }
         }
     }
+    // A start depends on its index and the seed only: a sub-range runs the same starts.
+    let part = m.basin(1, &laws, 2..5, 0.5, 2, &options(7)).unwrap();
+    assert_eq!(part.first, 2);
+    assert_eq!(part.starts[..], one.starts[2..5]);
+    assert_eq!(part.runs[..], one.runs[2 * laws.len()..5 * laws.len()]);
+    assert_eq!(part.summary.samples, 3);
     // Another seed draws other starts.
-    let other = m.basin(1, &laws, 6, 0.5, 2, &options(8)).unwrap();
+    let other = m.basin(1, &laws, 0..6, 0.5, 2, &options(8)).unwrap();
     assert_ne!(one.starts, other.starts);
 
     for share in &one.summary.laws {
@@ -63,7 +69,7 @@ fn starts_stay_in_the_box_and_the_outcome_does_not_depend_on_threads() {
 #[test]
 fn a_stabilizing_law_converges_from_every_start_near_the_centre() {
     let m = find("overhead").unwrap();
-    let out = m.basin(1, &[Law::Hinf], 8, 0.1, 2, &options(3)).unwrap();
+    let out = m.basin(1, &[Law::Hinf], 0..8, 0.1, 2, &options(3)).unwrap();
     let hinf = &out.summary.laws[0];
     assert_eq!(hinf.converged, 8, "{:?}", out.runs);
     assert_eq!(out.summary.all_converged, 8);
@@ -79,9 +85,12 @@ fn a_stabilizing_law_converges_from_every_start_near_the_centre() {
 #[test]
 fn nmpc_converges_from_a_start_whose_predictions_pass_the_singular_swing() {
     let m = find("tower").unwrap();
-    let out = m.basin(1, &[Law::Nmpc], 11, 1.0, 2, &options(1)).unwrap();
-    let start = &out.starts[10];
+    let out = m
+        .basin(1, &[Law::Nmpc], 10..11, 1.0, 1, &options(1))
+        .unwrap();
+    let start = &out.starts[0];
     assert!(start[7].abs() > 4.0, "{start:?}");
-    let run = out.runs.iter().find(|r| r.sample == 10).unwrap();
+    let run = &out.runs[0];
+    assert_eq!(run.sample, 10);
     assert!(run.converged, "{run:?}");
 }

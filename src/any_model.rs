@@ -6,7 +6,7 @@
 //! are both front ends over this.
 
 use crate::basin::BasinOutcome;
-use crate::compare::TestComparison;
+use crate::compare::{CompareJob, ComparePlan, Comparer, LawResult, TestComparison};
 use crate::control_loop::{ControlLoop, DrivenLoop};
 use crate::error::Error;
 use crate::eval::{Evaluation, Jacobians};
@@ -79,6 +79,18 @@ pub trait AnyModel: Sync {
         dir: Option<&Path>,
         progress: &mut Progress,
     ) -> Result<(String, Vec<TestComparison>), Error>;
+    /// What [`AnyModel::compare_tests`] runs under `options`, with the effort sweep or not:
+    /// the header, the tests, the laws and the factors of the sweep.
+    fn compare_plan(&self, options: &RunOptions, sweep: bool) -> Result<ComparePlan, Error>;
+    /// The runs `jobs` of a comparison (of [`ComparePlan::jobs`]; each a pure function of the
+    /// options and its job: the same as in [`AnyModel::compare_tests`]), one after the other:
+    /// each run's outcome, or why it could not be made. The study is loaded once; an error
+    /// is a study that does not load or a job outside it.
+    fn compare_runs(
+        &self,
+        options: &RunOptions,
+        jobs: &[CompareJob],
+    ) -> Result<Vec<Result<LawResult, String>>, Error>;
     /// `runs` Monte Carlo runs of test `n` with the plant's parameters drawn within
     /// `spread_pct` % of nominal (see [`mod@crate::montecarlo`]), on `threads` threads.
     fn montecarlo(
@@ -282,6 +294,26 @@ where
             write_comparison::<M, NQ, NX, NU>(dir, self.key, &c)?;
         }
         Ok((c.header, c.tests))
+    }
+
+    fn compare_plan(&self, options: &RunOptions, sweep: bool) -> Result<ComparePlan, Error> {
+        Comparer::<M, NQ, NX, NU, NY>::new(&self.model_ref(), options, sweep)
+            .map(|c| c.plan().clone())
+    }
+
+    fn compare_runs(
+        &self,
+        options: &RunOptions,
+        jobs: &[CompareJob],
+    ) -> Result<Vec<Result<LawResult, String>>, Error> {
+        let c = Comparer::<M, NQ, NX, NU, NY>::new(&self.model_ref(), options, false)?;
+        for job in jobs {
+            c.check(job)?;
+        }
+        Ok(jobs
+            .iter()
+            .map(|&job| c.run(job).map_err(|e| e.to_string()))
+            .collect())
     }
 
     fn montecarlo(

@@ -9,7 +9,7 @@ use crate::report::{Metrics, Progress};
 use crate::run::{
     describe, divergence_message, load_study, metrics, run, settings, ModelRef, RunOptions,
 };
-use crate::study::{Law, RunSettings};
+use crate::study::{Law, RunSettings, Study};
 use crane_runtime::model::CraneModel;
 use crane_runtime::simulate::Trajectory;
 use nalgebra::SVector;
@@ -17,7 +17,7 @@ use plotters::prelude::*;
 use std::fmt::Write as _;
 
 /// One law's run of one test.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct LawRun {
     /// The law.
     pub law: Law,
@@ -26,7 +26,7 @@ pub struct LawRun {
 }
 
 /// The measured outcome of one run.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct LawResult {
     /// Worst convergence time over the coordinates, `None` if one never settled.
     pub settle: Option<f64>,
@@ -160,7 +160,7 @@ impl LawResult {
 }
 
 /// The comparison of one test.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct TestComparison {
     /// Test name.
     pub test: String,
@@ -455,6 +455,285 @@ pub struct ComparedRun<P, const NX: usize, const NU: usize> {
     pub trajectory: Trajectory<NX, NU>,
 }
 
+/// One run of a comparison: a law on a test, with the law's input weight `r` scaled by
+/// `factor` (1 for the tables, the other [`EFFORT_FACTORS`] for the effort sweep).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CompareJob {
+    /// The test, 0-based.
+    pub test: usize,
+    /// The law.
+    pub law: Law,
+    /// The factor of `r`.
+    pub factor: f64,
+}
+
+/// What a comparison runs: the settings header, the tests and laws, and the factors of the
+/// effort sweep. [`compare()`] runs its [`ComparePlan::jobs`] with [`Comparer::run`] and
+/// puts the outcomes together with [`ComparePlan::assemble`]; a front end that runs the
+/// jobs elsewhere (the Python package's executors) does the same.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ComparePlan {
+    /// The settings behind the runs (of the study's own law), as text.
+    pub header: String,
+    /// Every test: `(name, description)`.
+    pub tests: Vec<(String, String)>,
+    /// The laws, in the order of the tables.
+    pub laws: Vec<Law>,
+    /// The factors of `r` of the effort sweep other than 1 (empty without the sweep).
+    pub factors: Vec<f64>,
+}
+
+impl ComparePlan {
+    /// The effort sweep is run.
+    pub fn sweep(&self) -> bool {
+        !self.factors.is_empty()
+    }
+
+    /// Every run: every (test, law) at the factor 1, test by test in the order of the laws,
+    /// then (with the sweep) every (test, law, factor) of the sweep in the same order.
+    pub fn jobs(&self) -> Vec<CompareJob> {
+        let tests = 0..self.tests.len();
+        let base = tests.clone().flat_map(|test| {
+            self.laws.iter().map(move |&law| CompareJob {
+                test,
+                law,
+                factor: 1.0,
+            })
+        });
+        let swept = tests.flat_map(|test| {
+            self.laws.iter().flat_map(move |&law| {
+                self.factors
+                    .iter()
+                    .map(move |&factor| CompareJob { test, law, factor })
+            })
+        });
+        base.chain(swept).collect()
+    }
+
+    /// Every test's comparison from the outcome of every job of [`ComparePlan::jobs`], in
+    /// any order (each exactly once). A run of the sweep that could not be made leaves its
+    /// point out of its law's sweep.
+    pub fn assemble(
+        &self,
+        outcomes: Vec<(CompareJob, Result<LawResult, String>)>,
+    ) -> Result<Vec<TestComparison>, Error> {
+        let jobs = self.jobs();
+        let mut slots: Vec<Option<Result<LawResult, String>>> = vec![None; jobs.len()];
+        for (job, outcome) in outcomes {
+            let name = |j: &CompareJob| {
+                let test = self.tests.get(j.test).map_or("?", |t| t.0.as_str());
+                format!(
+                    "law `{}` on test {} ({test}) with r x {}",
+                    j.law.name(),
+                    j.test + 1,
+                    j.factor
+                )
+            };
+            let at = jobs.iter().position(|j| *j == job).ok_or_else(|| {
+                input(format!(
+                    "invalid comparison runs: the {} is not a run of this comparison.",
+                    name(&job)
+                ))
+            })?;
+            if slots[at].is_some() {
+                return Err(input(format!(
+                    "invalid comparison runs: the {} is given twice.",
+                    name(&job)
+                )));
+            }
+            slots[at] = Some(outcome);
+        }
+        if let Some(at) = slots.iter().position(Option::is_none) {
+            let missing = slots.iter().filter(|s| s.is_none()).count();
+            let j = &jobs[at];
+            return Err(input(format!(
+                "invalid comparison runs: {missing} of the {} runs are missing, the first the law `{}` on test {} with r x {}.",
+                jobs.len(),
+                j.law.name(),
+                j.test + 1,
+                j.factor
+            )));
+        }
+        let mut outcomes = slots.into_iter().flatten();
+        let mut tests: Vec<TestComparison> = self
+            .tests
+            .iter()
+            .map(|(test, description)| TestComparison {
+                test: test.clone(),
+                description: description.clone(),
+                runs: self
+                    .laws
+                    .iter()
+                    .map(|&law| LawRun {
+                        law,
+                        outcome: outcomes.next().expect("one outcome per job"),
+                    })
+                    .collect(),
+            })
+            .collect();
+        if self.sweep() {
+            for t in &mut tests {
+                for run in &mut t.runs {
+                    let swept: Vec<Option<EffortPoint>> = self
+                        .factors
+                        .iter()
+                        .map(|&f| {
+                            let outcome = outcomes.next().expect("one outcome per job");
+                            outcome.ok().map(|r| r.effort_point(f))
+                        })
+                        .collect();
+                    if let Ok(m) = &mut run.outcome {
+                        let mut sweep: Vec<EffortPoint> = swept.into_iter().flatten().collect();
+                        sweep.push(m.effort_point(1.0));
+                        sweep.sort_by(|a, b| a.factor.total_cmp(&b.factor));
+                        m.sweep = sweep;
+                    }
+                }
+            }
+        }
+        Ok(tests)
+    }
+}
+
+impl LawResult {
+    /// The point of the effort sweep of this run, made with `r` times `factor`: its energy
+    /// beyond holding and its convergence time (`None` if it diverged).
+    pub fn effort_point(&self, factor: f64) -> EffortPoint {
+        EffortPoint {
+            factor,
+            excess_energy: self.excess_energy,
+            settle: if self.diverged.is_none() {
+                self.settle
+            } else {
+                None
+            },
+        }
+    }
+}
+
+/// The runs of a comparison: the study in force loaded once, the limits every law is held
+/// to, and the input weight the sweep scales. A run is a pure function of the options and
+/// its [`CompareJob`], so runs made anywhere, in any order, give the same comparison.
+pub struct Comparer<M, const NQ: usize, const NX: usize, const NU: usize, const NY: usize>
+where
+    M: CraneModel<NQ, NX, NU>,
+{
+    key: &'static str,
+    study: Study<NQ, NX, NU, NY>,
+    options: RunOptions,
+    limits: [Option<(f64, f64)>; NU],
+    base_r: f64,
+    plan: ComparePlan,
+    model: std::marker::PhantomData<fn() -> M>,
+}
+
+impl<M, const NQ: usize, const NX: usize, const NU: usize, const NY: usize>
+    Comparer<M, NQ, NX, NU, NY>
+where
+    M: CraneModel<NQ, NX, NU>,
+{
+    /// Loads the study in force and resolves what every run shares; with `sweep`, the plan
+    /// holds the effort sweep.
+    pub fn new(model: &ModelRef, options: &RunOptions, sweep: bool) -> Result<Self, Error> {
+        let study = load_study::<M, NQ, NX, NU, NY>(model, options)?;
+        let own = settings::<M, NQ, NX, NU, NY>(&study, options)?;
+        let header = describe::<M, NQ, NX, NU, NY>(&study, &own);
+        // Every law is held to the study's limits (the section's, as the study's own law
+        // reads them); `paper` has none and is marked.
+        let mut common = options.clone();
+        common.controller.law = Some(Law::LqrStep.name().to_string());
+        let common = settings::<M, NQ, NX, NU, NY>(&study, &common)?.controller;
+        let limits = common
+            .limits::<M, NQ>()
+            .map_err(|e| input(format!("the study's controller section: {}.", clause(e))))?;
+        let base_r = common.params().map(|p| p.r).unwrap_or(1.0);
+        let plan = ComparePlan {
+            header,
+            tests: study
+                .scenarios
+                .iter()
+                .map(|s| (s.name.clone(), s.description.clone()))
+                .collect(),
+            laws: Law::ALL.to_vec(),
+            factors: if sweep {
+                EFFORT_FACTORS.into_iter().filter(|f| *f != 1.0).collect()
+            } else {
+                Vec::new()
+            },
+        };
+        Ok(Comparer {
+            key: model.key,
+            study,
+            options: options.clone(),
+            limits,
+            base_r,
+            plan,
+            model: std::marker::PhantomData,
+        })
+    }
+
+    /// What the comparison runs.
+    pub fn plan(&self) -> &ComparePlan {
+        &self.plan
+    }
+
+    /// Whether `job` is a run of this study: its test exists and its factor of `r` is a
+    /// positive number.
+    pub fn check(&self, job: &CompareJob) -> Result<(), Error> {
+        let tests = self.study.scenarios.len();
+        if job.test >= tests {
+            return Err(input(format!(
+                "a comparison's test must be 1 to {tests} for model `{}`, got {}.",
+                self.key,
+                job.test + 1
+            )));
+        }
+        if !(job.factor.is_finite() && job.factor > 0.0) {
+            return Err(input(format!(
+                "a comparison's factor of r must be a positive number, got {}.",
+                job.factor
+            )));
+        }
+        Ok(())
+    }
+
+    /// One run: its metrics (and, for the factor 1, its controller's computation times).
+    pub fn run(&self, job: CompareJob) -> Result<LawResult, Error> {
+        self.run_kept(job).map(|(result, _)| result)
+    }
+
+    /// [`Comparer::run`], with the run itself for the figures and replays.
+    fn run_kept(
+        &self,
+        job: CompareJob,
+    ) -> Result<(LawResult, ComparedRun<M::Params, NX, NU>), Error> {
+        self.check(&job)?;
+        let mut opts = self.options.clone();
+        opts.controller.law = Some(job.law.name().to_string());
+        if job.factor != 1.0 {
+            opts.controller.r = Some(self.base_r * job.factor);
+        }
+        let settings = settings::<M, NQ, NX, NU, NY>(&self.study, &opts)?;
+        let traj = run::<M, NQ, NX, NU, NY>(self.key, &self.study, job.test + 1, &settings)?;
+        let effort = effort::<M, NQ, NX, NU, NY>(&settings, &traj, &self.limits)?;
+        let m = metrics::<M, NQ, NX, NU>(&traj)?;
+        let diverged = traj
+            .divergence
+            .as_ref()
+            .map(|d| divergence_message(M::info(), d));
+        let result = LawResult::new(&m, diverged).with_effort(effort);
+        Ok((
+            result,
+            ComparedRun {
+                test: job.test,
+                plant: settings.plant,
+                law: job.law,
+                trajectory: traj,
+            },
+        ))
+    }
+}
+
 /// Runs every law on every test of the study in force (and, with `sweep`, every law again
 /// with its `r` scaled by [`EFFORT_FACTORS`], in parallel). Every law is held to the study's
 /// limits (the section's, as the study's own law reads them); `paper` has none and is marked.
@@ -467,125 +746,54 @@ pub fn compare<M, const NQ: usize, const NX: usize, const NU: usize, const NY: u
 where
     M: CraneModel<NQ, NX, NU>,
 {
-    let key = model.key;
-    let study = load_study::<M, NQ, NX, NU, NY>(model, options)?;
-    let own = settings::<M, NQ, NX, NU, NY>(&study, options)?;
-    let header = describe::<M, NQ, NX, NU, NY>(&study, &own);
-    // Every law is held to the study's limits (the section's, as the study's own law reads
-    // them); `paper` has none and is marked.
-    let mut common = options.clone();
-    common.controller.law = Some(Law::LqrStep.name().to_string());
-    let limits = settings::<M, NQ, NX, NU, NY>(&study, &common)?
-        .controller
-        .limits::<M, NQ>()
-        .map_err(|e| input(format!("the study's controller section: {}.", clause(e))))?;
-    let base_r = settings::<M, NQ, NX, NU, NY>(&study, &common)?
-        .controller
-        .params()
-        .map(|p| p.r)
-        .unwrap_or(1.0);
-    let mut tests = Vec::new();
+    let c = Comparer::<M, NQ, NX, NU, NY>::new(model, options, sweep)?;
+    let plan = c.plan();
+    let jobs = plan.jobs();
+    let (base, swept) = jobs.split_at(plan.tests.len() * plan.laws.len());
+    let mut outcomes = Vec::with_capacity(jobs.len());
     let mut kept = Vec::new();
-    let laws = Law::ALL;
-    for (i, scenario) in study.scenarios.iter().enumerate() {
-        let mut runs = Vec::new();
-        for law in laws {
-            progress.start(&format!("{} {} {}", key, scenario.name, law.name()));
-            let mut opts = options.clone();
-            opts.controller.law = Some(law.name().to_string());
-            let outcome = settings::<M, NQ, NX, NU, NY>(&study, &opts).and_then(|settings| {
-                let traj = run::<M, NQ, NX, NU, NY>(key, &study, i + 1, &settings)?;
-                let effort = effort::<M, NQ, NX, NU, NY>(&settings, &traj, &limits)?;
-                kept.push(ComparedRun {
-                    test: i,
-                    plant: settings.plant.clone(),
-                    law,
-                    trajectory: traj.clone(),
-                });
-                let m = metrics::<M, NQ, NX, NU>(&traj)?;
-                let diverged = traj
-                    .divergence
-                    .as_ref()
-                    .map(|d| divergence_message(M::info(), d));
-                Ok(LawResult::new(&m, diverged).with_effort(effort))
-            });
-            let note = match &outcome {
-                Ok(r) if r.diverged.is_some() => "diverged".to_string(),
-                Ok(r) => r
-                    .settle
-                    .map_or("did not settle".into(), |t| format!("settled in {t:.1} s")),
-                Err(_) => "failed".into(),
-            };
-            progress.finish(&note);
-            runs.push(LawRun {
-                law,
-                outcome: outcome.map_err(|e| e.to_string()),
-            });
-        }
-        tests.push(TestComparison {
-            test: scenario.name.clone(),
-            description: scenario.description.clone(),
-            runs,
-        });
-    }
-    if sweep {
-        // Every (test, law, factor) but the factor 1, in parallel; each run is a pure
-        // function of its index, so the order of the threads does not matter.
-        let others: Vec<f64> = EFFORT_FACTORS.into_iter().filter(|f| *f != 1.0).collect();
-        let per_test = laws.len() * others.len();
-        let jobs = study.scenarios.len() * per_test;
+    for &job in base {
         progress.start(&format!(
-            "{}: {jobs} runs of the effort sweep (r x 0.25 ... 4)",
-            key
+            "{} {} {}",
+            model.key,
+            plan.tests[job.test].0,
+            job.law.name()
         ));
-        let one = |job: usize| -> Option<EffortPoint> {
-            let (i, rest) = (job / per_test, job % per_test);
-            let (law, factor) = (laws[rest / others.len()], others[rest % others.len()]);
-            let mut opts = options.clone();
-            opts.controller.law = Some(law.name().to_string());
-            opts.controller.r = Some(base_r * factor);
-            let settings = settings::<M, NQ, NX, NU, NY>(&study, &opts).ok()?;
-            let traj = run::<M, NQ, NX, NU, NY>(key, &study, i + 1, &settings).ok()?;
-            let effort = effort::<M, NQ, NX, NU, NY>(&settings, &traj, &limits).ok()?;
-            let m = metrics::<M, NQ, NX, NU>(&traj).ok()?;
-            Some(EffortPoint {
-                factor,
-                excess_energy: effort.excess_energy,
-                settle: if traj.divergence.is_none() {
-                    m.convergence_time()
-                } else {
-                    None
-                },
-            })
+        let outcome = c.run_kept(job).map(|(result, run)| {
+            kept.push(run);
+            result
+        });
+        let note = match &outcome {
+            Ok(r) if r.diverged.is_some() => "diverged".to_string(),
+            Ok(r) => r
+                .settle
+                .map_or("did not settle".into(), |t| format!("settled in {t:.1} s")),
+            Err(_) => "failed".into(),
         };
-        let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-        let points = crate::montecarlo::run_parallel(jobs, threads, one)?;
-        progress.finish("done");
-        for (i, t) in tests.iter_mut().enumerate() {
-            for (l, run) in t.runs.iter_mut().enumerate() {
-                if let Ok(m) = &mut run.outcome {
-                    let at = i * per_test + l * others.len();
-                    let mut sweep: Vec<EffortPoint> = points[at..at + others.len()]
-                        .iter()
-                        .flatten()
-                        .copied()
-                        .collect();
-                    sweep.push(EffortPoint {
-                        factor: 1.0,
-                        excess_energy: m.excess_energy,
-                        settle: if m.diverged.is_none() { m.settle } else { None },
-                    });
-                    sweep.sort_by(|a, b| a.factor.total_cmp(&b.factor));
-                    m.sweep = sweep;
-                }
-            }
-        }
+        progress.finish(&note);
+        outcomes.push((job, outcome.map_err(|e| e.to_string())));
     }
+    if !swept.is_empty() {
+        // Every (test, law, factor) but the factor 1, in parallel; each run is a pure
+        // function of its job, so the order of the threads does not matter.
+        progress.start(&format!(
+            "{}: {} runs of the effort sweep (r x 0.25 ... 4)",
+            model.key,
+            swept.len()
+        ));
+        let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+        let points = crate::montecarlo::run_parallel(swept.len(), threads, |k| {
+            c.run(swept[k]).map_err(|e| e.to_string())
+        })?;
+        progress.finish("done");
+        outcomes.extend(swept.iter().copied().zip(points));
+    }
+    let tests = plan.assemble(outcomes)?;
     Ok(Comparison {
-        header,
+        header: plan.header.clone(),
         tests,
         runs: kept,
-        sweep,
+        sweep: plan.sweep(),
     })
 }
 

@@ -371,6 +371,106 @@ fn every_law_runs_on_the_same_tests_within_the_same_limits_and_at_equal_effort()
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// The double pendulum's study with its two tests cut to `duration` seconds: every law, and
+/// short runs.
+fn short_double_pendulum(duration: &str) -> RunOptions {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/model/double_pendulum.study.ron"
+    ))
+    .unwrap();
+    assert_eq!(text.matches("duration: 30.0").count(), 2);
+    let text = text.replace("duration: 30.0", &format!("duration: {duration}"));
+    RunOptions {
+        study: Some(StudySource {
+            path: "short.study.ron".into(),
+            text,
+        }),
+        seed: 1,
+        ..RunOptions::default()
+    }
+}
+
+/// The comparison without the computation times (they differ from run to run).
+fn untimed(mut tests: Vec<crane::compare::TestComparison>) -> Vec<crane::compare::TestComparison> {
+    for t in &mut tests {
+        for r in &mut t.runs {
+            if let Ok(m) = &mut r.outcome {
+                m.control_time = None;
+            }
+        }
+    }
+    tests
+}
+
+#[test]
+fn compare_runs_made_one_by_one_in_any_order_assemble_into_the_comparison() {
+    use crane::compare::{CompareJob, EFFORT_FACTORS};
+    use crane::study::Law;
+    let m = find("double-pendulum").unwrap();
+    let o = short_double_pendulum("6.0");
+    let mut progress = crane::report::Progress::hidden(0);
+    let (header, whole) = m.compare_tests(&o, true, None, &mut progress).unwrap();
+    let plan = m.compare_plan(&o, true).unwrap();
+    assert_eq!(plan.header, header);
+    assert_eq!(plan.laws, Law::ALL);
+    assert_eq!(plan.factors, [0.25, 0.5, 2.0, 4.0]);
+    let jobs = plan.jobs();
+    assert_eq!(jobs.len(), 2 * Law::ALL.len() * EFFORT_FACTORS.len());
+    // Every (test, law, factor) once.
+    for (i, a) in jobs.iter().enumerate() {
+        assert!(!jobs[i + 1..].contains(a), "{a:?} twice");
+    }
+    // The runs one by one, in reverse order, in two batches (as two workers would).
+    let mut reversed: Vec<CompareJob> = jobs.iter().rev().copied().collect();
+    let tail = reversed.split_off(jobs.len() / 2);
+    let mut outcomes = Vec::new();
+    for batch in [reversed, tail] {
+        let results = m.compare_runs(&o, &batch).unwrap();
+        outcomes.extend(batch.into_iter().zip(results));
+    }
+    let assembled = plan.assemble(outcomes.clone()).unwrap();
+    assert_eq!(untimed(assembled), untimed(whole.clone()));
+    // The tables hold every law on every test, and each law's sweep every factor, in order,
+    // the factor 1 being the run of the table.
+    for t in &whole {
+        assert_eq!(t.runs.iter().map(|r| r.law).collect::<Vec<_>>(), Law::ALL);
+        for r in &t.runs {
+            let res = r.outcome.as_ref().unwrap();
+            let factors: Vec<f64> = res.sweep.iter().map(|p| p.factor).collect();
+            assert_eq!(factors, EFFORT_FACTORS, "{}", r.law.name());
+            assert_eq!(res.sweep[2].excess_energy, res.excess_energy);
+        }
+    }
+    // Runs missing, given twice or foreign to the plan are refused with a sentence.
+    let err = |o: Vec<_>| match plan.assemble(o) {
+        Err(crane::error::Error::Input(m)) => m,
+        other => panic!("not an input error: {other:?}"),
+    };
+    let missing = err(outcomes[1..].to_vec());
+    assert!(
+        missing.contains("1 of the 60 runs are missing"),
+        "{missing}"
+    );
+    let mut twice = outcomes.clone();
+    twice.push(outcomes[0].clone());
+    assert!(err(twice).contains("is given twice"));
+    let mut foreign = outcomes.clone();
+    foreign[0].0.factor = 3.0;
+    assert!(err(foreign).contains("is not a run of this comparison"));
+    // A job outside the study is an input error before any run.
+    let bad = CompareJob {
+        test: 2,
+        law: Law::Hinf,
+        factor: 1.0,
+    };
+    let e = m.compare_runs(&o, &[bad]).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "a comparison's test must be 1 to 2 for model `double-pendulum`, got 3."
+    );
+}
+
 #[test]
 fn monte_carlo_runs_are_reproducible_and_summarized() {
     let m = find("double-pendulum").unwrap();

@@ -294,6 +294,60 @@ fn _compare<'py>(
     Ok((header, convert::comparison_to_py(py, &tests)?))
 }
 
+/// What `_compare` runs under the options (see [`convert::compare_plan_to_py`]): the jobs to
+/// hand to [`_compare_runs`], anywhere, and then to [`_compare_assemble`].
+#[pyfunction]
+fn _compare_plan<'py>(
+    py: Python<'py>,
+    key: &str,
+    opts: &Bound<'_, PyDict>,
+    sweep: bool,
+) -> PyResult<Bound<'py, PyDict>> {
+    let m = model(key)?;
+    let o = options(opts)?;
+    let plan = py.detach(|| guard(|| m.compare_plan(&o, sweep)))?;
+    convert::compare_plan_to_py(py, &plan)
+}
+
+/// Runs of a comparison (`(test, law, factor)` tuples of the plan), one after the other: a
+/// list of dicts, each run the same as in `_compare`.
+#[pyfunction]
+fn _compare_runs<'py>(
+    py: Python<'py>,
+    key: &str,
+    opts: &Bound<'_, PyDict>,
+    jobs: &Bound<'py, PyList>,
+) -> PyResult<Bound<'py, PyList>> {
+    let m = model(key)?;
+    let o = options(opts)?;
+    let jobs = convert::compare_jobs_from_py(jobs)?;
+    let outcomes = py.detach(|| guard(|| m.compare_runs(&o, &jobs)))?;
+    convert::compare_runs_to_py(py, &jobs, &outcomes)
+}
+
+/// The comparison of gathered runs (the dicts of `_compare_runs`, every job of the plan once,
+/// in any order): `(header, [test dict])`, as `_compare` returns it.
+#[pyfunction]
+fn _compare_assemble<'py>(
+    py: Python<'py>,
+    key: &str,
+    opts: &Bound<'_, PyDict>,
+    sweep: bool,
+    runs: &Bound<'py, PyList>,
+) -> PyResult<(String, Bound<'py, PyList>)> {
+    let m = model(key)?;
+    let o = options(opts)?;
+    let runs = convert::compare_runs_from_py(runs)?;
+    let (plan, tests) = py.detach(|| {
+        guard(|| {
+            let plan = m.compare_plan(&o, sweep)?;
+            let tests = plan.assemble(runs)?;
+            Ok((plan, tests))
+        })
+    })?;
+    Ok((plan.header, convert::comparison_to_py(py, &tests)?))
+}
+
 /// The study's tests under the options: `[(name, description)]`.
 #[pyfunction]
 fn _tests(py: Python<'_>, key: &str, opts: &Bound<'_, PyDict>) -> PyResult<Vec<(String, String)>> {
@@ -527,6 +581,9 @@ fn _crane(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(_tests, m)?)?;
     m.add_function(wrap_pyfunction!(_simulate, m)?)?;
     m.add_function(wrap_pyfunction!(_compare, m)?)?;
+    m.add_function(wrap_pyfunction!(_compare_plan, m)?)?;
+    m.add_function(wrap_pyfunction!(_compare_runs, m)?)?;
+    m.add_function(wrap_pyfunction!(_compare_assemble, m)?)?;
     m.add_function(wrap_pyfunction!(_montecarlo, m)?)?;
     m.add_function(wrap_pyfunction!(_montecarlo_runs, m)?)?;
     m.add_function(wrap_pyfunction!(_montecarlo_summary, m)?)?;

@@ -251,19 +251,55 @@ LAWS = ("hinf", "paper", "lqr-step", "lqr", "shaped", "nmpc")
 """The control laws, in the order ``crane compare`` lists them."""
 
 
+def _compare_chunk(key: str, opts: Dict[str, Any], jobs: List[tuple]) -> List[Dict[str, Any]]:
+    """One chunk of a comparison's runs (module-level, so that executors can pickle it)."""
+    return _crane._compare_runs(key, opts, jobs)
+
+
 def compare(
     m: ModelLike,
     sweep: bool = False,
     out: Optional[str] = None,
+    executor: Any = None,
+    *,
+    chunk_size: Optional[int] = None,
     **options: Any,
 ) -> CompareResult:
     """Every law on every test of the study (``crane compare``; ``sweep=True`` adds the
-    effort sweep, every law again with ``r`` times 0.25, 0.5, 2 and 4). With ``out`` (a
-    folder) the command line's files are written there too (``compare.md``, the figures and
-    the replay page with every law's crane)."""
+    effort sweep, every law again with ``r`` times 0.25, 0.5, 2 and 4). Without ``executor``
+    the runs are made here (the sweep on every core); with any
+    ``concurrent.futures.Executor`` (a ``ProcessPoolExecutor``, or ``dask.distributed``'s
+    ``Client.get_executor()``) every run (a law on a test, with its factor of ``r``) is
+    submitted, in chunks of ``chunk_size`` runs, and the gathered runs are put together as
+    the serial comparison puts them: the result equals the serial one for the same seed. With
+    ``out`` (a folder) the command line's files are written there too (``compare.md``, the
+    figures and the replay page with every law's crane); ``out`` needs every run's
+    trajectory, which the workers do not send back, so it is refused with an ``executor``
+    (``InputError``)."""
     key = key_of(m)
     opts = run_options(**options)
-    header, tests = _crane._compare(key, opts, bool(sweep), None if out is None else str(out))
+    if executor is None:
+        header, tests = _crane._compare(key, opts, bool(sweep), None if out is None else str(out))
+        return CompareResult(key, header, list(tests))
+    if out is not None:
+        raise InputError(
+            "`out` cannot be combined with `executor`: the figures and replay pages of `out` "
+            "need every run's trajectory, which the workers do not send back; run compare "
+            "without an executor to write the files."
+        )
+    size = None if chunk_size is None else _positive_int("chunk-size", chunk_size)
+    jobs = _crane._compare_plan(key, opts, bool(sweep))["jobs"]
+    size = size or max(1, math.ceil(len(jobs) / 32))
+    futures = [executor.submit(_compare_chunk, key, opts, jobs[a:a + size]) for a in range(0, len(jobs), size)]
+    gathered: List[Dict[str, Any]] = []
+    for f in futures:
+        chunk = f.result()
+        if not isinstance(chunk, list):
+            raise InputError(
+                f"invalid comparison runs: the executor returned a {type(chunk).__name__}, not a list of runs."
+            )
+        gathered.extend(chunk)
+    header, tests = _crane._compare_assemble(key, opts, bool(sweep), gathered)
     return CompareResult(key, header, list(tests))
 
 

@@ -697,7 +697,8 @@ where
         Ok(())
     }
 
-    /// One run: its metrics (and, for the factor 1, its controller's computation times).
+    /// One run: its metrics, with what the loop measured around the law (for the factor 1,
+    /// the tables and `compare_timing.md`; for the others, a point of the sweep).
     pub fn run(&self, job: CompareJob) -> Result<LawResult, Error> {
         self.run_kept(job).map(|(result, _)| result)
     }

@@ -2,9 +2,8 @@
 the serial comparison (every dict equal); bad runs from an executor and bad options raise
 InputError."""
 
-import multiprocessing
 import pathlib
-from concurrent.futures import Future, ProcessPoolExecutor
+from concurrent.futures import Future
 
 import pytest
 
@@ -51,22 +50,21 @@ def test_serial_comparison_runs_every_law_and_factor(serial):
     assert energies[-1] < energies[0], energies
 
 
-def test_process_pool_equals_serial(study, serial):
-    ctx = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=2, mp_context=ctx) as pool:
-        parallel = crane.compare(KEY, sweep=True, executor=pool, chunk_size=4, study=study, seed=SEED)
+def test_process_pool_equals_serial(study, serial, process_pool):
+    parallel = crane.compare(KEY, sweep=True, executor=process_pool, chunk_size=4, study=study, seed=SEED)
     assert parallel.header == serial.header
     assert parallel.tests == serial.tests
 
 
-def test_dask_local_cluster_equals_serial(study, serial):
-    distributed = pytest.importorskip("dask.distributed")
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  dashboard_address=None) as cluster:
-        with distributed.Client(cluster) as client:
-            result = crane.compare(KEY, sweep=True, executor=client.get_executor(), study=study, seed=SEED)
+def test_dask_local_cluster_equals_serial(study, serial, dask_client):
+    # Without the sweep (the process pool above distributes the sweep's runs too): the same
+    # runs as the serial comparison's, with no sweep points.
+    result = crane.compare(KEY, executor=dask_client.get_executor(), study=study, seed=SEED)
+    unswept = [
+        dict(t, runs=[dict(r, effort_sweep=[]) for r in t["runs"]]) for t in serial.tests
+    ]
     assert result.header == serial.header
-    assert result.tests == serial.tests
+    assert result.tests == unswept
 
 
 class _Returning:

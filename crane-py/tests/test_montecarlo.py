@@ -2,8 +2,6 @@
 LocalCluster, all equal to each other and to the command line."""
 
 import json
-import multiprocessing
-from concurrent.futures import ProcessPoolExecutor
 
 import pytest
 
@@ -39,20 +37,14 @@ def test_per_run_function_equals_the_serial_run(serial):
     assert runs == serial.runs[2:4]
 
 
-def test_process_pool_equals_serial(serial):
-    ctx = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=2, mp_context=ctx) as pool:
-        parallel = crane.montecarlo("overhead", executor=pool, chunk_size=1, **ARGS)
+def test_process_pool_equals_serial(serial, process_pool):
+    parallel = crane.montecarlo("overhead", executor=process_pool, chunk_size=1, **ARGS)
     assert parallel.summary == serial.summary
     assert parallel.runs == serial.runs
 
 
-def test_dask_local_cluster_equals_serial(serial):
-    distributed = pytest.importorskip("dask.distributed")
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  dashboard_address=None) as cluster:
-        with distributed.Client(cluster) as client:
-            result = crane.montecarlo("overhead", executor=client.get_executor(), chunk_size=2, **ARGS)
+def test_dask_local_cluster_equals_serial(serial, dask_client):
+    result = crane.montecarlo("overhead", executor=dask_client.get_executor(), chunk_size=2, **ARGS)
     assert result.summary == serial.summary
     assert result.runs == serial.runs
 

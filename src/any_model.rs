@@ -17,7 +17,7 @@ use crate::report::{write_comparison, write_run_outputs_of, write_study, Progres
 use crate::run::{load_study, settings, RunOptions};
 use crate::simulate::{Record, RunOutcome};
 use crate::study::{Law, UniqueMap};
-use crate::tune::Tuning;
+use crate::tune::{Retuning, Tuning};
 use crane_runtime::model::{CraneModel, ModelInfo, Parameters};
 use crane_testkit::{self as testing, BatteryReport, CaseComparison};
 use nalgebra::SVector;
@@ -124,6 +124,15 @@ pub trait AnyModel: Sync {
         x: Option<&[f64]>,
         u: Option<&[f64]>,
     ) -> Result<Tuning, Error>;
+    /// The study's weights retuned to the crane of `options` by closed-loop runs of the
+    /// study's tests ([`crate::tune::retune_among`]: over the candidates `family`, on the
+    /// tests `tests`, 1-based, every test if empty).
+    fn retune(
+        &self,
+        options: &RunOptions,
+        family: &[crate::study::retune::Candidate],
+        tests: &[usize],
+    ) -> Result<Retuning, Error>;
     /// Solves the NMPC's optimal control problem once (`crane ocp`, [`mod@crate::ocp`]): the JSON
     /// it prints, and whether the SQP converged.
     fn ocp(
@@ -351,6 +360,15 @@ where
         u: Option<&[f64]>,
     ) -> Result<Tuning, Error> {
         crate::tune::tune::<M, NQ, NX, NU, NY>(&self.model_ref(), options, x, u)
+    }
+
+    fn retune(
+        &self,
+        options: &RunOptions,
+        family: &[crate::study::retune::Candidate],
+        tests: &[usize],
+    ) -> Result<Retuning, Error> {
+        crate::tune::retune_among::<M, NQ, NX, NU, NY>(&self.model_ref(), options, family, tests)
     }
 
     fn ocp(

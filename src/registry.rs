@@ -11,7 +11,7 @@ pub use crate::run::{
     SensorFaultSpec, StudySource,
 };
 pub use crate::simulate::{Record, RunOutcome};
-pub use crate::tune::{BrysonTuning, Tuning};
+pub use crate::tune::{BrysonTuning, Retuning, Tuning};
 
 use crate::error::{input, Error};
 use crane_runtime::model::CraneModel;

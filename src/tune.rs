@@ -3,8 +3,11 @@
 //! study file with each.
 
 use crate::error::{failed, input, Error};
-use crate::run::{load_study, params, settings, vector, ModelRef, RunOptions};
-use crate::study::{bryson, retune};
+use crate::run::{
+    divergence_message, load_study, metrics, params, run, settings, unsettled_message, vector, ModelRef, RunOptions,
+};
+use crate::study::{bryson, retune, ControllerSpec, Law};
+use rayon::prelude::*;
 use crane_runtime::control::equilibrium_input;
 use crane_runtime::linalg::{rho_min, RhoMinParams};
 use crane_runtime::model::CraneModel;
@@ -95,6 +98,13 @@ impl Tuning {
         self.section(&f.q, f.r, f.rho_min, factor, &notes)
     }
 
+    /// A controller section for a study file with the weights of the closed-loop search and
+    /// `rho_factor: factor` (rho_min is found at the setpoint of test 1 when the study runs).
+    pub fn retuned_section(&self, t: &Retuning, factor: f64) -> String {
+        let rho = format!("        rho_factor: {factor:?},\n");
+        self.section_with(&t.q, t.r, &rho, "")
+    }
+
     fn section(
         &self,
         q: &[(String, f64)],
@@ -103,6 +113,15 @@ impl Tuning {
         factor: f64,
         notes: &str,
     ) -> String {
+        let rho = format!(
+            "        // {factor} rho_min ({rho_min:.4}) at x = {:?}\n        rho: {:.4},\n",
+            self.x,
+            factor * rho_min
+        );
+        self.section_with(q, r, &rho, notes)
+    }
+
+    fn section_with(&self, q: &[(String, f64)], r: f64, rho: &str, notes: &str) -> String {
         let q: Vec<String> = q.iter().map(|(k, v)| format!("\"{k}\": {v:?}")).collect();
         let limits: Vec<String> = self
             .limits
@@ -111,10 +130,8 @@ impl Tuning {
             .map(|(k, lo, hi)| format!("\"{k}\": ({lo:?}, {hi:?})"))
             .collect();
         let mut s = format!(
-            "    controller: (\n{notes}        law: \"hinf\",\n        q: {{{}}},\n        r: {r:?},\n        // {factor} rho_min ({rho_min:.4}) at x = {:?}\n        rho: {:.4},\n",
+            "    controller: (\n{notes}        law: \"hinf\",\n        q: {{{}}},\n        r: {r:?},\n{rho}",
             q.join(", "),
-            self.x,
-            factor * rho_min
         );
         if !limits.is_empty() {
             s.push_str(&format!("        limits: {{{}}},\n", limits.join(", ")));
@@ -264,5 +281,220 @@ where
         }),
         bryson,
         refit,
+    })
+}
+
+/// The limited laws the closed-loop search runs (the cheap ones: the NMPC costs 50 times as
+/// much per period and follows the same weights).
+pub const RETUNE_LAWS: [Law; 4] = [Law::Hinf, Law::LqrStep, Law::LqrFixed, Law::Shaped];
+
+/// The study's weights retuned to the crane of the run options by closed-loop runs
+/// ([`retune`]; `crane tune --retune`, `crane compare --retune`).
+#[derive(Clone, Debug)]
+pub struct Retuning {
+    /// The study in force (a path, or `default study`).
+    pub study: String,
+    /// The diagonal of `Q` by state name.
+    pub q: Vec<(String, f64)>,
+    /// The input weight.
+    pub r: f64,
+    /// The decay rule's pair ([`retune::refit`]), tried first.
+    pub first_guess: retune::Candidate,
+    /// The closed-loop runs of the chosen weights.
+    pub trial: retune::Trial,
+    /// The candidates tried, in order, with their closed-loop runs.
+    pub tried: Vec<retune::Trial>,
+    /// The laws run.
+    pub laws: Vec<&'static str>,
+}
+
+impl Retuning {
+    /// The controller settings with these weights and `rho = RHO_FACTOR rho_min`, laid over
+    /// `base` (the run options' own).
+    pub fn controller(&self, base: &ControllerSpec) -> ControllerSpec {
+        let mut c = base.clone();
+        c.q = Some(self.q.iter().cloned().collect());
+        c.r = Some(self.r);
+        c.rho = None;
+        c.rho_factor = Some(bryson::RHO_FACTOR);
+        c
+    }
+
+    /// The same settings as a `--controller` argument.
+    pub fn controller_json(&self) -> String {
+        let q: Vec<String> = self.q.iter().map(|(k, v)| format!("\"{k}\": {v:?}")).collect();
+        format!(
+            "{{\"q\": {{{}}}, \"r\": {:?}, \"rho_factor\": {:?}}}",
+            q.join(", "),
+            self.r,
+            bryson::RHO_FACTOR
+        )
+    }
+}
+
+/// The closed-loop search of [`retune`]: the decay rule's pair first, then every candidate of
+/// [`retune::family`] by its largest gain, each run with every law of [`RETUNE_LAWS`] on
+/// every test of the study (in parallel); the first candidate with which every run settles,
+/// else the one [`retune::select`] prefers.
+pub fn retune<M, const NQ: usize, const NX: usize, const NU: usize, const NY: usize>(
+    model: &ModelRef,
+    options: &RunOptions,
+) -> Result<Retuning, Error>
+where
+    M: CraneModel<NQ, NX, NU>,
+{
+    retune_among::<M, NQ, NX, NU, NY>(model, options, &retune::family(), &[])
+}
+
+/// [`retune`] over the candidates `family` (tried in the order of [`retune::search_order`];
+/// the decay rule's pair first if `family` has it) and the tests `tests` (1-based; empty:
+/// every test of the study).
+pub fn retune_among<M, const NQ: usize, const NX: usize, const NU: usize, const NY: usize>(
+    model: &ModelRef,
+    options: &RunOptions,
+    family: &[retune::Candidate],
+    tests: &[usize],
+) -> Result<Retuning, Error>
+where
+    M: CraneModel<NQ, NX, NU>,
+{
+    let study = load_study::<M, NQ, NX, NU, NY>(model, options)?;
+    let (p, _) = params::<M, NQ, NX, NU>(options)?;
+    let own = settings::<M, NQ, NX, NU, NY>(&study, options)?;
+    let c = own.controller.params().ok_or_else(|| {
+        input(format!(
+            "`--retune` retunes the weights of the laws of the H-infinity family, not those of `{}`.",
+            own.controller.law().name()
+        ))
+    })?;
+    let info = M::info();
+    let swing = retune::swing_coordinates(info);
+    let x = study.scenario(1)?.reference.at(0.0).0;
+    let linearized = |p: &M::Params, what: &str| {
+        equilibrium_input::<M, NQ, NX, NU>(p, &x)
+            .and_then(|u| M::linearize(p, &x, &u))
+            .map_err(|e| {
+                failed(format!(
+                    "the model {what} cannot be linearized at the setpoint of test 1: {}.",
+                    crate::error::clause(e)
+                ))
+            })
+    };
+    let lin = linearized(&p, "with these parameters")?;
+    let lin0 = linearized(&M::Params::default(), "with its file's parameters")?;
+    let target = retune::decay(&lin0.a, &lin0.b, &c.q, c.r).map_err(|m| {
+        failed(format!(
+            "the study's weights do not stabilize the model with its file's parameters: {m}."
+        ))
+    })?;
+    let fit = retune::refit(&swing, &lin.a, &lin.b, &c.q, c.r, target.rate)
+        .map_err(|m| failed(format!("the study's weights cannot be refit here: {m}.")))?;
+    let first = retune::Candidate {
+        swing: fit.swing_scale,
+        drive: 1.0,
+        input: fit.input_scale,
+    };
+    let diagonal: [f64; NX] = core::array::from_fn(|i| c.q[(i, i)]);
+    let gain: Vec<Option<f64>> = family
+        .iter()
+        .map(|k| {
+            let q = SMatrix::from_diagonal(&SVector::<f64, NX>::from(k.weights(&swing, &diagonal)));
+            retune::decay(&lin.a, &lin.b, &q, k.input * c.r)
+                .ok()
+                .map(|d| d.max_gain)
+        })
+        .collect();
+    let named = |q: &[f64; NX]| -> Vec<(String, f64)> {
+        (0..NX)
+            .map(|i| (info.states.get(i).copied().unwrap_or("?").to_string(), q[i]))
+            .collect()
+    };
+    let tests: Vec<usize> = if tests.is_empty() {
+        (1..=study.scenarios.len()).collect()
+    } else {
+        for &n in tests {
+            crate::run::check_test(model.key, &study, n)?;
+        }
+        tests.to_vec()
+    };
+    let jobs: Vec<(Law, usize)> = RETUNE_LAWS
+        .iter()
+        .flat_map(|&law| tests.iter().map(move |&n| (law, n)))
+        .collect();
+    let mut tried = Vec::new();
+    for i in retune::search_order(family, &gain, first) {
+        let k = family[i];
+        let q = named(&k.weights(&swing, &diagonal));
+        let r = k.input * c.r;
+        let outcomes: Vec<Result<f64, (&'static str, usize, String)>> = jobs
+            .par_iter()
+            .map(|&(law, n)| {
+                let mut opts = options.clone();
+                opts.out_dir = None;
+                opts.controller.law = Some(law.name().to_string());
+                opts.controller.q = Some(q.iter().cloned().collect());
+                opts.controller.r = Some(r);
+                opts.controller.rho = None;
+                opts.controller.rho_factor = Some(bryson::RHO_FACTOR);
+                let at = |why: String| {
+                    let text = format!(
+                        "`{}` on test {n} ({}): {}",
+                        law.name(),
+                        study.scenarios[n - 1].name,
+                        why
+                    );
+                    (law.name(), n, text)
+                };
+                let s = settings::<M, NQ, NX, NU, NY>(&study, &opts)
+                    .map_err(|e| at(crate::error::clause(e)))?;
+                let traj = run::<M, NQ, NX, NU, NY>(model.key, &study, n, &s)
+                    .map_err(|e| at(crate::error::clause(e)))?;
+                if let Some(d) = &traj.divergence {
+                    return Err(at(crate::error::clause(divergence_message(info, d))));
+                }
+                let m = metrics::<M, NQ, NX, NU>(&traj).map_err(|e| at(crate::error::clause(e)))?;
+                m.convergence_time().ok_or_else(|| {
+                    at(crate::error::clause(
+                        unsettled_message(info, &m).unwrap_or_else(|| "it did not settle".into()),
+                    ))
+                })
+            })
+            .collect();
+        let settled: Vec<f64> = outcomes.iter().filter_map(|o| o.as_ref().ok()).copied().collect();
+        let trial = retune::Trial {
+            candidate: k,
+            settled: settled.len(),
+            runs: jobs.len(),
+            worst_settle: settled.iter().copied().fold(0.0, f64::max),
+            max_gain: gain[i].unwrap_or(f64::INFINITY),
+            failed: outcomes
+                .iter()
+                .filter_map(|o| o.as_ref().err().map(|(l, n, _)| (*l, *n)))
+                .collect(),
+            failures: outcomes
+                .into_iter()
+                .filter_map(|o| o.err().map(|(_, _, text)| text))
+                .collect(),
+        };
+        let done = trial.all_settled();
+        tried.push(trial);
+        if done {
+            break;
+        }
+    }
+    let chosen = match tried.last() {
+        Some(t) if t.all_settled() => tried.len() - 1,
+        _ => retune::select(&tried)
+            .ok_or_else(|| failed("no candidate weights could be tried.".to_string()))?,
+    };
+    let trial = tried[chosen].clone();
+    Ok(Retuning {
+        study: study.path.clone(),
+        q: named(&trial.candidate.weights(&swing, &diagonal)),
+        r: trial.candidate.input * c.r,
+        first_guess: first,
+        trial,
+        tried,
+        laws: RETUNE_LAWS.iter().map(|l| l.name()).collect(),
     })
 }

@@ -18,6 +18,10 @@ pub struct Args {
     /// and 4, and the figures of settle time against effort).
     #[arg(long)]
     no_sweep: bool,
+    /// Retune the study's weights to the crane of --params first (the closed-loop search of
+    /// `crane tune --retune`) and run every law with them.
+    #[arg(long)]
+    retune: bool,
     #[command(flatten)]
     run: RunArgs,
 }
@@ -25,7 +29,10 @@ pub struct Args {
 /// Runs `crane compare`.
 pub fn run(args: &Args) -> Result<(), CliError> {
     let m = model(&args.model)?;
-    let options = args.run.options()?;
+    let mut options = args.run.options()?;
+    if args.retune {
+        options = super::retuned(m, options)?;
+    }
     // One step per run of a law on a test, and one for the whole effort sweep.
     let runs =
         m.tests(&options)?.len() * crane::study::Law::ALL.len() + usize::from(!args.no_sweep);

@@ -38,6 +38,68 @@ pub fn json_arg<T: serde::de::DeserializeOwned>(name: &str, text: &str) -> Resul
     })
 }
 
+/// `options` with the study's weights retuned to the crane of `options` (`--retune`, see
+/// `crane tune --retune`): the weights laid over the controller settings, and a note on
+/// standard error of what the search found.
+pub fn retuned(
+    m: &dyn crane::registry::AnyModel,
+    mut options: RunOptions,
+) -> Result<RunOptions, CliError> {
+    crane::report::stdout::note(
+        "--retune: running the cheap limited laws on every test of the study with each candidate weight ...\n",
+    );
+    let t = m.retune(&options, &crane::study::retune::family(), &[])?;
+    crane::report::stdout::note(&format!("{}\n", describe_retuning(&t)));
+    options.controller = t.controller(&options.controller);
+    Ok(options)
+}
+
+/// What the closed-loop search of `crane tune --retune` found, in sentences.
+pub fn describe_retuning(t: &crane::registry::Retuning) -> String {
+    let k = t.trial.candidate;
+    let mut s = format!(
+        "retuned weights (swing x {}, driven positions x {}, r x {}; decay rule's first guess swing x {}, r x {}): {} of {} runs ({} on every test) settle, the slowest in {:.2} s, after {} candidate(s); as a controller: --controller '{}'",
+        k.swing,
+        k.drive,
+        k.input,
+        t.first_guess.swing,
+        t.first_guess.input,
+        t.trial.settled,
+        t.trial.runs,
+        t.laws.join(", "),
+        t.trial.worst_settle,
+        t.tried.len(),
+        t.controller_json()
+    );
+    for f in &t.trial.failures {
+        s.push_str(&format!("\n  does not settle: {f}"));
+    }
+    s
+}
+
+/// One line per candidate the closed-loop search tried: its factors, how many runs settled
+/// and which did not (law and test).
+pub fn describe_trials(t: &crane::registry::Retuning) -> String {
+    t.tried
+        .iter()
+        .map(|k| {
+            let c = k.candidate;
+            let failed: Vec<String> = k.failed.iter().map(|(l, n)| format!("{l} {n}")).collect();
+            format!(
+                "swing x {}, driven positions x {}, r x {}: {} of {} settle (slowest {:.2} s){}{}\n",
+                c.swing,
+                c.drive,
+                c.input,
+                k.settled,
+                k.runs,
+                k.worst_settle,
+                if failed.is_empty() { "" } else { "; not: " },
+                failed.join(", ")
+            )
+        })
+        .collect()
+}
+
 /// The options of a closed-loop run that `simulate`, `run` and `tune` share.
 #[derive(clap::Args, Clone, Debug, Default)]
 pub struct RunArgs {

@@ -17,6 +17,10 @@ pub struct Args {
     /// List the study's tests and exit.
     #[arg(long)]
     list: bool,
+    /// Retune the study's weights to the crane of --params first (the closed-loop search of
+    /// `crane tune --retune`) and run with them.
+    #[arg(long)]
+    retune: bool,
     #[command(flatten)]
     run: RunArgs,
     /// Change of the study's sweep parameter (e.g. the trolley mass) in the plant only, percent.
@@ -64,6 +68,9 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         ));
     }
     options.delta_pct = args.delta_mass;
+    if args.retune {
+        options = super::retuned(m, options)?;
+    }
     let dir = args
         .out
         .clone()

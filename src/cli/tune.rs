@@ -18,6 +18,10 @@ pub struct Args {
     /// Operating input as a JSON list (default: the equilibrium input that holds x).
     #[arg(long)]
     u: Option<String>,
+    /// Also search the weights with which the cheap limited laws settle on every test of the
+    /// study, by closed-loop runs on this crane, and print them as a controller section.
+    #[arg(long)]
+    retune: bool,
     #[command(flatten)]
     run: RunArgs,
 }
@@ -29,6 +33,11 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     let u: Option<Vec<f64>> = args.u.as_deref().map(|t| json_arg("u", t)).transpose()?;
     let options = args.run.options()?;
     let t = m.tune(&options, x.as_deref(), u.as_deref())?;
+    let retuned = if args.retune {
+        Some(m.retune(&options, &crane::study::retune::family(), &[])?)
+    } else {
+        None
+    };
     emit(|out| {
         writeln!(out, "model {} at x = {:?}, u = {:?}", m.key(), t.x, t.u)?;
         writeln!(
@@ -63,7 +72,20 @@ pub fn run(args: &Args) -> Result<(), CliError> {
             "\n// The study's weights refit to this crane: the swing weighed against the drives and the\n// input so that the linearized closed loop decays as with the model file's parameters (rho_min = {:.6} with them; rho = {RHO_FACTOR} rho_min):",
             t.refit.rho_min
         )?;
-        write!(out, "{}", t.refit_section(RHO_FACTOR))
+        write!(out, "{}", t.refit_section(RHO_FACTOR))?;
+        if let Some(r) = &retuned {
+            writeln!(
+                out,
+                "\n// The study's weights retuned in closed loop: {}",
+                super::describe_retuning(r).replace('\n', "\n// ")
+            )?;
+            write!(out, "{}", t.retuned_section(r, RHO_FACTOR))?;
+            writeln!(out, "\n// The candidates tried, in order:")?;
+            for line in super::describe_trials(r).lines() {
+                writeln!(out, "//   {line}")?;
+            }
+        }
+        Ok(())
     })
     .map(drop)
 }

@@ -30,7 +30,12 @@
 //! - else (no pair reaches it), the fastest pair.
 //!
 //! It is a property of the linearization at one operating point: it says nothing of the input
-//! limits, which the closed-loop runs then show.
+//! limits or of the trolley's travel. The closed-loop search (`crane tune --retune`,
+//! [`crate::tune::retune`]) therefore runs the study's tests: it tries the decay rule's pair
+//! first and then every [`Candidate`] of [`family`] (the swing's weights, the driven
+//! positions' weights and `r` each scaled) in the order of [`search_order`], runs the cheap
+//! limited laws on every test of the study with each, stops at the first candidate with which
+//! every run settles, and if none does keeps the one [`select`] prefers.
 
 use crane_runtime::linalg::{
     real_schur, schur_eigenvalues, solve_care, RiccatiParams, RiccatiWorkspace,
@@ -172,6 +177,129 @@ pub fn refit<const NX: usize, const NU: usize>(
     })
 }
 
+/// The factors tried on the driven coordinates' position weights by the closed-loop search
+/// ([`family`]): a larger one holds the drives nearer their setpoints (the trolley within its
+/// travel while it catches a swing).
+pub const DRIVE_SCALES: [f64; 3] = [1.0, 3.0, 0.3];
+
+/// One candidate of the closed-loop search: the study's weights with the swing coordinates'
+/// weights (positions and rates) times `swing`, the driven coordinates' position weights
+/// times `drive` and `r` times `input`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Candidate {
+    /// The factor on the swing coordinates' weights.
+    pub swing: f64,
+    /// The factor on the driven coordinates' position weights.
+    pub drive: f64,
+    /// The factor on `r`.
+    pub input: f64,
+}
+
+impl Candidate {
+    /// The study's weights unchanged.
+    pub const STUDY: Candidate = Candidate {
+        swing: 1.0,
+        drive: 1.0,
+        input: 1.0,
+    };
+
+    /// The diagonal of `Q` of this candidate from the study's diagonal `q`; `swing[c]` says
+    /// whether coordinate `c` (states `2c`, `2c + 1`) is a swing coordinate.
+    pub fn weights<const NX: usize>(&self, swing: &[bool], q: &[f64; NX]) -> [f64; NX] {
+        core::array::from_fn(|i| {
+            if swing.get(i / 2).copied().unwrap_or(false) {
+                self.swing * q[i]
+            } else if i % 2 == 0 {
+                self.drive * q[i]
+            } else {
+                q[i]
+            }
+        })
+    }
+}
+
+/// Every candidate of the closed-loop search: [`SWING_SCALES`] x [`DRIVE_SCALES`] x
+/// [`INPUT_SCALES`].
+pub fn family() -> Vec<Candidate> {
+    let mut all = Vec::new();
+    for &swing in &SWING_SCALES {
+        for &drive in &DRIVE_SCALES {
+            for &input in &INPUT_SCALES {
+                all.push(Candidate {
+                    swing,
+                    drive,
+                    input,
+                });
+            }
+        }
+    }
+    all
+}
+
+/// What the closed-loop runs of one candidate gave.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Trial {
+    /// The weights tried.
+    pub candidate: Candidate,
+    /// The runs (law and test) that settled.
+    pub settled: usize,
+    /// The runs made.
+    pub runs: usize,
+    /// The largest settle time over the runs that settled, s (0 if none settled).
+    pub worst_settle: f64,
+    /// The largest gain `max |K_ij|` of the linearization the decay rule uses.
+    pub max_gain: f64,
+    /// One sentence per run that did not settle (law, test and why).
+    pub failures: Vec<String>,
+    /// The law and test (1-based) of each run that did not settle.
+    pub failed: Vec<(&'static str, usize)>,
+}
+
+impl Trial {
+    /// Every run settled.
+    pub fn all_settled(&self) -> bool {
+        self.settled == self.runs
+    }
+}
+
+/// The selection rule of the closed-loop search: the trial with the most runs that settle;
+/// of those, the smallest worst settle time (within [`SETTLE_TIE`] s), then the smallest
+/// largest gain. `None` if `trials` is empty.
+pub fn select(trials: &[Trial]) -> Option<usize> {
+    let mut best: Option<usize> = None;
+    for (i, t) in trials.iter().enumerate() {
+        let better = match best.map(|b| &trials[b]) {
+            None => true,
+            Some(b) if t.settled != b.settled => t.settled > b.settled,
+            Some(b) if (t.worst_settle - b.worst_settle).abs() > SETTLE_TIE => {
+                t.worst_settle < b.worst_settle
+            }
+            Some(b) => t.max_gain < b.max_gain,
+        };
+        if better {
+            best = Some(i);
+        }
+    }
+    best
+}
+
+/// Worst settle times closer than this count as equal in [`select`], s (ten sampling periods
+/// of the shipped studies).
+pub const SETTLE_TIE: f64 = 0.1;
+
+/// The order in which the closed-loop search tries `family`: `first` (the decay rule's
+/// choice) first, then the others by their largest gain, smallest first (`gain[i]` of
+/// `family[i]`; a candidate without a gain, whose Riccati equation failed, last).
+pub fn search_order(family: &[Candidate], gain: &[Option<f64>], first: Candidate) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..family.len()).collect();
+    order.sort_by(|&a, &b| {
+        let key = |i: usize| (family[i] != first, gain[i].unwrap_or(f64::INFINITY));
+        let (ka, kb) = (key(a), key(b));
+        ka.0.cmp(&kb.0).then(ka.1.total_cmp(&kb.1))
+    });
+    order
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -270,4 +398,74 @@ mod tests {
             (expected.0, expected.1)
         );
     }
+
+    fn trial(settled: usize, worst_settle: f64, max_gain: f64) -> Trial {
+        Trial {
+            candidate: Candidate::STUDY,
+            settled,
+            runs: 4,
+            worst_settle,
+            max_gain,
+            failures: Vec::new(),
+            failed: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn the_selection_prefers_more_settled_runs_then_speed_then_the_smaller_gain() {
+        assert_eq!(select(&[]), None);
+        // More runs that settle wins over speed and gain.
+        let t = [trial(3, 2.0, 1.0), trial(4, 9.0, 50.0), trial(2, 1.0, 0.5)];
+        assert_eq!(select(&t), Some(1));
+        // Equally many: the faster worst run.
+        let t = [trial(4, 9.0, 1.0), trial(4, 6.0, 50.0), trial(4, 7.0, 0.5)];
+        assert_eq!(select(&t), Some(1));
+        // Worst settle times within the tie: the smaller gain, wherever it stands.
+        let t = [
+            trial(4, 6.0, 5.0),
+            trial(4, 6.0 + 0.5 * SETTLE_TIE, 2.0),
+            trial(4, 6.0 - 0.5 * SETTLE_TIE, 3.0),
+        ];
+        assert_eq!(select(&t), Some(1));
+        assert!(t[1].all_settled());
+        assert!(!trial(3, 1.0, 1.0).all_settled());
+    }
+
+    #[test]
+    fn the_search_tries_the_first_guess_then_the_smaller_gains() {
+        let family = family();
+        assert_eq!(
+            family.len(),
+            SWING_SCALES.len() * DRIVE_SCALES.len() * INPUT_SCALES.len()
+        );
+        assert!(family.contains(&Candidate::STUDY));
+        // Gains in reverse order of the family, one candidate without a gain.
+        let mut gain: Vec<Option<f64>> = (0..family.len()).map(|i| Some(-(i as f64))).collect();
+        gain[family.len() - 1] = None;
+        let first = family[3];
+        let order = search_order(&family, &gain, first);
+        assert_eq!(order.len(), family.len());
+        assert_eq!(order[0], 3);
+        assert_eq!(*order.last().unwrap(), family.len() - 1);
+        let rest: Vec<f64> = order[1..family.len() - 1]
+            .iter()
+            .map(|&i| gain[i].unwrap())
+            .collect();
+        assert!(rest.windows(2).all(|w| w[0] <= w[1]), "{rest:?}");
+    }
+
+    #[test]
+    fn a_candidate_scales_only_its_own_weights() {
+        // Coordinates: driven, swing (states 0, 1 driven; 2, 3 swing).
+        let swing = [false, true];
+        let q = [20.0, 2.0, 40.0, 5.0];
+        let c = Candidate {
+            swing: 5.0,
+            drive: 3.0,
+            input: 0.1,
+        };
+        assert_eq!(c.weights(&swing, &q), [60.0, 2.0, 200.0, 25.0]);
+        assert_eq!(Candidate::STUDY.weights(&swing, &q), q);
+    }
+
 }

@@ -4,14 +4,15 @@
 
 use crate::error::{failed, input, Error};
 use crate::run::{
-    divergence_message, load_study, metrics, params, run, settings, unsettled_message, vector, ModelRef, RunOptions,
+    divergence_message, load_study, metrics, params, run, settings, unsettled_message, vector,
+    ModelRef, RunOptions,
 };
 use crate::study::{bryson, retune, ControllerSpec, Law};
-use rayon::prelude::*;
 use crane_runtime::control::equilibrium_input;
 use crane_runtime::linalg::{rho_min, RhoMinParams};
 use crane_runtime::model::CraneModel;
 use nalgebra::{SMatrix, SVector};
+use rayon::prelude::*;
 
 /// The result of `crane tune`.
 #[derive(Clone, Debug)]
@@ -322,7 +323,11 @@ impl Retuning {
 
     /// The same settings as a `--controller` argument.
     pub fn controller_json(&self) -> String {
-        let q: Vec<String> = self.q.iter().map(|(k, v)| format!("\"{k}\": {v:?}")).collect();
+        let q: Vec<String> = self
+            .q
+            .iter()
+            .map(|(k, v)| format!("\"{k}\": {v:?}"))
+            .collect();
         format!(
             "{{\"q\": {{{}}}, \"r\": {:?}, \"rho_factor\": {:?}}}",
             q.join(", "),
@@ -460,7 +465,11 @@ where
                 })
             })
             .collect();
-        let settled: Vec<f64> = outcomes.iter().filter_map(|o| o.as_ref().ok()).copied().collect();
+        let settled: Vec<f64> = outcomes
+            .iter()
+            .filter_map(|o| o.as_ref().ok())
+            .copied()
+            .collect();
         let trial = retune::Trial {
             candidate: k,
             settled: settled.len(),

@@ -467,5 +467,4 @@ mod tests {
         assert_eq!(c.weights(&swing, &q), [60.0, 2.0, 200.0, 25.0]);
         assert_eq!(Candidate::STUDY.weights(&swing, &q), q);
     }
-
 }

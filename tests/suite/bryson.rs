@@ -482,3 +482,104 @@ fn the_refit_weights_bring_back_the_speed_a_heavier_crane_lost() {
     assert!(fit.status.success(), "{refit}: {fit:?}");
     let _ = std::fs::remove_dir_all(&out_dir);
 }
+
+/// The closed-loop search (`crane tune --retune`) on the crane the study was tuned for: the
+/// decay rule keeps the study's weights, the search tries them first, every cheap law settles
+/// with them, so it stops there; and its section reads back as a study section.
+#[test]
+fn the_closed_loop_search_keeps_the_study_weights_on_the_studys_crane() {
+    use crane::study::retune::{family, Candidate};
+    let m = find("tower").unwrap();
+    let o = RunOptions {
+        seed: 1,
+        ..RunOptions::default()
+    };
+    let r = m.retune(&o, &family(), &[1]).unwrap();
+    assert_eq!(r.first_guess, Candidate::STUDY);
+    assert_eq!(r.tried.len(), 1, "{:?}", r.tried);
+    assert_eq!(r.trial.candidate, Candidate::STUDY);
+    assert!(r.trial.all_settled(), "{:?}", r.trial.failures);
+    assert_eq!(r.trial.runs, r.laws.len());
+    let t = m.tune(&o, None, None).unwrap();
+    assert_eq!(r.q, t.q);
+    assert_eq!(r.r, t.r);
+    // The section, as printed, is a study's controller section with these weights.
+    let own = std::fs::read_to_string(m.study_path().unwrap()).unwrap();
+    let section = t.retuned_section(&r, 3.0);
+    let study = replace_controller(&own, &section);
+    let file = parse("retuned.study.ron", &study).unwrap_or_else(|e| panic!("{e}\n{section}"));
+    assert_eq!(file.controller.rho_factor, Some(3.0));
+    assert_eq!(file.controller.r, Some(r.r));
+}
+
+#[test]
+fn the_closed_loop_search_settles_the_jumps_of_a_heavier_crane() {
+    use crane::study::retune::{select, Candidate};
+    let m = find("tower").unwrap();
+    let heavy = RunOptions {
+        params: crane::run::params_from_json("--params", HEAVY_TOWER).unwrap(),
+        seed: 1,
+        ..RunOptions::default()
+    };
+    // Three candidates of the search's family: the study's weights, the decay rule's pair
+    // (swing x 2, r x 0.1 here, `crane tune`), and the swing and the driven positions weighed
+    // more (swing x 10, positions x 3): the last is the whole family's choice on this crane
+    // (`crane tune --retune`, all eight tests), kept here as a regression guard; the search
+    // is run on test 6 (setpoint jumps every 10 s) only, to stay cheap.
+    let study = Candidate::STUDY;
+    let guess = Candidate {
+        swing: 2.0,
+        drive: 1.0,
+        input: 0.1,
+    };
+    let chosen = Candidate {
+        swing: 10.0,
+        drive: 3.0,
+        input: 1.0,
+    };
+    let r = m.retune(&heavy, &[study, chosen, guess], &[6]).unwrap();
+    assert_eq!(r.first_guess, guess);
+    // The decay rule's pair is tried first.
+    assert_eq!(r.tried[0].candidate, guess);
+    let of = |k: Candidate| r.tried.iter().find(|t| t.candidate == k).unwrap();
+    // With the study's weights the heavy crane's swing is still outside its band when the
+    // next jump comes, with every Riccati law.
+    for law in ["hinf", "lqr-step", "lqr"] {
+        assert!(of(study).failed.contains(&(law, 6)), "{:?}", of(study));
+    }
+    // The search's choice: the rule applied to what it tried, recomputed here (most runs that
+    // settle, then the faster worst run, then the smaller gain).
+    let best = r
+        .tried
+        .iter()
+        .max_by(|a, b| a.settled.cmp(&b.settled))
+        .unwrap()
+        .settled;
+    assert_eq!(r.trial.settled, best);
+    assert_eq!(r.tried[select(&r.tried).unwrap()], r.trial);
+    assert_eq!(r.trial.candidate, chosen, "{:?}", r.tried);
+    // Every Riccati law settles test 6 with it; the input-shaped law does not.
+    assert_eq!(
+        r.trial.failed,
+        vec![("shaped", 6)],
+        "{:?}",
+        r.trial.failures
+    );
+    // And the weights, given to `crane simulate` as the search prints them, settle test 6 with
+    // the study's own law (a run of its own, through the command line).
+    let out_dir = std::env::temp_dir().join(format!("crane-retune-{}", std::process::id()));
+    let out = Command::new(env!("CARGO_BIN_EXE_crane"))
+        .args(["simulate", "--model", "tower", "--test", "6"])
+        .args([
+            "--params",
+            HEAVY_TOWER,
+            "--controller",
+            &r.controller_json(),
+        ])
+        .arg("--out")
+        .arg(&out_dir)
+        .output()
+        .unwrap();
+    let _ = std::fs::remove_dir_all(&out_dir);
+    assert!(out.status.success(), "{}: {out:?}", r.controller_json());
+}

@@ -290,7 +290,7 @@ where
 pub const RETUNE_LAWS: [Law; 4] = [Law::Hinf, Law::LqrStep, Law::LqrFixed, Law::Shaped];
 
 /// The study's weights retuned to the crane of the run options by closed-loop runs
-/// ([`retune`]; `crane tune --retune`, `crane compare --retune`).
+/// ([`retune()`]; `crane tune --retune`, `crane compare --retune`).
 #[derive(Clone, Debug)]
 pub struct Retuning {
     /// The study in force (a path, or `default study`).
@@ -337,7 +337,7 @@ impl Retuning {
     }
 }
 
-/// The closed-loop search of [`retune`]: the decay rule's pair first, then every candidate of
+/// The closed-loop search of [`retune()`]: the decay rule's pair first, then every candidate of
 /// [`retune::family`] by its largest gain, each run with every law of [`RETUNE_LAWS`] on
 /// every test of the study (in parallel); the first candidate with which every run settles,
 /// else the one [`retune::select`] prefers.
@@ -351,7 +351,7 @@ where
     retune_among::<M, NQ, NX, NU, NY>(model, options, &retune::family(), &[])
 }
 
-/// [`retune`] over the candidates `family` (tried in the order of [`retune::search_order`];
+/// [`retune()`] over the candidates `family` (tried in the order of [`retune::search_order`];
 /// the decay rule's pair first if `family` has it) and the tests `tests` (1-based; empty:
 /// every test of the study).
 pub fn retune_among<M, const NQ: usize, const NX: usize, const NU: usize, const NY: usize>(

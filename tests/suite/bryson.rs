@@ -483,11 +483,12 @@ fn the_refit_weights_bring_back_the_speed_a_heavier_crane_lost() {
     let _ = std::fs::remove_dir_all(&out_dir);
 }
 
-/// The closed-loop search (`crane tune --retune`) on the crane the study was tuned for: the
-/// decay rule keeps the study's weights, the search tries them first, every cheap law settles
-/// with them, so it stops there; and its section reads back as a study section.
+/// The closed-loop search (`crane tune --retune`) on the crane the study was tuned for, on
+/// test 1: the decay rule keeps the study's weights, the search tries them first, every cheap
+/// law settles test 1 with them, so it stops there; and its section reads back as a study
+/// section.
 #[test]
-fn the_closed_loop_search_keeps_the_study_weights_on_the_studys_crane() {
+fn the_closed_loop_search_stops_at_the_study_weights_where_they_settle() {
     use crane::study::retune::{family, Candidate};
     let m = find("tower").unwrap();
     let o = RunOptions {

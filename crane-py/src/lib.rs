@@ -486,6 +486,31 @@ fn _tune(
     py.detach(|| guard(|| bridge::tune(key, &o, x.as_deref(), u.as_deref())))
 }
 
+/// `--retune`: the closed-loop search for weights with which the cheap limited laws settle
+/// every test on the crane of the options: the weights as `--controller` JSON, the runs that
+/// settled of those made with them, and the sentences of those that did not.
+#[pyfunction]
+fn _retune(
+    py: Python<'_>,
+    key: &str,
+    opts: &Bound<'_, PyDict>,
+) -> PyResult<(String, usize, usize, Vec<String>, usize)> {
+    let m = model(key)?;
+    let o = options(opts)?;
+    py.detach(|| {
+        guard(|| {
+            let t = m.retune(&o, &crane::study::retune::family(), &[])?;
+            Ok((
+                t.controller_json(),
+                t.trial.settled,
+                t.trial.runs,
+                t.trial.failures.clone(),
+                t.tried.len(),
+            ))
+        })
+    })
+}
+
 /// `A'P + PA + Q - P((2/r) BB' - (1/rho^2) LL')P = 0` for `n` states and `m` inputs:
 /// `(P, K)`.
 #[pyfunction]
@@ -589,6 +614,7 @@ fn _crane(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(_montecarlo_summary, m)?)?;
     m.add_function(wrap_pyfunction!(_check_montecarlo, m)?)?;
     m.add_function(wrap_pyfunction!(_tune, m)?)?;
+    m.add_function(wrap_pyfunction!(_retune, m)?)?;
     m.add_function(wrap_pyfunction!(_hinf, m)?)?;
     Ok(())
 }

@@ -177,3 +177,19 @@ def test_compare_is_the_command_lines(cli, tmp_path):
             if r.get("error") is None and r["settle_time"] is not None:
                 assert f"{r['settle_time']:.2f}" in text
     assert {row["law"] for row in result.table()} == set(crane.LAWS)
+
+
+def test_retune_is_the_command_lines(cli):
+    """``retune`` and ``simulate(retune=True)`` are the command line's ``--retune``: on the
+    study's own crane the search keeps the study's weights after one candidate (every cheap
+    limited law settles every test with them), and the run equals ``crane simulate --retune``."""
+    found = crane.retune("overhead")
+    assert found["tried"] == 1 and found["failures"] == []
+    assert found["settled"] == found["runs"] == 4 * len(crane.tests("overhead"))
+    header = crane.simulate("overhead", test=1).header
+    q = found["controller"]["q"]
+    assert "Q = diag(" + ", ".join(f"{v:g}" for v in q.values()) + ")" in header
+    assert f"r = {found['controller']['r']:g}," in header
+    ours = crane.simulate("overhead", test=2, retune=True)
+    theirs = cli.json("simulate", "--model", "overhead", "--test", 2, "--retune")
+    assert ours.summary == theirs

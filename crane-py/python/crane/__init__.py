@@ -31,6 +31,7 @@ from ._runs import (
     montecarlo_runs,
     simulate,
     tests,
+    retune,
     tune,
 )
 
@@ -47,6 +48,7 @@ __all__ = [
     "SimulationResult",
     "tests",
     "compare",
+    "retune",
     "CompareResult",
     "LAWS",
     "montecarlo",

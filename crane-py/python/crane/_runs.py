@@ -174,21 +174,26 @@ def simulate(
     delay: int = 0,
     delta_mass: float = 0.0,
     out: Optional[str] = None,
+    retune: bool = False,
 ) -> SimulationResult:
     """Runs test ``test`` (1-based) of the model's study, as ``crane simulate --model M
     --test K``; the run is the command line's (same arrays as its CSV, same summary). A run
     that diverges or never settles is returned with ``failure`` set (the command line's exit
     1); invalid options raise ``InputError``, a run that cannot be computed
     ``ComputationError``. ``delta_mass`` is ``--delta-mass``; with ``out`` (a folder) the
-    command line's files of the run (CSV, figures, replay page) are written there.
+    command line's files of the run (CSV, figures, replay page) are written there; with
+    ``retune=True`` the study's weights are first retuned to the crane (see ``retune``).
     """
     key = key_of(m)
     test = _positive_int("test", test)
-    opts = run_options(
+    kw = dict(
         study=study, default_study=default_study, controller=controller, filter=filter,
         params=params, plant_params=plant_params, disturbance=disturbance,
-        sensor_fault=sensor_fault, wind=wind, delay=delay, seed=seed, delta_mass=delta_mass,
+        sensor_fault=sensor_fault, wind=wind, delay=delay, seed=seed,
     )
+    if retune:
+        kw = _retuned(key, kw)
+    opts = run_options(delta_mass=delta_mass, **kw)
     raw = _crane._simulate(key, test, dict(opts, out=None if out is None else str(out)))
     mm = model(key)
     return SimulationResult(key, test, raw, mm.states, mm.input_names, opts)
@@ -263,6 +268,7 @@ def compare(
     executor: Any = None,
     *,
     chunk_size: Optional[int] = None,
+    retune: bool = False,
     **options: Any,
 ) -> CompareResult:
     """Every law on every test of the study (``crane compare``; ``sweep=True`` adds the
@@ -275,9 +281,10 @@ def compare(
     ``out`` (a folder) the command line's files are written there too (``compare.md``, the
     figures and the replay page with every law's crane); ``out`` needs every run's
     trajectory, which the workers do not send back, so it is refused with an ``executor``
-    (``InputError``)."""
+    (``InputError``). With ``retune=True`` every law runs with the study's weights retuned
+    to the crane (see ``retune``), as ``crane compare --retune``."""
     key = key_of(m)
-    opts = run_options(**options)
+    opts = run_options(**(_retuned(key, options) if retune else options))
     if executor is None:
         header, tests = _crane._compare(key, opts, bool(sweep), None if out is None else str(out))
         return CompareResult(key, header, list(tests))
@@ -402,6 +409,36 @@ def montecarlo(
 
 
 montecarlo.__doc__ = (montecarlo.__doc__ or "") + _RUN_OPTIONS
+
+
+def retune(m: ModelLike, **options: Any) -> Dict[str, Any]:
+    """``--retune`` (``crane tune --retune``): the study's weights retuned to the crane of
+    ``params`` by closed-loop runs of the cheap limited laws (hinf, lqr-step, lqr, shaped) on
+    every test of the study, one candidate weight after another, until one settles them all
+    (else the one that settles most). Returns ``controller`` (the weights as a ``controller``
+    dict: ``q``, ``r``, ``rho_factor``), ``settled`` and ``runs`` (of the chosen candidate's
+    runs), ``failures`` (a sentence per run that does not settle) and ``tried`` (candidates
+    run). ``simulate(..., retune=True)`` and ``compare(..., retune=True)`` lay these weights
+    over the study's controller, as the command line's ``--retune`` does."""
+    key = key_of(m)
+    controller, settled, runs, failures, tried = _crane._retune(key, run_options(**options))
+    return {
+        "controller": json.loads(controller),
+        "settled": settled,
+        "runs": runs,
+        "failures": list(failures),
+        "tried": tried,
+    }
+
+
+def _retuned(key: str, options: Dict[str, Any]) -> Dict[str, Any]:
+    """``options`` with the retuned weights laid over its controller (and its ``rho`` left to
+    ``rho_factor``), as ``--retune`` lays them."""
+    weights = retune(key, **options)["controller"]
+    controller = dict(options.get("controller") or {})
+    controller.pop("rho", None)
+    controller.update(weights)
+    return dict(options, controller=controller)
 
 
 def tune(m: ModelLike, x: Any = None, u: Any = None, **options: Any) -> Dict[str, Any]:

@@ -8,6 +8,8 @@ use crane_runtime::linalg::{
 use nalgebra::{DMatrix, SMatrix};
 use serde_json::Value;
 
+use crate::counting_allocator;
+
 type M8 = SMatrix<f64, 8, 8>;
 
 fn reference() -> Value {
@@ -520,39 +522,6 @@ fn random_hinf_problems_match_the_sign_function() {
     }
     assert!(solved >= 50, "only {solved} of 100 solved");
 }
-
-/// Counts heap allocations of the current thread (other tests run on other threads).
-mod counting_allocator {
-    use std::alloc::{GlobalAlloc, Layout, System};
-    use std::cell::Cell;
-
-    thread_local! {
-        static COUNT: Cell<usize> = const { Cell::new(0) };
-    }
-
-    pub struct Counting;
-
-    unsafe impl GlobalAlloc for Counting {
-        unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-            let _ = COUNT.try_with(|c| c.set(c.get() + 1));
-            System.alloc(layout)
-        }
-        unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-            System.dealloc(ptr, layout)
-        }
-        unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-            let _ = COUNT.try_with(|c| c.set(c.get() + 1));
-            System.realloc(ptr, layout, new_size)
-        }
-    }
-
-    pub fn allocations() -> usize {
-        COUNT.with(|c| c.get())
-    }
-}
-
-#[global_allocator]
-static ALLOCATOR: counting_allocator::Counting = counting_allocator::Counting;
 
 #[test]
 fn solver_paths_do_not_allocate() {

@@ -12,21 +12,12 @@ use crane_runtime::simulate::{
     Turbulence, Wind,
 };
 use crane_testkit::handwritten::{TowerCrane, TowerCraneParams};
+
+use crate::frictionless;
 use nalgebra::{SVector, Vector2, Vector4};
 
 type Tower = TowerCrane;
 const PAYLOAD: usize = 1;
-
-/// The tower crane without friction.
-fn frictionless() -> TowerCraneParams {
-    TowerCraneParams {
-        w1: 0.0,
-        w2: 0.0,
-        w3: 0.0,
-        w4: 0.0,
-        ..TowerCraneParams::default()
-    }
-}
 
 fn steady_wind(f: [f64; 3]) -> Wind<4> {
     Wind::new::<Tower, 8, 2>("payload", f, vec![], None).unwrap()

@@ -4,17 +4,9 @@
 use crane_runtime::model::{split_state, CraneModel};
 use crane_runtime::simulate::Plant;
 use crane_testkit::handwritten::{TowerCrane, TowerCraneParams};
-use nalgebra::{SVector, Vector2, Vector4};
 
-fn frictionless() -> TowerCraneParams {
-    TowerCraneParams {
-        w1: 0.0,
-        w2: 0.0,
-        w3: 0.0,
-        w4: 0.0,
-        ..TowerCraneParams::default()
-    }
-}
+use crate::frictionless;
+use nalgebra::{SVector, Vector2, Vector4};
 
 /// `(T, V)` with `T = 1/2 q'^T M(q) q'` and `V` from the model.
 fn energies(p: &TowerCraneParams, x: &SVector<f64, 8>) -> (f64, f64) {

@@ -9,3 +9,16 @@ mod filter;
 mod nmpc;
 mod riccati;
 mod shaping;
+
+use crane_testkit::handwritten::TowerCraneParams;
+
+/// The hand-written tower crane without friction (the modules' common plant).
+fn frictionless() -> TowerCraneParams {
+    TowerCraneParams {
+        w1: 0.0,
+        w2: 0.0,
+        w3: 0.0,
+        w4: 0.0,
+        ..TowerCraneParams::default()
+    }
+}

@@ -13,6 +13,8 @@ use crane_runtime::control::{
 use crane_runtime::model::CraneModel;
 use crane_runtime::simulate::Plant;
 use crane_testkit::handwritten::{TowerCrane, TowerCraneParams};
+
+use crate::frictionless;
 use nalgebra::{SMatrix, SVector, Vector4};
 use std::f64::consts::PI;
 
@@ -246,16 +248,6 @@ fn convolved_shapers_cancel_every_mode() {
 
 // ---------------------------------------------------------------------------------------------
 // Modes
-
-fn frictionless() -> TowerCraneParams {
-    TowerCraneParams {
-        w1: 0.0,
-        w2: 0.0,
-        w3: 0.0,
-        w4: 0.0,
-        ..TowerCraneParams::default()
-    }
-}
 
 fn setpoint(phi: f64, eta: f64) -> SVector<f64, 8> {
     SVector::from([phi, 0.0, eta, 0.0, 0.0, 0.0, 0.0, 0.0])

@@ -463,9 +463,20 @@ pub fn resolve<M, const NQ: usize, const NX: usize, const NU: usize, const NY: u
 where
     M: CraneModel<NQ, NX, NU>,
 {
+    resolve_described::<NQ, NX, NU, NY>(M::info(), path, text, file)
+}
+
+/// [`resolve`] for the model `info` describes. The study reads nothing of a model but its
+/// description, so this is compiled once per set of dimensions, not once per model.
+pub fn resolve_described<const NQ: usize, const NX: usize, const NU: usize, const NY: usize>(
+    info: &'static ModelInfo,
+    path: &str,
+    text: &str,
+    file: StudyFile,
+) -> Result<Study<NQ, NX, NU, NY>, StudyError> {
     use Step::{Field, Item};
     let src = Source { path, text };
-    let names = Names { info: M::info() };
+    let names = Names { info };
     let bad = |path: &[Step<'_>], message: String| src.error(path, message);
     // The errors at a place in the map at `base`.
     let in_map = |base: &[Step<'_>], place: InMap<'_>, message: String| {
@@ -833,7 +844,7 @@ where
         noise,
         initial_estimate,
     };
-    resolve_filter::<M, NQ, NX, NU, NY>(&study, &study.file.filter)?;
+    resolve_filter_described::<NQ, NX, NU, NY>(info, &study, &study.file.filter)?;
     Ok(study)
 }
 
@@ -1387,7 +1398,21 @@ pub fn resolve_filter<M, const NQ: usize, const NX: usize, const NU: usize, cons
 where
     M: CraneModel<NQ, NX, NU>,
 {
-    let names = Names { info: M::info() };
+    resolve_filter_described::<NQ, NX, NU, NY>(M::info(), study, spec)
+}
+
+/// [`resolve_filter`] for the model `info` describes (compiled once per set of dimensions).
+pub fn resolve_filter_described<
+    const NQ: usize,
+    const NX: usize,
+    const NU: usize,
+    const NY: usize,
+>(
+    info: &'static ModelInfo,
+    study: &Study<NQ, NX, NU, NY>,
+    spec: &FilterSpec,
+) -> Result<HinfFilterParams<NX, NY>, StudyError> {
+    let names = Names { info };
     let file = &study.file.filter;
     let sec = Section {
         src: study.source(),

@@ -541,3 +541,30 @@ pub fn check_test<const NQ: usize, const NX: usize, const NU: usize, const NY: u
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::params_from_json;
+
+    /// A number given with 17 significant digits (as results are written) is read as the
+    /// nearest double, as Rust's own parser reads it, over many binades.
+    #[test]
+    fn json_numbers_are_read_as_the_nearest_double() {
+        let mut state = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut next = move || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            state >> 11
+        };
+        for _ in 0..50_000 {
+            let digits = 10_000_000_000_000_000 + next() % 90_000_000_000_000_000;
+            let exponent = (next() % 61) as i32 - 40;
+            let number = format!("{digits}e{exponent}");
+            let read = params_from_json("params", &format!("{{\"m\": {number}}}")).unwrap();
+            let value = *read.iter().next().unwrap().1;
+            let nearest: f64 = number.parse().unwrap();
+            assert_eq!(value.to_bits(), nearest.to_bits(), "{number}");
+        }
+    }
+}

@@ -57,3 +57,10 @@ def test_bad_arguments(cli):
     with pytest.raises(crane.InputError) as e:
         crane.montecarlo("overhead", runs=2, spread=95)
     assert "--spread must be a percentage from 0 to 90." == str(e.value)
+
+
+def test_a_chunk_size_of_zero_is_refused_as_in_compare(process_pool):
+    # None means the default chunking; 0 is no chunk size at all, as `compare` says too.
+    with pytest.raises(crane.InputError) as e:
+        crane.montecarlo("overhead", runs=2, executor=process_pool, chunk_size=0)
+    assert str(e.value) == "--chunk-size must be an integer >= 1, got 0."

@@ -397,8 +397,11 @@ def montecarlo(
         n = _positive_int("threads", n)
         summary, all_runs = _crane._montecarlo(key, test, runs, spread, n, opts)
     else:
-        size = chunk_size or max(1, math.ceil(runs / 32))
-        size = _positive_int("chunk-size", size)
+        size = (
+            max(1, math.ceil(runs / 32))
+            if chunk_size is None
+            else _positive_int("chunk-size", chunk_size)
+        )
         futures = [
             executor.submit(_mc_chunk, key, test, spread, opts, a, min(a + size, runs))
             for a in range(0, runs, size)

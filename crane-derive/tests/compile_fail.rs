@@ -6,8 +6,8 @@
 //! with `TRYBUILD=overwrite cargo test -p crane-derive --test compile_fail`.
 
 /// trybuild builds its crate with the workspace's dev profile, which optimises the code
-/// generator and the numerical libraries (the numerical tests need it), so they would be
-/// compiled once more, optimised, for a handful of compile errors. A cargo configuration
+/// generator and the dependencies (the numerical tests need it), so they would be compiled
+/// once more, optimised, for a handful of compile errors. A cargo configuration
 /// file in trybuild's own folder, which only the cargo that trybuild runs reads, builds that
 /// crate unoptimised: every package the workspace's manifest names in its dev profile is
 /// named here too, since a named package's setting outranks `"*"`.

@@ -8,38 +8,13 @@ use crane_runtime::control::{
 };
 use crane_runtime::estimate::HinfKalmanFilter;
 use crane_runtime::simulate::Plant;
+use crane_testkit::counting_allocator::{allocations, Counting};
 use crane_testkit::handwritten::{TowerCrane, TowerCraneParams};
 use nalgebra::{SVector, Vector4};
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 
-struct Counting;
-
-thread_local! {
-    // Per thread, so the test harness's own threads cannot disturb the count.
-    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
-        System.alloc(layout)
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        System.dealloc(ptr, layout)
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
-        System.realloc(ptr, layout, new_size)
-    }
-}
-
+// Per thread, so the test harness's own threads cannot disturb the count.
 #[global_allocator]
 static GLOBAL: Counting = Counting;
-
-fn allocations() -> usize {
-    ALLOCATIONS.with(|c| c.get())
-}
 
 #[test]
 fn control_and_filter_steps_do_not_allocate() {

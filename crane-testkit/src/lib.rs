@@ -6,6 +6,7 @@
 //! Every check returns the worst error it saw, so tests assert on it and tools (`crane check`)
 //! print it.
 
+pub mod counting_allocator;
 pub mod fixtures;
 pub mod handwritten;
 

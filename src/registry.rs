@@ -128,11 +128,7 @@ static TOWER_HANDWRITTEN: Registered<crane_testkit::handwritten::TowerCrane, 4, 
 pub fn models() -> &'static [&'static dyn AnyModel] {
     static MODELS: std::sync::OnceLock<Vec<&'static dyn AnyModel>> = std::sync::OnceLock::new();
     MODELS.get_or_init(|| {
-        let mut all: Vec<&'static dyn AnyModel> = crate::models::REGISTERED
-            .iter()
-            .flatten()
-            .copied()
-            .collect();
+        let mut all: Vec<&'static dyn AnyModel> = crate::models::REGISTERED.to_vec();
         all.push(&TOWER_HANDWRITTEN);
         all
     })

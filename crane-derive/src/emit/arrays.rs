@@ -1,5 +1,6 @@
 //! `impl X { *_array }`: the public plain-array API (matrices row-major, `m[i][j]`), thin
-//! wrappers around the checked cores.
+//! wrappers around the `CraneModel` methods (the points around their checked cores), so that
+//! each core is compiled once.
 
 use super::lit::{index, number};
 use crate::derive::Dynamics;
@@ -17,6 +18,8 @@ pub fn emit(dy: &Dynamics, ty: &Ident, params: &Ident) -> TokenStream {
     let qqd = quote!(#qa, qd: &[f64; #nq]);
     let xa = quote!(x: &[f64; #nx]);
     let xu = quote!(#xa, u: &[f64; #nu]);
+    // The dynamics are compiled once, in the trait methods: these convert.
+    let model = quote!(::crane_runtime::CraneModel<#nq, #nx, #nu>);
 
     let s_entries = dy.input_map.iter().enumerate().flat_map(|(i, row)| {
         row.iter()
@@ -61,9 +64,8 @@ pub fn emit(dy: &Dynamics, ty: &Ident, params: &Ident) -> TokenStream {
             quote!(mass_matrix_array(p: &#params, #qa)),
             res(quote!([[f64; #nq]; #nq])),
             quote! {
-                let mut m = [[0.0; #nq]; #nq];
-                Self::core_mass_matrix(p, q, |i, j, v| m[i][j] = v)?;
-                Ok(m)
+                let m = <Self as #model>::mass_matrix(p, &(*q).into())?;
+                Ok(Self::rows(&m))
             },
         ),
         (
@@ -71,9 +73,7 @@ pub fn emit(dy: &Dynamics, ty: &Ident, params: &Ident) -> TokenStream {
             quote!(coriolis_qd_array(p: &#params, #qqd)),
             res(quote!([f64; #nq])),
             quote! {
-                let mut c = [0.0; #nq];
-                Self::core_coriolis_qd(p, q, qd, |i, v| c[i] = v)?;
-                Ok(c)
+                Ok(<Self as #model>::coriolis_qd(p, &(*q).into(), &(*qd).into())?.data.0[0])
             },
         ),
         (
@@ -81,9 +81,7 @@ pub fn emit(dy: &Dynamics, ty: &Ident, params: &Ident) -> TokenStream {
             quote!(gravity_array(p: &#params, #qa)),
             res(quote!([f64; #nq])),
             quote! {
-                let mut g = [0.0; #nq];
-                Self::core_gravity(p, q, |i, v| g[i] = v)?;
-                Ok(g)
+                Ok(<Self as #model>::gravity(p, &(*q).into())?.data.0[0])
             },
         ),
         (
@@ -91,9 +89,7 @@ pub fn emit(dy: &Dynamics, ty: &Ident, params: &Ident) -> TokenStream {
             quote!(dissipation_array(p: &#params, #qqd)),
             res(quote!([f64; #nq])),
             quote! {
-                let mut d = [0.0; #nq];
-                Self::core_dissipation(p, q, qd, |i, v| d[i] = v)?;
-                Ok(d)
+                Ok(<Self as #model>::dissipation(p, &(*q).into(), &(*qd).into())?.data.0[0])
             },
         ),
         (
@@ -117,9 +113,7 @@ pub fn emit(dy: &Dynamics, ty: &Ident, params: &Ident) -> TokenStream {
             quote!(f_array(p: &#params, #xa)),
             res(quote!([f64; #nx])),
             quote! {
-                let mut f = [0.0; #nx];
-                Self::core_f(p, x, |i, v| f[i] = v)?;
-                Ok(f)
+                Ok(<Self as #model>::f(p, &(*x).into())?.data.0[0])
             },
         ),
         (
@@ -127,9 +121,8 @@ pub fn emit(dy: &Dynamics, ty: &Ident, params: &Ident) -> TokenStream {
             quote!(g_array(p: &#params, #xa)),
             res(quote!([[f64; #nu]; #nx])),
             quote! {
-                let mut g = [[0.0; #nu]; #nx];
-                Self::core_g(p, x, |i, j, v| g[i][j] = v)?;
-                Ok(g)
+                let g = <Self as #model>::g(p, &(*x).into())?;
+                Ok(Self::rows(&g))
             },
         ),
         (
@@ -137,9 +130,7 @@ pub fn emit(dy: &Dynamics, ty: &Ident, params: &Ident) -> TokenStream {
             quote!(xdot_array(p: &#params, #xu)),
             res(quote!([f64; #nx])),
             quote! {
-                let mut xd = [0.0; #nx];
-                Self::core_xdot(p, x, u, |i, v| xd[i] = v)?;
-                Ok(xd)
+                Ok(<Self as #model>::xdot(p, &(*x).into(), &(*u).into())?.data.0[0])
             },
         ),
         (
@@ -147,11 +138,8 @@ pub fn emit(dy: &Dynamics, ty: &Ident, params: &Ident) -> TokenStream {
             quote!(linearize_array(p: &#params, #xu)),
             res(quote!(([f64; #nx], [[f64; #nx]; #nx], [[f64; #nu]; #nx]))),
             quote! {
-                let mut xd = [0.0; #nx];
-                let mut a = [[0.0; #nx]; #nx];
-                let mut b = [[0.0; #nu]; #nx];
-                Self::core_linearize(p, x, u, |i, v| xd[i] = v, |i, j, v| a[i][j] = v, |i, j, v| b[i][j] = v)?;
-                Ok((xd, a, b))
+                let l = <Self as #model>::linearize(p, &(*x).into(), &(*u).into())?;
+                Ok((l.xdot.data.0[0], Self::rows(&l.a), Self::rows(&l.b)))
             },
         ),
         (
@@ -169,9 +157,10 @@ pub fn emit(dy: &Dynamics, ty: &Ident, params: &Ident) -> TokenStream {
     ];
     let functions = functions.into_iter().map(|(doc, sig, ret, body)| {
         let doc = format!(" {doc}");
+        // Out of line for the reason the trait methods are (see `crane_model`).
         quote! {
             #[doc = #doc]
-            #[inline]
+            #[inline(never)]
             pub fn #sig -> #ret {
                 #body
             }
@@ -181,6 +170,14 @@ pub fn emit(dy: &Dynamics, ty: &Ident, params: &Ident) -> TokenStream {
         #[allow(non_snake_case, unused_variables, clippy::all, clippy::pedantic)]
         impl #ty {
             #(#functions)*
+
+            /// A column-major matrix as row-major arrays.
+            #[inline]
+            fn rows<const R: usize, const C: usize>(
+                m: &::crane_runtime::nalgebra::SMatrix<f64, R, C>,
+            ) -> [[f64; C]; R] {
+                ::core::array::from_fn(|i| ::core::array::from_fn(|j| m[(i, j)]))
+            }
         }
     }
 }

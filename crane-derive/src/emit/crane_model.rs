@@ -172,9 +172,18 @@ pub fn emit(dy: &Dynamics, ty: &Ident, params: &Ident, info_static: &Ident) -> T
             ),
         ));
     }
-    let methods = methods.into_iter().map(|(sig, body)| {
+    // Out of line, each checked core compiled once, here: code generic over the model that
+    // other crates instantiate calls these by name, so editing the model file (a formula, a
+    // default) leaves that code unchanged and an incremental build does not recompile it.
+    // `info()` only returns the address of the static.
+    let methods = methods.into_iter().enumerate().map(|(i, (sig, body))| {
+        let inline = if i == 0 {
+            quote!(#[inline])
+        } else {
+            quote!(#[inline(never)])
+        };
         quote! {
-            #[inline]
+            #inline
             fn #sig {
                 #body
             }

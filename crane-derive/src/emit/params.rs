@@ -32,6 +32,9 @@ pub fn emit(model: &Model, params: &Ident, info_static: &Ident, source_path: &st
         }
 
         impl ::core::default::Default for #params {
+            // Out of line: the defaults change with the model file, the code that asks for
+            // them (compiled in other crates) need not.
+            #[inline(never)]
             fn default() -> Self {
                 #params {
                     #(#fields: #defaults,)*

@@ -1,9 +1,9 @@
 //! The table of models: every model the command line knows, by key, with its model file, its
 //! study file and, where one exists, an independent implementation to check it against. The
-//! models are found by the build script: each `model/NAME.ron` becomes a generated type (see
-//! [`crate::models`]) registered under the key `NAME` (underscores as hyphens), with
-//! `model/NAME.study.ron` as its study when that file exists. Nothing here is edited to add a
-//! crane. What can be done with a model picked by key is [`AnyModel`].
+//! models are found by `crane-models`' build script: each `model/NAME.ron` becomes a generated
+//! type (see [`crate::models`]) registered under the file's `key:` or `NAME` (underscores as
+//! hyphens), with `model/NAME.study.ron` as its study when that file exists. Nothing here is
+//! edited to add a crane. What can be done with a model picked by key is [`AnyModel`].
 
 pub use crate::any_model::AnyModel;
 pub use crate::run::{
@@ -123,8 +123,8 @@ pub(crate) fn reference_check(key: &str) -> Option<ReferenceCheck> {
 static TOWER_HANDWRITTEN: Registered<crane_testkit::handwritten::TowerCrane, 4, 8, 2, 4> =
     Registered::implementing("tower-handwritten", "tower");
 
-/// Every model: one per file in `model/` (found by the build script), then the hand-written
-/// tower crane.
+/// Every model: one per file in `model/` (found by `crane-models`' build script), then the
+/// hand-written tower crane.
 pub fn models() -> &'static [&'static dyn AnyModel] {
     static MODELS: std::sync::OnceLock<Vec<&'static dyn AnyModel>> = std::sync::OnceLock::new();
     MODELS.get_or_init(|| {

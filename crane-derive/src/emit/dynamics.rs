@@ -1,7 +1,8 @@
 //! `impl X { consts; core_* }`: the model's sizes and one private `#[inline(always)]`
 //! straight-line core per quantity, which checks its inputs, pivots and outputs and writes
-//! the non-zero outputs through sink closures (`out_a(i, j, value)`). The array functions and
-//! the nalgebra trait methods are thin wrappers, so the code exists once for both layouts.
+//! the non-zero outputs through sink closures (`out_a(i, j, value)`). The nalgebra trait
+//! methods hold the cores (out of line) and the array functions convert their results (the
+//! named points the other way round), so the code is compiled once for both layouts.
 
 use super::body::{Arg, Check, Ctx, Leaves, Pivots, Spec, Tail};
 use super::function::Write;

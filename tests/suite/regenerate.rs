@@ -54,10 +54,11 @@ fn editing_the_model_file_regenerates_the_code() {
     let root = workspace();
     let dir = root.join("target").join("regen-probe");
     std::fs::create_dir_all(dir.join("src")).unwrap();
+    // Without debug information: nobody debugs the probe, and a fresh clone builds it whole.
     let manifest = format!(
         "[package]\nname = \"regen-probe\"\nversion = \"0.0.0\"\nedition = \"2021\"\npublish = false\n\n\
          [dependencies]\ncrane-derive = {{ path = {:?} }}\ncrane-runtime = {{ path = {:?} }}\n\n\
-         [workspace]\n",
+         [workspace]\n\n[profile.dev]\ndebug = false\n",
         root.join("crane-derive"),
         root.join("crane-runtime"),
     );

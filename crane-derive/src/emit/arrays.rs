@@ -20,6 +20,15 @@ pub fn emit(dy: &Dynamics, ty: &Ident, params: &Ident) -> TokenStream {
     let xu = quote!(#xa, u: &[f64; #nu]);
     // The dynamics are compiled once, in the trait methods: these convert.
     let model = quote!(::crane_runtime::CraneModel<#nq, #nx, #nu>);
+    // A column-major `SMatrix` as row-major arrays.
+    let rows =
+        |m: TokenStream| quote!(::core::array::from_fn(|i| ::core::array::from_fn(|j| #m[(i, j)])));
+    let (m_rows, g_rows, a_rows, b_rows) = (
+        rows(quote!(m)),
+        rows(quote!(g)),
+        rows(quote!(l.a)),
+        rows(quote!(l.b)),
+    );
 
     let s_entries = dy.input_map.iter().enumerate().flat_map(|(i, row)| {
         row.iter()
@@ -65,7 +74,7 @@ pub fn emit(dy: &Dynamics, ty: &Ident, params: &Ident) -> TokenStream {
             res(quote!([[f64; #nq]; #nq])),
             quote! {
                 let m = <Self as #model>::mass_matrix(p, &(*q).into())?;
-                Ok(Self::rows(&m))
+                Ok(#m_rows)
             },
         ),
         (
@@ -122,7 +131,7 @@ pub fn emit(dy: &Dynamics, ty: &Ident, params: &Ident) -> TokenStream {
             res(quote!([[f64; #nu]; #nx])),
             quote! {
                 let g = <Self as #model>::g(p, &(*x).into())?;
-                Ok(Self::rows(&g))
+                Ok(#g_rows)
             },
         ),
         (
@@ -139,7 +148,7 @@ pub fn emit(dy: &Dynamics, ty: &Ident, params: &Ident) -> TokenStream {
             res(quote!(([f64; #nx], [[f64; #nx]; #nx], [[f64; #nu]; #nx]))),
             quote! {
                 let l = <Self as #model>::linearize(p, &(*x).into(), &(*u).into())?;
-                Ok((l.xdot.data.0[0], Self::rows(&l.a), Self::rows(&l.b)))
+                Ok((l.xdot.data.0[0], #a_rows, #b_rows))
             },
         ),
         (
@@ -170,14 +179,6 @@ pub fn emit(dy: &Dynamics, ty: &Ident, params: &Ident) -> TokenStream {
         #[allow(non_snake_case, unused_variables, clippy::all, clippy::pedantic)]
         impl #ty {
             #(#functions)*
-
-            /// A column-major matrix as row-major arrays.
-            #[inline]
-            fn rows<const R: usize, const C: usize>(
-                m: &::crane_runtime::nalgebra::SMatrix<f64, R, C>,
-            ) -> [[f64; C]; R] {
-                ::core::array::from_fn(|i| ::core::array::from_fn(|j| m[(i, j)]))
-            }
         }
     }
 }

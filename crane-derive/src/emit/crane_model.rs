@@ -29,10 +29,6 @@ pub fn emit(dy: &Dynamics, ty: &Ident, params: &Ident, info_static: &Ident) -> T
 
     let mut methods: Vec<(TokenStream, TokenStream)> = vec![
         (
-            quote!(info() -> &'static ::crane_runtime::ModelInfo),
-            quote!(&#info_static),
-        ),
-        (
             {
                 let r = res(smqq.clone());
                 quote!(mass_matrix(p: &#params, #q) -> #r)
@@ -175,15 +171,9 @@ pub fn emit(dy: &Dynamics, ty: &Ident, params: &Ident, info_static: &Ident) -> T
     // Out of line, each checked core compiled once, here: code generic over the model that
     // other crates instantiate calls these by name, so editing the model file (a formula, a
     // default) leaves that code unchanged and an incremental build does not recompile it.
-    // `info()` only returns the address of the static.
-    let methods = methods.into_iter().enumerate().map(|(i, (sig, body))| {
-        let inline = if i == 0 {
-            quote!(#[inline])
-        } else {
-            quote!(#[inline(never)])
-        };
+    let methods = methods.into_iter().map(|(sig, body)| {
         quote! {
-            #inline
+            #[inline(never)]
             fn #sig {
                 #body
             }
@@ -192,6 +182,11 @@ pub fn emit(dy: &Dynamics, ty: &Ident, params: &Ident, info_static: &Ident) -> T
     quote! {
         impl ::crane_runtime::CraneModel<#nq, #nx, #nu> for #ty {
             type Params = #params;
+            // Only the address of the static: inlined, it does not change with the model.
+            #[inline]
+            fn info() -> &'static ::crane_runtime::ModelInfo {
+                &#info_static
+            }
             #(#methods)*
         }
     }

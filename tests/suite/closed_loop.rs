@@ -3,9 +3,14 @@
 
 use crane::study::{tower_study, BuiltinStudy, Scenario, StudyError, StudyOptions, SweepPoint};
 use crane_runtime::control::ControlError;
+use crane_runtime::control::{consistent_setpoint, reference_input};
 use crane_runtime::estimate::EstimateError;
-use crane_runtime::simulate::{SimulationError, Trajectory};
+use crane_runtime::model::{CraneModel, Parameters};
+use crane_runtime::simulate::{
+    consistent_reference, Reference, SimulationError, Sinusoid, Trajectory,
+};
 use crane_testkit::handwritten::{TowerCrane, TowerCraneParams};
+use nalgebra::SVector;
 
 type TowerOptions = StudyOptions<TowerCraneParams, 8, 2, 4>;
 
@@ -125,8 +130,8 @@ fn all_eight_tests_converge_without_riccati_failures() {
 
 #[test]
 fn moving_reference_of_test7_is_consistent() {
-    // Velocities are the derivatives of the positions, and the swing setpoint is the
-    // quasi-static swing of the commanded motion (zero at rest, small while moving).
+    // Velocities are the derivatives of the positions, and the swing setpoint is the swing
+    // of the commanded motion (zero at rest, small while moving).
     let tr = run_test(
         7,
         &TowerOptions {
@@ -154,7 +159,7 @@ fn moving_reference_of_test7_is_consistent() {
         .fold(0.0, f64::max);
     assert!(
         max_swing > 1e-3 && max_swing < 0.05,
-        "quasi-static swing {max_swing}"
+        "swing setpoint {max_swing}"
     );
 }
 
@@ -281,5 +286,94 @@ fn a_disturbance_pulse_is_rejected() {
     assert!(
         worst[0] < 5e-3 && worst[2] < 5e-3,
         "not rejected: {worst:?}"
+    );
+}
+
+/// The worst mismatch, over 15 s of `reference`, between the swing acceleration of a
+/// reference `x_d(t)` (its swing rates differenced in time) and the one the model gives at
+/// `x_d` under the reference input, relative to the largest swing acceleration.
+fn swing_row_mismatch(
+    p: &TowerCraneParams,
+    reference: &Reference<8>,
+    x_d: &dyn Fn(f64) -> SVector<f64, 8>,
+) -> f64 {
+    let (h, mut worst, mut largest) = (1e-3, 0.0f64, 0.0f64);
+    for k in 0..60 {
+        let t = 5.0 + 0.25 * k as f64;
+        let x = x_d(t);
+        let (_, xdot_ref) = reference.at(t);
+        let u = reference_input::<TowerCrane, 4, 8, 2>(p, &x, &xdot_ref).unwrap();
+        let model = TowerCrane::xdot(p, &x, &u).unwrap();
+        let (xp, xm) = (x_d(t + h), x_d(t - h));
+        for rate in [5, 7] {
+            let accel = (xp[rate] - xm[rate]) / (2.0 * h);
+            worst = worst.max((accel - model[rate]).abs());
+            largest = largest.max(accel.abs());
+        }
+    }
+    worst / largest
+}
+
+#[test]
+fn moving_reference_swings_as_the_pendulum_it_drives() {
+    // A 5 m rope under a trolley moving as 0.4 sin(omega t), a 15 s period: the linear
+    // pendulum `delta'' = -(g/L) delta - a/L` sustains `delta_0 / (1 - r^2)`, `r^2 = omega^2
+    // L / g` (0.089), where the quasi-static swing is `delta_0 = -a/g`. The consistent
+    // reference is `delta_0 (1 + r^2)`: the second-order term, short of the sustained swing by
+    // `r^4`.
+    let mut p = TowerCraneParams::default();
+    p.set("L", 5.0).unwrap();
+    let period = 15.0;
+    let reference = Reference::Sinusoids {
+        base: [0.0, 0.0, 1.2, 0.0, 0.0, 0.0, 0.0, 0.0],
+        waves: vec![Sinusoid {
+            coordinate: 1,
+            amplitude: 0.4,
+            period,
+            phase: 0.0,
+        }],
+    };
+    let omega = 2.0 * std::f64::consts::PI / period;
+    let r2 = omega * omega * p.L / p.g;
+    let quasi_static = |t: f64| {
+        let q = |s: f64| {
+            let (x, xd) = reference.at(s);
+            consistent_setpoint::<TowerCrane, 4, 8, 2>(&p, &x, &xd)
+                .unwrap()
+                .0
+        };
+        let mut x = q(t);
+        for i in [4, 6] {
+            x[i + 1] = (q(t + 1e-3)[i] - q(t - 1e-3)[i]) / 2e-3;
+        }
+        x
+    };
+    let consistent =
+        |t: f64| consistent_reference::<TowerCrane, 4, 8, 2>(&p, &reference, t).unwrap();
+    for t in [2.0, 9.0, 10.0, 11.0, 19.75, 24.0] {
+        let (q0, q1) = (quasi_static(t), consistent(t));
+        // Within 5 % of the linear theory's correction (the crane's rope damping and the
+        // swing's own nonlinearity shift it by about 1 %).
+        let gain = (q1[4] / q0[4] - 1.0) / r2;
+        assert!(
+            (gain - 1.0).abs() < 0.05,
+            "swing at t = {t}: 1 + {gain} r^2 times the quasi-static one, not 1 + r^2"
+        );
+        assert!(
+            q1[6].abs() < 1e-12,
+            "a radial motion swings the payload sideways"
+        );
+    }
+    // So the swing rows of the model hold along the consistent reference but for the next
+    // term (`r^2 / (1 + r^2)` of the swing's acceleration, 0.082); the quasi-static swing's
+    // rows miss by all of it.
+    let (qs, dynamic) = (
+        swing_row_mismatch(&p, &reference, &quasi_static),
+        swing_row_mismatch(&p, &reference, &consistent),
+    );
+    assert!(qs > 0.9, "the quasi-static swing's rows miss by {qs}");
+    assert!(
+        dynamic < 1.2 * r2 / (1.0 + r2),
+        "the consistent reference's rows miss by {dynamic}"
     );
 }

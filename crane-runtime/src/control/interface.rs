@@ -51,8 +51,8 @@ where
     }
 
     /// True if the law adds a reference-following feedforward; the closed loop then also
-    /// makes a moving setpoint consistent (quasi-static swing, see
-    /// [`super::consistent_setpoint`]).
+    /// makes a moving setpoint consistent (the swing its motion sustains, see
+    /// `simulate::consistent_reference`).
     fn uses_reference_feedforward(&self) -> bool {
         false
     }

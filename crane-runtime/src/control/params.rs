@@ -30,7 +30,7 @@ pub struct ControllerParams<const NX: usize, const NU: usize> {
     /// Add the reference-following feedforward `u_ref(x_d, x_d')` instead of the equilibrium
     /// input `u_eq(x_d)` (equal for constant setpoints; see [`super::reference_input`]). The
     /// closed-loop simulator then also makes the setpoint consistent
-    /// ([`super::consistent_setpoint`]: quasi-static swing of a moving reference).
+    /// (`simulate::consistent_reference`: the swing a moving reference sustains).
     pub feedforward: bool,
     /// Optional bound `|e_i| <= e_max_i` on the tracking error fed to the gain (`None`: the
     /// paper's law, `u = u_eq - K e` with the full error).

@@ -11,9 +11,9 @@
 //!
 //! With a controller that uses reference feedforward
 //! ([`Controller::uses_reference_feedforward`]), the setpoint is first made consistent
-//! ([`consistent_setpoint`]: the unactuated coordinates of a moving reference get the
-//! quasi-static values its accelerations require; a reference at rest is unchanged), and that
-//! is the `x_d` recorded.
+//! ([`consistent_reference`]: the unactuated coordinates of a moving reference get the swing
+//! its motion sustains, the quasi-static values plus the swing's own acceleration; a reference
+//! at rest is unchanged), and that is the `x_d` recorded.
 //!
 //! A controller that previews the reference ([`Controller::uses_preview`]) is handed, before
 //! each step, the schedule as known at `t_k` ([`Reference::known_at`]: a planned motion ahead,
@@ -116,9 +116,27 @@ impl fmt::Display for SimulationError {
 
 impl core::error::Error for SimulationError {}
 
-/// The consistent setpoint at `t` ([`consistent_setpoint`]), with the velocities of the
-/// coordinates it moved set by a central difference over +-1 ms when the reference moves
-/// (a reference at rest keeps zero velocities, so a setpoint jump gives no spike).
+/// The consistent setpoint at `t`: the reference with its unactuated coordinates (the swing)
+/// and their rates made to follow its actuated ones through the dynamics.
+///
+/// A reference at rest gets [`consistent_setpoint`] (for a crane, zero swing: `x_d`
+/// unchanged). A moving one gets the swing its motion excites, to second order:
+///
+/// ```text
+/// q_0(s)  quasi-static: the unactuated acceleration rows of f + g u = x_d' solved with
+///         zero unactuated acceleration (consistent_setpoint at the instant s)
+/// q_1(s)  the same rows solved with the unactuated accelerations q_0''(s) and rates q_0'(s)
+///         (central differences over +-DT of q_0)
+/// x_d(t)  the reference with the unactuated coordinates q_1(t) and rates q_1'(t)
+/// ```
+///
+/// For a pendulum of frequency `omega_p` whose suspension follows a motion of frequency
+/// `omega`, `q_0` is short of the swing the motion sustains by the fraction
+/// `(omega / omega_p)^2` (9 % for a 5 m rope and a 15 s period): the swing's own acceleration
+/// is left out. `q_1 = q_0 (1 + (omega / omega_p)^2)` puts it in, which leaves
+/// `(omega / omega_p)^4` of the exact `q_0 / (1 - (omega / omega_p)^2)`. Costs eight Newton
+/// solves (`q_0` at `t`, `t +- DT`, `t +- 2 DT`; `q_1` at `t`, `t +- DT`) when the reference
+/// moves, one when it is at rest.
 pub fn consistent_reference<M, const NQ: usize, const NX: usize, const NU: usize>(
     p: &M::Params,
     reference: &Reference<NX>,
@@ -130,6 +148,11 @@ where
     consistent_schedule::<M, NQ, NX, NU>(p, &|s| reference.at(s), t)
 }
 
+/// The step of the central differences of [`consistent_reference`], seconds: short against
+/// a swing period (its truncation error is `(omega DT)^2 / 12` of the swing's acceleration),
+/// long enough that the Newton solves' rounding (about 1e-15) stays below 1e-9 in it.
+const DT: f64 = 0.05;
+
 /// [`consistent_reference`] of the schedule `at` (`s -> (x_d(s), x_d'(s))`).
 fn consistent_schedule<M, const NQ: usize, const NX: usize, const NU: usize>(
     p: &M::Params,
@@ -140,20 +163,43 @@ where
     M: CraneModel<NQ, NX, NU>,
 {
     let (x_d, xdot_d) = at(t);
-    let (mut xc, _) = consistent_setpoint::<M, NQ, NX, NU>(p, &x_d, &xdot_d)?;
+    let (q0_t, _) = consistent_setpoint::<M, NQ, NX, NU>(p, &x_d, &xdot_d)?;
     if xdot_d.iter().all(|v| *v == 0.0) {
-        return Ok(xc);
+        return Ok(q0_t);
     }
-    const H: f64 = 1e-3;
-    let (xp, xdp) = at(t + H);
-    let (xm, xdm) = at(t - H);
-    let (cp, _) = consistent_setpoint::<M, NQ, NX, NU>(p, &xp, &xdp)?;
-    let (cm, _) = consistent_setpoint::<M, NQ, NX, NU>(p, &xm, &xdm)?;
-    for c in 0..NQ {
-        let i = 2 * c;
-        if i + 1 < NX && (xc[i] != x_d[i] || cp[i] != xp[i] || cm[i] != xm[i]) {
-            xc[i + 1] = (cp[i] - cm[i]) / (2.0 * H);
+    // q_0 at t - 2 DT, ..., t + 2 DT; the coordinates it moved at any of them.
+    let mut q0 = [SVector::<f64, NX>::zeros(); 5];
+    let mut moved = [false; NQ];
+    for (k, slot) in q0.iter_mut().enumerate() {
+        let s = t + (k as f64 - 2.0) * DT;
+        let (raw, rate) = at(s);
+        *slot = if k == 2 {
+            q0_t
+        } else {
+            consistent_setpoint::<M, NQ, NX, NU>(p, &raw, &rate)?.0
+        };
+        for (c, m) in moved.iter_mut().enumerate() {
+            *m |= slot[2 * c] != raw[2 * c];
         }
+    }
+    if !moved.iter().any(|m| *m) {
+        return Ok(q0_t);
+    }
+    // q_1 at t - DT, t, t + DT.
+    let mut q1 = [SVector::<f64, NX>::zeros(); 3];
+    for (k, slot) in q1.iter_mut().enumerate() {
+        let s = t + (k as f64 - 1.0) * DT;
+        let (mut raw, mut rate) = at(s);
+        for (c, _) in moved.iter().enumerate().filter(|(_, m)| **m) {
+            let (lo, mid, hi) = (q0[k][2 * c], q0[k + 1][2 * c], q0[k + 2][2 * c]);
+            raw[2 * c + 1] = (hi - lo) / (2.0 * DT);
+            rate[2 * c + 1] = (hi - 2.0 * mid + lo) / (DT * DT);
+        }
+        *slot = consistent_setpoint::<M, NQ, NX, NU>(p, &raw, &rate)?.0;
+    }
+    let mut xc = q1[1];
+    for (c, _) in moved.iter().enumerate().filter(|(_, m)| **m) {
+        xc[2 * c + 1] = (q1[2][2 * c] - q1[0][2 * c]) / (2.0 * DT);
     }
     Ok(xc)
 }

@@ -145,7 +145,7 @@ pub fn consistent_reference<M, const NQ: usize, const NX: usize, const NU: usize
 where
     M: CraneModel<NQ, NX, NU>,
 {
-    consistent_schedule::<M, NQ, NX, NU>(p, &|s| reference.at(s), t)
+    consistent_schedule::<M, NQ, NX, NU>(p, &|s| reference.at(s), t, None)
 }
 
 /// The step of the central differences of [`consistent_reference`], seconds: short against
@@ -153,11 +153,74 @@ where
 /// long enough that the Newton solves' rounding (about 1e-15) stays below 1e-9 in it.
 const DT: f64 = 0.05;
 
-/// [`consistent_reference`] of the schedule `at` (`s -> (x_d(s), x_d'(s))`).
+/// Entries of each table of a [`SolveMemo`].
+const MEMO: usize = 64;
+
+/// The Newton solves of [`consistent_reference`] by instant, kept over one preview: the
+/// stages of a law's horizon (spaced by a multiple of `DT`, as the NMPC's 0.1 s intervals are)
+/// share their neighbours' stencil points, about half the solves. Direct-mapped by the
+/// instant in nanoseconds, so an entry is only ever the solve at that instant (to within the
+/// rounding of the sums that name it); a collision overwrites.
+struct SolveMemo<const NX: usize> {
+    /// `q_0` by instant.
+    quasi_static: [(i64, SVector<f64, NX>); MEMO],
+    /// `q_1` by instant.
+    corrected: [(i64, SVector<f64, NX>); MEMO],
+}
+
+impl<const NX: usize> SolveMemo<NX> {
+    const EMPTY: i64 = i64::MIN;
+
+    fn new() -> Self {
+        SolveMemo {
+            quasi_static: [(Self::EMPTY, SVector::zeros()); MEMO],
+            corrected: [(Self::EMPTY, SVector::zeros()); MEMO],
+        }
+    }
+
+    fn clear(&mut self) {
+        for e in self
+            .quasi_static
+            .iter_mut()
+            .chain(self.corrected.iter_mut())
+        {
+            e.0 = Self::EMPTY;
+        }
+    }
+
+    /// The key of instant `s` and its slot (Fibonacci hashing of the key).
+    fn slot(s: f64) -> (i64, usize) {
+        let key = (s * 1e9).round() as i64;
+        let hash = (key as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+        (key, (hash >> 58) as usize % MEMO)
+    }
+}
+
+/// `table`'s value at `s`, else `solve()` stored there.
+fn memoized<const NX: usize, E>(
+    table: Option<&mut [(i64, SVector<f64, NX>); MEMO]>,
+    s: f64,
+    solve: impl FnOnce() -> Result<SVector<f64, NX>, E>,
+) -> Result<SVector<f64, NX>, E> {
+    let Some(table) = table else {
+        return solve();
+    };
+    let (key, slot) = SolveMemo::<NX>::slot(s);
+    if table[slot].0 == key {
+        return Ok(table[slot].1);
+    }
+    let v = solve()?;
+    table[slot] = (key, v);
+    Ok(v)
+}
+
+/// [`consistent_reference`] of the schedule `at` (`s -> (x_d(s), x_d'(s))`), sharing the
+/// solves of `memo` if given (it must be cleared whenever `at` changes).
 fn consistent_schedule<M, const NQ: usize, const NX: usize, const NU: usize>(
     p: &M::Params,
     at: &dyn Fn(f64) -> (SVector<f64, NX>, SVector<f64, NX>),
     t: f64,
+    mut memo: Option<&mut SolveMemo<NX>>,
 ) -> Result<SVector<f64, NX>, crate::model::DynamicsError>
 where
     M: CraneModel<NQ, NX, NU>,
@@ -167,7 +230,10 @@ where
     if xdot_d.iter().all(|v| *v == 0.0) {
         return Ok(q0_t);
     }
-    // q_0 at t - 2 DT, ..., t + 2 DT; the coordinates it moved at any of them.
+    // q_0 at t - 2 DT, ..., t + 2 DT; the unactuated coordinates it moved at any of them
+    // (an actuated one never moves: a solve shared with an instant one rounding away holds
+    // that instant's actuated positions, which may differ in the last bit).
+    let inputs = M::info().inputs;
     let mut q0 = [SVector::<f64, NX>::zeros(); 5];
     let mut moved = [false; NQ];
     for (k, slot) in q0.iter_mut().enumerate() {
@@ -176,10 +242,12 @@ where
         *slot = if k == 2 {
             q0_t
         } else {
-            consistent_setpoint::<M, NQ, NX, NU>(p, &raw, &rate)?.0
+            memoized(memo.as_deref_mut().map(|m| &mut m.quasi_static), s, || {
+                Ok(consistent_setpoint::<M, NQ, NX, NU>(p, &raw, &rate)?.0)
+            })?
         };
         for (c, m) in moved.iter_mut().enumerate() {
-            *m |= slot[2 * c] != raw[2 * c];
+            *m |= slot[2 * c] != raw[2 * c] && !inputs.iter().any(|i| i.drives == c);
         }
     }
     if !moved.iter().any(|m| *m) {
@@ -189,13 +257,15 @@ where
     let mut q1 = [SVector::<f64, NX>::zeros(); 3];
     for (k, slot) in q1.iter_mut().enumerate() {
         let s = t + (k as f64 - 1.0) * DT;
-        let (mut raw, mut rate) = at(s);
-        for (c, _) in moved.iter().enumerate().filter(|(_, m)| **m) {
-            let (lo, mid, hi) = (q0[k][2 * c], q0[k + 1][2 * c], q0[k + 2][2 * c]);
-            raw[2 * c + 1] = (hi - lo) / (2.0 * DT);
-            rate[2 * c + 1] = (hi - 2.0 * mid + lo) / (DT * DT);
-        }
-        *slot = consistent_setpoint::<M, NQ, NX, NU>(p, &raw, &rate)?.0;
+        *slot = memoized(memo.as_deref_mut().map(|m| &mut m.corrected), s, || {
+            let (mut raw, mut rate) = at(s);
+            for (c, _) in moved.iter().enumerate().filter(|(_, m)| **m) {
+                let (lo, mid, hi) = (q0[k][2 * c], q0[k + 1][2 * c], q0[k + 2][2 * c]);
+                raw[2 * c + 1] = (hi - lo) / (2.0 * DT);
+                rate[2 * c + 1] = (hi - 2.0 * mid + lo) / (DT * DT);
+            }
+            Ok(consistent_setpoint::<M, NQ, NX, NU>(p, &raw, &rate)?.0)
+        })?;
     }
     let mut xc = q1[1];
     for (c, _) in moved.iter().enumerate().filter(|(_, m)| **m) {
@@ -216,6 +286,8 @@ where
     now: f64,
     consistent: bool,
     cache: &'a mut Option<(SVector<f64, NX>, SVector<f64, NX>)>,
+    /// The solves of this preview (cleared when it is made).
+    memo: &'a mut SolveMemo<NX>,
 }
 
 impl<M, const NQ: usize, const NX: usize, const NU: usize> SetpointPreview<NX>
@@ -235,8 +307,12 @@ where
                 return Ok((consistent, xdot_d));
             }
         }
-        let c =
-            consistent_schedule::<M, NQ, NX, NU>(self.model, &|s| reference.known_at(now, s), t)?;
+        let c = consistent_schedule::<M, NQ, NX, NU>(
+            self.model,
+            &|s| reference.known_at(now, s),
+            t,
+            Some(self.memo),
+        )?;
         if at_rest {
             *self.cache = Some((x_d, c));
         }
@@ -365,6 +441,7 @@ where
     };
 
     let mut consistent_cache: Option<(SVector<f64, NX>, SVector<f64, NX>)> = None;
+    let mut memo = SolveMemo::<NX>::new();
     let mut disturbances = setup.disturbances.clone();
     for d in &mut disturbances {
         d.reset(ts);
@@ -443,12 +520,15 @@ where
         }
         let control_start = clock.now();
         if preview {
+            // The schedule as known now: the solves of the last preview may not hold.
+            memo.clear();
             let mut schedule = LoopPreview::<M, NQ, NX, NU> {
                 model: &setup.model,
                 reference: &setup.reference,
                 now: t,
                 consistent: feedforward,
                 cache: &mut consistent_cache,
+                memo: &mut memo,
             };
             controller
                 .preview(&setup.model, t, &mut schedule)

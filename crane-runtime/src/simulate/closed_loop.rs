@@ -190,7 +190,9 @@ impl<const NX: usize> SolveMemo<NX> {
 
     /// The key of instant `s` and its slot (Fibonacci hashing of the key).
     fn slot(s: f64) -> (i64, usize) {
-        let key = (s * 1e9).round() as i64;
+        // To the nearest nanosecond (the cast truncates; `round` needs `std`). Instants
+        // within rounding of each other share a key, or at worst miss: a miss only solves again.
+        let key = (s * 1e9 + 0.5) as i64;
         let hash = (key as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15);
         (key, (hash >> 58) as usize % MEMO)
     }

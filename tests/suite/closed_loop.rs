@@ -377,3 +377,35 @@ fn moving_reference_swings_as_the_pendulum_it_drives() {
         "the consistent reference's rows miss by {dynamic}"
     );
 }
+
+#[test]
+fn a_motion_faster_than_the_pendulum_keeps_the_quasi_static_swing() {
+    // A 1 m rope (omega_p = 3.1 rad/s) under trolley motions of 0.5-1.2 s periods (omega
+    // 5.2-12.6 rad/s): above the resonance the second-order series diverges (it would ask for
+    // `1 + r^2`, up to 17 times the quasi-static swing, where the pendulum's sustained swing
+    // is of the other sign), so the consistent reference keeps the quasi-static swing.
+    let p = TowerCraneParams::default();
+    for period in [0.5, 0.8, 1.2] {
+        let reference = Reference::Sinusoids {
+            base: [0.0, 0.0, 1.2, 0.0, 0.0, 0.0, 0.0, 0.0],
+            waves: vec![Sinusoid {
+                coordinate: 1,
+                amplitude: 0.4,
+                period,
+                phase: 0.0,
+            }],
+        };
+        for k in 0..200 {
+            let t = k as f64 * 0.013;
+            let (x_d, xdot_d) = reference.at(t);
+            let q0 = consistent_setpoint::<TowerCrane, 4, 8, 2>(&p, &x_d, &xdot_d)
+                .unwrap()
+                .0;
+            let x = consistent_reference::<TowerCrane, 4, 8, 2>(&p, &reference, t).unwrap();
+            for i in [0, 2, 4, 6] {
+                assert_eq!(x[i], q0[i], "period {period} s, t = {t}: position {i}");
+            }
+            assert!(x.iter().all(|v| v.is_finite()));
+        }
+    }
+}

@@ -90,6 +90,25 @@ pub fn consistent_setpoint<M, const NQ: usize, const NX: usize, const NU: usize>
 where
     M: CraneModel<NQ, NX, NU>,
 {
+    Ok(solve_consistent_setpoint::<M, NQ, NX, NU>(p, x_d, xdot_d)?
+        .unwrap_or((*x_d, reference_input::<M, NQ, NX, NU>(p, x_d, xdot_d)?)))
+}
+
+/// A setpoint and the input that holds it.
+pub(crate) type SetpointAndInput<const NX: usize, const NU: usize> =
+    (SVector<f64, NX>, SVector<f64, NU>);
+
+/// [`consistent_setpoint`], `None` where it falls back because Newton failed (a singular
+/// Jacobian, a non-finite step, no convergence in 8 steps); a model without unactuated
+/// coordinates gets `x_d` and its reference input, as a solution.
+pub(crate) fn solve_consistent_setpoint<M, const NQ: usize, const NX: usize, const NU: usize>(
+    p: &M::Params,
+    x_d: &SVector<f64, NX>,
+    xdot_d: &SVector<f64, NX>,
+) -> Result<Option<SetpointAndInput<NX, NU>>, DynamicsError>
+where
+    M: CraneModel<NQ, NX, NU>,
+{
     let u0 = reference_input::<M, NQ, NX, NU>(p, x_d, xdot_d)?;
     let inputs = M::info().inputs;
     // Unknown j: input j for j < NU, then the unactuated coordinates in order.
@@ -98,14 +117,14 @@ where
     for c in 0..NQ {
         if !inputs.iter().any(|i| i.drives == c) {
             if NU + n_unact >= NQ {
-                return Ok((*x_d, u0));
+                return Ok(Some((*x_d, u0)));
             }
             unknown_coord[NU + n_unact] = c;
             n_unact += 1;
         }
     }
     if n_unact == 0 || NU + n_unact != NQ {
-        return Ok((*x_d, u0));
+        return Ok(Some((*x_d, u0)));
     }
     let mut x = *x_d;
     let mut u = u0;
@@ -126,7 +145,7 @@ where
         }
         let step = match solve_partial_pivoting(jac, res) {
             Some(s) => s,
-            None => return Ok((*x_d, u0)),
+            None => return Ok(None),
         };
         for j in 0..NQ {
             if j < NU {
@@ -136,15 +155,15 @@ where
             }
         }
         if !(x.iter().all(|v| v.is_finite()) && u.iter().all(|v| v.is_finite())) {
-            return Ok((*x_d, u0));
+            return Ok(None);
         }
         if step.amax() < 1e-12 {
-            return Ok((x, u));
+            return Ok(Some((x, u)));
         }
     }
     let r = M::xdot(p, &x, &u)?;
     let worst = (0..NQ)
         .map(|c| (r[2 * c + 1] - xdot_d[2 * c + 1]).abs())
         .fold(0.0, f64::max);
-    Ok(if worst < 1e-8 { (x, u) } else { (*x_d, u0) })
+    Ok((worst < 1e-8).then_some((x, u)))
 }

@@ -24,9 +24,8 @@ use super::plant::{Plant, PlantError};
 use super::reference::Reference;
 use super::trajectory::{Divergence, DivergenceReason, Trajectory};
 use crate::clock::{Clock, NoClock};
-use crate::control::{
-    consistent_setpoint, reference_input, ControlError, Controller, SetpointPreview,
-};
+use crate::control::equilibrium::solve_consistent_setpoint;
+use crate::control::{reference_input, ControlError, Controller, SetpointPreview};
 use crate::estimate::{EstimateError, Estimator};
 use crate::model::CraneModel;
 use crate::random::GaussianNoise;
@@ -119,7 +118,7 @@ impl core::error::Error for SimulationError {}
 /// The consistent setpoint at `t`: the reference with its unactuated coordinates (the swing)
 /// and their rates made to follow its actuated ones through the dynamics.
 ///
-/// A reference at rest gets [`consistent_setpoint`] (for a crane, zero swing: `x_d`
+/// A reference at rest gets [`consistent_setpoint`](crate::control::consistent_setpoint) (for a crane, zero swing: `x_d`
 /// unchanged). A moving one gets the swing its motion excites, to second order:
 ///
 /// ```text
@@ -134,9 +133,13 @@ impl core::error::Error for SimulationError {}
 /// `omega`, `q_0` is short of the swing the motion sustains by the fraction
 /// `(omega / omega_p)^2` (9 % for a 5 m rope and a 15 s period): the swing's own acceleration
 /// is left out. `q_1 = q_0 (1 + (omega / omega_p)^2)` puts it in, which leaves
-/// `(omega / omega_p)^4` of the exact `q_0 / (1 - (omega / omega_p)^2)`. Costs eight Newton
-/// solves (`q_0` at `t`, `t +- DT`, `t +- 2 DT`; `q_1` at `t`, `t +- DT`) when the reference
-/// moves, one when it is at rest.
+/// `(omega / omega_p)^4` of the exact `q_0 / (1 - (omega / omega_p)^2)`. The correction is
+/// taken while `(omega / omega_p)^2 <= 1/2` (`omega` the reference's fastest frequency,
+/// [`Reference::fastest_frequency`]; `omega_p^2` the swing's stiffness in the linearization);
+/// for a motion nearer the pendulum's resonance or faster than the pendulum, and wherever
+/// Newton fails at a point of the stencil, the swing stays quasi-static (`q_0` with the rates
+/// of its differences). Costs eight Newton solves (`q_0` at `t`, `t +- DT`, `t +- 2 DT`; `q_1` at
+/// `t`, `t +- DT`) when the reference moves, one when it is at rest.
 pub fn consistent_reference<M, const NQ: usize, const NX: usize, const NU: usize>(
     p: &M::Params,
     reference: &Reference<NX>,
@@ -145,7 +148,13 @@ pub fn consistent_reference<M, const NQ: usize, const NX: usize, const NU: usize
 where
     M: CraneModel<NQ, NX, NU>,
 {
-    consistent_schedule::<M, NQ, NX, NU>(p, &|s| reference.at(s), t, None)
+    consistent_schedule::<M, NQ, NX, NU>(
+        p,
+        &|s| reference.at(s),
+        reference.fastest_frequency(),
+        t,
+        None,
+    )
 }
 
 /// The step of the central differences of [`consistent_reference`], seconds: short against
@@ -162,10 +171,10 @@ const MEMO: usize = 64;
 /// instant in nanoseconds, so an entry is only ever the solve at that instant (to within the
 /// rounding of the sums that name it); a collision overwrites.
 struct SolveMemo<const NX: usize> {
-    /// `q_0` by instant.
-    quasi_static: [(i64, SVector<f64, NX>); MEMO],
+    /// `q_0` by instant (`None`: Newton failed there).
+    quasi_static: [(i64, Option<SVector<f64, NX>>); MEMO],
     /// `q_1` by instant.
-    corrected: [(i64, SVector<f64, NX>); MEMO],
+    corrected: [(i64, Option<SVector<f64, NX>>); MEMO],
 }
 
 impl<const NX: usize> SolveMemo<NX> {
@@ -173,8 +182,8 @@ impl<const NX: usize> SolveMemo<NX> {
 
     fn new() -> Self {
         SolveMemo {
-            quasi_static: [(Self::EMPTY, SVector::zeros()); MEMO],
-            corrected: [(Self::EMPTY, SVector::zeros()); MEMO],
+            quasi_static: [(Self::EMPTY, None); MEMO],
+            corrected: [(Self::EMPTY, None); MEMO],
         }
     }
 
@@ -187,27 +196,27 @@ impl<const NX: usize> SolveMemo<NX> {
             e.0 = Self::EMPTY;
         }
     }
+}
 
-    /// The key of instant `s` and its slot (Fibonacci hashing of the key).
-    fn slot(s: f64) -> (i64, usize) {
-        // To the nearest nanosecond (the cast truncates; `round` needs `std`). Instants
-        // within rounding of each other share a key, or at worst miss: a miss only solves again.
-        let key = (s * 1e9 + 0.5) as i64;
-        let hash = (key as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15);
-        (key, (hash >> 58) as usize % MEMO)
-    }
+/// The key of instant `s` in a [`SolveMemo`] and its slot (Fibonacci hashing of the key).
+fn memo_slot(s: f64) -> (i64, usize) {
+    // To the nearest nanosecond (the cast truncates; `round` needs `std`). Instants
+    // within rounding of each other share a key, or at worst miss: a miss only solves again.
+    let key = (s * 1e9 + 0.5) as i64;
+    let hash = (key as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    (key, (hash >> 58) as usize % MEMO)
 }
 
 /// `table`'s value at `s`, else `solve()` stored there.
-fn memoized<const NX: usize, E>(
-    table: Option<&mut [(i64, SVector<f64, NX>); MEMO]>,
+fn memoized<V: Copy, E>(
+    table: Option<&mut [(i64, V); MEMO]>,
     s: f64,
-    solve: impl FnOnce() -> Result<SVector<f64, NX>, E>,
-) -> Result<SVector<f64, NX>, E> {
+    solve: impl FnOnce() -> Result<V, E>,
+) -> Result<V, E> {
     let Some(table) = table else {
         return solve();
     };
-    let (key, slot) = SolveMemo::<NX>::slot(s);
+    let (key, slot) = memo_slot(s);
     if table[slot].0 == key {
         return Ok(table[slot].1);
     }
@@ -216,11 +225,13 @@ fn memoized<const NX: usize, E>(
     Ok(v)
 }
 
-/// [`consistent_reference`] of the schedule `at` (`s -> (x_d(s), x_d'(s))`), sharing the
-/// solves of `memo` if given (it must be cleared whenever `at` changes).
+/// [`consistent_reference`] of the schedule `at` (`s -> (x_d(s), x_d'(s))`, moving at
+/// angular frequencies up to `omega`), sharing the solves of `memo` if given (it must be
+/// cleared whenever `at` changes).
 fn consistent_schedule<M, const NQ: usize, const NX: usize, const NU: usize>(
     p: &M::Params,
     at: &dyn Fn(f64) -> (SVector<f64, NX>, SVector<f64, NX>),
+    omega: f64,
     t: f64,
     mut memo: Option<&mut SolveMemo<NX>>,
 ) -> Result<SVector<f64, NX>, crate::model::DynamicsError>
@@ -228,52 +239,92 @@ where
     M: CraneModel<NQ, NX, NU>,
 {
     let (x_d, xdot_d) = at(t);
-    let (q0_t, _) = consistent_setpoint::<M, NQ, NX, NU>(p, &x_d, &xdot_d)?;
-    if xdot_d.iter().all(|v| *v == 0.0) {
+    let solved = solve_consistent_setpoint::<M, NQ, NX, NU>(p, &x_d, &xdot_d)?;
+    // `consistent_setpoint`'s value: its fallback where Newton fails is `x_d` itself.
+    let q0_t = solved.map_or(x_d, |(x, _)| x);
+    if solved.is_none() || xdot_d.iter().all(|v| *v == 0.0) {
         return Ok(q0_t);
     }
     // q_0 at t - 2 DT, ..., t + 2 DT; the unactuated coordinates it moved at any of them
     // (an actuated one never moves: a solve shared with an instant one rounding away holds
-    // that instant's actuated positions, which may differ in the last bit).
+    // that instant's actuated positions, which may differ in the last bit). Where Newton
+    // fails at one of them, the quasi-static setpoint is all there is.
     let inputs = M::info().inputs;
     let mut q0 = [SVector::<f64, NX>::zeros(); 5];
     let mut moved = [false; NQ];
     for (k, slot) in q0.iter_mut().enumerate() {
         let s = t + (k as f64 - 2.0) * DT;
         let (raw, rate) = at(s);
-        *slot = if k == 2 {
-            q0_t
+        let q = if k == 2 {
+            Some(q0_t)
         } else {
             memoized(memo.as_deref_mut().map(|m| &mut m.quasi_static), s, || {
-                Ok(consistent_setpoint::<M, NQ, NX, NU>(p, &raw, &rate)?.0)
+                Ok(solve_consistent_setpoint::<M, NQ, NX, NU>(p, &raw, &rate)?.map(|(x, _)| x))
             })?
         };
+        let Some(q) = q else {
+            return Ok(q0_t);
+        };
+        *slot = q;
         for (c, m) in moved.iter_mut().enumerate() {
-            *m |= slot[2 * c] != raw[2 * c] && !inputs.iter().any(|i| i.drives == c);
+            *m |= q[2 * c] != raw[2 * c] && !inputs.iter().any(|i| i.drives == c);
         }
     }
     if !moved.iter().any(|m| *m) {
         return Ok(q0_t);
     }
-    // q_1 at t - DT, t, t + DT.
+    // The correction is `(omega / omega_p)^2` of the swing: taken while that is at most 1/2.
+    // Nearer the pendulum's resonance the series converges too slowly, and above it (a motion
+    // faster than the pendulum) it diverges: the swing changes sign there, and no expansion
+    // about the quasi-static one holds. `omega_p^2` is the swing's stiffness at `t`,
+    // `-d(q_c'')/d(q_c)` of the linearization (for a simple pendulum `g/L`; with a coupled
+    // one, that of the mode the coordinate dominates).
+    let u_t = solved.map_or(SVector::zeros(), |(_, u)| u);
+    let a = M::linearize(p, &q0_t, &u_t)?.a;
+    for (c, _) in moved.iter().enumerate().filter(|(_, m)| **m) {
+        let stiffness = -a[(2 * c + 1, 2 * c)];
+        let slow_enough = omega * omega <= 0.5 * stiffness;
+        if !slow_enough {
+            return Ok(first_order(q0_t, &q0, &moved));
+        }
+    }
+    // q_1 at t - DT, t, t + DT; where Newton fails at one of them, q_0 with its rates.
     let mut q1 = [SVector::<f64, NX>::zeros(); 3];
     for (k, slot) in q1.iter_mut().enumerate() {
         let s = t + (k as f64 - 1.0) * DT;
-        *slot = memoized(memo.as_deref_mut().map(|m| &mut m.corrected), s, || {
+        let q = memoized(memo.as_deref_mut().map(|m| &mut m.corrected), s, || {
             let (mut raw, mut rate) = at(s);
             for (c, _) in moved.iter().enumerate().filter(|(_, m)| **m) {
                 let (lo, mid, hi) = (q0[k][2 * c], q0[k + 1][2 * c], q0[k + 2][2 * c]);
                 raw[2 * c + 1] = (hi - lo) / (2.0 * DT);
                 rate[2 * c + 1] = (hi - 2.0 * mid + lo) / (DT * DT);
             }
-            Ok(consistent_setpoint::<M, NQ, NX, NU>(p, &raw, &rate)?.0)
+            Ok(solve_consistent_setpoint::<M, NQ, NX, NU>(p, &raw, &rate)?.map(|(x, _)| x))
         })?;
+        match q {
+            Some(q) => *slot = q,
+            None => return Ok(first_order(q0_t, &q0, &moved)),
+        }
     }
     let mut xc = q1[1];
     for (c, _) in moved.iter().enumerate().filter(|(_, m)| **m) {
         xc[2 * c + 1] = (q1[2][2 * c] - q1[0][2 * c]) / (2.0 * DT);
     }
     Ok(xc)
+}
+
+/// The quasi-static setpoint `q0_t` with the rates of its moved coordinates differenced from
+/// the stencil `q0` (at `t - 2 DT, ..., t + 2 DT`): the swing to first order.
+fn first_order<const NQ: usize, const NX: usize>(
+    q0_t: SVector<f64, NX>,
+    q0: &[SVector<f64, NX>; 5],
+    moved: &[bool; NQ],
+) -> SVector<f64, NX> {
+    let mut x = q0_t;
+    for (c, _) in moved.iter().enumerate().filter(|(_, m)| **m) {
+        x[2 * c + 1] = (q0[3][2 * c] - q0[1][2 * c]) / (2.0 * DT);
+    }
+    x
 }
 
 /// The reference as a law previews it at the instant `now` ([`Reference::known_at`]), made
@@ -312,6 +363,7 @@ where
         let c = consistent_schedule::<M, NQ, NX, NU>(
             self.model,
             &|s| reference.known_at(now, s),
+            reference.fastest_frequency(),
             t,
             Some(self.memo),
         )?;

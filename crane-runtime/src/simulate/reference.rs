@@ -88,6 +88,19 @@ impl<const NX: usize> Reference<NX> {
         }
     }
 
+    /// The largest angular frequency of the motion, rad/s: that of the fastest sinusoid, 0
+    /// for a schedule of setpoints at rest.
+    pub fn fastest_frequency(&self) -> f64 {
+        match self {
+            Reference::Constant(_) | Reference::Steps(_) => 0.0,
+            Reference::Sinusoids { waves, .. } => waves
+                .iter()
+                .filter(|w| w.period > 0.0 && w.amplitude != 0.0)
+                .map(|w| 2.0 * core::f64::consts::PI / w.period)
+                .fold(0.0, f64::max),
+        }
+    }
+
     /// True if every number in the schedule is finite.
     pub fn is_finite(&self) -> bool {
         match self {

@@ -118,8 +118,9 @@ impl core::error::Error for SimulationError {}
 /// The consistent setpoint at `t`: the reference with its unactuated coordinates (the swing)
 /// and their rates made to follow its actuated ones through the dynamics.
 ///
-/// A reference at rest gets [`consistent_setpoint`](crate::control::consistent_setpoint) (for a crane, zero swing: `x_d`
-/// unchanged). A moving one gets the swing its motion excites, to second order:
+/// A reference at rest gets [`consistent_setpoint`](crate::control::consistent_setpoint)
+/// (for a crane, zero swing: `x_d` unchanged). A moving one gets the swing its motion
+/// excites, to second order:
 ///
 /// ```text
 /// q_0(s)  quasi-static: the unactuated acceleration rows of f + g u = x_d' solved with
@@ -138,8 +139,9 @@ impl core::error::Error for SimulationError {}
 /// [`Reference::fastest_frequency`]; `omega_p^2` the swing's stiffness in the linearization);
 /// for a motion nearer the pendulum's resonance or faster than the pendulum, and wherever
 /// Newton fails at a point of the stencil, the swing stays quasi-static (`q_0` with the rates
-/// of its differences). Costs eight Newton solves (`q_0` at `t`, `t +- DT`, `t +- 2 DT`; `q_1` at
-/// `t`, `t +- DT`) when the reference moves, one when it is at rest.
+/// of its differences). Costs eight Newton solves (`q_0` at `t`, `t +- DT`, `t +- 2 DT`;
+/// `q_1` at `t`, `t +- DT`) and one linearization when the reference moves, one solve when it
+/// is at rest.
 pub fn consistent_reference<M, const NQ: usize, const NX: usize, const NU: usize>(
     p: &M::Params,
     reference: &Reference<NX>,
@@ -173,7 +175,7 @@ const MEMO: usize = 64;
 struct SolveMemo<const NX: usize> {
     /// `q_0` by instant (`None`: Newton failed there).
     quasi_static: [(i64, Option<SVector<f64, NX>>); MEMO],
-    /// `q_1` by instant.
+    /// `q_1` by instant (`None`: Newton failed there).
     corrected: [(i64, Option<SVector<f64, NX>>); MEMO],
 }
 

@@ -76,11 +76,15 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         .clone()
         .unwrap_or_else(|| PathBuf::from("results").join(m.key()));
     // Unusable output paths are found before any simulation work (and before the output
-    // folder is created).
-    if let Some(path) = &args.summary_json {
+    // folder is created); a summary inside the output folder is checked once that exists.
+    let in_out_dir = |path: &PathBuf| path.parent() == Some(dir.as_path());
+    if let Some(path) = args.summary_json.as_ref().filter(|p| !in_out_dir(p)) {
         check_file_target(path)?;
     }
     prepare_dir(&dir)?;
+    if let Some(path) = args.summary_json.as_ref().filter(|p| in_out_dir(p)) {
+        check_file_target(path)?;
+    }
     options.out_dir = Some(dir);
     let outcome = m.simulate(n, &options)?;
     note(&outcome.header);

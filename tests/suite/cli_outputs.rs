@@ -164,6 +164,22 @@ fn unusable_output_folders_are_refused_before_any_work() {
     std::fs::remove_dir_all(&root).ok();
 }
 
+#[test]
+fn a_summary_inside_a_new_output_folder_is_written() {
+    // `--out DIR --summary-json DIR/s.json` with DIR not there yet: the folder is made, then
+    // the summary's place in it is checked.
+    let root = sandbox("summary-inside");
+    let out = root.join("new");
+    let json = out.join("s.json");
+    let o = simulate(&out, &["--summary-json", json.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&json).unwrap();
+    assert!(text.contains("\"settle_time\""), "{text}");
+    assert!(out.join("test1.csv").is_file());
+    no_leftovers(&out);
+    std::fs::remove_dir_all(&root).ok();
+}
+
 #[cfg(unix)]
 #[test]
 fn read_only_output_folder_is_refused() {

@@ -90,8 +90,10 @@ pub fn consistent_setpoint<M, const NQ: usize, const NX: usize, const NU: usize>
 where
     M: CraneModel<NQ, NX, NU>,
 {
-    Ok(solve_consistent_setpoint::<M, NQ, NX, NU>(p, x_d, xdot_d)?
-        .unwrap_or((*x_d, reference_input::<M, NQ, NX, NU>(p, x_d, xdot_d)?)))
+    match solve_consistent_setpoint::<M, NQ, NX, NU>(p, x_d, xdot_d)? {
+        Some(solved) => Ok(solved),
+        None => Ok((*x_d, reference_input::<M, NQ, NX, NU>(p, x_d, xdot_d)?)),
+    }
 }
 
 /// A setpoint and the input that holds it.

@@ -94,45 +94,9 @@ use syn::{parse_macro_input, DeriveInput};
 #[proc_macro_derive(CraneModel, attributes(crane))]
 pub fn derive_crane_model(input: TokenStream) -> TokenStream {
     let input = parse_macro_input!(input as DeriveInput);
-    let outcome = expand(&input);
-    let marked = if outcome.is_ok() {
-        Outcome::Generated
-    } else {
-        Outcome::Refused
-    };
-    let mut out = match outcome {
-        Ok(ts) => ts,
-        Err(e) => e.to_compile_error(),
-    };
-    out.extend(generated_marker(&input.ident, marked));
-    out.into()
-}
-
-/// What became of a model file.
-#[derive(Clone, Copy)]
-enum Outcome {
-    /// Its items were generated.
-    Generated,
-    /// It was refused with compile errors.
-    Refused,
-}
-
-/// `macro_rules! crane_generated_X { ($ok:expr, $failed:expr) => ... }`: `$ok` if `X` was
-/// generated, `$failed` if the model file was refused. Code that lists models (a registry)
-/// writes its entry for `X` inside it, so that a refused model file is one error, its own,
-/// and not also every use of the type it did not get.
-fn generated_marker(ident: &syn::Ident, outcome: Outcome) -> proc_macro2::TokenStream {
-    let name = quote::format_ident!("crane_generated_{}", ident);
-    let chosen = match outcome {
-        Outcome::Generated => quote::quote!($ok),
-        Outcome::Refused => quote::quote!($failed),
-    };
-    quote::quote! {
-        #[doc(hidden)]
-        #[allow(unused_macros)]
-        macro_rules! #name {
-            ($ok:expr, $failed:expr) => { #chosen };
-        }
+    match expand(&input) {
+        Ok(ts) => ts.into(),
+        Err(e) => e.to_compile_error().into(),
     }
 }
 

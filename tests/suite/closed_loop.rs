@@ -289,6 +289,19 @@ fn a_disturbance_pulse_is_rejected() {
     );
 }
 
+/// The trolley moving as `1.2 + 0.4 sin(2 pi t / period)` m, the slew at rest.
+fn trolley_sinusoid(period: f64) -> Reference<8> {
+    Reference::Sinusoids {
+        base: [0.0, 0.0, 1.2, 0.0, 0.0, 0.0, 0.0, 0.0],
+        waves: vec![Sinusoid {
+            coordinate: 1,
+            amplitude: 0.4,
+            period,
+            phase: 0.0,
+        }],
+    }
+}
+
 /// The worst mismatch, over 15 s of `reference`, between the swing acceleration of a
 /// reference `x_d(t)` (its swing rates differenced in time) and the one the model gives at
 /// `x_d` under the reference input, relative to the largest swing acceleration.
@@ -324,15 +337,7 @@ fn moving_reference_swings_as_the_pendulum_it_drives() {
     let mut p = TowerCraneParams::default();
     p.set("L", 5.0).unwrap();
     let period = 15.0;
-    let reference = Reference::Sinusoids {
-        base: [0.0, 0.0, 1.2, 0.0, 0.0, 0.0, 0.0, 0.0],
-        waves: vec![Sinusoid {
-            coordinate: 1,
-            amplitude: 0.4,
-            period,
-            phase: 0.0,
-        }],
-    };
+    let reference = trolley_sinusoid(period);
     let omega = 2.0 * std::f64::consts::PI / period;
     let r2 = omega * omega * p.L / p.g;
     let quasi_static = |t: f64| {
@@ -386,15 +391,7 @@ fn a_motion_faster_than_the_pendulum_keeps_the_quasi_static_swing() {
     // is of the other sign), so the consistent reference keeps the quasi-static swing.
     let p = TowerCraneParams::default();
     for period in [0.5, 0.8, 1.2] {
-        let reference = Reference::Sinusoids {
-            base: [0.0, 0.0, 1.2, 0.0, 0.0, 0.0, 0.0, 0.0],
-            waves: vec![Sinusoid {
-                coordinate: 1,
-                amplitude: 0.4,
-                period,
-                phase: 0.0,
-            }],
-        };
+        let reference = trolley_sinusoid(period);
         for k in 0..200 {
             let t = k as f64 * 0.013;
             let (x_d, xdot_d) = reference.at(t);

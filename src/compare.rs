@@ -611,8 +611,8 @@ impl LawResult {
     }
 }
 
-/// The runs of a comparison: the study in force loaded once, the limits every law is held
-/// to, and the input weight the sweep scales. A run is a pure function of the options and
+/// The runs of a comparison: the study in force loaded once and the limits every law is held
+/// to. A run is a pure function of the options and
 /// its [`CompareJob`], so runs made anywhere, in any order, give the same comparison.
 pub struct Comparer<M, const NQ: usize, const NX: usize, const NU: usize, const NY: usize>
 where
@@ -622,7 +622,6 @@ where
     study: Study<NQ, NX, NU, NY>,
     options: RunOptions,
     limits: [Option<(f64, f64)>; NU],
-    base_r: f64,
     plan: ComparePlan,
     model: std::marker::PhantomData<fn() -> M>,
 }
@@ -646,7 +645,6 @@ where
         let limits = common
             .limits::<M, NQ>()
             .map_err(|e| input(format!("the study's controller section: {}.", clause(e))))?;
-        let base_r = common.params().map(|p| p.r).unwrap_or(1.0);
         let plan = ComparePlan {
             header,
             tests: study
@@ -666,7 +664,6 @@ where
             study,
             options: options.clone(),
             limits,
-            base_r,
             plan,
             model: std::marker::PhantomData,
         })
@@ -711,10 +708,14 @@ where
         self.check(&job)?;
         let mut opts = self.options.clone();
         opts.controller.law = Some(job.law.name().to_string());
+        let mut resolved = settings::<M, NQ, NX, NU, NY>(&self.study, &opts)?;
         if job.factor != 1.0 {
-            opts.controller.r = Some(self.base_r * job.factor);
+            // The law's own input weight (a `by_law` entry may give it one) times the factor.
+            let r = resolved.controller.weights().1;
+            opts.controller.set_r_for(job.law.name(), r * job.factor);
+            resolved = settings::<M, NQ, NX, NU, NY>(&self.study, &opts)?;
         }
-        let settings = settings::<M, NQ, NX, NU, NY>(&self.study, &opts)?;
+        let settings = resolved;
         let traj = run::<M, NQ, NX, NU, NY>(self.key, &self.study, job.test + 1, &settings)?;
         let effort = effort::<M, NQ, NX, NU, NY>(&settings, &traj, &self.limits)?;
         let m = metrics::<M, NQ, NX, NU>(&traj)?;

@@ -102,7 +102,7 @@ impl Tuning {
     /// A controller section for a study file with the weights of the closed-loop search and
     /// `rho_factor: factor` (rho_min is found at the setpoint of test 1 when the study runs).
     pub fn retuned_section(&self, t: &Retuning, factor: f64) -> String {
-        let rho = format!("        rho_factor: {factor:?},\n");
+        let rho = format!("        rho_factor: {factor:?},\n{}", t.by_law_field());
         self.section_with(&t.q, t.r, &rho, "")
     }
 
@@ -285,62 +285,179 @@ where
     })
 }
 
-/// The limited laws the closed-loop search runs (the cheap ones: the NMPC costs 50 times as
-/// much per period and follows the same weights).
-pub const RETUNE_LAWS: [Law; 4] = [Law::Hinf, Law::LqrStep, Law::LqrFixed, Law::Shaped];
+/// The laws the closed-loop search retunes: every law held to the input limits (`paper`,
+/// the unlimited law of the paper, is left out).
+pub const RETUNE_LAWS: [Law; 5] = [
+    Law::Hinf,
+    Law::LqrStep,
+    Law::LqrFixed,
+    Law::Shaped,
+    Law::Nmpc,
+];
 
-/// The study's weights retuned to the crane of the run options by closed-loop runs
-/// ([`retune()`]; `crane tune --retune`, `crane compare --retune`).
+/// The modes the search also designs the input shaper for, where the study leaves them to
+/// the default (see [`crate::study::ControllerSpec::shaper_modes`]).
+pub const SHAPER_MODES_TRIED: &str = "closed_loop";
+
+/// What the closed-loop search chose for one law.
 #[derive(Clone, Debug)]
-pub struct Retuning {
-    /// The study in force (a path, or `default study`).
-    pub study: String,
+pub struct LawRetuning {
+    /// The law.
+    pub law: Law,
+    /// The weights chosen.
+    pub candidate: retune::Candidate,
+    /// The modes its shaper is designed for (`shaped` only; `None`: the study's).
+    pub shaper_modes: Option<&'static str>,
     /// The diagonal of `Q` by state name.
     pub q: Vec<(String, f64)>,
     /// The input weight.
     pub r: f64,
+    /// The law's runs with these settings, one per test.
+    pub trial: retune::Trial,
+}
+
+/// The study's weights retuned to the crane of the run options by closed-loop runs, each law
+/// its own ([`retune()`]; `crane tune --retune`, `crane compare --retune`).
+#[derive(Clone, Debug)]
+pub struct Retuning {
+    /// The study in force (a path, or `default study`).
+    pub study: String,
+    /// The law whose weights become the section's own (the study's law if it is retuned,
+    /// else `hinf`); the others differ from it in `by_law` entries.
+    pub base: Law,
+    /// The diagonal of `Q` of the base law by state name.
+    pub q: Vec<(String, f64)>,
+    /// The input weight of the base law.
+    pub r: f64,
     /// The decay rule's pair ([`retune::refit`]), tried first.
     pub first_guess: retune::Candidate,
-    /// The closed-loop runs of the chosen weights.
+    /// Every law's runs with its own settings together (`candidate`: the base law's).
     pub trial: retune::Trial,
-    /// The candidates tried, in order, with their closed-loop runs.
+    /// Per law, what was chosen, in the order of [`RETUNE_LAWS`].
+    pub laws: Vec<LawRetuning>,
+    /// The candidates tried, in order, each with the runs of the laws still searching.
     pub tried: Vec<retune::Trial>,
-    /// The laws run.
-    pub laws: Vec<&'static str>,
 }
 
 impl Retuning {
-    /// The controller settings with these weights and `rho = RHO_FACTOR rho_min`, laid over
-    /// `base` (the run options' own).
+    /// The laws run, by name.
+    pub fn law_names(&self) -> Vec<&'static str> {
+        self.laws.iter().map(|l| l.law.name()).collect()
+    }
+
+    /// The chosen settings of `law`.
+    pub fn of(&self, law: Law) -> Option<&LawRetuning> {
+        self.laws.iter().find(|l| l.law == law)
+    }
+
+    /// The laws whose settings differ from the base law's (a `by_law` entry each).
+    fn own_entries(&self) -> impl Iterator<Item = &LawRetuning> {
+        let base = self.of(self.base).map(|b| (b.candidate, b.shaper_modes));
+        self.laws
+            .iter()
+            .filter(move |l| Some((l.candidate, l.shaper_modes)) != base)
+    }
+
+    /// The controller settings with these weights (the base law's, and a `by_law` entry for
+    /// every law whose weights differ) and `rho = RHO_FACTOR rho_min`, laid over `base` (the
+    /// run options' own).
     pub fn controller(&self, base: &ControllerSpec) -> ControllerSpec {
-        let mut c = base.clone();
-        c.q = Some(self.q.iter().cloned().collect());
-        c.r = Some(self.r);
-        c.rho = None;
-        c.rho_factor = Some(bryson::RHO_FACTOR);
-        c
+        let entries: crate::study::UniqueMap<ControllerSpec> = self
+            .own_entries()
+            .map(|l| {
+                let spec = ControllerSpec {
+                    q: Some(l.q.iter().cloned().collect()),
+                    r: Some(l.r),
+                    shaper_modes: l.shaper_modes.map(str::to_string),
+                    ..ControllerSpec::default()
+                };
+                (l.law.name().to_string(), spec)
+            })
+            .collect();
+        let over = ControllerSpec {
+            q: Some(self.q.iter().cloned().collect()),
+            r: Some(self.r),
+            rho_factor: Some(bryson::RHO_FACTOR),
+            by_law: (!entries.is_empty()).then_some(entries),
+            ..ControllerSpec::default()
+        };
+        base.overlay(&over)
     }
 
     /// The same settings as a `--controller` argument.
     pub fn controller_json(&self) -> String {
-        let q: Vec<String> = self
-            .q
-            .iter()
-            .map(|(k, v)| format!("\"{k}\": {v:?}"))
+        let weights = |q: &[(String, f64)], r: f64| -> String {
+            let q: Vec<String> = q.iter().map(|(k, v)| format!("\"{k}\": {v:?}")).collect();
+            format!("\"q\": {{{}}}, \"r\": {r:?}", q.join(", "))
+        };
+        let entries: Vec<String> = self
+            .own_entries()
+            .map(|l| {
+                let modes = l
+                    .shaper_modes
+                    .map(|m| format!(", \"shaper_modes\": \"{m}\""))
+                    .unwrap_or_default();
+                format!("\"{}\": {{{}{modes}}}", l.law.name(), weights(&l.q, l.r))
+            })
             .collect();
+        let by_law = if entries.is_empty() {
+            String::new()
+        } else {
+            format!(", \"by_law\": {{{}}}", entries.join(", "))
+        };
         format!(
-            "{{\"q\": {{{}}}, \"r\": {:?}, \"rho_factor\": {:?}}}",
-            q.join(", "),
-            self.r,
+            "{{{}, \"rho_factor\": {:?}{by_law}}}",
+            weights(&self.q, self.r),
             bryson::RHO_FACTOR
         )
     }
+
+    /// The `by_law` entries as the field of a study's controller section (empty if every
+    /// law runs with the base law's weights).
+    pub fn by_law_field(&self) -> String {
+        let entries: Vec<String> = self
+            .own_entries()
+            .map(|l| {
+                let q: Vec<String> = l.q.iter().map(|(k, v)| format!("\"{k}\": {v:?}")).collect();
+                let modes = l
+                    .shaper_modes
+                    .map(|m| format!(", shaper_modes: \"{m}\""))
+                    .unwrap_or_default();
+                format!(
+                    "            \"{}\": (q: {{{}}}, r: {:?}{modes}),\n",
+                    l.law.name(),
+                    q.join(", "),
+                    l.r
+                )
+            })
+            .collect();
+        if entries.is_empty() {
+            String::new()
+        } else {
+            format!("        by_law: {{\n{}        }},\n", entries.concat())
+        }
+    }
+}
+
+/// One run of the search: its unit and test, and its settle time or why it did not settle.
+type RunOutcome<'a> = (&'a (Unit, usize), &'a Result<f64, String>);
+
+/// One setting the search runs every candidate with: a law, and for `shaped` the modes its
+/// shaper is designed for.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Unit {
+    law: Law,
+    shaper_modes: Option<&'static str>,
+    /// The name in the list of runs that did not settle.
+    label: &'static str,
 }
 
 /// The closed-loop search of [`retune()`]: the decay rule's pair first, then every candidate of
-/// [`retune::family`] by its largest gain, each run with every law of [`RETUNE_LAWS`] on
-/// every test of the study (in parallel); the first candidate with which every run settles,
-/// else the one [`retune::select`] prefers.
+/// [`retune::family`] by its largest gain; each candidate is run with every law of
+/// [`RETUNE_LAWS`] still searching on every test of the study (in parallel; `shaped` also with
+/// its shaper designed for the closed loop's modes where the study leaves the modes to the
+/// default). A law stops at the first candidate with which it settles every test, else it
+/// keeps the one [`retune::select`] prefers of its runs.
 pub fn retune<M, const NQ: usize, const NX: usize, const NU: usize, const NY: usize>(
     model: &ModelRef,
     options: &RunOptions,
@@ -366,12 +483,11 @@ where
     let study = load_study::<M, NQ, NX, NU, NY>(model, options)?;
     let (p, _) = params::<M, NQ, NX, NU>(options)?;
     let own = settings::<M, NQ, NX, NU, NY>(&study, options)?;
-    let c = own.controller.params().ok_or_else(|| {
-        input(format!(
-            "`--retune` retunes the weights of the laws of the H-infinity family, not those of `{}`.",
-            own.controller.law().name()
-        ))
-    })?;
+    let (q0, r0) = own.controller.weights();
+    let (q0, r0) = (*q0, r0);
+    let base = Some(own.controller.law())
+        .filter(|l| RETUNE_LAWS.contains(l))
+        .unwrap_or(Law::Hinf);
     let info = M::info();
     let swing = retune::swing_coordinates(info);
     let x = study.scenario(1)?.reference.at(0.0).0;
@@ -387,24 +503,24 @@ where
     };
     let lin = linearized(&p, "with these parameters")?;
     let lin0 = linearized(&M::Params::default(), "with its file's parameters")?;
-    let target = retune::decay(&lin0.a, &lin0.b, &c.q, c.r).map_err(|m| {
+    let target = retune::decay(&lin0.a, &lin0.b, &q0, r0).map_err(|m| {
         failed(format!(
             "the study's weights do not stabilize the model with its file's parameters: {m}."
         ))
     })?;
-    let fit = retune::refit(&swing, &lin.a, &lin.b, &c.q, c.r, target.rate)
+    let fit = retune::refit(&swing, &lin.a, &lin.b, &q0, r0, target.rate)
         .map_err(|m| failed(format!("the study's weights cannot be refit here: {m}.")))?;
     let first = retune::Candidate {
         swing: fit.swing_scale,
         drive: 1.0,
         input: fit.input_scale,
     };
-    let diagonal: [f64; NX] = core::array::from_fn(|i| c.q[(i, i)]);
+    let diagonal: [f64; NX] = core::array::from_fn(|i| q0[(i, i)]);
     let gain: Vec<Option<f64>> = family
         .iter()
         .map(|k| {
             let q = SMatrix::from_diagonal(&SVector::<f64, NX>::from(k.weights(&swing, &diagonal)));
-            retune::decay(&lin.a, &lin.b, &q, k.input * c.r)
+            retune::decay(&lin.a, &lin.b, &q, k.input * r0)
                 .ok()
                 .map(|d| d.max_gain)
         })
@@ -422,33 +538,71 @@ where
         }
         tests.to_vec()
     };
-    let jobs: Vec<(Law, usize)> = RETUNE_LAWS
+    // The shaper's modes are searched only where neither the study nor the options set them.
+    let modes_free = study
+        .file
+        .controller
+        .overlay(&options.controller)
+        .for_law(Law::Shaped.name())
+        .shaper_modes
+        .is_none();
+    let units: Vec<Unit> = RETUNE_LAWS
         .iter()
-        .flat_map(|&law| tests.iter().map(move |&n| (law, n)))
+        .flat_map(|&law| {
+            let plain = Unit {
+                law,
+                shaper_modes: None,
+                label: law.name(),
+            };
+            let closed = (law == Law::Shaped && modes_free).then_some(Unit {
+                law,
+                shaper_modes: Some(SHAPER_MODES_TRIED),
+                label: "shaped (closed-loop modes)",
+            });
+            core::iter::once(plain).chain(closed)
+        })
         .collect();
+    // Per law: its runs so far (one trial per candidate and unit), and the first with which
+    // it settled every test.
+    let mut runs_of: Vec<Vec<(Unit, retune::Trial)>> = vec![Vec::new(); RETUNE_LAWS.len()];
+    let mut done: Vec<Option<(Unit, retune::Trial)>> = vec![None; RETUNE_LAWS.len()];
+    let slot = |law: Law| RETUNE_LAWS.iter().position(|l| *l == law).unwrap_or(0);
     let mut tried = Vec::new();
     for i in retune::search_order(family, &gain, first) {
         let k = family[i];
         let q = named(&k.weights(&swing, &diagonal));
-        let r = k.input * c.r;
-        let outcomes: Vec<Result<f64, (&'static str, usize, String)>> = jobs
+        let r = k.input * r0;
+        let active: Vec<Unit> = units
+            .iter()
+            .copied()
+            .filter(|u| done[slot(u.law)].is_none())
+            .collect();
+        let jobs: Vec<(Unit, usize)> = active
+            .iter()
+            .flat_map(|&u| tests.iter().map(move |&n| (u, n)))
+            .collect();
+        let outcomes: Vec<Result<f64, String>> = jobs
             .par_iter()
-            .map(|&(law, n)| {
+            .map(|&(unit, n)| {
                 let mut opts = options.clone();
                 opts.out_dir = None;
-                opts.controller.law = Some(law.name().to_string());
-                opts.controller.q = Some(q.iter().cloned().collect());
-                opts.controller.r = Some(r);
-                opts.controller.rho = None;
-                opts.controller.rho_factor = Some(bryson::RHO_FACTOR);
+                let mut c = opts.controller.for_law(unit.law.name());
+                c.law = Some(unit.law.name().to_string());
+                c.q = Some(q.iter().cloned().collect());
+                c.r = Some(r);
+                c.rho = None;
+                c.rho_factor = Some(bryson::RHO_FACTOR);
+                if let Some(m) = unit.shaper_modes {
+                    c.shaper_modes = Some(m.to_string());
+                }
+                opts.controller = c;
                 let at = |why: String| {
-                    let text = format!(
+                    format!(
                         "`{}` on test {n} ({}): {}",
-                        law.name(),
+                        unit.label,
                         study.scenarios[n - 1].name,
                         why
-                    );
-                    (law.name(), n, text)
+                    )
                 };
                 let s = settings::<M, NQ, NX, NU, NY>(&study, &opts)
                     .map_err(|e| at(crate::error::clause(e)))?;
@@ -465,45 +619,91 @@ where
                 })
             })
             .collect();
-        let settled: Vec<f64> = outcomes
-            .iter()
-            .filter_map(|o| o.as_ref().ok())
-            .copied()
-            .collect();
-        let trial = retune::Trial {
-            candidate: k,
-            settled: settled.len(),
-            runs: jobs.len(),
-            worst_settle: settled.iter().copied().fold(0.0, f64::max),
-            max_gain: gain[i].unwrap_or(f64::INFINITY),
-            failed: outcomes
+        let trial_of = |pairs: &[RunOutcome<'_>]| {
+            let settled: Vec<f64> = pairs
                 .iter()
-                .filter_map(|o| o.as_ref().err().map(|(l, n, _)| (*l, *n)))
-                .collect(),
-            failures: outcomes
-                .into_iter()
-                .filter_map(|o| o.err().map(|(_, _, text)| text))
-                .collect(),
+                .filter_map(|(_, o)| o.as_ref().ok())
+                .copied()
+                .collect();
+            retune::Trial {
+                candidate: k,
+                settled: settled.len(),
+                runs: pairs.len(),
+                worst_settle: settled.iter().copied().fold(0.0, f64::max),
+                max_gain: gain[i].unwrap_or(f64::INFINITY),
+                failed: pairs
+                    .iter()
+                    .filter(|(_, o)| o.is_err())
+                    .map(|((u, n), _)| (u.label, *n))
+                    .collect(),
+                failures: pairs
+                    .iter()
+                    .filter_map(|(_, o)| o.as_ref().err().cloned())
+                    .collect(),
+            }
         };
-        let done = trial.all_settled();
-        tried.push(trial);
-        if done {
+        let all: Vec<_> = jobs.iter().zip(outcomes.iter()).collect();
+        for &unit in &active {
+            let mine: Vec<_> = all
+                .iter()
+                .copied()
+                .filter(|((u, _), _)| *u == unit)
+                .collect();
+            let t = trial_of(&mine);
+            let l = slot(unit.law);
+            if t.all_settled() && done[l].is_none() {
+                done[l] = Some((unit, t.clone()));
+            }
+            runs_of[l].push((unit, t));
+        }
+        tried.push(trial_of(&all));
+        if done.iter().all(Option::is_some) {
             break;
         }
     }
-    let chosen = match tried.last() {
-        Some(t) if t.all_settled() => tried.len() - 1,
-        _ => retune::select(&tried)
-            .ok_or_else(|| failed("no candidate weights could be tried.".to_string()))?,
+    let mut laws = Vec::with_capacity(RETUNE_LAWS.len());
+    for (l, &law) in RETUNE_LAWS.iter().enumerate() {
+        let (unit, trial) = match done[l].clone() {
+            Some(found) => found,
+            None => {
+                let trials: Vec<retune::Trial> =
+                    runs_of[l].iter().map(|(_, t)| t.clone()).collect();
+                let best = retune::select(&trials)
+                    .ok_or_else(|| failed("no candidate weights could be tried.".to_string()))?;
+                runs_of[l][best].clone()
+            }
+        };
+        let k = trial.candidate;
+        laws.push(LawRetuning {
+            law,
+            candidate: k,
+            shaper_modes: unit.shaper_modes,
+            q: named(&k.weights(&swing, &diagonal)),
+            r: k.input * r0,
+            trial,
+        });
+    }
+    let own_law = &laws[slot(base)];
+    let trial = retune::Trial {
+        candidate: own_law.candidate,
+        settled: laws.iter().map(|l| l.trial.settled).sum(),
+        runs: laws.iter().map(|l| l.trial.runs).sum(),
+        worst_settle: laws
+            .iter()
+            .map(|l| l.trial.worst_settle)
+            .fold(0.0, f64::max),
+        max_gain: own_law.trial.max_gain,
+        failed: laws.iter().flat_map(|l| l.trial.failed.clone()).collect(),
+        failures: laws.iter().flat_map(|l| l.trial.failures.clone()).collect(),
     };
-    let trial = tried[chosen].clone();
     Ok(Retuning {
         study: study.path.clone(),
-        q: named(&trial.candidate.weights(&swing, &diagonal)),
-        r: trial.candidate.input * c.r,
+        base,
+        q: own_law.q.clone(),
+        r: own_law.r,
         first_guess: first,
         trial,
+        laws,
         tried,
-        laws: RETUNE_LAWS.iter().map(|l| l.name()).collect(),
     })
 }

@@ -486,9 +486,10 @@ fn _tune(
     py.detach(|| guard(|| bridge::tune(key, &o, x.as_deref(), u.as_deref())))
 }
 
-/// `--retune`: the closed-loop search for weights with which the cheap limited laws settle
-/// every test on the crane of the options: the weights as `--controller` JSON, the runs that
-/// settled of those made with them, and the sentences of those that did not.
+/// `--retune`: the closed-loop search, law by law, for weights with which every limited law
+/// settles every test on the crane of the options: the weights as `--controller` JSON (the
+/// laws whose weights differ in `by_law`), the runs that settled of those made with them, and
+/// the sentences of those that did not.
 #[pyfunction]
 fn _retune(
     py: Python<'_>,

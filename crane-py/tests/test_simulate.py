@@ -181,11 +181,12 @@ def test_compare_is_the_command_lines(cli, tmp_path):
 
 def test_retune_is_the_command_lines(cli):
     """``retune`` and ``simulate(retune=True)`` are the command line's ``--retune``: on the
-    study's own crane the search keeps the study's weights after one candidate (every cheap
+    study's own crane the search keeps the study's weights after one candidate (every
     limited law settles every test with them), and the run equals ``crane simulate --retune``."""
     found = crane.retune("overhead")
     assert found["tried"] == 1 and found["failures"] == []
-    assert found["settled"] == found["runs"] == 4 * len(crane.tests("overhead"))
+    assert "by_law" not in found["controller"]
+    assert found["settled"] == found["runs"] == 5 * len(crane.tests("overhead"))
     header = crane.simulate("overhead", test=1).header
     q = found["controller"]["q"]
     assert "Q = diag(" + ", ".join(f"{v:g}" for v in q.values()) + ")" in header

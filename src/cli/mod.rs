@@ -46,7 +46,7 @@ pub fn retuned(
     mut options: RunOptions,
 ) -> Result<RunOptions, CliError> {
     crane::report::stdout::note(
-        "--retune: running the cheap limited laws on every test of the study with each candidate weight ...\n",
+        "--retune: running every limited law on every test of the study with each candidate weight until it settles them all ...\n",
     );
     let t = m.retune(&options, &crane::study::retune::family(), &[])?;
     crane::report::stdout::note(&format!("{}\n", describe_retuning(&t)));
@@ -56,19 +56,40 @@ pub fn retuned(
 
 /// What the closed-loop search of `crane tune --retune` found, in sentences.
 pub fn describe_retuning(t: &crane::registry::Retuning) -> String {
-    let k = t.trial.candidate;
+    let per_law: Vec<String> = t
+        .laws
+        .iter()
+        .map(|l| {
+            let k = l.candidate;
+            format!(
+                "`{}` swing x {}, driven positions x {}, r x {}{}: {} of {} settle{}",
+                l.law.name(),
+                k.swing,
+                k.drive,
+                k.input,
+                if l.shaper_modes.is_some() {
+                    ", its shaper designed for the closed loop's modes"
+                } else {
+                    ""
+                },
+                l.trial.settled,
+                l.trial.runs,
+                if l.trial.settled > 0 {
+                    format!(" (slowest {:.2} s)", l.trial.worst_settle)
+                } else {
+                    String::new()
+                }
+            )
+        })
+        .collect();
     let mut s = format!(
-        "retuned weights (swing x {}, driven positions x {}, r x {}; decay rule's first guess swing x {}, r x {}): {} of {} runs ({} on every test) settle, the slowest in {:.2} s, after {} candidate(s); as a controller: --controller '{}'",
-        k.swing,
-        k.drive,
-        k.input,
+        "retuned weights, each law its own (decay rule's first guess swing x {}, r x {}; {} candidate(s) tried): {}; {} of {} runs settle; as a controller: --controller '{}'",
         t.first_guess.swing,
         t.first_guess.input,
+        t.tried.len(),
+        per_law.join("; "),
         t.trial.settled,
         t.trial.runs,
-        t.laws.join(", "),
-        t.trial.worst_settle,
-        t.tried.len(),
         t.controller_json()
     );
     for f in &t.trial.failures {

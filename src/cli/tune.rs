@@ -18,8 +18,9 @@ pub struct Args {
     /// Operating input as a JSON list (default: the equilibrium input that holds x).
     #[arg(long)]
     u: Option<String>,
-    /// Also search the weights with which the cheap limited laws settle on every test of the
-    /// study, by closed-loop runs on this crane, and print them as a controller section.
+    /// Also search, law by law, the weights with which every limited law settles on every
+    /// test of the study, by closed-loop runs on this crane, and print them as a controller
+    /// section (the laws whose weights differ in its `by_law` entries).
     #[arg(long)]
     retune: bool,
     #[command(flatten)]

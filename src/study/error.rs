@@ -74,4 +74,9 @@ impl Source<'_> {
         };
         StudyError::Invalid { at, message }
     }
+
+    /// Whether the text writes the value at `path` (every step of it is there).
+    pub fn reaches(&self, path: &[Step<'_>]) -> bool {
+        crane_ron::scan(self.text).is_some_and(|root| root.walk(path).1 == path.len())
+    }
 }

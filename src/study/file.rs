@@ -100,6 +100,10 @@ pub struct ControllerSpec {
     pub disturbance_point: Option<String>,
     /// The input shaper of the law `shaped`: `zv` or `zvd` (default).
     pub shaper: Option<String>,
+    /// The modes the shaper of the law `shaped` is designed for: `free` (default, the
+    /// linearization with the drives free), `held` (the swing with the drives held at the
+    /// setpoint) or `closed_loop` (the linearization under the law's LQR gain).
+    pub shaper_modes: Option<String>,
     /// The prediction horizon of the law `nmpc`, seconds.
     pub horizon: Option<f64>,
     /// The shooting intervals of the law `nmpc`.
@@ -116,6 +120,10 @@ pub struct ControllerSpec {
     pub soft_ranges: Option<bool>,
     /// The QP solver of the law `nmpc`: `riccati` (default) or `clarabel`.
     pub qp_solver: Option<String>,
+    /// Settings of one law only, by law name, laid over the rest of the section when that
+    /// law runs (each law its own weights, as `crane tune --retune` finds them). An entry
+    /// cannot name a law or hold entries of its own.
+    pub by_law: Option<UniqueMap<ControllerSpec>>,
 }
 
 /// The filter's settings; every field optional.
@@ -348,6 +356,10 @@ impl ControllerSpec {
                 .clone()
                 .or_else(|| self.disturbance_point.clone()),
             shaper: over.shaper.clone().or_else(|| self.shaper.clone()),
+            shaper_modes: over
+                .shaper_modes
+                .clone()
+                .or_else(|| self.shaper_modes.clone()),
             horizon: over.horizon.or(self.horizon),
             intervals: over.intervals.or(self.intervals),
             mode: over.mode.clone().or_else(|| self.mode.clone()),
@@ -355,6 +367,40 @@ impl ControllerSpec {
             tolerance: over.tolerance.or(self.tolerance),
             soft_ranges: over.soft_ranges.or(self.soft_ranges),
             qp_solver: over.qp_solver.clone().or_else(|| self.qp_solver.clone()),
+            by_law: match (&self.by_law, &over.by_law) {
+                (Some(b), Some(o)) => {
+                    let mut m = b.clone();
+                    for (law, entry) in o.iter() {
+                        let merged = match b.get(law) {
+                            Some(own) => own.overlay(entry),
+                            None => entry.clone(),
+                        };
+                        m.insert(law.clone(), merged);
+                    }
+                    Some(m)
+                }
+                (b, o) => o.clone().or_else(|| b.clone()),
+            },
+        }
+    }
+
+    /// The settings `law` runs with: `self` with its `by_law` entry for `law` laid over it
+    /// (and no entries left).
+    pub fn for_law(&self, law: &str) -> ControllerSpec {
+        let mut own = match self.by_law.as_ref().and_then(|m| m.get(law)) {
+            Some(entry) => self.overlay(entry),
+            None => self.clone(),
+        };
+        own.by_law = None;
+        own
+    }
+
+    /// Sets the input weight `law` runs with to `r`, in its `by_law` entry as well if it has
+    /// one (which would otherwise replace it).
+    pub fn set_r_for(&mut self, law: &str, r: f64) {
+        self.r = Some(r);
+        if let Some(entry) = self.by_law.as_mut().and_then(|m| m.get_mut(law)) {
+            entry.r = Some(r);
         }
     }
 }

@@ -16,6 +16,7 @@ use crane_runtime::control::{
 };
 use crane_runtime::control::{NmpcController, NmpcParams};
 use crane_runtime::CraneModel;
+use nalgebra::SMatrix;
 
 /// A control law by name.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -152,6 +153,18 @@ impl<const NX: usize, const NU: usize> LawSettings<NX, NU> {
             | LawSettings::LqrFixed(p)
             | LawSettings::Shaped(p, _) => Some(p),
             LawSettings::Nmpc(_) => None,
+        }
+    }
+
+    /// The weights `Q`, `r` of the law's cost, whichever law.
+    pub fn weights(&self) -> (&SMatrix<f64, NX, NX>, f64) {
+        match self {
+            LawSettings::Nmpc(p) => (&p.q, p.r),
+            LawSettings::Hinf(p)
+            | LawSettings::Paper(p)
+            | LawSettings::LqrStep(p)
+            | LawSettings::LqrFixed(p)
+            | LawSettings::Shaped(p, _) => (&p.q, p.r),
         }
     }
 

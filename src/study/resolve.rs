@@ -15,7 +15,7 @@ use super::unique::UniqueMap;
 use crane_runtime::control::nmpc::{
     coordinate_ranges, NmpcMode, NmpcParams, QpSolverKind, MAX_INTERVALS,
 };
-use crane_runtime::control::shaping::ShaperKind;
+use crane_runtime::control::shaping::{ModeSource, ShaperKind};
 use crane_runtime::control::{
     equilibrium_input, ControllerParams, DisturbanceChannel, LinearizationInput, RhoBackoff,
 };
@@ -361,6 +361,9 @@ struct Section<'a> {
     name: &'static str,
     /// The command-line argument laid over it (`--controller`).
     arg: &'static str,
+    /// The law whose `by_law` entry in the file is laid over the section, if any: a value the
+    /// entry writes is pointed at there.
+    law_entry: Option<&'static str>,
 }
 
 impl Section<'_> {
@@ -368,6 +371,19 @@ impl Section<'_> {
     fn error(&self, from_file: bool, path: &[Step<'_>], message: String) -> StudyError {
         if from_file {
             let mut p = vec![Step::Field(self.name)];
+            if let (Some(law), Some(first)) = (self.law_entry, path.first()) {
+                let mut inside = vec![
+                    Step::Field(self.name),
+                    Step::Field("by_law"),
+                    Step::Value(law),
+                ];
+                inside.push(*first);
+                if self.src.reaches(&inside) {
+                    p = inside;
+                    p.extend_from_slice(&path[1..]);
+                    return self.src.error(&p, message);
+                }
+            }
             p.extend_from_slice(path);
             self.src.error(&p, message)
         } else {
@@ -867,12 +883,49 @@ impl<const NQ: usize, const NX: usize, const NU: usize, const NY: usize> Study<N
     }
 }
 
+/// Every `by_law` entry (of the file and of the command line) names a known law and sets
+/// neither `law` nor `by_law` itself.
+fn check_by_law(
+    sec: &Section<'_>,
+    file: &ControllerSpec,
+    spec: &ControllerSpec,
+) -> Result<(), StudyError> {
+    let Some(entries) = &spec.by_law else {
+        return Ok(());
+    };
+    let file_entries = file.by_law.as_ref();
+    for (name, entry) in entries.iter() {
+        let at = |place: InMap<'_>, message: String| {
+            sec.entry("by_law", file_entries, entries, place, message)
+        };
+        if Law::from_name(name).is_none() {
+            return Err(at(
+                InMap::Key(name),
+                format!(
+                    "`by_law` names an unknown law `{name}` (known: {}).",
+                    Law::names()
+                ),
+            ));
+        }
+        if entry.law.is_some() || entry.by_law.is_some() {
+            return Err(at(
+                InMap::Value(name),
+                format!(
+                    "the `by_law` entry of `{name}` holds settings of that law only: it cannot set `law` or `by_law`."
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// The controller settings of `spec` for model `M` with parameters `params` (used for
 /// `rho_factor` and the equilibrium input at the setpoint of test 1).
 ///
 /// The four laws of the H-infinity family read [`ControllerParams`] from the section; a law
 /// with a parameter type of its own reads its fields here, after the law's name is known,
-/// and returns its [`LawSettings`] variant.
+/// and returns its [`LawSettings`] variant. The `by_law` entries of the other laws are
+/// resolved too (and dropped), so that a bad entry fails whichever law runs.
 pub fn resolve_controller<M, const NQ: usize, const NX: usize, const NU: usize, const NY: usize>(
     study: &Study<NQ, NX, NU, NY>,
     spec: &ControllerSpec,
@@ -881,18 +934,39 @@ pub fn resolve_controller<M, const NQ: usize, const NX: usize, const NU: usize, 
 where
     M: CraneModel<NQ, NX, NU>,
 {
+    let settings = resolve_law::<M, NQ, NX, NU, NY>(study, spec, params)?;
+    for (name, _) in spec.by_law.iter().flat_map(|m| m.iter()) {
+        if name != settings.law().name() {
+            let mut other = spec.clone();
+            other.law = Some(name.clone());
+            resolve_law::<M, NQ, NX, NU, NY>(study, &other, params)?;
+        }
+    }
+    Ok(settings)
+}
+
+/// [`resolve_controller`] for the law `spec` names only.
+fn resolve_law<M, const NQ: usize, const NX: usize, const NU: usize, const NY: usize>(
+    study: &Study<NQ, NX, NU, NY>,
+    spec: &ControllerSpec,
+    params: &M::Params,
+) -> Result<LawSettings<NX, NU>, StudyError>
+where
+    M: CraneModel<NQ, NX, NU>,
+{
     let names = Names { info: M::info() };
-    let file = &study.file.controller;
-    let sec = Section {
+    let whole_file = &study.file.controller;
+    let mut sec = Section {
         src: study.source(),
         name: "controller",
         arg: "--controller",
+        law_entry: None,
     };
     let law_name = spec.law.as_deref().unwrap_or("hinf");
     let law = Law::from_name(law_name).ok_or_else(|| {
         sec.field(
             "law",
-            &file.law,
+            &whole_file.law,
             &spec.law,
             format!(
                 "unknown control law `{law_name}` (known: {}).",
@@ -900,6 +974,16 @@ where
             ),
         )
     })?;
+    check_by_law(&sec, whole_file, spec)?;
+    // From here on the settings are the law's own: its `by_law` entry laid over the rest,
+    // and an error in a value the entry gives points at the entry.
+    let file = &whole_file.for_law(law.name());
+    let spec = &spec.for_law(law.name());
+    sec.law_entry = whole_file
+        .by_law
+        .as_ref()
+        .and_then(|m| m.get(law.name()))
+        .map(|_| law.name());
     // The shaper of the law `shaped`; read (and checked) whatever the law, so that a study
     // naming a bad shaper fails for every law `crane compare` runs on it.
     let shaper_kind = spec
@@ -912,6 +996,22 @@ where
                     &file.shaper,
                     &spec.shaper,
                     format!("`shaper` must be \"zv\" or \"zvd\", got \"{name}\"."),
+                )
+            })
+        })
+        .transpose()?;
+    let shaper_modes = spec
+        .shaper_modes
+        .as_deref()
+        .map(|name| {
+            ModeSource::from_name(name).ok_or_else(|| {
+                sec.field(
+                    "shaper_modes",
+                    &file.shaper_modes,
+                    &spec.shaper_modes,
+                    format!(
+                        "`shaper_modes` must be \"free\", \"held\" or \"closed_loop\", got \"{name}\"."
+                    ),
                 )
             })
         })
@@ -1151,8 +1251,13 @@ where
         )?));
     }
     let mut settings = LawSettings::with_params(law, params);
-    if let (LawSettings::Shaped(_, shaper), Some(kind)) = (&mut settings, shaper_kind) {
-        shaper.kind = kind;
+    if let LawSettings::Shaped(_, shaper) = &mut settings {
+        if let Some(kind) = shaper_kind {
+            shaper.kind = kind;
+        }
+        if let Some(source) = shaper_modes {
+            shaper.source = source;
+        }
     }
     Ok(settings)
 }
@@ -1322,6 +1427,7 @@ where
         src: study.source(),
         name: "filter",
         arg: "--filter",
+        law_entry: None,
     };
     let Some(rates) = &spec.disturbance else {
         if spec.disturbance_initial.is_some() {
@@ -1418,6 +1524,7 @@ pub fn resolve_filter_described<
         src: study.source(),
         name: "filter",
         arg: "--filter",
+        law_entry: None,
     };
     let diagonal = |field: &str,
                     in_file: &Option<UniqueMap<f64>>,

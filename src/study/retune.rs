@@ -33,9 +33,9 @@
 //! limits or of the trolley's travel. The closed-loop search (`crane tune --retune`,
 //! [`crate::tune::retune`]) therefore runs the study's tests: it tries the decay rule's pair
 //! first and then every [`Candidate`] of [`family`] (the swing's weights, the driven
-//! positions' weights and `r` each scaled) in the order of [`search_order`], runs the cheap
-//! limited laws on every test of the study with each, stops at the first candidate with which
-//! every run settles, and if none does keeps the one [`select`] prefers.
+//! positions' weights and `r` each scaled) in the order of [`search_order`] and runs every
+//! limited law on every test of the study with each; a law keeps the first candidate with
+//! which it settles every test, and if none does the one [`select`] prefers of its runs.
 
 use crane_runtime::linalg::{
     real_schur, schur_eigenvalues, solve_care, RiccatiParams, RiccatiWorkspace,

@@ -515,72 +515,122 @@ fn the_closed_loop_search_stops_at_the_study_weights_where_they_settle() {
 
 #[test]
 fn the_closed_loop_search_settles_the_jumps_of_a_heavier_crane() {
-    use crane::study::retune::{select, Candidate};
+    use crane::study::retune::Candidate;
     let m = find("tower").unwrap();
     let heavy = RunOptions {
         params: crane::run::params_from_json("--params", HEAVY_TOWER).unwrap(),
         seed: 1,
         ..RunOptions::default()
     };
-    // Three candidates of the search's family: the study's weights, the decay rule's pair
-    // (swing x 2, r x 0.1 here, `crane tune`), and the swing and the driven positions weighed
-    // more (swing x 10, positions x 3): the last is the whole family's choice on this crane
-    // (`crane tune --retune`, all eight tests), kept here as a regression guard; the search
-    // is run on test 6 (setpoint jumps every 10 s) only, to stay cheap.
-    let study = Candidate::STUDY;
+    // Four candidates of the search's family: the decay rule's pair (swing x 2, r x 0.1
+    // here, `crane tune`), the study's weights, and the swing weighed twice with r halved,
+    // with the driven positions' weights as they are and times 0.3 (the choices of `lqr`,
+    // `lqr-step` and `nmpc` in the whole family on this crane, `crane tune --retune`). The
+    // search is run on test 6 (setpoint jumps every 10 s) only, to stay cheap.
     let guess = Candidate {
         swing: 2.0,
         drive: 1.0,
         input: 0.1,
     };
-    let chosen = Candidate {
-        swing: 10.0,
-        drive: 3.0,
-        input: 1.0,
+    let half = Candidate {
+        swing: 2.0,
+        drive: 1.0,
+        input: 0.5,
     };
-    let r = m.retune(&heavy, &[study, chosen, guess], &[6]).unwrap();
+    let looser = Candidate {
+        swing: 2.0,
+        drive: 0.3,
+        input: 0.5,
+    };
+    let r = m
+        .retune(&heavy, &[Candidate::STUDY, half, looser, guess], &[6])
+        .unwrap();
+    let of = |name: &str| r.laws.iter().find(|l| l.law.name() == name).unwrap();
     assert_eq!(r.first_guess, guess);
     // The decay rule's pair is tried first.
     assert_eq!(r.tried[0].candidate, guess);
-    let of = |k: Candidate| r.tried.iter().find(|t| t.candidate == k).unwrap();
-    // With the study's weights the heavy crane's swing is still outside its band when the
-    // next jump comes, with every Riccati law.
-    for law in ["hinf", "lqr-step", "lqr"] {
-        assert!(of(study).failed.contains(&(law, 6)), "{:?}", of(study));
+    // Every limited law settles test 6 with its own weights.
+    assert!(r.trial.all_settled(), "{:?}", r.trial.failures);
+    assert_eq!(r.trial.runs, r.laws.len());
+    // Each law keeps the first candidate with which it settled: with every candidate tried
+    // before its own it did not (the free-mode shaper and the closed-loop one are two runs
+    // of `shaped`; it stops at the first either settles).
+    for l in &r.laws {
+        let at = r
+            .tried
+            .iter()
+            .position(|t| t.candidate == l.candidate)
+            .unwrap();
+        for earlier in &r.tried[..at] {
+            let failed = |label: &str| earlier.failed.contains(&(label, 6));
+            let none_settled = if l.law.name() == "shaped" {
+                failed("shaped") && failed("shaped (closed-loop modes)")
+            } else {
+                failed(l.law.name())
+            };
+            assert!(none_settled, "{}: {earlier:?}", l.law.name());
+        }
     }
-    // The search's choice: the rule applied to what it tried, recomputed here (most runs that
-    // settle, then the faster worst run, then the smaller gain).
-    let best = r
+    // The search stopped with the last law settled: no candidate is tried after that.
+    let last = r
+        .laws
+        .iter()
+        .map(|l| {
+            r.tried
+                .iter()
+                .position(|t| t.candidate == l.candidate)
+                .unwrap()
+        })
+        .max()
+        .unwrap();
+    assert_eq!(last + 1, r.tried.len(), "{:?}", r.tried);
+    // With the study's weights the heavy crane's swing is still outside its band when the
+    // next jump comes, with the fixed-gain and the per-step LQR.
+    let study = r
         .tried
         .iter()
-        .max_by(|a, b| a.settled.cmp(&b.settled))
-        .unwrap()
-        .settled;
-    assert_eq!(r.trial.settled, best);
-    assert_eq!(r.tried[select(&r.tried).unwrap()], r.trial);
-    assert_eq!(r.trial.candidate, chosen, "{:?}", r.tried);
-    // Every Riccati law settles test 6 with it; the input-shaped law does not.
-    assert_eq!(
-        r.trial.failed,
-        vec![("shaped", 6)],
-        "{:?}",
-        r.trial.failures
-    );
-    // And the weights, given to `crane simulate` as the search prints them, settle test 6 with
-    // the study's own law (a run of its own, through the command line).
-    let out_dir = std::env::temp_dir().join(format!("crane-retune-{}", std::process::id()));
-    let out = Command::new(env!("CARGO_BIN_EXE_crane"))
-        .args(["simulate", "--model", "tower", "--test", "6"])
-        .args([
-            "--params",
-            HEAVY_TOWER,
-            "--controller",
-            &r.controller_json(),
-        ])
-        .arg("--out")
-        .arg(&out_dir)
-        .output()
+        .find(|t| t.candidate == Candidate::STUDY)
         .unwrap();
-    let _ = std::fs::remove_dir_all(&out_dir);
-    assert!(out.status.success(), "{}: {out:?}", r.controller_json());
+    for law in ["lqr-step", "lqr"] {
+        assert!(study.failed.contains(&(law, 6)), "{law}: {study:?}");
+    }
+    // The weights, given to `crane simulate` as the search prints them (the laws whose
+    // weights differ in `by_law` entries), settle test 6 with every law that has an entry,
+    // through the command line.
+    let json = r.controller_json();
+    let entries: Vec<&str> = r
+        .laws
+        .iter()
+        .filter(|l| l.candidate != of(r.base.name()).candidate || l.shaper_modes.is_some())
+        .map(|l| l.law.name())
+        .collect();
+    assert_eq!(json.contains("by_law"), !entries.is_empty(), "{json}");
+    for law in entries.iter().chain(std::iter::once(&r.base.name())) {
+        let out_dir =
+            std::env::temp_dir().join(format!("crane-retune-{law}-{}", std::process::id()));
+        let controller = json.replacen('{', &format!("{{\"law\": \"{law}\", "), 1);
+        let out = Command::new(env!("CARGO_BIN_EXE_crane"))
+            .args(["simulate", "--model", "tower", "--test", "6"])
+            .args(["--params", HEAVY_TOWER, "--controller", &controller])
+            .arg("--out")
+            .arg(&out_dir)
+            .output()
+            .unwrap();
+        let _ = std::fs::remove_dir_all(&out_dir);
+        assert!(out.status.success(), "{law}: {controller}: {out:?}");
+    }
+    // And the section, as printed, is a study's controller section with the same entries.
+    let t = m.tune(&heavy, None, None).unwrap();
+    let own = std::fs::read_to_string(m.study_path().unwrap()).unwrap();
+    let section = t.retuned_section(&r, 3.0);
+    let file = parse("retuned.study.ron", &replace_controller(&own, &section))
+        .unwrap_or_else(|e| panic!("{e}\n{section}"));
+    let by_law = file.controller.by_law.unwrap_or_default();
+    assert_eq!(by_law.len(), entries.len(), "{section}");
+    for law in &entries {
+        let l = of(law);
+        let entry = by_law.get(law).unwrap();
+        assert_eq!(entry.r, Some(l.r), "{section}");
+        assert_eq!(entry.shaper_modes.as_deref(), l.shaper_modes, "{section}");
+    }
 }

@@ -785,3 +785,73 @@ fn linearizing_at_the_reference_input_keeps_a_long_rope_from_diverging() {
 
 #[path = "studies/locations.rs"]
 mod locations;
+
+/// A `by_law` entry gives the law it names its own settings and leaves the others' alone; a
+/// bad entry fails whichever law runs, at its place in the file.
+#[test]
+fn a_by_law_entry_sets_one_law_and_its_errors_are_located_in_the_file() {
+    let with_entries = |entries: &str| {
+        tower_study_text().replacen(
+            "        rho: 15.0,\n",
+            &format!("        rho: 15.0,\n        by_law: {{{entries}}},\n"),
+            1,
+        )
+    };
+    let text = with_entries(r#""lqr": (r: 0.005), "shaped": (shaper_modes: "closed_loop")"#);
+    let law = |study: &str, law: &str, modes: Option<&str>| RunOptions {
+        controller: ControllerSpec {
+            law: Some(law.into()),
+            shaper_modes: modes.map(Into::into),
+            ..ControllerSpec::default()
+        },
+        ..options_with_study(study)
+    };
+    let m = find("tower").unwrap();
+    let lqr = m.simulate(1, &law(&text, "lqr", None)).unwrap();
+    assert!(lqr.header.contains("r = 0.005,"), "{}", lqr.header);
+    for other in ["hinf", "lqr-step"] {
+        let run = m.simulate(1, &law(&text, other, None)).unwrap();
+        assert!(run.header.contains("r = 0.02,"), "{other}: {}", run.header);
+    }
+    // The entry's shaper modes are those the command line would set: the same run, and not
+    // the default's.
+    let own = tower_study_text();
+    let entry = m.simulate(1, &law(&text, "shaped", None)).unwrap().summary;
+    let argument = m
+        .simulate(1, &law(&own, "shaped", Some("closed_loop")))
+        .unwrap()
+        .summary;
+    let default = m.simulate(1, &law(&own, "shaped", None)).unwrap().summary;
+    assert_eq!(entry.max_abs_swing, argument.max_abs_swing);
+    assert_ne!(entry.max_abs_swing, default.max_abs_swing);
+
+    let located = |text: &str, needle: &str, says: &str| {
+        let (msg, (line, col)) = error_at(text, needle);
+        assert!(
+            msg.starts_with(&format!("bad.study.ron:{line}:{col}:")),
+            "{needle}: {msg}"
+        );
+        assert!(msg.contains(says), "{needle}: {msg}");
+    };
+    // The study's own law is `hinf`: the entry of `lqr` is checked all the same.
+    located(
+        &with_entries(r#""lqr": (q: {"detta": 1.0})"#),
+        "\"detta\"",
+        "unknown state `detta`",
+    );
+    located(
+        &with_entries(r#""shaped": (shaper_modes: "open")"#),
+        "\"open\"",
+        "`shaper_modes` must be",
+    );
+    located(
+        &with_entries(r#""lqrr": (r: 0.01)"#),
+        "\"lqrr\"",
+        "unknown law `lqrr`",
+    );
+    located(
+        &with_entries(r#""lqr": (law: "hinf")"#),
+        "(law:",
+        "cannot set `law`",
+    );
+}

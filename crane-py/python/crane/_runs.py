@@ -416,12 +416,13 @@ montecarlo.__doc__ = (montecarlo.__doc__ or "") + _RUN_OPTIONS
 
 def retune(m: ModelLike, **options: Any) -> Dict[str, Any]:
     """``--retune`` (``crane tune --retune``): the study's weights retuned to the crane of
-    ``params`` by closed-loop runs of the cheap limited laws (hinf, lqr-step, lqr, shaped) on
-    every test of the study, one candidate weight after another, until one settles them all
-    (else the one that settles most). Returns ``controller`` (the weights as a ``controller``
-    dict: ``q``, ``r``, ``rho_factor``), ``settled`` and ``runs`` (of the chosen candidate's
-    runs), ``failures`` (a sentence per run that does not settle) and ``tried`` (candidates
-    run). ``simulate(..., retune=True)`` and ``compare(..., retune=True)`` lay these weights
+    ``params`` by closed-loop runs of every limited law (hinf, lqr-step, lqr, shaped, nmpc)
+    on every test of the study, one candidate weight after another; each law keeps the first
+    candidate with which it settles every test (else the one that settles most). Returns
+    ``controller`` (the weights as a ``controller`` dict: ``q``, ``r``, ``rho_factor``, and
+    ``by_law`` with the settings of each law whose weights differ), ``settled`` and ``runs``
+    (of every law's runs with its chosen weights), ``failures`` (a sentence per run that does
+    not settle) and ``tried`` (candidates run). ``simulate(..., retune=True)`` and ``compare(..., retune=True)`` lay these weights
     over the study's controller, as the command line's ``--retune`` does."""
     key = key_of(m)
     controller, settled, runs, failures, tried = _crane._retune(key, run_options(**options))

@@ -51,6 +51,17 @@ impl ModeSource {
             ModeSource::ClosedLoop => "closed_loop",
         }
     }
+
+    /// The source named `name` ([`ModeSource::name`]), `None` for an unknown name.
+    pub fn from_name(name: &str) -> Option<Self> {
+        [
+            ModeSource::Free,
+            ModeSource::DrivenHeld,
+            ModeSource::ClosedLoop,
+        ]
+        .into_iter()
+        .find(|s| s.name() == name)
+    }
 }
 
 /// Why the modes could not be found.

@@ -586,16 +586,21 @@ where
             .map(|&(unit, n)| {
                 let mut opts = options.clone();
                 opts.out_dir = None;
-                let mut c = opts.controller.for_law(unit.law.name());
-                c.law = Some(unit.law.name().to_string());
-                c.q = Some(q.iter().cloned().collect());
-                c.r = Some(r);
-                c.rho = None;
-                c.rho_factor = Some(bryson::RHO_FACTOR);
-                if let Some(m) = unit.shaper_modes {
-                    c.shaper_modes = Some(m.to_string());
-                }
-                opts.controller = c;
+                // The candidate as the law's own entry, which replaces what the study's and
+                // the options' entries of that law set.
+                let candidate = ControllerSpec {
+                    q: Some(q.iter().cloned().collect()),
+                    r: Some(r),
+                    rho_factor: Some(bryson::RHO_FACTOR),
+                    shaper_modes: unit.shaper_modes.map(str::to_string),
+                    ..ControllerSpec::default()
+                };
+                let name = unit.law.name();
+                opts.controller.law = Some(name.to_string());
+                opts.controller = opts.controller.overlay(&ControllerSpec {
+                    by_law: Some([(name.to_string(), candidate)].into_iter().collect()),
+                    ..ControllerSpec::default()
+                });
                 let at = |why: String| {
                     format!(
                         "`{}` on test {n} ({}): {}",

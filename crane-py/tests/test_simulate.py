@@ -182,7 +182,8 @@ def test_compare_is_the_command_lines(cli, tmp_path):
 def test_retune_is_the_command_lines(cli):
     """``retune`` and ``simulate(retune=True)`` are the command line's ``--retune``: on the
     study's own crane the search keeps the study's weights after one candidate (every
-    limited law settles every test with them), and the run equals ``crane simulate --retune``."""
+    limited law settles every test with them), and the run equals ``crane simulate`` with the
+    weights found as its ``--controller`` (what ``--retune`` lays over the study)."""
     found = crane.retune("overhead")
     assert found["tried"] == 1 and found["failures"] == []
     assert "by_law" not in found["controller"]
@@ -192,5 +193,6 @@ def test_retune_is_the_command_lines(cli):
     assert "Q = diag(" + ", ".join(f"{v:g}" for v in q.values()) + ")" in header
     assert f"r = {found['controller']['r']:g}," in header
     ours = crane.simulate("overhead", test=2, retune=True)
-    theirs = cli.json("simulate", "--model", "overhead", "--test", 2, "--retune")
+    weights = json.dumps(found["controller"])
+    theirs = cli.json("simulate", "--model", "overhead", "--test", 2, "--controller", weights)
     assert ours.summary == theirs

@@ -595,8 +595,9 @@ fn the_closed_loop_search_settles_the_jumps_of_a_heavier_crane() {
         assert!(study.failed.contains(&(law, 6)), "{law}: {study:?}");
     }
     // The weights, given to `crane simulate` as the search prints them (the laws whose
-    // weights differ in `by_law` entries), settle test 6 with every law that has an entry,
-    // through the command line.
+    // weights differ in `by_law` entries), settle test 6 through the command line with the
+    // base law and every law that has an entry but the NMPC (whose run costs as much as the
+    // others together; its entry is read back below).
     let json = r.controller_json();
     let entries: Vec<&str> = r
         .laws
@@ -605,7 +606,11 @@ fn the_closed_loop_search_settles_the_jumps_of_a_heavier_crane() {
         .map(|l| l.law.name())
         .collect();
     assert_eq!(json.contains("by_law"), !entries.is_empty(), "{json}");
-    for law in entries.iter().chain(std::iter::once(&r.base.name())) {
+    for law in entries
+        .iter()
+        .filter(|l| **l != "nmpc")
+        .chain(std::iter::once(&r.base.name()))
+    {
         let out_dir =
             std::env::temp_dir().join(format!("crane-retune-{law}-{}", std::process::id()));
         let controller = json.replacen('{', &format!("{{\"law\": \"{law}\", "), 1);

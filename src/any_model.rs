@@ -139,12 +139,13 @@ pub trait AnyModel: Sync {
     ) -> Result<Tuning, Error>;
     /// The study's weights retuned to the crane of `options` by closed-loop runs of the
     /// study's tests ([`crate::tune::retune_among`]: over the candidates `family`, on the
-    /// tests `tests`, 1-based, every test if empty).
+    /// tests `tests`, 1-based, every test if empty), one item of `progress` per candidate.
     fn retune(
         &self,
         options: &RunOptions,
         family: &[crate::study::retune::Candidate],
         tests: &[usize],
+        progress: &mut Progress,
     ) -> Result<Retuning, Error>;
     /// Solves the NMPC's optimal control problem once (`crane ocp`, [`mod@crate::ocp`]): the JSON
     /// it prints, and whether the SQP converged.
@@ -400,8 +401,15 @@ where
         options: &RunOptions,
         family: &[crate::study::retune::Candidate],
         tests: &[usize],
+        progress: &mut Progress,
     ) -> Result<Retuning, Error> {
-        crate::tune::retune_among::<M, NQ, NX, NU, NY>(&self.model_ref(), options, family, tests)
+        crate::tune::retune_among::<M, NQ, NX, NU, NY>(
+            &self.model_ref(),
+            options,
+            family,
+            tests,
+            progress,
+        )
     }
 
     fn ocp(

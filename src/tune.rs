@@ -3,6 +3,7 @@
 //! study file with each.
 
 use crate::error::{failed, input, Error};
+use crate::report::Progress;
 use crate::run::{
     divergence_message, load_study, metrics, params, run, settings, unsettled_message, vector,
     ModelRef, RunOptions,
@@ -465,17 +466,21 @@ pub fn retune<M, const NQ: usize, const NX: usize, const NU: usize, const NY: us
 where
     M: CraneModel<NQ, NX, NU>,
 {
-    retune_among::<M, NQ, NX, NU, NY>(model, options, &retune::family(), &[])
+    let family = retune::family();
+    let mut progress = Progress::hidden(family.len());
+    retune_among::<M, NQ, NX, NU, NY>(model, options, &family, &[], &mut progress)
 }
 
 /// [`retune()`] over the candidates `family` (tried in the order of [`retune::search_order`];
 /// the decay rule's pair first if `family` has it) and the tests `tests` (1-based; empty:
-/// every test of the study).
+/// every test of the study); each candidate is an item of `progress` (of `family.len()`),
+/// finished with what settled and the laws still searching.
 pub fn retune_among<M, const NQ: usize, const NX: usize, const NU: usize, const NY: usize>(
     model: &ModelRef,
     options: &RunOptions,
     family: &[retune::Candidate],
     tests: &[usize],
+    progress: &mut Progress,
 ) -> Result<Retuning, Error>
 where
     M: CraneModel<NQ, NX, NU>,
@@ -577,6 +582,10 @@ where
             .copied()
             .filter(|u| done[slot(u.law)].is_none())
             .collect();
+        progress.start(&format!(
+            "candidate swing x {}, driven positions x {}, r x {}:",
+            k.swing, k.drive, k.input
+        ));
         let jobs: Vec<(Unit, usize)> = active
             .iter()
             .flat_map(|&u| tests.iter().map(move |&n| (u, n)))
@@ -661,7 +670,24 @@ where
             }
             runs_of[l].push((unit, t));
         }
-        tried.push(trial_of(&all));
+        let trial = trial_of(&all);
+        let searching: Vec<&str> = RETUNE_LAWS
+            .iter()
+            .zip(&done)
+            .filter(|(_, d)| d.is_none())
+            .map(|(l, _)| l.name())
+            .collect();
+        progress.finish(&format!(
+            "{} of {} runs settle; {}",
+            trial.settled,
+            trial.runs,
+            if searching.is_empty() {
+                "every law settles every test".to_string()
+            } else {
+                format!("still searching: {}", searching.join(", "))
+            }
+        ));
+        tried.push(trial);
         if done.iter().all(Option::is_some) {
             break;
         }

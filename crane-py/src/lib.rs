@@ -500,7 +500,9 @@ fn _retune(
     let o = options(opts)?;
     py.detach(|| {
         guard(|| {
-            let t = m.retune(&o, &crane::study::retune::family(), &[])?;
+            let family = crane::study::retune::family();
+            let mut progress = crane::report::Progress::hidden(family.len());
+            let t = m.retune(&o, &family, &[], &mut progress)?;
             Ok((
                 t.controller_json(),
                 t.trial.settled,

@@ -48,7 +48,9 @@ pub fn retuned(
     crane::report::stdout::note(
         "--retune: running every limited law on every test of the study with each candidate weight until it settles them all ...\n",
     );
-    let t = m.retune(&options, &crane::study::retune::family(), &[])?;
+    let family = crane::study::retune::family();
+    let mut progress = crane::report::Progress::new(family.len());
+    let t = m.retune(&options, &family, &[], &mut progress)?;
     crane::report::stdout::note(&format!("{}\n", describe_retuning(&t)));
     options.controller = t.controller(&options.controller);
     Ok(options)

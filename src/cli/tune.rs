@@ -35,7 +35,9 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     let options = args.run.options()?;
     let t = m.tune(&options, x.as_deref(), u.as_deref())?;
     let retuned = if args.retune {
-        Some(m.retune(&options, &crane::study::retune::family(), &[])?)
+        let family = crane::study::retune::family();
+        let mut progress = crane::report::Progress::new(family.len());
+        Some(m.retune(&options, &family, &[], &mut progress)?)
     } else {
         None
     };

@@ -9,6 +9,7 @@
 
 use crane::models::{Boom, Overhead};
 use crane::registry::{find, models, RunOptions, StudySource};
+use crane::report::Progress;
 use crane::study::bryson::{self, Bryson, Frequency, InputScale, DEVIATION_FRACTION};
 use crane::study::{parse, UniqueMap};
 use crane_runtime::control::equilibrium_input;
@@ -495,7 +496,9 @@ fn the_closed_loop_search_stops_at_the_study_weights_where_they_settle() {
         seed: 1,
         ..RunOptions::default()
     };
-    let r = m.retune(&o, &family(), &[1]).unwrap();
+    let r = m
+        .retune(&o, &family(), &[1], &mut Progress::hidden(1))
+        .unwrap();
     assert_eq!(r.first_guess, Candidate::STUDY);
     assert_eq!(r.tried.len(), 1, "{:?}", r.tried);
     assert_eq!(r.trial.candidate, Candidate::STUDY);
@@ -543,7 +546,12 @@ fn the_closed_loop_search_settles_the_jumps_of_a_heavier_crane() {
         input: 0.5,
     };
     let r = m
-        .retune(&heavy, &[Candidate::STUDY, half, looser, guess], &[6])
+        .retune(
+            &heavy,
+            &[Candidate::STUDY, half, looser, guess],
+            &[6],
+            &mut Progress::hidden(4),
+        )
         .unwrap();
     let of = |name: &str| r.laws.iter().find(|l| l.law.name() == name).unwrap();
     assert_eq!(r.first_guess, guess);

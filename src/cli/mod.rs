@@ -133,8 +133,10 @@ pub struct RunArgs {
     /// model's own.
     #[arg(long, conflicts_with = "study")]
     pub default_study: bool,
-    /// Controller settings over the study's, as JSON: any of law ("hinf", "paper"), q (by
-    /// state), r, rho, rho_factor, limits (by input, [lo, hi]), feedforward, error_limits.
+    /// Controller settings over the study's, as JSON: any field of the study's controller
+    /// section, e.g. law ("hinf", "paper", "lqr-step", "lqr", "shaped", "nmpc"), q (by
+    /// state), r, rho, rho_factor, limits (by input, [lo, hi]), feedforward, error_limits,
+    /// shaper, shaper_modes, by_law (settings of one law only, by law name).
     #[arg(long)]
     pub controller: Option<String>,
     /// Filter settings over the study's, as JSON: any of q_f, p0, r, theta,

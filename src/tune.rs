@@ -543,6 +543,23 @@ where
         }
         tests.to_vec()
     };
+    // A test the crane cannot even start (its holding input beyond the limits) fails with
+    // any weights: said at once rather than after every candidate.
+    for &n in &tests {
+        crate::study::run_setup::<M, NQ, NX, NU, NY>(
+            &study,
+            n,
+            &own,
+            crate::study::LoopOverrides::default(),
+        )
+        .and_then(|s| s.check_feasible())
+        .map_err(|e| {
+            failed(format!(
+                "no weights can settle this crane: {}",
+                crate::error::clause(e)
+            ))
+        })?;
+    }
     // The shaper's modes are searched only where neither the study nor the options set them.
     let modes_free = study
         .file

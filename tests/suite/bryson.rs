@@ -647,3 +647,25 @@ fn the_closed_loop_search_settles_the_jumps_of_a_heavier_crane() {
         assert_eq!(entry.shaper_modes.as_deref(), l.shaper_modes, "{section}");
     }
 }
+
+/// A crane that cannot hold the start of a test within its limits (a payload too heavy for
+/// the boom's luffing drive) fails the search at once, with the input and its limits: no
+/// weights change a holding input.
+#[test]
+fn the_closed_loop_search_refuses_a_crane_that_cannot_hold_its_tests() {
+    use crane::study::retune::family;
+    let m = find("boom").unwrap();
+    let heavy = RunOptions {
+        params: crane::run::params_from_json("--params", r#"{"m": 3}"#).unwrap(),
+        ..RunOptions::default()
+    };
+    let e = m
+        .retune(&heavy, &family(), &[], &mut Progress::hidden(72))
+        .unwrap_err();
+    let msg = e.to_string();
+    assert!(
+        msg.contains("no weights can settle") && msg.contains("tau2") && msg.contains("limits"),
+        "{msg}"
+    );
+    assert_eq!(e.exit_code(), 1, "{msg}");
+}

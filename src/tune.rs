@@ -300,6 +300,16 @@ pub const RETUNE_LAWS: [Law; 5] = [
 /// the default (see [`crate::study::ControllerSpec::shaper_modes`]).
 pub const SHAPER_MODES_TRIED: &str = "closed_loop";
 
+/// The shaper the search also tries where the study leaves it to the default (ZVD): ZV, half
+/// as long, for a swing period that is long against the time between setpoint jumps.
+pub const SHAPER_TRIED: &str = "zv";
+
+/// The factor the search also tries on the study's error bound (`error_limits`) for the
+/// fixed-gain laws (`lqr`, `shaped`). The bound keeps the per-step laws' saturated input from
+/// flipping through the `u(t_{k-1})` their linearization depends on; a fixed gain has no such
+/// dependence, and the bound only slows its approach to a distant setpoint.
+pub const ERROR_BOUND_SCALE: f64 = 4.0;
+
 /// What the closed-loop search chose for one law.
 #[derive(Clone, Debug)]
 pub struct LawRetuning {
@@ -309,6 +319,11 @@ pub struct LawRetuning {
     pub candidate: retune::Candidate,
     /// The modes its shaper is designed for (`shaped` only; `None`: the study's).
     pub shaper_modes: Option<&'static str>,
+    /// Its shaper (`shaped` only; `None`: the study's).
+    pub shaper: Option<&'static str>,
+    /// The error bound by state name, where the search relaxed it ([`ERROR_BOUND_SCALE`];
+    /// `None`: the study's).
+    pub error_limits: Option<Vec<(String, f64)>>,
     /// The diagonal of `Q` by state name.
     pub q: Vec<(String, f64)>,
     /// The input weight.
@@ -353,10 +368,16 @@ impl Retuning {
 
     /// The laws whose settings differ from the base law's (a `by_law` entry each).
     fn own_entries(&self) -> impl Iterator<Item = &LawRetuning> {
-        let base = self.of(self.base).map(|b| (b.candidate, b.shaper_modes));
-        self.laws
-            .iter()
-            .filter(move |l| Some((l.candidate, l.shaper_modes)) != base)
+        let key = |l: &LawRetuning| {
+            (
+                l.candidate,
+                l.shaper_modes,
+                l.shaper,
+                l.error_limits.is_some(),
+            )
+        };
+        let base = self.of(self.base).map(key);
+        self.laws.iter().filter(move |l| Some(key(l)) != base)
     }
 
     /// The controller settings with these weights (the base law's, and a `by_law` entry for
@@ -370,6 +391,8 @@ impl Retuning {
                     q: Some(l.q.iter().cloned().collect()),
                     r: Some(l.r),
                     shaper_modes: l.shaper_modes.map(str::to_string),
+                    shaper: l.shaper.map(str::to_string),
+                    error_limits: l.error_limits.as_ref().map(|e| e.iter().cloned().collect()),
                     ..ControllerSpec::default()
                 };
                 (l.law.name().to_string(), spec)
@@ -397,8 +420,19 @@ impl Retuning {
                 let modes = l
                     .shaper_modes
                     .map(|m| format!(", \"shaper_modes\": \"{m}\""))
+                    .into_iter()
+                    .chain(l.shaper.map(|k| format!(", \"shaper\": \"{k}\"")))
+                    .collect::<String>();
+                let bound = l
+                    .error_limits
+                    .as_ref()
+                    .map(|e| format!(", \"error_limits\": {{{}}}", pairs(e)))
                     .unwrap_or_default();
-                format!("\"{}\": {{{}{modes}}}", l.law.name(), weights(&l.q, l.r))
+                format!(
+                    "\"{}\": {{{}{modes}{bound}}}",
+                    l.law.name(),
+                    weights(&l.q, l.r)
+                )
             })
             .collect();
         let by_law = if entries.is_empty() {
@@ -423,9 +457,16 @@ impl Retuning {
                 let modes = l
                     .shaper_modes
                     .map(|m| format!(", shaper_modes: \"{m}\""))
+                    .into_iter()
+                    .chain(l.shaper.map(|k| format!(", shaper: \"{k}\"")))
+                    .collect::<String>();
+                let bound = l
+                    .error_limits
+                    .as_ref()
+                    .map(|e| format!(", error_limits: {{{}}}", pairs(e)))
                     .unwrap_or_default();
                 format!(
-                    "            \"{}\": (q: {{{}}}, r: {:?}{modes}),\n",
+                    "            \"{}\": (q: {{{}}}, r: {:?}{modes}{bound}),\n",
                     l.law.name(),
                     q.join(", "),
                     l.r
@@ -440,17 +481,43 @@ impl Retuning {
     }
 }
 
+/// `"name": value` pairs, comma-separated (a map's entries in JSON and RON alike).
+fn pairs(map: &[(String, f64)]) -> String {
+    let p: Vec<String> = map.iter().map(|(k, v)| format!("\"{k}\": {v:?}")).collect();
+    p.join(", ")
+}
+
 /// One run of the search: its unit and test, and its settle time or why it did not settle.
 type RunOutcome<'a> = (&'a (Unit, usize), &'a Result<f64, String>);
 
-/// One setting the search runs every candidate with: a law, and for `shaped` the modes its
-/// shaper is designed for.
+/// One setting the search runs every candidate with: a law, for `shaped` the modes its
+/// shaper is designed for, and for the fixed-gain laws whether the error bound is relaxed.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Unit {
     law: Law,
     shaper_modes: Option<&'static str>,
+    shaper: Option<&'static str>,
+    /// The error bound times [`ERROR_BOUND_SCALE`].
+    relaxed: bool,
     /// The name in the list of runs that did not settle.
     label: &'static str,
+}
+
+/// The name of a unit in the lists of runs that did not settle (the factor on the error
+/// bound is [`ERROR_BOUND_SCALE`]).
+fn unit_label(law: Law, closed_loop_modes: bool, zv: bool, relaxed: bool) -> &'static str {
+    match (law, closed_loop_modes, zv, relaxed) {
+        (Law::Shaped, false, false, false) => "shaped",
+        (Law::Shaped, true, false, false) => "shaped (closed-loop modes)",
+        (Law::Shaped, false, true, false) => "shaped (zv)",
+        (Law::Shaped, true, true, false) => "shaped (zv, closed-loop modes)",
+        (Law::Shaped, false, false, true) => "shaped (error bound x 4)",
+        (Law::Shaped, true, false, true) => "shaped (closed-loop modes, error bound x 4)",
+        (Law::Shaped, false, true, true) => "shaped (zv, error bound x 4)",
+        (Law::Shaped, true, true, true) => "shaped (zv, closed-loop modes, error bound x 4)",
+        (Law::LqrFixed, _, _, true) => "lqr (error bound x 4)",
+        (law, _, _, _) => law.name(),
+    }
 }
 
 /// The closed-loop search of [`retune()`]: the decay rule's pair first, then every candidate of
@@ -560,28 +627,77 @@ where
             ))
         })?;
     }
-    // The shaper's modes are searched only where neither the study nor the options set them.
-    let modes_free = study
+    // The shaper's modes and kind are searched only where neither the study nor the options
+    // set them.
+    let shaped_spec = study
         .file
         .controller
         .overlay(&options.controller)
-        .for_law(Law::Shaped.name())
-        .shaper_modes
-        .is_none();
+        .for_law(Law::Shaped.name());
+    let modes_free = shaped_spec.shaper_modes.is_none();
+    let kind_free = shaped_spec.shaper.is_none();
+    // The fixed-gain laws also run with the error bound relaxed, where there is one.
+    let relaxed_bound = |law: Law| -> Option<Vec<(String, f64)>> {
+        let spec = study
+            .file
+            .controller
+            .overlay(&options.controller)
+            .for_law(law.name());
+        let bound = spec.error_limits.filter(|b| !b.is_empty())?;
+        Some(
+            bound
+                .iter()
+                .map(|(k, v)| (k.clone(), v * ERROR_BOUND_SCALE))
+                .collect(),
+        )
+    };
+    let bounds: Vec<Option<Vec<(String, f64)>>> = RETUNE_LAWS
+        .iter()
+        .map(|&law| {
+            matches!(law, Law::LqrFixed | Law::Shaped)
+                .then(|| relaxed_bound(law))
+                .flatten()
+        })
+        .collect();
     let units: Vec<Unit> = RETUNE_LAWS
         .iter()
-        .flat_map(|&law| {
-            let plain = Unit {
-                law,
-                shaper_modes: None,
-                label: law.name(),
+        .zip(&bounds)
+        .flat_map(|(&law, bound)| {
+            let modes: &[Option<&'static str>] = if law == Law::Shaped && modes_free {
+                &[None, Some(SHAPER_MODES_TRIED)]
+            } else {
+                &[None]
             };
-            let closed = (law == Law::Shaped && modes_free).then_some(Unit {
-                law,
-                shaper_modes: Some(SHAPER_MODES_TRIED),
-                label: "shaped (closed-loop modes)",
-            });
-            core::iter::once(plain).chain(closed)
+            let kinds: &[Option<&'static str>] = if law == Law::Shaped && kind_free {
+                &[None, Some(SHAPER_TRIED)]
+            } else {
+                &[None]
+            };
+            let relax: &[bool] = if bound.is_some() {
+                &[false, true]
+            } else {
+                &[false]
+            };
+            let mut all = Vec::new();
+            for &relaxed in relax {
+                for &shaper in kinds {
+                    for &shaper_modes in modes {
+                        all.push(Unit {
+                            law,
+                            shaper_modes,
+                            shaper,
+                            relaxed,
+                            label: unit_label(
+                                law,
+                                shaper_modes.is_some(),
+                                shaper.is_some(),
+                                relaxed,
+                            ),
+                        });
+                    }
+                }
+            }
+            all
         })
         .collect();
     // Per law: its runs so far (one trial per candidate and unit), and the first with which
@@ -619,6 +735,12 @@ where
                     r: Some(r),
                     rho_factor: Some(bryson::RHO_FACTOR),
                     shaper_modes: unit.shaper_modes.map(str::to_string),
+                    shaper: unit.shaper.map(str::to_string),
+                    error_limits: unit
+                        .relaxed
+                        .then(|| bounds[slot(unit.law)].as_ref())
+                        .flatten()
+                        .map(|b| b.iter().cloned().collect()),
                     ..ControllerSpec::default()
                 };
                 let name = unit.law.name();
@@ -726,6 +848,8 @@ where
             law,
             candidate: k,
             shaper_modes: unit.shaper_modes,
+            shaper: unit.shaper,
+            error_limits: unit.relaxed.then(|| bounds[l].clone()).flatten(),
             q: named(&k.weights(&swing, &diagonal)),
             r: k.input * r0,
             trial,

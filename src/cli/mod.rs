@@ -69,11 +69,18 @@ pub fn describe_retuning(t: &crane::registry::Retuning) -> String {
                 k.swing,
                 k.drive,
                 k.input,
-                if l.shaper_modes.is_some() {
-                    ", its shaper designed for the closed loop's modes"
-                } else {
-                    ""
-                },
+                [
+                    l.shaper
+                        .map(|k| format!(", its shaper {}", k.to_uppercase())),
+                    l.shaper_modes
+                        .map(|_| ", its shaper designed for the closed loop's modes".to_string()),
+                    l.error_limits
+                        .as_ref()
+                        .map(|_| ", its error bound x 4".to_string()),
+                ]
+                .into_iter()
+                .flatten()
+                .collect::<String>(),
                 l.trial.settled,
                 l.trial.runs,
                 if l.trial.settled > 0 {

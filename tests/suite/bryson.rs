@@ -561,22 +561,31 @@ fn the_closed_loop_search_settles_the_jumps_of_a_heavier_crane() {
     assert!(r.trial.all_settled(), "{:?}", r.trial.failures);
     assert_eq!(r.trial.runs, r.laws.len());
     // Each law keeps the first candidate with which it settled: with every candidate tried
-    // before its own it did not (the free-mode shaper and the closed-loop one are two runs
-    // of `shaped`; it stops at the first either settles).
+    // before its own, every run of it failed. A law runs in several variants: `lqr` also with
+    // the error bound relaxed, `shaped` with each of ZVD and ZV, free and closed-loop modes,
+    // and the study's and the relaxed error bound (the tower study sets neither the shaper
+    // nor its modes, and has an error bound).
+    let variants = |law: &str| match law {
+        "lqr" => 2,
+        "shaped" => 8,
+        _ => 1,
+    };
     for l in &r.laws {
+        let name = l.law.name();
         let at = r
             .tried
             .iter()
             .position(|t| t.candidate == l.candidate)
             .unwrap();
         for earlier in &r.tried[..at] {
-            let failed = |label: &str| earlier.failed.contains(&(label, 6));
-            let none_settled = if l.law.name() == "shaped" {
-                failed("shaped") && failed("shaped (closed-loop modes)")
-            } else {
-                failed(l.law.name())
-            };
-            assert!(none_settled, "{}: {earlier:?}", l.law.name());
+            let failed = earlier
+                .failed
+                .iter()
+                .filter(|(label, n)| {
+                    *n == 6 && (*label == name || label.starts_with(&format!("{name} (")))
+                })
+                .count();
+            assert_eq!(failed, variants(name), "{name}: {earlier:?}");
         }
     }
     // The search stopped with the last law settled: no candidate is tried after that.
@@ -593,15 +602,13 @@ fn the_closed_loop_search_settles_the_jumps_of_a_heavier_crane() {
         .unwrap();
     assert_eq!(last + 1, r.tried.len(), "{:?}", r.tried);
     // With the study's weights the heavy crane's swing is still outside its band when the
-    // next jump comes, with the fixed-gain and the per-step LQR.
+    // next jump comes, with the per-step LQR.
     let study = r
         .tried
         .iter()
         .find(|t| t.candidate == Candidate::STUDY)
         .unwrap();
-    for law in ["lqr-step", "lqr"] {
-        assert!(study.failed.contains(&(law, 6)), "{law}: {study:?}");
-    }
+    assert!(study.failed.contains(&("lqr-step", 6)), "{study:?}");
     // The weights, given to `crane simulate` as the search prints them (the laws whose
     // weights differ in `by_law` entries), settle test 6 through the command line with the
     // base law and every law that has an entry but the NMPC (whose run costs as much as the
@@ -610,7 +617,12 @@ fn the_closed_loop_search_settles_the_jumps_of_a_heavier_crane() {
     let entries: Vec<&str> = r
         .laws
         .iter()
-        .filter(|l| l.candidate != of(r.base.name()).candidate || l.shaper_modes.is_some())
+        .filter(|l| {
+            l.candidate != of(r.base.name()).candidate
+                || l.shaper_modes.is_some()
+                || l.shaper.is_some()
+                || l.error_limits.is_some()
+        })
         .map(|l| l.law.name())
         .collect();
     assert_eq!(json.contains("by_law"), !entries.is_empty(), "{json}");
@@ -645,6 +657,12 @@ fn the_closed_loop_search_settles_the_jumps_of_a_heavier_crane() {
         let entry = by_law.get(law).unwrap();
         assert_eq!(entry.r, Some(l.r), "{section}");
         assert_eq!(entry.shaper_modes.as_deref(), l.shaper_modes, "{section}");
+        assert_eq!(entry.shaper.as_deref(), l.shaper, "{section}");
+        assert_eq!(
+            entry.error_limits.is_some(),
+            l.error_limits.is_some(),
+            "{section}"
+        );
     }
 }
 

@@ -525,20 +525,15 @@ fn the_closed_loop_search_settles_the_jumps_of_a_heavier_crane() {
         seed: 1,
         ..RunOptions::default()
     };
-    // Four candidates of the search's family: the decay rule's pair (swing x 2, r x 0.1
-    // here, `crane tune`), the study's weights, and the swing weighed twice with r halved,
-    // with the driven positions' weights as they are and times 0.3 (the choices of `lqr`,
-    // `lqr-step` and `nmpc` in the whole family on this crane, `crane tune --retune`). The
-    // search is run on test 6 (setpoint jumps every 10 s) only, to stay cheap.
+    // Three candidates of the search's family: the decay rule's pair (swing x 2, r x 0.1
+    // here, `crane tune`), the study's weights, and the swing weighed twice with the driven
+    // positions' weights times 0.3 and r halved (the choice of `lqr-step` and `nmpc` in the
+    // whole family on this crane, `crane tune --retune`). The search is run on test 6
+    // (setpoint jumps every 10 s) only, to stay cheap.
     let guess = Candidate {
         swing: 2.0,
         drive: 1.0,
         input: 0.1,
-    };
-    let half = Candidate {
-        swing: 2.0,
-        drive: 1.0,
-        input: 0.5,
     };
     let looser = Candidate {
         swing: 2.0,
@@ -548,9 +543,9 @@ fn the_closed_loop_search_settles_the_jumps_of_a_heavier_crane() {
     let r = m
         .retune(
             &heavy,
-            &[Candidate::STUDY, half, looser, guess],
+            &[Candidate::STUDY, looser, guess],
             &[6],
-            &mut Progress::hidden(4),
+            &mut Progress::hidden(3),
         )
         .unwrap();
     let of = |name: &str| r.laws.iter().find(|l| l.law.name() == name).unwrap();

@@ -522,10 +522,12 @@ fn unit_label(law: Law, closed_loop_modes: bool, zv: bool, relaxed: bool) -> &'s
 
 /// The closed-loop search of [`retune()`]: the decay rule's pair first, then every candidate of
 /// [`retune::family`] by its largest gain; each candidate is run with every law of
-/// [`RETUNE_LAWS`] still searching on every test of the study (in parallel; `shaped` also with
-/// its shaper designed for the closed loop's modes where the study leaves the modes to the
-/// default). A law stops at the first candidate with which it settles every test, else it
-/// keeps the one [`retune::select`] prefers of its runs.
+/// [`RETUNE_LAWS`] still searching on every test of the study, in parallel. The fixed-gain
+/// laws also run in variants where the study leaves the setting to its default: `lqr` and
+/// `shaped` with the error bound times [`ERROR_BOUND_SCALE`], `shaped` with a ZV shaper
+/// ([`SHAPER_TRIED`]) and with closed-loop modes ([`SHAPER_MODES_TRIED`]); the study's own
+/// settings come first. A law stops at the first candidate with which one of its variants
+/// settles every test, else it keeps the run [`retune::select`] prefers.
 pub fn retune<M, const NQ: usize, const NX: usize, const NU: usize, const NY: usize>(
     model: &ModelRef,
     options: &RunOptions,

@@ -184,15 +184,15 @@ def test_retune_is_the_command_lines(cli):
     study's own crane the search keeps the study's weights after one candidate (every
     limited law settles every test with them), and the run equals ``crane simulate`` with the
     weights found as its ``--controller`` (what ``--retune`` lays over the study)."""
-    found = crane.retune("overhead")
+    found = crane.retune("double-pendulum")
     assert found["tried"] == 1 and found["failures"] == []
     assert "by_law" not in found["controller"]
-    assert found["settled"] == found["runs"] == 5 * len(crane.tests("overhead"))
-    header = crane.simulate("overhead", test=1).header
+    assert found["settled"] == found["runs"] == 5 * len(crane.tests("double-pendulum"))
+    header = crane.simulate("double-pendulum", test=1).header
     q = found["controller"]["q"]
     assert "Q = diag(" + ", ".join(f"{v:g}" for v in q.values()) + ")" in header
     assert f"r = {found['controller']['r']:g}," in header
-    ours = crane.simulate("overhead", test=2, retune=True)
+    ours = crane.simulate("double-pendulum", test=2, retune=True)
     weights = json.dumps(found["controller"])
-    theirs = cli.json("simulate", "--model", "overhead", "--test", 2, "--controller", weights)
+    theirs = cli.json("simulate", "--model", "double-pendulum", "--test", 2, "--controller", weights)
     assert ours.summary == theirs

@@ -410,30 +410,9 @@ impl Retuning {
 
     /// The same settings as a `--controller` argument.
     pub fn controller_json(&self) -> String {
-        let weights = |q: &[(String, f64)], r: f64| -> String {
-            let q: Vec<String> = q.iter().map(|(k, v)| format!("\"{k}\": {v:?}")).collect();
-            format!("\"q\": {{{}}}, \"r\": {r:?}", q.join(", "))
-        };
         let entries: Vec<String> = self
             .own_entries()
-            .map(|l| {
-                let modes = l
-                    .shaper_modes
-                    .map(|m| format!(", \"shaper_modes\": \"{m}\""))
-                    .into_iter()
-                    .chain(l.shaper.map(|k| format!(", \"shaper\": \"{k}\"")))
-                    .collect::<String>();
-                let bound = l
-                    .error_limits
-                    .as_ref()
-                    .map(|e| format!(", \"error_limits\": {{{}}}", pairs(e)))
-                    .unwrap_or_default();
-                format!(
-                    "\"{}\": {{{}{modes}{bound}}}",
-                    l.law.name(),
-                    weights(&l.q, l.r)
-                )
-            })
+            .map(|l| format!("\"{}\": {{{}}}", l.law.name(), entry_fields(l, true)))
             .collect();
         let by_law = if entries.is_empty() {
             String::new()
@@ -441,8 +420,9 @@ impl Retuning {
             format!(", \"by_law\": {{{}}}", entries.join(", "))
         };
         format!(
-            "{{{}, \"rho_factor\": {:?}{by_law}}}",
-            weights(&self.q, self.r),
+            "{{\"q\": {{{}}}, \"r\": {:?}, \"rho_factor\": {:?}{by_law}}}",
+            pairs(&self.q),
+            self.r,
             bryson::RHO_FACTOR
         )
     }
@@ -453,23 +433,10 @@ impl Retuning {
         let entries: Vec<String> = self
             .own_entries()
             .map(|l| {
-                let q: Vec<String> = l.q.iter().map(|(k, v)| format!("\"{k}\": {v:?}")).collect();
-                let modes = l
-                    .shaper_modes
-                    .map(|m| format!(", shaper_modes: \"{m}\""))
-                    .into_iter()
-                    .chain(l.shaper.map(|k| format!(", shaper: \"{k}\"")))
-                    .collect::<String>();
-                let bound = l
-                    .error_limits
-                    .as_ref()
-                    .map(|e| format!(", error_limits: {{{}}}", pairs(e)))
-                    .unwrap_or_default();
                 format!(
-                    "            \"{}\": (q: {{{}}}, r: {:?}{modes}{bound}),\n",
+                    "            \"{}\": ({}),\n",
                     l.law.name(),
-                    q.join(", "),
-                    l.r
+                    entry_fields(l, false)
                 )
             })
             .collect();
@@ -479,6 +446,32 @@ impl Retuning {
             format!("        by_law: {{\n{}        }},\n", entries.concat())
         }
     }
+}
+
+/// The settings of `l`'s `by_law` entry as `name: value` fields, comma-separated: with
+/// quoted names (JSON) if `json`, else bare (a RON struct).
+fn entry_fields(l: &LawRetuning, json: bool) -> String {
+    let name = |n: &str| {
+        if json {
+            format!("\"{n}\"")
+        } else {
+            n.to_string()
+        }
+    };
+    let mut fields = vec![
+        format!("{}: {{{}}}", name("q"), pairs(&l.q)),
+        format!("{}: {:?}", name("r"), l.r),
+    ];
+    if let Some(m) = l.shaper_modes {
+        fields.push(format!("{}: \"{m}\"", name("shaper_modes")));
+    }
+    if let Some(k) = l.shaper {
+        fields.push(format!("{}: \"{k}\"", name("shaper")));
+    }
+    if let Some(e) = &l.error_limits {
+        fields.push(format!("{}: {{{}}}", name("error_limits"), pairs(e)));
+    }
+    fields.join(", ")
 }
 
 /// `"name": value` pairs, comma-separated (a map's entries in JSON and RON alike).

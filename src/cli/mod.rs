@@ -76,7 +76,7 @@ pub fn describe_retuning(t: &crane::registry::Retuning) -> String {
                         .map(|_| ", its shaper designed for the closed loop's modes".to_string()),
                     l.error_limits
                         .as_ref()
-                        .map(|_| ", its error bound x 4".to_string()),
+                        .map(|_| format!(", its error bound x {}", crane::tune::ERROR_BOUND_SCALE)),
                 ]
                 .into_iter()
                 .flatten()

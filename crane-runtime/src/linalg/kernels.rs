@@ -373,6 +373,33 @@ pub(crate) fn mul_tr<const N: usize, const K: usize, const M: usize>(
     c
 }
 
+/// `a'` into a new matrix (a plain copy loop: no call, whatever the optimisation level).
+#[cfg(any(feature = "alloc", test))]
+#[inline(always)]
+pub(crate) fn transpose<const R: usize, const C: usize>(
+    a: &SMatrix<f64, R, C>,
+) -> SMatrix<f64, C, R> {
+    let mut t = SMatrix::<f64, C, R>::zeros();
+    let (s, ts) = (a.as_slice(), t.as_mut_slice());
+    for j in 0..C {
+        for i in 0..R {
+            ts[j + i * C] = s[i + j * R];
+        }
+    }
+    t
+}
+
+/// `a' b` for `a` of `K x N` (`c_ij = sum_k a_ki b_kj`, terms in the order of `k`): `a'`
+/// copied, then [`mul`].
+#[cfg(any(feature = "alloc", test))]
+#[inline(always)]
+pub(crate) fn tr_mul<const N: usize, const K: usize, const M: usize>(
+    a: &SMatrix<f64, K, N>,
+    b: &SMatrix<f64, K, M>,
+) -> SMatrix<f64, N, M> {
+    mul(&transpose(a), b)
+}
+
 /// The portable [`mul_tr`].
 #[inline(always)]
 fn mul_tr_portable_to<const N: usize, const K: usize, const M: usize>(
@@ -471,6 +498,21 @@ mod tests {
             for (v, m) in [(x, a), (y, b), (z, a + b)] {
                 assert!((v - m.norm_squared()).abs() <= 1e-14 * v);
             }
+        }
+    }
+
+    #[test]
+    fn transposed_products_are_within_rounding_of_nalgebras() {
+        let mut seed = 11u64;
+        for _ in 0..20 {
+            let a = SMatrix::<f64, 8, 3>::from_fn(|_, _| uniform(&mut seed));
+            let b = SMatrix::<f64, 8, 5>::from_fn(|_, _| uniform(&mut seed));
+            let v = SMatrix::<f64, 8, 1>::from_fn(|_, _| uniform(&mut seed));
+            assert_eq!(transpose(&a), a.transpose());
+            let bound = a.abs().transpose() * b.abs();
+            close_to_product(&tr_mul(&a, &b), &(a.transpose() * b), &bound);
+            let bound = a.abs().transpose() * v.abs();
+            close_to_product(&tr_mul(&a, &v), &(a.transpose() * v), &bound);
         }
     }
 

@@ -16,6 +16,7 @@
 //! These are the exact derivatives of the discrete map (not of the flow), which is what the
 //! multiple-shooting constraint `x_{k+1} = F(x_k, u_k)` needs.
 
+use crate::linalg::kernels::mul;
 use crate::model::{CraneModel, DynamicsError};
 use nalgebra::{SMatrix, SVector};
 
@@ -61,14 +62,14 @@ where
     let l1 = M::linearize(p, x, u)?;
     let (k1, j1x, j1u) = (l1.xdot, l1.a, l1.b);
     let l2 = M::linearize(p, &(x + k1 * (0.5 * h)), u)?;
-    let j2x = l2.a * (eye + j1x * (0.5 * h));
-    let j2u = l2.a * j1u * (0.5 * h) + l2.b;
+    let j2x = mul(&l2.a, &(eye + j1x * (0.5 * h)));
+    let j2u = mul(&l2.a, &j1u) * (0.5 * h) + l2.b;
     let l3 = M::linearize(p, &(x + l2.xdot * (0.5 * h)), u)?;
-    let j3x = l3.a * (eye + j2x * (0.5 * h));
-    let j3u = l3.a * j2u * (0.5 * h) + l3.b;
+    let j3x = mul(&l3.a, &(eye + j2x * (0.5 * h)));
+    let j3u = mul(&l3.a, &j2u) * (0.5 * h) + l3.b;
     let l4 = M::linearize(p, &(x + l3.xdot * h), u)?;
-    let j4x = l4.a * (eye + j3x * h);
-    let j4u = l4.a * j3u * h + l4.b;
+    let j4x = mul(&l4.a, &(eye + j3x * h));
+    let j4u = mul(&l4.a, &j3u) * h + l4.b;
     let w = h / 6.0;
     let next = finite(x + (k1 + (l2.xdot + l3.xdot) * 2.0 + l4.xdot) * w)?;
     let a = eye + (j1x + (j2x + j3x) * 2.0 + j4x) * w;

@@ -19,6 +19,7 @@ pub mod riccati;
 pub mod clarabel;
 
 use crate::control::interface::ControlError;
+use crate::linalg::kernels::{mul, tr_mul};
 use alloc::vec;
 use alloc::vec::Vec;
 use core::fmt;
@@ -192,11 +193,12 @@ impl<const NX: usize, const NU: usize> OcpQp<NX, NU> {
         let mut res = KktResidual::default();
         let up = |v: &mut f64, x: f64| *v = v.max(x.abs());
         for k in 0..n {
-            let g = self.r[k] * sol.u[k] + self.rv[k] + self.b[k].transpose() * sol.pi[k]
+            let g = mul(&self.r[k], &sol.u[k]) + self.rv[k] + tr_mul(&self.b[k], &sol.pi[k])
                 - sol.lam_u_lo[k]
                 + sol.lam_u_hi[k];
             g.iter().for_each(|v| up(&mut res.stationarity, *v));
-            let d = self.a[k] * sol.x[k] + self.b[k] * sol.u[k] + self.c[k] - sol.x[k + 1];
+            let d =
+                mul(&self.a[k], &sol.x[k]) + mul(&self.b[k], &sol.u[k]) + self.c[k] - sol.x[k + 1];
             d.iter().for_each(|v| up(&mut res.equality, *v));
             for i in 0..NU {
                 bound_terms(&mut res, sol.u[k][i] - self.u_lo[k][i], sol.lam_u_lo[k][i]);
@@ -204,10 +206,10 @@ impl<const NX: usize, const NU: usize> OcpQp<NX, NU> {
             }
         }
         for k in 1..=n {
-            let mut g = self.q[k] * sol.x[k] + self.qv[k] - sol.pi[k - 1] - sol.lam_x_lo[k]
+            let mut g = mul(&self.q[k], &sol.x[k]) + self.qv[k] - sol.pi[k - 1] - sol.lam_x_lo[k]
                 + sol.lam_x_hi[k];
             if k < n {
-                g += self.a[k].transpose() * sol.pi[k];
+                g += tr_mul(&self.a[k], &sol.pi[k]);
             }
             g.iter().for_each(|v| up(&mut res.stationarity, *v));
             for i in 0..NX {

@@ -45,6 +45,7 @@
 //! QP's linear terms (`q_k`, `r_k`, `c_k`, `x_0`, `l1`).
 
 use super::{OcpQp, QpError, QpInfo, QpParams, QpSolution, QpSolver};
+use crate::linalg::kernels::{mul, tr_mul};
 use crate::linalg::Cholesky;
 use alloc::vec;
 use alloc::vec::Vec;
@@ -359,7 +360,7 @@ impl<const NX: usize, const NU: usize> RiccatiIpm<NX, NU> {
                     qp.u_hi[k][i].max(qp.u_lo[k][i]),
                 );
             }
-            sol.x[k + 1] = qp.a[k] * sol.x[k] + qp.b[k] * sol.u[k] + qp.c[k];
+            sol.x[k + 1] = mul(&qp.a[k], &sol.x[k]) + mul(&qp.b[k], &sol.u[k]) + qp.c[k];
             sol.pi[k] = SVector::zeros();
         }
         for j in 0..self.rows.len() {
@@ -414,14 +415,15 @@ impl<const NX: usize, const NU: usize> RiccatiIpm<NX, NU> {
     fn residuals(&mut self, qp: &OcpQp<NX, NU>, sol: &QpSolution<NX, NU>) -> (f64, f64) {
         let n = self.n;
         for k in 0..n {
-            self.r_u[k] = qp.r[k] * sol.u[k] + qp.rv[k] + qp.b[k].transpose() * sol.pi[k];
-            self.r_dyn[k] = qp.a[k] * sol.x[k] + qp.b[k] * sol.u[k] + qp.c[k] - sol.x[k + 1];
+            self.r_u[k] = mul(&qp.r[k], &sol.u[k]) + qp.rv[k] + tr_mul(&qp.b[k], &sol.pi[k]);
+            self.r_dyn[k] =
+                mul(&qp.a[k], &sol.x[k]) + mul(&qp.b[k], &sol.u[k]) + qp.c[k] - sol.x[k + 1];
         }
         self.r_x[0] = SVector::zeros();
         for k in 1..=n {
-            let mut g = qp.q[k] * sol.x[k] + qp.qv[k] - sol.pi[k - 1];
+            let mut g = mul(&qp.q[k], &sol.x[k]) + qp.qv[k] - sol.pi[k - 1];
             if k < n {
-                g += qp.a[k].transpose() * sol.pi[k];
+                g += tr_mul(&qp.a[k], &sol.pi[k]);
             }
             self.r_x[k] = g;
         }
@@ -516,8 +518,8 @@ impl<const NX: usize, const NU: usize> RiccatiIpm<NX, NU> {
         self.p[n] = p;
         for k in (0..n).rev() {
             let pn = self.p[k + 1];
-            let bp = qp.b[k].transpose() * pn;
-            let mut re = qp.r[k] + bp * qp.b[k];
+            let bp = tr_mul(&qp.b[k], &pn);
+            let mut re = qp.r[k] + mul(&bp, &qp.b[k]);
             for i in 0..NU {
                 re[(i, i)] += self.h_u[k][i];
             }
@@ -534,7 +536,7 @@ impl<const NX: usize, const NU: usize> RiccatiIpm<NX, NU> {
             let ch = Cholesky::new(&scaled, 1e-14).map_err(|_| QpError::NotConvex { stage: k })?;
             self.chol[k] = ch;
             self.scale[k] = d;
-            let se = bp * qp.a[k];
+            let se = mul(&bp, &qp.a[k]);
             let mut kk = -se;
             self.solve_re(k, &mut kk);
             self.k[k] = kk;
@@ -547,8 +549,8 @@ impl<const NX: usize, const NU: usize> RiccatiIpm<NX, NU> {
                 for i in 0..NU {
                     rt[(i, i)] += self.h_u[k][i];
                 }
-                let acl = qp.a[k] + qp.b[k] * kk;
-                let mut pk = qp.q[k] + kk.transpose() * rt * kk + acl.transpose() * pn * acl;
+                let acl = qp.a[k] + mul(&qp.b[k], &kk);
+                let mut pk = qp.q[k] + tr_mul(&kk, &mul(&rt, &kk)) + tr_mul(&acl, &mul(&pn, &acl));
                 for i in 0..NX {
                     pk[(i, i)] += self.h_x[k][i];
                 }
@@ -579,21 +581,21 @@ impl<const NX: usize, const NU: usize> RiccatiIpm<NX, NU> {
         let n = self.n;
         self.pv[n] = self.g_x[n];
         for k in (0..n).rev() {
-            let w = self.p[k + 1] * self.r_dyn[k] + self.pv[k + 1];
-            let mut kf = -(self.g_u[k] + qp.b[k].transpose() * w);
+            let w = mul(&self.p[k + 1], &self.r_dyn[k]) + self.pv[k + 1];
+            let mut kf = -(self.g_u[k] + tr_mul(&qp.b[k], &w));
             self.solve_re(k, &mut kf);
             self.kff[k] = kf;
             if k >= 1 {
-                self.pv[k] = self.g_x[k] + qp.a[k].transpose() * w + self.se[k].transpose() * kf;
+                self.pv[k] = self.g_x[k] + tr_mul(&qp.a[k], &w) + tr_mul(&self.se[k], &kf);
             }
         }
         self.dx[0] = SVector::zeros();
         for k in 0..n {
-            let du = self.k[k] * self.dx[k] + self.kff[k];
+            let du = mul(&self.k[k], &self.dx[k]) + self.kff[k];
             self.du[k] = du;
-            let dx = qp.a[k] * self.dx[k] + qp.b[k] * du + self.r_dyn[k];
+            let dx = mul(&qp.a[k], &self.dx[k]) + mul(&qp.b[k], &du) + self.r_dyn[k];
             self.dx[k + 1] = dx;
-            self.dpi[k] = self.p[k + 1] * dx + self.pv[k + 1];
+            self.dpi[k] = mul(&self.p[k + 1], &dx) + self.pv[k + 1];
         }
     }
 

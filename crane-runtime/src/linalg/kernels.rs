@@ -1,6 +1,8 @@
 //! Small dense kernels on fixed-size matrices for the per-period hot paths (the warm Riccati
 //! residual, the matrix exponential, the filter's covariance propagation, the doubling steps
-//! of the cold solve).
+//! of the cold solve, the NMPC's Riccati QP and shooting sensitivities). They are
+//! `#[inline(always)]` loops, so they stay fast in the dev profile too, where nalgebra's
+//! product is a call per column.
 //!
 //! Two versions of each: a portable one (flat loops over the column-major storage with
 //! constant trip counts, which the compiler unrolls and vectorizes with SSE2 on the baseline

@@ -402,6 +402,36 @@ pub(crate) fn tr_mul<const N: usize, const K: usize, const M: usize>(
     mul(&transpose(a), b)
 }
 
+/// `a + b` entry by entry (a plain loop: nalgebra's bits, without its iterator adapters,
+/// which the dev profile does not inline).
+#[cfg(any(feature = "alloc", test))]
+#[inline(always)]
+pub(crate) fn add<const R: usize, const C: usize>(
+    a: &SMatrix<f64, R, C>,
+    b: &SMatrix<f64, R, C>,
+) -> SMatrix<f64, R, C> {
+    let mut c = *a;
+    let (cs, bs) = (c.as_mut_slice(), b.as_slice());
+    for i in 0..R * C {
+        cs[i] += bs[i];
+    }
+    c
+}
+
+/// `(a + a') / 2` (the same bits as nalgebra's `(a + a.transpose()) * 0.5`).
+#[cfg(any(feature = "alloc", test))]
+#[inline(always)]
+pub(crate) fn symmetrized<const N: usize>(a: &SMatrix<f64, N, N>) -> SMatrix<f64, N, N> {
+    let mut c = *a;
+    let (cs, s) = (c.as_mut_slice(), a.as_slice());
+    for j in 0..N {
+        for i in 0..N {
+            cs[i + j * N] = (s[i + j * N] + s[j + i * N]) * 0.5;
+        }
+    }
+    c
+}
+
 /// The portable [`mul_tr`].
 #[inline(always)]
 fn mul_tr_portable_to<const N: usize, const K: usize, const M: usize>(
@@ -515,6 +545,17 @@ mod tests {
             close_to_product(&tr_mul(&a, &b), &(a.transpose() * b), &bound);
             let bound = a.abs().transpose() * v.abs();
             close_to_product(&tr_mul(&a, &v), &(a.transpose() * v), &bound);
+        }
+    }
+
+    #[test]
+    fn sums_give_nalgebras_bits() {
+        let mut seed = 13u64;
+        for _ in 0..20 {
+            let a = SMatrix::<f64, 8, 8>::from_fn(|_, _| uniform(&mut seed));
+            let b = SMatrix::<f64, 8, 8>::from_fn(|_, _| uniform(&mut seed));
+            assert_eq!(add(&a, &b), a + b);
+            assert_eq!(symmetrized(&a), (a + a.transpose()) * 0.5);
         }
     }
 

@@ -45,7 +45,7 @@
 //! QP's linear terms (`q_k`, `r_k`, `c_k`, `x_0`, `l1`).
 
 use super::{OcpQp, QpError, QpInfo, QpParams, QpSolution, QpSolver};
-use crate::linalg::kernels::{mul, tr_mul};
+use crate::linalg::kernels::{add, mul, symmetrized, tr_mul};
 use crate::linalg::Cholesky;
 use alloc::vec;
 use alloc::vec::Vec;
@@ -549,12 +549,15 @@ impl<const NX: usize, const NU: usize> RiccatiIpm<NX, NU> {
                 for i in 0..NU {
                     rt[(i, i)] += self.h_u[k][i];
                 }
-                let acl = qp.a[k] + mul(&qp.b[k], &kk);
-                let mut pk = qp.q[k] + tr_mul(&kk, &mul(&rt, &kk)) + tr_mul(&acl, &mul(&pn, &acl));
+                let acl = add(&qp.a[k], &mul(&qp.b[k], &kk));
+                let mut pk = add(
+                    &add(&qp.q[k], &tr_mul(&kk, &mul(&rt, &kk))),
+                    &tr_mul(&acl, &mul(&pn, &acl)),
+                );
                 for i in 0..NX {
                     pk[(i, i)] += self.h_x[k][i];
                 }
-                self.p[k] = (pk + pk.transpose()) * 0.5;
+                self.p[k] = symmetrized(&pk);
             }
         }
         Ok(())

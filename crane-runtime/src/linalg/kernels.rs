@@ -402,8 +402,8 @@ pub(crate) fn tr_mul<const N: usize, const K: usize, const M: usize>(
     mul(&transpose(a), b)
 }
 
-/// `a + b` entry by entry (a plain loop: nalgebra's bits, without its iterator adapters,
-/// which the dev profile does not inline).
+/// `a + b` entry by entry (a plain loop over the storage: nalgebra's bits, and as fast in the
+/// dev profile as in release, where nalgebra's zipped iterators are not).
 #[cfg(any(feature = "alloc", test))]
 #[inline(always)]
 pub(crate) fn add<const R: usize, const C: usize>(

@@ -402,8 +402,7 @@ pub(crate) fn tr_mul<const N: usize, const K: usize, const M: usize>(
     mul(&transpose(a), b)
 }
 
-/// `a + b` entry by entry (a plain loop over the storage: nalgebra's bits, and as fast in the
-/// dev profile as in release, where nalgebra's zipped iterators are not).
+/// `a + b` entry by entry (a plain loop over the storage, with nalgebra's bits).
 #[cfg(any(feature = "alloc", test))]
 #[inline(always)]
 pub(crate) fn add<const R: usize, const C: usize>(

@@ -34,7 +34,7 @@ use super::disturbance::{DisturbanceState, InputDisturbanceModel};
 use super::interface::EstimateError;
 use super::params::HinfFilterParams;
 use crate::integrate::rk4_period;
-use crate::linalg::kernels::{mul, mul_tr};
+use crate::linalg::kernels::{mul, mul_tr, symmetrize};
 use crate::linalg::{expm, expm_integral_times, is_positive_definite, spd_inverse, ExpmError};
 use crate::model::{CraneModel, DynamicsError};
 use crate::stats::{LawStats, Stat, StatValue};
@@ -554,16 +554,6 @@ where
         self.p = p_next;
         self.stats.predictions += 1;
         Ok(())
-    }
-}
-
-fn symmetrize<const N: usize>(p: &mut SMatrix<f64, N, N>) {
-    for i in 0..N {
-        for j in 0..i {
-            let v = 0.5 * (p[(i, j)] + p[(j, i)]);
-            p[(i, j)] = v;
-            p[(j, i)] = v;
-        }
     }
 }
 

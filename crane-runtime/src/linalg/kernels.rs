@@ -417,18 +417,16 @@ pub(crate) fn add<const R: usize, const C: usize>(
     c
 }
 
-/// `(a + a') / 2` (the same bits as nalgebra's `(a + a.transpose()) * 0.5`).
-#[cfg(any(feature = "alloc", test))]
-#[inline(always)]
-pub(crate) fn symmetrized<const N: usize>(a: &SMatrix<f64, N, N>) -> SMatrix<f64, N, N> {
-    let mut c = *a;
-    let (cs, s) = (c.as_mut_slice(), a.as_slice());
+/// `m = (m + m') / 2` in place: each pair of off-diagonal entries set to its mean (the same
+/// bits as nalgebra's `(m + m.transpose()) * 0.5`).
+pub(crate) fn symmetrize<const N: usize>(m: &mut SMatrix<f64, N, N>) {
     for j in 0..N {
-        for i in 0..N {
-            cs[i + j * N] = (s[i + j * N] + s[j + i * N]) * 0.5;
+        for i in j + 1..N {
+            let v = 0.5 * (m[(i, j)] + m[(j, i)]);
+            m[(i, j)] = v;
+            m[(j, i)] = v;
         }
     }
-    c
 }
 
 /// The portable [`mul_tr`].
@@ -554,7 +552,9 @@ mod tests {
             let a = SMatrix::<f64, 8, 8>::from_fn(|_, _| uniform(&mut seed));
             let b = SMatrix::<f64, 8, 8>::from_fn(|_, _| uniform(&mut seed));
             assert_eq!(add(&a, &b), a + b);
-            assert_eq!(symmetrized(&a), (a + a.transpose()) * 0.5);
+            let mut s = a;
+            symmetrize(&mut s);
+            assert_eq!(s, (a + a.transpose()) * 0.5);
         }
     }
 

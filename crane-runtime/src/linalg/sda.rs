@@ -16,7 +16,7 @@
 //! step, no `2N` matrices. `G` may be indefinite (H-infinity); the step then needs
 //! `I + Gk Hk` invertible, which is checked.
 
-use super::kernels::{mul_to, mul_tr};
+use super::kernels::{mul_to, mul_tr, symmetrize};
 use super::lu::Lu;
 use nalgebra::SMatrix;
 
@@ -121,16 +121,6 @@ pub fn sda<const N: usize>(
         }
     }
     Err(SdaFailure::NotConverged)
-}
-
-fn symmetrize<const N: usize>(m: &mut SMatrix<f64, N, N>) {
-    for j in 0..N {
-        for i in j + 1..N {
-            let v = 0.5 * (m[(i, j)] + m[(j, i)]);
-            m[(i, j)] = v;
-            m[(j, i)] = v;
-        }
-    }
 }
 
 #[cfg(test)]

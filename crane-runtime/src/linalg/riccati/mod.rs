@@ -37,6 +37,7 @@ pub use info::RiccatiInfo;
 pub use params::RiccatiParams;
 pub use workspace::RiccatiWorkspace;
 
+use crate::linalg::kernels::symmetrize;
 use nalgebra::SMatrix;
 
 /// `S = (2/r) B B' - (1/rho^2) L L'` (paper eq. 99), symmetrized.
@@ -52,16 +53,6 @@ pub fn hinf_quadratic_term<const N: usize, const NU: usize>(
     let mut s = b * b.transpose() * (2.0 / r) - l * l.transpose() * (1.0 / (rho * rho));
     symmetrize(&mut s);
     s
-}
-
-fn symmetrize<const N: usize>(m: &mut SMatrix<f64, N, N>) {
-    for j in 0..N {
-        for i in j + 1..N {
-            let v = 0.5 * (m[(i, j)] + m[(j, i)]);
-            m[(i, j)] = v;
-            m[(j, i)] = v;
-        }
-    }
 }
 
 fn all_finite<const N: usize>(m: &SMatrix<f64, N, N>) -> bool {

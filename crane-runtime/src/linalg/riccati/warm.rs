@@ -27,7 +27,6 @@ use super::cold::newton_refine;
 use super::error::RiccatiError;
 use super::info::RiccatiInfo;
 use super::params::RiccatiParams;
-use super::symmetrize;
 use super::workspace::RiccatiWorkspace;
 #[cfg(feature = "alloc")]
 use super::workspace::{
@@ -37,6 +36,7 @@ use super::workspace::{
 use crate::linalg::cholesky::is_positive_definite;
 #[cfg(feature = "alloc")]
 use crate::linalg::kernels::mul;
+use crate::linalg::kernels::symmetrize;
 use crate::linalg::lyapunov::solve_quasi_triangular_lyapunov;
 use crate::linalg::newton::care_residual;
 #[cfg(feature = "alloc")]

@@ -45,7 +45,7 @@
 //! QP's linear terms (`q_k`, `r_k`, `c_k`, `x_0`, `l1`).
 
 use super::{OcpQp, QpError, QpInfo, QpParams, QpSolution, QpSolver};
-use crate::linalg::kernels::{add, mul, symmetrized, tr_mul};
+use crate::linalg::kernels::{add, mul, symmetrize, tr_mul};
 use crate::linalg::Cholesky;
 use alloc::vec;
 use alloc::vec::Vec;
@@ -557,7 +557,8 @@ impl<const NX: usize, const NU: usize> RiccatiIpm<NX, NU> {
                 for i in 0..NX {
                     pk[(i, i)] += self.h_x[k][i];
                 }
-                self.p[k] = symmetrized(&pk);
+                symmetrize(&mut pk);
+                self.p[k] = pk;
             }
         }
         Ok(())

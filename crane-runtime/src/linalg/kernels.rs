@@ -196,6 +196,82 @@ pub(crate) mod x86 {
         true
     }
 
+    /// [`solve_pair_in_place`](crate::linalg::gauss_jordan::solve_pair_in_place) with fused
+    /// updates (the same pivots and operations, each update rounded once) on column-major
+    /// `N x N` slices: `a` is overwritten, `b1` and `b2` become `A^-1 b1` and `A^-1 b2`.
+    /// False if a pivot is not finite or not above `tiny`.
+    #[target_feature(enable = "avx2,fma")]
+    pub(crate) unsafe fn gauss_jordan_pair<const N: usize>(
+        a: &mut [f64],
+        b1: &mut [f64],
+        b2: &mut [f64],
+        tiny: f64,
+    ) -> bool {
+        debug_assert!(a.len() == N * N && b1.len() == N * N && b2.len() == N * N);
+        /// `col -= f l` over the `N` rows.
+        #[inline(always)]
+        unsafe fn update<const N: usize>(col: *mut f64, f: f64, l: &[f64; N]) {
+            let fv = _mm256_set1_pd(f);
+            let mut i = 0;
+            while i + 4 <= N {
+                let v = _mm256_fnmadd_pd(
+                    _mm256_loadu_pd(l.as_ptr().add(i)),
+                    fv,
+                    _mm256_loadu_pd(col.add(i)),
+                );
+                _mm256_storeu_pd(col.add(i), v);
+                i += 4;
+            }
+            while i < N {
+                *col.add(i) = fma1(-l[i], f, *col.add(i));
+                i += 1;
+            }
+        }
+        for k in 0..N {
+            let mut p = k;
+            let mut best = a[k + k * N].abs();
+            for i in k + 1..N {
+                let v = a[i + k * N].abs();
+                if v > best {
+                    best = v;
+                    p = i;
+                }
+            }
+            if !(best > tiny) || !best.is_finite() {
+                return false;
+            }
+            if p != k {
+                for j in k..N {
+                    a.swap(k + j * N, p + j * N);
+                }
+                for j in 0..N {
+                    b1.swap(k + j * N, p + j * N);
+                    b2.swap(k + j * N, p + j * N);
+                }
+            }
+            let inv = 1.0 / a[k + k * N];
+            let mut l = [0.0; N];
+            l.copy_from_slice(&a[k * N..(k + 1) * N]);
+            l[k] = 0.0;
+            // Row `k` is scaled after each column's update (which leaves it alone, `l[k] = 0`):
+            // a scalar store just before the update's wide loads of the same column would
+            // stall their store forwarding.
+            for j in k + 1..N {
+                let f = a[k + j * N] * inv;
+                update::<N>(a.as_mut_ptr().add(j * N), f, &l);
+                a[k + j * N] = f;
+            }
+            for b in [&mut *b1, &mut *b2] {
+                for j in 0..N {
+                    let f = b[k + j * N] * inv;
+                    update::<N>(b.as_mut_ptr().add(j * N), f, &l);
+                    b[k + j * N] = f;
+                }
+            }
+        }
+        true
+    }
+
     /// [`solve_factored_in_place`](crate::linalg::lu::solve_factored_in_place) with fused
     /// updates.
     #[target_feature(enable = "avx2,fma")]

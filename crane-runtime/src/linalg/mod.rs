@@ -51,6 +51,7 @@
 mod cholesky;
 mod expm;
 mod expm_integral;
+mod gauss_jordan;
 mod hamiltonian;
 pub(crate) mod kernels;
 pub use kernels::{set_simd, simd_in_use};

@@ -12,10 +12,12 @@
 //! E+ = E (I + Gk Hk)^-1 E,  G+ = Gk + E (I + Gk Hk)^-1 Gk E',  H+ = Hk + E' Hk (I + Gk Hk)^-1 E
 //! ```
 //!
-//! `Hk -> X` quadratically, with error `~ max|mu|^(2^k)`. Only `N x N` operations: one LU per
-//! step, no `2N` matrices. `G` may be indefinite (H-infinity); the step then needs
-//! `I + Gk Hk` invertible, which is checked.
+//! `Hk -> X` quadratically, with error `~ max|mu|^(2^k)`. Only `N x N` operations: one
+//! elimination per step (Gauss-Jordan on both right-hand sides, [`super::gauss_jordan`]), no
+//! `2N` matrices. `G` may be indefinite (H-infinity); the step then needs `I + Gk Hk`
+//! invertible, which is checked.
 
+use super::gauss_jordan::solve_pair_in_place;
 use super::kernels::{mul_to, mul_tr, symmetrize};
 use super::lu::Lu;
 use nalgebra::SMatrix;
@@ -88,11 +90,10 @@ pub fn sda<const N: usize>(
         for i in 0..N {
             m[(i, i)] += 1.0;
         }
-        let lu = Lu::new(&m, PIVOT).map_err(|_| SdaFailure::Breakdown)?;
+        // E1 = M^-1 E, G1 = M^-1 Gk.
         let mut e1 = ek;
-        lu.solve_in_place(&mut e1);
         let mut g1 = gk;
-        lu.solve_in_place(&mut g1);
+        solve_pair_in_place(&m, PIVOT, &mut e1, &mut g1).map_err(|_| SdaFailure::Breakdown)?;
         // H+ = Hk + E' (Hk E1).
         mul_to(&hk, &e1, &mut tmp);
         mul_to(&ek.transpose(), &tmp, &mut tmp2);

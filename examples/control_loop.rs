@@ -12,7 +12,9 @@
 //! Modes: `record` (only the recorded run, the baseline to subtract), `step N` (N periods of
 //! `control/step`: filter update, controller step, filter time update), `filter N` (N periods
 //! of `control/filter_step`), `warm N` (N warm Riccati solves of `control/riccati/warm`),
-//! `cold N` (N cold solves of `control/riccati/cold`), `simulate N` (N runs of test 1).
+//! `cold N` (N cold solves of `control/riccati/cold`), `simulate N` (N runs of test 1),
+//! `time-cold N ROUNDS` (the cold solves timed in rounds of N, as `scripts/slicot/harness.c`
+//! times SLICOT), `export FILE` (`Q` and every instant's `A` and `S`, for that harness).
 
 #[cfg(model = "tower")]
 mod driver {
@@ -193,8 +195,14 @@ mod driver {
             compare(&args[2], &args[3], &args[4]);
             return;
         }
-        let n: usize = args.get(2).map_or(6000, |s| s.parse().expect("a count"));
+        let n: usize = match mode {
+            "export" => 0,
+            _ => args.get(2).map_or(6000, |s| s.parse().expect("a count")),
+        };
         let mut dump = Dump(args.get(3).map(|_| Vec::new()));
+        if mode == "export" {
+            dump.0 = Some(Vec::new());
+        }
         let run = recorded_test1();
         let ctrl = tower_controller_params();
         let p = Params::default();
@@ -276,6 +284,50 @@ mod driver {
                     println!("warm {warm} bound {bound} iterations {it}: {count}");
                 }
             }
+            "export" => {
+                // The cold solves' data for an outside solver (scripts/slicot): the count,
+                // Q, then A and S of every instant, column-major little-endian f64.
+                let mut data = vec![run.len() as f64];
+                data.extend_from_slice(ctrl.q.as_slice());
+                for i in &run {
+                    data.extend_from_slice(i.a.as_slice());
+                    data.extend_from_slice(i.s.as_slice());
+                }
+                dump.0 = Some(data);
+            }
+            "time-cold" => {
+                // Nanoseconds per cold solve, timed as scripts/slicot/harness.c times SLICOT:
+                // `n` solves per round, the median and the smallest round of `rounds`.
+                let rounds: usize = args.get(3).map_or(21, |s| s.parse().expect("a count"));
+                dump.0 = None;
+                let mut out = M8::zeros();
+                let mut per_call = Vec::with_capacity(rounds);
+                let mut k = 0usize;
+                for _ in 0..rounds {
+                    let start = std::time::Instant::now();
+                    for _ in 0..n {
+                        let i = &run[(37 * k) % run.len()];
+                        k += 1;
+                        let mut ws = RiccatiWorkspace::<8>::new();
+                        let r = solve_care(
+                            black_box(&i.a),
+                            &i.s,
+                            &ctrl.q,
+                            &ctrl.riccati,
+                            &mut ws,
+                            &mut out,
+                        );
+                        black_box(r.is_ok());
+                    }
+                    per_call.push(start.elapsed().as_nanos() as f64 / n as f64);
+                }
+                per_call.sort_by(f64::total_cmp);
+                println!(
+                    "median {:.1} min {:.1}",
+                    per_call[per_call.len() / 2],
+                    per_call[0]
+                );
+            }
             "warm" | "cold" => {
                 let mut out = M8::zeros();
                 let mut ws = RiccatiWorkspace::<8>::new();
@@ -313,7 +365,12 @@ mod driver {
             }
             other => panic!("unknown mode {other}"),
         }
-        if let (Some(d), Some(path)) = (&dump.0, args.get(3)) {
+        let path = if mode == "export" {
+            args.get(2)
+        } else {
+            args.get(3)
+        };
+        if let (Some(d), Some(path)) = (&dump.0, path) {
             let mut f = std::fs::File::create(path).expect("dump file");
             for v in d {
                 f.write_all(&v.to_le_bytes()).expect("write");

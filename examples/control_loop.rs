@@ -268,6 +268,8 @@ mod driver {
                 let mut out = M8::zeros();
                 let mut ws = RiccatiWorkspace::<8>::new();
                 let mut hist = std::collections::BTreeMap::new();
+                // Runs of consecutive instants whose solve was accepted through the Schur form.
+                let mut exact_runs: Vec<(usize, usize)> = Vec::new();
                 for k in 0..n {
                     if k % run.len() == 0 {
                         ws.reset();
@@ -279,7 +281,18 @@ mod driver {
                         Err(_) => (false, false, usize::MAX),
                     };
                     *hist.entry(key).or_insert(0usize) += 1;
+                    if !key.1 {
+                        match exact_runs.last_mut() {
+                            Some((_, end)) if *end + 1 == k => *end = k,
+                            _ => exact_runs.push((k, k)),
+                        }
+                    }
                 }
+                let runs: Vec<String> = exact_runs
+                    .iter()
+                    .map(|(a, b)| if a == b { format!("{a}") } else { format!("{a}-{b}") })
+                    .collect();
+                println!("accepted through the Schur form: {}", runs.join(" "));
                 for ((warm, bound, it), count) in hist {
                     println!("warm {warm} bound {bound} iterations {it}: {count}");
                 }

@@ -6,7 +6,7 @@
 //! are both front ends over this.
 
 use crate::basin::BasinOutcome;
-use crate::compare::{CompareJob, ComparePlan, Comparer, LawResult, TestComparison};
+use crate::compare::{CompareJob, ComparePlan, CompareReport, Comparer, LawResult, TestComparison};
 use crate::control_loop::{ControlLoop, DrivenLoop};
 use crate::error::Error;
 use crate::eval::{Evaluation, Jacobians};
@@ -61,14 +61,14 @@ pub trait AnyModel: Sync {
     /// Runs every law on every test (`crane compare`); writes `compare.md`,
     /// `compare_timing.md`, and per test a figure, a replay page and (with `sweep`, every law
     /// again with its `r` scaled by [`crate::compare::EFFORT_FACTORS`]) the effort figure into
-    /// `dir`; returns the report.
+    /// `dir`; returns the report and how many runs completed.
     fn compare(
         &self,
         dir: &Path,
         options: &RunOptions,
         sweep: bool,
         progress: &mut Progress,
-    ) -> Result<String, Error>;
+    ) -> Result<CompareReport, Error>;
     /// Every law on every test, as [`AnyModel::compare`] runs them: the settings header and
     /// each test's outcomes; the files of [`AnyModel::compare`] are written into `dir` if
     /// one is given.
@@ -278,14 +278,15 @@ where
         options: &RunOptions,
         sweep: bool,
         progress: &mut Progress,
-    ) -> Result<String, Error> {
+    ) -> Result<CompareReport, Error> {
         let c = crate::compare::compare::<M, NQ, NX, NU, NY>(
             &self.model_ref(),
             options,
             sweep,
             progress,
         )?;
-        write_comparison::<M, NQ, NX, NU>(dir, self.key, &c)
+        let text = write_comparison::<M, NQ, NX, NU>(dir, self.key, &c)?;
+        Ok(CompareReport::new(text, &c.tests))
     }
 
     fn compare_tests(

@@ -159,6 +159,34 @@ impl LawResult {
     }
 }
 
+/// What `crane compare` reports: the markdown it wrote, and how many of its runs (every law on
+/// every test, the effort sweep aside) finished without diverging.
+#[derive(Clone, Debug)]
+pub struct CompareReport {
+    /// The report (`compare.md`).
+    pub text: String,
+    /// Runs of a law on a test.
+    pub runs: usize,
+    /// Those that were made and did not diverge.
+    pub completed: usize,
+}
+
+impl CompareReport {
+    /// The report of `tests`, whose markdown is `text`.
+    pub fn new(text: String, tests: &[TestComparison]) -> Self {
+        let all = tests.iter().flat_map(|t| &t.runs);
+        let completed = all
+            .clone()
+            .filter(|r| matches!(&r.outcome, Ok(l) if l.diverged.is_none()))
+            .count();
+        Self {
+            text,
+            runs: all.count(),
+            completed,
+        }
+    }
+}
+
 /// The comparison of one test.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TestComparison {

@@ -1,6 +1,7 @@
 //! `crane compare`: every control law on every test of a model's study.
 
 use super::{model, CliError, RunArgs};
+use crane::error::failed;
 use crane::report::stdout::{emit, note};
 use crane::report::Progress;
 use std::path::PathBuf;
@@ -41,10 +42,19 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         .clone()
         .unwrap_or_else(|| PathBuf::from("results").join(m.key()));
     let mut progress = Progress::new(runs);
-    let text = m.compare(&dir, &options, !args.no_sweep, &mut progress)?;
+    let report = m.compare(&dir, &options, !args.no_sweep, &mut progress)?;
     note(&format!(
         "wrote {}/compare.md, compare_timing.md, compare_<test>.svg, compare_effort_<test>.svg and compare_<test>.html\n",
         dir.display()
     ));
-    emit(|out| writeln!(out, "{text}")).map(drop)
+    emit(|out| writeln!(out, "{}", report.text))?;
+    // Some laws failing on some tests is a finding; none completing is a failed comparison.
+    if report.completed == 0 {
+        return Err(failed(format!(
+            "no run of the comparison completed: all {} runs of a law on a test failed or diverged ({}/compare.md says why each stopped).",
+            report.runs,
+            dir.display()
+        )));
+    }
+    Ok(())
 }

@@ -90,6 +90,56 @@ fn classes_map_to_exit_codes() {
     }
 }
 
+/// A comparison in which every run diverges (a 500 N wind on the payload: every law's trolley
+/// is blown out of its range within a second) is a failed command, exit code 1, with its
+/// report written; the shipped study's comparison, where runs complete, exits 0 (the
+/// package's and the suite's comparison checks).
+#[test]
+fn a_comparison_in_which_every_run_fails_exits_with_failure() {
+    // The hard study's settings (its robustness sweep names no test), with one test.
+    let study = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/model/tower_crane.hard.study.ron"
+    ))
+    .unwrap();
+    let head = &study[..study.find("\n    tests: [").expect("the study's tests")];
+    let text = format!(
+        "{head}\n    tests: [\n        (name: \"storm\", description: \"hold eta 2.0 m in 500 N of wind\",\n         duration: 5.0, x0: {{\"eta\": 2.0}}, reference: Constant({{\"eta\": 2.0}}),\n         wind: (point: \"payload\", steady: [500.0, 0.0, 0.0])),\n    ],\n)\n"
+    );
+    let dir = tmp("storm");
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("storm.study.ron");
+    std::fs::write(&path, text).unwrap();
+    let out = dir.join("out");
+    let o = crane(&[
+        "compare",
+        "--model",
+        "tower",
+        "--study",
+        path.to_str().unwrap(),
+        "--no-sweep",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_well_behaved(&o, "compare in a storm");
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let laws = crane::study::Law::ALL.len();
+    let err = stderr(&o);
+    assert!(
+        err.contains(&format!(
+            "no run of the comparison completed: all {laws} runs"
+        )),
+        "{err}"
+    );
+    let report = std::fs::read_to_string(out.join("compare.md")).unwrap();
+    let diverged = report
+        .lines()
+        .filter(|l| l.starts_with("| ") && l.contains("| the run diverged at t = "))
+        .count();
+    assert_eq!(diverged, laws, "{report}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 /// A random JSON value: numbers huge, tiny, negative, integers, strings, nesting, and objects
 /// with duplicated keys.
 fn random_json(rng: &mut SplitMix64, depth: u32) -> String {

@@ -310,17 +310,16 @@ fn every_law_runs_on_the_same_tests_within_the_same_limits_and_at_equal_effort()
     let dir = std::env::temp_dir().join(format!("crane-compare-{}", std::process::id()));
     let m = find("double-pendulum").unwrap();
     let mut progress = crane::report::Progress::hidden(8);
-    let text = m
-        .compare(
-            &dir,
-            &RunOptions {
-                seed: 1,
-                ..RunOptions::default()
-            },
-            true,
-            &mut progress,
-        )
-        .unwrap();
+    let options = RunOptions {
+        seed: 1,
+        ..RunOptions::default()
+    };
+    let report = m.compare(&dir, &options, true, &mut progress).unwrap();
+    // Every law completes every test of this study.
+    let tests = m.tests(&options).unwrap().len();
+    assert_eq!(report.runs, tests * crane::study::Law::ALL.len());
+    assert_eq!(report.completed, report.runs);
+    let text = &report.text;
     for law in [
         "hinf",
         "paper (unlimited)",

@@ -290,7 +290,13 @@ mod driver {
                 }
                 let runs: Vec<String> = exact_runs
                     .iter()
-                    .map(|(a, b)| if a == b { format!("{a}") } else { format!("{a}-{b}") })
+                    .map(|(a, b)| {
+                        if a == b {
+                            format!("{a}")
+                        } else {
+                            format!("{a}-{b}")
+                        }
+                    })
                     .collect();
                 println!("accepted through the Schur form: {}", runs.join(" "));
                 for ((warm, bound, it), count) in hist {

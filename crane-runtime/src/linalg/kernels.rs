@@ -452,7 +452,6 @@ pub(crate) fn mul_tr<const N: usize, const K: usize, const M: usize>(
 }
 
 /// `a'` into a new matrix (a plain copy loop: no call, whatever the optimisation level).
-#[cfg(any(feature = "alloc", test))]
 #[inline(always)]
 pub(crate) fn transpose<const R: usize, const C: usize>(
     a: &SMatrix<f64, R, C>,
@@ -469,7 +468,6 @@ pub(crate) fn transpose<const R: usize, const C: usize>(
 
 /// `a' b` for `a` of `K x N` (`c_ij = sum_k a_ki b_kj`, terms in the order of `k`): `a'`
 /// copied, then [`mul`].
-#[cfg(any(feature = "alloc", test))]
 #[inline(always)]
 pub(crate) fn tr_mul<const N: usize, const K: usize, const M: usize>(
     a: &SMatrix<f64, K, N>,

@@ -13,13 +13,12 @@
 //! ```
 //!
 //! `Hk -> X` quadratically, with error `~ max|mu|^(2^k)`. Only `N x N` operations: one
-//! elimination per step (Gauss-Jordan on both right-hand sides, [`super::gauss_jordan`]), no
-//! `2N` matrices. `G` may be indefinite (H-infinity); the step then needs `I + Gk Hk`
+//! elimination per step (Gauss-Jordan on both right-hand sides, [`super::gauss_jordan`]; two
+//! more for the start, of `A_g` and `W'` with the identity beside), no `2N` matrices. `G` may be indefinite (H-infinity); the step then needs `I + Gk Hk`
 //! invertible, which is checked.
 
 use super::gauss_jordan::solve_pair_in_place;
-use super::kernels::{mul_to, mul_tr, symmetrize};
-use super::lu::Lu;
+use super::kernels::{mul, mul_to, mul_tr, symmetrize, tr_mul, transpose};
 use nalgebra::SMatrix;
 
 /// Why a doubling run stopped without a solution.
@@ -57,25 +56,23 @@ pub fn sda<const N: usize>(
     let id = SMatrix::<f64, N, N>::identity();
     let two_g = 2.0 * gamma;
     let ag = a - id * gamma;
-    let lu_a = Lu::new(&ag, PIVOT).map_err(|_| SdaFailure::Breakdown)?;
+    // A_g^-1 G and A_g^-1 by one elimination; H A_g^-1 as a product.
     let mut ainv_g = *g;
-    lu_a.solve_in_place(&mut ainv_g);
-    // H A_g^-1 = (A_g^-T H)' since H is symmetric.
-    let mut h_ainv = *h;
-    lu_a.solve_transpose_in_place(&mut h_ainv);
-    h_ainv.transpose_mut();
-    let w = ag.transpose() + h * ainv_g;
-    let lu_w = Lu::new(&w, PIVOT).map_err(|_| SdaFailure::Breakdown)?;
-    let mut hk = h_ainv;
-    lu_w.solve_in_place(&mut hk);
+    let mut ainv = id;
+    solve_pair_in_place(&ag, PIVOT, &mut ainv_g, &mut ainv).map_err(|_| SdaFailure::Breakdown)?;
+    let h_ainv = mul(h, &ainv);
+    let w = ag.transpose() + mul(h, &ainv_g);
+    // W^-T (A_g^-1 G)' and W^-T by one elimination of W'.
+    let mut gk = transpose(&ainv_g);
+    let mut ek = id;
+    solve_pair_in_place(&transpose(&w), PIVOT, &mut gk, &mut ek)
+        .map_err(|_| SdaFailure::Breakdown)?;
+    // H0 = 2g W^-1 H A_g^-1 = 2g (W^-T)' (H A_g^-1).
+    let mut hk = tr_mul(&ek, &h_ainv);
     hk *= two_g;
     // G0 = 2g (W^-T (A_g^-1 G)')'.
-    let mut gk = ainv_g.transpose();
-    lu_w.solve_transpose_in_place(&mut gk);
     gk.transpose_mut();
     gk *= two_g;
-    let mut ek = id;
-    lu_w.solve_transpose_in_place(&mut ek);
     ek *= two_g;
     ek += id;
     symmetrize(&mut gk);

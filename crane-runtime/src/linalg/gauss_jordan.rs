@@ -34,7 +34,7 @@ pub(crate) fn solve_pair_in_place<const N: usize>(
     b1: &mut SMatrix<f64, N, N>,
     b2: &mut SMatrix<f64, N, N>,
 ) -> Result<(), SingularMatrix> {
-    let scale = m.amax();
+    let scale = super::kernels::abs_max(m);
     if !scale.is_finite() || scale == 0.0 {
         return Err(SingularMatrix);
     }

@@ -368,6 +368,13 @@ pub(crate) mod x86 {
     }
 }
 
+/// `max |m_ij|` over the storage, NaN entries ignored as by nalgebra's `amax` (a plain loop:
+/// nalgebra's walks the matrix through a generic iterator, about twenty instructions an entry).
+#[inline(always)]
+pub(crate) fn abs_max<const R: usize, const C: usize>(m: &SMatrix<f64, R, C>) -> f64 {
+    m.as_slice().iter().fold(0.0f64, |s, v| s.max(v.abs()))
+}
+
 /// `c = a b`, each column of `c` accumulated in registers over the columns of `a` in order.
 #[inline(always)]
 pub(crate) fn mul_to<const N: usize, const K: usize, const M: usize>(

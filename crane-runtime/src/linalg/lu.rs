@@ -244,7 +244,7 @@ impl<const N: usize> Lu<N> {
     /// `rel_pivot = 0` rejects only exactly singular and non-finite matrices).
     #[inline]
     pub fn new(m: &SMatrix<f64, N, N>, rel_pivot: f64) -> Result<Self, SingularMatrix> {
-        let scale = m.amax();
+        let scale = super::kernels::abs_max(m);
         if !scale.is_finite() || scale == 0.0 {
             return Err(SingularMatrix);
         }

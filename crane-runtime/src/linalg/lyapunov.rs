@@ -164,7 +164,7 @@ pub fn solve_quasi_triangular_lyapunov<const N: usize>(
     c: &mut SMatrix<f64, N, N>,
 ) -> Result<(), SingularLyapunov> {
     let (blk, count) = blocks(t);
-    let tiny = f64::EPSILON * t.amax().max(f64::MIN_POSITIVE) * 1e-2;
+    let tiny = f64::EPSILON * super::kernels::abs_max(t).max(f64::MIN_POSITIVE) * 1e-2;
     // Rows of T as contiguous columns of T', so every update below is a contiguous axpy.
     let tt = t.transpose();
     let (ts, tts) = (t.as_slice(), tt.as_slice());

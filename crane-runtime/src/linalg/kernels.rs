@@ -368,6 +368,26 @@ pub(crate) mod x86 {
     }
 }
 
+/// The Frobenius norm, summed over the storage in four interleaved partial sums (a plain loop
+/// the compiler vectorizes; nalgebra's goes through a generic iterator).
+#[inline(always)]
+pub(crate) fn norm<const R: usize, const C: usize>(m: &SMatrix<f64, R, C>) -> f64 {
+    let s = m.as_slice();
+    let mut acc = [0.0f64; 4];
+    let chunks = s.chunks_exact(4);
+    let rest = chunks.remainder();
+    for c in chunks {
+        for (a, v) in acc.iter_mut().zip(c) {
+            *a += v * v;
+        }
+    }
+    let mut t = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+    for v in rest {
+        t += v * v;
+    }
+    crane_math::sqrt(t)
+}
+
 /// `max |m_ij|` over the storage, NaN entries ignored as by nalgebra's `amax` (a plain loop:
 /// nalgebra's walks the matrix through a generic iterator, about twenty instructions an entry).
 #[inline(always)]
@@ -624,6 +644,26 @@ mod tests {
             let bound = a.abs().transpose() * v.abs();
             close_to_product(&tr_mul(&a, &v), &(a.transpose() * v), &bound);
         }
+    }
+
+    #[test]
+    fn norm_and_largest_entry_match_nalgebras() {
+        let mut seed = 31u64;
+        for _ in 0..50 {
+            let m = SMatrix::<f64, 8, 8>::from_fn(|_, _| uniform(&mut seed) * 1e3);
+            assert!((norm(&m) - m.norm()).abs() <= 4.0 * f64::EPSILON * m.norm());
+            assert_eq!(abs_max(&m), m.amax());
+            let v = SMatrix::<f64, 7, 3>::from_fn(|_, _| uniform(&mut seed));
+            assert!((norm(&v) - v.norm()).abs() <= 4.0 * f64::EPSILON * v.norm());
+        }
+        let mut m = SMatrix::<f64, 3, 3>::identity();
+        m[(1, 2)] = f64::NAN;
+        assert!(norm(&m).is_nan());
+        // NaN entries are skipped by both, as the pivots' thresholds expect.
+        assert_eq!(abs_max(&m), m.amax());
+        m[(1, 2)] = f64::INFINITY;
+        assert_eq!(norm(&m), f64::INFINITY);
+        assert_eq!(abs_max(&m), f64::INFINITY);
     }
 
     #[test]

@@ -8,7 +8,8 @@
 //! saves the Schur decomposition per step.
 
 #[cfg(feature = "alloc")]
-use super::kernels::{mul, norms_squared3};
+use super::kernels::norms_squared3;
+use super::kernels::{mul, norm, tr_mul};
 use super::lyapunov::{solve_lyapunov_schur, SingularLyapunov};
 use nalgebra::SMatrix;
 
@@ -21,17 +22,17 @@ pub fn care_residual<const N: usize>(
     p: &SMatrix<f64, N, N>,
     out: &mut SMatrix<f64, N, N>,
 ) -> f64 {
-    let sp = s * p;
-    let ap = a.tr_mul(p);
-    let psp = p * sp;
+    let sp = mul(s, p);
+    let ap = tr_mul(a, p);
+    let psp = mul(p, &sp);
     // out = ap + ap' + q - psp, entry by entry on the contiguous storage.
     let apt = ap.transpose();
     let terms = ap.as_slice().iter().zip(apt.as_slice()).zip(q.as_slice());
     for ((o, ((x, xt), qv)), y) in out.as_mut_slice().iter_mut().zip(terms).zip(psp.as_slice()) {
         *o = x + xt + qv - y;
     }
-    let den = 2.0 * ap.norm() + q.norm() + psp.norm();
-    let num = out.norm();
+    let den = 2.0 * norm(&ap) + norm(q) + norm(&psp);
+    let num = norm(out);
     if den > 0.0 {
         num / den
     } else if num == 0.0 {

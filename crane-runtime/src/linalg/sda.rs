@@ -18,7 +18,7 @@
 //! invertible, which is checked.
 
 use super::gauss_jordan::solve_pair_in_place;
-use super::kernels::{mul, mul_to, mul_tr, symmetrize, tr_mul, transpose};
+use super::kernels::{mul, mul_to, mul_tr, norm, symmetrize, tr_mul, transpose};
 use nalgebra::SMatrix;
 
 /// Why a doubling run stopped without a solution.
@@ -94,8 +94,8 @@ pub fn sda<const N: usize>(
         // H+ = Hk + E' (Hk E1).
         mul_to(&hk, &e1, &mut tmp);
         mul_to(&ek.transpose(), &tmp, &mut tmp2);
-        let h_norm = hk.norm();
-        let dh = tmp2.norm();
+        let h_norm = norm(&hk);
+        let dh = norm(&tmp2);
         hk += tmp2;
         symmetrize(&mut hk);
         // G+ = Gk + (E G1) E'.
@@ -106,8 +106,8 @@ pub fn sda<const N: usize>(
         // E+ = E E1.
         mul_to(&ek, &e1, &mut tmp);
         ek = tmp;
-        let hn = hk.norm();
-        if !hn.is_finite() || !gk.norm().is_finite() {
+        let hn = norm(&hk);
+        if !hn.is_finite() || !norm(&gk).is_finite() {
             return Err(SdaFailure::Diverged);
         }
         if hn > 1e15 * (1.0 + h_norm.min(hn)) && it > 2 {

@@ -14,7 +14,7 @@ use super::params::RiccatiParams;
 use super::workspace::{RiccatiWorkspace, SchurBasis};
 use crate::linalg::cholesky::is_positive_definite;
 use crate::linalg::hamiltonian::closest_to_imaginary_axis;
-use crate::linalg::kernels::mul;
+use crate::linalg::kernels::{mul, norm};
 use crate::linalg::schur::{real_schur, schur_eigenvalues};
 use crate::linalg::sda::SdaFailure;
 use crate::linalg::symmetric::symmetric_eigenvalues;
@@ -98,7 +98,7 @@ pub(super) fn finalize_with_sx<const N: usize>(
         certify,
     } = candidate;
     let ac = a - sx;
-    let ac_norm = ac.norm();
+    let ac_norm = norm(&ac);
     let margin = params.axis_tolerance * ac_norm.max(1.0);
     if certify && is_positive_definite(x, params.definiteness_tolerance) {
         // Lyapunov certificates, cheapest first: with P itself (works when Q + PSP > 0, e.g.

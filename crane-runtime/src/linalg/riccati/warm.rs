@@ -231,7 +231,7 @@ fn operator_chord<const N: usize>(
     let mut prev = f64::INFINITY;
     let mut steps = 0;
     let mut worst_rate = 0.0f64;
-    let q_norm = q.norm();
+    let q_norm = crate::linalg::kernels::norm(q);
     // `x` stays exactly symmetric (the stored solution is, and every correction is), as the
     // residual of the chord steps requires.
     let (converged, residual) = loop {

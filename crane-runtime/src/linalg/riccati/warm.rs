@@ -14,7 +14,10 @@
 //! - a step that contracts by less than 0.25 (a jump the operator cannot follow, typical close
 //!   to `rho_min`) continues with chord steps in a fresh real Schur basis, then Newton steps,
 //!   and switches to [`WarmStart::SchurBasis`]: later warm solves first try chord steps in the
-//!   Schur basis of the last exact acceptance, until one contracts fast again.
+//!   Schur basis of the last exact acceptance, until one contracts fast again. While that basis
+//!   contracts by at most [`BASIS_REFRESH_RATE`] per step such a solve is certified by a
+//!   Lyapunov matrix and the basis is kept; beyond, the exact acceptance's Schur form
+//!   refreshes it.
 //!
 //! Without the operator (no `alloc`, or [`RiccatiWorkspace::without_operator`]) every warm
 //! solve takes that Schur-basis path. If all fails, [`solve_care`](super::solve_care) solves
@@ -47,6 +50,11 @@ use nalgebra::SMatrix;
 /// Chord contraction per step above which the next warm solve may rebuild the operator.
 #[cfg(feature = "alloc")]
 pub(super) const STALE_RATE: f64 = 5e-3;
+
+/// Chord contraction per step in the stored Schur basis up to which a warm solve keeps that
+/// basis (certified by a Lyapunov matrix) rather than refreshing it by an exact acceptance.
+#[cfg(feature = "alloc")]
+const BASIS_REFRESH_RATE: f64 = 2e-2;
 
 /// Warm solve from `ws.solution` (`params` validated by the caller). An error means "solve
 /// cold"; `p` and the stored solution are then untouched.
@@ -113,7 +121,13 @@ fn solve_with_operator<const N: usize>(
                 if !(rate > STALE_RATE) {
                     op.start = WarmStart::Operator;
                 }
-                return finalize(a, s, q, &x, exact(rel, steps), params, ws, p);
+                // While the stored basis still contracts fast it is kept, and a Lyapunov
+                // certificate shows stability without the Schur form (which would refresh it).
+                let candidate = Candidate {
+                    certify: rate <= BASIS_REFRESH_RATE,
+                    ..exact(rel, steps)
+                };
+                return finalize(a, s, q, &x, candidate, params, ws, p);
             }
             x = previous;
         }

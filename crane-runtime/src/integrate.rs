@@ -4,6 +4,7 @@
 //! hold), which is exactly what a sampled controller applies, so RK4 sees a smooth right-hand
 //! side inside each step and keeps its fourth order.
 
+use crate::linalg::kernels::all_finite;
 use crate::model::{split_state, CraneModel, DynamicsError};
 use nalgebra::SVector;
 
@@ -21,7 +22,7 @@ where
 {
     let mut xd = M::xdot(p, x, u)?;
     if tau_d.iter().any(|v| *v != 0.0) {
-        if !tau_d.iter().all(|v| v.is_finite()) {
+        if !all_finite(tau_d.as_slice()) {
             return Err(DynamicsError::NonFiniteInput);
         }
         let (q, _) = split_state::<NQ, NX>(x);
@@ -54,7 +55,7 @@ where
     let k3 = xdot_disturbed::<M, NQ, NX, NU>(p, &(x + k2 * (0.5 * h)), u, tau_d)?;
     let k4 = xdot_disturbed::<M, NQ, NX, NU>(p, &(x + k3 * h), u, tau_d)?;
     let next = x + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0);
-    if next.iter().all(|v| v.is_finite()) {
+    if all_finite(next.as_slice()) {
         Ok(next)
     } else {
         Err(DynamicsError::NonFiniteOutput { what: "x" })

@@ -533,7 +533,7 @@ pub fn join_state<const NQ: usize, const NX: usize>(
 /// `Ok(())` if every value is finite, else [`DynamicsError::NonFiniteInput`]: the input
 /// check of hand-written models.
 pub fn check_inputs(values: &[f64]) -> Result<(), DynamicsError> {
-    if values.iter().all(|v| v.is_finite()) {
+    if crate::linalg::kernels::all_finite(values) {
         Ok(())
     } else {
         Err(DynamicsError::NonFiniteInput)
@@ -546,7 +546,7 @@ pub fn finite_output<const R: usize, const C: usize>(
     what: &'static str,
     m: SMatrix<f64, R, C>,
 ) -> Result<SMatrix<f64, R, C>, DynamicsError> {
-    if m.iter().all(|v| v.is_finite()) {
+    if crate::linalg::kernels::all_finite(m.as_slice()) {
         Ok(m)
     } else {
         Err(DynamicsError::NonFiniteOutput { what })

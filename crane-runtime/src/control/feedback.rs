@@ -5,6 +5,7 @@
 use super::equilibrium::reference_input;
 use super::interface::ControlError;
 use super::params::ControllerParams;
+use crate::linalg::kernels::all_finite;
 use crate::model::CraneModel;
 use nalgebra::{SMatrix, SVector};
 
@@ -38,10 +39,10 @@ pub(crate) fn check_step_inputs<const NX: usize>(
     x_d: &SVector<f64, NX>,
     xdot_d: &SVector<f64, NX>,
 ) -> Result<(), ControlError> {
-    if !x_hat.iter().all(|v| v.is_finite()) {
+    if !all_finite(x_hat.as_slice()) {
         return Err(ControlError::NonFiniteState);
     }
-    if !x_d.iter().chain(xdot_d.iter()).all(|v| v.is_finite()) {
+    if !(all_finite(x_d.as_slice()) && all_finite(xdot_d.as_slice())) {
         return Err(ControlError::NonFiniteSetpoint);
     }
     Ok(())
@@ -135,7 +136,7 @@ pub(crate) fn state_feedback<const NX: usize, const NU: usize>(
             }
         }
     }
-    if !u_unclipped.iter().all(|v| v.is_finite()) {
+    if !all_finite(u_unclipped.as_slice()) {
         return Err(ControlError::NonFiniteInput);
     }
     let mut u = u_unclipped;

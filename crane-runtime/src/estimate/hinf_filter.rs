@@ -34,7 +34,7 @@ use super::disturbance::{DisturbanceState, InputDisturbanceModel};
 use super::interface::EstimateError;
 use super::params::HinfFilterParams;
 use crate::integrate::rk4_period;
-use crate::linalg::kernels::{mul, mul_tr, symmetrize};
+use crate::linalg::kernels::{all_finite, mul, mul_tr, symmetrize};
 use crate::linalg::{expm, expm_integral_times, is_positive_definite, spd_inverse, ExpmError};
 use crate::model::{CraneModel, DynamicsError};
 use crate::stats::{LawStats, Stat, StatValue};
@@ -385,8 +385,8 @@ where
             return Err(FilterError::NonFiniteMeasurement { index });
         }
         if let Some(gate) = self.params.innovation_gate {
-            let innovation = y - self.c * self.x;
-            let s = self.c * self.p * self.c.transpose() + self.params.r;
+            let innovation = y - mul(&self.c, &self.x);
+            let s = mul_tr(&mul(&self.c, &self.p), &self.c) + self.params.r;
             let mut reject = false;
             for i in 0..NY {
                 let nis = innovation[i] * innovation[i] / s[(i, i)];
@@ -456,9 +456,9 @@ where
         // P^- D = M^-1 (see the module docs), exactly symmetric.
         let p_post = m_inv;
         let gain = mul(&p_post, &self.ct_rinv);
-        let innovation = y - self.c * self.x;
-        let x_new = self.x + gain * innovation;
-        if !x_new.iter().chain(p_post.iter()).all(|v| v.is_finite()) {
+        let innovation = y - mul(&self.c, &self.x);
+        let x_new = self.x + mul(&gain, &innovation);
+        if !all_finite(x_new.as_slice()) || !all_finite(p_post.as_slice()) {
             return Err(FilterError::CovarianceNotPositive);
         }
         if let Some(dist) = &mut self.disturbance {
@@ -470,10 +470,11 @@ where
                 self.ct_rinv_c
             };
             let h_post = mul(&h, &p_post);
-            let d = dist.d + h * (x_new - self.x);
+            let d = dist.d + mul(&h, &(x_new - self.x));
             let mut pdd = dist.pdd - mul(&mul(&h_post, &lambda), &dist.pxd);
             symmetrize(&mut pdd);
-            if !(d.iter().chain(pdd.iter()).all(|v| v.is_finite())
+            if !(all_finite(d.as_slice())
+                && all_finite(pdd.as_slice())
                 && pdd.diagonal().iter().all(|v| *v > 0.0))
             {
                 return Err(FilterError::CovarianceNotPositive);
@@ -503,7 +504,7 @@ where
         u: &SVector<f64, NU>,
         ts: f64,
     ) -> Result<(), FilterError> {
-        if !(ts.is_finite() && ts > 0.0 && u.iter().all(|v| v.is_finite())) {
+        if !(ts.is_finite() && ts > 0.0 && all_finite(u.as_slice())) {
             return Err(FilterError::NonFiniteInput);
         }
         // The input the plant sees: the one applied plus the disturbance estimate.
@@ -512,7 +513,7 @@ where
             None => *u,
         };
         let lin = M::linearize(model, &self.x, &u_eff)?;
-        if !lin.a.iter().all(|v| v.is_finite()) {
+        if !all_finite(lin.a.as_slice()) {
             return Err(FilterError::Diverged);
         }
         let phi = expm(&(lin.a * ts))?;
@@ -540,11 +541,11 @@ where
         }
         symmetrize(&mut p_next);
         // 1e12 is far beyond any physical variance, and still far from overflow.
-        if !p_next.iter().all(|v| v.is_finite()) || p_next.trace() > 1e12 {
+        if !all_finite(p_next.as_slice()) || p_next.trace() > 1e12 {
             return Err(FilterError::Diverged);
         }
         if let (Some(dist), Some((pxd, pdd))) = (&mut self.disturbance, dist_next) {
-            if !pxd.iter().chain(pdd.iter()).all(|v| v.is_finite()) {
+            if !(all_finite(pxd.as_slice()) && all_finite(pdd.as_slice())) {
                 return Err(FilterError::Diverged);
             }
             dist.pxd = pxd;

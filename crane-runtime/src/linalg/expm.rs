@@ -12,7 +12,7 @@
 //! no squaring is the common case. The Pade denominator is solved by LU with partial pivoting
 //! (the operations of the shared [`Lu`](super::Lu), in fixed-length loops).
 
-use super::kernels::{mul, mul_to};
+use super::kernels::{all_finite, mul, mul_to};
 use core::fmt;
 use nalgebra::SMatrix;
 
@@ -66,10 +66,6 @@ fn norm1<const N: usize>(a: &SMatrix<f64, N, N>) -> f64 {
 }
 
 /// Every entry finite, on the contiguous storage without early exit (a vectorized loop).
-fn all_finite<const N: usize>(a: &SMatrix<f64, N, N>) -> bool {
-    a.as_slice().iter().fold(true, |ok, v| ok & v.is_finite())
-}
-
 /// Largest `||A||_1` of the Taylor branch: the remainder of the degree-12 Taylor polynomial
 /// is below `||A||^13 / 13! e^||A|| <= 3.5e-17`, relative to `||exp(A)|| >= e^-||A||` below
 /// `5e-17`, under half the unit roundoff (the same bound as Higham's Pade degrees).
@@ -111,13 +107,13 @@ fn taylor12<const N: usize>(a: &SMatrix<f64, N, N>) -> SMatrix<f64, N, N> {
 
 /// `exp(a)`, allocation-free.
 pub fn expm<const N: usize>(a: &SMatrix<f64, N, N>) -> Result<SMatrix<f64, N, N>, ExpmError> {
-    if !all_finite(a) {
+    if !all_finite(a.as_slice()) {
         return Err(ExpmError::NonFinite);
     }
     let norm = norm1(a);
     if norm <= TAYLOR_NORM {
         let r = taylor12(a);
-        return if all_finite(&r) {
+        return if all_finite(r.as_slice()) {
             Ok(r)
         } else {
             Err(ExpmError::NonFinite)
@@ -168,7 +164,7 @@ pub fn expm<const N: usize>(a: &SMatrix<f64, N, N>) -> Result<SMatrix<f64, N, N>
         mul_to(&r, &r, &mut next);
         r = next;
     }
-    if all_finite(&r) {
+    if all_finite(r.as_slice()) {
         Ok(r)
     } else {
         Err(ExpmError::NonFinite)

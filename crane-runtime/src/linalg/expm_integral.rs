@@ -7,7 +7,7 @@
 //! the halvings are undone with `phi_1(2X) = phi_1(X) (exp(X) + I) / 2`, `exp(2X) = exp(X)^2`.
 
 use super::expm::ExpmError;
-use super::kernels::mul_to;
+use super::kernels::{all_finite, mul_to};
 use nalgebra::SMatrix;
 
 /// `int_0^t exp(A s) ds` for finite `a` and `t >= 0`.
@@ -15,7 +15,7 @@ pub fn expm_integral<const N: usize>(
     a: &SMatrix<f64, N, N>,
     t: f64,
 ) -> Result<SMatrix<f64, N, N>, ExpmError> {
-    if !(t.is_finite() && t >= 0.0 && a.iter().all(|v| v.is_finite())) {
+    if !(t.is_finite() && t >= 0.0 && all_finite(a.as_slice())) {
         return Err(ExpmError::NonFinite);
     }
     let x = a * t;
@@ -41,7 +41,7 @@ pub fn expm_integral<const N: usize>(
         e = e * e;
     }
     let psi = phi * t;
-    if psi.iter().all(|v| v.is_finite()) {
+    if all_finite(psi.as_slice()) {
         Ok(psi)
     } else {
         Err(ExpmError::NonFinite)
@@ -59,7 +59,7 @@ pub fn expm_integral_times<const N: usize, const M: usize>(
     b: &SMatrix<f64, N, M>,
     t: f64,
 ) -> Result<SMatrix<f64, N, M>, ExpmError> {
-    if !(t.is_finite() && t >= 0.0 && b.iter().all(|v| v.is_finite())) {
+    if !(t.is_finite() && t >= 0.0 && all_finite(b.as_slice())) {
         return Err(ExpmError::NonFinite);
     }
     let x = a * t;
@@ -88,7 +88,7 @@ pub fn expm_integral_times<const N: usize, const M: usize>(
         }
     }
     let gamma = acc * t;
-    if gamma.iter().all(|v| v.is_finite()) {
+    if all_finite(gamma.as_slice()) {
         Ok(gamma)
     } else {
         Err(ExpmError::NonFinite)

@@ -368,6 +368,13 @@ pub(crate) mod x86 {
     }
 }
 
+/// Every value finite: one pass without early exit over a slice (the storage of a matrix or
+/// vector), which the compiler vectorizes; nalgebra's iterators take a generic path per entry.
+#[inline(always)]
+pub(crate) fn all_finite(values: &[f64]) -> bool {
+    values.iter().fold(true, |ok, v| ok & v.is_finite())
+}
+
 /// The Frobenius norm, summed over the storage in four interleaved partial sums (a plain loop
 /// the compiler vectorizes; nalgebra's goes through a generic iterator).
 #[inline(always)]

@@ -27,6 +27,7 @@ use crate::clock::{Clock, NoClock};
 use crate::control::equilibrium::solve_consistent_setpoint;
 use crate::control::{reference_input, ControlError, Controller, SetpointPreview};
 use crate::estimate::{EstimateError, Estimator};
+use crate::linalg::kernels::all_finite;
 use crate::model::CraneModel;
 use crate::random::GaussianNoise;
 use crate::stats::StatsRecord;
@@ -505,7 +506,7 @@ where
     for k in 0..=steps {
         let t = k as f64 * ts;
         let x = *plant.state();
-        if !x.iter().all(|v| v.is_finite()) {
+        if !all_finite(x.as_slice()) {
             return Err(SimulationError::NonFiniteState { t });
         }
         if let Some(bounds) = &setup.coordinate_bounds {

@@ -4,6 +4,7 @@
 //! robustness runs of paper Table 2 change the trolley mass in the plant only).
 
 use crate::integrate::rk4_period;
+use crate::linalg::kernels::all_finite;
 use crate::model::{CraneModel, DynamicsError};
 use core::fmt;
 use core::marker::PhantomData;
@@ -98,7 +99,7 @@ where
                 substeps: self.substeps,
             });
         }
-        if !u.iter().chain(tau_d.iter()).all(|v| v.is_finite()) {
+        if !(all_finite(u.as_slice()) && all_finite(tau_d.as_slice())) {
             return Err(PlantError::NonFiniteInput);
         }
         self.x = rk4_period::<M, NQ, NX, NU>(&self.params, &self.x, u, tau_d, ts, self.substeps)?;

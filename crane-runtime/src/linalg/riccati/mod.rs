@@ -37,7 +37,7 @@ pub use info::RiccatiInfo;
 pub use params::RiccatiParams;
 pub use workspace::RiccatiWorkspace;
 
-use crate::linalg::kernels::symmetrize;
+use crate::linalg::kernels::{all_finite, symmetrize};
 use nalgebra::SMatrix;
 
 /// `S = (2/r) B B' - (1/rho^2) L L'` (paper eq. 99), symmetrized.
@@ -53,11 +53,6 @@ pub fn hinf_quadratic_term<const N: usize, const NU: usize>(
     let mut s = b * b.transpose() * (2.0 / r) - l * l.transpose() * (1.0 / (rho * rho));
     symmetrize(&mut s);
     s
-}
-
-fn all_finite<const N: usize>(m: &SMatrix<f64, N, N>) -> bool {
-    // On the contiguous storage, without early exit: a loop the compiler vectorizes.
-    m.as_slice().iter().fold(true, |ok, v| ok & v.is_finite())
 }
 
 /// Solves `A'P + PA + Q - PSP = 0` for the stabilizing symmetric `P` (`S` symmetric, possibly
@@ -82,7 +77,7 @@ pub fn solve_care<const N: usize>(
     if N == 0 {
         return Err(RiccatiError::InvalidArgument("empty system (N = 0)"));
     }
-    if !(all_finite(a) && all_finite(s) && all_finite(q)) {
+    if !(all_finite(a.as_slice()) && all_finite(s.as_slice()) && all_finite(q.as_slice())) {
         return Err(RiccatiError::NonFinite);
     }
     let mut s = *s;

@@ -65,7 +65,6 @@ fn norm1<const N: usize>(a: &SMatrix<f64, N, N>) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// Every entry finite, on the contiguous storage without early exit (a vectorized loop).
 /// Largest `||A||_1` of the Taylor branch: the remainder of the degree-12 Taylor polynomial
 /// is below `||A||^13 / 13! e^||A|| <= 3.5e-17`, relative to `||exp(A)|| >= e^-||A||` below
 /// `5e-17`, under half the unit roundoff (the same bound as Higham's Pade degrees).

@@ -1,6 +1,6 @@
 //! Gauss-Jordan elimination with partial pivoting: `M [X1 X2] = [B1 B2]` for a fixed-size
-//! `M` and two `N x N` right-hand sides at once, the solve of every SDA doubling step
-//! ([`super::sda`]).
+//! `M` and two `N x N` right-hand sides at once: the solves of SDA ([`super::sda`]), at its
+//! start and in every doubling step.
 //!
 //! The pivots are those of the LU factorization ([`super::lu`]): the elimination below the
 //! diagonal is the same, so a matrix is refused exactly when [`Lu::new`](super::Lu::new)

@@ -14,8 +14,8 @@
 //!
 //! `Hk -> X` quadratically, with error `~ max|mu|^(2^k)`. Only `N x N` operations: one
 //! elimination per step (Gauss-Jordan on both right-hand sides, [`super::gauss_jordan`]; two
-//! more for the start, of `A_g` and `W'` with the identity beside), no `2N` matrices. `G` may be indefinite (H-infinity); the step then needs `I + Gk Hk`
-//! invertible, which is checked.
+//! more for the start, of `A_g` and `W'` with the identity beside), no `2N` matrices. `G` may
+//! be indefinite (H-infinity); the step then needs `I + Gk Hk` invertible, which is checked.
 
 use super::gauss_jordan::solve_pair_in_place;
 use super::kernels::{mul, mul_to, mul_tr, norm, symmetrize, tr_mul, transpose};

@@ -84,7 +84,8 @@ fn eliminate_portable<const N: usize>(
             return false;
         }
         if p != k {
-            // Columns left of `k` are zero in rows `k` and `p` (already eliminated).
+            // Columns left of `k` (earlier pivot columns, kept as they were) are not read
+            // again: only the columns from `k` on need the interchange.
             for j in k..N {
                 a.swap((k, j), (p, j));
             }

@@ -34,6 +34,7 @@ use super::disturbance::{DisturbanceState, InputDisturbanceModel};
 use super::interface::EstimateError;
 use super::params::HinfFilterParams;
 use crate::integrate::rk4_period;
+use crate::linalg::expm_and_phi1_times;
 use crate::linalg::kernels::{all_finite, mul, mul_tr, symmetrize};
 use crate::linalg::{expm, expm_integral_times, is_positive_definite, spd_inverse, ExpmError};
 use crate::model::{CraneModel, DynamicsError};
@@ -516,7 +517,17 @@ where
         if !all_finite(lin.a.as_slice()) {
             return Err(FilterError::Diverged);
         }
-        let phi = expm(&(lin.a * ts))?;
+        let a_ts = lin.a * ts;
+        // With the disturbance model, `exp(A Ts)` and `Gamma = Ts phi_1(A Ts) B` share their
+        // powers of `A Ts` (at the filter's small norms).
+        let shared = match &self.disturbance {
+            Some(_) => expm_and_phi1_times(&a_ts, &lin.b)?,
+            None => None,
+        };
+        let phi = match &shared {
+            Some(both) => both.exp,
+            None => expm(&a_ts)?,
+        };
         let x_next = rk4_period::<M, NQ, NX, NU>(
             model,
             &self.x,
@@ -528,7 +539,10 @@ where
         let mut p_next = mul_tr(&mul(&phi, &self.p), &phi) + self.params.q_f;
         let mut dist_next = None;
         if let Some(dist) = &self.disturbance {
-            let gamma = expm_integral_times(&lin.a, &lin.b, ts)?;
+            let gamma = match &shared {
+                Some(both) => both.phi1_b * ts,
+                None => expm_integral_times(&lin.a, &lin.b, ts)?,
+            };
             let phi_pxd = mul(&phi, &dist.pxd);
             let gamma_pdd = mul(&gamma, &dist.pdd);
             let cross = mul_tr(&phi_pxd, &gamma);

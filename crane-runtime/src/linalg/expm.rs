@@ -74,6 +74,19 @@ const TAYLOR_NORM: f64 = 0.3;
 /// `A^4`, five products instead of the Pade branch's three products and a solve with `N`
 /// right-hand sides.
 fn taylor12<const N: usize>(a: &SMatrix<f64, N, N>) -> SMatrix<f64, N, N> {
+    taylor12_with_powers(a).exp
+}
+
+/// The degree-12 Taylor polynomial of [`taylor12`] and the powers it formed.
+struct Taylor12<const N: usize> {
+    exp: SMatrix<f64, N, N>,
+    a2: SMatrix<f64, N, N>,
+    a3: SMatrix<f64, N, N>,
+    a4: SMatrix<f64, N, N>,
+}
+
+/// [`taylor12`] keeping `A^2, A^3, A^4`.
+fn taylor12_with_powers<const N: usize>(a: &SMatrix<f64, N, N>) -> Taylor12<N> {
     let mut c = [1.0f64; 13];
     for k in 1..13 {
         c[k] = c[k - 1] / k as f64;
@@ -101,7 +114,59 @@ fn taylor12<const N: usize>(a: &SMatrix<f64, N, N>) -> SMatrix<f64, N, N> {
     t += block(1);
     let mut r = mul(&a4, &t);
     r += block(0);
-    r
+    Taylor12 { exp: r, a2, a3, a4 }
+}
+
+/// `exp(A)` and `phi_1(A) B` of [`expm_and_phi1_times`].
+pub(crate) struct ExpAndPhi1<const N: usize, const M: usize> {
+    /// `exp(A)`.
+    pub(crate) exp: SMatrix<f64, N, N>,
+    /// `phi_1(A) B = sum_k A^k B / (k+1)!`.
+    pub(crate) phi1_b: SMatrix<f64, N, M>,
+}
+
+/// `exp(a)` and `phi_1(a) b = sum_k a^k b / (k+1)!` together (the zero-order-hold input
+/// integral over a period is `T phi_1(A T) B`), if `||a||_1 <= 0.3`, the Taylor branch of
+/// [`expm`]; `Ok(None)` otherwise. The series on `b` reuses the exponential's `A^2, A^3, A^4`:
+/// `P_m = a^m b` for `m < 4`, then Horner in `a^4` on the `N x M` blocks
+/// `C_j = sum_m P_m / (4j + m + 1)!`, to degree 15 (remainder below `||a||^16 / 17!`, `1e-22`
+/// at this norm): six `N x N` by `N x M` products instead of a Horner step per term.
+pub(crate) fn expm_and_phi1_times<const N: usize, const M: usize>(
+    a: &SMatrix<f64, N, N>,
+    b: &SMatrix<f64, N, M>,
+) -> Result<Option<ExpAndPhi1<N, M>>, ExpmError> {
+    if !(all_finite(a.as_slice()) && all_finite(b.as_slice())) {
+        return Err(ExpmError::NonFinite);
+    }
+    if !(norm1(a) <= TAYLOR_NORM) {
+        return Ok(None);
+    }
+    let Taylor12 { exp, a2, a3, a4 } = taylor12_with_powers(a);
+    // d_k = 1 / (k + 1)!.
+    let mut d = [1.0f64; 16];
+    for k in 1..16 {
+        d[k] = d[k - 1] / (k + 1) as f64;
+    }
+    let p = [*b, mul(a, b), mul(&a2, b), mul(&a3, b)];
+    let block = |j: usize| {
+        let mut c = SMatrix::<f64, N, M>::zeros();
+        for (m, pm) in p.iter().enumerate() {
+            let dk = d[4 * j + m];
+            for (o, v) in c.as_mut_slice().iter_mut().zip(pm.as_slice()) {
+                *o += dk * v;
+            }
+        }
+        c
+    };
+    let mut g = block(3);
+    for j in (0..3).rev() {
+        g = mul(&a4, &g) + block(j);
+    }
+    if all_finite(exp.as_slice()) && all_finite(g.as_slice()) {
+        Ok(Some(ExpAndPhi1 { exp, phi1_b: g }))
+    } else {
+        Err(ExpmError::NonFinite)
+    }
 }
 
 /// `exp(a)`, allocation-free.
@@ -360,6 +425,30 @@ mod tests {
         for r in [0.3, 1.0, 1.5, 2.0, 2.000001, 7.9, 8.0, 1e6, 3.3e12] {
             assert_eq!(ceil_log2(r), r.log2().ceil().max(0.0) as i32, "{r}");
         }
+    }
+
+    #[test]
+    fn exponential_and_input_integral_share_their_powers() {
+        let mut seed = 37u64;
+        for _ in 0..50 {
+            let g = SMatrix::<f64, 8, 8>::from_fn(|_, _| crate::linalg::test_uniform(&mut seed));
+            let a = g * (0.29 / norm1(&g));
+            let b = SMatrix::<f64, 8, 2>::from_fn(|_, _| crate::linalg::test_uniform(&mut seed));
+            let both = expm_and_phi1_times(&a, &b)
+                .unwrap()
+                .expect("the Taylor branch");
+            // The exponential is the one `expm` gives, to the bit.
+            assert_eq!(both.exp, expm(&a).unwrap());
+            // phi_1(A) B = int_0^1 exp(A s) ds B, against the series of `expm_integral_times`.
+            let reference = crate::linalg::expm_integral_times(&a, &b, 1.0).unwrap();
+            assert!((both.phi1_b - reference).norm() <= 1e-15 * reference.norm());
+        }
+        let big = SMatrix::<f64, 2, 2>::new(0.0, 1.0, -1.0, 0.0);
+        assert!(expm_and_phi1_times(&big, &SMatrix::<f64, 2, 1>::zeros())
+            .unwrap()
+            .is_none());
+        let nan = SMatrix::<f64, 2, 1>::new(f64::NAN, 0.0);
+        assert!(expm_and_phi1_times(&(big * 0.1), &nan).is_err());
     }
 
     #[test]

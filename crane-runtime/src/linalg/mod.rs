@@ -67,6 +67,7 @@ mod sda;
 mod symmetric;
 
 pub use cholesky::{is_positive_definite, spd_inverse, Cholesky, NotPositiveDefinite};
+pub(crate) use expm::expm_and_phi1_times;
 pub use expm::{expm, ExpmError};
 pub use expm_integral::{expm_integral, expm_integral_times};
 pub use hamiltonian::closest_to_imaginary_axis;

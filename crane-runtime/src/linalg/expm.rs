@@ -12,7 +12,8 @@
 //! no squaring is the common case. The Pade denominator is solved by LU with partial pivoting
 //! (the operations of the shared [`Lu`](super::Lu), in fixed-length loops).
 
-use super::kernels::{all_finite, mul, mul_to};
+use super::kernels::{abs_max, all_finite, mul, mul_to};
+use super::lu::pivot_row;
 use core::fmt;
 use nalgebra::SMatrix;
 
@@ -248,24 +249,14 @@ fn solve_pade<const N: usize>(
     mut a: SMatrix<f64, N, N>,
     b: &mut SMatrix<f64, N, N>,
 ) -> Result<(), ExpmError> {
-    let scale = a.as_slice().iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let scale = abs_max(&a);
     if !scale.is_finite() || scale == 0.0 {
         return Err(ExpmError::SingularDenominator);
     }
     let mut perm = [0usize; N];
     for k in 0..N {
-        let mut p = k;
-        let mut best = a[(k, k)].abs();
-        for i in k + 1..N {
-            let v = a[(i, k)].abs();
-            if v > best {
-                best = v;
-                p = i;
-            }
-        }
-        if !(best > 0.0) || !best.is_finite() {
-            return Err(ExpmError::SingularDenominator);
-        }
+        let p = pivot_row(&a.as_slice()[k * N..(k + 1) * N], k, 0.0)
+            .ok_or(ExpmError::SingularDenominator)?;
         perm[k] = p;
         if p != k {
             a.swap_rows(k, p);

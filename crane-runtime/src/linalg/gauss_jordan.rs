@@ -14,7 +14,7 @@
 //! the triangular solves are; the results agree with them to rounding. On x86-64 with AVX2
 //! and FMA the updates are fused 4-wide multiply-adds ([`super::kernels`]).
 
-use super::lu::SingularMatrix;
+use super::lu::{pivot_row, SingularMatrix};
 use nalgebra::SMatrix;
 
 /// `col -= f l` on the contiguous `col`.
@@ -70,19 +70,9 @@ fn eliminate_portable<const N: usize>(
     tiny: f64,
 ) -> bool {
     for k in 0..N {
-        let mut p = k;
-        let mut best = a[(k, k)].abs();
-        for i in k + 1..N {
-            let v = a[(i, k)].abs();
-            if v > best {
-                best = v;
-                p = i;
-            }
-        }
-        // `!(best > tiny)` also rejects NaN.
-        if !(best > tiny) || !best.is_finite() {
+        let Some(p) = pivot_row(&a.as_slice()[k * N..(k + 1) * N], k, tiny) else {
             return false;
-        }
+        };
         if p != k {
             // Columns left of `k` (earlier pivot columns, kept as they were) are not read
             // again: only the columns from `k` on need the interchange.

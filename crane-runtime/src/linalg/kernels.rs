@@ -74,6 +74,7 @@ pub fn set_simd(allowed: bool) {
 /// lengths are checked by the callers' fixed sizes.
 #[cfg(target_arch = "x86_64")]
 pub(crate) mod x86 {
+    use crate::linalg::lu::pivot_row;
     use core::arch::x86_64::*;
 
     #[inline(always)]
@@ -162,18 +163,9 @@ pub(crate) mod x86 {
     pub(crate) unsafe fn lu_factor(a: &mut [f64], n: usize, perm: &mut [usize], tiny: f64) -> bool {
         let a = &mut a[..n * n];
         for k in 0..n {
-            let mut p = k;
-            let mut best = a[k + k * n].abs();
-            for i in k + 1..n {
-                let v = a[i + k * n].abs();
-                if v > best {
-                    best = v;
-                    p = i;
-                }
-            }
-            if !(best > tiny) || !best.is_finite() {
+            let Some(p) = pivot_row(&a[k * n..(k + 1) * n], k, tiny) else {
                 return false;
-            }
+            };
             perm[k] = p;
             if p != k {
                 for j in 0..n {
@@ -228,18 +220,9 @@ pub(crate) mod x86 {
             }
         }
         for k in 0..N {
-            let mut p = k;
-            let mut best = a[k + k * N].abs();
-            for i in k + 1..N {
-                let v = a[i + k * N].abs();
-                if v > best {
-                    best = v;
-                    p = i;
-                }
-            }
-            if !(best > tiny) || !best.is_finite() {
+            let Some(p) = pivot_row(&a[k * N..(k + 1) * N], k, tiny) else {
                 return false;
-            }
+            };
             if p != k {
                 for j in k..N {
                     a.swap(k + j * N, p + j * N);

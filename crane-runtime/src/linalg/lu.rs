@@ -30,6 +30,24 @@ impl core::error::Error for SingularMatrix {}
 /// faster than the run-time-length fused ones.
 const LARGE: usize = 24;
 
+/// Partial pivoting at step `k`: the row `p >= k` of the largest `|col[p]|` (the first if
+/// several tie), where `col` is column `k`; `None` if that modulus is not finite or not above
+/// `tiny` (`tiny = 0` refuses only zeros and NaN). The one pivot rule of the LU, the
+/// Gauss-Jordan elimination and the exponential's Pade solve.
+#[inline(always)]
+pub(crate) fn pivot_row(col: &[f64], k: usize, tiny: f64) -> Option<usize> {
+    let mut p = k;
+    let mut best = col[k].abs();
+    for (i, v) in col.iter().enumerate().skip(k + 1) {
+        if v.abs() > best {
+            best = v.abs();
+            p = i;
+        }
+    }
+    // `!(best > tiny)` also rejects NaN.
+    (best > tiny && best.is_finite()).then_some(p)
+}
+
 /// Factors the column-major `n x n` matrix `a` (`a[i + j n]`) in place into `P A = L U`:
 /// unit lower `L` below the diagonal, `U` on and above it, `perm[k]` the row swapped with row
 /// `k` at step `k` (LAPACK's `ipiv`; `perm` has at least `n` entries). Fails if a pivot is not
@@ -52,19 +70,7 @@ pub(crate) fn factor_in_place(
     }
     let a = &mut a[..n * n];
     for k in 0..n {
-        let mut p = k;
-        let mut best = a[k + k * n].abs();
-        for i in k + 1..n {
-            let v = a[i + k * n].abs();
-            if v > best {
-                best = v;
-                p = i;
-            }
-        }
-        // `!(best > tiny)` also rejects NaN.
-        if !(best > tiny) || !best.is_finite() {
-            return Err(SingularMatrix);
-        }
+        let p = pivot_row(&a[k * n..(k + 1) * n], k, tiny).ok_or(SingularMatrix)?;
         perm[k] = p;
         if p != k {
             for j in 0..n {

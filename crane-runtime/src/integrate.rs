@@ -51,6 +51,22 @@ where
     M: CraneModel<NQ, NX, NU>,
 {
     let k1 = xdot_disturbed::<M, NQ, NX, NU>(p, x, u, tau_d)?;
+    rk4_step_from_slope::<M, NQ, NX, NU>(p, x, &k1, u, tau_d, h)
+}
+
+/// [`rk4_step`] given its first slope `k1 = x'(x)` (from a linearization at `x`, which
+/// computes it anyway).
+fn rk4_step_from_slope<M, const NQ: usize, const NX: usize, const NU: usize>(
+    p: &M::Params,
+    x: &SVector<f64, NX>,
+    k1: &SVector<f64, NX>,
+    u: &SVector<f64, NU>,
+    tau_d: &SVector<f64, NQ>,
+    h: f64,
+) -> Result<SVector<f64, NX>, DynamicsError>
+where
+    M: CraneModel<NQ, NX, NU>,
+{
     let k2 = xdot_disturbed::<M, NQ, NX, NU>(p, &(x + k1 * (0.5 * h)), u, tau_d)?;
     let k3 = xdot_disturbed::<M, NQ, NX, NU>(p, &(x + k2 * (0.5 * h)), u, tau_d)?;
     let k4 = xdot_disturbed::<M, NQ, NX, NU>(p, &(x + k3 * h), u, tau_d)?;
@@ -74,10 +90,27 @@ pub fn rk4_period<M, const NQ: usize, const NX: usize, const NU: usize>(
 where
     M: CraneModel<NQ, NX, NU>,
 {
+    let k1 = xdot_disturbed::<M, NQ, NX, NU>(p, x, u, tau_d)?;
+    rk4_period_from_slope::<M, NQ, NX, NU>(p, x, &k1, u, tau_d, ts, substeps)
+}
+
+/// [`rk4_period`] given the slope `x'(x)` at the start (the first stage of the first step).
+pub fn rk4_period_from_slope<M, const NQ: usize, const NX: usize, const NU: usize>(
+    p: &M::Params,
+    x: &SVector<f64, NX>,
+    slope: &SVector<f64, NX>,
+    u: &SVector<f64, NU>,
+    tau_d: &SVector<f64, NQ>,
+    ts: f64,
+    substeps: usize,
+) -> Result<SVector<f64, NX>, DynamicsError>
+where
+    M: CraneModel<NQ, NX, NU>,
+{
     let n = substeps.max(1);
     let h = ts / n as f64;
-    let mut x = *x;
-    for _ in 0..n {
+    let mut x = rk4_step_from_slope::<M, NQ, NX, NU>(p, x, slope, u, tau_d, h)?;
+    for _ in 1..n {
         x = rk4_step::<M, NQ, NX, NU>(p, &x, u, tau_d, h)?;
     }
     Ok(x)

@@ -85,6 +85,32 @@ fn equilibrium_input_holds_a_gravity_loaded_joint() {
 }
 
 #[test]
+fn the_reference_input_follows_every_change_of_model_and_setpoint() {
+    // The controller keeps the last setpoint's equilibrium input; whatever changes between
+    // steps (the setpoint, or a parameter of the model it is given), u_ref must be the
+    // equilibrium input of this step's arguments: `w sin(q_d)` for the arm.
+    let mut ctl = NonlinearHinfController::<ArmPendulum, 1, 2, 1>::new(toy_params()).unwrap();
+    let x = Vector2::new(0.1, 0.0);
+    let cases = [
+        (2.0, 0.6),
+        (2.0, 0.6),
+        (3.0, 0.6),
+        (3.0, 0.6),
+        (3.0, -0.4),
+        (2.0, -0.4),
+        (2.0, 0.6),
+    ];
+    for (w, qd) in cases {
+        let p = OscParams { w, c: 0.3 };
+        let x_d = Vector2::new(qd, 0.0);
+        let step = ctl.step(&p, &x, &x_d, &Vector2::zeros()).unwrap();
+        let expected = equilibrium_input::<ArmPendulum, 1, 2, 1>(&p, &x_d).unwrap();
+        assert_eq!(step.u_ref, expected, "w = {w}, q_d = {qd}");
+        assert!((step.u_ref[0] - w * f64::sin(qd)).abs() < 1e-12);
+    }
+}
+
+#[test]
 fn riccati_failure_keeps_the_last_gain_and_is_counted() {
     let p = OscParams::default();
     let mut ctl = NonlinearHinfController::<LosesControl, 1, 2, 1>::new(toy_params()).unwrap();

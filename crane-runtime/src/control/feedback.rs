@@ -6,7 +6,7 @@ use super::equilibrium::reference_input;
 use super::interface::ControlError;
 use super::params::ControllerParams;
 use crate::linalg::kernels::all_finite;
-use crate::model::CraneModel;
+use crate::model::{CraneModel, Parameters};
 use nalgebra::{SMatrix, SVector};
 
 /// Integral action: `z_j = int e_{q(j)} dt`, the integrated position error of the coordinate
@@ -101,6 +101,77 @@ where
         reference_input::<M, NQ, NX, NU>(model, x_d, xdot_d)?
     } else {
         reference_input::<M, NQ, NX, NU>(model, x_d, &SVector::zeros())?
+    })
+}
+
+/// The last [`plant_reference_input`] and the model parameters and setpoint it was computed
+/// from. A setpoint is usually held for many periods, and its equilibrium input costs two
+/// model evaluations and a solve: while neither the parameters nor the setpoint change (bit
+/// for bit), the stored input is returned.
+#[derive(Clone, Debug)]
+pub(crate) struct ReferenceMemo<P, const NX: usize, const NU: usize> {
+    last: Option<Remembered<P, NX, NU>>,
+}
+
+/// One call of [`plant_reference_input`]: its arguments and its result.
+#[derive(Clone, Debug)]
+struct Remembered<P, const NX: usize, const NU: usize> {
+    model: P,
+    x_d: SVector<f64, NX>,
+    xdot_d: SVector<f64, NX>,
+    u: SVector<f64, NU>,
+}
+
+impl<P: Parameters, const NX: usize, const NU: usize> ReferenceMemo<P, NX, NU> {
+    pub(crate) fn new() -> Self {
+        ReferenceMemo { last: None }
+    }
+
+    /// [`plant_reference_input`], from the memo when its arguments are those of the last call.
+    pub(crate) fn plant_reference_input<M, const NQ: usize>(
+        &mut self,
+        params: &ControllerParams<NX, NU>,
+        model: &P,
+        x_d: &SVector<f64, NX>,
+        xdot_d: &SVector<f64, NX>,
+    ) -> Result<SVector<f64, NU>, ControlError>
+    where
+        M: CraneModel<NQ, NX, NU, Params = P>,
+    {
+        // Without feedforward the reference does not depend on `xdot_d`.
+        let xdot_d = if params.feedforward {
+            *xdot_d
+        } else {
+            SVector::zeros()
+        };
+        if let Some(last) = &self.last {
+            if same_bits(last.x_d.as_slice(), x_d.as_slice())
+                && same_bits(last.xdot_d.as_slice(), xdot_d.as_slice())
+                && same_parameters(&last.model, model)
+            {
+                return Ok(last.u);
+            }
+        }
+        let u = reference_input::<M, NQ, NX, NU>(model, x_d, &xdot_d)?;
+        self.last = Some(Remembered {
+            model: model.clone(),
+            x_d: *x_d,
+            xdot_d,
+            u,
+        });
+        Ok(u)
+    }
+}
+
+#[inline]
+fn same_bits(a: &[f64], b: &[f64]) -> bool {
+    a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+}
+
+fn same_parameters<P: Parameters>(a: &P, b: &P) -> bool {
+    (0..P::declared().len()).all(|i| match (a.value(i), b.value(i)) {
+        (Some(x), Some(y)) => x.to_bits() == y.to_bits(),
+        _ => false,
     })
 }
 

@@ -27,7 +27,7 @@
 //! [`RhoBackoff`]: super::RhoBackoff
 
 use super::channel::point_force_channel;
-use super::feedback::{check_step_inputs, plant_reference_input, state_feedback, FeedbackState};
+use super::feedback::{check_step_inputs, state_feedback, FeedbackState, ReferenceMemo};
 use super::interface::{ControlError, Controller, StepInfo, StepStatus};
 use super::params::{ControllerParams, DisturbanceChannel, LinearizationInput};
 use super::stats::HinfStats;
@@ -48,6 +48,8 @@ where
     /// `(1/rho^2) L L'`, the constant part of `S` (eq. 99), formed once.
     disturbance_term: SMatrix<f64, NX, NX>,
     feedback: FeedbackState<NU>,
+    /// The plant's reference input of the last setpoint.
+    reference: ReferenceMemo<M::Params, NX, NU>,
     workspace: RiccatiWorkspace<NX>,
     p: SMatrix<f64, NX, NX>,
     p_trial: SMatrix<f64, NX, NX>,
@@ -86,6 +88,7 @@ where
             rho_used: rho,
             level: RhoLevel::new(rho),
             feedback: FeedbackState::new(limits, drives::<M, NQ, NX, NU>()),
+            reference: ReferenceMemo::new(),
             _model: PhantomData,
         })
     }
@@ -164,7 +167,9 @@ where
         xdot_d: &SVector<f64, NX>,
     ) -> Result<StepInfo<NU>, ControlError> {
         check_step_inputs(x_hat, x_d, xdot_d)?;
-        let plant_ref = plant_reference_input::<M, NQ, NX, NU>(&self.params, model, x_d, xdot_d)?;
+        let plant_ref =
+            self.reference
+                .plant_reference_input::<M, NQ>(&self.params, model, x_d, xdot_d)?;
         let u_lin = match self.params.linearize_at {
             // The input the plant saw: the last one plus the estimated input disturbance (zero
             // unless cancelled).

@@ -33,7 +33,7 @@
 use super::disturbance::{DisturbanceState, InputDisturbanceModel};
 use super::interface::EstimateError;
 use super::params::HinfFilterParams;
-use crate::integrate::rk4_period;
+use crate::integrate::rk4_period_from_slope;
 use crate::linalg::expm_and_phi1_times;
 use crate::linalg::kernels::{all_finite, mul, mul_tr, symmetrize};
 use crate::linalg::{expm, expm_integral_times, is_positive_definite, spd_inverse, ExpmError};
@@ -528,9 +528,11 @@ where
             Some(both) => both.exp,
             None => expm(&a_ts)?,
         };
-        let x_next = rk4_period::<M, NQ, NX, NU>(
+        // The linearization's `x'` is the first stage of the first RK4 step.
+        let x_next = rk4_period_from_slope::<M, NQ, NX, NU>(
             model,
             &self.x,
+            &lin.xdot,
             &u_eff,
             &SVector::zeros(),
             ts,

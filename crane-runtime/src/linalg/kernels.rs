@@ -85,16 +85,17 @@ pub(crate) mod x86 {
     /// `c = a op(b)` for column-major `a` (`N x K`), `c` (`N x M`); `op(b) = b` (`K x M`,
     /// entry `(k, j)` at `k + j K`) or, with `TB`, `b'` (`b` is `M x K`, entry at `j + k M`).
     /// Each column of `c` is accumulated over `k` in order, 8 (then 4, then 1) rows at a time.
+    /// Every entry of `c` is written and none is read: `c` may point to uninitialized memory
+    /// of `N M` doubles.
     #[target_feature(enable = "avx2,fma")]
     pub(crate) unsafe fn gemm<const N: usize, const K: usize, const M: usize, const TB: bool>(
         a: &[f64],
         b: &[f64],
-        c: &mut [f64],
+        cp: *mut f64,
     ) {
-        debug_assert!(K > 0 && a.len() >= N * K && b.len() >= K * M && c.len() >= N * M);
+        debug_assert!(K > 0 && a.len() >= N * K && b.len() >= K * M);
         let a = a.as_ptr();
         let bp = b.as_ptr();
-        let cp = c.as_mut_ptr();
         let bat = |k: usize, j: usize| -> f64 {
             if TB {
                 *bp.add(j + k * M)
@@ -399,7 +400,7 @@ pub(crate) fn mul_to<const N: usize, const K: usize, const M: usize>(
     #[cfg(target_arch = "x86_64")]
     if simd_in_use() {
         // SAFETY: AVX2 and FMA are present; the slices have the matrices' fixed sizes.
-        unsafe { x86::gemm::<N, K, M, false>(a.as_slice(), b.as_slice(), c.as_mut_slice()) };
+        unsafe { x86::gemm::<N, K, M, false>(a.as_slice(), b.as_slice(), c.as_mut_ptr()) };
         return;
     }
     mul_to_portable(a, b, c);
@@ -443,9 +444,35 @@ pub(crate) fn mul<const N: usize, const K: usize, const M: usize>(
     a: &SMatrix<f64, N, K>,
     b: &SMatrix<f64, K, M>,
 ) -> SMatrix<f64, N, M> {
+    #[cfg(target_arch = "x86_64")]
+    if K > 0 && simd_in_use() {
+        // SAFETY: AVX2 and FMA are present; the fused kernel writes all `N M` entries.
+        return unsafe {
+            uninit_filled(|c| x86::gemm::<N, K, M, false>(a.as_slice(), b.as_slice(), c))
+        };
+    }
     let mut c = SMatrix::<f64, N, M>::zeros();
-    mul_to(a, b, &mut c);
+    mul_to_portable(a, b, &mut c);
     c
+}
+
+/// A matrix whose every entry `fill` writes through the pointer to its column-major storage,
+/// without zeroing it first (the products return their result this way: a zeroed matrix the
+/// out-of-line kernel then overwrites costs a `memset` per product).
+///
+/// # Safety
+/// `fill` must write all `R C` doubles behind the pointer.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+unsafe fn uninit_filled<const R: usize, const C: usize>(
+    fill: impl FnOnce(*mut f64),
+) -> SMatrix<f64, R, C> {
+    // A fixed-size matrix is its array storage, `[[f64; R]; C]`, and nothing else.
+    const { assert!(core::mem::size_of::<SMatrix<f64, R, C>>() == R * C * 8) };
+    let mut c = core::mem::MaybeUninit::<SMatrix<f64, R, C>>::uninit();
+    fill(c.as_mut_ptr().cast::<f64>());
+    // SAFETY: every double was written (the caller's contract), and any bits are an f64.
+    unsafe { c.assume_init() }
 }
 
 /// `a b'` (`c_ij = sum_k a_ik b_jk`, terms in the order of `k`).
@@ -454,14 +481,15 @@ pub(crate) fn mul_tr<const N: usize, const K: usize, const M: usize>(
     a: &SMatrix<f64, N, K>,
     b: &SMatrix<f64, M, K>,
 ) -> SMatrix<f64, N, M> {
+    #[cfg(target_arch = "x86_64")]
+    if K > 0 && simd_in_use() {
+        // SAFETY: AVX2 and FMA are present; the fused kernel writes all `N M` entries.
+        return unsafe {
+            uninit_filled(|c| x86::gemm::<N, K, M, true>(a.as_slice(), b.as_slice(), c))
+        };
+    }
     let mut c = SMatrix::<f64, N, M>::zeros();
     if K == 0 {
-        return c;
-    }
-    #[cfg(target_arch = "x86_64")]
-    if simd_in_use() {
-        // SAFETY: AVX2 and FMA are present; the slices have the matrices' fixed sizes.
-        unsafe { x86::gemm::<N, K, M, true>(a.as_slice(), b.as_slice(), c.as_mut_slice()) };
         return c;
     }
     mul_tr_portable_to(a, b, &mut c);

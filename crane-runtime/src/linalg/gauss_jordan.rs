@@ -1,6 +1,7 @@
 //! Gauss-Jordan elimination with partial pivoting: `M [X1 X2] = [B1 B2]` for a fixed-size
 //! `M` and two `N x N` right-hand sides at once: the solves of SDA ([`super::sda`]), at its
-//! start and in every doubling step.
+//! start and in every doubling step; and the inverse of a matrix in place
+//! ([`invert_in_place`]: the explicit Lyapunov operator's, [`super::LyapunovInverse`]).
 //!
 //! The pivots are those of the LU factorization ([`super::lu`]): the elimination below the
 //! diagonal is the same, so a matrix is refused exactly when [`Lu::new`](super::Lu::new)
@@ -106,6 +107,91 @@ fn eliminate_portable<const N: usize>(
     true
 }
 
+/// Overwrites the column-major `n x n` matrix `a` (`a[i + j n]`) with its inverse, in place
+/// (Gauss-Jordan with the row interchanges of the LU, undone on the columns at the end, as in
+/// Numerical Recipes' `gaussj` with partial pivoting). `perm` and `l` are scratch of at least
+/// `n` entries. Fails (with `a` then partly eliminated) if a pivot is not finite or not above
+/// `tiny` in modulus, exactly when [`factor_in_place`](super::lu::factor_in_place) fails.
+///
+/// Step `k` scales row `k` by the pivot's reciprocal and takes one full-length update
+/// `col -= l f` of every column (`l` the pivot column with its pivot entry zeroed), the
+/// pivot column becoming the inverse's: `n^3` multiply-adds in `n^2` updates of length `n`,
+/// where the factorization and the triangular sweeps of an LU inverse take as many in
+/// updates whose lengths shrink with `k`.
+#[cfg(feature = "alloc")]
+pub(crate) fn invert_in_place(
+    a: &mut [f64],
+    n: usize,
+    perm: &mut [usize],
+    l: &mut [f64],
+    tiny: f64,
+) -> Result<(), SingularMatrix> {
+    let (a, perm, l) = (&mut a[..n * n], &mut perm[..n], &mut l[..n]);
+    #[cfg(target_arch = "x86_64")]
+    if super::kernels::simd_in_use() {
+        // SAFETY: AVX2 and FMA are present; the slices have `n x n` and `n` entries.
+        let regular = unsafe { super::kernels::x86::gauss_jordan_invert(a, n, perm, l, tiny) };
+        return if regular { Ok(()) } else { Err(SingularMatrix) };
+    }
+    if invert_portable(a, n, perm, l, tiny) {
+        Ok(())
+    } else {
+        Err(SingularMatrix)
+    }
+}
+
+/// The portable loops of [`invert_in_place`]; false if a pivot is not finite or not above
+/// `tiny`.
+#[cfg(feature = "alloc")]
+fn invert_portable(a: &mut [f64], n: usize, perm: &mut [usize], l: &mut [f64], tiny: f64) -> bool {
+    for k in 0..n {
+        let Some(p) = pivot_row(&a[k * n..(k + 1) * n], k, tiny) else {
+            return false;
+        };
+        perm[k] = p;
+        if p != k {
+            for j in 0..n {
+                a.swap(k + j * n, p + j * n);
+            }
+        }
+        let inv = 1.0 / a[k + k * n];
+        l.copy_from_slice(&a[k * n..(k + 1) * n]);
+        l[k] = 0.0;
+        for (j, col) in a.chunks_exact_mut(n).enumerate() {
+            if j == k {
+                // The pivot column becomes the inverse's: e_k - l / pivot.
+                for (c, li) in col.iter_mut().zip(l.iter()) {
+                    *c = -(li * inv);
+                }
+                col[k] = inv;
+            } else {
+                let f = col[k] * inv;
+                for (c, li) in col.iter_mut().zip(l.iter()) {
+                    *c -= li * f;
+                }
+                col[k] = f;
+            }
+        }
+    }
+    unscramble_columns(a, n, perm);
+    true
+}
+
+/// The row interchanges of an in-place Gauss-Jordan inverse, undone as column interchanges
+/// in reverse order.
+#[cfg(feature = "alloc")]
+#[inline(always)]
+pub(crate) fn unscramble_columns(a: &mut [f64], n: usize, perm: &[usize]) {
+    for k in (0..n).rev() {
+        let p = perm[k];
+        if p != k {
+            for i in 0..n {
+                a.swap(i + k * n, i + p * n);
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -134,6 +220,66 @@ mod tests {
             for (x, b, r) in [(x1, b1, r1), (x2, b2, r2), (y1, b1, r1), (y2, b2, r2)] {
                 assert!((m * x - b).norm() <= 1e-13 * m.norm() * x.norm());
                 assert!((x - r).norm() <= 1e-11 * r.norm());
+            }
+        }
+    }
+
+    /// The in-place inverse of a column-major `n x n` matrix: dispatched (the fused kernel
+    /// where the processor has it) or the portable loops.
+    #[cfg(feature = "alloc")]
+    fn inverse(
+        m: &nalgebra::DMatrix<f64>,
+        tiny: f64,
+        portable: bool,
+    ) -> Result<nalgebra::DMatrix<f64>, SingularMatrix> {
+        let n = m.nrows();
+        let mut a = m.clone();
+        let (mut perm, mut l) = (vec![0; n], vec![0.0; n]);
+        if portable {
+            if !invert_portable(a.as_mut_slice(), n, &mut perm, &mut l, tiny) {
+                return Err(SingularMatrix);
+            }
+        } else {
+            invert_in_place(a.as_mut_slice(), n, &mut perm, &mut l, tiny)?;
+        }
+        Ok(a)
+    }
+
+    #[test]
+    #[cfg(feature = "alloc")]
+    fn the_inverse_in_place_inverts_and_refuses_as_the_lu() {
+        let mut seed = 5u64;
+        for portable in [false, true] {
+            // Sizes with and without a remainder of the 4-wide updates.
+            for n in [1, 3, 8, 13, 36] {
+                for _ in 0..10 {
+                    let m = nalgebra::DMatrix::<f64>::from_fn(n, n, |_, _| uniform(&mut seed));
+                    let x = inverse(&m, 0.0, portable).unwrap();
+                    let id = nalgebra::DMatrix::<f64>::identity(n, n);
+                    let cond = m.norm() * x.norm();
+                    assert!((&m * &x - &id).norm() <= 1e-14 * cond, "n {n}");
+                    assert!((&x * &m - &id).norm() <= 1e-14 * cond, "n {n}");
+                }
+            }
+            // A zero leading entry needs interchanges; a permutation is its own transpose.
+            let mut perm = nalgebra::DMatrix::<f64>::zeros(4, 4);
+            for (i, j) in [(0, 2), (1, 0), (2, 3), (3, 1)] {
+                perm[(i, j)] = 1.0;
+            }
+            assert_eq!(inverse(&perm, 0.0, portable).unwrap(), perm.transpose());
+            // Refused exactly when the LU refuses.
+            let singular = Matrix3::new(1.0, 2.0, 3.0, 2.0, 4.0, 6.0, 0.0, 1.0, 1.0);
+            let mut nan = Matrix3::identity();
+            nan[(1, 1)] = f64::NAN;
+            let near = Matrix3::new(1.0, 2.0, 3.0, 2.0, 4.0 + 1e-15, 6.0, 0.0, 1.0, 1.0);
+            for bad in [singular, nan, Matrix3::zeros(), near] {
+                let d = nalgebra::DMatrix::<f64>::from_column_slice(3, 3, bad.as_slice());
+                let tiny = 1e-14 * crate::linalg::kernels::abs_max(&bad);
+                let mut lu = bad;
+                let mut p = [0; 3];
+                let lu_ok =
+                    crate::linalg::lu::factor_in_place(lu.as_mut_slice(), 3, &mut p, tiny).is_ok();
+                assert_eq!(inverse(&d, tiny, portable).is_ok(), lu_ok, "{bad}");
             }
         }
     }

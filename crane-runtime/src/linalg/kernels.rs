@@ -138,6 +138,104 @@ pub(crate) mod x86 {
         }
     }
 
+    /// [`gauss_jordan::invert_in_place`](crate::linalg::gauss_jordan::invert_in_place) with
+    /// 4-wide fused updates: the same pivots and interchanges, each multiply-add rounded once.
+    #[cfg(feature = "alloc")]
+    #[target_feature(enable = "avx2,fma")]
+    pub(crate) unsafe fn gauss_jordan_invert(
+        a: &mut [f64],
+        n: usize,
+        perm: &mut [usize],
+        l: &mut [f64],
+        tiny: f64,
+    ) -> bool {
+        debug_assert!(a.len() >= n * n && perm.len() >= n && l.len() >= n);
+        for k in 0..n {
+            let Some(p) = pivot_row(&a[k * n..(k + 1) * n], k, tiny) else {
+                return false;
+            };
+            perm[k] = p;
+            if p != k {
+                for j in 0..n {
+                    a.swap(k + j * n, p + j * n);
+                }
+            }
+            let inv = 1.0 / a[k + k * n];
+            l[..n].copy_from_slice(&a[k * n..(k + 1) * n]);
+            l[k] = 0.0;
+            let (ap, lp) = (a.as_mut_ptr(), l.as_ptr());
+            // The pivot column becomes the inverse's: e_k - l / pivot.
+            let pivot = ap.add(k * n);
+            let vinv = _mm256_set1_pd(-inv);
+            let mut i = 0;
+            while i + 4 <= n {
+                _mm256_storeu_pd(
+                    pivot.add(i),
+                    _mm256_mul_pd(_mm256_loadu_pd(lp.add(i)), vinv),
+                );
+                i += 4;
+            }
+            while i < n {
+                *pivot.add(i) = -(*lp.add(i) * inv);
+                i += 1;
+            }
+            *pivot.add(k) = inv;
+            // The other columns four at a time, each load of `l` serving four updates.
+            let mut group = [0usize; 4];
+            let mut len = 0;
+            for j in (0..n).filter(|&j| j != k) {
+                group[len] = j;
+                len += 1;
+                if len == 4 {
+                    update_columns(ap, lp, n, k, inv, &group);
+                    len = 0;
+                }
+            }
+            for &j in &group[..len] {
+                update_columns(ap, lp, n, k, inv, &[j]);
+            }
+        }
+        crate::linalg::gauss_jordan::unscramble_columns(a, n, perm);
+        true
+    }
+
+    /// `col_j -= l f_j` with `f_j = a_kj / pivot` for each column `j` of `cols` (`f_j` stored in
+    /// row `k` after the column's wide stores: a scalar store just before them would stall
+    /// the next step's wide loads).
+    #[cfg(feature = "alloc")]
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    unsafe fn update_columns<const C: usize>(
+        ap: *mut f64,
+        lp: *const f64,
+        n: usize,
+        k: usize,
+        inv: f64,
+        cols: &[usize; C],
+    ) {
+        let c = cols.map(|j| ap.add(j * n));
+        let f = c.map(|c| *c.add(k) * inv);
+        let vf = f.map(|f| _mm256_set1_pd(f));
+        let mut i = 0;
+        while i + 4 <= n {
+            let li = _mm256_loadu_pd(lp.add(i));
+            for t in 0..C {
+                let x = _mm256_loadu_pd(c[t].add(i));
+                _mm256_storeu_pd(c[t].add(i), _mm256_fnmadd_pd(li, vf[t], x));
+            }
+            i += 4;
+        }
+        while i < n {
+            for t in 0..C {
+                *c[t].add(i) = fma1(-*lp.add(i), f[t], *c[t].add(i));
+            }
+            i += 1;
+        }
+        for t in 0..C {
+            *c[t].add(k) = f[t];
+        }
+    }
+
     /// `y -= a x` over `y.len()` entries (`x` at least as long), each entry rounded once.
     #[target_feature(enable = "avx2,fma")]
     #[inline]
@@ -280,38 +378,6 @@ pub(crate) mod x86 {
             for col in b.chunks_exact_mut(n) {
                 let (head, tail) = col.split_at_mut(k);
                 let bk = tail[0] * inv;
-                tail[0] = bk;
-                axpy_sub(head, uk, bk);
-            }
-        }
-    }
-
-    /// The two sweeps of [`invert_factored`](crate::linalg::lu::invert_factored) with fused
-    /// updates (`inv` holds the permuted identity on entry: `pos[j]` is the row of column
-    /// `j`'s one).
-    #[cfg(feature = "alloc")]
-    #[target_feature(enable = "avx2,fma")]
-    pub(crate) unsafe fn lu_invert_sweeps(
-        lu: &[f64],
-        n: usize,
-        pos: impl Fn(usize) -> usize,
-        inv: &mut [f64],
-    ) {
-        for (j, col) in inv.chunks_exact_mut(n).enumerate() {
-            for k in pos(j)..n {
-                let bk = col[k];
-                if bk != 0.0 {
-                    let lk = &lu[k * n + k + 1..(k + 1) * n];
-                    axpy_sub(&mut col[k + 1..], lk, bk);
-                }
-            }
-        }
-        for k in (0..n).rev() {
-            let ukk = lu[k * n + k];
-            let uk = &lu[k * n..k * n + k];
-            for col in inv.chunks_exact_mut(n) {
-                let (head, tail) = col.split_at_mut(k);
-                let bk = tail[0] / ukk;
                 tail[0] = bk;
                 axpy_sub(head, uk, bk);
             }

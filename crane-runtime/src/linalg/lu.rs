@@ -26,8 +26,9 @@ impl fmt::Display for SingularMatrix {
 impl core::error::Error for SingularMatrix {}
 
 /// From this size on the kernels take the fused 4-wide path when the processor has it (the
-/// `m x m` Lyapunov operator); below it the portable loops, inlined with a constant `n`, are
-/// faster than the run-time-length fused ones.
+/// Hamiltonian of the shift selection for models of twelve or more coordinates); below it the
+/// portable loops, inlined with a constant `n`, are faster than the run-time-length fused
+/// ones.
 const LARGE: usize = 24;
 
 /// Partial pivoting at step `k`: the row `p >= k` of the largest `|col[p]|` (the first if
@@ -175,63 +176,6 @@ pub(crate) fn solve_transpose_factored_in_place(
     }
 }
 
-/// Writes `A^-1` (column-major `n x n`) into `inv`, from the factors of [`factor_in_place`]:
-/// `A X = I`, the forward sweep of column `j` starting at the row where the permuted unit
-/// vector `P e_j` has its one (the entries above stay zero), so the inversion costs what
-/// Gauss-Jordan would; then the back substitution of all columns together.
-#[cfg(feature = "alloc")]
-pub(crate) fn invert_factored(lu: &[f64], n: usize, perm: &[usize], inv: &mut [f64]) {
-    let inv = &mut inv[..n * n];
-    inv.fill(0.0);
-    // Where the interchanges k <-> perm[k], in order, move the one of e_j.
-    let one_at = |j: usize| {
-        let mut pos = j;
-        for (k, &pk) in perm[..n].iter().enumerate() {
-            if pos == k {
-                pos = pk;
-            } else if pos == pk {
-                pos = k;
-            }
-        }
-        pos
-    };
-    #[cfg(target_arch = "x86_64")]
-    if n >= LARGE && super::kernels::simd_in_use() {
-        for j in 0..n {
-            inv[j * n + one_at(j)] = 1.0;
-        }
-        // SAFETY: AVX2 and FMA are present.
-        unsafe { super::kernels::x86::lu_invert_sweeps(lu, n, one_at, inv) };
-        return;
-    }
-    for (j, col) in inv.chunks_exact_mut(n).enumerate() {
-        let pos = one_at(j);
-        col[pos] = 1.0;
-        for k in pos..n {
-            let bk = col[k];
-            let lk = &lu[k * n + k + 1..(k + 1) * n];
-            for (ci, li) in col[k + 1..].iter_mut().zip(lk) {
-                *ci -= li * bk;
-            }
-        }
-    }
-    // The back substitution with k outermost: the columns are independent, so interleaving
-    // them hides the latency of each column's chain of divisions (every column still does
-    // the same operations in the same order).
-    for k in (0..n).rev() {
-        let ukk = lu[k * n + k];
-        let uk = &lu[k * n..k * n + k];
-        for col in inv.chunks_exact_mut(n) {
-            let (head, tail) = col.split_at_mut(k);
-            let bk = tail[0] / ukk;
-            tail[0] = bk;
-            for (ci, ui) in head.iter_mut().zip(uk) {
-                *ci -= ui * bk;
-            }
-        }
-    }
-}
-
 /// `ln |det A|` from the factors of [`factor_in_place`] (the sum of `ln |u_kk|`).
 pub(crate) fn log_abs_det_factored(lu: &[f64], n: usize) -> f64 {
     (0..n).map(|k| crane_math::ln(lu[k * n + k].abs())).sum()
@@ -319,16 +263,6 @@ mod tests {
             assert!((x - reference).norm() <= 1e-10 * reference.norm());
             let det = Lu::new(&m, 0.0).unwrap().log_abs_det();
             assert!((det - m.determinant().abs().ln()).abs() < 1e-10);
-            #[cfg(feature = "alloc")]
-            {
-                let mut lu = m;
-                let mut perm = [0usize; 7];
-                factor_in_place(lu.as_mut_slice(), 7, &mut perm, 0.0).unwrap();
-                let mut inv = SMatrix::<f64, 7, 7>::zeros();
-                invert_factored(lu.as_slice(), 7, &perm, inv.as_mut_slice());
-                let id = SMatrix::<f64, 7, 7>::identity();
-                assert!((m * inv - id).norm() <= 1e-10 * m.norm() * inv.norm());
-            }
         }
     }
 

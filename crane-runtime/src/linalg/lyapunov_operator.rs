@@ -2,8 +2,9 @@
 //! matrices, for the warm chord steps of the Riccati solver.
 //!
 //! A symmetric `Y` is packed as its lower triangle (`Y_ij` with `i >= j`, column by column),
-//! so `L` is an `m x m` matrix, `m = N(N+1)/2` (36 x 36 at `N = 8`). It is factored by the
-//! shared LU ([`super::lu`]) and inverted from the factors (`L X = I`), `2m^3` flops, but
+//! so `L` is an `m x m` matrix, `m = N(N+1)/2` (36 x 36 at `N = 8`). It is inverted in place
+//! by Gauss-Jordan elimination with the LU's pivots ([`super::gauss_jordan`]), `2m^3` flops in
+//! full-length column updates, but
 //! applying the inverse is then a single dependency-free matrix-vector product (`m^2` flops),
 //! cheaper than the two triangular sweeps of the factors (whose lengths are only known at run
 //! time) and much cheaper than Bartels-Stewart's serial block substitution plus the two basis
@@ -15,7 +16,8 @@
 //! inline they would need `N^4` arrays (stable Rust cannot name `m^2` from `N`), 1.3 MB each
 //! at `N = 20`.
 
-use super::lu::{factor_in_place, invert_factored};
+use super::gauss_jordan::invert_in_place;
+use super::kernels::all_finite;
 use super::lyapunov::SingularLyapunov;
 use alloc::vec;
 use alloc::vec::Vec;
@@ -28,9 +30,9 @@ pub struct LyapunovInverse<const N: usize> {
     /// be shorter): block `b` holds rows `b * APPLY_ROWS..` of every column in turn, column
     /// by column, so that [`LyapunovInverse::apply`] reads it in storage order.
     inv: Vec<f64>,
-    /// LU factors of `L`, column-major `m x m` (heap, allocated once; scratch of `build`).
+    /// `L`, column-major `m x m`, inverted in place (heap, allocated once; scratch of `build`).
     lu: Vec<f64>,
-    /// Row interchanges of the LU (the first `m` of the `N^2 >= m` entries).
+    /// Row interchanges of the elimination (the first `m` of the `N^2 >= m` entries).
     perm: [[usize; N]; N],
     valid: bool,
 }
@@ -118,15 +120,16 @@ impl<const N: usize> LyapunovInverse<N> {
         }
         let tiny = f64::EPSILON * scale * m as f64;
         let perm = self.perm.as_flattened_mut();
-        factor_in_place(a, m, perm, tiny).map_err(|_| SingularLyapunov)?;
-        let inv = &mut self.inv[..m * m];
-        invert_factored(a, m, perm, inv);
-        if inv.iter().any(|v| !v.is_finite()) {
+        // The pivot column of each elimination step (the first `m` of `N^2 >= m` entries).
+        let mut pivot_column = [[0.0f64; N]; N];
+        invert_in_place(a, m, perm, pivot_column.as_flattened_mut(), tiny)
+            .map_err(|_| SingularLyapunov)?;
+        if !all_finite(a) {
             return Err(SingularLyapunov);
         }
-        // Repack the column-major inverse by row blocks (into the factors' storage, which is
-        // scratch from here on), then swap the two buffers.
-        let blocked = &mut self.lu[..m * m];
+        // Repack the column-major inverse by row blocks.
+        let inv = &self.lu[..m * m];
+        let blocked = &mut self.inv[..m * m];
         for start in (0..m).step_by(APPLY_ROWS) {
             let rows = APPLY_ROWS.min(m - start);
             let block = &mut blocked[start * m..(start + rows) * m];
@@ -134,7 +137,6 @@ impl<const N: usize> LyapunovInverse<N> {
                 dst.copy_from_slice(&inv[c * m + start..c * m + start + rows]);
             }
         }
-        core::mem::swap(&mut self.inv, &mut self.lu);
         self.valid = true;
         Ok(())
     }

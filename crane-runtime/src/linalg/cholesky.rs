@@ -73,16 +73,22 @@ impl<const N: usize> Cholesky<N> {
 }
 
 /// Overwrites the lower triangle of the symmetric `l` with its Cholesky factor (the upper
-/// triangle is left as it is). Inlined into its two callers, so that the positive-definiteness
+/// triangle is left as it is). Inlined into its callers, so that the positive-definiteness
 /// test compiles to a loop on a local copy, as fast as a dedicated test.
+///
+/// The loops index the column arrays (`c[k][i]` is entry `(i, k)`), not the matrix: every
+/// index is then plainly below `N`, the bounds checks fold away and the loops unroll fully in
+/// whichever crate instantiates them (through nalgebra's `(i, j)` indexing, some instances kept
+/// a check per access and ran at half the speed).
 #[inline(always)]
 fn factor_lower_in_place<const N: usize>(
     l: &mut SMatrix<f64, N, N>,
     rel_tol: f64,
 ) -> Result<(), NotPositiveDefinite> {
+    let c = &mut l.data.0;
     let mut dmax = 0.0f64;
-    for i in 0..N {
-        dmax = dmax.max(l[(i, i)]);
+    for (i, col) in c.iter().enumerate() {
+        dmax = dmax.max(col[i]);
     }
     // `!(dmax > 0)` also catches NaN.
     if !(dmax > 0.0) || !dmax.is_finite() {
@@ -90,21 +96,21 @@ fn factor_lower_in_place<const N: usize>(
     }
     let tiny = rel_tol * dmax;
     for j in 0..N {
-        let mut d = l[(j, j)];
+        let mut d = c[j][j];
         for k in 0..j {
-            d -= l[(j, k)] * l[(j, k)];
+            d -= c[k][j] * c[k][j];
         }
         if !(d > tiny) {
             return Err(NotPositiveDefinite);
         }
         let d = crane_math::sqrt(d);
-        l[(j, j)] = d;
+        c[j][j] = d;
         for i in j + 1..N {
-            let mut s = l[(i, j)];
+            let mut s = c[j][i];
             for k in 0..j {
-                s -= l[(i, k)] * l[(j, k)];
+                s -= c[k][i] * c[k][j];
             }
-            l[(i, j)] = s / d;
+            c[j][i] = s / d;
         }
     }
     Ok(())
@@ -120,28 +126,30 @@ pub fn spd_inverse<const N: usize>(
 ) -> Result<SMatrix<f64, N, N>, NotPositiveDefinite> {
     let mut l = *m;
     factor_lower_in_place(&mut l, rel_tol)?;
-    // W = L^-1, lower triangular, column by column.
-    let mut w = SMatrix::<f64, N, N>::zeros();
+    let l = &l.data.0;
+    // W = L^-1, lower triangular, column by column (`w[j][i]` is entry `(i, j)`).
+    let mut w = [[0.0f64; N]; N];
     for j in 0..N {
-        w[(j, j)] = 1.0 / l[(j, j)];
+        w[j][j] = 1.0 / l[j][j];
         for i in j + 1..N {
             let mut s = 0.0;
             for k in j..i {
-                s += l[(i, k)] * w[(k, j)];
+                s += l[k][i] * w[j][k];
             }
-            w[(i, j)] = -s / l[(i, i)];
+            w[j][i] = -s / l[i][i];
         }
     }
     // (W'W)_ij = sum_{k >= max(i, j)} w_ki w_kj.
     let mut inv = SMatrix::<f64, N, N>::zeros();
+    let out = &mut inv.data.0;
     for j in 0..N {
         for i in j..N {
             let mut s = 0.0;
             for k in i..N {
-                s += w[(k, i)] * w[(k, j)];
+                s += w[i][k] * w[j][k];
             }
-            inv[(i, j)] = s;
-            inv[(j, i)] = s;
+            out[j][i] = s;
+            out[i][j] = s;
         }
     }
     Ok(inv)

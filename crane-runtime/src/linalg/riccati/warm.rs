@@ -14,7 +14,9 @@
 //! - a step that contracts by less than 0.25 (a jump the operator cannot follow, typical close
 //!   to `rho_min`) continues with chord steps in a fresh real Schur basis, then Newton steps,
 //!   and switches to [`WarmStart::SchurBasis`]: later warm solves first try chord steps in the
-//!   Schur basis of the last exact acceptance, until one contracts fast again. While that basis
+//!   Schur basis of the last exact acceptance, until one contracts fast again (by at most
+//!   [`STALE_RATE`] per step: back to the operator as it is; by at most [`RETURN_RATE`]: back to
+//!   a rebuilt one, since the data have moved on from where it was built). While that basis
 //!   contracts by at most [`BASIS_REFRESH_RATE`] per step such a solve is certified by a
 //!   Lyapunov matrix and the basis is kept; beyond, the exact acceptance's Schur form
 //!   refreshes it.
@@ -50,6 +52,11 @@ use nalgebra::SMatrix;
 /// Chord contraction per step above which the next warm solve may rebuild the operator.
 #[cfg(feature = "alloc")]
 pub(super) const STALE_RATE: f64 = 5e-3;
+
+/// Chord contraction per step in the stored Schur basis up to which the next warm solve
+/// returns to the operator, rebuilt (below [`STALE_RATE`], the one it has).
+#[cfg(feature = "alloc")]
+const RETURN_RATE: f64 = 5e-2;
 
 /// Chord contraction per step in the stored Schur basis up to which a warm solve keeps that
 /// basis (certified by a Lyapunov matrix) rather than refreshing it by an exact acceptance.
@@ -117,9 +124,14 @@ fn solve_with_operator<const N: usize>(
             // of the previous closed loop, which the last exact acceptance computed anyway.
             let (z, t) = (basis.z, basis.t);
             if let Some((rel, steps, rate)) = chord_in_basis(a, s, q, &z, &t, &mut x, params) {
-                // An easy problem again: back to the operator next time.
+                // An easy problem again: back to the operator next time; to a fresh one if the
+                // old basis contracted only moderately (the data have moved on from where the
+                // operator was built, and a rebuild costs less than the Schur-basis steps).
                 if !(rate > STALE_RATE) {
                     op.start = WarmStart::Operator;
+                } else if !(rate > RETURN_RATE) {
+                    op.start = WarmStart::Operator;
+                    op.discard();
                 }
                 // While the stored basis still contracts fast it is kept, and a Lyapunov
                 // certificate shows stability without the Schur form (which would refresh it).

@@ -76,6 +76,11 @@ impl<const N: usize> Cholesky<N> {
 /// triangle is left as it is). Inlined into its callers, so that the positive-definiteness
 /// test compiles to a loop on a local copy, as fast as a dedicated test.
 ///
+/// Right-looking: once column `j` of the factor is known, it is subtracted from the columns
+/// after it, each a contiguous update that vectorizes. Every entry receives the same
+/// subtractions in the same order (`k = 0, 1, ...`) and the same division by its pivot as in
+/// the inner products of the left-looking form, so the factor is that form's, bit for bit.
+///
 /// The loops index the column arrays (`c[k][i]` is entry `(i, k)`), not the matrix: every
 /// index is then plainly below `N`, the bounds checks fold away and the loops unroll fully in
 /// whichever crate instantiates them (through nalgebra's `(i, j)` indexing, some instances kept
@@ -96,21 +101,21 @@ fn factor_lower_in_place<const N: usize>(
     }
     let tiny = rel_tol * dmax;
     for j in 0..N {
-        let mut d = c[j][j];
-        for k in 0..j {
-            d -= c[k][j] * c[k][j];
-        }
+        // m_jj - sum_{k<j} l_jk^2: the earlier columns have been subtracted.
+        let d = c[j][j];
         if !(d > tiny) {
             return Err(NotPositiveDefinite);
         }
         let d = crane_math::sqrt(d);
         c[j][j] = d;
         for i in j + 1..N {
-            let mut s = c[j][i];
-            for k in 0..j {
-                s -= c[k][i] * c[k][j];
+            c[j][i] /= d;
+        }
+        for k in j + 1..N {
+            let f = c[j][k];
+            for i in k..N {
+                c[k][i] -= c[j][i] * f;
             }
-            c[j][i] = s / d;
         }
     }
     Ok(())

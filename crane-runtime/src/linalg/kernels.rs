@@ -644,9 +644,9 @@ fn mul_tr_portable_to<const N: usize, const K: usize, const M: usize>(
     }
 }
 
-/// The squared Frobenius norms of three matrices in one pass, each summed in storage order
-/// (three independent chains; nalgebra's `norm_squared` groups the terms by columns, so the
-/// two differ in rounding).
+/// The squared Frobenius norms of three matrices in one pass, each summed in four interleaved
+/// partial sums like [`norm`] (a single running sum would be a chain of dependent additions,
+/// which neither vectorizes nor overlaps).
 #[cfg(any(feature = "alloc", test))]
 #[inline(always)]
 pub(crate) fn norms_squared3<const N: usize, const M: usize>(
@@ -654,8 +654,23 @@ pub(crate) fn norms_squared3<const N: usize, const M: usize>(
     b: &SMatrix<f64, N, M>,
     c: &SMatrix<f64, N, M>,
 ) -> (f64, f64, f64) {
-    let (mut x, mut y, mut z) = (0.0, 0.0, 0.0);
-    for ((u, v), w) in a.as_slice().iter().zip(b.as_slice()).zip(c.as_slice()) {
+    let mut acc = [[0.0f64; 4]; 3];
+    let (ca, cb, cc) = (
+        a.as_slice().chunks_exact(4),
+        b.as_slice().chunks_exact(4),
+        c.as_slice().chunks_exact(4),
+    );
+    let rest = (ca.remainder(), cb.remainder(), cc.remainder());
+    for ((u, v), w) in ca.zip(cb).zip(cc) {
+        for l in 0..4 {
+            acc[0][l] += u[l] * u[l];
+            acc[1][l] += v[l] * v[l];
+            acc[2][l] += w[l] * w[l];
+        }
+    }
+    let sum = |v: &[f64; 4]| (v[0] + v[1]) + (v[2] + v[3]);
+    let (mut x, mut y, mut z) = (sum(&acc[0]), sum(&acc[1]), sum(&acc[2]));
+    for ((u, v), w) in rest.0.iter().zip(rest.1).zip(rest.2) {
         x += u * u;
         y += v * v;
         z += w * w;

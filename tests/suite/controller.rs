@@ -4,8 +4,8 @@
 
 use crane::study::tower_controller_params;
 use crane_runtime::control::{
-    consistent_setpoint, equilibrium_input, ControlError, ControllerParams,
-    NonlinearHinfController, StepStatus,
+    consistent_setpoint, equilibrium_input, ControlError, Controller, ControllerParams,
+    FixedGainLqr, NonlinearHinfController, StepStatus,
 };
 use crane_runtime::model::CraneModel;
 use crane_testkit::fixtures::{ArmPendulum, LosesControl, OscParams};
@@ -86,10 +86,16 @@ fn equilibrium_input_holds_a_gravity_loaded_joint() {
 
 #[test]
 fn the_reference_input_follows_every_change_of_model_and_setpoint() {
-    // The controller keeps the last setpoint's equilibrium input; whatever changes between
+    // The controllers keep the last setpoint's equilibrium input; whatever changes between
     // steps (the setpoint, or a parameter of the model it is given), u_ref must be the
     // equilibrium input of this step's arguments: `w sin(q_d)` for the arm.
-    let mut ctl = NonlinearHinfController::<ArmPendulum, 1, 2, 1>::new(toy_params()).unwrap();
+    let mut hinf = NonlinearHinfController::<ArmPendulum, 1, 2, 1>::new(toy_params()).unwrap();
+    let mut lqr = FixedGainLqr::<ArmPendulum, 1, 2, 1>::new(toy_params()).unwrap();
+    reference_input_follows(&mut hinf);
+    reference_input_follows(&mut lqr);
+}
+
+fn reference_input_follows(ctl: &mut impl Controller<ArmPendulum, 1, 2, 1>) {
     let x = Vector2::new(0.1, 0.0);
     let cases = [
         (2.0, 0.6),

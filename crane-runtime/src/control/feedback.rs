@@ -86,26 +86,9 @@ impl<const NU: usize> FeedbackState<NU> {
     }
 }
 
-/// The input the plant needs at the setpoint: the equilibrium input of `x_d` (with
-/// `params.feedforward`, the input that follows the moving reference).
-pub(crate) fn plant_reference_input<M, const NQ: usize, const NX: usize, const NU: usize>(
-    params: &ControllerParams<NX, NU>,
-    model: &M::Params,
-    x_d: &SVector<f64, NX>,
-    xdot_d: &SVector<f64, NX>,
-) -> Result<SVector<f64, NU>, ControlError>
-where
-    M: CraneModel<NQ, NX, NU>,
-{
-    Ok(if params.feedforward {
-        reference_input::<M, NQ, NX, NU>(model, x_d, xdot_d)?
-    } else {
-        reference_input::<M, NQ, NX, NU>(model, x_d, &SVector::zeros())?
-    })
-}
-
-/// The last [`plant_reference_input`] and the model parameters and setpoint it was computed
-/// from. A setpoint is usually held for many periods, and its equilibrium input costs two
+/// The input the plant needs at the setpoint (the equilibrium input of `x_d`; with
+/// `params.feedforward`, the input that follows the moving reference), kept with the model
+/// parameters and setpoint it was computed from. A setpoint is usually held for many periods, and its equilibrium input costs two
 /// model evaluations and a solve: while neither the parameters nor the setpoint change (bit
 /// for bit), the stored input is returned.
 #[derive(Clone, Debug)]
@@ -113,7 +96,7 @@ pub(crate) struct ReferenceMemo<P, const NX: usize, const NU: usize> {
     last: Option<Remembered<P, NX, NU>>,
 }
 
-/// One call of [`plant_reference_input`]: its arguments and its result.
+/// One call of [`ReferenceMemo::plant_reference_input`]: its arguments and its result.
 #[derive(Clone, Debug)]
 struct Remembered<P, const NX: usize, const NU: usize> {
     model: P,
@@ -127,7 +110,8 @@ impl<P: Parameters, const NX: usize, const NU: usize> ReferenceMemo<P, NX, NU> {
         ReferenceMemo { last: None }
     }
 
-    /// [`plant_reference_input`], from the memo when its arguments are those of the last call.
+    /// The plant's reference input at `(x_d, xdot_d)` for `model`, from the memo when the
+    /// arguments are those of the last call.
     pub(crate) fn plant_reference_input<M, const NQ: usize>(
         &mut self,
         params: &ControllerParams<NX, NU>,
@@ -177,8 +161,9 @@ fn same_parameters<P: Parameters>(a: &P, b: &P) -> bool {
 
 /// `(u_ref, u before clipping, u, saturated)` for gain `k` at `(x_hat, x_d)`.
 ///
-/// `u_ref` is `plant_ref` (from [`plant_reference_input`]) less the disturbance estimate in
-/// `state`; the error `x_hat - x_d` is clamped to `params.error_limits` if set.
+/// `u_ref` is `plant_ref` (from [`ReferenceMemo::plant_reference_input`]) less the
+/// disturbance estimate in `state`; the error `x_hat - x_d` is clamped to
+/// `params.error_limits` if set.
 #[allow(clippy::type_complexity)]
 pub(crate) fn state_feedback<const NX: usize, const NU: usize>(
     params: &ControllerParams<NX, NU>,

@@ -13,7 +13,7 @@
 //! point would build, so comparing it with the per-step laws shows what relinearizing buys.
 
 use super::equilibrium::equilibrium_input;
-use super::feedback::{check_step_inputs, plant_reference_input, state_feedback, FeedbackState};
+use super::feedback::{check_step_inputs, state_feedback, FeedbackState, ReferenceMemo};
 use super::interface::{ControlError, Controller, StepInfo, StepStatus};
 use super::params::ControllerParams;
 use super::stats::FixedGainStats;
@@ -25,9 +25,14 @@ use nalgebra::{SMatrix, SVector};
 
 /// LQR with the gain of the setpoint's linearization.
 #[derive(Clone, Debug)]
-pub struct FixedGainLqr<M, const NQ: usize, const NX: usize, const NU: usize> {
+pub struct FixedGainLqr<M, const NQ: usize, const NX: usize, const NU: usize>
+where
+    M: CraneModel<NQ, NX, NU>,
+{
     params: ControllerParams<NX, NU>,
     feedback: FeedbackState<NU>,
+    /// The plant's reference input of the last setpoint.
+    reference: ReferenceMemo<M::Params, NX, NU>,
     workspace: RiccatiWorkspace<NX>,
     p: SMatrix<f64, NX, NX>,
     k: SMatrix<f64, NU, NX>,
@@ -52,6 +57,7 @@ where
             gain_at: None,
             stats: FixedGainStats::default(),
             feedback: FeedbackState::new(limits, super::hinf::drives::<M, NQ, NX, NU>()),
+            reference: ReferenceMemo::new(),
             _model: PhantomData,
         })
     }
@@ -120,7 +126,9 @@ where
                 }
             }
         }
-        let plant_ref = plant_reference_input::<M, NQ, NX, NU>(&self.params, model, x_d, xdot_d)?;
+        let plant_ref =
+            self.reference
+                .plant_reference_input::<M, NQ>(&self.params, model, x_d, xdot_d)?;
         let (u_ref, u_unclipped, u, saturated) = state_feedback(
             &self.params,
             &self.k,

@@ -74,7 +74,10 @@ const TOO_LONG: ControlError = ControlError::InvalidParams {
 
 /// The fixed-gain LQR tracking the input-shaped setpoint.
 #[derive(Clone, Debug)]
-pub struct ShapedLqr<M, const NQ: usize, const NX: usize, const NU: usize> {
+pub struct ShapedLqr<M, const NQ: usize, const NX: usize, const NU: usize>
+where
+    M: CraneModel<NQ, NX, NU>,
+{
     lqr: FixedGainLqr<M, NQ, NX, NU>,
     /// The LQR's weights, for the closed-loop modes.
     lqr_params: ControllerParams<NX, NU>,

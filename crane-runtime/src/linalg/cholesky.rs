@@ -84,7 +84,7 @@ impl<const N: usize> Cholesky<N> {
 /// The loops index the column arrays (`c[k][i]` is entry `(i, k)`), not the matrix: every
 /// index is then plainly below `N`, the bounds checks fold away and the loops unroll fully in
 /// whichever crate instantiates them (through nalgebra's `(i, j)` indexing, some instances kept
-/// a check per access and ran at half the speed).
+/// a check per access, and did not unroll).
 #[inline(always)]
 fn factor_lower_in_place<const N: usize>(
     l: &mut SMatrix<f64, N, N>,

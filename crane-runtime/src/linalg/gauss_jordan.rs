@@ -15,6 +15,8 @@
 //! the triangular solves are; the results agree with them to rounding. On x86-64 with AVX2
 //! and FMA the updates are fused 4-wide multiply-adds ([`super::kernels`]).
 
+#[cfg(feature = "alloc")]
+use super::lu::pivot_and_interchange;
 use super::lu::{pivot_row, SingularMatrix};
 use nalgebra::SMatrix;
 
@@ -145,14 +147,8 @@ pub(crate) fn invert_in_place(
 #[cfg(feature = "alloc")]
 fn invert_portable(a: &mut [f64], n: usize, perm: &mut [usize], l: &mut [f64], tiny: f64) -> bool {
     for k in 0..n {
-        let Some(p) = pivot_row(&a[k * n..(k + 1) * n], k, tiny) else {
+        if !pivot_and_interchange(a, n, k, perm, tiny) {
             return false;
-        };
-        perm[k] = p;
-        if p != k {
-            for j in 0..n {
-                a.swap(k + j * n, p + j * n);
-            }
         }
         let inv = 1.0 / a[k + k * n];
         l.copy_from_slice(&a[k * n..(k + 1) * n]);

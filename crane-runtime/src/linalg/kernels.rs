@@ -74,7 +74,7 @@ pub fn set_simd(allowed: bool) {
 /// lengths are checked by the callers' fixed sizes.
 #[cfg(target_arch = "x86_64")]
 pub(crate) mod x86 {
-    use crate::linalg::lu::pivot_row;
+    use crate::linalg::lu::{pivot_and_interchange, pivot_row};
     use core::arch::x86_64::*;
 
     #[inline(always)]
@@ -151,14 +151,8 @@ pub(crate) mod x86 {
     ) -> bool {
         debug_assert!(a.len() >= n * n && perm.len() >= n && l.len() >= n);
         for k in 0..n {
-            let Some(p) = pivot_row(&a[k * n..(k + 1) * n], k, tiny) else {
+            if !pivot_and_interchange(a, n, k, perm, tiny) {
                 return false;
-            };
-            perm[k] = p;
-            if p != k {
-                for j in 0..n {
-                    a.swap(k + j * n, p + j * n);
-                }
             }
             let inv = 1.0 / a[k + k * n];
             l[..n].copy_from_slice(&a[k * n..(k + 1) * n]);
@@ -262,14 +256,8 @@ pub(crate) mod x86 {
     pub(crate) unsafe fn lu_factor(a: &mut [f64], n: usize, perm: &mut [usize], tiny: f64) -> bool {
         let a = &mut a[..n * n];
         for k in 0..n {
-            let Some(p) = pivot_row(&a[k * n..(k + 1) * n], k, tiny) else {
+            if !pivot_and_interchange(a, n, k, perm, tiny) {
                 return false;
-            };
-            perm[k] = p;
-            if p != k {
-                for j in 0..n {
-                    a.swap(k + j * n, p + j * n);
-                }
             }
             let inv = 1.0 / a[k + k * n];
             for v in &mut a[k * n + k + 1..(k + 1) * n] {

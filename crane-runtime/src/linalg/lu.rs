@@ -49,6 +49,30 @@ pub(crate) fn pivot_row(col: &[f64], k: usize, tiny: f64) -> Option<usize> {
     (best > tiny && best.is_finite()).then_some(p)
 }
 
+/// Step `k` of partial pivoting with full row interchanges on the column-major `n x n` `a`:
+/// the pivot row `p` of [`pivot_row`] recorded in `perm[k]`, rows `k` and `p` interchanged in
+/// every column. False (and nothing changed) where [`pivot_row`] refuses. Shared by the LU
+/// factorization and the in-place Gauss-Jordan inverse, portable and fused.
+#[inline(always)]
+pub(crate) fn pivot_and_interchange(
+    a: &mut [f64],
+    n: usize,
+    k: usize,
+    perm: &mut [usize],
+    tiny: f64,
+) -> bool {
+    let Some(p) = pivot_row(&a[k * n..(k + 1) * n], k, tiny) else {
+        return false;
+    };
+    perm[k] = p;
+    if p != k {
+        for j in 0..n {
+            a.swap(k + j * n, p + j * n);
+        }
+    }
+    true
+}
+
 /// Factors the column-major `n x n` matrix `a` (`a[i + j n]`) in place into `P A = L U`:
 /// unit lower `L` below the diagonal, `U` on and above it, `perm[k]` the row swapped with row
 /// `k` at step `k` (LAPACK's `ipiv`; `perm` has at least `n` entries). Fails if a pivot is not
@@ -71,12 +95,8 @@ pub(crate) fn factor_in_place(
     }
     let a = &mut a[..n * n];
     for k in 0..n {
-        let p = pivot_row(&a[k * n..(k + 1) * n], k, tiny).ok_or(SingularMatrix)?;
-        perm[k] = p;
-        if p != k {
-            for j in 0..n {
-                a.swap(k + j * n, p + j * n);
-            }
+        if !pivot_and_interchange(a, n, k, perm, tiny) {
+            return Err(SingularMatrix);
         }
         let inv = 1.0 / a[k + k * n];
         for v in &mut a[k * n + k + 1..(k + 1) * n] {

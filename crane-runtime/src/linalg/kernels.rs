@@ -404,6 +404,104 @@ pub(crate) mod x86 {
             }
         }
     }
+
+    /// [`norms_squared3`](super::norms_squared3) of three slices of equal length, a multiple
+    /// of 4: the same four partial sums (one per lane), multiplied and added separately, so
+    /// the same bits.
+    #[cfg(feature = "alloc")]
+    #[target_feature(enable = "avx2,fma")]
+    pub(crate) unsafe fn norms_squared3(a: &[f64], b: &[f64], c: &[f64]) -> (f64, f64, f64) {
+        let n = a.len();
+        debug_assert!(n.is_multiple_of(4) && b.len() == n && c.len() == n);
+        let (ap, bp, cp) = (a.as_ptr(), b.as_ptr(), c.as_ptr());
+        let mut acc = [_mm256_setzero_pd(); 3];
+        let mut i = 0;
+        while i < n {
+            for (s, p) in acc.iter_mut().zip([ap, bp, cp]) {
+                let v = _mm256_loadu_pd(p.add(i));
+                *s = _mm256_add_pd(*s, _mm256_mul_pd(v, v));
+            }
+            i += 4;
+        }
+        let sum = |v: __m256d| {
+            let mut l = [0.0f64; 4];
+            _mm256_storeu_pd(l.as_mut_ptr(), v);
+            (l[0] + l[1]) + (l[2] + l[3])
+        };
+        (sum(acc[0]), sum(acc[1]), sum(acc[2]))
+    }
+
+    /// The transpose of the 4 x 4 block whose columns are `c`.
+    #[cfg(feature = "alloc")]
+    #[inline(always)]
+    unsafe fn transpose4(c: [__m256d; 4]) -> [__m256d; 4] {
+        let t0 = _mm256_unpacklo_pd(c[0], c[1]);
+        let t1 = _mm256_unpackhi_pd(c[0], c[1]);
+        let t2 = _mm256_unpacklo_pd(c[2], c[3]);
+        let t3 = _mm256_unpackhi_pd(c[2], c[3]);
+        [
+            _mm256_permute2f128_pd(t0, t2, 0x20),
+            _mm256_permute2f128_pd(t1, t3, 0x20),
+            _mm256_permute2f128_pd(t0, t2, 0x31),
+            _mm256_permute2f128_pd(t1, t3, 0x31),
+        ]
+    }
+
+    /// `out = F`, the residual of
+    /// [`care_residual_with_sp`](crate::linalg::newton::care_residual_with_sp) from `pa = PA`
+    /// and `psp = PSP` (`N x N`, column-major, `N` a multiple of 4): the lower triangle
+    /// `F_ij = ((PA)_ji + (PA)_ij) + Q_ij - (PSP)_ij` (`i >= j`), mirrored into the upper one;
+    /// the same operations on each entry as the portable loop, so the same bits. By 4 x 4
+    /// blocks, the transposed ones by register shuffles.
+    #[cfg(feature = "alloc")]
+    #[target_feature(enable = "avx2,fma")]
+    pub(crate) unsafe fn care_residual_assemble<const N: usize>(
+        pa: &[f64],
+        q: &[f64],
+        psp: &[f64],
+        out: &mut [f64],
+    ) {
+        debug_assert!(N.is_multiple_of(4));
+        debug_assert!(pa.len() >= N * N && q.len() >= N * N && psp.len() >= N * N);
+        debug_assert!(out.len() >= N * N);
+        let (pa, q, psp, o) = (pa.as_ptr(), q.as_ptr(), psp.as_ptr(), out.as_mut_ptr());
+        // Rows `r..r + 4` of column `c`.
+        let at = |m: *const f64, r: usize, c: usize| _mm256_loadu_pd(m.add(c * N + r));
+        let mut bj = 0;
+        while bj < N {
+            let mut bi = bj;
+            while bi < N {
+                // Block (bi, bj) of F: (PA)_ij from block (bi, bj), (PA)_ji from block (bj, bi).
+                let direct = [0, 1, 2, 3].map(|c| at(pa, bi, bj + c));
+                let mirrored = transpose4([0, 1, 2, 3].map(|c| at(pa, bj, bi + c)));
+                let f = [0, 1, 2, 3].map(|c| {
+                    let sum = _mm256_add_pd(mirrored[c], direct[c]);
+                    let sum = _mm256_add_pd(sum, at(q, bi, bj + c));
+                    _mm256_sub_pd(sum, at(psp, bi, bj + c))
+                });
+                let ft = transpose4(f);
+                if bi == bj {
+                    // The block's upper entries (lanes above the diagonal) from its lower ones.
+                    let col = [
+                        f[0],
+                        _mm256_blend_pd(f[1], ft[1], 0b0001),
+                        _mm256_blend_pd(f[2], ft[2], 0b0011),
+                        _mm256_blend_pd(f[3], ft[3], 0b0111),
+                    ];
+                    for (c, v) in col.into_iter().enumerate() {
+                        _mm256_storeu_pd(o.add((bj + c) * N + bi), v);
+                    }
+                } else {
+                    for c in 0..4 {
+                        _mm256_storeu_pd(o.add((bj + c) * N + bi), f[c]);
+                        _mm256_storeu_pd(o.add((bi + c) * N + bj), ft[c]);
+                    }
+                }
+                bi += 4;
+            }
+            bj += 4;
+        }
+    }
 }
 
 /// Every value finite: one pass without early exit over a slice (the storage of a matrix or

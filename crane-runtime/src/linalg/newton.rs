@@ -57,15 +57,63 @@ pub(crate) fn care_residual_with_sp<const N: usize>(
 ) -> f64 {
     let pa = mul(p, a);
     let psp = mul(p, sp);
+    #[cfg(target_arch = "x86_64")]
+    if N.is_multiple_of(4) && super::kernels::simd_in_use() {
+        // SAFETY: AVX2 and FMA are present; all four matrices are `N x N`.
+        unsafe {
+            super::kernels::x86::care_residual_assemble::<N>(
+                pa.as_slice(),
+                q.as_slice(),
+                psp.as_slice(),
+                out.as_mut_slice(),
+            )
+        };
+        // SAFETY: as above; `N^2` is a multiple of 4.
+        let (ap2, psp2, num2) = unsafe {
+            super::kernels::x86::norms_squared3(pa.as_slice(), psp.as_slice(), out.as_slice())
+        };
+        return relative_from_norms(ap2, psp2, num2, q_norm);
+    }
+    assemble_residual(&pa, q, &psp, out);
+    relative_residual(&pa, &psp, out, q_norm)
+}
+
+/// `F` from `PA` and `PSP`: its lower triangle `(A'P)_ij + (A'P)_ji + Q_ij - (PSP)_ij` with
+/// `A'P = (PA)'`, mirrored.
+#[cfg(feature = "alloc")]
+#[inline(always)]
+fn assemble_residual<const N: usize>(
+    pa: &SMatrix<f64, N, N>,
+    q: &SMatrix<f64, N, N>,
+    psp: &SMatrix<f64, N, N>,
+    out: &mut SMatrix<f64, N, N>,
+) {
     for j in 0..N {
         for i in j..N {
-            // (A'P)_ij + (A'P)_ji + Q_ij - (PSP)_ij with A'P = (PA)'.
             let v = pa[(j, i)] + pa[(i, j)] + q[(i, j)] - psp[(i, j)];
             out[(i, j)] = v;
             out[(j, i)] = v;
         }
     }
-    let (ap2, psp2, num2) = norms_squared3(&pa, &psp, out);
+}
+
+/// `||F|| / (2 ||PA|| + ||Q|| + ||PSP||)` of [`care_residual_with_sp`].
+#[cfg(feature = "alloc")]
+#[inline(always)]
+fn relative_residual<const N: usize>(
+    pa: &SMatrix<f64, N, N>,
+    psp: &SMatrix<f64, N, N>,
+    out: &SMatrix<f64, N, N>,
+    q_norm: f64,
+) -> f64 {
+    let (ap2, psp2, num2) = norms_squared3(pa, psp, out);
+    relative_from_norms(ap2, psp2, num2, q_norm)
+}
+
+/// The relative residual from the squared norms of `PA`, `PSP` and `F`.
+#[cfg(feature = "alloc")]
+#[inline(always)]
+fn relative_from_norms(ap2: f64, psp2: f64, num2: f64, q_norm: f64) -> f64 {
     let den = 2.0 * crane_math::sqrt(ap2) + q_norm + crane_math::sqrt(psp2);
     let num = crane_math::sqrt(num2);
     if den > 0.0 {
@@ -93,4 +141,56 @@ pub fn correction_step<const N: usize>(
         }
     }
     Ok(x.norm())
+}
+
+#[cfg(all(test, feature = "alloc", target_arch = "x86_64"))]
+mod tests {
+    use super::*;
+    use crate::linalg::test_uniform as uniform;
+
+    fn assembled_both_ways<const N: usize>(seed: &mut u64) {
+        // Nothing symmetric: every entry read from the lower triangle must be the right one.
+        let pa = SMatrix::<f64, N, N>::from_fn(|_, _| uniform(seed));
+        let q = SMatrix::<f64, N, N>::from_fn(|_, _| uniform(seed));
+        let psp = SMatrix::<f64, N, N>::from_fn(|_, _| uniform(seed));
+        let mut portable = SMatrix::<f64, N, N>::zeros();
+        assemble_residual(&pa, &q, &psp, &mut portable);
+        let mut fused = SMatrix::<f64, N, N>::from_element(f64::NAN);
+        // SAFETY: checked just before; the matrices are `N x N`.
+        unsafe {
+            super::super::kernels::x86::care_residual_assemble::<N>(
+                pa.as_slice(),
+                q.as_slice(),
+                psp.as_slice(),
+                fused.as_mut_slice(),
+            )
+        };
+        for (u, v) in portable.iter().zip(fused.iter()) {
+            assert_eq!(u.to_bits(), v.to_bits(), "{u} {v}");
+        }
+        assert_eq!(fused, fused.transpose());
+        let portable_norms = super::super::kernels::norms_squared3(&pa, &psp, &portable);
+        // SAFETY: as above; `N^2` is a multiple of 4.
+        let fused_norms = unsafe {
+            super::super::kernels::x86::norms_squared3(
+                pa.as_slice(),
+                psp.as_slice(),
+                fused.as_slice(),
+            )
+        };
+        assert_eq!(portable_norms, fused_norms);
+    }
+
+    #[test]
+    fn the_vector_residual_assembly_gives_the_portable_bits() {
+        if !super::super::kernels::simd_in_use() {
+            return;
+        }
+        let mut seed = 23u64;
+        for _ in 0..10 {
+            assembled_both_ways::<4>(&mut seed);
+            assembled_both_ways::<8>(&mut seed);
+            assembled_both_ways::<12>(&mut seed);
+        }
+    }
 }

@@ -423,16 +423,33 @@ pub(crate) mod x86 {
             }
             i += 4;
         }
-        let sum = |v: __m256d| {
-            let mut l = [0.0f64; 4];
-            _mm256_storeu_pd(l.as_mut_ptr(), v);
-            (l[0] + l[1]) + (l[2] + l[3])
-        };
-        (sum(acc[0]), sum(acc[1]), sum(acc[2]))
+        (lane_sum(acc[0]), lane_sum(acc[1]), lane_sum(acc[2]))
+    }
+
+    /// `(v_0 + v_1) + (v_2 + v_3)`.
+    #[cfg(feature = "alloc")]
+    #[inline(always)]
+    unsafe fn lane_sum(v: __m256d) -> f64 {
+        let mut l = [0.0f64; 4];
+        _mm256_storeu_pd(l.as_mut_ptr(), v);
+        (l[0] + l[1]) + (l[2] + l[3])
+    }
+
+    /// The 4 x 4 block of the `N x N` column-major `m` at rows `r..r + 4`, columns
+    /// `c..c + 4`, as its four columns. (A plain function rather than a closure: closures in
+    /// a `target_feature` function are not always inlined, and an intrinsic called out of
+    /// line costs a call per load.)
+    #[inline(always)]
+    unsafe fn load_block<const N: usize>(m: *const f64, r: usize, c: usize) -> [__m256d; 4] {
+        [
+            _mm256_loadu_pd(m.add(c * N + r)),
+            _mm256_loadu_pd(m.add((c + 1) * N + r)),
+            _mm256_loadu_pd(m.add((c + 2) * N + r)),
+            _mm256_loadu_pd(m.add((c + 3) * N + r)),
+        ]
     }
 
     /// The transpose of the 4 x 4 block whose columns are `c`.
-    #[cfg(feature = "alloc")]
     #[inline(always)]
     unsafe fn transpose4(c: [__m256d; 4]) -> [__m256d; 4] {
         let t0 = _mm256_unpacklo_pd(c[0], c[1]);
@@ -445,6 +462,37 @@ pub(crate) mod x86 {
             _mm256_permute2f128_pd(t0, t2, 0x31),
             _mm256_permute2f128_pd(t1, t3, 0x31),
         ]
+    }
+
+    /// `out = -(m + m')` for `N x N` column-major `m` (`N` a multiple of 4), by 4 x 4 blocks:
+    /// each entry `-(m_ji + m_ij)`, as the portable loop computes it.
+    #[target_feature(enable = "avx2,fma")]
+    pub(crate) unsafe fn negated_symmetric_sum<const N: usize>(m: &[f64], out: &mut [f64]) {
+        debug_assert!(N.is_multiple_of(4) && m.len() >= N * N && out.len() >= N * N);
+        let (m, o) = (m.as_ptr(), out.as_mut_ptr());
+        let sign = _mm256_set1_pd(-0.0);
+        let mut bj = 0;
+        while bj < N {
+            let mut bi = bj;
+            while bi < N {
+                let direct = load_block::<N>(m, bi, bj);
+                let mirrored = transpose4(load_block::<N>(m, bj, bi));
+                let mut w = direct;
+                for c in 0..4 {
+                    w[c] = _mm256_xor_pd(_mm256_add_pd(mirrored[c], direct[c]), sign);
+                }
+                for (c, v) in w.iter().enumerate() {
+                    _mm256_storeu_pd(o.add((bj + c) * N + bi), *v);
+                }
+                if bi != bj {
+                    for (c, v) in transpose4(w).iter().enumerate() {
+                        _mm256_storeu_pd(o.add((bi + c) * N + bj), *v);
+                    }
+                }
+                bi += 4;
+            }
+            bj += 4;
+        }
     }
 
     /// `out = F`, the residual of
@@ -465,20 +513,19 @@ pub(crate) mod x86 {
         debug_assert!(pa.len() >= N * N && q.len() >= N * N && psp.len() >= N * N);
         debug_assert!(out.len() >= N * N);
         let (pa, q, psp, o) = (pa.as_ptr(), q.as_ptr(), psp.as_ptr(), out.as_mut_ptr());
-        // Rows `r..r + 4` of column `c`.
-        let at = |m: *const f64, r: usize, c: usize| _mm256_loadu_pd(m.add(c * N + r));
         let mut bj = 0;
         while bj < N {
             let mut bi = bj;
             while bi < N {
                 // Block (bi, bj) of F: (PA)_ij from block (bi, bj), (PA)_ji from block (bj, bi).
-                let direct = [0, 1, 2, 3].map(|c| at(pa, bi, bj + c));
-                let mirrored = transpose4([0, 1, 2, 3].map(|c| at(pa, bj, bi + c)));
-                let f = [0, 1, 2, 3].map(|c| {
+                let direct = load_block::<N>(pa, bi, bj);
+                let mirrored = transpose4(load_block::<N>(pa, bj, bi));
+                let (qb, pspb) = (load_block::<N>(q, bi, bj), load_block::<N>(psp, bi, bj));
+                let mut f = direct;
+                for c in 0..4 {
                     let sum = _mm256_add_pd(mirrored[c], direct[c]);
-                    let sum = _mm256_add_pd(sum, at(q, bi, bj + c));
-                    _mm256_sub_pd(sum, at(psp, bi, bj + c))
-                });
+                    f[c] = _mm256_sub_pd(_mm256_add_pd(sum, qb[c]), pspb[c]);
+                }
                 let ft = transpose4(f);
                 if bi == bj {
                     // The block's upper entries (lanes above the diagonal) from its lower ones.

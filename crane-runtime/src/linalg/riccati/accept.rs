@@ -97,7 +97,10 @@ pub(super) fn finalize_with_sx<const N: usize>(
         warm_started,
         certify,
     } = candidate;
-    let ac = a - sx;
+    let mut ac = *a;
+    for (v, d) in ac.as_mut_slice().iter_mut().zip(sx.as_slice()) {
+        *v -= d;
+    }
     let ac_norm = norm(&ac);
     let margin = params.axis_tolerance * ac_norm.max(1.0);
     if certify && is_positive_definite(x, params.definiteness_tolerance) {
@@ -178,20 +181,41 @@ fn lyapunov_decay<const N: usize>(
     }
     // W = -(Ac'X + X Ac) from X Ac alone (X is symmetric, so Ac'X = (X Ac)').
     let xa = mul(x, ac);
-    let mut w = SMatrix::<f64, N, N>::zeros();
-    for j in 0..N {
-        for i in 0..N {
-            w[(i, j)] = -(xa[(j, i)] + xa[(i, j)]);
-        }
-    }
+    let w = negated_symmetric_sum(&xa);
     for c in [1.2, 0.9, 0.5, 0.1].map(|f| f * *decay) {
         // The relative pivot margin 1e-10 dwarfs the rounding of W (~1e-15 relative).
-        if 0.5 * c > margin && is_positive_definite(&(w - x * c), 1e-10) {
-            *decay = c;
-            return Some(c);
+        if 0.5 * c > margin {
+            let mut shifted = w;
+            for (v, xv) in shifted.as_mut_slice().iter_mut().zip(x.as_slice()) {
+                *v -= xv * c;
+            }
+            if is_positive_definite(&shifted, 1e-10) {
+                *decay = c;
+                return Some(c);
+            }
         }
     }
     None
+}
+
+/// `-(M + M')`, exactly symmetric (`-(m_ji + m_ij)` in both places).
+fn negated_symmetric_sum<const N: usize>(m: &SMatrix<f64, N, N>) -> SMatrix<f64, N, N> {
+    let mut w = SMatrix::<f64, N, N>::zeros();
+    #[cfg(target_arch = "x86_64")]
+    if N.is_multiple_of(4) && crate::linalg::kernels::simd_in_use() {
+        // SAFETY: AVX2 and FMA are present; both matrices are `N x N`.
+        unsafe {
+            crate::linalg::kernels::x86::negated_symmetric_sum::<N>(m.as_slice(), w.as_mut_slice())
+        };
+        return w;
+    }
+    let (ms, ws) = (m.as_slice(), w.as_mut_slice());
+    for j in 0..N {
+        for i in 0..N {
+            ws[i + j * N] = -(ms[j + i * N] + ms[i + j * N]);
+        }
+    }
+    w
 }
 
 /// Stores an accepted solution in `p` and the workspace.
@@ -211,5 +235,32 @@ fn commit<const N: usize>(
         spectral_abscissa,
         abscissa_is_bound,
         warm_started: candidate.warm_started,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::linalg::test_uniform as uniform;
+
+    fn both_ways<const N: usize>(seed: &mut u64) {
+        let m = SMatrix::<f64, N, N>::from_fn(|_, _| uniform(seed));
+        let w = negated_symmetric_sum(&m);
+        // The definition, entry by entry.
+        let expected = SMatrix::<f64, N, N>::from_fn(|i, j| -(m[(j, i)] + m[(i, j)]));
+        for (u, v) in w.iter().zip(expected.iter()) {
+            assert_eq!(u.to_bits(), v.to_bits(), "{u} {v}");
+        }
+    }
+
+    #[test]
+    fn the_negated_symmetric_sum_is_the_definition_bit_for_bit() {
+        let mut seed = 29u64;
+        for _ in 0..10 {
+            both_ways::<3>(&mut seed);
+            both_ways::<4>(&mut seed);
+            both_ways::<8>(&mut seed);
+            both_ways::<12>(&mut seed);
+        }
     }
 }

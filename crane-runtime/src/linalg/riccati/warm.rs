@@ -283,11 +283,12 @@ fn operator_chord<const N: usize>(
             worst_rate = worst_rate.max(rate);
         }
         prev = rel;
-        for v in r.as_mut_slice() {
-            *v = -*v;
-        }
+        // x += L0^-1(-F) as x -= L0^-1(F): the operator is linear and negation exact, so the
+        // same bits without negating F.
         inverse.apply(&r, &mut y);
-        *x += y;
+        for (v, d) in x.as_mut_slice().iter_mut().zip(y.as_slice()) {
+            *v -= d;
+        }
         steps += 1;
     };
     Ok(ChordRun {

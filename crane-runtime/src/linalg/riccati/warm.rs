@@ -39,9 +39,9 @@ use super::workspace::{
 };
 #[cfg(feature = "alloc")]
 use crate::linalg::cholesky::is_positive_definite;
-#[cfg(feature = "alloc")]
-use crate::linalg::kernels::mul;
 use crate::linalg::kernels::symmetrize;
+#[cfg(feature = "alloc")]
+use crate::linalg::kernels::{mul, mul_to};
 use crate::linalg::lyapunov::solve_quasi_triangular_lyapunov;
 use crate::linalg::newton::care_residual;
 #[cfg(feature = "alloc")]
@@ -73,16 +73,19 @@ pub(super) fn solve_warm<const N: usize>(
     ws: &mut RiccatiWorkspace<N>,
     p: &mut SMatrix<f64, N, N>,
 ) -> Result<RiccatiInfo, RiccatiError> {
-    let Some(previous) = ws.solution else {
+    if ws.solution.is_none() {
         return Err(RiccatiError::NotConverged {
             iterations: 0,
             residual: f64::INFINITY,
         });
-    };
+    }
     #[cfg(feature = "alloc")]
     if ws.chord.is_some() {
-        return solve_with_operator(a, s, q, params, ws, p, previous);
+        return solve_with_operator(a, s, q, params, ws, p);
     }
+    let Some(previous) = ws.solution else {
+        return Err(RiccatiError::NonFinite);
+    };
     let mut x = previous;
     if let Some(basis) = &ws.basis {
         let (z, t) = (basis.z, basis.t);
@@ -115,9 +118,13 @@ fn solve_with_operator<const N: usize>(
     params: &RiccatiParams,
     ws: &mut RiccatiWorkspace<N>,
     p: &mut SMatrix<f64, N, N>,
-    previous: SMatrix<f64, N, N>,
 ) -> Result<RiccatiInfo, RiccatiError> {
-    let mut x = previous;
+    // The previous solution (`ws.solution`, present: checked by the caller), which stays in
+    // the workspace until a new one is committed.
+    let mut x = match &ws.solution {
+        Some(previous) => *previous,
+        None => return Err(RiccatiError::NonFinite),
+    };
     if let (Some(op), Some(basis)) = (&mut ws.chord, &ws.basis) {
         if op.start == WarmStart::SchurBasis {
             // The operator missed last time (close to rho_min): chord steps in the Schur basis
@@ -141,7 +148,9 @@ fn solve_with_operator<const N: usize>(
                 };
                 return finalize(a, s, q, &x, candidate, params, ws, p);
             }
-            x = previous;
+            if let Some(previous) = &ws.solution {
+                x = *previous;
+            }
         }
     }
     let Some(op) = ws.chord.as_mut() else {
@@ -178,13 +187,13 @@ fn solve_with_operator<const N: usize>(
         }
         OperatorState::Stale => 0,
     };
+    let mut sx = SMatrix::<f64, N, N>::zeros();
     let ChordRun {
         converged,
         residual: rel,
         steps,
         worst_rate,
-        sx,
-    } = operator_chord(a, s, q, params, &op.inverse, &mut x)?;
+    } = operator_chord(a, s, q, params, &op.inverse, &mut x, &mut sx)?;
     if !converged {
         // A jump the operator cannot follow: exact Newton steps (fresh Schur forms) from this
         // guess. The operator is rebuilt only once it has served a while: if the data keep
@@ -226,7 +235,7 @@ fn solve_with_operator<const N: usize>(
 
 /// The outcome of [`operator_chord`].
 #[cfg(feature = "alloc")]
-struct ChordRun<const N: usize> {
+struct ChordRun {
     /// Below a tenth of the tolerance, or stagnating below the tolerance.
     converged: bool,
     /// The relative residual of the last iterate.
@@ -235,12 +244,12 @@ struct ChordRun<const N: usize> {
     steps: usize,
     /// The worst contraction per step seen above the tolerance.
     worst_rate: f64,
-    /// `S X` of the last iterate.
-    sx: SMatrix<f64, N, N>,
 }
 
 /// Chord steps `x += L0^-1(-F(x))` with the explicit operator until the residual is below a
-/// tenth of the tolerance, contracts by less than 0.25 per step, or the budget is spent.
+/// tenth of the tolerance, contracts by less than 0.25 per step, or the budget is spent;
+/// `sx` is left holding `S X` of the last iterate (its residual's, and once accepted its
+/// closed loop's).
 #[cfg(feature = "alloc")]
 fn operator_chord<const N: usize>(
     a: &SMatrix<f64, N, N>,
@@ -249,11 +258,10 @@ fn operator_chord<const N: usize>(
     params: &RiccatiParams,
     inverse: &crate::linalg::LyapunovInverse<N>,
     x: &mut SMatrix<f64, N, N>,
-) -> Result<ChordRun<N>, RiccatiError> {
+    sx: &mut SMatrix<f64, N, N>,
+) -> Result<ChordRun, RiccatiError> {
     let mut r = SMatrix::<f64, N, N>::zeros();
     let mut y = SMatrix::<f64, N, N>::zeros();
-    // `S X` of the current `x`: its residual and, once accepted, its closed loop.
-    let mut sx;
     let mut prev = f64::INFINITY;
     let mut steps = 0;
     let mut worst_rate = 0.0f64;
@@ -261,8 +269,8 @@ fn operator_chord<const N: usize>(
     // `x` stays exactly symmetric (the stored solution is, and every correction is), as the
     // residual of the chord steps requires.
     let (converged, residual) = loop {
-        sx = mul(s, x);
-        let rel = care_residual_with_sp(a, q, x, &sx, q_norm, &mut r);
+        mul_to(s, x, sx);
+        let rel = care_residual_with_sp(a, q, x, sx, q_norm, &mut r);
         if !rel.is_finite() {
             return Err(RiccatiError::NonFinite);
         }
@@ -296,7 +304,6 @@ fn operator_chord<const N: usize>(
         residual,
         steps,
         worst_rate,
-        sx,
     })
 }
 

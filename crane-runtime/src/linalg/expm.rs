@@ -71,11 +71,36 @@ fn norm1<const N: usize>(a: &SMatrix<f64, N, N>) -> f64 {
 /// `5e-17`, under half the unit roundoff (the same bound as Higham's Pade degrees).
 const TAYLOR_NORM: f64 = 0.3;
 
+/// `1 / k!` for `k <= 12`, by the recurrence `c_k = c_(k-1) / k` (at compile time: the same
+/// divisions, the same bits as at run time).
+const TAYLOR: [f64; 13] = {
+    let mut c = [1.0f64; 13];
+    let mut k = 1;
+    while k < 13 {
+        c[k] = c[k - 1] / k as f64;
+        k += 1;
+    }
+    c
+};
+
+/// `1 / (k + 1)!` for `k < 16`, as [`TAYLOR`].
+const PHI1: [f64; 16] = {
+    let mut d = [1.0f64; 16];
+    let mut k = 1;
+    while k < 16 {
+        d[k] = d[k - 1] / (k + 1) as f64;
+        k += 1;
+    }
+    d
+};
+
 /// `sum_{k <= 12} a^k / k!` by Paterson-Stockmeyer: `A^2, A^3, A^4` and two Horner steps in
 /// `A^4`, five products instead of the Pade branch's three products and a solve with `N`
 /// right-hand sides.
 fn taylor12<const N: usize>(a: &SMatrix<f64, N, N>) -> SMatrix<f64, N, N> {
-    taylor12_with_powers(a).exp
+    let mut t = Taylor12::zeros();
+    taylor12_with_powers(a, &mut t);
+    t.exp
 }
 
 /// The degree-12 Taylor polynomial of [`taylor12`] and the powers it formed.
@@ -86,36 +111,61 @@ struct Taylor12<const N: usize> {
     a4: SMatrix<f64, N, N>,
 }
 
-/// [`taylor12`] keeping `A^2, A^3, A^4`.
-fn taylor12_with_powers<const N: usize>(a: &SMatrix<f64, N, N>) -> Taylor12<N> {
-    let mut c = [1.0f64; 13];
-    for k in 1..13 {
-        c[k] = c[k - 1] / k as f64;
+impl<const N: usize> Taylor12<N> {
+    fn zeros() -> Self {
+        let z = SMatrix::<f64, N, N>::zeros();
+        Self {
+            exp: z,
+            a2: z,
+            a3: z,
+            a4: z,
+        }
     }
-    let a2 = mul(a, a);
-    let a3 = mul(&a2, a);
-    let a4 = mul(&a2, &a2);
-    // B_i = c_4i I + c_4i+1 A + c_4i+2 A^2 + c_4i+3 A^3 (B_2 also + c_12 A^4).
-    let block = |i: usize| {
-        let mut b = SMatrix::<f64, N, N>::zeros();
-        let terms = b.as_mut_slice().iter_mut().zip(a.as_slice());
-        for ((o, x1), (x2, x3)) in terms.zip(a2.as_slice().iter().zip(a3.as_slice())) {
-            *o = c[4 * i + 1] * x1 + c[4 * i + 2] * x2 + c[4 * i + 3] * x3;
-        }
-        for d in 0..N {
-            b[(d, d)] += c[4 * i];
-        }
-        b
-    };
-    let mut b2 = block(2);
+}
+
+/// `B_i = c_4i I + c_4i+1 A + c_4i+2 A^2 + c_4i+3 A^3` of [`taylor12_with_powers`].
+#[inline(always)]
+fn taylor_block<const N: usize>(
+    i: usize,
+    a: &SMatrix<f64, N, N>,
+    a2: &SMatrix<f64, N, N>,
+    a3: &SMatrix<f64, N, N>,
+) -> SMatrix<f64, N, N> {
+    let c = &TAYLOR;
+    let mut b = SMatrix::<f64, N, N>::zeros();
+    let terms = b.as_mut_slice().iter_mut().zip(a.as_slice());
+    for ((o, x1), (x2, x3)) in terms.zip(a2.as_slice().iter().zip(a3.as_slice())) {
+        *o = c[4 * i + 1] * x1 + c[4 * i + 2] * x2 + c[4 * i + 3] * x3;
+    }
+    for d in 0..N {
+        b[(d, d)] += c[4 * i];
+    }
+    b
+}
+
+/// `m += b` entry by entry.
+#[inline(always)]
+fn add_assign<const N: usize>(m: &mut SMatrix<f64, N, N>, b: &SMatrix<f64, N, N>) {
+    for (o, v) in m.as_mut_slice().iter_mut().zip(b.as_slice()) {
+        *o += v;
+    }
+}
+
+/// [`taylor12`] into `out`, keeping `A^2, A^3, A^4` there.
+fn taylor12_with_powers<const N: usize>(a: &SMatrix<f64, N, N>, out: &mut Taylor12<N>) {
+    let Taylor12 { exp, a2, a3, a4 } = out;
+    mul_to(a, a, a2);
+    mul_to(a2, a, a3);
+    mul_to(a2, a2, a4);
+    // B_2 also + c_12 A^4.
+    let mut b2 = taylor_block(2, a, a2, a3);
     for (o, x4) in b2.as_mut_slice().iter_mut().zip(a4.as_slice()) {
-        *o += c[12] * x4;
+        *o += TAYLOR[12] * x4;
     }
-    let mut t = mul(&a4, &b2);
-    t += block(1);
-    let mut r = mul(&a4, &t);
-    r += block(0);
-    Taylor12 { exp: r, a2, a3, a4 }
+    let mut t = mul(a4, &b2);
+    add_assign(&mut t, &taylor_block(1, a, a2, a3));
+    mul_to(a4, &t, exp);
+    add_assign(exp, &taylor_block(0, a, a2, a3));
 }
 
 /// `exp(A)` and `phi_1(A) B` of [`expm_and_phi1_times`].
@@ -142,13 +192,11 @@ pub(crate) fn expm_and_phi1_times<const N: usize, const M: usize>(
     if !(norm1(a) <= TAYLOR_NORM) {
         return Ok(None);
     }
-    let Taylor12 { exp, a2, a3, a4 } = taylor12_with_powers(a);
-    // d_k = 1 / (k + 1)!.
-    let mut d = [1.0f64; 16];
-    for k in 1..16 {
-        d[k] = d[k - 1] / (k + 1) as f64;
-    }
-    let p = [*b, mul(a, b), mul(&a2, b), mul(&a3, b)];
+    let mut powers = Taylor12::zeros();
+    taylor12_with_powers(a, &mut powers);
+    let Taylor12 { exp, a2, a3, a4 } = &powers;
+    let d = &PHI1;
+    let p = [*b, mul(a, b), mul(a2, b), mul(a3, b)];
     let block = |j: usize| {
         let mut c = SMatrix::<f64, N, M>::zeros();
         for (m, pm) in p.iter().enumerate() {
@@ -161,10 +209,17 @@ pub(crate) fn expm_and_phi1_times<const N: usize, const M: usize>(
     };
     let mut g = block(3);
     for j in (0..3).rev() {
-        g = mul(&a4, &g) + block(j);
+        let mut next = mul(a4, &g);
+        for (o, v) in next.as_mut_slice().iter_mut().zip(block(j).as_slice()) {
+            *o += v;
+        }
+        g = next;
     }
     if all_finite(exp.as_slice()) && all_finite(g.as_slice()) {
-        Ok(Some(ExpAndPhi1 { exp, phi1_b: g }))
+        Ok(Some(ExpAndPhi1 {
+            exp: *exp,
+            phi1_b: g,
+        }))
     } else {
         Err(ExpmError::NonFinite)
     }

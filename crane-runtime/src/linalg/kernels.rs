@@ -15,45 +15,70 @@
 //! difference of a few units in the last place per entry).
 use nalgebra::SMatrix;
 
+/// Whether the fused kernels run, with `std` on x86-64: [`SIMD_UNKNOWN`] until the first
+/// query detects the processor's features, then [`SIMD_ON`] or [`SIMD_OFF`] (or what
+/// [`set_simd`] chose). One relaxed load per query: the hot paths ask before every product.
 #[cfg(all(target_arch = "x86_64", feature = "std"))]
-static SIMD_ALLOWED: core::sync::atomic::AtomicBool = core::sync::atomic::AtomicBool::new(true);
+static SIMD_STATE: core::sync::atomic::AtomicU8 = core::sync::atomic::AtomicU8::new(SIMD_UNKNOWN);
+#[cfg(all(target_arch = "x86_64", feature = "std"))]
+const SIMD_UNKNOWN: u8 = 0;
+#[cfg(all(target_arch = "x86_64", feature = "std"))]
+const SIMD_OFF: u8 = 1;
+#[cfg(all(target_arch = "x86_64", feature = "std"))]
+const SIMD_ON: u8 = 2;
+
+/// The processor has AVX2 and FMA (always, if the build targets them).
+#[cfg(all(target_arch = "x86_64", feature = "std"))]
+fn simd_supported() -> bool {
+    cfg!(all(target_feature = "avx2", target_feature = "fma"))
+        || (std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma"))
+}
+
+/// The first query: detect, store, answer.
+#[cfg(all(target_arch = "x86_64", feature = "std"))]
+#[cold]
+#[inline(never)]
+fn simd_detect() -> bool {
+    let on = simd_supported();
+    let state = if on { SIMD_ON } else { SIMD_OFF };
+    // A concurrent `set_simd` wins: only an unknown state is replaced.
+    let _ = SIMD_STATE.compare_exchange(
+        SIMD_UNKNOWN,
+        state,
+        core::sync::atomic::Ordering::Relaxed,
+        core::sync::atomic::Ordering::Relaxed,
+    );
+    SIMD_STATE.load(core::sync::atomic::Ordering::Relaxed) == SIMD_ON
+}
 
 /// Whether the fused 4-wide kernels run (x86-64 with AVX2 and FMA, unless turned off by
 /// [`set_simd`]).
 #[inline(always)]
 pub fn simd_in_use() -> bool {
+    #[cfg(all(target_arch = "x86_64", feature = "std"))]
+    {
+        match SIMD_STATE.load(core::sync::atomic::Ordering::Relaxed) {
+            SIMD_ON => true,
+            SIMD_OFF => false,
+            _ => simd_detect(),
+        }
+    }
     #[cfg(all(
         target_arch = "x86_64",
+        not(feature = "std"),
         target_feature = "avx2",
         target_feature = "fma"
     ))]
     {
-        #[cfg(feature = "std")]
-        {
-            SIMD_ALLOWED.load(core::sync::atomic::Ordering::Relaxed)
-        }
-        #[cfg(not(feature = "std"))]
-        {
-            true
-        }
-    }
-    #[cfg(all(
-        target_arch = "x86_64",
-        feature = "std",
-        not(all(target_feature = "avx2", target_feature = "fma"))
-    ))]
-    {
-        SIMD_ALLOWED.load(core::sync::atomic::Ordering::Relaxed)
-            && std::is_x86_feature_detected!("avx2")
-            && std::is_x86_feature_detected!("fma")
+        true
     }
     #[cfg(not(any(
+        all(target_arch = "x86_64", feature = "std"),
         all(
             target_arch = "x86_64",
             target_feature = "avx2",
             target_feature = "fma"
-        ),
-        all(target_arch = "x86_64", feature = "std")
+        )
     )))]
     {
         false
@@ -64,7 +89,14 @@ pub fn simd_in_use() -> bool {
 /// no-op without it). For comparing the two versions' results; not needed otherwise.
 pub fn set_simd(allowed: bool) {
     #[cfg(all(target_arch = "x86_64", feature = "std"))]
-    SIMD_ALLOWED.store(allowed, core::sync::atomic::Ordering::Relaxed);
+    SIMD_STATE.store(
+        if allowed && simd_supported() {
+            SIMD_ON
+        } else {
+            SIMD_OFF
+        },
+        core::sync::atomic::Ordering::Relaxed,
+    );
     #[cfg(not(all(target_arch = "x86_64", feature = "std")))]
     let _ = allowed;
 }
@@ -738,11 +770,14 @@ pub(crate) fn add<const R: usize, const C: usize>(
 /// `m = (m + m') / 2` in place: each pair of off-diagonal entries set to its mean (the same
 /// bits as nalgebra's `(m + m.transpose()) * 0.5`).
 pub(crate) fn symmetrize<const N: usize>(m: &mut SMatrix<f64, N, N>) {
+    // On the column arrays (`c[j][i]` is entry `(i, j)`): every index plainly below `N`, so no
+    // bounds checks remain.
+    let c = &mut m.data.0;
     for j in 0..N {
         for i in j + 1..N {
-            let v = 0.5 * (m[(i, j)] + m[(j, i)]);
-            m[(i, j)] = v;
-            m[(j, i)] = v;
+            let v = 0.5 * (c[j][i] + c[i][j]);
+            c[j][i] = v;
+            c[i][j] = v;
         }
     }
 }

@@ -116,7 +116,8 @@ pub(crate) mod x86 {
 
     /// `c = a op(b)` for column-major `a` (`N x K`), `c` (`N x M`); `op(b) = b` (`K x M`,
     /// entry `(k, j)` at `k + j K`) or, with `TB`, `b'` (`b` is `M x K`, entry at `j + k M`).
-    /// Each column of `c` is accumulated over `k` in order, 8 (then 4, then 1) rows at a time.
+    /// Each column of `c` is accumulated over `k` in order, 8 (then 4, then 1) rows at a time,
+    /// four columns at a time (each load of `a` serving four of them), then one.
     /// Every entry of `c` is written and none is read: `c` may point to uninitialized memory
     /// of `N M` doubles.
     #[target_feature(enable = "avx2,fma")]
@@ -128,21 +129,62 @@ pub(crate) mod x86 {
         debug_assert!(K > 0 && a.len() >= N * K && b.len() >= K * M);
         let a = a.as_ptr();
         let bp = b.as_ptr();
-        let bat = |k: usize, j: usize| -> f64 {
-            if TB {
-                *bp.add(j + k * M)
-            } else {
-                *bp.add(k + j * K)
-            }
-        };
-        for j in 0..M {
+        let mut j = 0;
+        while j + 4 <= M {
             let mut r = 0;
             while r + 8 <= N {
-                let b0 = _mm256_set1_pd(bat(0, j));
+                let mut x = [[_mm256_setzero_pd(); 2]; 4];
+                let (a0, a1) = (_mm256_loadu_pd(a.add(r)), _mm256_loadu_pd(a.add(r + 4)));
+                for (c, xc) in x.iter_mut().enumerate() {
+                    let b0 = _mm256_set1_pd(b_at::<K, M, TB>(bp, 0, j + c));
+                    *xc = [_mm256_mul_pd(a0, b0), _mm256_mul_pd(a1, b0)];
+                }
+                for k in 1..K {
+                    let ak0 = _mm256_loadu_pd(a.add(k * N + r));
+                    let ak1 = _mm256_loadu_pd(a.add(k * N + r + 4));
+                    for (c, xc) in x.iter_mut().enumerate() {
+                        let bk = _mm256_set1_pd(b_at::<K, M, TB>(bp, k, j + c));
+                        xc[0] = _mm256_fmadd_pd(ak0, bk, xc[0]);
+                        xc[1] = _mm256_fmadd_pd(ak1, bk, xc[1]);
+                    }
+                }
+                for (c, xc) in x.iter().enumerate() {
+                    _mm256_storeu_pd(cp.add((j + c) * N + r), xc[0]);
+                    _mm256_storeu_pd(cp.add((j + c) * N + r + 4), xc[1]);
+                }
+                r += 8;
+            }
+            if r + 4 <= N {
+                let mut x = [_mm256_setzero_pd(); 4];
+                let a0 = _mm256_loadu_pd(a.add(r));
+                for (c, xc) in x.iter_mut().enumerate() {
+                    *xc = _mm256_mul_pd(a0, _mm256_set1_pd(b_at::<K, M, TB>(bp, 0, j + c)));
+                }
+                for k in 1..K {
+                    let ak = _mm256_loadu_pd(a.add(k * N + r));
+                    for (c, xc) in x.iter_mut().enumerate() {
+                        let bk = _mm256_set1_pd(b_at::<K, M, TB>(bp, k, j + c));
+                        *xc = _mm256_fmadd_pd(ak, bk, *xc);
+                    }
+                }
+                for (c, xc) in x.iter().enumerate() {
+                    _mm256_storeu_pd(cp.add((j + c) * N + r), *xc);
+                }
+                r += 4;
+            }
+            for c in 0..4 {
+                gemm_rows_scalar::<N, K, M, TB>(a, bp, cp, r, j + c);
+            }
+            j += 4;
+        }
+        while j < M {
+            let mut r = 0;
+            while r + 8 <= N {
+                let b0 = _mm256_set1_pd(b_at::<K, M, TB>(bp, 0, j));
                 let mut x0 = _mm256_mul_pd(_mm256_loadu_pd(a.add(r)), b0);
                 let mut x1 = _mm256_mul_pd(_mm256_loadu_pd(a.add(r + 4)), b0);
                 for k in 1..K {
-                    let bk = _mm256_set1_pd(bat(k, j));
+                    let bk = _mm256_set1_pd(b_at::<K, M, TB>(bp, k, j));
                     x0 = _mm256_fmadd_pd(_mm256_loadu_pd(a.add(k * N + r)), bk, x0);
                     x1 = _mm256_fmadd_pd(_mm256_loadu_pd(a.add(k * N + r + 4)), bk, x1);
                 }
@@ -151,22 +193,50 @@ pub(crate) mod x86 {
                 r += 8;
             }
             if r + 4 <= N {
-                let mut x0 = _mm256_mul_pd(_mm256_loadu_pd(a.add(r)), _mm256_set1_pd(bat(0, j)));
+                let b0 = _mm256_set1_pd(b_at::<K, M, TB>(bp, 0, j));
+                let mut x0 = _mm256_mul_pd(_mm256_loadu_pd(a.add(r)), b0);
                 for k in 1..K {
-                    let bk = _mm256_set1_pd(bat(k, j));
+                    let bk = _mm256_set1_pd(b_at::<K, M, TB>(bp, k, j));
                     x0 = _mm256_fmadd_pd(_mm256_loadu_pd(a.add(k * N + r)), bk, x0);
                 }
                 _mm256_storeu_pd(cp.add(j * N + r), x0);
                 r += 4;
             }
-            while r < N {
-                let mut s = *a.add(r) * bat(0, j);
-                for k in 1..K {
-                    s = fma1(*a.add(k * N + r), bat(k, j), s);
-                }
-                *cp.add(j * N + r) = s;
-                r += 1;
+            gemm_rows_scalar::<N, K, M, TB>(a, bp, cp, r, j);
+            j += 1;
+        }
+    }
+
+    /// Entry `(k, j)` of `op(b)` in [`gemm`].
+    #[inline(always)]
+    unsafe fn b_at<const K: usize, const M: usize, const TB: bool>(
+        bp: *const f64,
+        k: usize,
+        j: usize,
+    ) -> f64 {
+        if TB {
+            *bp.add(j + k * M)
+        } else {
+            *bp.add(k + j * K)
+        }
+    }
+
+    /// Rows `r..N` of column `j` of [`gemm`], one at a time.
+    #[inline(always)]
+    unsafe fn gemm_rows_scalar<const N: usize, const K: usize, const M: usize, const TB: bool>(
+        a: *const f64,
+        bp: *const f64,
+        cp: *mut f64,
+        mut r: usize,
+        j: usize,
+    ) {
+        while r < N {
+            let mut s = *a.add(r) * b_at::<K, M, TB>(bp, 0, j);
+            for k in 1..K {
+                s = fma1(*a.add(k * N + r), b_at::<K, M, TB>(bp, k, j), s);
             }
+            *cp.add(j * N + r) = s;
+            r += 1;
         }
     }
 
@@ -684,6 +754,30 @@ pub(crate) fn mul<const N: usize, const K: usize, const M: usize>(
     }
     let mut c = SMatrix::<f64, N, M>::zeros();
     mul_to_portable(a, b, &mut c);
+    c
+}
+
+/// `a b` (see [`mul_to`]) written into `out` in place, every entry: no zeroing first, and no
+/// copy of a returned matrix (which a caller's locals may otherwise receive).
+#[cfg(feature = "alloc")]
+#[inline(always)]
+pub(crate) fn mul_into<'o, const N: usize, const K: usize, const M: usize>(
+    a: &SMatrix<f64, N, K>,
+    b: &SMatrix<f64, K, M>,
+    out: &'o mut core::mem::MaybeUninit<SMatrix<f64, N, M>>,
+) -> &'o SMatrix<f64, N, M> {
+    const { assert!(core::mem::size_of::<SMatrix<f64, N, M>>() == N * M * 8) };
+    #[cfg(target_arch = "x86_64")]
+    if K > 0 && simd_in_use() {
+        // SAFETY: AVX2 and FMA are present; the fused kernel writes all `N M` entries, and any
+        // bits are an f64.
+        unsafe {
+            x86::gemm::<N, K, M, false>(a.as_slice(), b.as_slice(), out.as_mut_ptr().cast());
+            return out.assume_init_ref();
+        }
+    }
+    let c = out.write(SMatrix::zeros());
+    mul_to_portable(a, b, c);
     c
 }
 

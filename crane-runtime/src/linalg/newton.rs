@@ -8,9 +8,13 @@
 //! saves the Schur decomposition per step.
 
 #[cfg(feature = "alloc")]
+use super::kernels::mul_into;
+#[cfg(feature = "alloc")]
 use super::kernels::norms_squared3;
 use super::kernels::{mul, norm, tr_mul};
 use super::lyapunov::{solve_lyapunov_schur, SingularLyapunov};
+#[cfg(feature = "alloc")]
+use core::mem::MaybeUninit;
 use nalgebra::SMatrix;
 
 /// `F(P) = A'P + PA + Q - PSP` and the relative residual
@@ -55,8 +59,9 @@ pub(crate) fn care_residual_with_sp<const N: usize>(
     q_norm: f64,
     out: &mut SMatrix<f64, N, N>,
 ) -> f64 {
-    let pa = mul(p, a);
-    let psp = mul(p, sp);
+    let (mut pa, mut psp) = (MaybeUninit::uninit(), MaybeUninit::uninit());
+    let pa = mul_into(p, a, &mut pa);
+    let psp = mul_into(p, sp, &mut psp);
     #[cfg(target_arch = "x86_64")]
     if N.is_multiple_of(4) && super::kernels::simd_in_use() {
         // SAFETY: AVX2 and FMA are present; all four matrices are `N x N`.
@@ -74,8 +79,8 @@ pub(crate) fn care_residual_with_sp<const N: usize>(
         };
         return relative_from_norms(ap2, psp2, num2, q_norm);
     }
-    assemble_residual(&pa, q, &psp, out);
-    relative_residual(&pa, &psp, out, q_norm)
+    assemble_residual(pa, q, psp, out);
+    relative_residual(pa, psp, out, q_norm)
 }
 
 /// `F` from `PA` and `PSP`: its lower triangle `(A'P)_ij + (A'P)_ji + Q_ij - (PSP)_ij` with

@@ -131,8 +131,19 @@ pub(crate) fn invert_in_place(
     let (a, perm, l) = (&mut a[..n * n], &mut perm[..n], &mut l[..n]);
     #[cfg(target_arch = "x86_64")]
     if super::kernels::simd_in_use() {
-        // SAFETY: AVX2 and FMA are present; the slices have `n x n` and `n` entries.
-        let regular = unsafe { super::kernels::x86::gauss_jordan_invert(a, n, perm, l, tiny) };
+        use super::kernels::x86::{gauss_jordan_invert, gauss_jordan_invert_fixed as fixed};
+        // SAFETY: AVX2 and FMA are present; the slices have `n x n` and `n` entries. The sizes
+        // of the Lyapunov operators of 4 to 12 states, `n = N (N + 1) / 2`, get their own copy.
+        let regular = unsafe {
+            match n {
+                10 => fixed::<10>(a, perm, l, tiny),
+                21 => fixed::<21>(a, perm, l, tiny),
+                36 => fixed::<36>(a, perm, l, tiny),
+                55 => fixed::<55>(a, perm, l, tiny),
+                78 => fixed::<78>(a, perm, l, tiny),
+                _ => gauss_jordan_invert(a, n, perm, l, tiny),
+            }
+        };
         return if regular { Ok(()) } else { Err(SingularMatrix) };
     }
     if invert_portable(a, n, perm, l, tiny) {

@@ -251,6 +251,31 @@ pub(crate) mod x86 {
         l: &mut [f64],
         tiny: f64,
     ) -> bool {
+        gauss_jordan_steps(a, n, perm, l, tiny)
+    }
+
+    /// [`gauss_jordan_invert`] for `n = M` known at compile time (the column loops unroll).
+    #[cfg(feature = "alloc")]
+    #[target_feature(enable = "avx2,fma")]
+    pub(crate) unsafe fn gauss_jordan_invert_fixed<const M: usize>(
+        a: &mut [f64],
+        perm: &mut [usize],
+        l: &mut [f64],
+        tiny: f64,
+    ) -> bool {
+        gauss_jordan_steps(a, M, perm, l, tiny)
+    }
+
+    /// The steps of [`gauss_jordan_invert`].
+    #[cfg(feature = "alloc")]
+    #[inline(always)]
+    unsafe fn gauss_jordan_steps(
+        a: &mut [f64],
+        n: usize,
+        perm: &mut [usize],
+        l: &mut [f64],
+        tiny: f64,
+    ) -> bool {
         debug_assert!(a.len() >= n * n && perm.len() >= n && l.len() >= n);
         for k in 0..n {
             if !pivot_and_interchange(a, n, k, perm, tiny) {

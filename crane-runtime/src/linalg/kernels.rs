@@ -504,8 +504,27 @@ pub(crate) mod x86 {
     #[cfg(feature = "alloc")]
     #[target_feature(enable = "avx2,fma")]
     pub(crate) unsafe fn gemv_block(stored: &[f64], v: &[f64], out: &mut [f64]) {
+        gemv_block_columns(stored, v, v.len(), out)
+    }
+
+    /// [`gemv_block`] for `v.len() = C` known at compile time (the column loop unrolls).
+    #[cfg(feature = "alloc")]
+    #[target_feature(enable = "avx2,fma")]
+    pub(crate) unsafe fn gemv_block_fixed<const C: usize>(
+        stored: &[f64],
+        v: &[f64],
+        out: &mut [f64],
+    ) {
+        gemv_block_columns(stored, v, C, out)
+    }
+
+    /// The body of [`gemv_block`] over the first `cols` entries of `v`.
+    #[cfg(feature = "alloc")]
+    #[inline(always)]
+    unsafe fn gemv_block_columns(stored: &[f64], v: &[f64], cols: usize, out: &mut [f64]) {
         let rows = out.len();
-        debug_assert!(stored.len() >= rows * v.len());
+        let v = &v[..cols];
+        debug_assert!(stored.len() >= rows * cols);
         let p = stored.as_ptr();
         if rows == 12 {
             let mut x0 = _mm256_setzero_pd();

@@ -167,9 +167,19 @@ impl<const N: usize> LyapunovInverse<N> {
         if super::kernels::simd_in_use() {
             for (block, start) in out.chunks_mut(APPLY_ROWS).zip((0..m).step_by(APPLY_ROWS)) {
                 let stored = &a[start * m..(start + block.len()) * m];
+                use super::kernels::x86::{gemv_block, gemv_block_fixed as fixed};
                 // SAFETY: AVX2 and FMA are present; `stored` holds `block.len()` rows of all
-                // `m` columns.
-                unsafe { super::kernels::x86::gemv_block(stored, rp, block) };
+                // `m` columns. The operators of 4 to 12 states get a copy for their size.
+                unsafe {
+                    match Self::M {
+                        10 => fixed::<10>(stored, rp, block),
+                        21 => fixed::<21>(stored, rp, block),
+                        36 => fixed::<36>(stored, rp, block),
+                        55 => fixed::<55>(stored, rp, block),
+                        78 => fixed::<78>(stored, rp, block),
+                        _ => gemv_block(stored, rp, block),
+                    }
+                };
             }
             unpack(out, y);
             return;

@@ -95,26 +95,44 @@ impl<const N: usize> LyapunovInverse<N> {
         self.valid = false;
         let m = Self::M;
         let a = &mut self.lu[..m * m];
-        a.fill(0.0);
+        // `index[j][i]` = packed index of (i, j), either order.
+        let mut index = [[0usize; N]; N];
+        for (j, row) in index.iter_mut().enumerate() {
+            for (i, v) in row.iter_mut().enumerate() {
+                *v = packed::<N>(i, j);
+            }
+        }
+        // `acc[i][k]` = Ac_(k,i) (the column arrays).
+        let acc = &ac.data.0;
         // Column-major L: a[c * m + r] = L[r, c]. Column c = (k, l) of L is L(E_kl),
         // E_kl = e_k e_l' + e_l e_k' (or e_k e_k'); with G = Ac' E_kl, the packed
-        // L(E)_(a,b) = G_ab + G_ba.
+        // L(E)_(a,b) = G_ab + G_ba: at most 2N entries of the column, the others zero. Only
+        // entry (k, l) receives two terms, Ac_kk + Ac_ll, and a sum of two terms from zero does
+        // not depend on their order.
+        let mut scale = 0.0f64;
         for l in 0..N {
             for k in l..N {
-                let c = packed::<N>(k, l);
+                let c = index[l][k];
                 let col = &mut a[c * m..(c + 1) * m];
+                col.fill(0.0);
                 for i in 0..N {
                     // G_(i,l) = Ac_(k,i); and, if k != l, G_(i,k) = Ac_(l,i).
-                    let v = ac[(k, i)];
-                    col[packed::<N>(i, l)] += if i == l { 2.0 * v } else { v };
+                    let v = acc[i][k];
+                    col[index[l][i]] += if i == l { 2.0 * v } else { v };
                     if k != l {
-                        let w = ac[(l, i)];
-                        col[packed::<N>(i, k)] += if i == k { 2.0 * w } else { w };
+                        let w = acc[i][l];
+                        col[index[k][i]] += if i == k { 2.0 * w } else { w };
+                    }
+                }
+                // The largest entry of the column is among those just written.
+                for i in 0..N {
+                    scale = scale.max(col[index[l][i]].abs());
+                    if k != l {
+                        scale = scale.max(col[index[k][i]].abs());
                     }
                 }
             }
         }
-        let scale = a.iter().fold(0.0f64, |s, v| s.max(v.abs()));
         if !(scale > 0.0) || !scale.is_finite() {
             return Err(SingularLyapunov);
         }

@@ -301,19 +301,23 @@ pub(crate) mod x86 {
                 i += 1;
             }
             *pivot.add(k) = inv;
-            // The other columns four at a time, each load of `l` serving four updates.
-            let mut group = [0usize; 4];
-            let mut len = 0;
-            for j in (0..n).filter(|&j| j != k) {
-                group[len] = j;
-                len += 1;
-                if len == 4 {
-                    update_columns(ap, lp, n, k, inv, &group);
-                    len = 0;
+            // The other columns four at a time, each load of `l` serving four updates: the
+            // groups of four consecutive columns, the one that holds `k` without it.
+            let mut j = 0;
+            while j + 4 <= n {
+                if k < j || k >= j + 4 {
+                    update_columns(ap, lp, n, k, inv, &[j, j + 1, j + 2, j + 3]);
+                } else {
+                    let mut others = [0usize; 3];
+                    for (o, c) in others.iter_mut().zip((j..j + 4).filter(|&c| c != k)) {
+                        *o = c;
+                    }
+                    update_columns(ap, lp, n, k, inv, &others);
                 }
+                j += 4;
             }
-            for &j in &group[..len] {
-                update_columns(ap, lp, n, k, inv, &[j]);
+            for c in (j..n).filter(|&c| c != k) {
+                update_columns(ap, lp, n, k, inv, &[c]);
             }
         }
         crate::linalg::gauss_jordan::unscramble_columns(a, n, perm);
@@ -551,14 +555,18 @@ pub(crate) mod x86 {
         }
     }
 
-    /// [`norms_squared3`](super::norms_squared3) of three slices of equal length, a multiple
-    /// of 4: the same four partial sums (one per lane), multiplied and added separately, so
-    /// the same bits.
+    /// [`norms_squared3`](super::norms_squared3) of three `N x N` matrices' storage (`N^2` a
+    /// multiple of 4): the same four partial sums (one per lane), multiplied and added
+    /// separately, so the same bits.
     #[cfg(feature = "alloc")]
     #[target_feature(enable = "avx2,fma")]
-    pub(crate) unsafe fn norms_squared3(a: &[f64], b: &[f64], c: &[f64]) -> (f64, f64, f64) {
-        let n = a.len();
-        debug_assert!(n.is_multiple_of(4) && b.len() == n && c.len() == n);
+    pub(crate) unsafe fn norms_squared3<const N: usize>(
+        a: &[f64],
+        b: &[f64],
+        c: &[f64],
+    ) -> (f64, f64, f64) {
+        let n = N * N;
+        debug_assert!(n.is_multiple_of(4) && a.len() >= n && b.len() >= n && c.len() >= n);
         let (ap, bp, cp) = (a.as_ptr(), b.as_ptr(), c.as_ptr());
         let mut acc = [_mm256_setzero_pd(); 3];
         let mut i = 0;

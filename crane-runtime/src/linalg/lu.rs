@@ -66,8 +66,10 @@ pub(crate) fn pivot_and_interchange(
     };
     perm[k] = p;
     if p != k {
-        for j in 0..n {
-            a.swap(k + j * n, p + j * n);
+        // Both rows within every column, checked once rather than per column.
+        assert!(k < n && p < n && a.len() >= n * n);
+        for col in a[..n * n].chunks_exact_mut(n) {
+            col.swap(k, p);
         }
     }
     true

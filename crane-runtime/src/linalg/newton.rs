@@ -75,7 +75,7 @@ pub(crate) fn care_residual_with_sp<const N: usize>(
         };
         // SAFETY: as above; `N^2` is a multiple of 4.
         let (ap2, psp2, num2) = unsafe {
-            super::kernels::x86::norms_squared3(pa.as_slice(), psp.as_slice(), out.as_slice())
+            super::kernels::x86::norms_squared3::<N>(pa.as_slice(), psp.as_slice(), out.as_slice())
         };
         return relative_from_norms(ap2, psp2, num2, q_norm);
     }
@@ -177,7 +177,7 @@ mod tests {
         let portable_norms = super::super::kernels::norms_squared3(&pa, &psp, &portable);
         // SAFETY: as above; `N^2` is a multiple of 4.
         let fused_norms = unsafe {
-            super::super::kernels::x86::norms_squared3(
+            super::super::kernels::x86::norms_squared3::<N>(
                 pa.as_slice(),
                 psp.as_slice(),
                 fused.as_slice(),

@@ -166,7 +166,6 @@ impl<const N: usize> LyapunovInverse<N> {
     pub fn apply(&self, r: &SMatrix<f64, N, N>, y: &mut SMatrix<f64, N, N>) {
         debug_assert!(self.valid);
         let m = Self::M;
-        let a = &self.inv[..m * m];
         let mut packed = [[0.0f64; N]; N];
         let rp = &mut packed.as_flattened_mut()[..m];
         let mut c = 0;
@@ -178,6 +177,47 @@ impl<const N: usize> LyapunovInverse<N> {
         }
         let mut buf = [[0.0f64; N]; N];
         let out = &mut buf.as_flattened_mut()[..m];
+        self.product(rp, out);
+        unpack(out, y);
+    }
+
+    /// [`apply`](Self::apply) without scratch arrays: `r` is overwritten (its first `m`
+    /// entries become its packed lower triangle), and the packed product is written into `y`'s
+    /// storage and unpacked there, both in place. The same bits.
+    #[inline]
+    pub(crate) fn apply_overwriting(&self, r: &mut SMatrix<f64, N, N>, y: &mut SMatrix<f64, N, N>) {
+        debug_assert!(self.valid);
+        let m = Self::M;
+        let rs = r.as_mut_slice();
+        // Forward: entry (k, l) sits at or after its packed index, and nothing read later has
+        // been overwritten.
+        let mut c = 0;
+        for l in 0..N {
+            for k in l..N {
+                rs[c] = rs[k + l * N];
+                c += 1;
+            }
+        }
+        self.product(&rs[..m], &mut y.as_mut_slice()[..m]);
+        // Backward: the entries written lie at or after the packed index being read, whose
+        // own entries have all been read already.
+        let ys = y.as_mut_slice();
+        let mut c = m;
+        for l in (0..N).rev() {
+            for k in (l..N).rev() {
+                c -= 1;
+                let v = ys[c];
+                ys[k + l * N] = v;
+                ys[l + k * N] = v;
+            }
+        }
+    }
+
+    /// `out = L^-1 rp` on the packed vectors (`m` entries each).
+    #[inline(always)]
+    fn product(&self, rp: &[f64], out: &mut [f64]) {
+        let m = Self::M;
+        let a = &self.inv[..m * m];
         // out = sum over packed columns c of r_c * (column c of L^-1), `APPLY_ROWS` rows at a
         // time so that their partial sums stay in registers, reading the blocked storage in
         // order; every entry adds its terms in column order.
@@ -199,7 +239,6 @@ impl<const N: usize> LyapunovInverse<N> {
                     }
                 };
             }
-            unpack(out, y);
             return;
         }
         for (block, start) in out.chunks_mut(APPLY_ROWS).zip((0..m).step_by(APPLY_ROWS)) {
@@ -213,6 +252,7 @@ impl<const N: usize> LyapunovInverse<N> {
                 }
                 block.copy_from_slice(&acc);
             } else {
+                block.fill(0.0);
                 for (col, &v) in stored.chunks_exact(block.len()).zip(rp.iter()) {
                     for (o, x) in block.iter_mut().zip(col) {
                         *o += v * x;
@@ -220,7 +260,6 @@ impl<const N: usize> LyapunovInverse<N> {
                 }
             }
         }
-        unpack(out, y);
     }
 }
 
@@ -281,6 +320,32 @@ mod tests {
                 res.norm()
             );
             assert_eq!(y, y.transpose());
+        }
+    }
+
+    fn overwriting_matches<const N: usize>(seed: &mut u64) {
+        let mut op = LyapunovInverse::<N>::new();
+        let ac = SMatrix::<f64, N, N>::from_fn(|_, _| uniform(seed) * 3.0)
+            - SMatrix::<f64, N, N>::identity() * 2.0;
+        // Not symmetric: only the lower triangle may be read.
+        let r = SMatrix::<f64, N, N>::from_fn(|_, _| uniform(seed));
+        op.build(&ac).unwrap();
+        let mut y = SMatrix::<f64, N, N>::zeros();
+        op.apply(&r, &mut y);
+        let (mut scratch, mut y2) = (r, SMatrix::<f64, N, N>::from_element(f64::NAN));
+        op.apply_overwriting(&mut scratch, &mut y2);
+        for (u, v) in y.iter().zip(y2.iter()) {
+            assert_eq!(u.to_bits(), v.to_bits(), "{u} {v}");
+        }
+    }
+
+    #[test]
+    fn applying_in_place_gives_the_same_bits() {
+        let mut seed = 41u64;
+        for _ in 0..10 {
+            overwriting_matches::<2>(&mut seed);
+            overwriting_matches::<5>(&mut seed);
+            overwriting_matches::<8>(&mut seed);
         }
     }
 

@@ -293,7 +293,7 @@ fn operator_chord<const N: usize>(
         prev = rel;
         // x += L0^-1(-F) as x -= L0^-1(F): the operator is linear and negation exact, so the
         // same bits without negating F.
-        inverse.apply(&r, &mut y);
+        inverse.apply_overwriting(&mut r, &mut y);
         for (v, d) in x.as_mut_slice().iter_mut().zip(y.as_slice()) {
             *v -= d;
         }

@@ -153,6 +153,25 @@ fn add_assign<const N: usize>(m: &mut SMatrix<f64, N, N>, b: &SMatrix<f64, N, N>
 
 /// [`taylor12`] into `out`, keeping `A^2, A^3, A^4` there.
 fn taylor12_with_powers<const N: usize>(a: &SMatrix<f64, N, N>, out: &mut Taylor12<N>) {
+    #[cfg(target_arch = "x86_64")]
+    if super::kernels::simd_in_use() {
+        // SAFETY: AVX2 and FMA are present.
+        return unsafe { taylor12_with_powers_avx2(a, out) };
+    }
+    taylor12_steps(a, out)
+}
+
+/// [`taylor12_steps`] compiled for AVX2: its entrywise loops run 4 wide. Rust never fuses a
+/// multiplication and an addition, so the same bits.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn taylor12_with_powers_avx2<const N: usize>(a: &SMatrix<f64, N, N>, out: &mut Taylor12<N>) {
+    taylor12_steps(a, out)
+}
+
+/// The body of [`taylor12_with_powers`].
+#[inline(always)]
+fn taylor12_steps<const N: usize>(a: &SMatrix<f64, N, N>, out: &mut Taylor12<N>) {
     let Taylor12 { exp, a2, a3, a4 } = out;
     mul_to(a, a, a2);
     mul_to(a2, a, a3);
@@ -186,6 +205,31 @@ pub(crate) fn expm_and_phi1_times<const N: usize, const M: usize>(
     a: &SMatrix<f64, N, N>,
     b: &SMatrix<f64, N, M>,
 ) -> Result<Option<ExpAndPhi1<N, M>>, ExpmError> {
+    #[cfg(target_arch = "x86_64")]
+    if super::kernels::simd_in_use() {
+        // SAFETY: AVX2 and FMA are present.
+        return unsafe { expm_and_phi1_times_avx2(a, b) };
+    }
+    expm_and_phi1_steps(a, b)
+}
+
+/// [`expm_and_phi1_steps`] compiled for AVX2 (entrywise loops 4 wide, the same bits: Rust
+/// never fuses a multiplication and an addition).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn expm_and_phi1_times_avx2<const N: usize, const M: usize>(
+    a: &SMatrix<f64, N, N>,
+    b: &SMatrix<f64, N, M>,
+) -> Result<Option<ExpAndPhi1<N, M>>, ExpmError> {
+    expm_and_phi1_steps(a, b)
+}
+
+/// The body of [`expm_and_phi1_times`].
+#[inline(always)]
+fn expm_and_phi1_steps<const N: usize, const M: usize>(
+    a: &SMatrix<f64, N, N>,
+    b: &SMatrix<f64, N, M>,
+) -> Result<Option<ExpAndPhi1<N, M>>, ExpmError> {
     if !(all_finite(a.as_slice()) && all_finite(b.as_slice())) {
         return Err(ExpmError::NonFinite);
     }
@@ -197,20 +241,14 @@ pub(crate) fn expm_and_phi1_times<const N: usize, const M: usize>(
     let Taylor12 { exp, a2, a3, a4 } = &powers;
     let d = &PHI1;
     let p = [*b, mul(a, b), mul(a2, b), mul(a3, b)];
-    let block = |j: usize| {
-        let mut c = SMatrix::<f64, N, M>::zeros();
-        for (m, pm) in p.iter().enumerate() {
-            let dk = d[4 * j + m];
-            for (o, v) in c.as_mut_slice().iter_mut().zip(pm.as_slice()) {
-                *o += dk * v;
-            }
-        }
-        c
-    };
-    let mut g = block(3);
+    let mut g = phi1_block(d, &p, 3);
     for j in (0..3).rev() {
         let mut next = mul(a4, &g);
-        for (o, v) in next.as_mut_slice().iter_mut().zip(block(j).as_slice()) {
+        for (o, v) in next
+            .as_mut_slice()
+            .iter_mut()
+            .zip(phi1_block(d, &p, j).as_slice())
+        {
             *o += v;
         }
         g = next;
@@ -223,6 +261,24 @@ pub(crate) fn expm_and_phi1_times<const N: usize, const M: usize>(
     } else {
         Err(ExpmError::NonFinite)
     }
+}
+
+/// `C_j = sum_m P_m / (4j + m + 1)!` of [`expm_and_phi1_times`] (`d` the reciprocals, `p` the
+/// `P_m = a^m b`). A function, not a closure, so that it is inlined into the AVX2 copy.
+#[inline(always)]
+fn phi1_block<const N: usize, const M: usize>(
+    d: &[f64; 16],
+    p: &[SMatrix<f64, N, M>; 4],
+    j: usize,
+) -> SMatrix<f64, N, M> {
+    let mut c = SMatrix::<f64, N, M>::zeros();
+    for (m, pm) in p.iter().enumerate() {
+        let dk = d[4 * j + m];
+        for (o, v) in c.as_mut_slice().iter_mut().zip(pm.as_slice()) {
+            *o += dk * v;
+        }
+    }
+    c
 }
 
 /// `exp(a)`, allocation-free.

@@ -382,6 +382,25 @@ where
 
     /// Measurement update with `y` (eq. 120), backing `theta` off until the filter exists.
     pub fn update(&mut self, y: &SVector<f64, NY>) -> Result<UpdateInfo<NY>, FilterError> {
+        #[cfg(target_arch = "x86_64")]
+        if crate::linalg::simd_in_use() {
+            // SAFETY: AVX2 and FMA are present.
+            return unsafe { self.update_avx2(y) };
+        }
+        self.update_steps(y)
+    }
+
+    /// [`Self::update_steps`] compiled for AVX2: the entrywise loops inlined into it run 4
+    /// wide. Rust never fuses a multiplication and an addition, so the same bits.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn update_avx2(&mut self, y: &SVector<f64, NY>) -> Result<UpdateInfo<NY>, FilterError> {
+        self.update_steps(y)
+    }
+
+    /// The body of [`Self::update`].
+    #[inline(always)]
+    fn update_steps(&mut self, y: &SVector<f64, NY>) -> Result<UpdateInfo<NY>, FilterError> {
         if let Some(index) = y.iter().position(|v| !v.is_finite()) {
             return Err(FilterError::NonFiniteMeasurement { index });
         }
@@ -500,6 +519,34 @@ where
 
     /// Time update over one period `ts` with the input `u` held (eq. 121, corrected).
     pub fn predict(
+        &mut self,
+        model: &M::Params,
+        u: &SVector<f64, NU>,
+        ts: f64,
+    ) -> Result<(), FilterError> {
+        #[cfg(target_arch = "x86_64")]
+        if crate::linalg::simd_in_use() {
+            // SAFETY: AVX2 and FMA are present.
+            return unsafe { self.predict_avx2(model, u, ts) };
+        }
+        self.predict_steps(model, u, ts)
+    }
+
+    /// [`Self::predict_steps`] compiled for AVX2 (as [`Self::update_avx2`]).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn predict_avx2(
+        &mut self,
+        model: &M::Params,
+        u: &SVector<f64, NU>,
+        ts: f64,
+    ) -> Result<(), FilterError> {
+        self.predict_steps(model, u, ts)
+    }
+
+    /// The body of [`Self::predict`].
+    #[inline(always)]
+    fn predict_steps(
         &mut self,
         model: &M::Params,
         u: &SVector<f64, NU>,

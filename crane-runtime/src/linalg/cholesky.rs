@@ -129,6 +129,31 @@ pub fn spd_inverse<const N: usize>(
     m: &SMatrix<f64, N, N>,
     rel_tol: f64,
 ) -> Result<SMatrix<f64, N, N>, NotPositiveDefinite> {
+    #[cfg(target_arch = "x86_64")]
+    if super::kernels::simd_in_use() {
+        // SAFETY: AVX2 and FMA are present.
+        return unsafe { spd_inverse_avx2(m, rel_tol) };
+    }
+    spd_inverse_steps(m, rel_tol)
+}
+
+/// [`spd_inverse_steps`] compiled for AVX2: the column updates run 4 wide. Rust never fuses a
+/// multiplication and an addition, so the same bits.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn spd_inverse_avx2<const N: usize>(
+    m: &SMatrix<f64, N, N>,
+    rel_tol: f64,
+) -> Result<SMatrix<f64, N, N>, NotPositiveDefinite> {
+    spd_inverse_steps(m, rel_tol)
+}
+
+/// The body of [`spd_inverse`].
+#[inline(always)]
+fn spd_inverse_steps<const N: usize>(
+    m: &SMatrix<f64, N, N>,
+    rel_tol: f64,
+) -> Result<SMatrix<f64, N, N>, NotPositiveDefinite> {
     let mut l = *m;
     factor_lower_in_place(&mut l, rel_tol)?;
     let l = &l.data.0;
@@ -163,6 +188,24 @@ pub fn spd_inverse<const N: usize>(
 /// True if the symmetric `m` has a Cholesky factor with all pivots above
 /// `rel_tol * max_i m_ii` (so `m` is numerically positive definite).
 pub fn is_positive_definite<const N: usize>(m: &SMatrix<f64, N, N>, rel_tol: f64) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    if super::kernels::simd_in_use() {
+        // SAFETY: AVX2 and FMA are present.
+        return unsafe { is_positive_definite_avx2(m, rel_tol) };
+    }
+    is_positive_definite_steps(m, rel_tol)
+}
+
+/// [`is_positive_definite_steps`] compiled for AVX2 (as [`spd_inverse_avx2`]).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn is_positive_definite_avx2<const N: usize>(m: &SMatrix<f64, N, N>, rel_tol: f64) -> bool {
+    is_positive_definite_steps(m, rel_tol)
+}
+
+/// The body of [`is_positive_definite`].
+#[inline(always)]
+fn is_positive_definite_steps<const N: usize>(m: &SMatrix<f64, N, N>, rel_tol: f64) -> bool {
     // The factor itself is not needed: skip `Cholesky::new`'s clearing of the upper triangle.
     let mut l = *m;
     factor_lower_in_place(&mut l, rel_tol).is_ok()

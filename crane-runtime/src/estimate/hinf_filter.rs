@@ -34,9 +34,9 @@ use super::disturbance::{DisturbanceState, InputDisturbanceModel};
 use super::interface::EstimateError;
 use super::params::HinfFilterParams;
 use crate::integrate::rk4_period_from_slope;
-use crate::linalg::expm_and_phi1_times;
 use crate::linalg::kernels::{all_finite, mul, mul_tr, symmetrize};
 use crate::linalg::{expm, expm_integral_times, is_positive_definite, spd_inverse, ExpmError};
+use crate::linalg::{expm_and_phi1_times, ExpAndPhi1};
 use crate::model::{CraneModel, DynamicsError};
 use crate::stats::{LawStats, Stat, StatValue};
 use core::any::Any;
@@ -231,6 +231,9 @@ where
     rejected: [usize; NY],
     /// The input-disturbance estimate, if enabled ([`Self::with_input_disturbance`]).
     disturbance: Option<DisturbanceState<NX, NU>>,
+    /// The time update's `exp(A Ts)` and `Ts phi_1(A Ts) B` with the powers they share,
+    /// written in place each period (no state: every entry is overwritten before it is read).
+    propagation: ExpAndPhi1<NX, NU>,
     _model: PhantomData<fn() -> M>,
 }
 
@@ -317,6 +320,7 @@ where
             },
             rejected: [0; NY],
             disturbance: None,
+            propagation: ExpAndPhi1::zeros(),
             _model: PhantomData,
         })
     }
@@ -567,13 +571,17 @@ where
         let a_ts = lin.a * ts;
         // With the disturbance model, `exp(A Ts)` and `Gamma = Ts phi_1(A Ts) B` share their
         // powers of `A Ts` (at the filter's small norms).
-        let shared = match &self.disturbance {
-            Some(_) => expm_and_phi1_times(&a_ts, &lin.b)?,
-            None => None,
+        let shared = &mut self.propagation;
+        let is_shared = match &self.disturbance {
+            Some(_) => expm_and_phi1_times(&a_ts, &lin.b, shared)?,
+            None => false,
         };
-        let phi = match &shared {
-            Some(both) => both.exp,
-            None => expm(&a_ts)?,
+        let own_phi;
+        let phi = if is_shared {
+            shared.exp()
+        } else {
+            own_phi = expm(&a_ts)?;
+            &own_phi
         };
         // The linearization's `x'` is the first stage of the first RK4 step.
         let x_next = rk4_period_from_slope::<M, NQ, NX, NU>(
@@ -585,14 +593,15 @@ where
             ts,
             self.params.substeps,
         )?;
-        let mut p_next = mul_tr(&mul(&phi, &self.p), &phi) + self.params.q_f;
+        let mut p_next = mul_tr(&mul(phi, &self.p), phi) + self.params.q_f;
         let mut dist_next = None;
         if let Some(dist) = &self.disturbance {
-            let gamma = match &shared {
-                Some(both) => both.phi1_b * ts,
-                None => expm_integral_times(&lin.a, &lin.b, ts)?,
+            let gamma = if is_shared {
+                shared.phi1_b * ts
+            } else {
+                expm_integral_times(&lin.a, &lin.b, ts)?
             };
-            let phi_pxd = mul(&phi, &dist.pxd);
+            let phi_pxd = mul(phi, &dist.pxd);
             let gamma_pdd = mul(&gamma, &dist.pdd);
             let cross = mul_tr(&phi_pxd, &gamma);
             p_next += cross + cross.transpose() + mul_tr(&gamma_pdd, &gamma);

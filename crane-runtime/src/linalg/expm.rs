@@ -104,6 +104,7 @@ fn taylor12<const N: usize>(a: &SMatrix<f64, N, N>) -> SMatrix<f64, N, N> {
 }
 
 /// The degree-12 Taylor polynomial of [`taylor12`] and the powers it formed.
+#[derive(Clone)]
 struct Taylor12<const N: usize> {
     exp: SMatrix<f64, N, N>,
     a2: SMatrix<f64, N, N>,
@@ -187,30 +188,56 @@ fn taylor12_steps<const N: usize>(a: &SMatrix<f64, N, N>, out: &mut Taylor12<N>)
     add_assign(exp, &taylor_block(0, a, a2, a3));
 }
 
-/// `exp(A)` and `phi_1(A) B` of [`expm_and_phi1_times`].
+/// `exp(A)` and `phi_1(A) B` of [`expm_and_phi1_times`], written in place by it (with the
+/// powers of `A` it formed on the way): the caller's storage, kept between calls, so nothing
+/// is zeroed or copied out per call.
+#[derive(Clone)]
 pub(crate) struct ExpAndPhi1<const N: usize, const M: usize> {
-    /// `exp(A)`.
-    pub(crate) exp: SMatrix<f64, N, N>,
+    /// `exp(A)` and `A^2, A^3, A^4`.
+    powers: Taylor12<N>,
     /// `phi_1(A) B = sum_k A^k B / (k+1)!`.
     pub(crate) phi1_b: SMatrix<f64, N, M>,
 }
 
-/// `exp(a)` and `phi_1(a) b = sum_k a^k b / (k+1)!` together (the zero-order-hold input
-/// integral over a period is `T phi_1(A T) B`), if `||a||_1 <= 0.3`, the Taylor branch of
-/// [`expm`]; `Ok(None)` otherwise. The series on `b` reuses the exponential's `A^2, A^3, A^4`:
+impl<const N: usize, const M: usize> ExpAndPhi1<N, M> {
+    /// Zeroed storage.
+    pub(crate) fn zeros() -> Self {
+        Self {
+            powers: Taylor12::zeros(),
+            phi1_b: SMatrix::zeros(),
+        }
+    }
+
+    /// `exp(A)`.
+    pub(crate) fn exp(&self) -> &SMatrix<f64, N, N> {
+        &self.powers.exp
+    }
+}
+
+impl<const N: usize, const M: usize> core::fmt::Debug for ExpAndPhi1<N, M> {
+    /// Scratch space: its contents are the last call's intermediate values.
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("ExpAndPhi1").finish_non_exhaustive()
+    }
+}
+
+/// `exp(a)` and `phi_1(a) b = sum_k a^k b / (k+1)!` together into `out` (the zero-order-hold
+/// input integral over a period is `T phi_1(A T) B`), if `||a||_1 <= 0.3`, the Taylor branch
+/// of [`expm`]; `Ok(false)` (and `out` unspecified) otherwise. The series on `b` reuses the exponential's `A^2, A^3, A^4`:
 /// `P_m = a^m b` for `m < 4`, then Horner in `a^4` on the `N x M` blocks
 /// `C_j = sum_m P_m / (4j + m + 1)!`, to degree 15 (remainder below `||a||^16 / 17!`, `1e-22`
 /// at this norm): six `N x N` by `N x M` products instead of a Horner step per term.
 pub(crate) fn expm_and_phi1_times<const N: usize, const M: usize>(
     a: &SMatrix<f64, N, N>,
     b: &SMatrix<f64, N, M>,
-) -> Result<Option<ExpAndPhi1<N, M>>, ExpmError> {
+    out: &mut ExpAndPhi1<N, M>,
+) -> Result<bool, ExpmError> {
     #[cfg(target_arch = "x86_64")]
     if super::kernels::simd_in_use() {
         // SAFETY: AVX2 and FMA are present.
-        return unsafe { expm_and_phi1_times_avx2(a, b) };
+        return unsafe { expm_and_phi1_times_avx2(a, b, out) };
     }
-    expm_and_phi1_steps(a, b)
+    expm_and_phi1_steps(a, b, out)
 }
 
 /// [`expm_and_phi1_steps`] compiled for AVX2 (entrywise loops 4 wide, the same bits: Rust
@@ -220,8 +247,9 @@ pub(crate) fn expm_and_phi1_times<const N: usize, const M: usize>(
 unsafe fn expm_and_phi1_times_avx2<const N: usize, const M: usize>(
     a: &SMatrix<f64, N, N>,
     b: &SMatrix<f64, N, M>,
-) -> Result<Option<ExpAndPhi1<N, M>>, ExpmError> {
-    expm_and_phi1_steps(a, b)
+    out: &mut ExpAndPhi1<N, M>,
+) -> Result<bool, ExpmError> {
+    expm_and_phi1_steps(a, b, out)
 }
 
 /// The body of [`expm_and_phi1_times`].
@@ -229,16 +257,16 @@ unsafe fn expm_and_phi1_times_avx2<const N: usize, const M: usize>(
 fn expm_and_phi1_steps<const N: usize, const M: usize>(
     a: &SMatrix<f64, N, N>,
     b: &SMatrix<f64, N, M>,
-) -> Result<Option<ExpAndPhi1<N, M>>, ExpmError> {
+    out: &mut ExpAndPhi1<N, M>,
+) -> Result<bool, ExpmError> {
     if !(all_finite(a.as_slice()) && all_finite(b.as_slice())) {
         return Err(ExpmError::NonFinite);
     }
     if !(norm1(a) <= TAYLOR_NORM) {
-        return Ok(None);
+        return Ok(false);
     }
-    let mut powers = Taylor12::zeros();
-    taylor12_with_powers(a, &mut powers);
-    let Taylor12 { exp, a2, a3, a4 } = &powers;
+    taylor12_with_powers(a, &mut out.powers);
+    let Taylor12 { exp, a2, a3, a4 } = &out.powers;
     let d = &PHI1;
     let p = [*b, mul(a, b), mul(a2, b), mul(a3, b)];
     let mut g = phi1_block(d, &p, 3);
@@ -254,10 +282,8 @@ fn expm_and_phi1_steps<const N: usize, const M: usize>(
         g = next;
     }
     if all_finite(exp.as_slice()) && all_finite(g.as_slice()) {
-        Ok(Some(ExpAndPhi1 {
-            exp: *exp,
-            phi1_b: g,
-        }))
+        out.phi1_b = g;
+        Ok(true)
     } else {
         Err(ExpmError::NonFinite)
     }
@@ -536,21 +562,22 @@ mod tests {
             let g = SMatrix::<f64, 8, 8>::from_fn(|_, _| crate::linalg::test_uniform(&mut seed));
             let a = g * (0.29 / norm1(&g));
             let b = SMatrix::<f64, 8, 2>::from_fn(|_, _| crate::linalg::test_uniform(&mut seed));
-            let both = expm_and_phi1_times(&a, &b)
-                .unwrap()
-                .expect("the Taylor branch");
+            let mut both = ExpAndPhi1::zeros();
+            assert!(
+                expm_and_phi1_times(&a, &b, &mut both).unwrap(),
+                "the Taylor branch"
+            );
             // The exponential is the one `expm` gives, to the bit.
-            assert_eq!(both.exp, expm(&a).unwrap());
+            assert_eq!(*both.exp(), expm(&a).unwrap());
             // phi_1(A) B = int_0^1 exp(A s) ds B, against the series of `expm_integral_times`.
             let reference = crate::linalg::expm_integral_times(&a, &b, 1.0).unwrap();
             assert!((both.phi1_b - reference).norm() <= 1e-15 * reference.norm());
         }
         let big = SMatrix::<f64, 2, 2>::new(0.0, 1.0, -1.0, 0.0);
-        assert!(expm_and_phi1_times(&big, &SMatrix::<f64, 2, 1>::zeros())
-            .unwrap()
-            .is_none());
+        let mut small = ExpAndPhi1::zeros();
+        assert!(!expm_and_phi1_times(&big, &SMatrix::<f64, 2, 1>::zeros(), &mut small).unwrap());
         let nan = SMatrix::<f64, 2, 1>::new(f64::NAN, 0.0);
-        assert!(expm_and_phi1_times(&(big * 0.1), &nan).is_err());
+        assert!(expm_and_phi1_times(&(big * 0.1), &nan, &mut small).is_err());
     }
 
     #[test]

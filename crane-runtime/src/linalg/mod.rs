@@ -67,8 +67,8 @@ mod sda;
 mod symmetric;
 
 pub use cholesky::{is_positive_definite, spd_inverse, Cholesky, NotPositiveDefinite};
-pub(crate) use expm::expm_and_phi1_times;
 pub use expm::{expm, ExpmError};
+pub(crate) use expm::{expm_and_phi1_times, ExpAndPhi1};
 pub use expm_integral::{expm_integral, expm_integral_times};
 pub use hamiltonian::closest_to_imaginary_axis;
 pub(crate) use lu::solve_partial_pivoting;

@@ -223,8 +223,10 @@ impl<const N: usize, const M: usize> core::fmt::Debug for ExpAndPhi1<N, M> {
 
 /// `exp(a)` and `phi_1(a) b = sum_k a^k b / (k+1)!` together into `out` (the zero-order-hold
 /// input integral over a period is `T phi_1(A T) B`), if `||a||_1 <= 0.3`, the Taylor branch
-/// of [`expm`]; `Ok(false)` (and `out` unspecified) otherwise. The series on `b` reuses the exponential's `A^2, A^3, A^4`:
-/// `P_m = a^m b` for `m < 4`, then Horner in `a^4` on the `N x M` blocks
+/// of [`expm`]; `Ok(false)` (and `out` unspecified) otherwise. Every entry of `out` is written
+/// before it is read, so what an earlier call left there does not matter. The series on `b`
+/// reuses the exponential's `A^2, A^3, A^4`: `P_m = a^m b` for `m < 4`, then Horner in `a^4`
+/// on the `N x M` blocks
 /// `C_j = sum_m P_m / (4j + m + 1)!`, to degree 15 (remainder below `||a||^16 / 17!`, `1e-22`
 /// at this norm): six `N x N` by `N x M` products instead of a Horner step per term.
 pub(crate) fn expm_and_phi1_times<const N: usize, const M: usize>(
@@ -558,11 +560,12 @@ mod tests {
     #[test]
     fn exponential_and_input_integral_share_their_powers() {
         let mut seed = 37u64;
+        // One storage for every call, as the filter keeps it: each call overwrites the last.
+        let mut both = ExpAndPhi1::zeros();
         for _ in 0..50 {
             let g = SMatrix::<f64, 8, 8>::from_fn(|_, _| crate::linalg::test_uniform(&mut seed));
             let a = g * (0.29 / norm1(&g));
             let b = SMatrix::<f64, 8, 2>::from_fn(|_, _| crate::linalg::test_uniform(&mut seed));
-            let mut both = ExpAndPhi1::zeros();
             assert!(
                 expm_and_phi1_times(&a, &b, &mut both).unwrap(),
                 "the Taylor branch"

@@ -186,7 +186,9 @@ fn spd_inverse_steps<const N: usize>(
 }
 
 /// True if the symmetric `m` has a Cholesky factor with all pivots above
-/// `rel_tol * max_i m_ii` (so `m` is numerically positive definite).
+/// `rel_tol * max_i m_ii` (so `m` is numerically positive definite). The pivots are found
+/// without the factor's square roots: the elimination scales by the multipliers `m_kj / d_j`
+/// instead, which leaves the same Schur complements.
 pub fn is_positive_definite<const N: usize>(m: &SMatrix<f64, N, N>, rel_tol: f64) -> bool {
     #[cfg(target_arch = "x86_64")]
     if super::kernels::simd_in_use() {
@@ -203,12 +205,39 @@ unsafe fn is_positive_definite_avx2<const N: usize>(m: &SMatrix<f64, N, N>, rel_
     is_positive_definite_steps(m, rel_tol)
 }
 
-/// The body of [`is_positive_definite`].
+/// The body of [`is_positive_definite`]: the elimination of [`factor_lower_in_place`] without
+/// its square roots. Column `j` is not scaled by `sqrt(d_j)`; its multipliers `m_kj / d_j`
+/// scale the subtraction instead, so the trailing matrix is the same Schur complement and the
+/// pivots `d_j` the same `l_jj^2` (up to rounding). The chain from one pivot to the next is then
+/// a division, a multiplication and a subtraction instead of a square root, a division, a
+/// multiplication and a subtraction.
 #[inline(always)]
 fn is_positive_definite_steps<const N: usize>(m: &SMatrix<f64, N, N>, rel_tol: f64) -> bool {
-    // The factor itself is not needed: skip `Cholesky::new`'s clearing of the upper triangle.
     let mut l = *m;
-    factor_lower_in_place(&mut l, rel_tol).is_ok()
+    let c = &mut l.data.0;
+    let mut dmax = 0.0f64;
+    for (i, col) in c.iter().enumerate() {
+        dmax = dmax.max(col[i]);
+    }
+    // `!(dmax > 0)` also catches NaN.
+    if !(dmax > 0.0) || !dmax.is_finite() {
+        return false;
+    }
+    let tiny = rel_tol * dmax;
+    for j in 0..N {
+        let d = c[j][j];
+        if !(d > tiny) {
+            return false;
+        }
+        let r = 1.0 / d;
+        for k in j + 1..N {
+            let f = c[j][k] * r;
+            for i in k..N {
+                c[k][i] -= c[j][i] * f;
+            }
+        }
+    }
+    true
 }
 
 #[cfg(test)]
@@ -253,8 +282,28 @@ mod tests {
         let mut m = Matrix3::<f64>::identity();
         m[(2, 1)] = f64::NAN;
         assert_eq!(Cholesky::new(&m, 1e-14).err(), Some(NotPositiveDefinite));
+        assert!(!is_positive_definite(&m, 1e-14));
         // The margin is relative to the largest diagonal entry.
         let d = Matrix2::new(1.0, 0.0, 0.0, 1e-10);
         assert!(is_positive_definite(&d, 1e-12) && !is_positive_definite(&d, 1e-8));
+    }
+
+    /// The square-root-free test decides as the factorization does, and as the eigenvalues
+    /// say, on matrices whose smallest eigenvalue is a little above or below zero.
+    #[test]
+    fn definiteness_test_agrees_with_the_factorization_and_the_eigenvalues() {
+        let mut seed = 29u64;
+        for trial in 0..200 {
+            let g = SMatrix::<f64, 8, 8>::from_fn(|_, _| uniform(&mut seed));
+            let spd = g * g.transpose();
+            let eig = spd.symmetric_eigenvalues();
+            let lo = eig.min();
+            // Shift the smallest eigenvalue to +-1e-6 of the largest (one trial in two below).
+            let offset = if trial % 2 == 0 { 1e-6 } else { -1e-6 } * eig.max();
+            let m = spd - SMatrix::<f64, 8, 8>::identity() * (lo - offset);
+            let expected = offset > 0.0;
+            assert_eq!(is_positive_definite(&m, 0.0), expected, "trial {trial}");
+            assert_eq!(Cholesky::new(&m, 0.0).is_ok(), expected, "trial {trial}");
+        }
     }
 }

@@ -72,6 +72,18 @@ impl<const N: usize> Cholesky<N> {
     }
 }
 
+/// `rel_tol * max_i m_ii`, the threshold a pivot must exceed, or `None` if that maximum is not
+/// positive and finite (`c[k][i]` is entry `(i, k)`).
+#[inline(always)]
+fn pivot_floor<const N: usize>(c: &[[f64; N]; N], rel_tol: f64) -> Option<f64> {
+    let mut dmax = 0.0f64;
+    for (i, col) in c.iter().enumerate() {
+        dmax = dmax.max(col[i]);
+    }
+    // `!(dmax > 0)` also catches NaN.
+    (dmax > 0.0 && dmax.is_finite()).then_some(rel_tol * dmax)
+}
+
 /// Overwrites the lower triangle of the symmetric `l` with its Cholesky factor (the upper
 /// triangle is left as it is). Inlined into its callers, so that the positive-definiteness
 /// test compiles to a loop on a local copy, as fast as a dedicated test.
@@ -91,15 +103,7 @@ fn factor_lower_in_place<const N: usize>(
     rel_tol: f64,
 ) -> Result<(), NotPositiveDefinite> {
     let c = &mut l.data.0;
-    let mut dmax = 0.0f64;
-    for (i, col) in c.iter().enumerate() {
-        dmax = dmax.max(col[i]);
-    }
-    // `!(dmax > 0)` also catches NaN.
-    if !(dmax > 0.0) || !dmax.is_finite() {
-        return Err(NotPositiveDefinite);
-    }
-    let tiny = rel_tol * dmax;
+    let tiny = pivot_floor(c, rel_tol).ok_or(NotPositiveDefinite)?;
     for j in 0..N {
         // m_jj - sum_{k<j} l_jk^2: the earlier columns have been subtracted.
         let d = c[j][j];
@@ -189,41 +193,19 @@ fn spd_inverse_steps<const N: usize>(
 /// `rel_tol * max_i m_ii` (so `m` is numerically positive definite). The pivots are found
 /// without the factor's square roots: the elimination scales by the multipliers `m_kj / d_j`
 /// instead, which leaves the same Schur complements.
+///
+/// This is the elimination of [`factor_lower_in_place`] without its square roots. Column `j`
+/// is not scaled by `sqrt(d_j)`; its multipliers `m_kj / d_j` scale the subtraction instead, so
+/// the trailing matrix is the same Schur complement and the pivots `d_j` the same `l_jj^2` (up
+/// to rounding). The chain from one pivot to the next is then a division, a multiplication and
+/// a subtraction instead of a square root, a division, a multiplication and a subtraction. (Its
+/// loops start at the pivot and stay scalar, so there is no AVX2 copy of it.)
 pub fn is_positive_definite<const N: usize>(m: &SMatrix<f64, N, N>, rel_tol: f64) -> bool {
-    #[cfg(target_arch = "x86_64")]
-    if super::kernels::simd_in_use() {
-        // SAFETY: AVX2 and FMA are present.
-        return unsafe { is_positive_definite_avx2(m, rel_tol) };
-    }
-    is_positive_definite_steps(m, rel_tol)
-}
-
-/// [`is_positive_definite_steps`] compiled for AVX2 (as [`spd_inverse_avx2`]).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-unsafe fn is_positive_definite_avx2<const N: usize>(m: &SMatrix<f64, N, N>, rel_tol: f64) -> bool {
-    is_positive_definite_steps(m, rel_tol)
-}
-
-/// The body of [`is_positive_definite`]: the elimination of [`factor_lower_in_place`] without
-/// its square roots. Column `j` is not scaled by `sqrt(d_j)`; its multipliers `m_kj / d_j`
-/// scale the subtraction instead, so the trailing matrix is the same Schur complement and the
-/// pivots `d_j` the same `l_jj^2` (up to rounding). The chain from one pivot to the next is then
-/// a division, a multiplication and a subtraction instead of a square root, a division, a
-/// multiplication and a subtraction.
-#[inline(always)]
-fn is_positive_definite_steps<const N: usize>(m: &SMatrix<f64, N, N>, rel_tol: f64) -> bool {
     let mut l = *m;
     let c = &mut l.data.0;
-    let mut dmax = 0.0f64;
-    for (i, col) in c.iter().enumerate() {
-        dmax = dmax.max(col[i]);
-    }
-    // `!(dmax > 0)` also catches NaN.
-    if !(dmax > 0.0) || !dmax.is_finite() {
+    let Some(tiny) = pivot_floor(c, rel_tol) else {
         return false;
-    }
-    let tiny = rel_tol * dmax;
+    };
     for j in 0..N {
         let d = c[j][j];
         if !(d > tiny) {

@@ -334,9 +334,7 @@ mod tests {
         op.apply(&r, &mut y);
         let (mut scratch, mut y2) = (r, SMatrix::<f64, N, N>::from_element(f64::NAN));
         op.apply_overwriting(&mut scratch, &mut y2);
-        for (u, v) in y.iter().zip(y2.iter()) {
-            assert_eq!(u.to_bits(), v.to_bits(), "{u} {v}");
-        }
+        crate::linalg::assert_same_bits(y.as_slice(), y2.as_slice());
     }
 
     #[test]

@@ -105,6 +105,16 @@ pub(crate) fn test_uniform(state: &mut u64) -> f64 {
     (crate::random::splitmix64(state) >> 11) as f64 / (1u64 << 53) as f64 - 0.5
 }
 
+/// Asserts that `a` and `b` hold the same numbers to the bit, entry by entry (the kernels'
+/// tests that a faster path computes the same operations).
+#[cfg(test)]
+pub(crate) fn assert_same_bits(a: &[f64], b: &[f64]) {
+    assert_eq!(a.len(), b.len());
+    for (u, v) in a.iter().zip(b) {
+        assert_eq!(u.to_bits(), v.to_bits(), "{u} {v}");
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

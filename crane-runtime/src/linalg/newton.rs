@@ -170,9 +170,7 @@ mod tests {
                 fused.as_mut_slice(),
             )
         };
-        for (u, v) in portable.iter().zip(fused.iter()) {
-            assert_eq!(u.to_bits(), v.to_bits(), "{u} {v}");
-        }
+        crate::linalg::assert_same_bits(portable.as_slice(), fused.as_slice());
         assert_eq!(fused, fused.transpose());
         let portable_norms = super::super::kernels::norms_squared3(&pa, &psp, &portable);
         // SAFETY: as above; `N^2` is a multiple of 4.

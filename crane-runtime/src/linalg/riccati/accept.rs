@@ -248,9 +248,7 @@ mod tests {
         let w = negated_symmetric_sum(&m);
         // The definition, entry by entry.
         let expected = SMatrix::<f64, N, N>::from_fn(|i, j| -(m[(j, i)] + m[(i, j)]));
-        for (u, v) in w.iter().zip(expected.iter()) {
-            assert_eq!(u.to_bits(), v.to_bits(), "{u} {v}");
-        }
+        crate::linalg::assert_same_bits(w.as_slice(), expected.as_slice());
     }
 
     #[test]

@@ -88,9 +88,9 @@ impl<const NU: usize> FeedbackState<NU> {
 
 /// The input the plant needs at the setpoint (the equilibrium input of `x_d`; with
 /// `params.feedforward`, the input that follows the moving reference), kept with the model
-/// parameters and setpoint it was computed from. A setpoint is usually held for many periods, and its equilibrium input costs two
-/// model evaluations and a solve: while neither the parameters nor the setpoint change (bit
-/// for bit), the stored input is returned.
+/// parameters and setpoint it was computed from. A setpoint is usually held for many periods,
+/// and its equilibrium input costs two model evaluations and a solve: while neither the
+/// parameters nor the setpoint change (bit for bit), the stored input is returned.
 #[derive(Clone, Debug)]
 pub(crate) struct ReferenceMemo<P, const NX: usize, const NU: usize> {
     last: Option<Remembered<P, NX, NU>>,

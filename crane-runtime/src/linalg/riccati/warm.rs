@@ -63,6 +63,14 @@ const RETURN_RATE: f64 = 5e-2;
 #[cfg(feature = "alloc")]
 const BASIS_REFRESH_RATE: f64 = 2e-2;
 
+/// Without a stored solution there is nothing to warm-start from: "solve cold".
+fn no_previous_solution() -> RiccatiError {
+    RiccatiError::NotConverged {
+        iterations: 0,
+        residual: f64::INFINITY,
+    }
+}
+
 /// Warm solve from `ws.solution` (`params` validated by the caller). An error means "solve
 /// cold"; `p` and the stored solution are then untouched.
 pub(super) fn solve_warm<const N: usize>(
@@ -73,18 +81,12 @@ pub(super) fn solve_warm<const N: usize>(
     ws: &mut RiccatiWorkspace<N>,
     p: &mut SMatrix<f64, N, N>,
 ) -> Result<RiccatiInfo, RiccatiError> {
-    if ws.solution.is_none() {
-        return Err(RiccatiError::NotConverged {
-            iterations: 0,
-            residual: f64::INFINITY,
-        });
-    }
     #[cfg(feature = "alloc")]
     if ws.chord.is_some() {
         return solve_with_operator(a, s, q, params, ws, p);
     }
     let Some(previous) = ws.solution else {
-        return Err(RiccatiError::NonFinite);
+        return Err(no_previous_solution());
     };
     let mut x = previous;
     if let Some(basis) = &ws.basis {
@@ -119,11 +121,11 @@ fn solve_with_operator<const N: usize>(
     ws: &mut RiccatiWorkspace<N>,
     p: &mut SMatrix<f64, N, N>,
 ) -> Result<RiccatiInfo, RiccatiError> {
-    // The previous solution (`ws.solution`, present: checked by the caller), which stays in
-    // the workspace until a new one is committed.
+    // The previous solution, read from the workspace (where it stays until a new one is
+    // committed) rather than passed by value.
     let mut x = match &ws.solution {
         Some(previous) => *previous,
-        None => return Err(RiccatiError::NonFinite),
+        None => return Err(no_previous_solution()),
     };
     if let (Some(op), Some(basis)) = (&mut ws.chord, &ws.basis) {
         if op.start == WarmStart::SchurBasis {

@@ -194,7 +194,7 @@ fn spd_inverse_steps<const N: usize>(
 /// without the factor's square roots: the elimination scales by the multipliers `m_kj / d_j`
 /// instead, which leaves the same Schur complements.
 ///
-/// This is the elimination of [`factor_lower_in_place`] without its square roots. Column `j`
+/// This is the elimination of [`Cholesky::new`] without its square roots. Column `j`
 /// is not scaled by `sqrt(d_j)`; its multipliers `m_kj / d_j` scale the subtraction instead, so
 /// the trailing matrix is the same Schur complement and the pivots `d_j` the same `l_jj^2` (up
 /// to rounding). The chain from one pivot to the next is then a division, a multiplication and

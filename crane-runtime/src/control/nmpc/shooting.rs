@@ -31,23 +31,6 @@ pub struct ShootingStep<const NX: usize, const NU: usize> {
     pub b: SMatrix<f64, NX, NU>,
 }
 
-/// One RK4 step of length `h` from `x` with the input `u` held, without sensitivities.
-pub fn rk4<M, const NQ: usize, const NX: usize, const NU: usize>(
-    p: &M::Params,
-    x: &SVector<f64, NX>,
-    u: &SVector<f64, NU>,
-    h: f64,
-) -> Result<SVector<f64, NX>, DynamicsError>
-where
-    M: CraneModel<NQ, NX, NU>,
-{
-    let k1 = M::xdot(p, x, u)?;
-    let k2 = M::xdot(p, &(x + k1 * (0.5 * h)), u)?;
-    let k3 = M::xdot(p, &(x + k2 * (0.5 * h)), u)?;
-    let k4 = M::xdot(p, &(x + k3 * h), u)?;
-    finite(x + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0))
-}
-
 /// One RK4 step of length `h` from `x` with `u` held, and its Jacobians (module docs).
 pub fn rk4_with_sensitivities<M, const NQ: usize, const NX: usize, const NU: usize>(
     p: &M::Params,

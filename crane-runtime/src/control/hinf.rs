@@ -176,7 +176,12 @@ where
             LinearizationInput::LastInput => self.u_prev + self.feedback.disturbance,
             LinearizationInput::Reference => plant_ref,
         };
-        let lin = M::linearize(model, x_hat, &u_lin)?;
+        // Borrowed where the model wrote it: moving it out of the `Result` copies it.
+        let linearized = M::linearize(model, x_hat, &u_lin);
+        let lin = match &linearized {
+            Ok(lin) => lin,
+            Err(e) => return Err((*e).into()),
+        };
         if let DisturbanceChannel::PointForce { point } = self.params.disturbance_channel {
             // L at the estimate; the same expression as in `new` for the fixed L.
             let l = point_force_channel::<M, NQ, NX, NU>(model, x_hat, point)?;

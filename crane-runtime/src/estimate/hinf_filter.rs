@@ -439,7 +439,10 @@ where
                 });
             }
         }
-        let p_inv = spd_inverse(&self.p, 0.0).map_err(|_| FilterError::CovarianceNotPositive)?;
+        let inverted = spd_inverse(&self.p, 0.0);
+        let Ok(p_inv) = &inverted else {
+            return Err(FilterError::CovarianceNotPositive);
+        };
         let base = p_inv + self.ct_rinv_c;
         let mut theta = self.params.theta;
         let mut backoffs = 0;
@@ -487,7 +490,7 @@ where
         }
         if let Some(dist) = &mut self.disturbance {
             // H = Pdx Pxx^-1; see the `disturbance` module for the update.
-            let h = mul(&dist.pxd.transpose(), &p_inv);
+            let h = mul(&dist.pxd.transpose(), p_inv);
             let lambda = if theta > 0.0 {
                 self.ct_rinv_c - self.params.w * theta
             } else {
@@ -564,7 +567,12 @@ where
             Some(dist) => u + dist.d,
             None => *u,
         };
-        let lin = M::linearize(model, &self.x, &u_eff)?;
+        // Borrowed where the model wrote it: moving it out of the `Result` copies it.
+        let linearized = M::linearize(model, &self.x, &u_eff);
+        let lin = match &linearized {
+            Ok(lin) => lin,
+            Err(e) => return Err((*e).into()),
+        };
         if !all_finite(lin.a.as_slice()) {
             return Err(FilterError::Diverged);
         }

@@ -928,6 +928,21 @@ pub(crate) fn symmetrize<const N: usize>(m: &mut SMatrix<f64, N, N>) {
     }
 }
 
+/// [`symmetrize`] of a copy of `m`, written once into the result (no copy of `m` first).
+pub(crate) fn symmetrized<const N: usize>(m: &SMatrix<f64, N, N>) -> SMatrix<f64, N, N> {
+    let c = &m.data.0;
+    let mut out = [[0.0; N]; N];
+    for j in 0..N {
+        out[j][j] = c[j][j];
+        for i in j + 1..N {
+            let v = 0.5 * (c[j][i] + c[i][j]);
+            out[j][i] = v;
+            out[i][j] = v;
+        }
+    }
+    SMatrix::from_data(nalgebra::ArrayStorage(out))
+}
+
 /// The portable [`mul_tr`].
 #[inline(always)]
 fn mul_tr_portable_to<const N: usize, const K: usize, const M: usize>(
@@ -1089,6 +1104,9 @@ mod tests {
             let mut s = a;
             symmetrize(&mut s);
             assert_eq!(s, (a + a.transpose()) * 0.5);
+            crate::linalg::assert_same_bits(symmetrized(&a).as_slice(), s.as_slice());
+            let odd = SMatrix::<f64, 3, 3>::from_fn(|_, _| uniform(&mut seed));
+            assert_eq!(symmetrized(&odd), (odd + odd.transpose()) * 0.5);
         }
     }
 

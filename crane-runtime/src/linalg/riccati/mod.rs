@@ -37,7 +37,7 @@ pub use info::RiccatiInfo;
 pub use params::RiccatiParams;
 pub use workspace::RiccatiWorkspace;
 
-use crate::linalg::kernels::{all_finite, symmetrize};
+use crate::linalg::kernels::{all_finite, symmetrize, symmetrized};
 use nalgebra::SMatrix;
 
 /// `S = (2/r) B B' - (1/rho^2) L L'` (paper eq. 99), symmetrized.
@@ -80,10 +80,8 @@ pub fn solve_care<const N: usize>(
     if !(all_finite(a.as_slice()) && all_finite(s.as_slice()) && all_finite(q.as_slice())) {
         return Err(RiccatiError::NonFinite);
     }
-    let mut s = *s;
-    symmetrize(&mut s);
-    let mut q = *q;
-    symmetrize(&mut q);
+    let s = symmetrized(s);
+    let q = symmetrized(q);
     if params.warm_start && ws.solution.is_some() {
         if let Ok(info) = warm::solve_warm(a, &s, &q, params, ws, p) {
             return Ok(info);

@@ -913,6 +913,24 @@ pub(crate) fn add<const R: usize, const C: usize>(
     c
 }
 
+/// `a - b c` entry by entry, written once into the result (no copy of `a` first); `c = 1`
+/// gives `a - b` with the same bits (`b * 1 = b`).
+#[inline(always)]
+pub(crate) fn sub_scaled<const N: usize>(
+    a: &SMatrix<f64, N, N>,
+    b: &SMatrix<f64, N, N>,
+    c: f64,
+) -> SMatrix<f64, N, N> {
+    let (x, y) = (&a.data.0, &b.data.0);
+    let mut out = [[0.0; N]; N];
+    for j in 0..N {
+        for i in 0..N {
+            out[j][i] = x[j][i] - y[j][i] * c;
+        }
+    }
+    SMatrix::from_data(nalgebra::ArrayStorage(out))
+}
+
 /// `m = (m + m') / 2` in place: each pair of off-diagonal entries set to its mean (the same
 /// bits as nalgebra's `(m + m.transpose()) * 0.5`).
 pub(crate) fn symmetrize<const N: usize>(m: &mut SMatrix<f64, N, N>) {
@@ -1107,6 +1125,12 @@ mod tests {
             crate::linalg::assert_same_bits(symmetrized(&a).as_slice(), s.as_slice());
             let odd = SMatrix::<f64, 3, 3>::from_fn(|_, _| uniform(&mut seed));
             assert_eq!(symmetrized(&odd), (odd + odd.transpose()) * 0.5);
+            let c = uniform(&mut seed);
+            crate::linalg::assert_same_bits(
+                sub_scaled(&a, &b, c).as_slice(),
+                (a - b * c).as_slice(),
+            );
+            crate::linalg::assert_same_bits(sub_scaled(&a, &b, 1.0).as_slice(), (a - b).as_slice());
         }
     }
 

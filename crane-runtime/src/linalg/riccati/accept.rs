@@ -14,7 +14,7 @@ use super::params::RiccatiParams;
 use super::workspace::{RiccatiWorkspace, SchurBasis};
 use crate::linalg::cholesky::is_positive_definite;
 use crate::linalg::hamiltonian::closest_to_imaginary_axis;
-use crate::linalg::kernels::{mul, norm};
+use crate::linalg::kernels::{mul, norm, sub_scaled};
 use crate::linalg::schur::{real_schur, schur_eigenvalues};
 use crate::linalg::sda::SdaFailure;
 use crate::linalg::symmetric::symmetric_eigenvalues;
@@ -97,10 +97,7 @@ pub(super) fn finalize_with_sx<const N: usize>(
         warm_started,
         certify,
     } = candidate;
-    let mut ac = *a;
-    for (v, d) in ac.as_mut_slice().iter_mut().zip(sx.as_slice()) {
-        *v -= d;
-    }
+    let ac = sub_scaled(a, sx, 1.0);
     let ac_norm = norm(&ac);
     let margin = params.axis_tolerance * ac_norm.max(1.0);
     if certify && is_positive_definite(x, params.definiteness_tolerance) {
@@ -184,15 +181,9 @@ fn lyapunov_decay<const N: usize>(
     let w = negated_symmetric_sum(&xa);
     for c in [1.2, 0.9, 0.5, 0.1].map(|f| f * *decay) {
         // The relative pivot margin 1e-10 dwarfs the rounding of W (~1e-15 relative).
-        if 0.5 * c > margin {
-            let mut shifted = w;
-            for (v, xv) in shifted.as_mut_slice().iter_mut().zip(x.as_slice()) {
-                *v -= xv * c;
-            }
-            if is_positive_definite(&shifted, 1e-10) {
-                *decay = c;
-                return Some(c);
-            }
+        if 0.5 * c > margin && is_positive_definite(&sub_scaled(&w, x, c), 1e-10) {
+            *decay = c;
+            return Some(c);
         }
     }
     None

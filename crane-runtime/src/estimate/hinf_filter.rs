@@ -447,6 +447,9 @@ where
         let mut theta = self.params.theta;
         let mut backoffs = 0;
         let margin = self.params.existence_margin;
+        // The inverse is read where `spd_inverse` wrote it: moving it out of the `Result`
+        // copies it.
+        let mut inverted_m;
         let m_inv = loop {
             // A diagonal entry that is not positive (or NaN) makes the Cholesky factorization
             // of the existence test fail: its pivot only decreases. Checking the diagonal
@@ -465,7 +468,8 @@ where
                 };
                 let exists = theta == 0.0 || is_positive_definite(&(m - base * margin), 0.0);
                 if exists {
-                    if let Ok(inverse) = spd_inverse(&m, 0.0) {
+                    inverted_m = spd_inverse(&m, 0.0);
+                    if let Ok(inverse) = &inverted_m {
                         break inverse;
                     }
                 }
@@ -482,7 +486,7 @@ where
         };
         // P^- D = M^-1 (see the module docs), exactly symmetric.
         let p_post = m_inv;
-        let gain = mul(&p_post, &self.ct_rinv);
+        let gain = mul(p_post, &self.ct_rinv);
         let innovation = y - mul(&self.c, &self.x);
         let x_new = self.x + mul(&gain, &innovation);
         if !all_finite(x_new.as_slice()) || !all_finite(p_post.as_slice()) {
@@ -496,7 +500,7 @@ where
             } else {
                 self.ct_rinv_c
             };
-            let h_post = mul(&h, &p_post);
+            let h_post = mul(&h, p_post);
             let d = dist.d + mul(&h, &(x_new - self.x));
             let mut pdd = dist.pdd - mul(&mul(&h_post, &lambda), &dist.pxd);
             symmetrize(&mut pdd);
@@ -511,7 +515,7 @@ where
             dist.pdd = pdd;
         }
         self.x = x_new;
-        self.p = p_post;
+        self.p = *p_post;
         self.stats.updates += 1;
         if backoffs > 0 {
             self.stats.backed_off_updates += 1;

@@ -301,7 +301,7 @@ where
             let scale = self.params.rho / rho;
             bbt - self.disturbance_term * (scale * scale)
         };
-        self.p_trial = self.p;
+        // `solve_care` writes `p_trial` only on success, and it is read only then.
         solve_care::<NX>(
             a,
             &s,

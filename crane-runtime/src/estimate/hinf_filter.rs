@@ -605,7 +605,9 @@ where
             ts,
             self.params.substeps,
         )?;
-        let mut p_next = mul_tr(&mul(phi, &self.p), phi) + self.params.q_f;
+        // `+=`: nalgebra's `+` on an owned matrix moves it first (a copy); the same sums.
+        let mut p_next = mul_tr(&mul(phi, &self.p), phi);
+        p_next += self.params.q_f;
         let mut dist_next = None;
         if let Some(dist) = &self.disturbance {
             let gamma = if is_shared {

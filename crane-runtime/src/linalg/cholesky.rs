@@ -190,9 +190,7 @@ fn spd_inverse_steps<const N: usize>(
 }
 
 /// True if the symmetric `m` has a Cholesky factor with all pivots above
-/// `rel_tol * max_i m_ii` (so `m` is numerically positive definite). The pivots are found
-/// without the factor's square roots: the elimination scales by the multipliers `m_kj / d_j`
-/// instead, which leaves the same Schur complements.
+/// `rel_tol * max_i m_ii` (so `m` is numerically positive definite).
 ///
 /// This is the elimination of [`Cholesky::new`] without its square roots. Column `j`
 /// is not scaled by `sqrt(d_j)`; its multipliers `m_kj / d_j` scale the subtraction instead, so

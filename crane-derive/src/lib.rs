@@ -36,8 +36,8 @@
 //! The path is relative to `CARGO_MANIFEST_DIR` of the crate that uses the derive; if no such
 //! file exists there, the ancestors of that directory are tried in turn (so a path relative to
 //! the workspace root also works from tools that build in `target/`). If the environment
-//! variable `CRANE_MODEL_DIR` is set when the macro runs, it is tried first (the trybuild
-//! tests set it, as trybuild compiles them in a generated crate). The file is included with
+//! variable `CRANE_MODEL_DIR` is set when the macro runs, it is tried first (the tests that
+//! build a probe crate from model files elsewhere set it). The file is included with
 //! `include_bytes!`, so editing it makes `cargo build` regenerate.
 //!
 //! Every problem in the model file (syntax, names, arity, a parameter default outside its

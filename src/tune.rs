@@ -26,6 +26,10 @@ pub struct Tuning {
     pub rho: f64,
     /// The study's r.
     pub r: f64,
+    /// The study's law (one of the H-infinity family), which the printed sections keep.
+    pub law: Law,
+    /// The study's reference feedforward, which the printed sections keep.
+    pub feedforward: bool,
     /// The operating point.
     pub x: Vec<f64>,
     /// The input at the operating point.
@@ -132,13 +136,17 @@ impl Tuning {
             .map(|(k, lo, hi)| format!("\"{k}\": ({lo:?}, {hi:?})"))
             .collect();
         let mut s = format!(
-            "    controller: (\n{notes}        law: \"hinf\",\n        q: {{{}}},\n        r: {r:?},\n{rho}",
+            "    controller: (\n{notes}        law: \"{}\",\n        q: {{{}}},\n        r: {r:?},\n{rho}",
+            self.law.name(),
             q.join(", "),
         );
         if !limits.is_empty() {
             s.push_str(&format!("        limits: {{{}}},\n", limits.join(", ")));
         }
-        s.push_str("        feedforward: true,\n    ),\n");
+        s.push_str(&format!(
+            "        feedforward: {},\n    ),\n",
+            self.feedforward
+        ));
         s
     }
 }
@@ -271,6 +279,8 @@ where
         rho_min: rho,
         rho: c.rho,
         r: c.r,
+        law: settings.controller.law(),
+        feedforward: c.feedforward,
         x: x.as_slice().to_vec(),
         u: u.as_slice().to_vec(),
         q: named(&c.q),

@@ -416,6 +416,42 @@ fn the_sections_crane_tune_prints_read_back_as_study_sections() {
     }
 }
 
+#[test]
+fn the_sections_crane_tune_prints_keep_the_study_s_law_and_feedforward() {
+    let m = find("tower").unwrap();
+    let own = std::fs::read_to_string(m.study_path().unwrap()).unwrap();
+    assert!(own.contains("law: \"hinf\",") && own.contains("feedforward: true,"));
+    for (law, feedforward) in [("paper", false), ("lqr-step", false), ("lqr", true)] {
+        let study = own
+            .replacen("law: \"hinf\",", &format!("law: \"{law}\","), 1)
+            .replacen(
+                "feedforward: true,",
+                &format!("feedforward: {feedforward},"),
+                1,
+            );
+        let o = RunOptions {
+            study: Some(StudySource {
+                path: "law.study.ron".into(),
+                text: study.clone(),
+            }),
+            ..RunOptions::default()
+        };
+        let t = m.tune(&o, None, None).unwrap();
+        for section in [
+            t.controller_section(3.0),
+            t.bryson_section(3.0),
+            t.refit_section(3.0),
+        ] {
+            let file = parse("tuned.study.ron", &replace_controller(&study, &section))
+                .unwrap_or_else(|e| panic!("{law}: {e}\n{section}"));
+            assert_eq!(file.controller.law.as_deref(), Some(law), "{section}");
+            // The bare law of the paper has no feedforward, whatever its section says.
+            let expected = feedforward && law != "paper";
+            assert_eq!(file.controller.feedforward, Some(expected), "{section}");
+        }
+    }
+}
+
 /// The tower crane five times heavier (trolley, payload, jib), without drive friction.
 const HEAVY_TOWER: &str = r#"{"M": 10, "m": 2.5, "L": 3, "J": 6, "w1": 0, "w2": 0}"#;
 

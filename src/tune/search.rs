@@ -7,9 +7,9 @@ use crate::run::{
     divergence_message, load_study, metrics, params, run, settings, unsettled_message, ModelRef,
     RunOptions,
 };
-use crate::study::{bryson, retune, ControllerSpec, Law};
+use crate::study::{bryson, retune, ControllerSpec, Law, Study};
 use crane_runtime::control::equilibrium_input;
-use crane_runtime::model::CraneModel;
+use crane_runtime::model::{CraneModel, ModelInfo};
 use nalgebra::{SMatrix, SVector};
 use rayon::prelude::*;
 
@@ -319,10 +319,9 @@ where
                 .map(|d| d.max_gain)
         })
         .collect();
-    let named = |q: &[f64; NX]| -> Vec<(String, f64)> {
-        (0..NX)
-            .map(|i| (info.states.get(i).copied().unwrap_or("?").to_string(), q[i]))
-            .collect()
+    // A candidate's weights by state name, and its input weight.
+    let weights_of = |k: retune::Candidate| -> (Vec<(String, f64)>, f64) {
+        (named(info, &k.weights(&swing, &diagonal)), k.input * r0)
     };
     let tests: Vec<usize> = if tests.is_empty() {
         (1..=study.scenarios.len()).collect()
@@ -349,94 +348,12 @@ where
             ))
         })?;
     }
-    // The shaper's modes and kind are searched only where neither the study nor the options
-    // set them.
-    let shaped_spec = study
-        .file
-        .controller
-        .overlay(&options.controller)
-        .for_law(Law::Shaped.name());
-    let modes_free = shaped_spec.shaper_modes.is_none();
-    let kind_free = shaped_spec.shaper.is_none();
-    // The fixed-gain laws also run with the error bound relaxed, where there is one.
-    let relaxed_bound = |law: Law| -> Option<Vec<(String, f64)>> {
-        let spec = study
-            .file
-            .controller
-            .overlay(&options.controller)
-            .for_law(law.name());
-        let bound = spec.error_limits.filter(|b| !b.is_empty())?;
-        Some(
-            bound
-                .iter()
-                .map(|(k, v)| (k.clone(), v * ERROR_BOUND_SCALE))
-                .collect(),
-        )
-    };
-    let bounds: Vec<Option<Vec<(String, f64)>>> = RETUNE_LAWS
-        .iter()
-        .map(|&law| {
-            matches!(law, Law::LqrFixed | Law::Shaped)
-                .then(|| relaxed_bound(law))
-                .flatten()
-        })
-        .collect();
-    let units: Vec<Unit> = RETUNE_LAWS
-        .iter()
-        .zip(&bounds)
-        .flat_map(|(&law, bound)| {
-            let modes: &[Option<&'static str>] = if law == Law::Shaped && modes_free {
-                &[None, Some(SHAPER_MODES_TRIED)]
-            } else {
-                &[None]
-            };
-            let kinds: &[Option<&'static str>] = if law == Law::Shaped && kind_free {
-                &[None, Some(SHAPER_TRIED)]
-            } else {
-                &[None]
-            };
-            let relax: &[bool] = if bound.is_some() {
-                &[false, true]
-            } else {
-                &[false]
-            };
-            let mut all = Vec::new();
-            for &relaxed in relax {
-                for &shaper in kinds {
-                    for &shaper_modes in modes {
-                        all.push(Unit {
-                            law,
-                            shaper_modes,
-                            shaper,
-                            relaxed,
-                            label: unit_label(
-                                law,
-                                shaper_modes.is_some(),
-                                shaper.is_some(),
-                                relaxed,
-                            ),
-                        });
-                    }
-                }
-            }
-            all
-        })
-        .collect();
-    // Per law: its runs so far (one trial per candidate and unit), and the first with which
-    // it settled every test.
-    let mut runs_of: Vec<Vec<(Unit, retune::Trial)>> = vec![Vec::new(); RETUNE_LAWS.len()];
-    let mut done: Vec<Option<(Unit, retune::Trial)>> = vec![None; RETUNE_LAWS.len()];
-    let slot = |law: Law| RETUNE_LAWS.iter().position(|l| *l == law).unwrap_or(0);
-    let mut tried = Vec::new();
+    let variants = Variants::of(&study.file.controller, &options.controller);
+    let mut search = Search::new();
     for i in retune::search_order(family, &gain, first) {
         let k = family[i];
-        let q = named(&k.weights(&swing, &diagonal));
-        let r = k.input * r0;
-        let active: Vec<Unit> = units
-            .iter()
-            .copied()
-            .filter(|u| done[slot(u.law)].is_none())
-            .collect();
+        let (q, r) = weights_of(k);
+        let active = search.active(&variants.units);
         progress.start(&format!(
             "candidate swing x {}, driven positions x {}, r x {}:",
             k.swing, k.drive, k.input
@@ -448,93 +365,237 @@ where
         let outcomes: Vec<Result<f64, String>> = jobs
             .par_iter()
             .map(|&(unit, n)| {
-                let mut opts = options.clone();
-                opts.out_dir = None;
-                // The candidate as the law's own entry, which replaces what the study's and
-                // the options' entries of that law set.
-                let candidate = ControllerSpec {
-                    q: Some(q.iter().cloned().collect()),
-                    r: Some(r),
-                    rho_factor: Some(bryson::RHO_FACTOR),
-                    shaper_modes: unit.shaper_modes.map(str::to_string),
-                    shaper: unit.shaper.map(str::to_string),
-                    error_limits: unit
-                        .relaxed
-                        .then(|| bounds[slot(unit.law)].as_ref())
-                        .flatten()
-                        .map(|b| b.iter().cloned().collect()),
-                    ..ControllerSpec::default()
-                };
-                let name = unit.law.name();
-                opts.controller.law = Some(name.to_string());
-                opts.controller = opts.controller.overlay(&ControllerSpec {
-                    by_law: Some([(name.to_string(), candidate)].into_iter().collect()),
-                    ..ControllerSpec::default()
-                });
-                let at = |why: String| {
+                let opts = variants.candidate_options(options, unit, &q, r);
+                settle_time::<M, NQ, NX, NU, NY>(model, &study, &opts, n).map_err(|why| {
                     format!(
-                        "`{}` on test {n} ({}): {}",
+                        "`{}` on test {n} ({}): {why}",
                         unit.label,
-                        study.scenarios[n - 1].name,
-                        why
+                        study.scenarios[n - 1].name
                     )
-                };
-                let s = settings::<M, NQ, NX, NU, NY>(&study, &opts)
-                    .map_err(|e| at(crate::error::clause(e)))?;
-                let traj = run::<M, NQ, NX, NU, NY>(model.key, &study, n, &s)
-                    .map_err(|e| at(crate::error::clause(e)))?;
-                if let Some(d) = &traj.divergence {
-                    return Err(at(crate::error::clause(divergence_message(info, d))));
-                }
-                let m = metrics::<M, NQ, NX, NU>(&traj).map_err(|e| at(crate::error::clause(e)))?;
-                m.convergence_time().ok_or_else(|| {
-                    at(crate::error::clause(
-                        unsettled_message(info, &m).unwrap_or_else(|| "it did not settle".into()),
-                    ))
                 })
             })
             .collect();
-        let trial_of = |pairs: &[RunOutcome<'_>]| {
-            let settled: Vec<f64> = pairs
-                .iter()
-                .filter_map(|(_, o)| o.as_ref().ok())
-                .copied()
-                .collect();
-            retune::Trial {
-                candidate: k,
-                settled: settled.len(),
-                runs: pairs.len(),
-                worst_settle: settled.iter().copied().fold(0.0, f64::max),
-                max_gain: gain[i].unwrap_or(f64::INFINITY),
-                failed: pairs
+        search.record(k, gain[i], &active, &jobs, &outcomes, progress);
+        if search.is_done() {
+            break;
+        }
+    }
+    search.retuning(study.path.clone(), base, first, &variants, &weights_of)
+}
+
+/// `q` by state name.
+fn named(info: &ModelInfo, q: &[f64]) -> Vec<(String, f64)> {
+    q.iter()
+        .enumerate()
+        .map(|(i, &w)| (info.states.get(i).copied().unwrap_or("?").to_string(), w))
+        .collect()
+}
+
+/// The time test `n` of `study` takes to settle under the settings of `options`, or why it
+/// does not.
+fn settle_time<M, const NQ: usize, const NX: usize, const NU: usize, const NY: usize>(
+    model: &ModelRef,
+    study: &Study<NQ, NX, NU, NY>,
+    options: &RunOptions,
+    n: usize,
+) -> Result<f64, String>
+where
+    M: CraneModel<NQ, NX, NU>,
+{
+    let info = M::info();
+    use crate::error::clause;
+    let s = settings::<M, NQ, NX, NU, NY>(study, options).map_err(clause)?;
+    let traj = run::<M, NQ, NX, NU, NY>(model.key, study, n, &s).map_err(clause)?;
+    if let Some(d) = &traj.divergence {
+        return Err(clause(divergence_message(info, d)));
+    }
+    let m = metrics::<M, NQ, NX, NU>(&traj).map_err(clause)?;
+    m.convergence_time().ok_or_else(|| {
+        clause(unsettled_message(info, &m).unwrap_or_else(|| "it did not settle".into()))
+    })
+}
+
+/// The settings every candidate runs with ([`Unit`]s), and the relaxed error bound of each
+/// law of [`RETUNE_LAWS`] that has one.
+struct Variants {
+    units: Vec<Unit>,
+    /// Per law of [`RETUNE_LAWS`]: the error bound times [`ERROR_BOUND_SCALE`], for the
+    /// fixed-gain laws where the study (or the options) bound the error.
+    bounds: Vec<Option<Vec<(String, f64)>>>,
+}
+
+impl Variants {
+    /// The variants for the controller section `file` of the study with the options'
+    /// `over` laid over it. The shaper's modes and kind are searched only where neither sets
+    /// them; the fixed-gain laws also run with the error bound relaxed, where there is one.
+    fn of(file: &ControllerSpec, over: &ControllerSpec) -> Self {
+        let spec_of = |law: Law| file.overlay(over).for_law(law.name());
+        let shaped_spec = spec_of(Law::Shaped);
+        let modes_free = shaped_spec.shaper_modes.is_none();
+        let kind_free = shaped_spec.shaper.is_none();
+        let relaxed_bound = |law: Law| -> Option<Vec<(String, f64)>> {
+            let bound = spec_of(law).error_limits.filter(|b| !b.is_empty())?;
+            Some(
+                bound
                     .iter()
-                    .filter(|(_, o)| o.is_err())
-                    .map(|((u, n), _)| (u.label, *n))
+                    .map(|(k, v)| (k.clone(), v * ERROR_BOUND_SCALE))
                     .collect(),
-                failures: pairs
-                    .iter()
-                    .filter_map(|(_, o)| o.as_ref().err().cloned())
-                    .collect(),
-            }
+            )
         };
-        let all: Vec<_> = jobs.iter().zip(outcomes.iter()).collect();
-        for &unit in &active {
+        let bounds: Vec<Option<Vec<(String, f64)>>> = RETUNE_LAWS
+            .iter()
+            .map(|&law| {
+                matches!(law, Law::LqrFixed | Law::Shaped)
+                    .then(|| relaxed_bound(law))
+                    .flatten()
+            })
+            .collect();
+        let units: Vec<Unit> = RETUNE_LAWS
+            .iter()
+            .zip(&bounds)
+            .flat_map(|(&law, bound)| {
+                let modes: &[Option<&'static str>] = if law == Law::Shaped && modes_free {
+                    &[None, Some(SHAPER_MODES_TRIED)]
+                } else {
+                    &[None]
+                };
+                let kinds: &[Option<&'static str>] = if law == Law::Shaped && kind_free {
+                    &[None, Some(SHAPER_TRIED)]
+                } else {
+                    &[None]
+                };
+                let relax: &[bool] = if bound.is_some() {
+                    &[false, true]
+                } else {
+                    &[false]
+                };
+                let mut all = Vec::new();
+                for &relaxed in relax {
+                    for &shaper in kinds {
+                        for &shaper_modes in modes {
+                            all.push(Unit {
+                                law,
+                                shaper_modes,
+                                shaper,
+                                relaxed,
+                                label: unit_label(
+                                    law,
+                                    shaper_modes.is_some(),
+                                    shaper.is_some(),
+                                    relaxed,
+                                ),
+                            });
+                        }
+                    }
+                }
+                all
+            })
+            .collect();
+        Variants { units, bounds }
+    }
+
+    /// `options` for one run of `unit` with the weights `q`, `r`: the candidate as the law's
+    /// own `by_law` entry, which replaces what the study's and the options' entries of that
+    /// law set, and no output folder.
+    fn candidate_options(
+        &self,
+        options: &RunOptions,
+        unit: Unit,
+        q: &[(String, f64)],
+        r: f64,
+    ) -> RunOptions {
+        let mut opts = options.clone();
+        opts.out_dir = None;
+        let candidate = ControllerSpec {
+            q: Some(q.iter().cloned().collect()),
+            r: Some(r),
+            rho_factor: Some(bryson::RHO_FACTOR),
+            shaper_modes: unit.shaper_modes.map(str::to_string),
+            shaper: unit.shaper.map(str::to_string),
+            error_limits: unit
+                .relaxed
+                .then(|| self.bounds[slot(unit.law)].as_ref())
+                .flatten()
+                .map(|b| b.iter().cloned().collect()),
+            ..ControllerSpec::default()
+        };
+        let name = unit.law.name();
+        opts.controller.law = Some(name.to_string());
+        opts.controller = opts.controller.overlay(&ControllerSpec {
+            by_law: Some([(name.to_string(), candidate)].into_iter().collect()),
+            ..ControllerSpec::default()
+        });
+        opts
+    }
+}
+
+/// The index of `law` in [`RETUNE_LAWS`].
+fn slot(law: Law) -> usize {
+    RETUNE_LAWS.iter().position(|l| *l == law).unwrap_or(0)
+}
+
+/// The state of the search between candidates.
+struct Search {
+    /// Per law of [`RETUNE_LAWS`]: its runs so far (one trial per candidate and unit).
+    runs_of: Vec<Vec<(Unit, retune::Trial)>>,
+    /// Per law: the first unit and trial with which it settled every test.
+    done: Vec<Option<(Unit, retune::Trial)>>,
+    /// Every candidate's runs together, in the order tried.
+    tried: Vec<retune::Trial>,
+}
+
+impl Search {
+    fn new() -> Self {
+        Search {
+            runs_of: vec![Vec::new(); RETUNE_LAWS.len()],
+            done: vec![None; RETUNE_LAWS.len()],
+            tried: Vec::new(),
+        }
+    }
+
+    /// The units of the laws still searching.
+    fn active(&self, units: &[Unit]) -> Vec<Unit> {
+        units
+            .iter()
+            .copied()
+            .filter(|u| self.done[slot(u.law)].is_none())
+            .collect()
+    }
+
+    /// True once every law has settled every test.
+    fn is_done(&self) -> bool {
+        self.done.iter().all(Option::is_some)
+    }
+
+    /// Records candidate `k`'s runs `jobs` (of the units `active`) with their `outcomes`,
+    /// and finishes its item of `progress`.
+    fn record(
+        &mut self,
+        k: retune::Candidate,
+        max_gain: Option<f64>,
+        active: &[Unit],
+        jobs: &[(Unit, usize)],
+        outcomes: &[Result<f64, String>],
+        progress: &mut Progress,
+    ) {
+        let all: Vec<RunOutcome<'_>> = jobs.iter().zip(outcomes.iter()).collect();
+        for &unit in active {
             let mine: Vec<_> = all
                 .iter()
                 .copied()
                 .filter(|((u, _), _)| *u == unit)
                 .collect();
-            let t = trial_of(&mine);
+            let t = trial_of(k, max_gain, &mine);
             let l = slot(unit.law);
-            if t.all_settled() && done[l].is_none() {
-                done[l] = Some((unit, t.clone()));
+            if t.all_settled() && self.done[l].is_none() {
+                self.done[l] = Some((unit, t.clone()));
             }
-            runs_of[l].push((unit, t));
+            self.runs_of[l].push((unit, t));
         }
-        let trial = trial_of(&all);
+        let trial = trial_of(k, max_gain, &all);
         let searching: Vec<&str> = RETUNE_LAWS
             .iter()
-            .zip(&done)
+            .zip(&self.done)
             .filter(|(_, d)| d.is_none())
             .map(|(l, _)| l.name())
             .collect();
@@ -548,56 +609,96 @@ where
                 format!("still searching: {}", searching.join(", "))
             }
         ));
-        tried.push(trial);
-        if done.iter().all(Option::is_some) {
-            break;
+        self.tried.push(trial);
+    }
+
+    /// What the search chose: per law, the first settings with which it settled every test,
+    /// else the run [`retune::select`] prefers; the section's own weights are `base`'s.
+    fn retuning(
+        self,
+        study: String,
+        base: Law,
+        first_guess: retune::Candidate,
+        variants: &Variants,
+        weights_of: &dyn Fn(retune::Candidate) -> (Vec<(String, f64)>, f64),
+    ) -> Result<Retuning, Error> {
+        let mut laws = Vec::with_capacity(RETUNE_LAWS.len());
+        for (l, &law) in RETUNE_LAWS.iter().enumerate() {
+            let (unit, trial) = match self.done[l].clone() {
+                Some(found) => found,
+                None => {
+                    let trials: Vec<retune::Trial> =
+                        self.runs_of[l].iter().map(|(_, t)| t.clone()).collect();
+                    let best = retune::select(&trials).ok_or_else(|| {
+                        failed("no candidate weights could be tried.".to_string())
+                    })?;
+                    self.runs_of[l][best].clone()
+                }
+            };
+            let k = trial.candidate;
+            let (q, r) = weights_of(k);
+            laws.push(LawRetuning {
+                law,
+                candidate: k,
+                shaper_modes: unit.shaper_modes,
+                shaper: unit.shaper,
+                error_limits: unit.relaxed.then(|| variants.bounds[l].clone()).flatten(),
+                q,
+                r,
+                trial,
+            });
         }
-    }
-    let mut laws = Vec::with_capacity(RETUNE_LAWS.len());
-    for (l, &law) in RETUNE_LAWS.iter().enumerate() {
-        let (unit, trial) = match done[l].clone() {
-            Some(found) => found,
-            None => {
-                let trials: Vec<retune::Trial> =
-                    runs_of[l].iter().map(|(_, t)| t.clone()).collect();
-                let best = retune::select(&trials)
-                    .ok_or_else(|| failed("no candidate weights could be tried.".to_string()))?;
-                runs_of[l][best].clone()
-            }
+        let own_law = &laws[slot(base)];
+        let trial = retune::Trial {
+            candidate: own_law.candidate,
+            settled: laws.iter().map(|l| l.trial.settled).sum(),
+            runs: laws.iter().map(|l| l.trial.runs).sum(),
+            worst_settle: laws
+                .iter()
+                .map(|l| l.trial.worst_settle)
+                .fold(0.0, f64::max),
+            max_gain: own_law.trial.max_gain,
+            failed: laws.iter().flat_map(|l| l.trial.failed.clone()).collect(),
+            failures: laws.iter().flat_map(|l| l.trial.failures.clone()).collect(),
         };
-        let k = trial.candidate;
-        laws.push(LawRetuning {
-            law,
-            candidate: k,
-            shaper_modes: unit.shaper_modes,
-            shaper: unit.shaper,
-            error_limits: unit.relaxed.then(|| bounds[l].clone()).flatten(),
-            q: named(&k.weights(&swing, &diagonal)),
-            r: k.input * r0,
+        Ok(Retuning {
+            study,
+            base,
+            q: own_law.q.clone(),
+            r: own_law.r,
+            first_guess,
             trial,
-        });
+            laws,
+            tried: self.tried,
+        })
     }
-    let own_law = &laws[slot(base)];
-    let trial = retune::Trial {
-        candidate: own_law.candidate,
-        settled: laws.iter().map(|l| l.trial.settled).sum(),
-        runs: laws.iter().map(|l| l.trial.runs).sum(),
-        worst_settle: laws
+}
+
+/// The trial of candidate `k` made of the runs `pairs`.
+fn trial_of(
+    k: retune::Candidate,
+    max_gain: Option<f64>,
+    pairs: &[RunOutcome<'_>],
+) -> retune::Trial {
+    let settled: Vec<f64> = pairs
+        .iter()
+        .filter_map(|(_, o)| o.as_ref().ok())
+        .copied()
+        .collect();
+    retune::Trial {
+        candidate: k,
+        settled: settled.len(),
+        runs: pairs.len(),
+        worst_settle: settled.iter().copied().fold(0.0, f64::max),
+        max_gain: max_gain.unwrap_or(f64::INFINITY),
+        failed: pairs
             .iter()
-            .map(|l| l.trial.worst_settle)
-            .fold(0.0, f64::max),
-        max_gain: own_law.trial.max_gain,
-        failed: laws.iter().flat_map(|l| l.trial.failed.clone()).collect(),
-        failures: laws.iter().flat_map(|l| l.trial.failures.clone()).collect(),
-    };
-    Ok(Retuning {
-        study: study.path.clone(),
-        base,
-        q: own_law.q.clone(),
-        r: own_law.r,
-        first_guess: first,
-        trial,
-        laws,
-        tried,
-    })
+            .filter(|(_, o)| o.is_err())
+            .map(|((u, n), _)| (u.label, *n))
+            .collect(),
+        failures: pairs
+            .iter()
+            .filter_map(|(_, o)| o.as_ref().err().cloned())
+            .collect(),
+    }
 }

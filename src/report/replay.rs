@@ -29,7 +29,7 @@ use super::error::ReportError;
 use super::figures::{divergence_note, fitted_end, motion_end};
 use super::metrics::{Metrics, MetricsParams};
 use super::validate::{input_label, state_label, validate};
-use crane_runtime::model::{CraneModel, ModelInfo};
+use crane_runtime::model::{CraneModel, DynamicsError, ModelInfo};
 use crane_runtime::simulate::Trajectory;
 
 const PAGE: &str = include_str!("replay/page.html");
@@ -100,23 +100,20 @@ fn numbers(v: impl IntoIterator<Item = f64>, digits: usize) -> Value {
     Value::Array(v.into_iter().map(|x| json!(round_sig(x, digits))).collect())
 }
 
-/// The named points of `M` at the coordinates of each kept state, rounded.
-fn points_of<M, const NQ: usize, const NX: usize, const NU: usize>(
-    params: &M::Params,
+/// The named points `points` evaluates at the coordinates of each kept state, rounded.
+fn points_of<const NQ: usize, const NX: usize>(
+    info: &ModelInfo,
+    points: &NamedPoints<'_, NQ>,
     states: &[[f64; NX]],
     t: &[f64],
     keep: &[usize],
     digits: usize,
-) -> Result<Value, ReportError>
-where
-    M: CraneModel<NQ, NX, NU>,
-{
-    let info = M::info();
+) -> Result<Value, ReportError> {
     let mut out = vec![[0.0; 3]; info.points.len()];
     let mut frames = Vec::with_capacity(keep.len());
     for &k in keep {
         let q = SVector::<f64, NQ>::from_fn(|i, _| states[k][2 * i]);
-        M::points(params, &q, &mut out).map_err(|e| {
+        points(&q, &mut out).map_err(|e| {
             ReportError::Inconsistent(format!(
                 "the named points of {} at t = {} s cannot be evaluated: {e}",
                 info.name, t[k]
@@ -131,6 +128,10 @@ where
     Ok(Value::Array(frames))
 }
 
+/// The named points of a model at `q`, with its parameters bound ([`CraneModel::points`]).
+type NamedPoints<'a, const NQ: usize> =
+    dyn Fn(&SVector<f64, NQ>, &mut [[f64; 3]]) -> Result<(), DynamicsError> + 'a;
+
 /// The JSON document of a replay of `runs` (label and trajectory; runs of one test of the
 /// model `M`, e.g. one per control law) with the plant parameters `params`; the setpoint is
 /// that of the longest run. Fails on an empty or malformed run, runs of another size than
@@ -144,7 +145,19 @@ pub fn replay_json<M, const NQ: usize, const NX: usize, const NU: usize>(
 where
     M: CraneModel<NQ, NX, NU>,
 {
-    let info = M::info();
+    let points = |q: &SVector<f64, NQ>, out: &mut [[f64; 3]]| M::points(params, q, out);
+    replay_json_described::<NQ, NX, NU>(M::info(), &points, title, runs, p)
+}
+
+/// [`replay_json`] for the model `info` describes, its named points evaluated by `points`:
+/// compiled once per set of dimensions, not once per model.
+fn replay_json_described<const NQ: usize, const NX: usize, const NU: usize>(
+    info: &ModelInfo,
+    points: &NamedPoints<'_, NQ>,
+    title: &str,
+    runs: &[(&str, &Trajectory<NX, NU>)],
+    p: &ReplayParams,
+) -> Result<Value, ReportError> {
     if NX != 2 * NQ || info.states.len() != NX || info.inputs.len() != NU {
         return Err(ReportError::Inconsistent(format!(
             "the model {} does not have {NX} states and {NU} inputs",
@@ -165,7 +178,7 @@ where
     let setpoint = json!({
         "t": numbers(keep.iter().map(|&k| longest.t[k]), digits),
         "x_d": keep.iter().map(|&k| numbers(longest.x_d[k], digits)).collect::<Vec<_>>(),
-        "points": points_of::<M, NQ, NX, NU>(params, &longest.x_d, &longest.t, &keep, digits)?,
+        "points": points_of::<NQ, NX>(info, points, &longest.x_d, &longest.t, &keep, digits)?,
     });
     let metrics = MetricsParams::for_model(info);
     // The time plots first show the motion: the fitted axis of the figures, over the runs
@@ -191,7 +204,7 @@ where
             "t": numbers(keep.iter().map(|&k| traj.t[k]), digits),
             "x": keep.iter().map(|&k| numbers(traj.x[k], digits)).collect::<Vec<_>>(),
             "u": keep.iter().map(|&k| numbers(traj.u[k], digits)).collect::<Vec<_>>(),
-            "points": points_of::<M, NQ, NX, NU>(params, &traj.x, &traj.t, &keep, digits)?,
+            "points": points_of::<NQ, NX>(info, points, &traj.x, &traj.t, &keep, digits)?,
             "settle": settle.map(|s| round_sig(s, digits)),
             "divergence": traj.divergence.as_ref().map(|d| divergence_note(info, d)),
         }));
@@ -242,13 +255,25 @@ pub fn replay_html<M, const NQ: usize, const NX: usize, const NU: usize>(
 where
     M: CraneModel<NQ, NX, NU>,
 {
-    if M::info().points.is_empty() {
+    let points = |q: &SVector<f64, NQ>, out: &mut [[f64; 3]]| M::points(params, q, out);
+    replay_html_described::<NQ, NX, NU>(M::info(), &points, title, runs, p)
+}
+
+/// [`replay_html`] for the model `info` describes (see [`replay_json_described`]).
+fn replay_html_described<const NQ: usize, const NX: usize, const NU: usize>(
+    info: &ModelInfo,
+    points: &NamedPoints<'_, NQ>,
+    title: &str,
+    runs: &[(&str, &Trajectory<NX, NU>)],
+    p: &ReplayParams,
+) -> Result<String, ReportError> {
+    if info.points.is_empty() {
         return Err(ReportError::Inconsistent(format!(
             "the model {} declares no named points, so there is no crane to replay",
-            M::info().name
+            info.name
         )));
     }
-    let data = replay_json::<M, NQ, NX, NU>(params, title, runs, p)?;
+    let data = replay_json_described::<NQ, NX, NU>(info, points, title, runs, p)?;
     let text = serde_json::to_string(&data).map_err(|e| ReportError::Json(e.to_string()))?;
     // Inside a script element `</` could end it; `<\/` is the same JSON string.
     let text = text.replace("</", "<\\/");

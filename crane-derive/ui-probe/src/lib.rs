@@ -4,4 +4,8 @@
 //! source file.
 
 #[cfg(feature = "case")]
-include!(env!("CRANE_UI_CASE"));
+include!(env!(
+    "CRANE_UI_CASE",
+    "the feature `case` builds the compile-error case whose path CRANE_UI_CASE holds \
+     (crane-derive/tests/compile_fail.rs sets it); without a case, build without the feature"
+));

@@ -14,7 +14,7 @@ use crate::run::{load_study, params, settings, vector, ModelRef, RunOptions};
 use crate::study::{bryson, retune, Law};
 use crane_runtime::control::equilibrium_input;
 use crane_runtime::linalg::{rho_min, RhoMinParams};
-use crane_runtime::model::CraneModel;
+use crane_runtime::model::{CraneModel, ModelInfo};
 use nalgebra::{SMatrix, SVector};
 
 /// The result of `crane tune`.
@@ -219,18 +219,10 @@ where
     let weights = bryson::from_linearization(info, &lin.a, &lin.b, &u, &limits)
         .map_err(|m| failed(format!("Bryson's rule has no weights here: {m}.")))?;
     let bryson_q = SMatrix::from_diagonal(&SVector::<f64, NX>::from(weights.q));
-    let named = |q: &SMatrix<f64, NX, NX>| -> Vec<(String, f64)> {
-        (0..NX)
-            .map(|i| {
-                (
-                    info.states.get(i).copied().unwrap_or("?").to_string(),
-                    q[(i, i)],
-                )
-            })
-            .collect()
-    };
+    // The diagonal of `q` by state name.
+    let by_name = |q: &SMatrix<f64, NX, NX>| named(info, q.diagonal().as_slice());
     let bryson = BrysonTuning {
-        q: named(&bryson_q)
+        q: by_name(&bryson_q)
             .into_iter()
             .map(|(k, v)| (k, bryson::significant(v)))
             .collect(),
@@ -267,7 +259,7 @@ where
     .map_err(|m| failed(format!("the study's weights cannot be refit here: {m}.")))?;
     let fit_q = SMatrix::from_diagonal(&SVector::<f64, NX>::from(fit.q));
     let refit = RefitTuning {
-        q: named(&fit_q),
+        q: by_name(&fit_q),
         r: fit.r,
         rho_min: rho_min_with(&fit_q, fit.r, "the refit weights")?,
         swing_scale: fit.swing_scale,
@@ -285,7 +277,7 @@ where
         feedforward: c.feedforward,
         x: x.as_slice().to_vec(),
         u: u.as_slice().to_vec(),
-        q: named(&c.q),
+        q: by_name(&c.q),
         limits: c.limits.map_or(Vec::new(), |l| {
             info.inputs
                 .iter()
@@ -296,4 +288,12 @@ where
         bryson,
         refit,
     })
+}
+
+/// The weights `q` (the diagonal of `Q`, in state order) by state name.
+fn named(info: &ModelInfo, q: &[f64]) -> Vec<(String, f64)> {
+    q.iter()
+        .enumerate()
+        .map(|(i, &w)| (info.states.get(i).copied().unwrap_or("?").to_string(), w))
+        .collect()
 }

@@ -1,6 +1,7 @@
 //! The closed-loop search of `crane tune --retune` and `crane compare --retune`: the study's
 //! weights retuned to another crane by closed-loop runs of the study's tests, each law its own.
 
+use super::named;
 use crate::error::{failed, Error};
 use crate::report::Progress;
 use crate::run::{
@@ -9,7 +10,7 @@ use crate::run::{
 };
 use crate::study::{bryson, retune, ControllerSpec, Law, Study};
 use crane_runtime::control::equilibrium_input;
-use crane_runtime::model::{CraneModel, ModelInfo};
+use crane_runtime::model::CraneModel;
 use nalgebra::{SMatrix, SVector};
 use rayon::prelude::*;
 
@@ -381,14 +382,6 @@ where
         }
     }
     search.retuning(study.path.clone(), base, first, &variants, &weights_of)
-}
-
-/// `q` by state name.
-fn named(info: &ModelInfo, q: &[f64]) -> Vec<(String, f64)> {
-    q.iter()
-        .enumerate()
-        .map(|(i, &w)| (info.states.get(i).copied().unwrap_or("?").to_string(), w))
-        .collect()
 }
 
 /// The time test `n` of `study` takes to settle under the settings of `options`, or why it

@@ -421,7 +421,7 @@ fn the_sections_crane_tune_prints_keep_the_study_s_law_and_feedforward() {
     let m = find("tower").unwrap();
     let own = std::fs::read_to_string(m.study_path().unwrap()).unwrap();
     assert!(own.contains("law: \"hinf\",") && own.contains("feedforward: true,"));
-    for (law, feedforward) in [("paper", false), ("lqr-step", false), ("lqr", true)] {
+    for (law, feedforward) in [("paper", true), ("lqr-step", false), ("lqr", true)] {
         let study = own
             .replacen("law: \"hinf\",", &format!("law: \"{law}\","), 1)
             .replacen(
